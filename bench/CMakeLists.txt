@@ -1,0 +1,1 @@
+# Benchmarks; each program measures ROAR side by side with its baseline.

@@ -1,0 +1,15 @@
+# roar::client: the typed C++ client; and the roar command-line program.
+add_library(roar_client STATIC
+  src/client.cc
+  src/grpc_status.cc
+)
+add_library(roar::client ALIAS roar_client)
+target_include_directories(roar_client
+  PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
+  PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
+target_link_libraries(roar_client
+  PUBLIC roar::proto absl::status absl::statusor
+  PRIVATE roar::options absl::strings gRPC::grpc++)
+
+add_executable(roar src/main.cc)
+target_link_libraries(roar PRIVATE roar::options roar::client roar::common)

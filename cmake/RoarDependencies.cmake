@@ -1,0 +1,27 @@
+# Finds every third-party dependency once, as imported targets, so that their
+# headers are system headers for our targets.
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
+find_package(absl CONFIG REQUIRED)
+find_package(Eigen3 3.4 CONFIG REQUIRED)
+find_package(spectra CONFIG REQUIRED PATHS /usr/share/spectra/cmake)
+find_package(SuiteSparse REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(mujoco CONFIG REQUIRED)
+find_package(nlohmann_json 3.10 CONFIG REQUIRED)
+find_package(PNG REQUIRED)
+pkg_check_modules(PQXX REQUIRED IMPORTED_TARGET libpqxx)
+pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+
+if(ROAR_BUILD_TESTS)
+  find_package(GTest CONFIG REQUIRED)
+endif()
+if(ROAR_BUILD_BENCH)
+  find_package(benchmark CONFIG REQUIRED)
+endif()
+
+find_program(ROAR_PROTOC protoc REQUIRED)
+find_program(ROAR_GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)

@@ -1,0 +1,95 @@
+// A small command-line parser shared by every ROAR program: long options
+// (--name VALUE, --name=VALUE, boolean --flag), positionals, generated --help,
+// and errors as values naming the offending argument.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+
+namespace roar::cli {
+
+// Exit codes shared by ROAR's programs.
+inline constexpr int kExitOk = 0;
+// Runtime failure (the work could not be done).
+inline constexpr int kExitFailure = 1;
+// The command line was wrong.
+inline constexpr int kExitUsage = 2;
+// What was asked about does not exist (e.g. an unknown object).
+inline constexpr int kExitNotFound = 3;
+// The server could not be reached or failed.
+inline constexpr int kExitServer = 4;
+
+// What Parse found besides the options it stored.
+struct ParseResult {
+  // True if --help or -h was given; the caller prints Help() and exits 0.
+  bool help = false;
+};
+
+// Declarative parser: declare options bound to variables, then Parse. The
+// current value of a bound variable is its default and is shown in --help.
+class ArgParser {
+ public:
+  // `usage` is the synopsis after the program name, e.g. "[options] FILE".
+  ArgParser(std::string program, std::string usage, std::string summary);
+
+  // A boolean switch: present sets *out to true ("--no-NAME" sets false).
+  ArgParser& Flag(const std::string& name, bool* out, const std::string& help);
+  // Options taking a value; numbers are checked (range, trailing junk).
+  ArgParser& Option(const std::string& name, std::string* out, const std::string& value_name,
+                    const std::string& help);
+  ArgParser& Option(const std::string& name, int* out, const std::string& value_name,
+                    const std::string& help);
+  ArgParser& Option(const std::string& name, int64_t* out, const std::string& value_name,
+                    const std::string& help);
+  ArgParser& Option(const std::string& name, double* out, const std::string& value_name,
+                    const std::string& help);
+  // Comma-separated list; repeating the option appends.
+  ArgParser& Option(const std::string& name, std::vector<std::string>* out,
+                    const std::string& value_name, const std::string& help);
+  // A positional argument, in declaration order.
+  ArgParser& Positional(const std::string& name, std::string* out, const std::string& help,
+                        bool required = true);
+  // Every further positional argument.
+  ArgParser& Rest(const std::string& name, std::vector<std::string>* out, const std::string& help);
+  // Extra text printed at the end of --help (e.g. a list of commands).
+  ArgParser& Epilog(std::string text);
+
+  // Parses `args` (without the program name). Options may come before,
+  // between or after positionals; "--" ends the options. Errors are
+  // INVALID_ARGUMENT naming the argument.
+  absl::StatusOr<ParseResult> Parse(std::span<const std::string> args);
+  absl::StatusOr<ParseResult> Parse(int argc, char** argv);
+
+  // The --help text.
+  std::string Help() const;
+
+ private:
+  struct Opt {
+    std::string name;
+    std::string value_name;  // empty for flags
+    std::string help;
+    std::string default_text;
+    std::function<absl::Status(const std::string&)> set;
+    bool* flag = nullptr;
+  };
+  struct Pos {
+    std::string name;
+    std::string help;
+    bool required;
+    std::string* out;
+  };
+  Opt* Find(const std::string& name);
+
+  std::string program_, usage_, summary_, epilog_;
+  std::vector<Opt> opts_;
+  std::vector<Pos> positionals_;
+  std::string rest_name_, rest_help_;
+  std::vector<std::string>* rest_ = nullptr;
+};
+
+}  // namespace roar::cli

@@ -1,0 +1,29 @@
+# roar::server: store (libpqxx), schema migrations, embedded PostgreSQL, gRPC
+# services; and the roar-server program.
+# Migrations, in order; a new one is added here and to sql/migrations/.
+set(ROAR_MIGRATION_FILES
+  "${PROJECT_SOURCE_DIR}/sql/migrations/001_core.sql"
+)
+roar_embed_files(migrations_cc NAME embedded_migrations NAMESPACE roar::sql
+                 FILES ${ROAR_MIGRATION_FILES})
+
+add_library(roar_server STATIC
+  src/embedded_postgres.cc
+  src/migrations.cc
+  src/pg_status.cc
+  src/server.cc
+  ${migrations_cc}
+)
+add_library(roar::server ALIAS roar_server)
+target_include_directories(roar_server
+  PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
+  PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
+target_link_libraries(roar_server
+  PUBLIC roar::common absl::status absl::statusor
+  PRIVATE roar::options roar::proto
+          gRPC::grpc++ gRPC::grpc++_reflection
+          PkgConfig::PQXX PkgConfig::LIBPQ
+          absl::strings Boost::headers Threads::Threads)
+
+add_executable(roar-server src/main.cc)
+target_link_libraries(roar-server PRIVATE roar::options roar::server roar::common)

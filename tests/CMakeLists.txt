@@ -1,0 +1,40 @@
+# Test suites, mirroring the module folders, and their shared fixture.
+include(GoogleTest)
+
+add_library(roar_testing STATIC fixture/roar_testing.cc)
+add_library(roar::testing ALIAS roar_testing)
+target_include_directories(roar_testing
+  PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/fixture"
+  PRIVATE "${PROJECT_SOURCE_DIR}/server/src")
+target_link_libraries(roar_testing
+  PUBLIC roar::server roar::common GTest::gtest absl::status absl::statusor
+  PRIVATE roar::options PkgConfig::PQXX)
+target_compile_definitions(roar_testing PRIVATE
+  ROAR_SERVER_BINARY="$<TARGET_FILE:roar-server>"
+  ROAR_CLI_BINARY="$<TARGET_FILE:roar>")
+add_dependencies(roar_testing roar-server roar)
+
+# roar_test(NAME SOURCES a.cc b.cc DEPENDS lib...): one test executable whose
+# GoogleTest cases are discovered into CTest. Private module headers are
+# reachable through the module's src/ include directory where a test needs them.
+function(roar_test name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPENDS;INCLUDES" ${ARGN})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE roar::options roar::testing GTest::gtest_main ${ARG_DEPENDS})
+  target_include_directories(${name} PRIVATE ${ARG_INCLUDES})
+  gtest_discover_tests(${name}
+    DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT ${ARG_TIMEOUT})
+endfunction()
+
+add_subdirectory(common)
+add_subdirectory(server)
+add_subdirectory(client)
+
+# The deployment file, parsed with a YAML parser (no Docker engine here).
+add_test(NAME deploy.compose_file
+         COMMAND python3 "${PROJECT_SOURCE_DIR}/scripts/check-compose"
+                 "${PROJECT_SOURCE_DIR}/docker-compose.yml")

@@ -1,0 +1,1 @@
+roar_test(common_args_test SOURCES args_test.cc DEPENDS roar::common)

@@ -1,0 +1,291 @@
+// Tests of the schema: migrations, constraints (by SQLSTATE), the belief rule
+// in SQL, models and the affordance view, notifications, roles, sites.
+#include "roar/server/migrations.h"
+
+#include <pqxx/pqxx>
+#include <thread>
+
+#include "roar_testing.h"
+
+namespace roar::server {
+namespace {
+using roar::testing::SqlStateOf;
+
+class Schema : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto r = ApplyMigrations(info_);
+    ASSERT_TRUE(r.ok()) << r.status();
+    conn_ = std::make_unique<pqxx::connection>(info_);
+    pqxx::work w(*conn_);
+    w.exec("INSERT INTO roar.objects(name) VALUES ('knife'), ('spoon') ON CONFLICT DO NOTHING");
+    w.exec("INSERT INTO roar.actions(name) VALUES ('cut'), ('stir') ON CONFLICT DO NOTHING");
+    w.commit();
+  }
+  // Runs one statement in its own transaction.
+  void Exec(const std::string& sql) {
+    pqxx::work w(*conn_);
+    w.exec(sql);
+    w.commit();
+  }
+  std::string StateOf(const std::string& sql) {
+    return SqlStateOf([&] { Exec(sql); });
+  }
+  std::string info_ = roar::testing::FreshDatabase();
+  std::unique_ptr<pqxx::connection> conn_;
+};
+
+TEST(Migrations, BuiltinMigrationsAreNumberedWithoutGaps) {
+  const auto& all = BuiltinMigrations();
+  ASSERT_FALSE(all.empty());
+  for (size_t i = 0; i < all.size(); ++i) {
+    EXPECT_EQ(all[i].version, static_cast<int>(i + 1)) << all[i].name;
+    EXPECT_FALSE(all[i].sql.empty());
+  }
+}
+
+TEST(Migrations, ApplyAllOnceThenNothing) {
+  std::string info = roar::testing::FreshDatabase();
+  auto first = ApplyMigrations(info);
+  ROAR_ASSERT_OK(first);
+  EXPECT_EQ(first->applied.size(), BuiltinMigrations().size());
+  auto second = ApplyMigrations(info);
+  ROAR_ASSERT_OK(second);
+  EXPECT_TRUE(second->applied.empty());
+  EXPECT_EQ(second->version, BuiltinMigrations().back().version);
+  pqxx::connection c(info);
+  pqxx::work w(c);
+  EXPECT_EQ(w.exec1("SELECT count(*) FROM roar.schema_migrations")[0].as<size_t>(),
+            BuiltinMigrations().size());
+}
+
+TEST(Migrations, ConcurrentServersApplyThemOnce) {
+  std::string info = roar::testing::FreshDatabase();
+  std::vector<absl::StatusOr<MigrationReport>> results(3, absl::UnknownError("not run"));
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 3; ++i) {
+    threads.emplace_back([&, i] { results[i] = ApplyMigrations(info); });
+  }
+  for (auto& t : threads) t.join();
+  size_t applied = 0;
+  for (const auto& r : results) {
+    ROAR_ASSERT_OK(r);
+    applied += r->applied.size();
+  }
+  EXPECT_EQ(applied, BuiltinMigrations().size());
+}
+
+TEST(Migrations, AChangedReleasedMigrationIsRefused) {
+  std::string info = roar::testing::FreshDatabase();
+  ROAR_ASSERT_OK(ApplyMigrations(info));
+  {
+    pqxx::connection c(info);
+    pqxx::work w(c);
+    w.exec("UPDATE roar.schema_migrations SET checksum = 'edited' WHERE version = 1");
+    w.commit();
+  }
+  auto r = ApplyMigrations(info);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(r.status().message().find("001_core.sql"), std::string::npos) << r.status();
+}
+
+TEST_F(Schema, AValidObservationIsStoredWithSiteAndId) {
+  Exec(
+      "INSERT INTO roar.observations(object, action, role, score, source) "
+      "VALUES ('knife', 'cut', 'with', 1, 'manual')");
+  pqxx::work w(*conn_);
+  auto row = w.exec1("SELECT site, id, author FROM roar.observations");
+  EXPECT_EQ(row[0].as<std::string>(), "local");
+  EXPECT_GT(row[1].as<long>(), 0);
+  EXPECT_EQ(row[2].as<std::string>(), "postgres");
+}
+
+TEST_F(Schema, ScoresOutsideTheUnitIntervalOrNaNAreCheckViolations) {
+  for (const char* score : {"1.5", "-0.1", "'NaN'", "'Infinity'"}) {
+    EXPECT_EQ(
+        StateOf(std::string("INSERT INTO roar.observations(object, action, role, score, source) "
+                            "VALUES ('knife', 'cut', 'with', ") +
+                score + ", 'manual')"),
+        "23514")
+        << score;
+  }
+  EXPECT_EQ(StateOf("INSERT INTO roar.observations(object, action, role, score, weight, source) "
+                    "VALUES ('knife', 'cut', 'with', 1, 0, 'manual')"),
+            "23514")
+      << "weight must be positive";
+  EXPECT_EQ(StateOf("INSERT INTO roar.observations(object, action, role, score, source) "
+                    "VALUES ('knife', 'cut', 'with', 1, 'rumour')"),
+            "23514")
+      << "unknown source";
+}
+
+TEST_F(Schema, AnObservationForAnUnknownEntityIsAForeignKeyViolation) {
+  EXPECT_EQ(StateOf("INSERT INTO roar.observations(object, action, role, score, source) "
+                    "VALUES ('unicorn', 'cut', 'with', 1, 'manual')"),
+            "23503");
+  EXPECT_EQ(StateOf("INSERT INTO roar.observations(object, action, role, score, source) "
+                    "VALUES ('knife', 'juggle', 'with', 1, 'manual')"),
+            "23503");
+  EXPECT_EQ(StateOf("INSERT INTO roar.observations(object, action, role, score, source) "
+                    "VALUES ('knife', 'cut', 'beneath', 1, 'manual')"),
+            "23503");
+}
+
+TEST_F(Schema, ADuplicateSiteAndIdIsAUniqueViolation) {
+  Exec(
+      "INSERT INTO roar.observations(site, id, object, action, role, score, source) "
+      "VALUES ('lab-a', 7, 'knife', 'cut', 'with', 1, 'manual')");
+  EXPECT_EQ(StateOf("INSERT INTO roar.observations(site, id, object, action, role, score, source) "
+                    "VALUES ('lab-a', 7, 'spoon', 'stir', 'with', 1, 'manual')"),
+            "23505");
+  // The same id at another site is another observation.
+  EXPECT_EQ(StateOf("INSERT INTO roar.observations(site, id, object, action, role, score, source) "
+                    "VALUES ('lab-b', 7, 'spoon', 'stir', 'with', 1, 'manual')"),
+            "");
+}
+
+TEST_F(Schema, ObservationsAreAppendOnly) {
+  Exec(
+      "INSERT INTO roar.observations(object, action, role, score, source) "
+      "VALUES ('knife', 'cut', 'with', 1, 'manual')");
+  EXPECT_EQ(StateOf("UPDATE roar.observations SET score = 0"), "0A000");
+}
+
+TEST_F(Schema, BadNamesAreCheckViolations) {
+  EXPECT_EQ(StateOf("INSERT INTO roar.objects(name) VALUES ('')"), "23514");
+  EXPECT_EQ(StateOf("INSERT INTO roar.objects(name) VALUES (' padded ')"), "23514");
+  EXPECT_EQ(StateOf("INSERT INTO roar.objects(name) VALUES (repeat('x', 201))"), "23514");
+  EXPECT_EQ(StateOf("INSERT INTO roar.objects(name) VALUES ('knife')"), "23505");
+  EXPECT_EQ(StateOf("INSERT INTO roar.object_features(object, feature, value) "
+                    "VALUES ('knife', 'sharp', 'NaN')"),
+            "23514");
+}
+
+TEST_F(Schema, TheMainRoleIsARealRoleNamedNull) {
+  pqxx::work w(*conn_);
+  EXPECT_EQ(w.exec1("SELECT count(*) FROM roar.roles WHERE name = 'null'")[0].as<int>(), 1);
+}
+
+TEST_F(Schema, FactsFollowTheBeliefRule) {
+  // Two sources for one cell: the weighted mean of each source's newest.
+  Exec(
+      "INSERT INTO roar.observations(object, action, role, score, weight, source, observed_at) "
+      "VALUES ('knife', 'stir', 'with', 0.0, 1, 'manual', now() - interval '1 hour'),"
+      "       ('knife', 'stir', 'with', 1.0, 1, 'manual', now()),"  // supersedes the first
+      "       ('knife', 'stir', 'with', 0.5, 2, 'execution', now())");
+  pqxx::work w(*conn_);
+  auto f = w.exec1(
+      "SELECT score, confidence, total_weight, observation_count, sources FROM roar.facts "
+      "WHERE object = 'knife' AND action = 'stir' AND role = 'with'");
+  EXPECT_NEAR(f[0].as<double>(), (1.0 * 1 + 0.5 * 2) / 3, 1e-12);
+  EXPECT_NEAR(f[1].as<double>(), 1 - std::pow(2.0, -3.0), 1e-12);
+  EXPECT_DOUBLE_EQ(f[2].as<double>(), 3.0);
+  EXPECT_EQ(f[3].as<int>(), 2);
+  EXPECT_EQ(f[4].as<std::string>(), "{execution,manual}");
+}
+
+TEST_F(Schema, AffordancesShowFactsThenTheActiveModelsPredictions) {
+  Exec(
+      "INSERT INTO roar.predicates(action, role, name) VALUES ('cut', 'with', 'cutWith'), "
+      "('stir', 'with', 'stirWith')");
+  Exec(
+      "INSERT INTO roar.observations(object, action, role, score, source) "
+      "VALUES ('knife', 'cut', 'with', 1, 'import')");
+  Exec("INSERT INTO roar.models(version, learner) VALUES (1, 'ha'), (2, 'mmr')");
+  // Model 1 predicts a known cell (hidden by the fact) and an unknown one.
+  Exec(
+      "INSERT INTO roar.predictions VALUES (1, 'knife', 'cut', 'with', 0.2, 0.9), "
+      "(1, 'knife', 'stir', 'with', 0.8, 0.7), (2, 'knife', 'stir', 'with', 0.3, 0.6)");
+  auto rows = [&] {
+    pqxx::work w(*conn_);
+    return w.exec(
+        "SELECT predicate, provenance, score, coalesce(model_version, 0) FROM roar.affordances "
+        "WHERE object = 'knife' ORDER BY provenance = 'inferred', predicate");
+  };
+  EXPECT_EQ(rows().size(), 1u) << "no active model: facts only";
+  Exec("SELECT roar.activate_model(1)");
+  auto r = rows();
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_EQ(r[0][0].as<std::string>(), "cutWith");
+  EXPECT_EQ(r[0][1].as<std::string>(), "known");
+  EXPECT_DOUBLE_EQ(r[0][2].as<double>(), 1.0);
+  EXPECT_EQ(r[1][0].as<std::string>(), "stirWith");
+  EXPECT_EQ(r[1][1].as<std::string>(), "inferred");
+  EXPECT_EQ(r[1][3].as<int>(), 1);
+  Exec("SELECT roar.activate_model(2)");
+  EXPECT_DOUBLE_EQ(rows()[1][2].as<double>(), 0.3);
+  // Rollback is one statement and restores model 1's answers.
+  {
+    pqxx::work w(*conn_);
+    EXPECT_EQ(w.exec1("SELECT roar.rollback_model()")[0].as<int>(), 1);
+    w.commit();
+  }
+  EXPECT_DOUBLE_EQ(rows()[1][2].as<double>(), 0.8);
+  EXPECT_EQ(StateOf("SELECT roar.rollback_model()"), "P0002") << "nothing earlier than model 1";
+  EXPECT_EQ(StateOf("UPDATE roar.models SET active = true WHERE version = 2"), "23505")
+      << "at most one active model";
+  EXPECT_EQ(StateOf("SELECT roar.activate_model(99)"), "P0002");
+}
+
+TEST_F(Schema, EveryChangeNotifiesIncludingReplicatedRows) {
+  pqxx::connection listener(info_);
+  struct Receiver : pqxx::notification_receiver {
+    using pqxx::notification_receiver::notification_receiver;
+    void operator()(const std::string& payload, int) override { payloads.push_back(payload); }
+    std::vector<std::string> payloads;
+  } receiver(listener, "roar_changes");
+  listener.get_notifs();
+  Exec("INSERT INTO roar.objects(name) VALUES ('bowl')");
+  Exec(
+      "INSERT INTO roar.observations(object, action, role, score, source) "
+      "VALUES ('knife', 'cut', 'with', 1, 'manual'), ('knife', 'stir', 'with', 1, 'manual')");
+  Exec("INSERT INTO roar.predicates(action, role, name) VALUES ('cut', 'null', 'cutObj')");
+  Exec("INSERT INTO roar.object_features(object, feature, value) VALUES ('bowl', 'mass', 0.3)");
+  for (int i = 0; i < 100 && receiver.payloads.size() < 4; ++i)
+    listener.await_notification(0, 50000);
+  EXPECT_EQ(receiver.payloads,
+            (std::vector<std::string>{"object:bowl", "facts:knife", "predicates", "features:bowl"}))
+      << "equal notifications of one transaction are folded";
+  // The triggers fire for rows applied by logical replication too.
+  pqxx::work w(*conn_);
+  auto r =
+      w.exec("SELECT count(*) FROM pg_trigger WHERE tgname LIKE '%_notify' AND tgenabled = 'A'");
+  EXPECT_EQ(r[0][0].as<int>(), 5);
+}
+
+TEST_F(Schema, RolesHaveLeastPrivilege) {
+  EXPECT_EQ(StateOf("SET LOCAL ROLE roar_reader; "
+                    "INSERT INTO roar.observations(object, action, role, score, source) "
+                    "VALUES ('knife', 'cut', 'with', 1, 'manual')"),
+            "42501");
+  EXPECT_EQ(StateOf("SET LOCAL ROLE roar_writer; "
+                    "INSERT INTO roar.observations(object, action, role, score, source) "
+                    "VALUES ('knife', 'cut', 'with', 1, 'manual')"),
+            "");
+  EXPECT_EQ(StateOf("SET LOCAL ROLE roar_writer; INSERT INTO roar.models(learner) VALUES ('ha')"),
+            "42501");
+  EXPECT_EQ(StateOf("SET LOCAL ROLE roar_writer; DELETE FROM roar.observations"), "42501");
+  EXPECT_EQ(StateOf("SET LOCAL ROLE roar_admin; INSERT INTO roar.models(learner) VALUES ('ha')"),
+            "");
+  EXPECT_EQ(StateOf("SET LOCAL ROLE roar_reader; SELECT count(*) FROM roar.affordances"), "");
+}
+
+TEST_F(Schema, TheSiteNameIsSetOnceAndThenChecked) {
+  ROAR_ASSERT_OK(ConfigureSite(info_, "lab-kitchen"));
+  Exec(
+      "INSERT INTO roar.observations(object, action, role, score, source) "
+      "VALUES ('knife', 'cut', 'with', 1, 'manual')");
+  {
+    pqxx::work w(*conn_);
+    EXPECT_EQ(w.exec1("SELECT site FROM roar.observations")[0].as<std::string>(), "lab-kitchen");
+  }
+  ROAR_EXPECT_OK(ConfigureSite(info_, "lab-kitchen"));
+  absl::Status other = ConfigureSite(info_, "lab-garage");
+  EXPECT_EQ(other.code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(other.message().find("lab-kitchen"), std::string::npos) << other;
+  EXPECT_EQ(ConfigureSite(info_, "has space").code(), absl::StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace roar::server
