@@ -28,6 +28,7 @@ add_subdirectory(common)
 add_subdirectory(proto)
 add_subdirectory(server)
 add_subdirectory(client)
+add_subdirectory(robot)
 
 if(ROAR_BUILD_TESTS)
   enable_testing()
