@@ -11,5 +11,7 @@ target_link_libraries(roar_client
   PUBLIC roar::proto absl::status absl::statusor
   PRIVATE roar::options absl::strings gRPC::grpc++)
 
-add_executable(roar src/main.cc)
-target_link_libraries(roar PRIVATE roar::options roar::client roar::common)
+add_executable(roar src/main.cc src/cli_util.cc)
+target_include_directories(roar PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
+target_link_libraries(roar PRIVATE roar::options roar::client roar::common absl::strings
+                      protobuf::libprotobuf Threads::Threads)

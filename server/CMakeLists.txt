@@ -8,10 +8,19 @@ roar_embed_files(migrations_cc NAME embedded_migrations NAMESPACE roar::sql
                  FILES ${ROAR_MIGRATION_FILES})
 
 add_library(roar_server STATIC
+  src/affordance_queries.cc
+  src/affordance_service.cc
+  src/belief.cc
+  src/change_feed.cc
+  src/change_log.cc
   src/embedded_postgres.cc
+  src/knowledge_service.cc
   src/migrations.cc
   src/pg_status.cc
+  src/read_model.cc
   src/server.cc
+  src/store.cc
+  src/validation.cc
   ${migrations_cc}
 )
 add_library(roar::server ALIAS roar_server)

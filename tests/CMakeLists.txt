@@ -7,11 +7,12 @@ target_include_directories(roar_testing
   PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/fixture"
   PRIVATE "${PROJECT_SOURCE_DIR}/server/src")
 target_link_libraries(roar_testing
-  PUBLIC roar::server roar::common GTest::gtest absl::status absl::statusor
+  PUBLIC roar::server roar::client roar::common GTest::gtest absl::status absl::statusor
   PRIVATE roar::options PkgConfig::PQXX)
 target_compile_definitions(roar_testing PRIVATE
   ROAR_SERVER_BINARY="$<TARGET_FILE:roar-server>"
-  ROAR_CLI_BINARY="$<TARGET_FILE:roar>")
+  ROAR_CLI_BINARY="$<TARGET_FILE:roar>"
+  ROAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(roar_testing roar-server roar)
 
 # roar_test(NAME SOURCES a.cc b.cc DEPENDS lib...): one test executable whose

@@ -3,11 +3,14 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <random>
 #include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpc_status.h"
+#include "roar/v1/affordance.grpc.pb.h"
+#include "roar/v1/knowledge.grpc.pb.h"
 
 namespace roar {
 
@@ -15,6 +18,8 @@ struct Client::Impl {
   ClientOptions options;
   std::shared_ptr<grpc::Channel> channel;
   std::unique_ptr<grpc::health::v1::Health::Stub> health;
+  std::unique_ptr<v1::AffordanceService::Stub> affordances;
+  std::unique_ptr<v1::KnowledgeService::Stub> knowledge;
 
   // Runs `call(context)` with the deadline, retrying UNAVAILABLE with back-off.
   template <typename Call>
@@ -32,29 +37,74 @@ struct Client::Impl {
       backoff *= 2;
     }
   }
+
+  template <typename Response, typename Stub, typename Request, typename Method>
+  absl::StatusOr<Response> Unary(const char* name, Stub& stub, const Request& request, Method method) {
+    Response response;
+    absl::Status s = Retry(name, [&](grpc::ClientContext* ctx) {
+      response.Clear();
+      return ((*stub).*method)(ctx, request, &response);
+    });
+    if (!s.ok()) return s;
+    return response;
+  }
 };
+
+namespace {
+
+class GrpcChangeStream final : public ChangeStream {
+ public:
+  GrpcChangeStream(v1::AffordanceService::Stub* stub, const v1::WatchAffordancesRequest& request,
+                   std::string address)
+      : address_(std::move(address)) {
+    reader_ = stub->WatchAffordances(&context_, request);
+  }
+  bool Next(v1::AffordanceChange* change) override { return reader_->Read(change); }
+  void Cancel() override { context_.TryCancel(); }
+  absl::Status Finish() override {
+    return internal::FromGrpc(reader_->Finish(), "WatchAffordances", address_);
+  }
+
+ private:
+  std::string address_;
+  grpc::ClientContext context_;
+  std::unique_ptr<grpc::ClientReader<v1::AffordanceChange>> reader_;
+};
+
+}  // namespace
 
 const char* ServingStatusName(ServingStatus status) {
   switch (status) {
-    case ServingStatus::kServing:
-      return "SERVING";
-    case ServingStatus::kNotServing:
-      return "NOT_SERVING";
-    case ServingStatus::kServiceUnknown:
-      return "SERVICE_UNKNOWN";
-    case ServingStatus::kUnknown:
-      break;
+    case ServingStatus::kServing: return "SERVING";
+    case ServingStatus::kNotServing: return "NOT_SERVING";
+    case ServingStatus::kServiceUnknown: return "SERVICE_UNKNOWN";
+    case ServingStatus::kUnknown: break;
   }
   return "UNKNOWN";
+}
+
+std::string NewRequestId() {
+  static thread_local std::mt19937_64 gen([] {
+    std::random_device rd;
+    return (static_cast<uint64_t>(rd()) << 32) ^ rd() ^
+           static_cast<uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
+  }());
+  char buf[33];
+  std::snprintf(buf, sizeof buf, "%016llx%016llx", static_cast<unsigned long long>(gen()),
+                static_cast<unsigned long long>(gen()));
+  return buf;
 }
 
 Client::Client(ClientOptions options) : impl_(std::make_unique<Impl>()) {
   impl_->options = std::move(options);
   grpc::ChannelArguments args;
-  args.SetInt(GRPC_ARG_ENABLE_RETRIES, 0);  // retries are ours, for idempotent calls only
-  impl_->channel =
-      grpc::CreateCustomChannel(impl_->options.address, grpc::InsecureChannelCredentials(), args);
+  args.SetInt(GRPC_ARG_ENABLE_RETRIES, 0);  // retries are ours
+  args.SetMaxReceiveMessageSize(64 << 20);
+  impl_->channel = grpc::CreateCustomChannel(impl_->options.address,
+                                             grpc::InsecureChannelCredentials(), args);
   impl_->health = grpc::health::v1::Health::NewStub(impl_->channel);
+  impl_->affordances = v1::AffordanceService::NewStub(impl_->channel);
+  impl_->knowledge = v1::KnowledgeService::NewStub(impl_->channel);
 }
 
 Client::~Client() = default;
@@ -66,21 +116,97 @@ const ClientOptions& Client::options() const { return impl_->options; }
 absl::StatusOr<ServingStatus> Client::Health(const std::string& service) {
   grpc::health::v1::HealthCheckRequest request;
   request.set_service(service);
-  grpc::health::v1::HealthCheckResponse response;
-  absl::Status status = impl_->Retry("Health.Check", [&](grpc::ClientContext* ctx) {
-    return impl_->health->Check(ctx, request, &response);
-  });
-  if (!status.ok()) return status;
-  switch (response.status()) {
-    case grpc::health::v1::HealthCheckResponse::SERVING:
-      return ServingStatus::kServing;
-    case grpc::health::v1::HealthCheckResponse::NOT_SERVING:
-      return ServingStatus::kNotServing;
+  auto response = impl_->Unary<grpc::health::v1::HealthCheckResponse>(
+      "Health.Check", impl_->health, request, &grpc::health::v1::Health::Stub::Check);
+  if (!response.ok()) return response.status();
+  switch (response->status()) {
+    case grpc::health::v1::HealthCheckResponse::SERVING: return ServingStatus::kServing;
+    case grpc::health::v1::HealthCheckResponse::NOT_SERVING: return ServingStatus::kNotServing;
     case grpc::health::v1::HealthCheckResponse::SERVICE_UNKNOWN:
       return ServingStatus::kServiceUnknown;
-    default:
-      return ServingStatus::kUnknown;
+    default: return ServingStatus::kUnknown;
   }
+}
+
+absl::StatusOr<v1::GetAffordancesResponse> Client::GetAffordances(
+    const v1::GetAffordancesRequest& request) {
+  return impl_->Unary<v1::GetAffordancesResponse>("GetAffordances", impl_->affordances, request,
+                                                  &v1::AffordanceService::Stub::GetAffordances);
+}
+
+absl::StatusOr<v1::GetAffordancesResponse> Client::GetAffordances(const std::string& object,
+                                                                  bool known_only) {
+  v1::GetAffordancesRequest request;
+  request.set_object(object);
+  request.set_include_inferred(!known_only);
+  return GetAffordances(request);
+}
+
+absl::StatusOr<v1::FindObjectsResponse> Client::FindObjects(const v1::FindObjectsRequest& request) {
+  return impl_->Unary<v1::FindObjectsResponse>("FindObjects", impl_->affordances, request,
+                                               &v1::AffordanceService::Stub::FindObjects);
+}
+
+absl::StatusOr<v1::FindSubstitutesResponse> Client::FindSubstitutes(
+    const v1::FindSubstitutesRequest& request) {
+  return impl_->Unary<v1::FindSubstitutesResponse>("FindSubstitutes", impl_->affordances, request,
+                                                   &v1::AffordanceService::Stub::FindSubstitutes);
+}
+
+absl::StatusOr<v1::ScoreRelationsResponse> Client::ScoreRelations(
+    const v1::ScoreRelationsRequest& request) {
+  return impl_->Unary<v1::ScoreRelationsResponse>("ScoreRelations", impl_->affordances, request,
+                                                  &v1::AffordanceService::Stub::ScoreRelations);
+}
+
+std::unique_ptr<ChangeStream> Client::Watch(const v1::WatchAffordancesRequest& request) {
+  return std::make_unique<GrpcChangeStream>(impl_->affordances.get(), request,
+                                            impl_->options.address);
+}
+
+absl::StatusOr<v1::ObserveResponse> Client::Observe(v1::ObserveRequest request) {
+  if (request.request_id().empty()) request.set_request_id(NewRequestId());
+  return impl_->Unary<v1::ObserveResponse>("Observe", impl_->knowledge, request,
+                                           &v1::KnowledgeService::Stub::Observe);
+}
+
+absl::StatusOr<v1::SetFeaturesResponse> Client::SetFeatures(const v1::SetFeaturesRequest& request) {
+  return impl_->Unary<v1::SetFeaturesResponse>("SetFeatures", impl_->knowledge, request,
+                                               &v1::KnowledgeService::Stub::SetFeatures);
+}
+
+absl::StatusOr<v1::GetFeaturesResponse> Client::GetFeatures(const v1::GetFeaturesRequest& request) {
+  return impl_->Unary<v1::GetFeaturesResponse>("GetFeatures", impl_->knowledge, request,
+                                               &v1::KnowledgeService::Stub::GetFeatures);
+}
+
+absl::StatusOr<v1::DefinePredicateResponse> Client::DefinePredicate(
+    const v1::DefinePredicateRequest& request) {
+  return impl_->Unary<v1::DefinePredicateResponse>("DefinePredicate", impl_->knowledge, request,
+                                                   &v1::KnowledgeService::Stub::DefinePredicate);
+}
+
+absl::StatusOr<v1::ListPredicatesResponse> Client::ListPredicates(
+    const v1::ListPredicatesRequest& request) {
+  return impl_->Unary<v1::ListPredicatesResponse>("ListPredicates", impl_->knowledge, request,
+                                                  &v1::KnowledgeService::Stub::ListPredicates);
+}
+
+absl::StatusOr<std::vector<v1::Predicate>> Client::AllPredicates() {
+  std::vector<v1::Predicate> all;
+  v1::ListPredicatesRequest request;
+  do {
+    auto page = ListPredicates(request);
+    if (!page.ok()) return page.status();
+    all.insert(all.end(), page->predicates().begin(), page->predicates().end());
+    request.set_page_token(page->next_page_token());
+  } while (!request.page_token().empty());
+  return all;
+}
+
+absl::StatusOr<v1::ListEntitiesResponse> Client::ListEntities(const v1::ListEntitiesRequest& request) {
+  return impl_->Unary<v1::ListEntitiesResponse>("ListEntities", impl_->knowledge, request,
+                                                &v1::KnowledgeService::Stub::ListEntities);
 }
 
 }  // namespace roar

@@ -1,13 +1,28 @@
 // roar: the command-line client of the ROAR server.
+#include <signal.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
 #include <iostream>
 #include <map>
+#include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "cli_util.h"
 #include "roar/client/client.h"
 #include "roar/common/args.h"
 
 namespace {
+
+using roar::cli::ArgParser;
+using roar::cli::Fixed;
+using roar::cli::Table;
+namespace v1 = roar::v1;
 
 struct Global {
   std::string server = "127.0.0.1:50051";
@@ -15,33 +30,33 @@ struct Global {
   int64_t timeout_ms = 5000;
 };
 
-int ExitFor(const absl::Status& status) {
-  switch (status.code()) {
-    case absl::StatusCode::kOk:
-      return roar::cli::kExitOk;
-    case absl::StatusCode::kNotFound:
-      return roar::cli::kExitNotFound;
-    case absl::StatusCode::kInvalidArgument:
-      return roar::cli::kExitUsage;
-    case absl::StatusCode::kUnavailable:
-    case absl::StatusCode::kDeadlineExceeded:
-    case absl::StatusCode::kInternal:
-    case absl::StatusCode::kUnknown:
-      return roar::cli::kExitServer;
-    default:
-      return roar::cli::kExitFailure;
-  }
-}
+using Args = std::span<const std::string>;
 
 int Fail(const absl::Status& status) {
   std::cerr << "roar: " << status.message() << "\n";
-  return ExitFor(status);
+  return roar::cli::ExitCodeFor(status);
 }
 
-void AddGlobal(roar::cli::ArgParser& p, Global& g) {
+int Usage(const absl::Status& status) {
+  std::cerr << "roar: " << status.message() << "\n";
+  return roar::cli::kExitUsage;
+}
+
+void AddGlobal(ArgParser& p, Global& g) {
   p.Option("server", &g.server, "ADDR", "ROAR server address (host:port)")
       .Flag("json", &g.json, "print JSON for scripts instead of tables")
       .Option("timeout-ms", &g.timeout_ms, "MS", "deadline of each call");
+}
+
+// Parses a command's arguments; returns an exit code to stop with, or -1.
+int ParseOrExit(ArgParser& p, Args args) {
+  auto parsed = p.Parse(args);
+  if (!parsed.ok()) return Usage(parsed.status());
+  if (parsed->help) {
+    std::cout << p.Help();
+    return roar::cli::kExitOk;
+  }
+  return -1;
 }
 
 roar::Client MakeClient(const Global& g) {
@@ -51,18 +66,68 @@ roar::Client MakeClient(const Global& g) {
   return roar::Client(options);
 }
 
-int CmdHealth(Global& g, std::span<const std::string> args) {
+std::string User() {
+  const char* u = std::getenv("USER");
+  char host[256] = "";
+  ::gethostname(host, sizeof host - 1);
+  return absl::StrCat(u != nullptr && *u ? u : "user", "@", host[0] ? host : "localhost");
+}
+
+const char* SourceName(v1::Source s) {
+  switch (s) {
+    case v1::SOURCE_MANUAL: return "manual";
+    case v1::SOURCE_DOMAIN: return "domain";
+    case v1::SOURCE_TEXT: return "text";
+    case v1::SOURCE_EXECUTION: return "execution";
+    case v1::SOURCE_IMPORT: return "import";
+    default: return "?";
+  }
+}
+
+bool ParseSourceName(const std::string& name, v1::Source* out) {
+  for (v1::Source s : {v1::SOURCE_MANUAL, v1::SOURCE_DOMAIN, v1::SOURCE_TEXT, v1::SOURCE_EXECUTION,
+                       v1::SOURCE_IMPORT}) {
+    if (name == SourceName(s)) {
+      *out = s;
+      return true;
+    }
+  }
+  return false;
+}
+
+std::string Provenance(v1::Provenance p, int64_t model) {
+  switch (p) {
+    case v1::PROVENANCE_KNOWN: return "known";
+    case v1::PROVENANCE_INFERRED: return absl::StrCat("inferred (model ", model, ")");
+    default: return "unknown";
+  }
+}
+
+std::string Evidence(const v1::EvidenceSummary& e) {
+  std::vector<std::string> parts;
+  for (const auto& s : e.sources()) parts.push_back(absl::StrCat(SourceName(s.source()), " x", s.count()));
+  return absl::StrJoin(parts, ", ");
+}
+
+bool ParseUnit(const std::string& field, const std::string& text, double* out, std::string* error) {
+  char* end = nullptr;
+  double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v) || v < 0 || v > 1) {
+    *error = absl::StrCat(field, " '", text, "' is not a number in [0, 1]");
+    return false;
+  }
+  *out = v;
+  return true;
+}
+
+// ---------------------------------------------------------------- commands
+
+int CmdHealth(Global& g, Args args) {
   std::string service;
-  roar::cli::ArgParser p("roar health", "[--server ADDR] [--json] [SERVICE]",
-                         "Asks the server's grpc.health.v1 service whether it is serving.");
+  ArgParser p("roar health", "[SERVICE]", "Asks the server's grpc.health.v1 service whether it serves.");
   AddGlobal(p, g);
   p.Positional("SERVICE", &service, "service name (default: the whole server)", false);
-  auto parsed = p.Parse(args);
-  if (!parsed.ok()) return Fail(parsed.status());
-  if (parsed->help) {
-    std::cout << p.Help();
-    return roar::cli::kExitOk;
-  }
+  if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
   auto status = MakeClient(g).Health(service);
   if (!status.ok()) return Fail(status.status());
   const char* name = roar::ServingStatusName(*status);
@@ -74,12 +139,604 @@ int CmdHealth(Global& g, std::span<const std::string> args) {
   return *status == roar::ServingStatus::kServing ? roar::cli::kExitOk : roar::cli::kExitServer;
 }
 
+int CmdAffordances(Global& g, Args args) {
+  v1::GetAffordancesRequest req;
+  std::string object;
+  bool known_only = false;
+  double min_score = 0, min_confidence = 0;
+  ArgParser p("roar affordances", "OBJECT [--known-only]",
+              "Lists every affordance ROAR has for an object: known facts first, then the\n"
+              "active model's predictions.");
+  AddGlobal(p, g);
+  p.Positional("OBJECT", &object, "the object, e.g. banana")
+      .Flag("known-only", &known_only, "leave out inferred affordances")
+      .Option("min-score", &min_score, "X", "only scores >= X")
+      .Option("min-confidence", &min_confidence, "X", "only confidences >= X");
+  if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
+  req.set_object(object);
+  req.set_include_inferred(!known_only);
+  req.set_min_score(min_score);
+  req.set_min_confidence(min_confidence);
+  auto r = MakeClient(g).GetAffordances(req);
+  if (!r.ok()) return Fail(r.status());
+  if (g.json) {
+    std::cout << roar::cli::ToJson(*r) << "\n";
+    return roar::cli::kExitOk;
+  }
+  Table t({"action", "role", "predicate", "score", "confidence", "provenance", "evidence"});
+  for (const auto& a : r->affordances()) {
+    t.Add({a.action(), a.role(), a.predicate().empty() ? "-" : a.predicate(), Fixed(a.score()),
+           Fixed(a.confidence()), Provenance(a.provenance(), a.model_version()),
+           Evidence(a.evidence())});
+  }
+  std::cout << r->object() << ": " << r->affordances_size() << " affordance"
+            << (r->affordances_size() == 1 ? "" : "s") << "\n";
+  if (!t.empty()) std::cout << t.Render();
+  return roar::cli::kExitOk;
+}
+
+void PrintMatches(const google::protobuf::RepeatedPtrField<v1::ObjectMatch>& matches) {
+  Table t({"object", "rank", "evidence"});
+  for (const auto& m : matches) {
+    std::vector<std::string> ev;
+    for (const auto& e : m.evidence()) {
+      ev.push_back(absl::StrCat(e.predicate(), " ", Fixed(e.score(), 2), "/", Fixed(e.confidence(), 2),
+                                e.provenance() == v1::PROVENANCE_INFERRED ? " inferred" : ""));
+    }
+    t.Add({m.object(), Fixed(m.rank()), absl::StrJoin(ev, ", ")});
+  }
+  std::cout << t.Render();
+}
+
+int ListEntities(Global& g, v1::EntityKind kind, const std::string& prefix) {
+  auto client = MakeClient(g);
+  v1::ListEntitiesRequest req;
+  req.set_kind(kind);
+  req.set_prefix(prefix);
+  std::vector<std::string> names;
+  do {
+    auto page = client.ListEntities(req);
+    if (!page.ok()) return Fail(page.status());
+    names.insert(names.end(), page->names().begin(), page->names().end());
+    req.set_page_token(page->next_page_token());
+  } while (!req.page_token().empty());
+  if (g.json) {
+    v1::ListEntitiesResponse all;
+    for (auto& n : names) all.add_names(n);
+    std::cout << roar::cli::ToJson(all) << "\n";
+  } else {
+    for (const auto& n : names) std::cout << n << "\n";
+  }
+  return roar::cli::kExitOk;
+}
+
+int CmdObjects(Global& g, Args args) {
+  std::vector<std::string> with, among;
+  bool known_only = false;
+  double min_score = 0.5, min_confidence = 0;
+  int limit = 0;
+  std::string prefix;
+  ArgParser p("roar objects", "[--with PRED,...] [--among OBJ,...]",
+              "Finds the objects holding every given predicate, ranked; without --with,\n"
+              "lists the objects ROAR knows.");
+  AddGlobal(p, g);
+  p.Option("with", &with, "PRED,...", "predicates every object must hold (e.g. cutWith)")
+      .Option("among", &among, "OBJ,...", "consider only these objects")
+      .Flag("known-only", &known_only, "count known facts only")
+      .Option("min-score", &min_score, "X", "a predicate is held with score >= X")
+      .Option("min-confidence", &min_confidence, "X", "... and confidence >= X")
+      .Option("limit", &limit, "N", "at most N objects (0: all)")
+      .Option("prefix", &prefix, "TEXT", "without --with: only names starting with TEXT");
+  if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
+  if (with.empty()) return ListEntities(g, v1::ENTITY_KIND_OBJECT, prefix);
+  v1::FindObjectsRequest req;
+  for (auto& w : with) req.add_predicates(w);
+  for (auto& a : among) req.add_among(a);
+  req.set_min_score(min_score);
+  req.set_min_confidence(min_confidence);
+  req.set_include_inferred(!known_only);
+  req.set_limit(static_cast<uint32_t>(std::max(0, limit)));
+  auto r = MakeClient(g).FindObjects(req);
+  if (!r.ok()) return Fail(r.status());
+  if (g.json) {
+    std::cout << roar::cli::ToJson(*r) << "\n";
+    return roar::cli::kExitOk;
+  }
+  std::cout << r->matches_size() << " object" << (r->matches_size() == 1 ? "" : "s") << " with "
+            << absl::StrJoin(with, ", ") << "\n";
+  if (r->matches_size() > 0) PrintMatches(r->matches());
+  if (!r->unknown_objects().empty()) {
+    std::cout << "unknown to ROAR: " << absl::StrJoin(r->unknown_objects(), ", ") << "\n";
+  }
+  return roar::cli::kExitOk;
+}
+
+int CmdSubstitutes(Global& g, Args args) {
+  std::string object;
+  std::vector<std::string> scene, require;
+  bool known_only = false;
+  double min_score = 0.5, min_confidence = 0;
+  int limit = 0;
+  ArgParser p("roar substitutes", "OBJECT --scene OBJ,...",
+              "Finds scene objects that can replace a missing one: those holding every\n"
+              "predicate it holds (or --require), ranked by score x confidence.");
+  AddGlobal(p, g);
+  p.Positional("OBJECT", &object, "the missing object, e.g. spoon")
+      .Option("scene", &scene, "OBJ,...", "the objects present in the scene")
+      .Option("require", &require, "PRED,...", "required predicates (default: all of OBJECT's)")
+      .Flag("known-only", &known_only, "count known facts only")
+      .Option("min-score", &min_score, "X", "a predicate is held with score >= X")
+      .Option("min-confidence", &min_confidence, "X", "... and confidence >= X")
+      .Option("limit", &limit, "N", "at most N substitutes (0: all)");
+  if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
+  if (scene.empty()) return Usage(absl::InvalidArgumentError("--scene is required (see --help)"));
+  v1::FindSubstitutesRequest req;
+  req.set_missing_object(object);
+  for (auto& s : scene) req.add_scene_objects(s);
+  for (auto& r : require) req.add_required_predicates(r);
+  req.set_min_score(min_score);
+  req.set_min_confidence(min_confidence);
+  req.set_include_inferred(!known_only);
+  req.set_limit(static_cast<uint32_t>(std::max(0, limit)));
+  auto r = MakeClient(g).FindSubstitutes(req);
+  if (!r.ok()) return Fail(r.status());
+  if (g.json) {
+    std::cout << roar::cli::ToJson(*r) << "\n";
+    return roar::cli::kExitOk;
+  }
+  std::cout << "substitutes for " << object << " (needs " << absl::StrJoin(r->required_predicates(), ", ")
+            << "): " << r->substitutes_size() << "\n";
+  if (r->substitutes_size() > 0) PrintMatches(r->substitutes());
+  for (const auto& rej : r->rejected()) {
+    std::cout << "  " << rej.object() << " lacks " << absl::StrJoin(rej.missing_predicates(), ", ") << "\n";
+  }
+  if (!r->unmet_predicates().empty()) {
+    std::cout << "no scene object holds " << absl::StrJoin(r->unmet_predicates(), ", ") << "\n";
+  }
+  if (!r->unknown_scene_objects().empty()) {
+    std::cout << "unknown to ROAR: " << absl::StrJoin(r->unknown_scene_objects(), ", ") << "\n";
+  }
+  return roar::cli::kExitOk;
+}
+
+int CmdScore(Global& g, Args args) {
+  std::string object, action, role;
+  bool known_only = false;
+  ArgParser p("roar score", "OBJECT ACTION ROLE",
+              "Score, confidence and provenance of one (object, action, role) cell.");
+  AddGlobal(p, g);
+  p.Positional("OBJECT", &object, "object")
+      .Positional("ACTION", &action, "action")
+      .Positional("ROLE", &role, "role (\"null\" for the action's main role)")
+      .Flag("known-only", &known_only, "ignore inferred scores");
+  if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
+  v1::ScoreRelationsRequest req;
+  auto* c = req.add_cells();
+  c->set_object(object);
+  c->set_action(action);
+  c->set_role(role);
+  req.set_include_inferred(!known_only);
+  auto r = MakeClient(g).ScoreRelations(req);
+  if (!r.ok()) return Fail(r.status());
+  if (g.json) {
+    std::cout << roar::cli::ToJson(*r) << "\n";
+    return roar::cli::kExitOk;
+  }
+  const auto& s = r->scores(0);
+  Table t({"object", "action", "role", "predicate", "score", "confidence", "provenance"});
+  t.Add({object, action, role, s.predicate().empty() ? "-" : s.predicate(), Fixed(s.score()),
+         Fixed(s.confidence()), Provenance(s.provenance(), s.model_version())});
+  std::cout << t.Render();
+  return roar::cli::kExitOk;
+}
+
+int CmdObserve(Global& g, Args args) {
+  std::string object, action, role, score_text, source = "manual", predicate, author = User(),
+                                                request_id;
+  double weight = 1;
+  ArgParser p("roar observe", "OBJECT ACTION ROLE SCORE",
+              "Records one observation (evidence) of an (object, action, role) cell.");
+  AddGlobal(p, g);
+  p.Positional("OBJECT", &object, "object")
+      .Positional("ACTION", &action, "action")
+      .Positional("ROLE", &role, "role (\"null\" for the action's main role)")
+      .Positional("SCORE", &score_text, "score in [0, 1]")
+      .Option("source", &source, "S", "manual, domain, text, execution or import")
+      .Option("weight", &weight, "W", "weight > 0 of this observation")
+      .Option("predicate", &predicate, "NAME", "define the predicate of (ACTION, ROLE) if it has none")
+      .Option("author", &author, "WHO", "who observed it")
+      .Option("request-id", &request_id, "ID", "idempotency key (default: a new one)");
+  if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
+  v1::ObserveRequest req;
+  auto* o = req.add_observations();
+  double score = 0;
+  std::string error;
+  if (!ParseUnit("SCORE", score_text, &score, &error)) return Usage(absl::InvalidArgumentError(error));
+  v1::Source src;
+  if (!ParseSourceName(source, &src)) {
+    return Usage(absl::InvalidArgumentError(absl::StrCat(
+        "--source '", source, "' is not one of manual, domain, text, execution, import")));
+  }
+  o->set_object(object);
+  o->set_action(action);
+  o->set_role(role);
+  o->set_score(score);
+  o->set_weight(weight);
+  o->set_source(src);
+  o->set_author(author);
+  o->set_predicate(predicate);
+  req.set_request_id(request_id);
+  auto r = MakeClient(g).Observe(req);
+  if (!r.ok()) return Fail(r.status());
+  if (g.json) {
+    std::cout << roar::cli::ToJson(*r) << "\n";
+  } else {
+    std::cout << (r->replayed() ? "already stored as " : "stored as ") << r->keys(0).site() << "/"
+              << r->keys(0).id() << "\n";
+  }
+  return roar::cli::kExitOk;
+}
+
+int CmdImport(Global& g, Args args) {
+  std::string file, source = "import", author = User();
+  int batch = 500;
+  ArgParser p("roar import", "FILE.csv",
+              "Imports observations from a CSV file with a header line naming its columns:\n"
+              "object, action, preposition (or role), score, and optionally predicate,\n"
+              "weight, source. Importing the same file again stores nothing new.");
+  AddGlobal(p, g);
+  p.Positional("FILE", &file, "the CSV file")
+      .Option("source", &source, "S", "source of rows without a source column")
+      .Option("author", &author, "WHO", "author of the observations")
+      .Option("batch", &batch, "N", "observations per request");
+  if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
+  if (batch < 1) return Usage(absl::InvalidArgumentError("--batch must be at least 1"));
+  v1::Source default_source;
+  if (!ParseSourceName(source, &default_source)) {
+    return Usage(absl::InvalidArgumentError(absl::StrCat("--source '", source, "' is unknown")));
+  }
+  std::string contents;
+  auto records = roar::cli::ReadCsv(file, &contents);
+  if (!records.ok()) return Fail(records.status());
+  if (records->empty()) return Fail(absl::InvalidArgumentError(absl::StrCat(file, ": empty file")));
+  std::map<std::string, int> col;
+  const auto& header = records->front();
+  for (size_t i = 0; i < header.fields.size(); ++i) {
+    std::string name = header.fields[i];
+    for (auto& ch : name) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    if (name == "role") name = "preposition";
+    static const std::set<std::string> kKnown = {"object", "action", "preposition", "predicate",
+                                                 "score", "weight", "source"};
+    if (!kKnown.count(name)) {
+      return Fail(absl::InvalidArgumentError(absl::StrCat(
+          file, ":", header.line, ": unknown column '", header.fields[i],
+          "' (expected object, action, preposition or role, score, predicate, weight, source)")));
+    }
+    col[name] = static_cast<int>(i);
+  }
+  for (const char* required : {"object", "action", "preposition", "score"}) {
+    if (!col.count(required)) {
+      return Fail(absl::InvalidArgumentError(
+          absl::StrCat(file, ":", header.line, ": missing column '", required, "'")));
+    }
+  }
+  std::vector<v1::Observation> obs;
+  std::vector<int> lines;
+  for (size_t r = 1; r < records->size(); ++r) {
+    const auto& rec = (*records)[r];
+    auto get = [&](const char* name) -> std::string {
+      auto it = col.find(name);
+      if (it == col.end() || it->second >= static_cast<int>(rec.fields.size())) return "";
+      return rec.fields[it->second];
+    };
+    if (rec.fields.size() != header.fields.size()) {
+      return Fail(absl::InvalidArgumentError(absl::StrCat(file, ":", rec.line, ": ", rec.fields.size(),
+                                                          " fields, the header has ",
+                                                          header.fields.size())));
+    }
+    v1::Observation o;
+    o.set_object(get("object"));
+    o.set_action(get("action"));
+    o.set_role(get("preposition"));
+    for (const auto& [field, value] : {std::pair<const char*, std::string>{"object", o.object()},
+                                       {"action", o.action()},
+                                       {"preposition", o.role()}}) {
+      if (value.empty()) {
+        return Fail(absl::InvalidArgumentError(absl::StrCat(file, ":", rec.line, ": empty ", field)));
+      }
+    }
+    double score = 0;
+    std::string error;
+    if (!ParseUnit("score", get("score"), &score, &error)) {
+      return Fail(absl::InvalidArgumentError(absl::StrCat(file, ":", rec.line, ": ", error)));
+    }
+    o.set_score(score);
+    if (std::string w = get("weight"); !w.empty()) {
+      char* end = nullptr;
+      double v = std::strtod(w.c_str(), &end);
+      if (end != w.c_str() + w.size() || !std::isfinite(v) || v <= 0) {
+        return Fail(absl::InvalidArgumentError(
+            absl::StrCat(file, ":", rec.line, ": weight '", w, "' is not a number > 0")));
+      }
+      o.set_weight(v);
+    }
+    v1::Source src = default_source;
+    if (std::string s = get("source"); !s.empty() && !ParseSourceName(s, &src)) {
+      return Fail(absl::InvalidArgumentError(
+          absl::StrCat(file, ":", rec.line, ": source '", s, "' is unknown")));
+    }
+    o.set_source(src);
+    o.set_predicate(get("predicate"));
+    o.set_author(author);
+    obs.push_back(std::move(o));
+    lines.push_back(rec.line);
+  }
+  auto client = MakeClient(g);
+  uint64_t hash = roar::cli::Fnv1a(contents + "\n" + source);
+  size_t stored = 0, replayed = 0;
+  size_t batches = (obs.size() + batch - 1) / batch;
+  for (size_t b = 0; b < batches; ++b) {
+    v1::ObserveRequest req;
+    char id[64];
+    std::snprintf(id, sizeof id, "import-%016llx-%zu", static_cast<unsigned long long>(hash), b);
+    req.set_request_id(id);
+    size_t begin = b * batch, end = std::min(obs.size(), begin + batch);
+    for (size_t i = begin; i < end; ++i) *req.add_observations() = obs[i];
+    auto r = client.Observe(req);
+    if (!r.ok()) {
+      std::string msg(r.status().message());
+      // Name the file line of an observation the server rejected.
+      if (auto pos = msg.find("observations["); pos != std::string::npos) {
+        size_t idx = std::strtoul(msg.c_str() + pos + 13, nullptr, 10);
+        if (begin + idx < lines.size()) {
+          return Fail(absl::Status(r.status().code(),
+                                   absl::StrCat(file, ":", lines[begin + idx], ": ", msg)));
+        }
+      }
+      std::cerr << "roar: " << stored + replayed << " of " << obs.size()
+                << " observations were stored before the error\n";
+      return Fail(r.status());
+    }
+    (r->replayed() ? replayed : stored) += end - begin;
+    if (batches > 1) {
+      std::cerr << "imported " << end << "/" << obs.size() << " observations\r" << std::flush;
+    }
+  }
+  if (batches > 1) std::cerr << "\n";
+  if (g.json) {
+    std::cout << "{\"file\":\"" << file << "\",\"observations\":" << obs.size()
+              << ",\"stored\":" << stored << ",\"already_stored\":" << replayed << "}\n";
+  } else {
+    std::cout << "imported " << obs.size() << " observations from " << file << " (" << stored
+              << " new, " << replayed << " already stored)\n";
+  }
+  return roar::cli::kExitOk;
+}
+
+int CmdFeatures(Global& g, Args args) {
+  std::string verb;
+  std::vector<std::string> rest;
+  bool replace = false;
+  ArgParser p("roar features", "import FILE.csv | show OBJECT...",
+              "Object feature vectors. `import` reads a CSV whose header is\n"
+              "object,FEATURE1,FEATURE2,... (one object per line, empty cells skipped);\n"
+              "`show` prints the features of objects.");
+  AddGlobal(p, g);
+  p.Positional("VERB", &verb, "import or show").Rest("ARGS", &rest, "file or objects")
+      .Flag("replace", &replace, "import: remove features not in the file");
+  if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
+  auto client = MakeClient(g);
+  if (verb == "show") {
+    if (rest.empty()) return Usage(absl::InvalidArgumentError("features show: name an object"));
+    v1::GetFeaturesRequest req;
+    for (auto& o : rest) req.add_objects(o);
+    auto r = client.GetFeatures(req);
+    if (!r.ok()) return Fail(r.status());
+    if (g.json) {
+      std::cout << roar::cli::ToJson(*r) << "\n";
+    } else {
+      Table t({"object", "feature", "value"});
+      for (const auto& o : r->objects()) {
+        std::map<std::string, double> sorted(o.features().begin(), o.features().end());
+        for (const auto& [f, v] : sorted) t.Add({o.object(), f, Fixed(v, 4)});
+      }
+      std::cout << t.Render();
+      if (!r->unknown_objects().empty()) {
+        std::cout << "unknown to ROAR: " << absl::StrJoin(r->unknown_objects(), ", ") << "\n";
+      }
+    }
+    return r->unknown_objects().empty() ? roar::cli::kExitOk : roar::cli::kExitNotFound;
+  }
+  if (verb != "import" || rest.size() != 1) {
+    return Usage(absl::InvalidArgumentError("usage: roar features import FILE.csv | show OBJECT..."));
+  }
+  const std::string& file = rest[0];
+  auto records = roar::cli::ReadCsv(file, nullptr);
+  if (!records.ok()) return Fail(records.status());
+  if (records->size() < 2 || records->front().fields.size() < 2) {
+    return Fail(absl::InvalidArgumentError(
+        absl::StrCat(file, ": expected a header object,FEATURE,... and at least one row")));
+  }
+  const auto& header = records->front().fields;
+  size_t objects = 0, values = 0;
+  for (size_t r = 1; r < records->size(); ++r) {
+    const auto& rec = (*records)[r];
+    if (rec.fields.size() != header.size()) {
+      return Fail(absl::InvalidArgumentError(absl::StrCat(file, ":", rec.line, ": ", rec.fields.size(),
+                                                          " fields, the header has ", header.size())));
+    }
+    v1::SetFeaturesRequest req;
+    req.set_object(rec.fields[0]);
+    req.set_replace(replace);
+    for (size_t c = 1; c < header.size(); ++c) {
+      const std::string& cell = rec.fields[c];
+      if (cell.empty()) continue;
+      char* end = nullptr;
+      double v = std::strtod(cell.c_str(), &end);
+      if (end != cell.c_str() + cell.size() || !std::isfinite(v)) {
+        return Fail(absl::InvalidArgumentError(absl::StrCat(file, ":", rec.line, ": ", header[c],
+                                                            " '", cell, "' is not a number")));
+      }
+      (*req.mutable_features())[header[c]] = v;
+      ++values;
+    }
+    auto res = client.SetFeatures(req);
+    if (!res.ok()) {
+      return Fail(absl::Status(res.status().code(), absl::StrCat(file, ":", rec.line, ": ",
+                                                                 std::string(res.status().message()))));
+    }
+    ++objects;
+  }
+  std::cout << "set " << values << " features of " << objects << " objects from " << file << "\n";
+  return roar::cli::kExitOk;
+}
+
+int CmdPredicates(Global& g, Args args) {
+  std::vector<std::string> rest;
+  ArgParser p("roar predicates", "[define ACTION ROLE NAME]",
+              "Lists the planning predicates, or defines (renames) one: (ACTION, ROLE) -> NAME.");
+  AddGlobal(p, g);
+  p.Rest("ARGS", &rest, "define ACTION ROLE NAME");
+  if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
+  auto client = MakeClient(g);
+  if (!rest.empty()) {
+    if (rest[0] != "define" || rest.size() != 4) {
+      return Usage(absl::InvalidArgumentError("usage: roar predicates define ACTION ROLE NAME"));
+    }
+    v1::DefinePredicateRequest req;
+    req.mutable_predicate()->set_action(rest[1]);
+    req.mutable_predicate()->set_role(rest[2]);
+    req.mutable_predicate()->set_name(rest[3]);
+    auto r = client.DefinePredicate(req);
+    if (!r.ok()) return Fail(r.status());
+    if (g.json) {
+      std::cout << roar::cli::ToJson(*r) << "\n";
+    } else {
+      std::cout << (r->created() ? "defined " : "renamed to ") << rest[3] << " = (" << rest[1] << ", "
+                << rest[2] << ")\n";
+    }
+    return roar::cli::kExitOk;
+  }
+  auto all = client.AllPredicates();
+  if (!all.ok()) return Fail(all.status());
+  if (g.json) {
+    v1::ListPredicatesResponse out;
+    for (auto& pr : *all) *out.add_predicates() = pr;
+    std::cout << roar::cli::ToJson(out) << "\n";
+    return roar::cli::kExitOk;
+  }
+  Table t({"predicate", "action", "role"});
+  for (const auto& pr : *all) t.Add({pr.name(), pr.action(), pr.role()});
+  std::cout << t.Render();
+  return roar::cli::kExitOk;
+}
+
+int CmdList(Global& g, Args args) {
+  std::string kind, prefix;
+  ArgParser p("roar list", "objects|actions|roles [--prefix TEXT]", "Lists entity names.");
+  AddGlobal(p, g);
+  p.Positional("KIND", &kind, "objects, actions or roles").Option("prefix", &prefix, "TEXT", "only names starting with TEXT");
+  if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
+  if (kind == "objects") return ListEntities(g, v1::ENTITY_KIND_OBJECT, prefix);
+  if (kind == "actions") return ListEntities(g, v1::ENTITY_KIND_ACTION, prefix);
+  if (kind == "roles") return ListEntities(g, v1::ENTITY_KIND_ROLE, prefix);
+  return Usage(absl::InvalidArgumentError(absl::StrCat("unknown kind '", kind, "' (objects, actions or roles)")));
+}
+
+int CmdWatch(Global& g, Args args) {
+  int64_t from = 0;
+  std::string instance;
+  int64_t count = 0;
+  ArgParser p("roar watch", "[--from REVISION]",
+              "Streams changes (new facts, activated models, predicates, features) until\n"
+              "interrupted; one line per change.");
+  AddGlobal(p, g);
+  p.Option("from", &from, "REVISION", "resume after this revision (0: from now on)")
+      .Option("instance", &instance, "ID", "server instance the revision belongs to")
+      .Option("count", &count, "N", "stop after N changes (0: never)");
+  if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
+  if (from < 0) return Usage(absl::InvalidArgumentError("--from must be >= 0"));
+  // Signals are taken by a waiter thread (blocked everywhere else, also in the
+  // threads gRPC starts later), which cancels the stream on SIGINT/SIGTERM.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGUSR1);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  auto client = MakeClient(g);
+  v1::WatchAffordancesRequest req;
+  req.set_from_revision(static_cast<uint64_t>(from));
+  req.set_server_instance(instance);
+  auto stream = client.Watch(req);
+  std::atomic<bool> stopped{false};
+  std::thread waiter([&] {
+    int sig = 0;
+    sigwait(&signals, &sig);
+    if (sig != SIGUSR1) {
+      stopped = true;
+      stream->Cancel();
+    }
+  });
+  static const std::map<int, const char*> kKinds = {
+      {v1::CHANGE_KIND_HELLO, "hello"},       {v1::CHANGE_KIND_FACTS, "facts"},
+      {v1::CHANGE_KIND_MODEL, "model"},       {v1::CHANGE_KIND_PREDICATES, "predicates"},
+      {v1::CHANGE_KIND_FEATURES, "features"}};
+  v1::AffordanceChange change;
+  int64_t seen = 0;
+  while (stream->Next(&change)) {
+    if (g.json) {
+      std::cout << roar::cli::ToJson(change) << std::endl;
+    } else {
+      auto kind = kKinds.find(change.kind());
+      std::cout << "revision " << change.revision() << " "
+                << (kind == kKinds.end() ? "change" : kind->second);
+      if (change.kind() == v1::CHANGE_KIND_HELLO) {
+        std::cout << " (instance " << change.server_instance() << ")";
+      }
+      if (!change.object().empty()) std::cout << " " << change.object();
+      if (change.kind() == v1::CHANGE_KIND_FACTS) {
+        std::vector<std::string> preds;
+        for (const auto& a : change.affordances()) {
+          preds.push_back(a.predicate().empty() ? absl::StrCat(a.action(), "/", a.role())
+                                                : a.predicate());
+        }
+        std::cout << ": " << absl::StrJoin(preds, ", ");
+      }
+      if (change.kind() == v1::CHANGE_KIND_MODEL) std::cout << " version " << change.model_version();
+      std::cout << std::endl;
+    }
+    if (change.kind() != v1::CHANGE_KIND_HELLO && count > 0 && ++seen >= count) {
+      stopped = true;
+      stream->Cancel();
+    }
+  }
+  absl::Status s = stream->Finish();
+  pthread_kill(waiter.native_handle(), SIGUSR1);
+  waiter.join();
+  if (stopped) return roar::cli::kExitOk;
+  return s.ok() ? roar::cli::kExitOk : Fail(s);
+}
+
 constexpr const char* kCommands =
     "commands:\n"
-    "  health [SERVICE]        whether the server is serving (grpc.health.v1)\n"
+    "  health [SERVICE]                    whether the server serves (grpc.health.v1)\n"
+    "  affordances OBJECT [--known-only]   every affordance of an object\n"
+    "  objects [--with PRED,...]           objects holding predicates (or all objects)\n"
+    "  substitutes OBJECT --scene A,B,...  scene objects that can replace OBJECT\n"
+    "  score OBJECT ACTION ROLE            score, confidence, provenance of one cell\n"
+    "  observe OBJECT ACTION ROLE SCORE    record one observation [--source S]\n"
+    "  import FILE.csv                     import observations (object,action,preposition,\n"
+    "                                      predicate,score)\n"
+    "  features import FILE.csv | show OBJECT...   object feature vectors\n"
+    "  predicates [define ACTION ROLE NAME]        list or define planning predicates\n"
+    "  list objects|actions|roles          entity names\n"
+    "  watch [--from REVISION]             stream changes\n"
     "\n"
-    "Global options may also follow the command. `roar COMMAND --help` describes one command.\n"
-    "Exit codes: 0 ok, 1 failure, 2 usage error, 3 not found, 4 server unreachable or failed.";
+    "Global options (--server, --json, --timeout-ms) may also follow the command.\n"
+    "`roar COMMAND --help` describes one command.\n"
+    "Exit codes: 0 ok, 1 failure, 2 usage error or bad input, 3 not found,\n"
+    "4 server unreachable or failed.";
 
 }  // namespace
 
@@ -100,16 +757,19 @@ int main(int argc, char** argv) {
       break;
     }
   }
-  std::map<std::string, int (*)(Global&, std::span<const std::string>)> commands = {
-      {"health", CmdHealth},
+  const std::map<std::string, int (*)(Global&, Args)> commands = {
+      {"health", CmdHealth},       {"affordances", CmdAffordances}, {"objects", CmdObjects},
+      {"substitutes", CmdSubstitutes}, {"score", CmdScore},         {"observe", CmdObserve},
+      {"import", CmdImport},       {"features", CmdFeatures},       {"predicates", CmdPredicates},
+      {"list", CmdList},           {"watch", CmdWatch},
   };
   if (cmd_index == all.size()) {
-    roar::cli::ArgParser p("roar", "[--server ADDR] [--json] COMMAND [ARGS...]",
-                           "Command-line client of the ROAR knowledge server.");
+    ArgParser p("roar", "[--server ADDR] [--json] COMMAND [ARGS...]",
+                "Command-line client of the ROAR knowledge server.");
     AddGlobal(p, g);
     p.Epilog(kCommands);
     auto parsed = p.Parse(all);
-    if (!parsed.ok()) return Fail(parsed.status());
+    if (!parsed.ok()) return Usage(parsed.status());
     std::cout << p.Help();
     return parsed->help ? roar::cli::kExitOk : roar::cli::kExitUsage;
   }

@@ -1,33 +1,84 @@
-// Server assembly: database, migrations, gRPC services, shutdown.
+// Server assembly: database, migrations, store, read model, gRPC services,
+// background executor, shutdown.
 #include "roar/server/server.h"
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 
+#include <boost/asio/executor_work_guard.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/thread_pool.hpp>
+#include <random>
+#include <thread>
+
 #include "absl/strings/str_cat.h"
+#include "affordance_service.h"
+#include "change_feed.h"
+#include "change_log.h"
+#include "knowledge_service.h"
+#include "read_model.h"
 #include "roar/common/log.h"
 #include "roar/common/status.h"
 #include "roar/server/embedded_postgres.h"
 #include "roar/server/migrations.h"
+#include "store.h"
 
 namespace roar::server {
+namespace asio = boost::asio;
+
+namespace {
+
+std::string NewInstanceId() {
+  std::random_device rd;
+  std::mt19937_64 gen((static_cast<uint64_t>(rd()) << 32) ^ rd() ^
+                      static_cast<uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count()));
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(gen()));
+  return buf;
+}
+
+}  // namespace
 
 struct Server::Impl {
   ServerOptions options;
   std::unique_ptr<EmbeddedPostgres> pg;
   std::string conninfo;
+
+  // Background executor: the change feed (and later training) runs here.
+  asio::io_context io;
+  std::unique_ptr<asio::executor_work_guard<asio::io_context::executor_type>> work;
+  std::vector<std::thread> io_threads;
+  // Blocking database calls of RPCs run here, never on gRPC threads.
+  std::unique_ptr<asio::thread_pool> db_pool;
+
+  std::unique_ptr<Store> store;
+  SnapshotHolder holder;
+  std::unique_ptr<ChangeLog> log;
+  std::unique_ptr<ChangeFeed> feed;
+  std::unique_ptr<AffordanceServiceImpl> affordances;
+  std::unique_ptr<KnowledgeServiceImpl> knowledge;
   std::unique_ptr<grpc::Server> grpc_server;
   int port = 0;
   bool stopped = false;
+
+  ~Impl() {
+    // Also on a failed start: stop the executor before what it uses.
+    if (feed) feed->Stop();
+    work.reset();
+    io.stop();
+    for (auto& t : io_threads) t.join();
+    if (db_pool) db_pool->join();
+  }
 };
 
-const char* Version() { return "0.1.0"; }
+const char* Version() { return "0.2.0"; }
 
 absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   auto impl = std::make_unique<Impl>();
   impl->options = std::move(options);
   ServerOptions& opt = impl->options;
+  if (opt.db_connections == 0) return absl::InvalidArgumentError("db_connections must be at least 1");
   if (opt.db.empty()) {
     EmbeddedPostgresOptions pg;
     pg.data_dir = opt.data_dir.empty() ? DefaultDataDir() : opt.data_dir;
@@ -45,6 +96,20 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   ROAR_ASSIGN_OR_RETURN(MigrationReport report, ApplyMigrations(impl->conninfo));
   ROAR_RETURN_IF_ERROR(ConfigureSite(impl->conninfo, opt.site));
 
+  impl->store = std::make_unique<Store>(
+      impl->conninfo, StoreOptions{.connections = opt.db_connections, .max_batch = opt.max_batch});
+  impl->db_pool = std::make_unique<asio::thread_pool>(opt.db_connections);
+  impl->log = std::make_unique<ChangeLog>(opt.change_log_capacity, NewInstanceId());
+  impl->work = std::make_unique<asio::executor_work_guard<asio::io_context::executor_type>>(
+      impl->io.get_executor());
+  impl->feed = std::make_unique<ChangeFeed>(impl->io, impl->conninfo, &impl->holder, impl->log.get());
+  ROAR_RETURN_IF_ERROR(impl->feed->Start());
+  impl->io_threads.emplace_back([io = &impl->io] { io->run(); });
+
+  impl->affordances = std::make_unique<AffordanceServiceImpl>(
+      &impl->holder, impl->log.get(), QueryLimits{.max_batch = opt.max_batch});
+  impl->knowledge = std::make_unique<KnowledgeServiceImpl>(impl->store.get(), impl->db_pool.get());
+
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
@@ -52,6 +117,9 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   // silently share it. One server per address.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   builder.AddListeningPort(opt.listen, grpc::InsecureServerCredentials(), &impl->port);
+  builder.RegisterService(impl->affordances.get());
+  builder.RegisterService(impl->knowledge.get());
+  if (opt.configure_builder) opt.configure_builder(builder);
   impl->grpc_server = builder.BuildAndStart();
   if (impl->grpc_server == nullptr || impl->port == 0) {
     return absl::UnavailableError(
@@ -64,6 +132,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
       .Kv("port", impl->port)
       .Kv("site", opt.site)
       .Kv("schema_version", report.version)
+      .Kv("objects", impl->holder.Get()->objects.size())
+      .Kv("instance", impl->log->instance())
       .Kv("grpc", grpc::Version())
       .Kv("database", impl->pg ? "embedded" : "external");
   return std::unique_ptr<Server>(new Server(std::move(impl)));
@@ -77,8 +147,17 @@ void Server::Shutdown(std::chrono::milliseconds grace) {
   if (impl_->stopped) return;
   impl_->stopped = true;
   impl_->grpc_server->GetHealthCheckService()->SetServingStatus(false);
+  impl_->affordances->CloseStreams();
   impl_->grpc_server->Shutdown(std::chrono::system_clock::now() + grace);
   impl_->grpc_server->Wait();
+  impl_->feed->Stop();
+  impl_->work.reset();
+  impl_->io.stop();
+  for (auto& t : impl_->io_threads) t.join();
+  impl_->io_threads.clear();
+  impl_->db_pool->join();
+  impl_->feed.reset();
+  impl_->store.reset();
   if (impl_->pg) {
     if (absl::Status s = impl_->pg->Stop(); !s.ok()) {
       log::Warning("embedded_postgres_stop").Kv("error", s.message());
@@ -93,5 +172,7 @@ std::string Server::address() const { return absl::StrCat("127.0.0.1:", impl_->p
 const std::string& Server::db_conninfo() const { return impl_->conninfo; }
 EmbeddedPostgres* Server::embedded_postgres() { return impl_->pg.get(); }
 const ServerOptions& Server::options() const { return impl_->options; }
+uint64_t Server::revision() const { return impl_->holder.Get()->revision; }
+bool Server::read_model_connected() const { return impl_->feed && impl_->feed->connected(); }
 
 }  // namespace roar::server

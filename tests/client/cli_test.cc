@@ -1,24 +1,110 @@
 // Tests of the roar command-line client against a real server.
+#include <fstream>
+
+#include "roar/client/client.h"
 #include "roar_testing.h"
 
 namespace roar {
 namespace {
 using roar::testing::CliBinary;
 using roar::testing::RunCommand;
+using roar::testing::SourcePath;
+using roar::testing::TempDir;
+using roar::testing::WaitFor;
 
-TEST(Cli, HealthPrintsServingAndJson) {
-  auto server = roar::testing::StartServer();
-  ASSERT_NE(server, nullptr);
-  auto plain = RunCommand({CliBinary(), "--server", server->address(), "health"});
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    server_ = roar::testing::StartServer();
+    ASSERT_NE(server_, nullptr);
+  }
+  roar::testing::CommandResult Roar(std::vector<std::string> args) {
+    std::vector<std::string> argv = {CliBinary(), "--server", server_->address()};
+    argv.insert(argv.end(), args.begin(), args.end());
+    return RunCommand(argv);
+  }
+  // Imports Table II and waits until the read model has it.
+  void ImportTable2() {
+    auto r = Roar({"import", SourcePath("robot/scenarios/salad/roar-table2.csv")});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("imported 16 observations"), std::string::npos) << r.out;
+    ASSERT_TRUE(WaitFor([&] { return Roar({"affordances", "knife"}).exit_code == 0; }));
+  }
+  std::unique_ptr<server::Server> server_;
+};
+
+TEST_F(Cli, HealthPrintsServingAndJson) {
+  auto plain = Roar({"health"});
   EXPECT_EQ(plain.exit_code, 0) << plain.err;
   EXPECT_NE(plain.out.find("SERVING"), std::string::npos);
   // Global options are accepted after the command too.
-  auto json = RunCommand({CliBinary(), "health", "--json", "--server", server->address()});
+  auto json = RunCommand({CliBinary(), "health", "--json", "--server", server_->address()});
   EXPECT_EQ(json.exit_code, 0) << json.err;
   EXPECT_NE(json.out.find("\"status\":\"SERVING\""), std::string::npos) << json.out;
 }
 
-TEST(Cli, UnreachableServerAndUsageErrorsHaveTheirOwnExitCodes) {
+TEST_F(Cli, ImportIsIdempotentAndFeedsAffordancesAndSubstitutes) {
+  ImportTable2();
+  auto again = Roar({"import", SourcePath("robot/scenarios/salad/roar-table2.csv")});
+  EXPECT_EQ(again.exit_code, 0);
+  EXPECT_NE(again.out.find("0 new, 16 already stored"), std::string::npos) << again.out;
+  auto banana = Roar({"affordances", "banana"});
+  EXPECT_EQ(banana.exit_code, 0);
+  for (const char* p : {"PPObj", "cutObj", "dropObj", "known", "import x1"}) {
+    EXPECT_NE(banana.out.find(p), std::string::npos) << p << "\n" << banana.out;
+  }
+  auto json = Roar({"affordances", "banana", "--json"});
+  EXPECT_EQ(json.exit_code, 0);
+  EXPECT_NE(json.out.find("\"source\":\"SOURCE_IMPORT\""), std::string::npos) << json.out;
+  auto subs = Roar({"substitutes", "spoon", "--scene", "knife,board,bowl"});
+  EXPECT_EQ(subs.exit_code, 0) << subs.err;
+  EXPECT_NE(subs.out.find("knife"), std::string::npos) << subs.out;
+  EXPECT_NE(subs.out.find("unknown to ROAR: bowl"), std::string::npos) << subs.out;
+  auto objects = Roar({"objects", "--with", "cutWith,stirWith"});
+  EXPECT_NE(objects.out.find("1 object with cutWith, stirWith"), std::string::npos) << objects.out;
+  auto score = Roar({"score", "knife", "stir", "with"});
+  EXPECT_NE(score.out.find("stirWith"), std::string::npos) << score.out;
+  auto preds = Roar({"predicates"});
+  EXPECT_NE(preds.out.find("dropFrom"), std::string::npos) << preds.out;
+  auto list = Roar({"list", "objects", "--prefix", "c"});
+  EXPECT_EQ(list.out, "carrot\ncleaver\ncucumber\n");
+}
+
+TEST_F(Cli, ObserveMakesANewSubstitutionPossible) {
+  ImportTable2();
+  auto before = Roar({"substitutes", "knife", "--scene", "spoon"});
+  EXPECT_NE(before.out.find("no scene object holds cutWith"), std::string::npos) << before.out;
+  auto obs = Roar({"observe", "spoon", "cut", "with", "0.9", "--source", "execution"});
+  EXPECT_EQ(obs.exit_code, 0) << obs.err;
+  EXPECT_NE(obs.out.find("stored as local/"), std::string::npos);
+  ASSERT_TRUE(WaitFor([&] {
+    return Roar({"substitutes", "knife", "--scene", "spoon"}).out.find("spoon  ") != std::string::npos;
+  }));
+}
+
+TEST_F(Cli, BadFilesNameTheLineAndExitCodesTellErrorsApart) {
+  TempDir dir;
+  std::string bad = (dir.path() / "bad.csv").string();
+  std::ofstream(bad) << "object,action,preposition,predicate,score\n"
+                        "knife,cut,with,cutWith,1\n"
+                        "spoon,stir,with,stirWith,high\n";
+  auto r = Roar({"import", bad});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("bad.csv:3: score 'high' is not a number in [0, 1]"), std::string::npos) << r.err;
+  std::ofstream(bad) << "object,verb,score\nknife,cut,1\n";
+  r = Roar({"import", bad});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("bad.csv:1: unknown column 'verb'"), std::string::npos) << r.err;
+  r = Roar({"import", (dir.path() / "missing.csv").string()});
+  EXPECT_EQ(r.exit_code, 3);
+  r = Roar({"affordances", "unicorn"});
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.err.find("'unicorn' is not known"), std::string::npos);
+  r = Roar({"observe", "cup", "pour", "from", "1.5"});
+  EXPECT_EQ(r.exit_code, 2);
+  r = Roar({"substitutes", "spoon"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--scene is required"), std::string::npos);
   auto down = RunCommand({CliBinary(), "--server", "127.0.0.1:1", "--timeout-ms", "300", "health"});
   EXPECT_EQ(down.exit_code, 4) << down.err;
   EXPECT_NE(down.err.find("127.0.0.1:1"), std::string::npos) << down.err;
@@ -27,7 +113,39 @@ TEST(Cli, UnreachableServerAndUsageErrorsHaveTheirOwnExitCodes) {
   EXPECT_NE(unknown.err.find("unknown command 'frobnicate'"), std::string::npos);
   auto help = RunCommand({CliBinary(), "--help"});
   EXPECT_EQ(help.exit_code, 0);
-  EXPECT_NE(help.out.find("health"), std::string::npos);
+  for (const char* c : {"affordances", "substitutes", "import", "watch", "features"}) {
+    EXPECT_NE(help.out.find(c), std::string::npos) << c;
+  }
+  auto sub_help = Roar({"import", "--help"});
+  EXPECT_EQ(sub_help.exit_code, 0);
+  EXPECT_NE(sub_help.out.find("preposition"), std::string::npos);
+}
+
+TEST_F(Cli, FeaturesImportAndShow) {
+  TempDir dir;
+  std::string file = (dir.path() / "features.csv").string();
+  std::ofstream(file) << "object,length,edible\nbanana,0.18,1\nknife,0.25,\n";
+  auto r = Roar({"features", "import", file});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("set 3 features of 2 objects"), std::string::npos) << r.out;
+  auto show = Roar({"features", "show", "banana", "knife"});
+  EXPECT_EQ(show.exit_code, 0) << show.err;
+  EXPECT_NE(show.out.find("0.1800"), std::string::npos) << show.out;
+  EXPECT_EQ(show.out.find("knife    edible"), std::string::npos);
+}
+
+TEST_F(Cli, WatchPrintsChanges) {
+  ImportTable2();
+  roar::testing::Subprocess watch(
+      {CliBinary(), "--server", server_->address(), "watch", "--count", "1"});
+  ASSERT_TRUE(WaitFor([&] { return watch.Stdout().find("hello") != std::string::npos; }));
+  auto obs = Roar({"observe", "banana", "stir", "with", "0.3"});
+  ASSERT_EQ(obs.exit_code, 0);
+  auto code = watch.Wait(std::chrono::seconds(10));
+  ASSERT_TRUE(code.has_value());
+  EXPECT_EQ(*code, 0);
+  EXPECT_NE(watch.Stdout().find("facts banana: cutObj, dropObj, PPObj, stirWith"), std::string::npos)
+      << watch.Stdout();
 }
 
 }  // namespace

@@ -4,3 +4,13 @@ roar_test(server_migrations_test SOURCES migrations_test.cc
           DEPENDS roar::server PkgConfig::PQXX)
 roar_test(server_server_test SOURCES server_test.cc
           DEPENDS roar::server roar::client)
+roar_test(server_belief_test SOURCES belief_test.cc
+          DEPENDS roar::server PkgConfig::PQXX INCLUDES "${PROJECT_SOURCE_DIR}/server/src")
+roar_test(server_read_model_test SOURCES read_model_test.cc
+          DEPENDS roar::server INCLUDES "${PROJECT_SOURCE_DIR}/server/src")
+roar_test(server_affordance_service_test SOURCES affordance_service_test.cc
+          DEPENDS roar::server roar::client PkgConfig::PQXX)
+roar_test(server_knowledge_service_test SOURCES knowledge_service_test.cc
+          DEPENDS roar::server roar::client roar::proto gRPC::grpc++ PkgConfig::PQXX)
+roar_test(server_change_feed_test SOURCES change_feed_test.cc
+          DEPENDS roar::server roar::client PkgConfig::PQXX)

@@ -5,8 +5,11 @@
 #include <chrono>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "absl/status/statusor.h"
+#include "roar/v1/affordance.pb.h"
+#include "roar/v1/knowledge.pb.h"
 
 namespace roar {
 
@@ -14,9 +17,10 @@ namespace roar {
 struct ClientOptions {
   // Server address, host:port.
   std::string address = "127.0.0.1:50051";
-  // Deadline of each call.
+  // Deadline of each call (each attempt).
   std::chrono::milliseconds deadline{5000};
-  // Attempts for idempotent calls that fail UNAVAILABLE (1: no retry).
+  // Attempts for calls that fail UNAVAILABLE (1: no retry). Every call of
+  // this client is idempotent (Observe through its request id).
   int max_attempts = 4;
   // First back-off between attempts; doubled after each one.
   std::chrono::milliseconds initial_backoff{50};
@@ -28,6 +32,21 @@ enum class ServingStatus { kUnknown, kServing, kNotServing, kServiceUnknown };
 // Name of a ServingStatus as the health protocol spells it ("SERVING", ...).
 const char* ServingStatusName(ServingStatus status);
 
+// A new random request id for Observe (32 hex digits).
+std::string NewRequestId();
+
+// A WatchAffordances stream; read it with Next until it returns false.
+class ChangeStream {
+ public:
+  virtual ~ChangeStream() = default;
+  // Blocks for the next change; false when the stream ended (see Finish).
+  virtual bool Next(v1::AffordanceChange* change) = 0;
+  // Ends the stream from any thread; Next then returns false.
+  virtual void Cancel() = 0;
+  // How the stream ended (after Next returned false).
+  virtual absl::Status Finish() = 0;
+};
+
 // A connection to one ROAR server. Thread-safe; calls may run concurrently.
 class Client {
  public:
@@ -38,6 +57,30 @@ class Client {
 
   // Health of the whole server (service "") or of one service.
   absl::StatusOr<ServingStatus> Health(const std::string& service = "");
+
+  // AffordanceService (see proto/roar/v1/affordance.proto).
+  absl::StatusOr<v1::GetAffordancesResponse> GetAffordances(const v1::GetAffordancesRequest& request);
+  // Every affordance of `object` (inferred ones too unless known_only).
+  absl::StatusOr<v1::GetAffordancesResponse> GetAffordances(const std::string& object,
+                                                            bool known_only = false);
+  absl::StatusOr<v1::FindObjectsResponse> FindObjects(const v1::FindObjectsRequest& request);
+  absl::StatusOr<v1::FindSubstitutesResponse> FindSubstitutes(
+      const v1::FindSubstitutesRequest& request);
+  absl::StatusOr<v1::ScoreRelationsResponse> ScoreRelations(const v1::ScoreRelationsRequest& request);
+  // Opens a change stream (no deadline; cancel it to end it).
+  std::unique_ptr<ChangeStream> Watch(const v1::WatchAffordancesRequest& request);
+
+  // KnowledgeService (see proto/roar/v1/knowledge.proto). An Observe request
+  // without a request id gets a new one, so that its retries are stored once.
+  absl::StatusOr<v1::ObserveResponse> Observe(v1::ObserveRequest request);
+  absl::StatusOr<v1::SetFeaturesResponse> SetFeatures(const v1::SetFeaturesRequest& request);
+  absl::StatusOr<v1::GetFeaturesResponse> GetFeatures(const v1::GetFeaturesRequest& request);
+  absl::StatusOr<v1::DefinePredicateResponse> DefinePredicate(
+      const v1::DefinePredicateRequest& request);
+  absl::StatusOr<v1::ListPredicatesResponse> ListPredicates(const v1::ListPredicatesRequest& request);
+  // Every predicate, following the pages.
+  absl::StatusOr<std::vector<v1::Predicate>> AllPredicates();
+  absl::StatusOr<v1::ListEntitiesResponse> ListEntities(const v1::ListEntitiesRequest& request);
 
   const ClientOptions& options() const;
 

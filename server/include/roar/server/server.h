@@ -3,11 +3,17 @@
 #pragma once
 
 #include <chrono>
+#include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 
 #include "absl/status/statusor.h"
+
+namespace grpc {
+class ServerBuilder;
+}
 
 namespace roar::server {
 
@@ -28,6 +34,16 @@ struct ServerOptions {
   std::filesystem::path pg_template_dir;
   // This site's name; every local observation carries it.
   std::string site = "local";
+  // Database connections for writes and administration (one call each).
+  size_t db_connections = 4;
+  // Most items per request: observations of an Observe, cells of a
+  // ScoreRelations, scene objects of a FindSubstitutes.
+  size_t max_batch = 10000;
+  // Changes kept for resuming WatchAffordances streams.
+  size_t change_log_capacity = 10000;
+  // Called with the gRPC builder before the server starts (e.g. to add a
+  // service of a benchmark next to ROAR's).
+  std::function<void(grpc::ServerBuilder&)> configure_builder;
 };
 
 // A running server. Start() returns once it accepts RPCs; the destructor
@@ -53,6 +69,10 @@ class Server {
   EmbeddedPostgres* embedded_postgres();
   // The options it runs with.
   const ServerOptions& options() const;
+  // Revision of the read model's current snapshot.
+  uint64_t revision() const;
+  // Whether the read model is connected to PostgreSQL (it serves either way).
+  bool read_model_connected() const;
 
  private:
   struct Impl;

@@ -1,0 +1,53 @@
+// Helpers of the roar command-line client: tables, CSV reading, JSON output,
+// exit codes.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+
+namespace google::protobuf {
+class Message;
+}
+
+namespace roar::cli {
+
+// A table for people: columns aligned, numbers right-aligned.
+class Table {
+ public:
+  explicit Table(std::vector<std::string> headers);
+  void Add(std::vector<std::string> row);
+  std::string Render() const;
+  bool empty() const { return rows_.empty(); }
+
+ private:
+  std::vector<std::string> headers_;
+  std::vector<std::vector<std::string>> rows_;
+};
+
+// A number as a table shows it (3 decimals).
+std::string Fixed(double v, int decimals = 3);
+
+// One record of a CSV file with the line it started on.
+struct CsvRecord {
+  int line = 0;
+  std::vector<std::string> fields;
+};
+
+// Reads a CSV file (RFC 4180: commas, optional double quotes with "" inside).
+// Errors name the file and line.
+absl::StatusOr<std::vector<CsvRecord>> ReadCsv(const std::string& path, std::string* contents);
+
+// The message as JSON (proto field names, every field printed).
+std::string ToJson(const google::protobuf::Message& message);
+
+// Exit code for a failed call: not found 3, bad input 2, server or
+// transport failure 4, anything else 1.
+int ExitCodeFor(const absl::Status& status);
+
+// A stable 64-bit FNV-1a hash (for request ids derived from file contents).
+uint64_t Fnv1a(const std::string& data);
+
+}  // namespace roar::cli

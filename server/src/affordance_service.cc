@@ -1,0 +1,224 @@
+// AffordanceService: thin handlers over the read-model queries.
+#include "affordance_service.h"
+
+#include <mutex>
+#include <set>
+
+#include "grpc_util.h"
+
+namespace roar::server {
+namespace {
+
+template <typename Query>
+grpc::ServerUnaryReactor* Answer(grpc::CallbackServerContext* context, Query&& query) {
+  auto* reactor = context->DefaultReactor();
+  reactor->Finish(ToGrpc(query()));
+  return reactor;
+}
+
+// One watch stream. Writes one change at a time; woken by the change log.
+class WatchReactor : public grpc::ServerWriteReactor<v1::AffordanceChange>,
+                     public std::enable_shared_from_this<WatchReactor> {
+ public:
+  WatchReactor(ChangeLog* log) : log_(log) {}
+
+  void Begin(const v1::WatchAffordancesRequest& req, std::shared_ptr<WatchReactor> self) {
+    self_ = std::move(self);  // alive until OnDone
+    std::lock_guard<std::recursive_mutex> lock(mu_);
+    if (!req.server_instance().empty() && req.server_instance() != log_->instance()) {
+      FinishLocked(grpc::Status(grpc::StatusCode::OUT_OF_RANGE,
+                                "revision of another server instance (" + req.server_instance() +
+                                    "); this is " + log_->instance() +
+                                    ": read the current state and watch from its revision"));
+      return;
+    }
+    cursor_ = req.from_revision() == 0 ? log_->latest() : req.from_revision();
+    std::vector<ChangePtr> probe;
+    if (absl::Status s = log_->Since(cursor_, 0, &probe); !s.ok()) {
+      FinishLocked(ToGrpc(s));
+      return;
+    }
+    auto hello = std::make_shared<v1::AffordanceChange>();
+    hello->set_revision(cursor_);
+    hello->set_server_instance(log_->instance());
+    hello->set_kind(v1::CHANGE_KIND_HELLO);
+    current_ = hello;
+    writing_ = true;
+    StartWrite(current_.get());
+  }
+
+  // Sends the next change if none is in flight.
+  void Pump() {
+    std::lock_guard<std::recursive_mutex> lock(mu_);
+    PumpLocked();
+  }
+
+  void Close(const grpc::Status& status) {
+    std::lock_guard<std::recursive_mutex> lock(mu_);
+    if (!writing_) {
+      FinishLocked(status);
+    } else {
+      closing_ = status;
+      has_closing_ = true;
+    }
+  }
+
+  void OnWriteDone(bool ok) override {
+    std::lock_guard<std::recursive_mutex> lock(mu_);
+    writing_ = false;
+    current_.reset();
+    if (!ok) {
+      FinishLocked(grpc::Status(grpc::StatusCode::CANCELLED, "stream closed by the client"));
+      return;
+    }
+    if (has_closing_) {
+      FinishLocked(closing_);
+      return;
+    }
+    PumpLocked();
+  }
+
+  void OnCancel() override {
+    std::lock_guard<std::recursive_mutex> lock(mu_);
+    if (!writing_) FinishLocked(grpc::Status::CANCELLED);
+    else {
+      closing_ = grpc::Status::CANCELLED;
+      has_closing_ = true;
+    }
+  }
+
+  void OnDone() override {
+    std::function<void()> done;
+    {
+      std::lock_guard<std::recursive_mutex> lock(mu_);
+      done_ = true;
+      done.swap(on_done_);
+    }
+    if (done) done();
+    self_.reset();  // may delete this
+  }
+
+  void SetOnDone(std::function<void()> f) {
+    std::lock_guard<std::recursive_mutex> lock(mu_);
+    on_done_ = std::move(f);
+  }
+
+ private:
+  void PumpLocked() {
+    if (writing_ || finished_ || done_) return;
+    std::vector<ChangePtr> next;
+    if (absl::Status s = log_->Since(cursor_, 1, &next); !s.ok()) {
+      // Fell so far behind that the log no longer holds the next change.
+      FinishLocked(ToGrpc(s));
+      return;
+    }
+    if (next.empty()) return;
+    current_ = next.front();
+    cursor_ = current_->revision();
+    writing_ = true;
+    StartWrite(current_.get());
+  }
+
+  void FinishLocked(const grpc::Status& status) {
+    if (finished_) return;
+    finished_ = true;
+    Finish(status);
+  }
+
+  ChangeLog* log_;
+  // Recursive: a reaction could run inline from StartWrite/Finish.
+  std::recursive_mutex mu_;
+  std::shared_ptr<WatchReactor> self_;
+  ChangePtr current_;
+  uint64_t cursor_ = 0;
+  bool writing_ = false;
+  bool finished_ = false;
+  bool done_ = false;
+  bool has_closing_ = false;
+  grpc::Status closing_;
+  std::function<void()> on_done_;
+};
+
+}  // namespace
+
+// The open watch streams, woken by the change log.
+struct AffordanceServiceImpl::Watchers {
+  std::mutex mu;
+  std::set<std::shared_ptr<WatchReactor>> open;
+  bool closed = false;
+};
+
+AffordanceServiceImpl::AffordanceServiceImpl(const SnapshotHolder* holder, ChangeLog* log,
+                                             QueryLimits limits)
+    : holder_(holder), log_(log), limits_(limits), watchers_(std::make_shared<Watchers>()) {}
+
+AffordanceServiceImpl::~AffordanceServiceImpl() { CloseStreams(); }
+
+grpc::ServerUnaryReactor* AffordanceServiceImpl::GetAffordances(
+    grpc::CallbackServerContext* context, const v1::GetAffordancesRequest* request,
+    v1::GetAffordancesResponse* response) {
+  return Answer(context, [&] { return server::GetAffordances(*holder_->Get(), *request, response); });
+}
+
+grpc::ServerUnaryReactor* AffordanceServiceImpl::FindObjects(grpc::CallbackServerContext* context,
+                                                             const v1::FindObjectsRequest* request,
+                                                             v1::FindObjectsResponse* response) {
+  return Answer(context,
+                [&] { return server::FindObjects(*holder_->Get(), *request, limits_, response); });
+}
+
+grpc::ServerUnaryReactor* AffordanceServiceImpl::FindSubstitutes(
+    grpc::CallbackServerContext* context, const v1::FindSubstitutesRequest* request,
+    v1::FindSubstitutesResponse* response) {
+  return Answer(context,
+                [&] { return server::FindSubstitutes(*holder_->Get(), *request, limits_, response); });
+}
+
+grpc::ServerUnaryReactor* AffordanceServiceImpl::ScoreRelations(
+    grpc::CallbackServerContext* context, const v1::ScoreRelationsRequest* request,
+    v1::ScoreRelationsResponse* response) {
+  return Answer(context,
+                [&] { return server::ScoreRelations(*holder_->Get(), *request, limits_, response); });
+}
+
+grpc::ServerWriteReactor<v1::AffordanceChange>* AffordanceServiceImpl::WatchAffordances(
+    grpc::CallbackServerContext*, const v1::WatchAffordancesRequest* request) {
+  auto reactor = std::make_shared<WatchReactor>(log_);
+  std::weak_ptr<WatchReactor> weak = reactor;
+  std::weak_ptr<Watchers> weak_watchers = watchers_;
+  int handle = log_->Subscribe([weak] {
+    if (auto r = weak.lock()) r->Pump();
+  });
+  ChangeLog* log = log_;
+  reactor->SetOnDone([weak, weak_watchers, handle, log] {
+    log->Unsubscribe(handle);
+    if (auto w = weak_watchers.lock()) {
+      std::lock_guard lock(w->mu);
+      if (auto r = weak.lock()) w->open.erase(r);
+    }
+  });
+  bool closed = false;
+  {
+    std::lock_guard lock(watchers_->mu);
+    closed = watchers_->closed;
+    if (!closed) watchers_->open.insert(reactor);
+  }
+  WatchReactor* raw = reactor.get();
+  raw->Begin(*request, reactor);
+  if (closed) raw->Close(grpc::Status(grpc::StatusCode::UNAVAILABLE, "server is shutting down"));
+  return raw;
+}
+
+void AffordanceServiceImpl::CloseStreams() {
+  std::set<std::shared_ptr<WatchReactor>> open;
+  {
+    std::lock_guard lock(watchers_->mu);
+    watchers_->closed = true;
+    open = watchers_->open;
+  }
+  for (const auto& r : open) {
+    r->Close(grpc::Status(grpc::StatusCode::UNAVAILABLE, "server is shutting down"));
+  }
+}
+
+}  // namespace roar::server

@@ -1,0 +1,44 @@
+// AffordanceService (roar.v1): reads from the read model, and the watch stream.
+#pragma once
+
+#include <memory>
+
+#include "affordance_queries.h"
+#include "change_log.h"
+#include "read_model.h"
+#include "roar/v1/affordance.grpc.pb.h"
+
+namespace roar::server {
+
+class AffordanceServiceImpl final : public v1::AffordanceService::CallbackService {
+ public:
+  AffordanceServiceImpl(const SnapshotHolder* holder, ChangeLog* log, QueryLimits limits);
+  ~AffordanceServiceImpl() override;
+
+  grpc::ServerUnaryReactor* GetAffordances(grpc::CallbackServerContext* context,
+                                           const v1::GetAffordancesRequest* request,
+                                           v1::GetAffordancesResponse* response) override;
+  grpc::ServerUnaryReactor* FindObjects(grpc::CallbackServerContext* context,
+                                        const v1::FindObjectsRequest* request,
+                                        v1::FindObjectsResponse* response) override;
+  grpc::ServerUnaryReactor* FindSubstitutes(grpc::CallbackServerContext* context,
+                                            const v1::FindSubstitutesRequest* request,
+                                            v1::FindSubstitutesResponse* response) override;
+  grpc::ServerUnaryReactor* ScoreRelations(grpc::CallbackServerContext* context,
+                                           const v1::ScoreRelationsRequest* request,
+                                           v1::ScoreRelationsResponse* response) override;
+  grpc::ServerWriteReactor<v1::AffordanceChange>* WatchAffordances(
+      grpc::CallbackServerContext* context, const v1::WatchAffordancesRequest* request) override;
+
+  // Ends every open watch stream with UNAVAILABLE (before shutdown).
+  void CloseStreams();
+
+ private:
+  struct Watchers;
+  const SnapshotHolder* holder_;
+  ChangeLog* log_;
+  QueryLimits limits_;
+  std::shared_ptr<Watchers> watchers_;
+};
+
+}  // namespace roar::server

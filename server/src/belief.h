@@ -1,0 +1,58 @@
+// The belief rule: how the evidence for one (object, action, role) cell
+// becomes its score and confidence. Same rule as the SQL view roar.facts.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace roar::server {
+
+// Evidence sources, in the order of their SQL names (alphabetical).
+enum class Source : uint8_t { kDomain, kExecution, kImport, kManual, kText };
+inline constexpr int kSourceCount = 5;
+
+// The SQL name of a source ("manual", ...).
+const char* SourceName(Source source);
+// Parses a SQL source name; false if unknown.
+bool ParseSource(const std::string& name, Source* out);
+
+// One observation of a cell, as the rule needs it.
+struct Evidence {
+  std::string site;
+  Source source = Source::kManual;
+  double score = 0;
+  double weight = 1;
+  int64_t observed_at_us = 0;  // microseconds since the Unix epoch
+  int64_t id = 0;
+};
+
+// The belief of one cell.
+struct Belief {
+  // Weighted mean of the current observations' scores.
+  double score = 0;
+  // 1 - 2^(-total weight).
+  double confidence = 0;
+  // Sum of the current observations' weights.
+  double total_weight = 0;
+  // Number of current observations.
+  uint32_t observation_count = 0;
+  // Current observations per source (indexed by Source).
+  std::array<uint16_t, kSourceCount> per_source{};
+  // Newest observation time (microseconds since the epoch).
+  int64_t last_observed_us = 0;
+};
+
+// The rule. The current observations of a cell are, for each (site, source),
+// its newest one (greatest observed_at, then greatest id). Then
+//   score      = sum(w_i * s_i) / sum(w_i)
+//   confidence = 1 - 2^(-sum(w_i))
+// `evidence` may hold superseded observations; they are ignored.
+Belief ComputeBelief(const std::vector<Evidence>& evidence);
+
+// The same rule for evidence that is already current (one per site and
+// source), as roar.current_observations returns it.
+Belief BeliefOfCurrent(const std::vector<Evidence>& current);
+
+}  // namespace roar::server

@@ -1,0 +1,305 @@
+// The change feed: LISTEN/NOTIFY -> incremental snapshot updates.
+#include "change_feed.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <boost/asio/bind_executor.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/posix/stream_descriptor.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <optional>
+#include <set>
+
+#include "affordance_queries.h"
+#include "roar/common/log.h"
+#include "store.h"
+
+namespace roar::server {
+namespace asio = boost::asio;
+
+struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
+  Impl(asio::io_context& io, std::string info, SnapshotHolder* h, ChangeLog* l, ChangeFeedOptions o)
+      : strand(asio::make_strand(io)),
+        timer(strand),
+        conninfo(std::move(info)),
+        holder(h),
+        log(l),
+        options(o) {}
+
+  asio::strand<asio::io_context::executor_type> strand;
+  asio::steady_timer timer;
+  std::unique_ptr<asio::posix::stream_descriptor> descriptor;
+  std::unique_ptr<FeedConnection> conn;
+  std::string conninfo;
+  SnapshotHolder* holder;
+  ChangeLog* log;
+  ChangeFeedOptions options;
+  std::atomic<bool> up{false};
+  std::atomic<int> pid{0};
+  bool stopped = false;
+  bool flush_armed = false;
+  std::chrono::milliseconds backoff{10};
+  uint64_t revision = 0;
+
+  // What notifications asked for, not yet loaded.
+  std::set<std::string> objects;    // facts:/object: payloads
+  std::set<std::string> features;   // features: payloads
+  bool predicates = false;
+  bool model = false;
+
+  std::shared_ptr<v1::AffordanceChange> MakeChange(v1::ChangeKind kind, const std::string& object,
+                                                   int64_t model_version) {
+    auto c = std::make_shared<v1::AffordanceChange>();
+    c->set_revision(++revision);
+    c->set_server_instance(log->instance());
+    c->set_kind(kind);
+    c->set_object(object);
+    c->set_model_version(model_version);
+    return c;
+  }
+
+  // Loads everything and swaps in a snapshot built over the current one;
+  // objects whose facts differ are announced.
+  absl::Status Reload(bool announce) {
+    auto started = std::chrono::steady_clock::now();
+    absl::StatusOr<FullLoad> load = conn->LoadAll();
+    if (!load.ok()) return load.status();
+    auto base = holder->Get();
+    SnapshotBuilder b(base);
+    b.SetPredicates(load->predicates);
+    std::vector<std::string> names;
+    for (auto& o : load->objects) {
+      names.push_back(o.name);
+      b.SetFacts(o.name, std::move(o.facts));
+    }
+    bool model_changed = load->model_version != base->model_version;
+    b.SetModel(load->model_version, std::move(load->predictions));
+    auto snap = b.Build(0);  // its revision is set once the changes are counted
+    std::vector<ChangePtr> changes;
+    if (announce) {
+      for (const auto& name : names) {
+        const ObjectEntry* now = snap->Find(name);
+        const ObjectEntry* before = base->Find(name);
+        bool same = before != nullptr && before->facts.size() == now->facts.size();
+        for (size_t i = 0; same && i < now->facts.size(); ++i) {
+          const auto& a = before->facts[i];
+          const auto& c = now->facts[i];
+          same = a.column == c.column && a.belief.score == c.belief.score &&
+                 a.belief.confidence == c.belief.confidence &&
+                 a.belief.observation_count == c.belief.observation_count;
+        }
+        if (!same) {
+          auto change = MakeChange(v1::CHANGE_KIND_FACTS, name, 0);
+          KnownAffordances(*snap, *now, change->mutable_affordances());
+          changes.push_back(change);
+        }
+      }
+      if (model_changed) changes.push_back(MakeChange(v1::CHANGE_KIND_MODEL, "", load->model_version));
+      changes.push_back(MakeChange(v1::CHANGE_KIND_PREDICATES, "", 0));
+    } else {
+      ++revision;
+    }
+    snap->revision = revision;
+    holder->Set(snap);
+    if (announce) {
+      log->Append(std::move(changes));
+    } else {
+      log->SetBase(revision);
+    }
+    log::Info("read_model_loaded")
+        .Kv("objects", snap->objects.size())
+        .Kv("columns", snap->columns->columns.size())
+        .Kv("model_version", snap->model_version)
+        .Kv("revision", revision)
+        .Kv("ms", std::chrono::duration_cast<std::chrono::milliseconds>(
+                      std::chrono::steady_clock::now() - started)
+                      .count());
+    return absl::OkStatus();
+  }
+
+  void Parse(const std::string& payload) {
+    auto colon = payload.find(':');
+    std::string kind = payload.substr(0, colon);
+    std::string arg = colon == std::string::npos ? "" : payload.substr(colon + 1);
+    if (kind == "facts" || kind == "object") {
+      objects.insert(arg);
+    } else if (kind == "features") {
+      features.insert(arg);
+    } else if (kind == "predicates") {
+      predicates = true;
+    } else if (kind == "models") {
+      model = true;
+    }
+  }
+
+  // Loads what the pending notifications name and swaps in a new snapshot.
+  absl::Status Apply() {
+    auto base = holder->Get();
+    SnapshotBuilder b(base);
+    std::vector<std::string> names(objects.begin(), objects.end());
+    std::vector<LoadedObject> loaded;
+    if (!names.empty()) {
+      auto r = conn->LoadObjects(names);
+      if (!r.ok()) return r.status();
+      loaded = std::move(*r);
+    }
+    std::optional<PredicateRows> preds;
+    if (predicates) {
+      auto r = conn->LoadPredicates();
+      if (!r.ok()) return r.status();
+      preds = std::move(*r);
+    }
+    std::optional<std::pair<int64_t, std::vector<CellPrediction>>> mdl;
+    if (model) {
+      auto r = conn->LoadModel();
+      if (!r.ok()) return r.status();
+      mdl = std::move(*r);
+    }
+    if (preds) b.SetPredicates(std::move(*preds));
+    for (auto& o : loaded) b.SetFacts(o.name, std::move(o.facts));
+    int64_t model_version = mdl ? mdl->first : base->model_version;
+    bool model_changed = mdl.has_value();
+    if (mdl) b.SetModel(mdl->first, std::move(mdl->second));
+    auto snap = b.Build(0);
+    std::vector<ChangePtr> changes;
+    if (predicates) changes.push_back(MakeChange(v1::CHANGE_KIND_PREDICATES, "", 0));
+    if (model_changed) changes.push_back(MakeChange(v1::CHANGE_KIND_MODEL, "", model_version));
+    for (const auto& o : loaded) {
+      auto change = MakeChange(v1::CHANGE_KIND_FACTS, o.name, 0);
+      KnownAffordances(*snap, *snap->Find(o.name), change->mutable_affordances());
+      changes.push_back(change);
+    }
+    for (const auto& f : features) changes.push_back(MakeChange(v1::CHANGE_KIND_FEATURES, f, 0));
+    snap->revision = revision;
+    holder->Set(snap);
+    log->Append(std::move(changes));
+    objects.clear();
+    features.clear();
+    predicates = model = false;
+    return absl::OkStatus();
+  }
+
+  void Wait() {
+    if (stopped || !conn) return;
+    auto self = shared_from_this();
+    descriptor->async_wait(asio::posix::stream_descriptor::wait_read,
+                           asio::bind_executor(strand, [self](boost::system::error_code ec) {
+                             self->OnReadable(ec);
+                           }));
+  }
+
+  void OnReadable(boost::system::error_code ec) {
+    if (stopped || ec == asio::error::operation_aborted) return;
+    if (ec) return Lost(absl::UnavailableError(ec.message()));
+    auto payloads = conn->TakeNotifications();
+    if (!payloads.ok()) return Lost(payloads.status());
+    for (const auto& p : *payloads) Parse(p);
+    bool pending = !objects.empty() || !features.empty() || predicates || model;
+    if (pending && !flush_armed) {
+      flush_armed = true;
+      timer.expires_after(options.coalesce);
+      auto self = shared_from_this();
+      timer.async_wait(asio::bind_executor(strand, [self](boost::system::error_code e) {
+        self->flush_armed = false;
+        if (e || self->stopped || !self->conn) return;
+        if (absl::Status s = self->Apply(); !s.ok()) self->Lost(s);
+      }));
+    }
+    Wait();
+  }
+
+  // The connection broke: serve the last snapshot and reconnect with back-off.
+  void Lost(const absl::Status& why) {
+    if (!conn) return;
+    log::Warning("read_model_disconnected").Kv("error", std::string(why.message()));
+    up = false;
+    pid = 0;
+    if (descriptor) {
+      boost::system::error_code ignored;
+      descriptor->cancel(ignored);
+      descriptor.reset();
+    }
+    conn.reset();
+    timer.cancel();
+    flush_armed = false;
+    backoff = std::chrono::milliseconds(10);
+    ScheduleReconnect();
+  }
+
+  void ScheduleReconnect() {
+    if (stopped) return;
+    timer.expires_after(backoff);
+    auto self = shared_from_this();
+    timer.async_wait(asio::bind_executor(strand, [self](boost::system::error_code e) {
+      if (e || self->stopped) return;
+      absl::Status s = self->Connect(true);
+      if (!s.ok()) {
+        self->conn.reset();
+        self->descriptor.reset();
+        self->backoff = std::min(self->backoff * 2, self->options.max_backoff);
+        self->ScheduleReconnect();
+        return;
+      }
+      log::Info("read_model_reconnected").Kv("backend_pid", self->pid.load());
+      self->Wait();
+    }));
+  }
+
+  absl::Status Connect(bool announce) {
+    auto c = FeedConnection::Open(conninfo);
+    if (!c.ok()) return c.status();
+    conn = std::move(*c);
+    // Everything that changed while we were away is in the reload; the
+    // pending notifications are covered by it.
+    objects.clear();
+    features.clear();
+    predicates = model = false;
+    if (absl::Status s = Reload(announce); !s.ok()) {
+      conn.reset();
+      return s;
+    }
+    int fd = ::dup(conn->socket());
+    if (fd < 0) {
+      conn.reset();
+      return absl::InternalError("dup of the database socket failed");
+    }
+    descriptor = std::make_unique<asio::posix::stream_descriptor>(strand, fd);
+    pid = conn->backend_pid();
+    up = true;
+    return absl::OkStatus();
+  }
+};
+
+ChangeFeed::ChangeFeed(asio::io_context& io, std::string conninfo, SnapshotHolder* holder,
+                       ChangeLog* log, ChangeFeedOptions options)
+    : impl_(std::make_shared<Impl>(io, std::move(conninfo), holder, log, options)) {}
+
+ChangeFeed::~ChangeFeed() { Stop(); }
+
+absl::Status ChangeFeed::Start() {
+  // Runs before the executor's threads touch the feed.
+  absl::Status s = impl_->Connect(false);
+  if (!s.ok()) return s;
+  asio::post(impl_->strand, [self = impl_] { self->Wait(); });
+  return absl::OkStatus();
+}
+
+void ChangeFeed::Stop() {
+  asio::post(impl_->strand, [self = impl_] {
+    if (self->stopped) return;
+    self->stopped = true;
+    self->timer.cancel();
+    if (self->descriptor) {
+      boost::system::error_code ignored;
+      self->descriptor->cancel(ignored);
+    }
+  });
+}
+
+bool ChangeFeed::connected() const { return impl_->up; }
+int ChangeFeed::backend_pid() const { return impl_->pid; }
+
+}  // namespace roar::server

@@ -1,0 +1,139 @@
+// The in-memory read model: an immutable snapshot of every object's known
+// facts and the active model's predictions, rebuilt incrementally and swapped
+// atomically, so that reads never wait on the database.
+#pragma once
+
+#include <atomic>
+#include <tuple>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "belief.h"
+
+namespace roar::server {
+
+// Dense id of an (action, role) column; ids only grow.
+using ColumnId = uint32_t;
+
+// The (action, role) pairs seen so far, and their predicate names.
+struct ColumnTable {
+  std::vector<std::pair<std::string, std::string>> columns;  // id -> (action, role)
+  std::unordered_map<std::string, ColumnId> by_key;           // action '\0' role -> id
+  std::vector<std::string> predicate;                          // id -> name ("" if none)
+  std::unordered_map<std::string, ColumnId> by_predicate;      // name -> id
+
+  // Id of (action, role), or -1 when unknown.
+  int64_t Find(const std::string& action, const std::string& role) const;
+  // Id of a predicate name, or -1 when unknown.
+  int64_t FindPredicate(const std::string& name) const;
+  static std::string Key(const std::string& action, const std::string& role) {
+    return action + '\0' + role;
+  }
+};
+
+// A known fact of one object.
+struct Fact {
+  ColumnId column;
+  Belief belief;
+};
+
+// A prediction of the active model for a cell without facts.
+struct Inferred {
+  ColumnId column;
+  double score;
+  double confidence;
+};
+
+// Everything the read model holds about one object.
+struct ObjectEntry {
+  std::string name;
+  std::vector<Fact> facts;         // sorted by column
+  // Every prediction of the active model for the object, sorted by column.
+  // Facts win: a prediction for a cell with a fact is never served.
+  std::vector<Inferred> inferred;
+
+  const Fact* FindFact(ColumnId column) const;
+  const Inferred* FindInferred(ColumnId column) const;
+};
+
+// One immutable version of the read model.
+struct Snapshot {
+  // Increases with every change this server applied.
+  uint64_t revision = 0;
+  // Version of the active model (0: none).
+  int64_t model_version = 0;
+  std::shared_ptr<const ColumnTable> columns = std::make_shared<ColumnTable>();
+  std::unordered_map<std::string, std::shared_ptr<const ObjectEntry>> objects;
+  // Per column: the objects with a fact or a prediction in it, by name.
+  std::vector<std::shared_ptr<const std::vector<const ObjectEntry*>>> postings;
+
+  // The entry of an object, or nullptr.
+  const ObjectEntry* Find(const std::string& name) const;
+};
+
+// A cell's belief as loaded from the database.
+struct CellFact {
+  std::string action;
+  std::string role;
+  Belief belief;
+};
+
+// A stored prediction as loaded from the database.
+struct CellPrediction {
+  std::string object;
+  std::string action;
+  std::string role;
+  double score;
+  double confidence;
+};
+
+// Derives a new snapshot from a base one by replacing parts of it. Untouched
+// objects and columns are shared with the base, so that a change costs in
+// proportion to what changed, not to the size of the knowledge.
+class SnapshotBuilder {
+ public:
+  explicit SnapshotBuilder(std::shared_ptr<const Snapshot> base);
+
+  // Declares an object (no-op if known).
+  void AddObject(const std::string& name);
+  // Replaces every known fact of an object (creating it if new).
+  void SetFacts(const std::string& object, std::vector<CellFact> facts);
+  // Replaces the predicate names: (action, role, name) triples.
+  void SetPredicates(std::vector<std::tuple<std::string, std::string, std::string>> predicates);
+  // Replaces the active model and all its predictions (version 0: none).
+  void SetModel(int64_t version, std::vector<CellPrediction> predictions);
+
+  // The new snapshot with the given revision (still mutable for the caller,
+  // e.g. to set the revision once the changes are counted).
+  std::shared_ptr<Snapshot> Build(uint64_t revision);
+
+ private:
+  ColumnId Intern(const std::string& action, const std::string& role);
+  ColumnTable& MutableColumns();
+  ObjectEntry& Mutable(const std::string& object);
+
+  std::shared_ptr<const Snapshot> base_;
+  std::shared_ptr<ColumnTable> columns_;  // set once the table changes
+  std::unordered_map<std::string, std::shared_ptr<ObjectEntry>> changed_;
+  bool model_changed_ = false;
+  int64_t model_version_ = 0;
+  std::unordered_map<std::string, std::vector<Inferred>> model_predictions_;
+};
+
+// Holds the current snapshot; readers take it without locks on the write path.
+class SnapshotHolder {
+ public:
+  SnapshotHolder() : current_(std::make_shared<const Snapshot>()) {}
+  std::shared_ptr<const Snapshot> Get() const { return current_.load(std::memory_order_acquire); }
+  void Set(std::shared_ptr<const Snapshot> s) { current_.store(std::move(s), std::memory_order_release); }
+
+ private:
+  std::atomic<std::shared_ptr<const Snapshot>> current_;
+};
+
+}  // namespace roar::server

@@ -1,0 +1,77 @@
+// The belief rule: the C++ implementation agrees with the SQL view roar.facts
+// on random evidence, and follows the documented formula.
+#include "belief.h"
+
+#include <pqxx/pqxx>
+#include <random>
+
+#include "roar/server/migrations.h"
+#include "roar_testing.h"
+
+namespace roar::server {
+namespace {
+
+TEST(Belief, WeightedMeanOfEachSitesAndSourcesNewest) {
+  std::vector<Evidence> ev = {
+      {"a", Source::kImport, 1.0, 1.0, 100, 1},
+      {"a", Source::kImport, 0.0, 1.0, 200, 2},  // supersedes id 1
+      {"a", Source::kExecution, 0.5, 2.0, 150, 3},
+      {"b", Source::kImport, 1.0, 1.0, 50, 1},  // another site: counts
+  };
+  Belief b = ComputeBelief(ev);
+  EXPECT_NEAR(b.score, (0.0 * 1 + 0.5 * 2 + 1.0 * 1) / 4, 1e-12);
+  EXPECT_NEAR(b.confidence, 1 - std::pow(2.0, -4.0), 1e-12);
+  EXPECT_EQ(b.observation_count, 3u);
+  EXPECT_EQ(b.per_source[static_cast<int>(Source::kImport)], 2);
+  EXPECT_EQ(b.per_source[static_cast<int>(Source::kExecution)], 1);
+  EXPECT_EQ(b.last_observed_us, 200);
+}
+
+TEST(Belief, TiesInTimeAreBrokenByTheGreaterId) {
+  Belief b = ComputeBelief({{"a", Source::kManual, 0.2, 1, 100, 7}, {"a", Source::kManual, 0.9, 1, 100, 8}});
+  EXPECT_DOUBLE_EQ(b.score, 0.9);
+  EXPECT_EQ(b.observation_count, 1u);
+}
+
+TEST(Belief, AgreesWithTheSqlViewOnRandomEvidence) {
+  std::string info = roar::testing::FreshDatabase();
+  ROAR_ASSERT_OK(ApplyMigrations(info));
+  pqxx::connection c(info);
+  std::mt19937 rng(7);
+  const char* sources[] = {"manual", "import", "execution"};
+  std::map<std::pair<std::string, std::string>, std::vector<Evidence>> cells;
+  {
+    pqxx::work w(c);
+    w.exec("INSERT INTO roar.actions(name) VALUES ('cut'), ('stir')");
+    for (int o = 0; o < 20; ++o) w.exec("INSERT INTO roar.objects(name) VALUES ('o" + std::to_string(o) + "')");
+    for (int i = 1; i <= 400; ++i) {
+      std::string object = "o" + std::to_string(rng() % 20);
+      std::string action = rng() % 2 ? "cut" : "stir";
+      std::string site = rng() % 3 ? "s1" : "s2";
+      const char* source = sources[rng() % 3];
+      double score = (rng() % 1001) / 1000.0;
+      double weight = 0.25 + (rng() % 8) * 0.5;
+      int64_t t = 1700000000000000LL + static_cast<int64_t>(rng() % 50) * 1000000;
+      w.exec_params(
+          "INSERT INTO roar.observations(site, id, object, action, role, score, weight, source, observed_at) "
+          "VALUES ($1, $2, $3, $4, 'with', $5, $6, $7, to_timestamp($8::float8 / 1e6))",
+          site, i, object, action, score, weight, source, static_cast<double>(t));
+      Source s;
+      ASSERT_TRUE(ParseSource(source, &s));
+      cells[{object, action}].push_back(Evidence{site, s, score, weight, t, i});
+    }
+    w.commit();
+  }
+  pqxx::work w(c);
+  auto rows = w.exec("SELECT object, action, score, confidence, observation_count FROM roar.facts");
+  ASSERT_EQ(rows.size(), cells.size());
+  for (const auto& r : rows) {
+    Belief b = ComputeBelief(cells.at({r[0].as<std::string>(), r[1].as<std::string>()}));
+    EXPECT_NEAR(r[2].as<double>(), b.score, 1e-9);
+    EXPECT_NEAR(r[3].as<double>(), b.confidence, 1e-9);
+    EXPECT_EQ(r[4].as<uint32_t>(), b.observation_count);
+  }
+}
+
+}  // namespace
+}  // namespace roar::server

@@ -1,0 +1,160 @@
+// The live read model: changes made by anyone (psql included) are visible
+// within a second through LISTEN/NOTIFY; an idle server sends PostgreSQL no
+// queries; the server survives a PostgreSQL restart.
+#include <pqxx/pqxx>
+#include <thread>
+
+#include "roar/client/client.h"
+#include "roar_testing.h"
+
+namespace roar::server {
+namespace {
+using roar::testing::FreshDatabase;
+using roar::testing::Psql;
+using roar::testing::WaitFor;
+using Clock = std::chrono::steady_clock;
+
+bool Knows(Client& client, const std::string& object, const std::string& predicate) {
+  auto r = client.GetAffordances(object);
+  if (!r.ok()) return false;
+  for (const auto& a : r->affordances()) {
+    if (a.predicate() == predicate) return true;
+  }
+  return false;
+}
+
+constexpr const char* kInsertSpatula =
+    "INSERT INTO roar.objects(name) VALUES ('spatula') ON CONFLICT DO NOTHING;"
+    "INSERT INTO roar.actions(name) VALUES ('flip') ON CONFLICT DO NOTHING;"
+    "INSERT INTO roar.predicates(action, role, name) VALUES ('flip', 'with', 'flipWith') "
+    "  ON CONFLICT DO NOTHING;"
+    "INSERT INTO roar.observations(object, action, role, score, source) "
+    "  VALUES ('spatula', 'flip', 'with', 1, 'manual');";
+
+TEST(ChangeFeed, APsqlInsertIsServedWithinOneSecond) {
+  std::string db = FreshDatabase();
+  auto server = roar::testing::StartServer(db);
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  EXPECT_EQ(client.GetAffordances("spatula").status().code(), absl::StatusCode::kNotFound);
+  auto started = Clock::now();
+  auto psql = Psql(db, kInsertSpatula);
+  ASSERT_EQ(psql.exit_code, 0) << psql.err;
+  auto committed = Clock::now();
+  ASSERT_TRUE(WaitFor([&] { return Knows(client, "spatula", "flipWith"); }, std::chrono::seconds(3)));
+  auto seen = Clock::now();
+  EXPECT_LT(seen - committed, std::chrono::seconds(1))
+      << "visible after " << std::chrono::duration_cast<std::chrono::milliseconds>(seen - committed).count()
+      << " ms (psql itself took "
+      << std::chrono::duration_cast<std::chrono::milliseconds>(committed - started).count() << " ms)";
+}
+
+// query_start of every backend of the database but ours.
+std::map<int, std::string> ServerBackends(pqxx::connection& c) {
+  pqxx::work w(c);
+  std::map<int, std::string> out;
+  for (const auto& r : w.exec("SELECT pid, coalesce(query_start::text, '') FROM pg_stat_activity "
+                              "WHERE datname = current_database() AND pid <> pg_backend_pid()")) {
+    out[r[0].as<int>()] = r[1].as<std::string>();
+  }
+  w.commit();
+  return out;
+}
+
+TEST(ChangeFeed, AnIdleServerSendsPostgresNoQueries) {
+  std::string db = FreshDatabase();
+  auto server = roar::testing::StartServer(db);
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  // Some traffic first: a write (pool connection) and reads (none reach PG).
+  v1::ObserveRequest req;
+  auto* o = req.add_observations();
+  o->set_object("cup");
+  o->set_action("pour");
+  o->set_role("from");
+  o->set_score(1);
+  o->set_source(v1::SOURCE_MANUAL);
+  ROAR_ASSERT_OK(client.Observe(req));
+  ASSERT_TRUE(WaitFor([&] { return client.GetAffordances("cup").ok(); }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  pqxx::connection watcher(db);
+  auto before = ServerBackends(watcher);
+  ASSERT_GE(before.size(), 2u) << "the read model's LISTEN connection and a pool connection";
+  // Reads are answered from memory: they add no query.
+  for (int i = 0; i < 200; ++i) ASSERT_TRUE(client.GetAffordances("cup").ok());
+  std::this_thread::sleep_for(std::chrono::seconds(5));
+  auto after = ServerBackends(watcher);
+  EXPECT_EQ(before, after) << "query_start of the server's backends advanced while idle";
+}
+
+TEST(ChangeFeed, TheServerSurvivesAPostgresRestart) {
+  // A cluster of this test alone, since it is stopped and started.
+  roar::testing::TestCluster cluster;
+  auto server = roar::testing::StartServer(cluster.conninfo());
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  ASSERT_EQ(Psql(cluster.conninfo(), kInsertSpatula).exit_code, 0);
+  ASSERT_TRUE(WaitFor([&] { return Knows(client, "spatula", "flipWith"); }));
+
+  std::atomic<bool> stop{false};
+  std::atomic<int> reads{0}, failed_reads{0};
+  std::thread reader([&] {
+    Client c(ClientOptions{.address = server->address(), .max_attempts = 1});
+    while (!stop) {
+      if (Knows(c, "spatula", "flipWith")) {
+        ++reads;
+      } else {
+        ++failed_reads;
+      }
+    }
+  });
+  Client writer(ClientOptions{.address = server->address(),
+                              .deadline = std::chrono::milliseconds(2000),
+                              .max_attempts = 1});
+  auto write = [&](const std::string& id) {
+    v1::ObserveRequest req;
+    req.set_request_id(id);
+    auto* o = req.add_observations();
+    o->set_object("spatula");
+    o->set_action("flip");
+    o->set_role("with");
+    o->set_score(0.9);
+    o->set_source(v1::SOURCE_EXECUTION);
+    return writer.Observe(req).status();
+  };
+  ROAR_ASSERT_OK(write("before"));
+
+  ROAR_ASSERT_OK(cluster.pg().Stop());
+  EXPECT_EQ(write("during").code(), absl::StatusCode::kUnavailable);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ROAR_ASSERT_OK(cluster.pg().Restart());
+  // Writes resume once the connection is back.
+  ASSERT_TRUE(WaitFor([&] { return write("after").ok(); }, std::chrono::seconds(10)));
+  // An insert made with psql after the restart is visible within a second
+  // (once the read model has reconnected).
+  ASSERT_TRUE(WaitFor([&] { return server->read_model_connected(); }, std::chrono::seconds(10)));
+  auto started = Clock::now();
+  ASSERT_EQ(Psql(cluster.conninfo(),
+                 "INSERT INTO roar.objects(name) VALUES ('whisk');"
+                 "INSERT INTO roar.observations(object, action, role, score, source) "
+                 "VALUES ('whisk', 'flip', 'with', 1, 'manual');")
+                .exit_code,
+            0);
+  auto committed = Clock::now();
+  ASSERT_TRUE(WaitFor([&] { return Knows(client, "whisk", "flipWith"); }, std::chrono::seconds(3)));
+  EXPECT_LT(Clock::now() - committed, std::chrono::seconds(1));
+  (void)started;
+  stop = true;
+  reader.join();
+  EXPECT_GT(reads, 0);
+  EXPECT_EQ(failed_reads, 0) << "reads must never fail while PostgreSQL restarts";
+  pqxx::connection c(cluster.conninfo());
+  pqxx::work w(c);
+  EXPECT_EQ(w.exec1("SELECT count(*) FROM roar.observations WHERE request_id IN ('before', 'after')")[0]
+                .as<int>(),
+            2);
+  EXPECT_EQ(w.exec1("SELECT count(*) FROM roar.observations WHERE request_id = 'during'")[0].as<int>(), 0);
+}
+
+}  // namespace
+}  // namespace roar::server
