@@ -1,1 +1,4 @@
-# Benchmarks; each program measures ROAR side by side with its baseline.
+# Benchmarks; each program measures ROAR side by side with its named baseline.
+add_executable(roar-bench-server server_bench.cc)
+target_link_libraries(roar-bench-server PRIVATE roar::options roar::server roar::proto roar::common
+                      gRPC::grpc++ PkgConfig::LIBPQ Threads::Threads)

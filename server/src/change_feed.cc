@@ -194,8 +194,19 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
   void OnReadable(boost::system::error_code ec) {
     if (stopped || ec == asio::error::operation_aborted) return;
     if (ec) return Lost(absl::UnavailableError(ec.message()));
+    if (!Collect()) return;
+    Wait();
+  }
+
+  // Takes the notifications received so far (also those libpq buffered while
+  // the feed's own queries ran, which leave the socket unreadable) and arms
+  // the flush. False if the connection broke.
+  bool Collect() {
     auto payloads = conn->TakeNotifications();
-    if (!payloads.ok()) return Lost(payloads.status());
+    if (!payloads.ok()) {
+      Lost(payloads.status());
+      return false;
+    }
     for (const auto& p : *payloads) Parse(p);
     bool pending = !objects.empty() || !features.empty() || predicates || model;
     if (pending && !flush_armed) {
@@ -205,10 +216,14 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
       timer.async_wait(asio::bind_executor(strand, [self](boost::system::error_code e) {
         self->flush_armed = false;
         if (e || self->stopped || !self->conn) return;
-        if (absl::Status s = self->Apply(); !s.ok()) self->Lost(s);
+        if (absl::Status s = self->Apply(); !s.ok()) {
+          self->Lost(s);
+          return;
+        }
+        self->Collect();
       }));
     }
-    Wait();
+    return true;
   }
 
   // The connection broke: serve the last snapshot and reconnect with back-off.
@@ -244,7 +259,7 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
         return;
       }
       log::Info("read_model_reconnected").Kv("backend_pid", self->pid.load());
-      self->Wait();
+      if (self->Collect()) self->Wait();
     }));
   }
 
@@ -283,7 +298,9 @@ absl::Status ChangeFeed::Start() {
   // Runs before the executor's threads touch the feed.
   absl::Status s = impl_->Connect(false);
   if (!s.ok()) return s;
-  asio::post(impl_->strand, [self = impl_] { self->Wait(); });
+  asio::post(impl_->strand, [self = impl_] {
+    if (self->Collect()) self->Wait();
+  });
   return absl::OkStatus();
 }
 

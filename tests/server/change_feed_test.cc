@@ -49,6 +49,47 @@ TEST(ChangeFeed, APsqlInsertIsServedWithinOneSecond) {
       << std::chrono::duration_cast<std::chrono::milliseconds>(committed - started).count() << " ms)";
 }
 
+TEST(ChangeFeed, KeepsUpWithConcurrentWriters) {
+  // Notifications arriving while the feed runs its own queries are buffered
+  // by libpq and leave the socket unreadable; none may be lost.
+  std::string db = FreshDatabase();
+  auto server = roar::testing::StartServer(db);
+  ASSERT_NE(server, nullptr);
+  std::vector<std::thread> writers;
+  for (int w = 0; w < 4; ++w) {
+    writers.emplace_back([&, w] {
+      Client c(ClientOptions{.address = server->address()});
+      for (int b = 0; b < 20; ++b) {
+        v1::ObserveRequest req;
+        for (int i = 0; i < 500; ++i) {
+          auto* o = req.add_observations();
+          o->set_object("o" + std::to_string(w) + "_" + std::to_string(b) + "_" + std::to_string(i));
+          o->set_action("lift");
+          o->set_role("null");
+          o->set_score(1);
+          o->set_source(v1::SOURCE_MANUAL);
+        }
+        ASSERT_TRUE(c.Observe(req).ok());
+      }
+    });
+  }
+  for (auto& t : writers) t.join();
+  Client client(ClientOptions{.address = server->address()});
+  // Every object of every batch becomes visible.
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        for (int w = 0; w < 4; ++w) {
+          for (int b = 0; b < 20; ++b) {
+            if (!client.GetAffordances("o" + std::to_string(w) + "_" + std::to_string(b) + "_499").ok()) {
+              return false;
+            }
+          }
+        }
+        return true;
+      },
+      std::chrono::seconds(5)));
+}
+
 // query_start of every backend of the database but ours.
 std::map<int, std::string> ServerBackends(pqxx::connection& c) {
   pqxx::work w(c);
