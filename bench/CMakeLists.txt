@@ -2,3 +2,8 @@
 add_executable(roar-bench-server server_bench.cc)
 target_link_libraries(roar-bench-server PRIVATE roar::options roar::server roar::proto roar::common
                       gRPC::grpc++ PkgConfig::LIBPQ Threads::Threads)
+
+add_executable(roar-bench-read-model read_model_bench.cc)
+target_include_directories(roar-bench-read-model PRIVATE "${PROJECT_SOURCE_DIR}/server/src")
+target_link_libraries(roar-bench-read-model PRIVATE roar::options roar::server roar::proto
+                      benchmark::benchmark)

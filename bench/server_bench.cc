@@ -12,9 +12,9 @@
 #include <atomic>
 #include <cmath>
 #include <condition_variable>
-#include <mutex>
 #include <iostream>
 #include <map>
+#include <mutex>
 #include <random>
 #include <thread>
 
@@ -52,8 +52,8 @@ struct Result {
 
 std::string ObjectName(int i) { return "obj" + std::to_string(i); }
 
-Result Summarise(const std::string& name, std::vector<std::vector<double>>& per_thread, double seconds,
-                 uint64_t errors) {
+Result Summarise(const std::string& name, std::vector<std::vector<double>>& per_thread,
+                 double seconds, uint64_t errors) {
   std::vector<double> all;
   for (auto& v : per_thread) all.insert(all.end(), v.begin(), v.end());
   std::sort(all.begin(), all.end());
@@ -174,10 +174,11 @@ std::map<int, std::string> QueryStarts(const std::string& conninfo) {
 
 int main(int argc, char** argv) {
   Config cfg;
-  roar::cli::ArgParser args("roar-bench-server", "[options]",
-                            "Measures GetAffordances, FindSubstitutes and Observe of a real server on\n"
-                            "an embedded PostgreSQL, side by side with a pre-serialised echo handler\n"
-                            "on the same server and with libpq on the affordance view.");
+  roar::cli::ArgParser args(
+      "roar-bench-server", "[options]",
+      "Measures GetAffordances, FindSubstitutes and Observe of a real server on\n"
+      "an embedded PostgreSQL, side by side with a pre-serialised echo handler\n"
+      "on the same server and with libpq on the affordance view.");
   args.Option("objects", &cfg.objects, "N", "objects in the knowledge")
       .Option("relations", &cfg.relations, "N", "known relations per object")
       .Option("columns", &cfg.columns, "N", "(action, role) columns")
@@ -319,7 +320,8 @@ int main(int argc, char** argv) {
   for (int t = 0; t < cfg.threads; ++t) {
     grpc::ChannelArguments ca;
     ca.SetInt("roar.bench.channel", t);  // distinct channels, not a shared subchannel
-    channels.push_back(grpc::CreateCustomChannel(server->address(), grpc::InsecureChannelCredentials(), ca));
+    channels.push_back(
+        grpc::CreateCustomChannel(server->address(), grpc::InsecureChannelCredentials(), ca));
     stubs.push_back(v1::AffordanceService::NewStub(channels.back()));
     generic.push_back(std::make_unique<grpc::GenericStub>(channels.back()));
   }
@@ -340,8 +342,8 @@ int main(int argc, char** argv) {
     v1::GetAffordancesRequest req;
     req.set_object(names[(i * 7919 + t * 104729) % names.size()]);
     v1::GetAffordancesResponse resp;
-    grpc::Status st = CallAndWait(
-        [&](auto done) { stubs[t]->async()->GetAffordances(&ctx, &req, &resp, done); });
+    grpc::Status st =
+        CallAndWait([&](auto done) { stubs[t]->async()->GetAffordances(&ctx, &req, &resp, done); });
     return st.ok() && resp.affordances_size() > 0;
   };
   std::vector<std::vector<std::string>> scenes(64);
@@ -372,18 +374,20 @@ int main(int argc, char** argv) {
     return ok;
   };
 
-  std::cerr << "measuring (" << cfg.threads << " client threads, " << cfg.seconds << " s each)...\n";
+  std::cerr << "measuring (" << cfg.threads << " client threads, " << cfg.seconds
+            << " s each)...\n";
   std::vector<Result> results;
   Load("warm-up", cfg.threads, 1, 0, get_call);
   results.push_back(Load("(a) echo, pre-serialised reply", cfg.threads, cfg.seconds, 0, echo_call));
   auto before = QueryStarts(conninfo);
   results.push_back(Load("GetAffordances", cfg.threads, cfg.seconds, 0, get_call));
   auto after = QueryStarts(conninfo);
-  results.push_back(Load("FindSubstitutes (" + std::to_string(cfg.scene) + "-object scene)", cfg.threads,
-                         cfg.seconds, 0, subs_call));
+  results.push_back(Load("FindSubstitutes (" + std::to_string(cfg.scene) + "-object scene)",
+                         cfg.threads, cfg.seconds, 0, subs_call));
   results.push_back(Load("(b) libpq, affordance view", cfg.threads, cfg.seconds, 0, pq_call));
   results.push_back(Load("GetAffordances at 1,000 QPS", cfg.threads, cfg.seconds, 1000, get_call));
-  results.push_back(Load("FindSubstitutes at 1,000 QPS", cfg.threads, cfg.seconds, 1000, subs_call));
+  results.push_back(
+      Load("FindSubstitutes at 1,000 QPS", cfg.threads, cfg.seconds, 1000, subs_call));
   for (auto* c : pg) PQfinish(c);
   // The server's backends (read model and pool) must not have run a query
   // during the GetAffordances run.
@@ -406,16 +410,23 @@ int main(int argc, char** argv) {
     std::cout << "]}\n";
     return 0;
   }
-  std::printf("knowledge: %d objects x %d relations over %d columns; reply %zu bytes; %d client threads\n\n",
-              cfg.objects, cfg.relations, cfg.columns, sample.size(), cfg.threads);
-  std::printf("| measurement | QPS | vs (a) | p50 µs | p99 µs | errors |\n|---|---:|---:|---:|---:|---:|\n");
+  std::printf(
+      "knowledge: %d objects x %d relations over %d columns; reply %zu bytes; %d client "
+      "threads\n\n",
+      cfg.objects, cfg.relations, cfg.columns, sample.size(), cfg.threads);
+  std::printf(
+      "| measurement | QPS | vs (a) | p50 µs | p99 µs | errors "
+      "|\n|---|---:|---:|---:|---:|---:|\n");
   for (const auto& r : results) {
-    std::printf("| %s | %.0f | %.2f | %.0f | %.0f | %llu |\n", r.name.c_str(), r.qps, r.qps / echo_qps,
-                r.p50_us, r.p99_us, static_cast<unsigned long long>(r.errors));
+    std::printf("| %s | %.0f | %.2f | %.0f | %.0f | %llu |\n", r.name.c_str(), r.qps,
+                r.qps / echo_qps, r.p50_us, r.p99_us, static_cast<unsigned long long>(r.errors));
   }
-  std::printf("\nObserve: %zu observations in batches of %d from %d clients: %.0f observations/s (%llu errors)\n",
-              total_obs, cfg.batch, cfg.writers, observe_rate, static_cast<unsigned long long>(observe_errors));
-  std::printf("server backends that ran a query during the GetAffordances run: %zu of %zu\n", server_queries,
-              before.size());
+  std::printf(
+      "\nObserve: %zu observations in batches of %d from %d clients: %.0f observations/s (%llu "
+      "errors)\n",
+      total_obs, cfg.batch, cfg.writers, observe_rate,
+      static_cast<unsigned long long>(observe_errors));
+  std::printf("server backends that ran a query during the GetAffordances run: %zu of %zu\n",
+              server_queries, before.size());
   return 0;
 }

@@ -30,7 +30,8 @@ std::string Table::Render() const {
   std::vector<size_t> width(headers_.size());
   for (size_t c = 0; c < headers_.size(); ++c) width[c] = headers_[c].size();
   for (const auto& r : rows_) {
-    for (size_t c = 0; c < r.size() && c < width.size(); ++c) width[c] = std::max(width[c], r[c].size());
+    for (size_t c = 0; c < r.size() && c < width.size(); ++c)
+      width[c] = std::max(width[c], r[c].size());
   }
   std::ostringstream out;
   auto line = [&](const std::vector<std::string>& r, bool header) {
@@ -98,8 +99,8 @@ absl::StatusOr<std::vector<CsvRecord>> ReadCsv(const std::string& path, std::str
       in_quotes = quoted = true;
       at_start = false;
     } else if (c == '"') {
-      return absl::InvalidArgumentError(
-          absl::StrCat(path, ":", line, ": a quote inside an unquoted field (quote the whole field)"));
+      return absl::InvalidArgumentError(absl::StrCat(
+          path, ":", line, ": a quote inside an unquoted field (quote the whole field)"));
     } else if (c == ',') {
       end_field();
     } else if (c == '\n') {
@@ -134,16 +135,21 @@ std::string ToJson(const google::protobuf::Message& message) {
 
 int ExitCodeFor(const absl::Status& status) {
   switch (status.code()) {
-    case absl::StatusCode::kOk: return kExitOk;
-    case absl::StatusCode::kNotFound: return kExitNotFound;
+    case absl::StatusCode::kOk:
+      return kExitOk;
+    case absl::StatusCode::kNotFound:
+      return kExitNotFound;
     case absl::StatusCode::kInvalidArgument:
-    case absl::StatusCode::kOutOfRange: return kExitUsage;
+    case absl::StatusCode::kOutOfRange:
+      return kExitUsage;
     case absl::StatusCode::kUnavailable:
     case absl::StatusCode::kDeadlineExceeded:
     case absl::StatusCode::kInternal:
     case absl::StatusCode::kUnknown:
-    case absl::StatusCode::kDataLoss: return kExitServer;
-    default: return kExitFailure;
+    case absl::StatusCode::kDataLoss:
+      return kExitServer;
+    default:
+      return kExitFailure;
   }
 }
 

@@ -39,7 +39,8 @@ struct Client::Impl {
   }
 
   template <typename Response, typename Stub, typename Request, typename Method>
-  absl::StatusOr<Response> Unary(const char* name, Stub& stub, const Request& request, Method method) {
+  absl::StatusOr<Response> Unary(const char* name, Stub& stub, const Request& request,
+                                 Method method) {
     Response response;
     absl::Status s = Retry(name, [&](grpc::ClientContext* ctx) {
       response.Clear();
@@ -75,10 +76,14 @@ class GrpcChangeStream final : public ChangeStream {
 
 const char* ServingStatusName(ServingStatus status) {
   switch (status) {
-    case ServingStatus::kServing: return "SERVING";
-    case ServingStatus::kNotServing: return "NOT_SERVING";
-    case ServingStatus::kServiceUnknown: return "SERVICE_UNKNOWN";
-    case ServingStatus::kUnknown: break;
+    case ServingStatus::kServing:
+      return "SERVING";
+    case ServingStatus::kNotServing:
+      return "NOT_SERVING";
+    case ServingStatus::kServiceUnknown:
+      return "SERVICE_UNKNOWN";
+    case ServingStatus::kUnknown:
+      break;
   }
   return "UNKNOWN";
 }
@@ -100,8 +105,8 @@ Client::Client(ClientOptions options) : impl_(std::make_unique<Impl>()) {
   grpc::ChannelArguments args;
   args.SetInt(GRPC_ARG_ENABLE_RETRIES, 0);  // retries are ours
   args.SetMaxReceiveMessageSize(64 << 20);
-  impl_->channel = grpc::CreateCustomChannel(impl_->options.address,
-                                             grpc::InsecureChannelCredentials(), args);
+  impl_->channel =
+      grpc::CreateCustomChannel(impl_->options.address, grpc::InsecureChannelCredentials(), args);
   impl_->health = grpc::health::v1::Health::NewStub(impl_->channel);
   impl_->affordances = v1::AffordanceService::NewStub(impl_->channel);
   impl_->knowledge = v1::KnowledgeService::NewStub(impl_->channel);
@@ -120,11 +125,14 @@ absl::StatusOr<ServingStatus> Client::Health(const std::string& service) {
       "Health.Check", impl_->health, request, &grpc::health::v1::Health::Stub::Check);
   if (!response.ok()) return response.status();
   switch (response->status()) {
-    case grpc::health::v1::HealthCheckResponse::SERVING: return ServingStatus::kServing;
-    case grpc::health::v1::HealthCheckResponse::NOT_SERVING: return ServingStatus::kNotServing;
+    case grpc::health::v1::HealthCheckResponse::SERVING:
+      return ServingStatus::kServing;
+    case grpc::health::v1::HealthCheckResponse::NOT_SERVING:
+      return ServingStatus::kNotServing;
     case grpc::health::v1::HealthCheckResponse::SERVICE_UNKNOWN:
       return ServingStatus::kServiceUnknown;
-    default: return ServingStatus::kUnknown;
+    default:
+      return ServingStatus::kUnknown;
   }
 }
 
@@ -204,7 +212,8 @@ absl::StatusOr<std::vector<v1::Predicate>> Client::AllPredicates() {
   return all;
 }
 
-absl::StatusOr<v1::ListEntitiesResponse> Client::ListEntities(const v1::ListEntitiesRequest& request) {
+absl::StatusOr<v1::ListEntitiesResponse> Client::ListEntities(
+    const v1::ListEntitiesRequest& request) {
   return impl_->Unary<v1::ListEntitiesResponse>("ListEntities", impl_->knowledge, request,
                                                 &v1::KnowledgeService::Stub::ListEntities);
 }

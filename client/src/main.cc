@@ -75,12 +75,18 @@ std::string User() {
 
 const char* SourceName(v1::Source s) {
   switch (s) {
-    case v1::SOURCE_MANUAL: return "manual";
-    case v1::SOURCE_DOMAIN: return "domain";
-    case v1::SOURCE_TEXT: return "text";
-    case v1::SOURCE_EXECUTION: return "execution";
-    case v1::SOURCE_IMPORT: return "import";
-    default: return "?";
+    case v1::SOURCE_MANUAL:
+      return "manual";
+    case v1::SOURCE_DOMAIN:
+      return "domain";
+    case v1::SOURCE_TEXT:
+      return "text";
+    case v1::SOURCE_EXECUTION:
+      return "execution";
+    case v1::SOURCE_IMPORT:
+      return "import";
+    default:
+      return "?";
   }
 }
 
@@ -97,15 +103,19 @@ bool ParseSourceName(const std::string& name, v1::Source* out) {
 
 std::string Provenance(v1::Provenance p, int64_t model) {
   switch (p) {
-    case v1::PROVENANCE_KNOWN: return "known";
-    case v1::PROVENANCE_INFERRED: return absl::StrCat("inferred (model ", model, ")");
-    default: return "unknown";
+    case v1::PROVENANCE_KNOWN:
+      return "known";
+    case v1::PROVENANCE_INFERRED:
+      return absl::StrCat("inferred (model ", model, ")");
+    default:
+      return "unknown";
   }
 }
 
 std::string Evidence(const v1::EvidenceSummary& e) {
   std::vector<std::string> parts;
-  for (const auto& s : e.sources()) parts.push_back(absl::StrCat(SourceName(s.source()), " x", s.count()));
+  for (const auto& s : e.sources())
+    parts.push_back(absl::StrCat(SourceName(s.source()), " x", s.count()));
   return absl::StrJoin(parts, ", ");
 }
 
@@ -124,7 +134,8 @@ bool ParseUnit(const std::string& field, const std::string& text, double* out, s
 
 int CmdHealth(Global& g, Args args) {
   std::string service;
-  ArgParser p("roar health", "[SERVICE]", "Asks the server's grpc.health.v1 service whether it serves.");
+  ArgParser p("roar health", "[SERVICE]",
+              "Asks the server's grpc.health.v1 service whether it serves.");
   AddGlobal(p, g);
   p.Positional("SERVICE", &service, "service name (default: the whole server)", false);
   if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
@@ -180,7 +191,8 @@ void PrintMatches(const google::protobuf::RepeatedPtrField<v1::ObjectMatch>& mat
   for (const auto& m : matches) {
     std::vector<std::string> ev;
     for (const auto& e : m.evidence()) {
-      ev.push_back(absl::StrCat(e.predicate(), " ", Fixed(e.score(), 2), "/", Fixed(e.confidence(), 2),
+      ev.push_back(absl::StrCat(e.predicate(), " ", Fixed(e.score(), 2), "/",
+                                Fixed(e.confidence(), 2),
                                 e.provenance() == v1::PROVENANCE_INFERRED ? " inferred" : ""));
     }
     t.Add({m.object(), Fixed(m.rank()), absl::StrJoin(ev, ", ")});
@@ -284,11 +296,17 @@ int CmdSubstitutes(Global& g, Args args) {
     std::cout << roar::cli::ToJson(*r) << "\n";
     return roar::cli::kExitOk;
   }
-  std::cout << "substitutes for " << object << " (needs " << absl::StrJoin(r->required_predicates(), ", ")
-            << "): " << r->substitutes_size() << "\n";
+  std::cout << "substitutes for " << object << " (needs "
+            << absl::StrJoin(r->required_predicates(), ", ") << "): " << r->substitutes_size()
+            << "\n";
   if (r->substitutes_size() > 0) PrintMatches(r->substitutes());
   for (const auto& rej : r->rejected()) {
-    std::cout << "  " << rej.object() << " lacks " << absl::StrJoin(rej.missing_predicates(), ", ") << "\n";
+    std::vector<std::string> lacks;
+    for (uint32_t k : rej.missing()) {
+      if (k < static_cast<uint32_t>(r->required_predicates_size()))
+        lacks.push_back(r->required_predicates(k));
+    }
+    std::cout << "  " << rej.object() << " lacks " << absl::StrJoin(lacks, ", ") << "\n";
   }
   if (!r->unmet_predicates().empty()) {
     std::cout << "no scene object holds " << absl::StrJoin(r->unmet_predicates(), ", ") << "\n";
@@ -343,7 +361,8 @@ int CmdObserve(Global& g, Args args) {
       .Positional("SCORE", &score_text, "score in [0, 1]")
       .Option("source", &source, "S", "manual, domain, text, execution or import")
       .Option("weight", &weight, "W", "weight > 0 of this observation")
-      .Option("predicate", &predicate, "NAME", "define the predicate of (ACTION, ROLE) if it has none")
+      .Option("predicate", &predicate, "NAME",
+              "define the predicate of (ACTION, ROLE) if it has none")
       .Option("author", &author, "WHO", "who observed it")
       .Option("request-id", &request_id, "ID", "idempotency key (default: a new one)");
   if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
@@ -351,7 +370,8 @@ int CmdObserve(Global& g, Args args) {
   auto* o = req.add_observations();
   double score = 0;
   std::string error;
-  if (!ParseUnit("SCORE", score_text, &score, &error)) return Usage(absl::InvalidArgumentError(error));
+  if (!ParseUnit("SCORE", score_text, &score, &error))
+    return Usage(absl::InvalidArgumentError(error));
   v1::Source src;
   if (!ParseSourceName(source, &src)) {
     return Usage(absl::InvalidArgumentError(absl::StrCat(
@@ -406,7 +426,7 @@ int CmdImport(Global& g, Args args) {
     for (auto& ch : name) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
     if (name == "role") name = "preposition";
     static const std::set<std::string> kKnown = {"object", "action", "preposition", "predicate",
-                                                 "score", "weight", "source"};
+                                                 "score",  "weight", "source"};
     if (!kKnown.count(name)) {
       return Fail(absl::InvalidArgumentError(absl::StrCat(
           file, ":", header.line, ": unknown column '", header.fields[i],
@@ -430,9 +450,9 @@ int CmdImport(Global& g, Args args) {
       return rec.fields[it->second];
     };
     if (rec.fields.size() != header.fields.size()) {
-      return Fail(absl::InvalidArgumentError(absl::StrCat(file, ":", rec.line, ": ", rec.fields.size(),
-                                                          " fields, the header has ",
-                                                          header.fields.size())));
+      return Fail(absl::InvalidArgumentError(
+          absl::StrCat(file, ":", rec.line, ": ", rec.fields.size(), " fields, the header has ",
+                       header.fields.size())));
     }
     v1::Observation o;
     o.set_object(get("object"));
@@ -442,7 +462,8 @@ int CmdImport(Global& g, Args args) {
                                        {"action", o.action()},
                                        {"preposition", o.role()}}) {
       if (value.empty()) {
-        return Fail(absl::InvalidArgumentError(absl::StrCat(file, ":", rec.line, ": empty ", field)));
+        return Fail(
+            absl::InvalidArgumentError(absl::StrCat(file, ":", rec.line, ": empty ", field)));
       }
     }
     double score = 0;
@@ -522,7 +543,8 @@ int CmdFeatures(Global& g, Args args) {
               "object,FEATURE1,FEATURE2,... (one object per line, empty cells skipped);\n"
               "`show` prints the features of objects.");
   AddGlobal(p, g);
-  p.Positional("VERB", &verb, "import or show").Rest("ARGS", &rest, "file or objects")
+  p.Positional("VERB", &verb, "import or show")
+      .Rest("ARGS", &rest, "file or objects")
       .Flag("replace", &replace, "import: remove features not in the file");
   if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
   auto client = MakeClient(g);
@@ -548,7 +570,8 @@ int CmdFeatures(Global& g, Args args) {
     return r->unknown_objects().empty() ? roar::cli::kExitOk : roar::cli::kExitNotFound;
   }
   if (verb != "import" || rest.size() != 1) {
-    return Usage(absl::InvalidArgumentError("usage: roar features import FILE.csv | show OBJECT..."));
+    return Usage(
+        absl::InvalidArgumentError("usage: roar features import FILE.csv | show OBJECT..."));
   }
   const std::string& file = rest[0];
   auto records = roar::cli::ReadCsv(file, nullptr);
@@ -562,8 +585,9 @@ int CmdFeatures(Global& g, Args args) {
   for (size_t r = 1; r < records->size(); ++r) {
     const auto& rec = (*records)[r];
     if (rec.fields.size() != header.size()) {
-      return Fail(absl::InvalidArgumentError(absl::StrCat(file, ":", rec.line, ": ", rec.fields.size(),
-                                                          " fields, the header has ", header.size())));
+      return Fail(
+          absl::InvalidArgumentError(absl::StrCat(file, ":", rec.line, ": ", rec.fields.size(),
+                                                  " fields, the header has ", header.size())));
     }
     v1::SetFeaturesRequest req;
     req.set_object(rec.fields[0]);
@@ -574,16 +598,17 @@ int CmdFeatures(Global& g, Args args) {
       char* end = nullptr;
       double v = std::strtod(cell.c_str(), &end);
       if (end != cell.c_str() + cell.size() || !std::isfinite(v)) {
-        return Fail(absl::InvalidArgumentError(absl::StrCat(file, ":", rec.line, ": ", header[c],
-                                                            " '", cell, "' is not a number")));
+        return Fail(absl::InvalidArgumentError(
+            absl::StrCat(file, ":", rec.line, ": ", header[c], " '", cell, "' is not a number")));
       }
       (*req.mutable_features())[header[c]] = v;
       ++values;
     }
     auto res = client.SetFeatures(req);
     if (!res.ok()) {
-      return Fail(absl::Status(res.status().code(), absl::StrCat(file, ":", rec.line, ": ",
-                                                                 std::string(res.status().message()))));
+      return Fail(absl::Status(
+          res.status().code(),
+          absl::StrCat(file, ":", rec.line, ": ", std::string(res.status().message()))));
     }
     ++objects;
   }
@@ -612,8 +637,8 @@ int CmdPredicates(Global& g, Args args) {
     if (g.json) {
       std::cout << roar::cli::ToJson(*r) << "\n";
     } else {
-      std::cout << (r->created() ? "defined " : "renamed to ") << rest[3] << " = (" << rest[1] << ", "
-                << rest[2] << ")\n";
+      std::cout << (r->created() ? "defined " : "renamed to ") << rest[3] << " = (" << rest[1]
+                << ", " << rest[2] << ")\n";
     }
     return roar::cli::kExitOk;
   }
@@ -635,12 +660,14 @@ int CmdList(Global& g, Args args) {
   std::string kind, prefix;
   ArgParser p("roar list", "objects|actions|roles [--prefix TEXT]", "Lists entity names.");
   AddGlobal(p, g);
-  p.Positional("KIND", &kind, "objects, actions or roles").Option("prefix", &prefix, "TEXT", "only names starting with TEXT");
+  p.Positional("KIND", &kind, "objects, actions or roles")
+      .Option("prefix", &prefix, "TEXT", "only names starting with TEXT");
   if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
   if (kind == "objects") return ListEntities(g, v1::ENTITY_KIND_OBJECT, prefix);
   if (kind == "actions") return ListEntities(g, v1::ENTITY_KIND_ACTION, prefix);
   if (kind == "roles") return ListEntities(g, v1::ENTITY_KIND_ROLE, prefix);
-  return Usage(absl::InvalidArgumentError(absl::StrCat("unknown kind '", kind, "' (objects, actions or roles)")));
+  return Usage(absl::InvalidArgumentError(
+      absl::StrCat("unknown kind '", kind, "' (objects, actions or roles)")));
 }
 
 int CmdWatch(Global& g, Args args) {
@@ -678,10 +705,11 @@ int CmdWatch(Global& g, Args args) {
       stream->Cancel();
     }
   });
-  static const std::map<int, const char*> kKinds = {
-      {v1::CHANGE_KIND_HELLO, "hello"},       {v1::CHANGE_KIND_FACTS, "facts"},
-      {v1::CHANGE_KIND_MODEL, "model"},       {v1::CHANGE_KIND_PREDICATES, "predicates"},
-      {v1::CHANGE_KIND_FEATURES, "features"}};
+  static const std::map<int, const char*> kKinds = {{v1::CHANGE_KIND_HELLO, "hello"},
+                                                    {v1::CHANGE_KIND_FACTS, "facts"},
+                                                    {v1::CHANGE_KIND_MODEL, "model"},
+                                                    {v1::CHANGE_KIND_PREDICATES, "predicates"},
+                                                    {v1::CHANGE_KIND_FEATURES, "features"}};
   v1::AffordanceChange change;
   int64_t seen = 0;
   while (stream->Next(&change)) {
@@ -703,7 +731,8 @@ int CmdWatch(Global& g, Args args) {
         }
         std::cout << ": " << absl::StrJoin(preds, ", ");
       }
-      if (change.kind() == v1::CHANGE_KIND_MODEL) std::cout << " version " << change.model_version();
+      if (change.kind() == v1::CHANGE_KIND_MODEL)
+        std::cout << " version " << change.model_version();
       std::cout << std::endl;
     }
     if (change.kind() != v1::CHANGE_KIND_HELLO && count > 0 && ++seen >= count) {
@@ -758,10 +787,12 @@ int main(int argc, char** argv) {
     }
   }
   const std::map<std::string, int (*)(Global&, Args)> commands = {
-      {"health", CmdHealth},       {"affordances", CmdAffordances}, {"objects", CmdObjects},
-      {"substitutes", CmdSubstitutes}, {"score", CmdScore},         {"observe", CmdObserve},
-      {"import", CmdImport},       {"features", CmdFeatures},       {"predicates", CmdPredicates},
-      {"list", CmdList},           {"watch", CmdWatch},
+      {"health", CmdHealth},         {"affordances", CmdAffordances},
+      {"objects", CmdObjects},       {"substitutes", CmdSubstitutes},
+      {"score", CmdScore},           {"observe", CmdObserve},
+      {"import", CmdImport},         {"features", CmdFeatures},
+      {"predicates", CmdPredicates}, {"list", CmdList},
+      {"watch", CmdWatch},
   };
   if (cmd_index == all.size()) {
     ArgParser p("roar", "[--server ADDR] [--json] COMMAND [ARGS...]",

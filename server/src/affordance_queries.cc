@@ -5,6 +5,7 @@
 #include <cmath>
 #include <set>
 
+#include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
 #include "roar/common/status.h"
 #include "validation.h"
@@ -84,30 +85,22 @@ absl::StatusOr<std::vector<ColumnId>> ResolvePredicates(
     ROAR_RETURN_IF_ERROR(CheckName(f, names[i]));
     int64_t c = s.columns->FindPredicate(names[i]);
     if (c < 0) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          f, ": unknown predicate '", names[i], "' (roar predicates lists the defined ones)"));
+      return absl::InvalidArgumentError(absl::StrCat(f, ": unknown predicate '", names[i],
+                                                     "' (roar predicates lists the defined ones)"));
     }
     if (seen.insert(static_cast<ColumnId>(c)).second) cols.push_back(static_cast<ColumnId>(c));
   }
   return cols;
 }
 
-// Evaluates a candidate against the required columns: fills a match if every
-// one is held, else the names of those that are not.
+// Fills `match` if the candidate holds every required column (in order,
+// with evidence); false otherwise.
 bool Match(const Snapshot& s, const ObjectEntry& e, const std::vector<ColumnId>& required,
-           double min_score, double min_confidence, bool include_inferred, v1::ObjectMatch* match,
-           std::vector<ColumnId>* missing) {
+           double min_score, double min_confidence, bool include_inferred, v1::ObjectMatch* match) {
   double log_rank = 0;
-  bool all = true;
   for (ColumnId c : required) {
     CellView v = View(s, e, c, include_inferred);
-    if (!Holds(v, min_score, min_confidence)) {
-      all = false;
-      if (missing != nullptr) missing->push_back(c);
-      if (missing == nullptr) return false;
-      continue;
-    }
-    if (!all) continue;
+    if (!Holds(v, min_score, min_confidence)) return false;
     auto* ev = match->add_evidence();
     const auto& [action, role] = s.columns->columns[c];
     ev->set_predicate(s.columns->predicate[c]);
@@ -121,17 +114,44 @@ bool Match(const Snapshot& s, const ObjectEntry& e, const std::vector<ColumnId>&
     double p = v.score * v.confidence;
     log_rank += p > 0 ? std::log(p) : -1e300;
   }
-  if (!all) return false;
   match->set_object(e.name);
   match->set_rank(required.empty() ? 0 : std::exp(log_rank / static_cast<double>(required.size())));
   return true;
 }
 
+// Sets has[k] for each required column (given as sorted (column, k) pairs)
+// that the entry holds, by merging with its sorted fact (and prediction)
+// columns. Facts win over predictions.
+void HeldColumns(const Snapshot& s, const ObjectEntry& e,
+                 const std::vector<std::pair<ColumnId, uint32_t>>& by_id, bool include_inferred,
+                 double min_score, double min_confidence, std::vector<char>* has) {
+  std::fill(has->begin(), has->end(), 0);
+  const auto& fc = e.fact_columns;
+  const auto& ic = e.inferred_columns;
+  bool predictions = include_inferred && s.model_version != 0;
+  size_t f = 0, i = 0;
+  for (const auto& [column, k] : by_id) {
+    while (f < fc.size() && fc[f] < column) ++f;
+    if (f < fc.size() && fc[f] == column) {
+      const Belief& b = e.facts[f].belief;
+      (*has)[k] = b.score >= min_score && b.confidence >= min_confidence;
+      continue;
+    }
+    if (!predictions) continue;
+    while (i < ic.size() && ic[i] < column) ++i;
+    if (i < ic.size() && ic[i] == column) {
+      const Inferred& p = e.inferred[i];
+      (*has)[k] = p.score >= min_score && p.confidence >= min_confidence;
+    }
+  }
+}
+
 void SortMatches(google::protobuf::RepeatedPtrField<v1::ObjectMatch>* matches, uint32_t limit) {
-  std::sort(matches->begin(), matches->end(), [](const v1::ObjectMatch& a, const v1::ObjectMatch& b) {
-    if (a.rank() != b.rank()) return a.rank() > b.rank();
-    return a.object() < b.object();
-  });
+  std::sort(matches->begin(), matches->end(),
+            [](const v1::ObjectMatch& a, const v1::ObjectMatch& b) {
+              if (a.rank() != b.rank()) return a.rank() > b.rank();
+              return a.object() < b.object();
+            });
   if (limit > 0 && static_cast<uint32_t>(matches->size()) > limit) {
     matches->DeleteSubrange(static_cast<int>(limit), matches->size() - static_cast<int>(limit));
   }
@@ -141,23 +161,39 @@ void SortMatches(google::protobuf::RepeatedPtrField<v1::ObjectMatch>* matches, u
 
 v1::Source ToProto(Source source) {
   switch (source) {
-    case Source::kManual: return v1::SOURCE_MANUAL;
-    case Source::kDomain: return v1::SOURCE_DOMAIN;
-    case Source::kText: return v1::SOURCE_TEXT;
-    case Source::kExecution: return v1::SOURCE_EXECUTION;
-    case Source::kImport: return v1::SOURCE_IMPORT;
+    case Source::kManual:
+      return v1::SOURCE_MANUAL;
+    case Source::kDomain:
+      return v1::SOURCE_DOMAIN;
+    case Source::kText:
+      return v1::SOURCE_TEXT;
+    case Source::kExecution:
+      return v1::SOURCE_EXECUTION;
+    case Source::kImport:
+      return v1::SOURCE_IMPORT;
   }
   return v1::SOURCE_UNSPECIFIED;
 }
 
 bool FromProto(v1::Source source, Source* out) {
   switch (source) {
-    case v1::SOURCE_MANUAL: *out = Source::kManual; return true;
-    case v1::SOURCE_DOMAIN: *out = Source::kDomain; return true;
-    case v1::SOURCE_TEXT: *out = Source::kText; return true;
-    case v1::SOURCE_EXECUTION: *out = Source::kExecution; return true;
-    case v1::SOURCE_IMPORT: *out = Source::kImport; return true;
-    default: return false;
+    case v1::SOURCE_MANUAL:
+      *out = Source::kManual;
+      return true;
+    case v1::SOURCE_DOMAIN:
+      *out = Source::kDomain;
+      return true;
+    case v1::SOURCE_TEXT:
+      *out = Source::kText;
+      return true;
+    case v1::SOURCE_EXECUTION:
+      *out = Source::kExecution;
+      return true;
+    case v1::SOURCE_IMPORT:
+      *out = Source::kImport;
+      return true;
+    default:
+      return false;
   }
 }
 
@@ -165,23 +201,17 @@ void KnownAffordances(const Snapshot& s, const ObjectEntry& e,
                       google::protobuf::RepeatedPtrField<v1::Affordance>* out) {
   std::vector<ColumnId> cols;
   for (const Fact& f : e.facts) cols.push_back(f.column);
-  std::sort(cols.begin(), cols.end(), [&](ColumnId a, ColumnId b) {
-    return s.columns->columns[a] < s.columns->columns[b];
-  });
+  std::sort(cols.begin(), cols.end(),
+            [&](ColumnId a, ColumnId b) { return s.columns->columns[a] < s.columns->columns[b]; });
   for (ColumnId c : cols) FillAffordance(s, c, View(s, e, c, false), out->Add());
 }
 
-absl::Status GetAffordances(const Snapshot& s, const v1::GetAffordancesRequest& req,
-                            v1::GetAffordancesResponse* resp) {
-  ROAR_RETURN_IF_ERROR(CheckName("object", req.object()));
-  ROAR_RETURN_IF_ERROR(CheckThresholds(true, req.min_score(), req.min_confidence()));
-  const ObjectEntry* e = s.Find(req.object());
-  if (e == nullptr) {
-    return absl::NotFoundError(absl::StrCat("object '", req.object(), "' is not known to ROAR"));
-  }
-  bool include_inferred = !req.has_include_inferred() || req.include_inferred();
+namespace {
+
+// The body of a GetAffordances reply for one object.
+void FillReply(const Snapshot& s, const ObjectEntry* e, double min_score, double min_confidence,
+               bool include_inferred, v1::GetAffordancesResponse* resp) {
   resp->set_object(e->name);
-  resp->set_revision(s.revision);
   auto by_name = [&](ColumnId a, ColumnId b) {
     return s.columns->columns[a] < s.columns->columns[b];
   };
@@ -197,10 +227,51 @@ absl::Status GetAffordances(const Snapshot& s, const v1::GetAffordancesRequest& 
   for (const auto* list : {&known, &inferred}) {
     for (ColumnId c : *list) {
       CellView v = View(s, *e, c, include_inferred);
-      if (v.score < req.min_score() || v.confidence < req.min_confidence()) continue;
+      if (v.score < min_score || v.confidence < min_confidence) continue;
       FillAffordance(s, c, v, resp->add_affordances());
     }
   }
+}
+
+}  // namespace
+
+bool IsDefaultRequest(const v1::GetAffordancesRequest& req) {
+  return req.min_score() == 0 && req.min_confidence() == 0 &&
+         (!req.has_include_inferred() || req.include_inferred());
+}
+
+std::shared_ptr<const std::string> DefaultReply(const Snapshot& s, const ObjectEntry& e) {
+  if (auto cached = e.reply_cache.load(std::memory_order_acquire)) return cached;
+  v1::GetAffordancesResponse resp;
+  FillReply(s, &e, 0, 0, true, &resp);
+  auto bytes = std::make_shared<std::string>();
+  resp.SerializeToString(bytes.get());
+  // Two first queries may both build it; either result is the same.
+  e.reply_cache.store(bytes, std::memory_order_release);
+  return bytes;
+}
+
+void AppendRevision(uint64_t revision, std::string* out) {
+  if (revision == 0) return;                        // proto3 leaves default values out
+  out->push_back(static_cast<char>((3 << 3) | 0));  // field 3, varint
+  while (revision >= 0x80) {
+    out->push_back(static_cast<char>((revision & 0x7f) | 0x80));
+    revision >>= 7;
+  }
+  out->push_back(static_cast<char>(revision));
+}
+
+absl::Status GetAffordances(const Snapshot& s, const v1::GetAffordancesRequest& req,
+                            v1::GetAffordancesResponse* resp) {
+  ROAR_RETURN_IF_ERROR(CheckName("object", req.object()));
+  ROAR_RETURN_IF_ERROR(CheckThresholds(true, req.min_score(), req.min_confidence()));
+  const ObjectEntry* e = s.Find(req.object());
+  if (e == nullptr) {
+    return absl::NotFoundError(absl::StrCat("object '", req.object(), "' is not known to ROAR"));
+  }
+  bool include_inferred = !req.has_include_inferred() || req.include_inferred();
+  FillReply(s, e, req.min_score(), req.min_confidence(), include_inferred, resp);
+  resp->set_revision(s.revision);
   return absl::OkStatus();
 }
 
@@ -242,7 +313,7 @@ absl::Status FindObjects(const Snapshot& s, const v1::FindObjectsRequest& req,
   }
   for (const ObjectEntry* e : candidates) {
     v1::ObjectMatch match;
-    if (Match(s, *e, required, min_score, req.min_confidence(), include_inferred, &match, nullptr)) {
+    if (Match(s, *e, required, min_score, req.min_confidence(), include_inferred, &match)) {
       *resp->add_matches() = std::move(match);
     }
   }
@@ -269,9 +340,9 @@ absl::Status FindSubstitutes(const Snapshot& s, const v1::FindSubstitutesRequest
   } else {
     const ObjectEntry* missing = s.Find(req.missing_object());
     if (missing == nullptr) {
-      return absl::NotFoundError(absl::StrCat(
-          "object '", req.missing_object(),
-          "' is not known to ROAR; name the required predicates instead"));
+      return absl::NotFoundError(
+          absl::StrCat("object '", req.missing_object(),
+                       "' is not known to ROAR; name the required predicates instead"));
     }
     // Every predicate the missing object holds, from known facts only.
     for (const Fact& f : missing->facts) {
@@ -292,29 +363,44 @@ absl::Status FindSubstitutes(const Snapshot& s, const v1::FindSubstitutesRequest
   for (ColumnId c : required) resp->add_required_predicates(s.columns->predicate[c]);
 
   std::vector<char> held(required.size(), 0);
-  std::set<std::string> seen;
+  absl::flat_hash_set<const ObjectEntry*> seen;
+  absl::flat_hash_set<std::string> unknown;
+  std::vector<uint32_t> missing;
+  // The required columns in id order, to merge with each candidate's sorted
+  // columns instead of searching them one by one.
+  std::vector<std::pair<ColumnId, uint32_t>> by_id;
+  for (uint32_t k = 0; k < required.size(); ++k) by_id.emplace_back(required[k], k);
+  std::sort(by_id.begin(), by_id.end());
+  std::vector<char> has(required.size());
   for (int i = 0; i < req.scene_objects().size(); ++i) {
     const std::string& name = req.scene_objects(i);
     ROAR_RETURN_IF_ERROR(CheckName(absl::StrCat("scene_objects[", i, "]"), name));
-    if (name == req.missing_object() || !seen.insert(name).second) continue;
+    if (name == req.missing_object()) continue;
     const ObjectEntry* e = s.Find(name);
     if (e == nullptr) {
-      resp->add_unknown_scene_objects(name);
+      if (unknown.insert(name).second) resp->add_unknown_scene_objects(name);
+      continue;
+    }
+    if (!seen.insert(e).second) continue;
+    // Which required predicates the candidate lacks (indices into required).
+    HeldColumns(s, *e, by_id, include_inferred, min_score, req.min_confidence(), &has);
+    missing.clear();
+    for (uint32_t k = 0; k < required.size(); ++k) {
+      if (has[k]) {
+        held[k] = 1;
+      } else {
+        missing.push_back(k);
+      }
+    }
+    if (!missing.empty()) {
+      auto* rej = resp->add_rejected();
+      rej->set_object(name);
+      rej->mutable_missing()->Add(missing.begin(), missing.end());
       continue;
     }
     v1::ObjectMatch match;
-    std::vector<ColumnId> missing;
-    if (Match(s, *e, required, min_score, req.min_confidence(), include_inferred, &match, &missing)) {
-      std::fill(held.begin(), held.end(), 1);
-      *resp->add_substitutes() = std::move(match);
-      continue;
-    }
-    auto* rej = resp->add_rejected();
-    rej->set_object(name);
-    for (ColumnId c : missing) rej->add_missing_predicates(s.columns->predicate[c]);
-    for (size_t k = 0; k < required.size(); ++k) {
-      if (std::find(missing.begin(), missing.end(), required[k]) == missing.end()) held[k] = 1;
-    }
+    Match(s, *e, required, min_score, req.min_confidence(), include_inferred, &match);
+    *resp->add_substitutes() = std::move(match);
   }
   for (size_t k = 0; k < required.size(); ++k) {
     if (!held[k]) resp->add_unmet_predicates(s.columns->predicate[required[k]]);

@@ -22,6 +22,17 @@ inline constexpr double kDefaultMinScore = 0.5;
 absl::Status GetAffordances(const Snapshot& snapshot, const v1::GetAffordancesRequest& request,
                             v1::GetAffordancesResponse* response);
 
+// Whether a GetAffordances request asks for the default reply (no
+// thresholds, inferred included), which is cached per object.
+bool IsDefaultRequest(const v1::GetAffordancesRequest& request);
+
+// The serialised default GetAffordances reply of an object without its
+// revision field (append it with AppendRevision); cached in the entry.
+std::shared_ptr<const std::string> DefaultReply(const Snapshot& snapshot, const ObjectEntry& entry);
+
+// Appends GetAffordancesResponse.revision in wire format.
+void AppendRevision(uint64_t revision, std::string* out);
+
 // Objects holding every requested predicate, ranked by the geometric mean of
 // score x confidence over the predicates.
 absl::Status FindObjects(const Snapshot& snapshot, const v1::FindObjectsRequest& request,

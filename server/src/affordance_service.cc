@@ -80,7 +80,8 @@ class WatchReactor : public grpc::ServerWriteReactor<v1::AffordanceChange>,
 
   void OnCancel() override {
     std::lock_guard<std::recursive_mutex> lock(mu_);
-    if (!writing_) FinishLocked(grpc::Status::CANCELLED);
+    if (!writing_)
+      FinishLocked(grpc::Status::CANCELLED);
     else {
       closing_ = grpc::Status::CANCELLED;
       has_closing_ = true;
@@ -154,10 +155,52 @@ AffordanceServiceImpl::AffordanceServiceImpl(const SnapshotHolder* holder, Chang
 
 AffordanceServiceImpl::~AffordanceServiceImpl() { CloseStreams(); }
 
+namespace {
+
+// A reply slice that borrows the cached bytes and keeps them alive.
+grpc::Slice Borrow(std::shared_ptr<const std::string> bytes) {
+  auto* keep = new std::shared_ptr<const std::string>(std::move(bytes));
+  return grpc::Slice(
+      const_cast<char*>((*keep)->data()), (*keep)->size(),
+      [](void* p) { delete static_cast<std::shared_ptr<const std::string>*>(p); }, keep);
+}
+
+}  // namespace
+
 grpc::ServerUnaryReactor* AffordanceServiceImpl::GetAffordances(
-    grpc::CallbackServerContext* context, const v1::GetAffordancesRequest* request,
-    v1::GetAffordancesResponse* response) {
-  return Answer(context, [&] { return server::GetAffordances(*holder_->Get(), *request, response); });
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* request,
+    grpc::ByteBuffer* response) {
+  auto* reactor = context->DefaultReactor();
+  grpc::Slice flat;
+  v1::GetAffordancesRequest req;
+  if (!request->DumpToSingleSlice(&flat).ok() ||
+      !req.ParseFromArray(flat.begin(), static_cast<int>(flat.size()))) {
+    reactor->Finish(
+        grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "malformed GetAffordancesRequest"));
+    return reactor;
+  }
+  auto snapshot = holder_->Get();
+  std::string tail;
+  if (IsDefaultRequest(req)) {
+    const ObjectEntry* e = snapshot->Find(req.object());
+    if (e != nullptr) {
+      AppendRevision(snapshot->revision, &tail);
+      grpc::Slice parts[2] = {Borrow(DefaultReply(*snapshot, *e)), grpc::Slice(tail)};
+      *response = grpc::ByteBuffer(parts, 2);
+      reactor->Finish(grpc::Status::OK);
+      return reactor;
+    }
+  }
+  // Thresholds, known-only, or an error to explain: build the reply.
+  v1::GetAffordancesResponse resp;
+  absl::Status s = server::GetAffordances(*snapshot, req, &resp);
+  if (s.ok()) {
+    resp.SerializeToString(&tail);
+    grpc::Slice part(tail);
+    *response = grpc::ByteBuffer(&part, 1);
+  }
+  reactor->Finish(ToGrpc(s));
+  return reactor;
 }
 
 grpc::ServerUnaryReactor* AffordanceServiceImpl::FindObjects(grpc::CallbackServerContext* context,
@@ -170,15 +213,17 @@ grpc::ServerUnaryReactor* AffordanceServiceImpl::FindObjects(grpc::CallbackServe
 grpc::ServerUnaryReactor* AffordanceServiceImpl::FindSubstitutes(
     grpc::CallbackServerContext* context, const v1::FindSubstitutesRequest* request,
     v1::FindSubstitutesResponse* response) {
-  return Answer(context,
-                [&] { return server::FindSubstitutes(*holder_->Get(), *request, limits_, response); });
+  return Answer(context, [&] {
+    return server::FindSubstitutes(*holder_->Get(), *request, limits_, response);
+  });
 }
 
 grpc::ServerUnaryReactor* AffordanceServiceImpl::ScoreRelations(
     grpc::CallbackServerContext* context, const v1::ScoreRelationsRequest* request,
     v1::ScoreRelationsResponse* response) {
-  return Answer(context,
-                [&] { return server::ScoreRelations(*holder_->Get(), *request, limits_, response); });
+  return Answer(context, [&] {
+    return server::ScoreRelations(*holder_->Get(), *request, limits_, response);
+  });
 }
 
 grpc::ServerWriteReactor<v1::AffordanceChange>* AffordanceServiceImpl::WatchAffordances(

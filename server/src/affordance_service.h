@@ -10,14 +10,19 @@
 
 namespace roar::server {
 
-class AffordanceServiceImpl final : public v1::AffordanceService::CallbackService {
+// GetAffordances is a raw method: its default reply is served from bytes
+// serialised once per object, so that it adds next to nothing to gRPC's cost.
+using AffordanceServiceBase = v1::AffordanceService::WithRawCallbackMethod_GetAffordances<
+    v1::AffordanceService::CallbackService>;
+
+class AffordanceServiceImpl final : public AffordanceServiceBase {
  public:
   AffordanceServiceImpl(const SnapshotHolder* holder, ChangeLog* log, QueryLimits limits);
   ~AffordanceServiceImpl() override;
 
   grpc::ServerUnaryReactor* GetAffordances(grpc::CallbackServerContext* context,
-                                           const v1::GetAffordancesRequest* request,
-                                           v1::GetAffordancesResponse* response) override;
+                                           const grpc::ByteBuffer* request,
+                                           grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* FindObjects(grpc::CallbackServerContext* context,
                                         const v1::FindObjectsRequest* request,
                                         v1::FindObjectsResponse* response) override;

@@ -9,11 +9,16 @@ namespace roar::server {
 
 const char* SourceName(Source source) {
   switch (source) {
-    case Source::kDomain: return "domain";
-    case Source::kExecution: return "execution";
-    case Source::kImport: return "import";
-    case Source::kManual: return "manual";
-    case Source::kText: return "text";
+    case Source::kDomain:
+      return "domain";
+    case Source::kExecution:
+      return "execution";
+    case Source::kImport:
+      return "import";
+    case Source::kManual:
+      return "manual";
+    case Source::kText:
+      return "text";
   }
   return "manual";
 }

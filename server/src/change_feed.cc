@@ -45,8 +45,8 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
   uint64_t revision = 0;
 
   // What notifications asked for, not yet loaded.
-  std::set<std::string> objects;    // facts:/object: payloads
-  std::set<std::string> features;   // features: payloads
+  std::set<std::string> objects;   // facts:/object: payloads
+  std::set<std::string> features;  // features: payloads
   bool predicates = false;
   bool model = false;
 
@@ -97,7 +97,8 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
           changes.push_back(change);
         }
       }
-      if (model_changed) changes.push_back(MakeChange(v1::CHANGE_KIND_MODEL, "", load->model_version));
+      if (model_changed)
+        changes.push_back(MakeChange(v1::CHANGE_KIND_MODEL, "", load->model_version));
       changes.push_back(MakeChange(v1::CHANGE_KIND_PREDICATES, "", 0));
     } else {
       ++revision;

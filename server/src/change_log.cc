@@ -31,8 +31,8 @@ void ChangeLog::Append(std::vector<ChangePtr> changes) {
 absl::Status ChangeLog::Since(uint64_t after, size_t max, std::vector<ChangePtr>* out) const {
   std::lock_guard lock(mu_);
   if (after > latest_) {
-    return absl::OutOfRangeError(absl::StrCat("revision ", after, " is newer than this server's (",
-                                              latest_, ")"));
+    return absl::OutOfRangeError(
+        absl::StrCat("revision ", after, " is newer than this server's (", latest_, ")"));
   }
   uint64_t oldest = changes_.empty() ? latest_ + 1 : changes_.front()->revision();
   if (after + 1 < oldest) {

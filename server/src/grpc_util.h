@@ -17,7 +17,8 @@ inline grpc::Status ToGrpc(const absl::Status& s) {
 
 // The deadline a handler works to: the client's, capped at `cap` from now.
 inline std::chrono::system_clock::time_point EffectiveDeadline(
-    std::chrono::system_clock::time_point client, std::chrono::seconds cap = std::chrono::seconds(60)) {
+    std::chrono::system_clock::time_point client,
+    std::chrono::seconds cap = std::chrono::seconds(60)) {
   auto limit = std::chrono::system_clock::now() + cap;
   return client < limit ? client : limit;
 }

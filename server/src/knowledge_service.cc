@@ -66,11 +66,12 @@ grpc::ServerUnaryReactor* KnowledgeServiceImpl::ListPredicates(
   });
 }
 
-grpc::ServerUnaryReactor* KnowledgeServiceImpl::ListEntities(
-    grpc::CallbackServerContext* context, const v1::ListEntitiesRequest* request,
-    v1::ListEntitiesResponse* response) {
-  return OnPool(pool_, context, response,
-                [this, request](auto deadline) { return store_->ListEntities(*request, deadline); });
+grpc::ServerUnaryReactor* KnowledgeServiceImpl::ListEntities(grpc::CallbackServerContext* context,
+                                                             const v1::ListEntitiesRequest* request,
+                                                             v1::ListEntitiesResponse* response) {
+  return OnPool(pool_, context, response, [this, request](auto deadline) {
+    return store_->ListEntities(*request, deadline);
+  });
 }
 
 }  // namespace roar::server

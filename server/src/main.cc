@@ -20,6 +20,9 @@ int main(int argc, char** argv) {
   roar::server::ServerOptions options;
   std::string data_dir = roar::server::DefaultDataDir().string();
   bool version = false;
+  int db_connections = static_cast<int>(options.db_connections);
+  int max_batch = static_cast<int>(options.max_batch);
+  int change_log = static_cast<int>(options.change_log_capacity);
   roar::cli::ArgParser args("roar-server", "[options]",
                             "Serves ROAR's affordance knowledge over gRPC, backed by PostgreSQL.\n"
                             "Without --db it runs its own PostgreSQL cluster in --data-dir.");
@@ -28,6 +31,12 @@ int main(int argc, char** argv) {
               "external PostgreSQL (libpq URI or connection string); absent: embedded cluster")
       .Option("data-dir", &data_dir, "DIR", "data directory of the embedded cluster")
       .Option("site", &options.site, "NAME", "this site's name, carried by every local observation")
+      .Option("db-connections", &db_connections, "N",
+              "database connections for writes and administration")
+      .Option("max-batch", &max_batch, "N",
+              "most observations per Observe, cells per ScoreRelations, scene objects per "
+              "FindSubstitutes")
+      .Option("change-log", &change_log, "N", "changes kept for resuming WatchAffordances")
       .Flag("version", &version, "print the version and exit");
   auto parsed = args.Parse(argc, argv);
   if (!parsed.ok()) {
@@ -43,6 +52,13 @@ int main(int argc, char** argv) {
     return roar::cli::kExitOk;
   }
   options.data_dir = data_dir;
+  if (db_connections < 1 || max_batch < 1 || change_log < 1) {
+    std::cerr << "roar-server: --db-connections, --max-batch and --change-log must be at least 1\n";
+    return roar::cli::kExitUsage;
+  }
+  options.db_connections = static_cast<size_t>(db_connections);
+  options.max_batch = static_cast<size_t>(max_batch);
+  options.change_log_capacity = static_cast<size_t>(change_log);
 
   auto server = roar::server::Server::Start(options);
   if (!server.ok()) {

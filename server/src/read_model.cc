@@ -17,15 +17,21 @@ int64_t ColumnTable::FindPredicate(const std::string& name) const {
 }
 
 const Fact* ObjectEntry::FindFact(ColumnId column) const {
-  auto it = std::lower_bound(facts.begin(), facts.end(), column,
-                             [](const Fact& f, ColumnId c) { return f.column < c; });
-  return it != facts.end() && it->column == column ? &*it : nullptr;
+  auto it = std::lower_bound(fact_columns.begin(), fact_columns.end(), column);
+  return it != fact_columns.end() && *it == column ? &facts[it - fact_columns.begin()] : nullptr;
 }
 
 const Inferred* ObjectEntry::FindInferred(ColumnId column) const {
-  auto it = std::lower_bound(inferred.begin(), inferred.end(), column,
-                             [](const Inferred& f, ColumnId c) { return f.column < c; });
-  return it != inferred.end() && it->column == column ? &*it : nullptr;
+  auto it = std::lower_bound(inferred_columns.begin(), inferred_columns.end(), column);
+  return it != inferred_columns.end() && *it == column ? &inferred[it - inferred_columns.begin()]
+                                                       : nullptr;
+}
+
+void ObjectEntry::Index() {
+  fact_columns.resize(facts.size());
+  for (size_t i = 0; i < facts.size(); ++i) fact_columns[i] = facts[i].column;
+  inferred_columns.resize(inferred.size());
+  for (size_t i = 0; i < inferred.size(); ++i) inferred_columns[i] = inferred[i].column;
 }
 
 const ObjectEntry* Snapshot::Find(const std::string& name) const {
@@ -81,6 +87,8 @@ void SnapshotBuilder::SetFacts(const std::string& object, std::vector<CellFact> 
 
 void SnapshotBuilder::SetPredicates(
     std::vector<std::tuple<std::string, std::string, std::string>> predicates) {
+  // Replies name predicates: every object gets a fresh entry (and cache).
+  for (const auto& [name, entry] : base_->objects) Mutable(name);
   for (const auto& [action, role, name] : predicates) Intern(action, role);
   ColumnTable& t = MutableColumns();
   std::fill(t.predicate.begin(), t.predicate.end(), std::string());
@@ -118,7 +126,8 @@ std::shared_ptr<Snapshot> SnapshotBuilder::Build(uint64_t revision) {
     for (auto& [name, preds] : model_predictions_) Mutable(name);
     for (auto& [name, entry] : changed_) {
       auto it = model_predictions_.find(name);
-      entry->inferred = it == model_predictions_.end() ? std::vector<Inferred>{} : std::move(it->second);
+      entry->inferred =
+          it == model_predictions_.end() ? std::vector<Inferred>{} : std::move(it->second);
       std::sort(entry->inferred.begin(), entry->inferred.end(),
                 [](const Inferred& a, const Inferred& b) { return a.column < b.column; });
     }
@@ -136,7 +145,10 @@ std::shared_ptr<Snapshot> SnapshotBuilder::Build(uint64_t revision) {
     for (const auto& f : entry->facts) touched[f.column] = 1;
     for (const auto& f : entry->inferred) touched[f.column] = 1;
   }
-  for (auto& [name, entry] : changed_) snap->objects[name] = entry;
+  for (auto& [name, entry] : changed_) {
+    entry->Index();
+    snap->objects[name] = entry;
+  }
 
   snap->postings = base_->postings;
   snap->postings.resize(ncols);
@@ -171,7 +183,8 @@ std::shared_ptr<Snapshot> SnapshotBuilder::Build(uint64_t revision) {
     if (!touched[c]) continue;
     std::sort(fresh[c].begin(), fresh[c].end(),
               [](const ObjectEntry* a, const ObjectEntry* b) { return a->name < b->name; });
-    snap->postings[c] = std::make_shared<const std::vector<const ObjectEntry*>>(std::move(fresh[c]));
+    snap->postings[c] =
+        std::make_shared<const std::vector<const ObjectEntry*>>(std::move(fresh[c]));
   }
   return snap;
 }

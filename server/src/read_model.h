@@ -4,15 +4,17 @@
 #pragma once
 
 #include <atomic>
-#include <tuple>
 #include <cstdint>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <tuple>
 #include <unordered_map>
 #include <utility>
 #include <vector>
 
+#include "absl/container/flat_hash_map.h"
+#include "absl/container/inlined_vector.h"
 #include "belief.h"
 
 namespace roar::server {
@@ -23,9 +25,9 @@ using ColumnId = uint32_t;
 // The (action, role) pairs seen so far, and their predicate names.
 struct ColumnTable {
   std::vector<std::pair<std::string, std::string>> columns;  // id -> (action, role)
-  std::unordered_map<std::string, ColumnId> by_key;           // action '\0' role -> id
-  std::vector<std::string> predicate;                          // id -> name ("" if none)
-  std::unordered_map<std::string, ColumnId> by_predicate;      // name -> id
+  std::unordered_map<std::string, ColumnId> by_key;          // action '\0' role -> id
+  std::vector<std::string> predicate;                        // id -> name ("" if none)
+  std::unordered_map<std::string, ColumnId> by_predicate;    // name -> id
 
   // Id of (action, role), or -1 when unknown.
   int64_t Find(const std::string& action, const std::string& role) const;
@@ -49,16 +51,39 @@ struct Inferred {
   double confidence;
 };
 
-// Everything the read model holds about one object.
+// Everything the read model holds about one object. Immutable once it is in
+// a snapshot (but for its reply cache).
 struct ObjectEntry {
+  ObjectEntry() = default;
+  // Copies everything but the reply cache (a copy is about to change).
+  ObjectEntry(const ObjectEntry& other)
+      : name(other.name),
+        facts(other.facts),
+        fact_columns(other.fact_columns),
+        inferred(other.inferred),
+        inferred_columns(other.inferred_columns) {}
+  ObjectEntry& operator=(const ObjectEntry&) = delete;
+
   std::string name;
-  std::vector<Fact> facts;         // sorted by column
+  std::vector<Fact> facts;  // sorted by column
+  // facts[i].column, inline in the entry: a candidate is checked with one
+  // memory access fewer.
+  absl::InlinedVector<ColumnId, 24> fact_columns;
   // Every prediction of the active model for the object, sorted by column.
   // Facts win: a prediction for a cell with a fact is never served.
   std::vector<Inferred> inferred;
+  absl::InlinedVector<ColumnId, 8> inferred_columns;
+
+  // The serialised default GetAffordances reply (without its revision),
+  // built by the first query that needs it. Valid for the entry's lifetime:
+  // an entry is replaced whenever its facts, the model or the predicate names
+  // change.
+  mutable std::atomic<std::shared_ptr<const std::string>> reply_cache;
 
   const Fact* FindFact(ColumnId column) const;
   const Inferred* FindInferred(ColumnId column) const;
+  // Fills the *_columns arrays from facts and inferred.
+  void Index();
 };
 
 // One immutable version of the read model.
@@ -68,7 +93,7 @@ struct Snapshot {
   // Version of the active model (0: none).
   int64_t model_version = 0;
   std::shared_ptr<const ColumnTable> columns = std::make_shared<ColumnTable>();
-  std::unordered_map<std::string, std::shared_ptr<const ObjectEntry>> objects;
+  absl::flat_hash_map<std::string, std::shared_ptr<const ObjectEntry>> objects;
   // Per column: the objects with a fact or a prediction in it, by name.
   std::vector<std::shared_ptr<const std::vector<const ObjectEntry*>>> postings;
 
@@ -130,7 +155,9 @@ class SnapshotHolder {
  public:
   SnapshotHolder() : current_(std::make_shared<const Snapshot>()) {}
   std::shared_ptr<const Snapshot> Get() const { return current_.load(std::memory_order_acquire); }
-  void Set(std::shared_ptr<const Snapshot> s) { current_.store(std::move(s), std::memory_order_release); }
+  void Set(std::shared_ptr<const Snapshot> s) {
+    current_.store(std::move(s), std::memory_order_release);
+  }
 
  private:
   std::atomic<std::shared_ptr<const Snapshot>> current_;

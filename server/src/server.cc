@@ -31,8 +31,9 @@ namespace {
 
 std::string NewInstanceId() {
   std::random_device rd;
-  std::mt19937_64 gen((static_cast<uint64_t>(rd()) << 32) ^ rd() ^
-                      static_cast<uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count()));
+  std::mt19937_64 gen(
+      (static_cast<uint64_t>(rd()) << 32) ^ rd() ^
+      static_cast<uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count()));
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(gen()));
   return buf;
@@ -78,7 +79,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   auto impl = std::make_unique<Impl>();
   impl->options = std::move(options);
   ServerOptions& opt = impl->options;
-  if (opt.db_connections == 0) return absl::InvalidArgumentError("db_connections must be at least 1");
+  if (opt.db_connections == 0)
+    return absl::InvalidArgumentError("db_connections must be at least 1");
   if (opt.db.empty()) {
     EmbeddedPostgresOptions pg;
     pg.data_dir = opt.data_dir.empty() ? DefaultDataDir() : opt.data_dir;
@@ -102,7 +104,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   impl->log = std::make_unique<ChangeLog>(opt.change_log_capacity, NewInstanceId());
   impl->work = std::make_unique<asio::executor_work_guard<asio::io_context::executor_type>>(
       impl->io.get_executor());
-  impl->feed = std::make_unique<ChangeFeed>(impl->io, impl->conninfo, &impl->holder, impl->log.get());
+  impl->feed =
+      std::make_unique<ChangeFeed>(impl->io, impl->conninfo, &impl->holder, impl->log.get());
   ROAR_RETURN_IF_ERROR(impl->feed->Start());
   impl->io_threads.emplace_back([io = &impl->io] { io->run(); });
 

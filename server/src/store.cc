@@ -80,8 +80,10 @@ void SetTimestamp(double epoch_seconds, google::protobuf::Timestamp* ts) {
 // Sets the statement timeout of the current transaction to what is left of
 // the deadline; DEADLINE_EXCEEDED if nothing is left.
 absl::Status ApplyDeadline(pqxx::transaction_base& tx, Clock::time_point deadline) {
-  auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
-  if (left <= 0) return absl::DeadlineExceededError("deadline exceeded before the database was asked");
+  auto left =
+      std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
+  if (left <= 0)
+    return absl::DeadlineExceededError("deadline exceeded before the database was asked");
   tx.exec("SET LOCAL statement_timeout = " + std::to_string(std::min<int64_t>(left, 600000)));
   return absl::OkStatus();
 }
@@ -207,14 +209,15 @@ absl::StatusOr<std::vector<LoadedObject>> FeedConnection::LoadObjects(
     pqxx::read_transaction tx(*impl_->conn);
     std::string arr = TextArray(names);
     std::map<std::string, LoadedObject> objects;
-    for (const auto& r : tx.exec_params("SELECT name FROM roar.objects WHERE name = ANY($1::text[])", arr)) {
+    for (const auto& r :
+         tx.exec_params("SELECT name FROM roar.objects WHERE name = ANY($1::text[])", arr)) {
       std::string name = r[0].as<std::string>();
       objects[name].name = name;
     }
-    AddCurrentRows(tx.exec_params(std::string(kLoadCurrent) +
-                                      " WHERE object = ANY($1::text[]) ORDER BY object",
-                                  arr),
-                   &objects);
+    AddCurrentRows(
+        tx.exec_params(
+            std::string(kLoadCurrent) + " WHERE object = ANY($1::text[]) ORDER BY object", arr),
+        &objects);
     tx.commit();
     for (auto& [name, o] : objects) out.push_back(std::move(o));
   } catch (...) {
@@ -244,10 +247,10 @@ absl::StatusOr<std::pair<int64_t, std::vector<CellPrediction>>> FeedConnection::
     pqxx::result active = tx.exec("SELECT version FROM roar.models WHERE active");
     if (!active.empty()) {
       out.first = active[0][0].as<int64_t>();
-      for (const auto& r : tx.exec_params(
-               "SELECT object, action, role, score, confidence FROM roar.predictions "
-               "WHERE model_version = $1",
-               out.first)) {
+      for (const auto& r :
+           tx.exec_params("SELECT object, action, role, score, confidence FROM roar.predictions "
+                          "WHERE model_version = $1",
+                          out.first)) {
         out.second.push_back(CellPrediction{r[0].as<std::string>(), r[1].as<std::string>(),
                                             r[2].as<std::string>(), r[3].as<double>(),
                                             r[4].as<double>()});
@@ -373,8 +376,8 @@ absl::Status CheckObservation(const v1::Observation& o, const std::string& f) {
   }
   Source s;
   if (!FromProto(o.source(), &s)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        f, ".source: required (manual, domain, text, execution or import)"));
+    return absl::InvalidArgumentError(
+        absl::StrCat(f, ".source: required (manual, domain, text, execution or import)"));
   }
   if (!o.author().empty()) ROAR_RETURN_IF_ERROR(CheckName(f + ".author", o.author()));
   if (!o.predicate().empty()) ROAR_RETURN_IF_ERROR(CheckName(f + ".predicate", o.predicate()));
@@ -383,8 +386,9 @@ absl::Status CheckObservation(const v1::Observation& o, const std::string& f) {
 
 // Defines the given (action, role) -> name predicates where none exists and
 // checks that existing definitions agree.
-absl::Status DefinePredicates(pqxx::transaction_base& tx,
-                              const std::map<std::pair<std::string, std::string>, std::string>& want) {
+absl::Status DefinePredicates(
+    pqxx::transaction_base& tx,
+    const std::map<std::pair<std::string, std::string>, std::string>& want) {
   if (want.empty()) return absl::OkStatus();
   std::vector<std::string> actions, roles, names;
   for (const auto& [key, name] : want) {
@@ -406,9 +410,9 @@ absl::Status DefinePredicates(pqxx::transaction_base& tx,
     std::string name = r[2].as<std::string>();
     auto it = want.find(key);
     if (it != want.end() && it->second != name) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "predicate of (", key.first, ", ", key.second, ") is '", name, "', not '", it->second,
-          "' (rename it with DefinePredicate)"));
+      return absl::InvalidArgumentError(absl::StrCat("predicate of (", key.first, ", ", key.second,
+                                                     ") is '", name, "', not '", it->second,
+                                                     "' (rename it with DefinePredicate)"));
     }
     for (const auto& [wkey, wname] : want) {
       if (wname == name && wkey != key) {
@@ -457,7 +461,8 @@ absl::StatusOr<v1::ObserveResponse> Store::Observe(const v1::ObserveRequest& req
   if (req.observations().empty()) {
     return absl::InvalidArgumentError("observations: the batch is empty");
   }
-  ROAR_RETURN_IF_ERROR(CheckBatch("observations", req.observations().size(), impl_->options.max_batch));
+  ROAR_RETURN_IF_ERROR(
+      CheckBatch("observations", req.observations().size(), impl_->options.max_batch));
   std::map<std::pair<std::string, std::string>, std::string> predicates;
   std::set<std::string> objects, actions, roles;
   const size_t n = req.observations().size();
@@ -470,9 +475,9 @@ absl::StatusOr<v1::ObserveResponse> Store::Observe(const v1::ObserveRequest& req
     if (!o.predicate().empty()) {
       auto [it, inserted] = predicates.try_emplace({o.action(), o.role()}, o.predicate());
       if (!inserted && it->second != o.predicate()) {
-        return absl::InvalidArgumentError(absl::StrCat(f, ".predicate: '", o.predicate(),
-                                                       "' contradicts '", it->second,
-                                                       "' given earlier for the same (action, role)"));
+        return absl::InvalidArgumentError(
+            absl::StrCat(f, ".predicate: '", o.predicate(), "' contradicts '", it->second,
+                         "' given earlier for the same (action, role)"));
       }
     }
     objects.insert(o.object());
@@ -491,44 +496,45 @@ absl::StatusOr<v1::ObserveResponse> Store::Observe(const v1::ObserveRequest& req
 
   v1::ObserveResponse resp;
   bool replayed = false;
-  absl::Status status = impl_->Transact("storing observations", deadline, [&](pqxx::work& tx) -> absl::Status {
-    ROAR_ASSIGN_OR_RETURN(replayed, Replay(tx, req.request_id(), &resp));
-    if (replayed) return absl::OkStatus();
-    EnsureEntities(tx, "objects", objects);
-    EnsureEntities(tx, "actions", actions);
-    EnsureEntities(tx, "roles", roles);
-    ROAR_RETURN_IF_ERROR(DefinePredicates(tx, predicates));
-    std::vector<int64_t> ids;
-    ids.reserve(n);
-    for (const auto& r : tx.exec_params(
-             "SELECT nextval('roar.observation_id_seq') FROM generate_series(1, $1)",
-             static_cast<int64_t>(n))) {
-      ids.push_back(r[0].as<int64_t>());
-    }
-    tx.exec_params(
-        "INSERT INTO roar.observations "
-        "(id, object, action, role, score, weight, source, author, request_id) "
-        "SELECT u.id, u.object, u.action, u.role, u.score, u.weight, u.source, u.author, $9 "
-        "FROM unnest($1::bigint[], $2::text[], $3::text[], $4::text[], $5::float8[], "
-        "            $6::float8[], $7::text[], $8::text[]) "
-        "     AS u(id, object, action, role, score, weight, source, author)",
-        NumberArray(ids), TextArray(col_object), TextArray(col_action), TextArray(col_role),
-        NumberArray(col_score), NumberArray(col_weight), TextArray(col_source),
-        TextArray(col_author), req.request_id());
-    pqxx::row r = tx.exec_params1(
-        "INSERT INTO roar.requests (request_id, site, observation_ids) "
-        "VALUES ($1, roar.local_site(), $2::bigint[]) "
-        "RETURNING site, extract(epoch FROM committed_at)",
-        req.request_id(), NumberArray(ids));
-    std::string site = r[0].as<std::string>();
-    for (int64_t id : ids) {
-      auto* k = resp.add_keys();
-      k->set_site(site);
-      k->set_id(id);
-    }
-    SetTimestamp(r[1].as<double>(), resp.mutable_committed_at());
-    return absl::OkStatus();
-  });
+  absl::Status status =
+      impl_->Transact("storing observations", deadline, [&](pqxx::work& tx) -> absl::Status {
+        ROAR_ASSIGN_OR_RETURN(replayed, Replay(tx, req.request_id(), &resp));
+        if (replayed) return absl::OkStatus();
+        EnsureEntities(tx, "objects", objects);
+        EnsureEntities(tx, "actions", actions);
+        EnsureEntities(tx, "roles", roles);
+        ROAR_RETURN_IF_ERROR(DefinePredicates(tx, predicates));
+        std::vector<int64_t> ids;
+        ids.reserve(n);
+        for (const auto& r :
+             tx.exec_params("SELECT nextval('roar.observation_id_seq') FROM generate_series(1, $1)",
+                            static_cast<int64_t>(n))) {
+          ids.push_back(r[0].as<int64_t>());
+        }
+        tx.exec_params(
+            "INSERT INTO roar.observations "
+            "(id, object, action, role, score, weight, source, author, request_id) "
+            "SELECT u.id, u.object, u.action, u.role, u.score, u.weight, u.source, u.author, $9 "
+            "FROM unnest($1::bigint[], $2::text[], $3::text[], $4::text[], $5::float8[], "
+            "            $6::float8[], $7::text[], $8::text[]) "
+            "     AS u(id, object, action, role, score, weight, source, author)",
+            NumberArray(ids), TextArray(col_object), TextArray(col_action), TextArray(col_role),
+            NumberArray(col_score), NumberArray(col_weight), TextArray(col_source),
+            TextArray(col_author), req.request_id());
+        pqxx::row r = tx.exec_params1(
+            "INSERT INTO roar.requests (request_id, site, observation_ids) "
+            "VALUES ($1, roar.local_site(), $2::bigint[]) "
+            "RETURNING site, extract(epoch FROM committed_at)",
+            req.request_id(), NumberArray(ids));
+        std::string site = r[0].as<std::string>();
+        for (int64_t id : ids) {
+          auto* k = resp.add_keys();
+          k->set_site(site);
+          k->set_id(id);
+        }
+        SetTimestamp(r[1].as<double>(), resp.mutable_committed_at());
+        return absl::OkStatus();
+      });
   if (status.code() == absl::StatusCode::kAlreadyExists) {
     // The same request id committed concurrently: answer with what it stored.
     resp.Clear();
@@ -593,14 +599,14 @@ absl::StatusOr<v1::GetFeaturesResponse> Store::GetFeatures(const v1::GetFeatures
   v1::GetFeaturesResponse resp;
   ROAR_RETURN_IF_ERROR(impl_->Transact("reading features", deadline, [&](pqxx::work& tx) {
     std::set<std::string> known;
-    for (const auto& r : tx.exec_params("SELECT name FROM roar.objects WHERE name = ANY($1::text[])",
-                                        TextArray(names))) {
+    for (const auto& r : tx.exec_params(
+             "SELECT name FROM roar.objects WHERE name = ANY($1::text[])", TextArray(names))) {
       known.insert(r[0].as<std::string>());
     }
     std::map<std::string, std::map<std::string, double>> features;
-    for (const auto& r : tx.exec_params(
-             "SELECT object, feature, value FROM roar.object_features WHERE object = ANY($1::text[])",
-             TextArray(names))) {
+    for (const auto& r : tx.exec_params("SELECT object, feature, value FROM roar.object_features "
+                                        "WHERE object = ANY($1::text[])",
+                                        TextArray(names))) {
       features[r[0].as<std::string>()][r[1].as<std::string>()] = r[2].as<double>();
     }
     std::set<std::string> done;
@@ -626,26 +632,28 @@ absl::StatusOr<v1::DefinePredicateResponse> Store::DefinePredicate(
   ROAR_RETURN_IF_ERROR(CheckName("predicate.action", p.action()));
   ROAR_RETURN_IF_ERROR(CheckName("predicate.role", p.role()));
   v1::DefinePredicateResponse resp;
-  ROAR_RETURN_IF_ERROR(impl_->Transact("defining a predicate", deadline, [&](pqxx::work& tx) -> absl::Status {
-    EnsureEntities(tx, "actions", {p.action()});
-    EnsureEntities(tx, "roles", {p.role()});
-    pqxx::result other = tx.exec_params(
-        "SELECT action, role FROM roar.predicates WHERE name = $1 AND (action, role) <> ($2, $3)",
-        p.name(), p.action(), p.role());
-    if (!other.empty()) {
-      return absl::AlreadyExistsError(absl::StrCat("predicate '", p.name(), "' already names (",
-                                                   other[0][0].as<std::string>(), ", ",
-                                                   other[0][1].as<std::string>(), ")"));
-    }
-    pqxx::row r = tx.exec_params1(
-        "INSERT INTO roar.predicates (action, role, name) VALUES ($1, $2, $3) "
-        "ON CONFLICT (action, role) DO UPDATE SET name = EXCLUDED.name, defined_at = now() "
-        "RETURNING (xmax = 0)",
-        p.action(), p.role(), p.name());
-    resp.set_created(r[0].as<bool>());
-    *resp.mutable_predicate() = p;
-    return absl::OkStatus();
-  }));
+  ROAR_RETURN_IF_ERROR(
+      impl_->Transact("defining a predicate", deadline, [&](pqxx::work& tx) -> absl::Status {
+        EnsureEntities(tx, "actions", {p.action()});
+        EnsureEntities(tx, "roles", {p.role()});
+        pqxx::result other = tx.exec_params(
+            "SELECT action, role FROM roar.predicates WHERE name = $1 AND (action, role) <> ($2, "
+            "$3)",
+            p.name(), p.action(), p.role());
+        if (!other.empty()) {
+          return absl::AlreadyExistsError(absl::StrCat("predicate '", p.name(), "' already names (",
+                                                       other[0][0].as<std::string>(), ", ",
+                                                       other[0][1].as<std::string>(), ")"));
+        }
+        pqxx::row r = tx.exec_params1(
+            "INSERT INTO roar.predicates (action, role, name) VALUES ($1, $2, $3) "
+            "ON CONFLICT (action, role) DO UPDATE SET name = EXCLUDED.name, defined_at = now() "
+            "RETURNING (xmax = 0)",
+            p.action(), p.role(), p.name());
+        resp.set_created(r[0].as<bool>());
+        *resp.mutable_predicate() = p;
+        return absl::OkStatus();
+      }));
   return resp;
 }
 
@@ -687,10 +695,17 @@ absl::StatusOr<v1::ListEntitiesResponse> Store::ListEntities(const v1::ListEntit
                                                              Clock::time_point deadline) {
   const char* table = nullptr;
   switch (req.kind()) {
-    case v1::ENTITY_KIND_OBJECT: table = "objects"; break;
-    case v1::ENTITY_KIND_ACTION: table = "actions"; break;
-    case v1::ENTITY_KIND_ROLE: table = "roles"; break;
-    default: return absl::InvalidArgumentError("kind: required (object, action or role)");
+    case v1::ENTITY_KIND_OBJECT:
+      table = "objects";
+      break;
+    case v1::ENTITY_KIND_ACTION:
+      table = "actions";
+      break;
+    case v1::ENTITY_KIND_ROLE:
+      table = "roles";
+      break;
+    default:
+      return absl::InvalidArgumentError("kind: required (object, action or role)");
   }
   ROAR_ASSIGN_OR_RETURN(int64_t page, PageSize(req.page_size()));
   v1::ListEntitiesResponse resp;
@@ -703,7 +718,8 @@ absl::StatusOr<v1::ListEntitiesResponse> Store::ListEntities(const v1::ListEntit
     for (int64_t i = 0; i < static_cast<int64_t>(rows.size()) && i < page; ++i) {
       resp.add_names(rows[i][0].as<std::string>());
     }
-    if (static_cast<int64_t>(rows.size()) > page) resp.set_next_page_token(resp.names(resp.names_size() - 1));
+    if (static_cast<int64_t>(rows.size()) > page)
+      resp.set_next_page_token(resp.names(resp.names_size() - 1));
     return absl::OkStatus();
   }));
   return resp;

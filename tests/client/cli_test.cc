@@ -78,7 +78,8 @@ TEST_F(Cli, ObserveMakesANewSubstitutionPossible) {
   EXPECT_EQ(obs.exit_code, 0) << obs.err;
   EXPECT_NE(obs.out.find("stored as local/"), std::string::npos);
   ASSERT_TRUE(WaitFor([&] {
-    return Roar({"substitutes", "knife", "--scene", "spoon"}).out.find("spoon  ") != std::string::npos;
+    return Roar({"substitutes", "knife", "--scene", "spoon"}).out.find("spoon  ") !=
+           std::string::npos;
   }));
 }
 
@@ -90,7 +91,8 @@ TEST_F(Cli, BadFilesNameTheLineAndExitCodesTellErrorsApart) {
                         "spoon,stir,with,stirWith,high\n";
   auto r = Roar({"import", bad});
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("bad.csv:3: score 'high' is not a number in [0, 1]"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("bad.csv:3: score 'high' is not a number in [0, 1]"), std::string::npos)
+      << r.err;
   std::ofstream(bad) << "object,verb,score\nknife,cut,1\n";
   r = Roar({"import", bad});
   EXPECT_EQ(r.exit_code, 2);
@@ -144,7 +146,8 @@ TEST_F(Cli, WatchPrintsChanges) {
   auto code = watch.Wait(std::chrono::seconds(10));
   ASSERT_TRUE(code.has_value());
   EXPECT_EQ(*code, 0);
-  EXPECT_NE(watch.Stdout().find("facts banana: cutObj, dropObj, PPObj, stirWith"), std::string::npos)
+  EXPECT_NE(watch.Stdout().find("facts banana: cutObj, dropObj, PPObj, stirWith"),
+            std::string::npos)
       << watch.Stdout();
 }
 

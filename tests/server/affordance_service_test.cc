@@ -36,7 +36,8 @@ class Table2 : public ::testing::Test {
     return out;
   }
 
-  v1::FindSubstitutesResponse Substitutes(const std::string& missing, std::vector<std::string> scene) {
+  v1::FindSubstitutesResponse Substitutes(const std::string& missing,
+                                          std::vector<std::string> scene) {
     v1::FindSubstitutesRequest req;
     req.set_missing_object(missing);
     for (auto& s : scene) req.add_scene_objects(s);
@@ -98,15 +99,17 @@ TEST_F(Table2, AnUnknownObjectIsNotFoundByName) {
 
 TEST_F(Table2, TheKnifeReplacesAMissingSpoon) {
   auto r = Substitutes("spoon", {"cucumber", "knife", "board", "bottle", "table"});
-  EXPECT_EQ(std::vector<std::string>(r.required_predicates().begin(), r.required_predicates().end()),
-            (std::vector<std::string>{"stirWith"}));
+  EXPECT_EQ(
+      std::vector<std::string>(r.required_predicates().begin(), r.required_predicates().end()),
+      (std::vector<std::string>{"stirWith"}));
   ASSERT_EQ(Names(r.substitutes()), (std::vector<std::string>{"knife"}));
   const auto& ev = r.substitutes(0).evidence(0);
   EXPECT_EQ(ev.predicate(), "stirWith");
   EXPECT_EQ(ev.provenance(), v1::PROVENANCE_KNOWN);
   EXPECT_TRUE(r.unmet_predicates().empty());
-  EXPECT_EQ(std::vector<std::string>(r.unknown_scene_objects().begin(), r.unknown_scene_objects().end()),
-            (std::vector<std::string>{"bottle"}))
+  EXPECT_EQ(
+      std::vector<std::string>(r.unknown_scene_objects().begin(), r.unknown_scene_objects().end()),
+      (std::vector<std::string>{"bottle"}))
       << "an unknown scene object is reported, not fatal";
 }
 
@@ -129,7 +132,7 @@ TEST_F(Table2, BananaAndCarrotBothReplaceTheCucumberRankedByEvidence) {
   auto with_knife = Substitutes("cucumber", {"knife"});
   ASSERT_EQ(with_knife.rejected_size(), 1);
   EXPECT_EQ(with_knife.rejected(0).object(), "knife");
-  EXPECT_EQ(with_knife.rejected(0).missing_predicates_size(), 3);
+  EXPECT_EQ(with_knife.rejected(0).missing_size(), 3);
 }
 
 TEST_F(Table2, WhenNothingQualifiesTheAnswerNamesTheUnmetPredicate) {
@@ -289,7 +292,8 @@ TEST_F(Table2, WatchStreamsChangesAndResumesFromARevision) {
   while (again->Next(&change)) {
   }
   // A revision older than the log keeps (8 changes here) is refused clearly.
-  for (int i = 0; i < 10; ++i) Observe("o" + std::to_string(i), "stir", "with", 1, 1, v1::SOURCE_MANUAL);
+  for (int i = 0; i < 10; ++i)
+    Observe("o" + std::to_string(i), "stir", "with", 1, 1, v1::SOURCE_MANUAL);
   ASSERT_TRUE(WaitFor([&] { return server_->revision() >= hello.revision() + 12; }));
   auto old = client_->Watch(resume);
   EXPECT_FALSE(old->Next(&change));

@@ -28,7 +28,8 @@ TEST(Belief, WeightedMeanOfEachSitesAndSourcesNewest) {
 }
 
 TEST(Belief, TiesInTimeAreBrokenByTheGreaterId) {
-  Belief b = ComputeBelief({{"a", Source::kManual, 0.2, 1, 100, 7}, {"a", Source::kManual, 0.9, 1, 100, 8}});
+  Belief b = ComputeBelief(
+      {{"a", Source::kManual, 0.2, 1, 100, 7}, {"a", Source::kManual, 0.9, 1, 100, 8}});
   EXPECT_DOUBLE_EQ(b.score, 0.9);
   EXPECT_EQ(b.observation_count, 1u);
 }
@@ -43,7 +44,8 @@ TEST(Belief, AgreesWithTheSqlViewOnRandomEvidence) {
   {
     pqxx::work w(c);
     w.exec("INSERT INTO roar.actions(name) VALUES ('cut'), ('stir')");
-    for (int o = 0; o < 20; ++o) w.exec("INSERT INTO roar.objects(name) VALUES ('o" + std::to_string(o) + "')");
+    for (int o = 0; o < 20; ++o)
+      w.exec("INSERT INTO roar.objects(name) VALUES ('o" + std::to_string(o) + "')");
     for (int i = 1; i <= 400; ++i) {
       std::string object = "o" + std::to_string(rng() % 20);
       std::string action = rng() % 2 ? "cut" : "stir";
@@ -53,7 +55,8 @@ TEST(Belief, AgreesWithTheSqlViewOnRandomEvidence) {
       double weight = 0.25 + (rng() % 8) * 0.5;
       int64_t t = 1700000000000000LL + static_cast<int64_t>(rng() % 50) * 1000000;
       w.exec_params(
-          "INSERT INTO roar.observations(site, id, object, action, role, score, weight, source, observed_at) "
+          "INSERT INTO roar.observations(site, id, object, action, role, score, weight, source, "
+          "observed_at) "
           "VALUES ($1, $2, $3, $4, 'with', $5, $6, $7, to_timestamp($8::float8 / 1e6))",
           site, i, object, action, score, weight, source, static_cast<double>(t));
       Source s;

@@ -41,12 +41,15 @@ TEST(ChangeFeed, APsqlInsertIsServedWithinOneSecond) {
   auto psql = Psql(db, kInsertSpatula);
   ASSERT_EQ(psql.exit_code, 0) << psql.err;
   auto committed = Clock::now();
-  ASSERT_TRUE(WaitFor([&] { return Knows(client, "spatula", "flipWith"); }, std::chrono::seconds(3)));
+  ASSERT_TRUE(
+      WaitFor([&] { return Knows(client, "spatula", "flipWith"); }, std::chrono::seconds(3)));
   auto seen = Clock::now();
   EXPECT_LT(seen - committed, std::chrono::seconds(1))
-      << "visible after " << std::chrono::duration_cast<std::chrono::milliseconds>(seen - committed).count()
+      << "visible after "
+      << std::chrono::duration_cast<std::chrono::milliseconds>(seen - committed).count()
       << " ms (psql itself took "
-      << std::chrono::duration_cast<std::chrono::milliseconds>(committed - started).count() << " ms)";
+      << std::chrono::duration_cast<std::chrono::milliseconds>(committed - started).count()
+      << " ms)";
 }
 
 TEST(ChangeFeed, KeepsUpWithConcurrentWriters) {
@@ -63,7 +66,8 @@ TEST(ChangeFeed, KeepsUpWithConcurrentWriters) {
         v1::ObserveRequest req;
         for (int i = 0; i < 500; ++i) {
           auto* o = req.add_observations();
-          o->set_object("o" + std::to_string(w) + "_" + std::to_string(b) + "_" + std::to_string(i));
+          o->set_object("o" + std::to_string(w) + "_" + std::to_string(b) + "_" +
+                        std::to_string(i));
           o->set_action("lift");
           o->set_role("null");
           o->set_score(1);
@@ -80,7 +84,8 @@ TEST(ChangeFeed, KeepsUpWithConcurrentWriters) {
       [&] {
         for (int w = 0; w < 4; ++w) {
           for (int b = 0; b < 20; ++b) {
-            if (!client.GetAffordances("o" + std::to_string(w) + "_" + std::to_string(b) + "_499").ok()) {
+            if (!client.GetAffordances("o" + std::to_string(w) + "_" + std::to_string(b) + "_499")
+                     .ok()) {
               return false;
             }
           }
@@ -191,10 +196,13 @@ TEST(ChangeFeed, TheServerSurvivesAPostgresRestart) {
   EXPECT_EQ(failed_reads, 0) << "reads must never fail while PostgreSQL restarts";
   pqxx::connection c(cluster.conninfo());
   pqxx::work w(c);
-  EXPECT_EQ(w.exec1("SELECT count(*) FROM roar.observations WHERE request_id IN ('before', 'after')")[0]
-                .as<int>(),
-            2);
-  EXPECT_EQ(w.exec1("SELECT count(*) FROM roar.observations WHERE request_id = 'during'")[0].as<int>(), 0);
+  EXPECT_EQ(
+      w.exec1("SELECT count(*) FROM roar.observations WHERE request_id IN ('before', 'after')")[0]
+          .as<int>(),
+      2);
+  EXPECT_EQ(
+      w.exec1("SELECT count(*) FROM roar.observations WHERE request_id = 'during'")[0].as<int>(),
+      0);
 }
 
 }  // namespace

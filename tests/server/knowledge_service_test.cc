@@ -63,7 +63,8 @@ TEST_F(Knowledge, ObserveIsDurableAndCreatesEntitiesOnFirstUse) {
   EXPECT_EQ(Count("SELECT count(*) FROM roar.observations WHERE request_id = 'batch-1'"), 2);
   EXPECT_EQ(Count("SELECT count(*) FROM roar.actions WHERE name = 'peel'"), 1);
   EXPECT_EQ(Count("SELECT count(*) FROM roar.observations WHERE author = 'tester' AND weight = 2.5 "
-                  "AND id = " + std::to_string(r->keys(1).id())),
+                  "AND id = " +
+                  std::to_string(r->keys(1).id())),
             1);
 }
 
@@ -94,7 +95,8 @@ TEST_F(Knowledge, ARetriedRequestIdIsStoredOnceAlsoAcrossRestarts) {
 TEST_F(Knowledge, ConcurrentRetriesOfOneRequestStoreItOnce) {
   v1::ObserveRequest req;
   req.set_request_id("concurrent");
-  for (int i = 0; i < 20; ++i) *req.add_observations() = Obs("o" + std::to_string(i), "lift", "null", 1);
+  for (int i = 0; i < 20; ++i)
+    *req.add_observations() = Obs("o" + std::to_string(i), "lift", "null", 1);
   std::vector<std::thread> threads;
   std::atomic<int> ok{0}, replayed{0};
   for (int t = 0; t < 4; ++t) {

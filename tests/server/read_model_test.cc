@@ -19,7 +19,8 @@ Belief B(double score) {
 }
 
 // Names of the objects in a column's postings, by (action, role).
-std::vector<std::string> Posted(const Snapshot& s, const std::string& action, const std::string& role) {
+std::vector<std::string> Posted(const Snapshot& s, const std::string& action,
+                                const std::string& role) {
   std::vector<std::string> out;
   int64_t c = s.columns->Find(action, role);
   if (c < 0 || static_cast<size_t>(c) >= s.postings.size() || !s.postings[c]) return out;
@@ -32,7 +33,8 @@ TEST(ReadModel, FactsPredicatesAndPredictions) {
   b.SetFacts("knife", {{"cut", "with", B(1)}, {"stir", "with", B(0.8)}});
   b.SetFacts("spoon", {{"stir", "with", B(1)}});
   b.AddObject("bowl");
-  b.SetPredicates({{"cut", "with", "cutWith"}, {"stir", "with", "stirWith"}, {"cut", "null", "cutObj"}});
+  b.SetPredicates(
+      {{"cut", "with", "cutWith"}, {"stir", "with", "stirWith"}, {"cut", "null", "cutObj"}});
   b.SetModel(3, {{"spoon", "cut", "with", 0.3, 0.9}, {"knife", "cut", "with", 0.1, 0.9}});
   auto s = b.Build(5);
   EXPECT_EQ(s->revision, 5u);
@@ -42,7 +44,8 @@ TEST(ReadModel, FactsPredicatesAndPredictions) {
   int64_t cut_with = s->columns->FindPredicate("cutWith");
   ASSERT_GE(cut_with, 0);
   EXPECT_EQ(s->columns->predicate[cut_with], "cutWith");
-  EXPECT_GE(s->columns->FindPredicate("cutObj"), 0) << "a predicate without facts still has a column";
+  EXPECT_GE(s->columns->FindPredicate("cutObj"), 0)
+      << "a predicate without facts still has a column";
   const ObjectEntry* spoon = s->Find("spoon");
   EXPECT_EQ(spoon->FindFact(static_cast<ColumnId>(cut_with)), nullptr);
   ASSERT_NE(spoon->FindInferred(static_cast<ColumnId>(cut_with)), nullptr);
