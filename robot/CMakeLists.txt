@@ -14,6 +14,7 @@ target_include_directories(roar_robot
 target_link_libraries(roar_robot
   PUBLIC roar::common absl::status absl::statusor
   PRIVATE roar::options absl::strings nlohmann_json::nlohmann_json)
+target_link_libraries(roar_robot PRIVATE ${ROAR_ROBOT_EXECUTION_LIBS})
 set_target_properties(roar_robot PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Implementations (search algorithms, heuristics, arm backends) register

@@ -1,6 +1,33 @@
 # Sources of execution (SECs, action library, FSM, DMPs, arm backends; part of
-# roar::robot) and its roar-robot commands.
+# roar::robot) and its roar-robot commands. The action library
+# (robot/actions/*.action.json) and the simulation models (robot/models/) are
+# built into the library, so an installed roar-robot needs no source tree;
+# --actions DIR / ROAR_ACTION_LIBRARY_DIR and --models DIR / ROAR_MODEL_DIR
+# load other copies instead.
+set(ROAR_ROBOT_ACTION_FILES
+  "${CMAKE_CURRENT_SOURCE_DIR}/actions/pick_place.action.json"
+  "${CMAKE_CURRENT_SOURCE_DIR}/actions/cut.action.json"
+  "${CMAKE_CURRENT_SOURCE_DIR}/actions/stir.action.json"
+)
+set(ROAR_ROBOT_MODEL_FILES
+  "${CMAKE_CURRENT_SOURCE_DIR}/models/arm7.xml"
+  "${CMAKE_CURRENT_SOURCE_DIR}/models/objects.json"
+)
+roar_embed_files(roar_embedded_actions_cc NAME embedded_actions
+  NAMESPACE roar::robot::exec::embedded_actions FILES ${ROAR_ROBOT_ACTION_FILES})
+roar_embed_files(roar_embedded_models_cc NAME embedded_models
+  NAMESPACE roar::robot::exec::embedded_models FILES ${ROAR_ROBOT_MODEL_FILES})
+
 set(ROAR_ROBOT_EXECUTION_SOURCES
+  src/exec/sec.cc
+  src/exec/dmp.cc
+  src/exec/arm.cc
+  src/exec/mujoco_world.cc
+  src/exec/mujoco_arm.cc
+  "${roar_embedded_models_cc}"
 )
 set(ROAR_ROBOT_EXECUTION_CLI_SOURCES
 )
+# Extra libraries of roar_robot (private: MuJoCo and Eigen types stay out of
+# the public headers).
+set(ROAR_ROBOT_EXECUTION_LIBS mujoco::mujoco Eigen3::Eigen)

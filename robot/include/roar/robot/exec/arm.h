@@ -1,0 +1,123 @@
+// The arm backend interface (a simulated or a real arm with a gripper) and the registry of its
+// implementations, which register themselves by name in their own .cc.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <span>
+#include <stop_token>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "roar/robot/exec/dmp.h"
+#include "roar/robot/scene.h"
+
+namespace roar::robot::exec {
+
+// What a backend knows about one object of its world, in the world frame.
+struct ObjectInfo {
+  std::string name;
+  std::string category;
+  // Pose of the object's body.
+  Pose pose;
+  // Axis-aligned bounds of its geometry.
+  Vec3 min{}, max{};
+  // Where the tool centre point goes to grasp it, and its functional point (a knife's edge, a
+  // spoon's tip; the bottom centre for other objects).
+  Vec3 grasp{}, tool{};
+  // Heading of the object's long axis about the vertical (radians).
+  double yaw = 0;
+  bool graspable = false;
+};
+
+// A force pushed on an object's centre of mass during [start, start + duration) seconds of
+// simulated time: how tests and `roar-robot exec --push` disturb an execution.
+struct Disturbance {
+  std::string object;
+  Vec3 force{};
+  double start = 0;
+  double duration = 0;
+};
+
+// Options common to backends; a backend ignores what it cannot do.
+struct ArmOptions {
+  // Directory of the backend's model files; empty: the files built into the program.
+  std::string model_dir;
+  // Simulated seconds the world settles before anything moves.
+  double settle_time = 0.3;
+  std::vector<Disturbance> disturbances;
+};
+
+// Wall-clock seconds a backend spent, for benchmarks (zero where not measured).
+struct ArmTimings {
+  long control_steps = 0;
+  double physics = 0;   // stepping the simulation
+  double ik = 0;        // inverse kinematics
+  double contacts = 0;  // reading touching relations
+};
+
+// Called after every control step of a motion; returning false stops the motion there.
+using StepMonitor = std::function<bool()>;
+
+// An arm with a two-finger gripper in a world of named objects. Motions run one control step
+// at a time and call a monitor after each; they end early when the monitor says so or the stop
+// token is triggered (then CANCELLED).
+class ArmBackend {
+ public:
+  virtual ~ArmBackend() = default;
+
+  // Seconds since the world was built, and the length of one control step.
+  virtual double time() const = 0;
+  virtual double control_period() const = 0;
+  // The name of the manipulator object (the hand) and of every object, the hand included.
+  virtual const std::string& manipulator() const = 0;
+  virtual const std::vector<std::string>& objects() const = 0;
+  // The object named `name`; NOT_FOUND otherwise.
+  virtual absl::StatusOr<ObjectInfo> Object(std::string_view name) const = 0;
+  // Pose of the tool centre point (between the fingertips).
+  virtual Pose HandPose() const = 0;
+  // Distance between the fingers (metres).
+  virtual double GripperOpening() const = 0;
+  // The object held by the gripper, if any.
+  virtual std::optional<std::string> Held() const = 0;
+  // Whether objects `a` and `b` touched at the end of the last control step.
+  virtual bool Touching(std::string_view a, std::string_view b) const = 0;
+
+  // Moves the tool centre point through `path`, one pose per control step; the last pose is
+  // held once reached.
+  virtual absl::Status Follow(std::span<const Pose> path, const StepMonitor& monitor,
+                              std::stop_token stop) = 0;
+  // Closes the fingers until both touch `object`, then holds it (in simulation: a weld);
+  // returns OK when the fingers have closed, whether or not they caught the object.
+  virtual absl::Status Grasp(std::string_view object, const StepMonitor& monitor,
+                             std::stop_token stop) = 0;
+  // Lets go of the held object and opens the fingers.
+  virtual absl::Status Release(const StepMonitor& monitor, std::stop_token stop) = 0;
+  // Waits `seconds` holding the current command.
+  virtual absl::Status Wait(double seconds, const StepMonitor& monitor, std::stop_token stop) = 0;
+
+  // Time spent so far (benchmarks).
+  virtual ArmTimings timings() const = 0;
+};
+
+// Builds a backend for the world of `scene`.
+using ArmFactory = std::function<absl::StatusOr<std::unique_ptr<ArmBackend>>(
+    const Scene& scene, const ArmOptions& options)>;
+
+// Registers a backend by name at static-initialisation time:
+//   const ArmRegistrar kMujoco("mujoco", &CreateMujocoArm);
+class ArmRegistrar {
+ public:
+  ArmRegistrar(std::string name, ArmFactory factory);
+};
+
+// A new backend of the registered kind `name` ("mujoco"); NOT_FOUND names the known kinds.
+absl::StatusOr<std::unique_ptr<ArmBackend>> CreateArm(std::string_view name, const Scene& scene,
+                                                      const ArmOptions& options = {});
+// Names of the registered backends, sorted.
+std::vector<std::string> ArmBackendNames();
+
+}  // namespace roar::robot::exec

@@ -1,0 +1,40 @@
+// The registry of arm backends.
+#include "roar/robot/exec/arm.h"
+
+#include <map>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+
+namespace roar::robot::exec {
+namespace {
+
+std::map<std::string, ArmFactory>& Registry() {
+  static std::map<std::string, ArmFactory> registry;
+  return registry;
+}
+
+}  // namespace
+
+ArmRegistrar::ArmRegistrar(std::string name, ArmFactory factory) {
+  Registry().emplace(std::move(name), std::move(factory));
+}
+
+absl::StatusOr<std::unique_ptr<ArmBackend>> CreateArm(std::string_view name, const Scene& scene,
+                                                      const ArmOptions& options) {
+  auto it = Registry().find(std::string(name));
+  if (it == Registry().end()) {
+    return absl::NotFoundError(absl::StrCat("no arm backend '", std::string(name),
+                                            "' (known: ", absl::StrJoin(ArmBackendNames(), ", "),
+                                            ")"));
+  }
+  return it->second(scene, options);
+}
+
+std::vector<std::string> ArmBackendNames() {
+  std::vector<std::string> names;
+  for (const auto& [name, factory] : Registry()) names.push_back(name);
+  return names;
+}
+
+}  // namespace roar::robot::exec

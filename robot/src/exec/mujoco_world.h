@@ -1,0 +1,52 @@
+// Builds the MJCF text of a simulated world from a scene: the arm model plus one body per scene
+// object, chosen by category from the object catalogue (robot/models/objects.json).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "roar/robot/exec/dmp.h"
+#include "roar/robot/scene.h"
+
+namespace roar::robot::exec {
+
+// The texts of the model files: the arm (MJCF with insertion markers) and the catalogue.
+struct ModelFiles {
+  std::string arm_xml;
+  std::string objects_json;
+};
+
+// Reads arm7.xml and objects.json from `dir`, or the copies built into the program when `dir`
+// is empty.
+absl::StatusOr<ModelFiles> LoadModelFiles(const std::string& dir);
+
+// One scene object as simulated.
+struct WorldObject {
+  std::string name;
+  std::string category;
+  // Name of its MuJoCo body ("" for the manipulator, which is the arm).
+  std::string body;
+  bool manipulator = false;
+  bool fixed = false;
+  bool graspable = false;
+  bool cuts = false;
+  bool cuttable = false;
+  // Grasp and tool points and the long axis's heading, in the body frame.
+  Vec3 grasp{}, tool{};
+  double axis_yaw = 0;
+};
+
+// A world ready to load: MJCF text, the objects in scene order, the pose of the arm's base.
+struct World {
+  std::string xml;
+  std::vector<WorldObject> objects;
+  Pose base;
+};
+
+// Builds the world of `scene`. Exactly one object must have category "manipulator" (its pose is
+// the arm's base); every other category must be in the catalogue. Errors name the object and
+// its scene-file line.
+absl::StatusOr<World> BuildWorld(const Scene& scene, const ModelFiles& files);
+
+}  // namespace roar::robot::exec
