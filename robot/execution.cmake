@@ -24,9 +24,13 @@ set(ROAR_ROBOT_EXECUTION_SOURCES
   src/exec/arm.cc
   src/exec/mujoco_world.cc
   src/exec/mujoco_arm.cc
+  src/exec/action_library.cc
+  src/exec/executor.cc
   "${roar_embedded_models_cc}"
+  "${roar_embedded_actions_cc}"
 )
 set(ROAR_ROBOT_EXECUTION_CLI_SOURCES
+  src/cli/exec_command.cc
 )
 # Extra libraries of roar_robot (private: MuJoCo and Eigen types stay out of
 # the public headers).

@@ -1,0 +1,123 @@
+// The action library: for each action its SEC, the primitives that carry the scene from one SEC
+// column to the next with their trajectory parameters, and the mapping of the planning
+// operator's parameters to SEC roles. Loaded from data files (*.action.json).
+#pragma once
+
+#include <array>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "roar/robot/exec/dmp.h"
+#include "roar/robot/exec/sec.h"
+
+namespace roar::robot::exec {
+
+// What a primitive does.
+enum class PrimitiveType { kMove, kGrasp, kRelease, kWait };
+
+// What the relations must do while a primitive runs (k is the column being left):
+// kStay: remain column k throughout (an approach before contact);
+// kUntil: a guarded motion that stops as soon as column k+1 is observed, which it must reach;
+// kThrough: runs whole; column k or k+1 meanwhile, column k+1 at the end;
+// kAfter: runs once column k+1 holds (a retreat) and must keep it.
+enum class Expect { kStay, kUntil, kThrough, kAfter };
+
+// Where a move goes: a point of a role's object plus an offset (world axes).
+struct GoalSpec {
+  // Whose point: the manipulator means the hand's current position.
+  Role role = Role::kManipulator;
+  // "grasp", "top", "bottom", "center", "tool", "origin", or the same of the object's pose when
+  // the action began: "initial_grasp", "initial_tool", "initial_origin".
+  std::string at = "origin";
+  Vec3 offset{};
+  // Keep the current horizontal position and take only the height from the anchor.
+  bool keep_xy = false;
+  // The goal is for the functional point of the held object, not for the hand.
+  bool carried = false;
+};
+
+// One primitive of a column transition.
+struct Primitive {
+  std::string name;
+  PrimitiveType type = PrimitiveType::kMove;
+  Expect expect = Expect::kThrough;
+  // Moves: the goal, the DMP learned from the named demonstration, the duration (seconds) and,
+  // if set, the role whose object's long axis the gripper turns to (grasping across it).
+  GoalSpec goal;
+  std::string demo;
+  Dmp dmp = Dmp::Unforced(1.0);
+  double duration = 1.0;
+  std::optional<Role> align_to;
+  // Grasp: the role whose object is grasped. Wait: `duration`.
+  Role object = Role::kPrimary;
+};
+
+// How the operator's parameters bind to SEC roles: a parameter's index, or the scene object of
+// a category (the manipulator is the hand), or nothing (the role's rows are A).
+struct RoleBinding {
+  int parameter = -1;
+  std::string category;
+  bool bound() const { return parameter >= 0 || !category.empty(); }
+};
+
+// One action of the library.
+struct ActionDefinition {
+  std::string name;
+  // Names of the operator's parameters, in order ("obj", "with", "on").
+  std::vector<std::string> parameters;
+  std::array<RoleBinding, kRoleCount> roles;
+  Sec sec;
+  // transitions[k] carries column k to column k+1 (0-based); one per column after the first.
+  std::vector<std::vector<Primitive>> transitions;
+  // Where it was read from ("cut.action.json").
+  std::string source;
+};
+
+// Parses one action file. Errors are INVALID_ARGUMENT "SOURCE: where: what".
+absl::StatusOr<ActionDefinition> ParseAction(std::string_view text, const std::string& source);
+
+// The actions, by name.
+class ActionLibrary {
+ public:
+  // Loads every *.action.json of `dir`, or the files built into the program when `dir` is empty.
+  static absl::StatusOr<ActionLibrary> Load(const std::string& dir = "");
+  // Adds an action; ALREADY_EXISTS if its name is taken.
+  absl::Status Add(ActionDefinition action);
+  // The action named `name`, or nullptr.
+  const ActionDefinition* Find(std::string_view name) const;
+  // Every action, sorted by name.
+  std::vector<const ActionDefinition*> actions() const;
+
+ private:
+  std::map<std::string, ActionDefinition, std::less<>> actions_;
+};
+
+// The directory of action files given by ROAR_ACTION_LIBRARY_DIR, or "" (the built-in files).
+std::string ActionLibraryDirFromEnv();
+
+// A planning action to execute, e.g. cut(cucumber,knife,board).
+struct ActionCall {
+  std::string name;
+  std::vector<std::string> arguments;
+  // "cut(cucumber,knife,board)".
+  std::string ToString() const;
+};
+
+// Parses "name(arg, arg, ...)"; INVALID_ARGUMENT says what was expected where.
+absl::StatusOr<ActionCall> ParseActionCall(std::string_view text);
+
+// The best-matching library action for an observed SEC, with every action's similarity.
+struct Recognition {
+  std::string action;
+  SecSimilarity similarity;
+  std::vector<std::pair<std::string, SecSimilarity>> scores;
+};
+// Recognises `observed` as the library action whose SEC is most similar (CompareSecs).
+// NOT_FOUND on an empty library.
+absl::StatusOr<Recognition> Recognize(const Sec& observed, const ActionLibrary& library);
+
+}  // namespace roar::robot::exec

@@ -1,0 +1,155 @@
+// `roar-robot exec --scene S --action 'cut(cucumber,knife,board)'`: runs one action on the
+// simulated arm, prints each SEC column expected and observed, writes the trajectory (CSV) and
+// the event log (JSON).
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_split.h"
+#include "command.h"
+#include "roar/common/args.h"
+#include "roar/robot/exec/action_library.h"
+#include "roar/robot/exec/arm.h"
+#include "roar/robot/exec/executor.h"
+
+namespace roar::robot::cli {
+namespace {
+
+using namespace roar::robot::exec;  // NOLINT: a command file, not a header
+
+// Parses OBJECT:FX,FY,FZ@START+DURATION.
+absl::StatusOr<Disturbance> ParsePush(const std::string& text) {
+  Disturbance d;
+  auto bad = absl::InvalidArgumentError("--push '" + text +
+                                        "': expected OBJECT:FX,FY,FZ@START+DURATION (N, s)");
+  size_t colon = text.find(':'), at = text.find('@'), plus = text.find('+', at);
+  if (colon == std::string::npos || at == std::string::npos || plus == std::string::npos ||
+      colon > at) {
+    return bad;
+  }
+  d.object = text.substr(0, colon);
+  std::vector<std::string> f = absl::StrSplit(text.substr(colon + 1, at - colon - 1), ',');
+  if (f.size() != 3) return bad;
+  for (int k = 0; k < 3; ++k) {
+    if (!absl::SimpleAtod(f[k], &d.force[k])) return bad;
+  }
+  if (!absl::SimpleAtod(text.substr(at + 1, plus - at - 1), &d.start) ||
+      !absl::SimpleAtod(text.substr(plus + 1), &d.duration)) {
+    return bad;
+  }
+  return d;
+}
+
+int Fail(const absl::Status& s) {
+  std::cerr << "roar-robot exec: " << s.message() << "\n";
+  return absl::IsNotFound(s) ? roar::cli::kExitNotFound : roar::cli::kExitFailure;
+}
+
+bool WriteFile(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  return static_cast<bool>(out);
+}
+
+int RunExec(std::span<const std::string> args) {
+  std::string scene_file, action_text, actions_dir = ActionLibraryDirFromEnv();
+  std::string models_dir, backend = "mujoco";
+  std::string trajectory_file = "trajectory.csv", events_file = "events.json";
+  std::vector<std::string> pushes;
+  if (const char* m = std::getenv("ROAR_MODEL_DIR")) models_dir = m;
+  roar::cli::ArgParser p("roar-robot exec", "--scene FILE --action 'NAME(ARGS)' [options]",
+                         "Runs one planning action on the (simulated) arm through the SEC "
+                         "executor; prints each SEC column expected and observed.");
+  p.Option("scene", &scene_file, "FILE", "the scene file (*.scene.json) the world is built from")
+      .Option("action", &action_text, "ACTION", "the action, e.g. 'cut(cucumber,knife,board)'")
+      .Option("actions", &actions_dir, "DIR",
+              "action library directory (*.action.json; default $ROAR_ACTION_LIBRARY_DIR, else "
+              "the built-in library)")
+      .Option("models", &models_dir, "DIR",
+              "simulation model directory (arm7.xml, objects.json; default $ROAR_MODEL_DIR, else "
+              "the built-in models)")
+      .Option("backend", &backend, "NAME", "arm backend")
+      .Option("trajectory", &trajectory_file, "FILE", "where to write the trajectory (CSV)")
+      .Option("events", &events_file, "FILE", "where to write the event log (JSON)")
+      .Option("push", &pushes, "OBJ:FX,FY,FZ@T+D",
+              "push an object with a force (N) from simulated second T for D seconds");
+  auto parsed = p.Parse(args);
+  if (!parsed.ok()) {
+    std::cerr << "roar-robot exec: " << parsed.status().message() << "\n";
+    return roar::cli::kExitUsage;
+  }
+  if (parsed->help) {
+    std::cout << p.Help();
+    return roar::cli::kExitOk;
+  }
+  if (scene_file.empty() || action_text.empty()) {
+    std::cerr << "roar-robot exec: --scene and --action are required\n";
+    return roar::cli::kExitUsage;
+  }
+  auto call = ParseActionCall(action_text);
+  if (!call.ok()) {
+    std::cerr << "roar-robot exec: " << call.status().message() << "\n";
+    return roar::cli::kExitUsage;
+  }
+  ArmOptions options;
+  options.model_dir = models_dir;
+  for (const auto& text : pushes) {
+    auto d = ParsePush(text);
+    if (!d.ok()) {
+      std::cerr << "roar-robot exec: " << d.status().message() << "\n";
+      return roar::cli::kExitUsage;
+    }
+    options.disturbances.push_back(*d);
+  }
+  auto library = ActionLibrary::Load(actions_dir);
+  if (!library.ok()) return Fail(library.status());
+  auto scene = LoadScene(scene_file);
+  if (!scene.ok()) return Fail(scene.status());
+  auto wall = std::chrono::steady_clock::now();
+  auto arm = CreateArm(backend, *scene, options);
+  if (!arm.ok()) return Fail(arm.status());
+  Executor executor(*library, **arm);
+  ExecutionReport report = executor.Execute(*call);
+  double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall).count();
+
+  std::cout << report.call.ToString() << ":";
+  for (int r = 0; r < kRoleCount; ++r) {
+    if (!report.roles[r].empty()) std::cout << " " << RoleName(Role(r)) << "=" << report.roles[r];
+  }
+  std::cout << "\nrows: ";
+  for (int r = 0; r < kPairCount; ++r) std::cout << (r ? ", " : "") << r + 1 << " " << RowName(r);
+  std::cout << "\ncolumn  time(s)  expected  observed\n";
+  for (const auto& c : report.columns) {
+    std::cout << std::left << std::setw(8) << c.column << std::setw(9) << std::fixed
+              << std::setprecision(2) << c.time << std::setw(10) << RelationsString(c.expected)
+              << std::setw(10) << RelationsString(c.observed) << (c.matched ? "ok" : "MISMATCH")
+              << "\n";
+  }
+  if (report.status.ok()) {
+    std::cout << "ActionDone: all " << report.expected_sec.columns() << " columns observed in "
+              << std::setprecision(2) << report.trajectory.back().time << " s simulated ("
+              << wall_s << " s wall)\n";
+  } else {
+    std::cout << "Error: " << report.status.message() << "\n";
+  }
+  if (!WriteFile(trajectory_file, TrajectoryCsv(report)) ||
+      !WriteFile(events_file, EventLogJson(report))) {
+    std::cerr << "roar-robot exec: cannot write " << trajectory_file << " or " << events_file
+              << "\n";
+    return roar::cli::kExitFailure;
+  }
+  if (!report.status.ok()) {
+    return absl::IsNotFound(report.status) ? roar::cli::kExitNotFound : roar::cli::kExitFailure;
+  }
+  return roar::cli::kExitOk;
+}
+
+const CommandRegistrar kExec({"exec", "run one action on the simulated arm (SEC executor)",
+                              &RunExec});
+
+}  // namespace
+}  // namespace roar::robot::cli
