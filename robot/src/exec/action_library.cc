@@ -113,9 +113,8 @@ absl::StatusOr<GoalSpec> ReadGoal(const Reader& r, const json& g, const std::str
   return goal;
 }
 
-absl::StatusOr<Primitive> ReadPrimitive(
-    const Reader& r, const json& p, const std::string& path,
-    const std::map<std::string, std::vector<TrajectorySample>>& demos) {
+absl::StatusOr<Primitive> ReadPrimitive(const Reader& r, const json& p, const std::string& path,
+                                        const std::map<std::string, Dmp>& demos) {
   if (!p.is_object()) return r.Error(path, "expected an object");
   Primitive prim;
   ROAR_ASSIGN_OR_RETURN(prim.name, r.String(p, path, "name"));
@@ -154,9 +153,7 @@ absl::StatusOr<Primitive> ReadPrimitive(
     if (d == demos.end()) {
       return r.Error(path + ".demo", absl::StrCat("no demonstration '", prim.demo, "' in \"demos\""));
     }
-    auto dmp = Dmp::Fit(d->second);
-    if (!dmp.ok()) return r.Error(path + ".demo", std::string(dmp.status().message()));
-    prim.dmp = *std::move(dmp);
+    prim.dmp = d->second;
     if (p.contains("align")) {
       ROAR_ASSIGN_OR_RETURN(Role align, r.RoleField(p, path, "align", Role::kPrimary));
       prim.align_to = align;
@@ -200,8 +197,13 @@ absl::StatusOr<ActionDefinition> ParseAction(std::string_view text, const std::s
         ++col;
       }
     }
+    std::string what = e.what();
+    // Keep what follows nlohmann's "[json.exception...] parse error at line L, column C: ".
+    if (auto colon = what.find(": ", what.find("parse error")); colon != std::string::npos) {
+      what = what.substr(colon + 2);
+    }
     return absl::InvalidArgumentError(
-        absl::StrCat(source, ":", line, ":", col, ": invalid JSON: ", e.what()));
+        absl::StrCat(source, ":", line, ":", col, ": invalid JSON: ", what));
   }
   Reader r(source);
   if (!doc.is_object()) return r.Error("(document)", "an action file is a JSON object");
@@ -250,13 +252,17 @@ absl::StatusOr<ActionDefinition> ParseAction(std::string_view text, const std::s
   auto parsed = Sec::FromRows(rows);
   if (!parsed.ok()) return r.Error("sec", std::string(parsed.status().message()));
   a.sec = *std::move(parsed);
-  // Demonstrations shared by the primitives.
-  std::map<std::string, std::vector<TrajectorySample>> demos;
+  // Demonstrations shared by the primitives, each fitted once.
+  std::map<std::string, Dmp> demos;
   ROAR_ASSIGN_OR_RETURN(const json* demo_obj, r.Field(doc, "(document)", "demos", false));
   if (demo_obj != nullptr) {
     if (!demo_obj->is_object()) return r.Error("demos", "expected an object of demonstrations");
     for (const auto& [key, value] : demo_obj->items()) {
-      ROAR_ASSIGN_OR_RETURN(demos[key], ReadDemo(r, value, "demos." + key));
+      ROAR_ASSIGN_OR_RETURN(std::vector<TrajectorySample> demo,
+                            ReadDemo(r, value, "demos." + key));
+      auto dmp = Dmp::Fit(demo);
+      if (!dmp.ok()) return r.Error("demos." + key, std::string(dmp.status().message()));
+      demos.emplace(key, *std::move(dmp));
     }
   }
   ROAR_ASSIGN_OR_RETURN(const json* transitions, r.Field(doc, "(document)", "transitions"));

@@ -150,14 +150,16 @@ Dmp Dmp::Unforced(double duration, const DmpParameters& parameters) {
   return dmp;
 }
 
-double Dmp::Forcing(int dim, double x) const {
-  double num = 0, den = 0;
+Vec3 Dmp::Forcing(double x) const {
+  Vec3 num = {0, 0, 0};
+  double den = 0;
   for (int b = 0; b < p_.basis; ++b) {
     double psi = std::exp(-widths_[b] * (x - centers_[b]) * (x - centers_[b]));
-    num += psi * weights_[dim][b];
+    for (int d = 0; d < 3; ++d) num[d] += psi * weights_[d][b];
     den += psi;
   }
-  return den > 1e-300 ? num / den * x : 0.0;
+  if (den < 1e-300) return {0, 0, 0};
+  return {num[0] / den * x, num[1] / den * x, num[2] / den * x};
 }
 
 std::vector<TrajectorySample> Dmp::Rollout(const Vec3& start, const Vec3& goal, double duration,
@@ -174,7 +176,7 @@ std::vector<TrajectorySample> Dmp::Rollout(const Vec3& start, const Vec3& goal, 
   out.push_back({0.0, y});
   for (int s = 1; s <= samples; ++s) {
     for (int k = 0; k < steps_per_sample; ++k) {
-      Vec3 f = CarryDisplacement(demo_disp, new_disp, {Forcing(0, x), Forcing(1, x), Forcing(2, x)});
+      Vec3 f = CarryDisplacement(demo_disp, new_disp, Forcing(x));
       for (int d = 0; d < 3; ++d) {
         double dz = (p_.alpha_z * (p_.beta_z * (goal[d] - y[d]) - z[d]) + f[d]) / tau;
         z[d] += dz * h;

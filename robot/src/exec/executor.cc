@@ -458,7 +458,9 @@ std::string TrajectoryCsv(const ExecutionReport& report) {
 }
 
 std::string EventLogJson(const ExecutionReport& report) {
-  using nlohmann::json;
+  using json = nlohmann::ordered_json;
+  // Times rounded to 0.1 ms: the simulation clock is a sum of 2 ms steps.
+  auto round_time = [](double t) { return std::round(t * 1e4) / 1e4; };
   json doc;
   doc["action"] = report.call.ToString();
   json roles = json::object();
@@ -491,12 +493,12 @@ std::string EventLogJson(const ExecutionReport& report) {
     doc["columns"].push_back({{"column", c.column},
                               {"expected", RelationsString(c.expected)},
                               {"observed", RelationsString(c.observed)},
-                              {"time", c.time},
+                              {"time", round_time(c.time)},
                               {"matched", c.matched}});
   }
   doc["events"] = json::array();
   for (const auto& e : report.events) {
-    json j = {{"time", e.time}, {"state", std::string(FsmStateName(e.state))}, {"column", e.column}};
+    json j = {{"time", round_time(e.time)}, {"state", std::string(FsmStateName(e.state))}, {"column", e.column}};
     if (!e.primitive.empty()) j["primitive"] = e.primitive;
     if (!e.detail.empty()) j["detail"] = e.detail;
     doc["events"].push_back(std::move(j));

@@ -22,7 +22,7 @@ struct TrajectorySample {
 // Gains and basis size. The defaults are Ijspeert et al.'s: alpha_z = 25, beta_z = alpha_z / 4
 // (critically damped), alpha_x = alpha_z / 3.
 struct DmpParameters {
-  int basis = 30;
+  int basis = 50;
   double alpha_z = 25.0;
   double beta_z = 25.0 / 4.0;
   double alpha_x = 25.0 / 3.0;
@@ -60,7 +60,8 @@ class Dmp {
 
  private:
   Dmp() = default;
-  double Forcing(int dim, double x) const;
+  // The forcing term of the three dimensions at phase x.
+  Vec3 Forcing(double x) const;
 
   DmpParameters p_;
   std::vector<double> centers_, widths_;

@@ -1,0 +1,1 @@
+#include "roar_testing.h"
