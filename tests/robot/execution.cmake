@@ -15,7 +15,8 @@ target_compile_definitions(robot_exec_mujoco_world_test PRIVATE
 roar_test(robot_exec_mujoco_arm_test SOURCES exec/mujoco_arm_test.cc DEPENDS roar::robot)
 target_compile_definitions(robot_exec_mujoco_arm_test PRIVATE
   ROAR_EXEC_TEST_DATA="${ROAR_EXEC_TEST_DATA}")
-roar_test(robot_exec_executor_test SOURCES exec/executor_test.cc DEPENDS roar::robot)
+roar_test(robot_exec_executor_test SOURCES exec/executor_test.cc
+  DEPENDS roar::robot nlohmann_json::nlohmann_json)
 target_compile_definitions(robot_exec_executor_test PRIVATE
   ROAR_EXEC_TEST_DATA="${ROAR_EXEC_TEST_DATA}")
 roar_test(robot_exec_command_test SOURCES exec/exec_command_test.cc DEPENDS roar::robot)

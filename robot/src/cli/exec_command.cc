@@ -58,7 +58,7 @@ int RunExec(std::span<const std::string> args) {
   std::string scene_file, action_text, actions_dir = ActionLibraryDirFromEnv();
   std::string models_dir, backend = "mujoco";
   std::string trajectory_file = "trajectory.csv", events_file = "events.json";
-  std::vector<std::string> pushes;
+  std::string push;
   if (const char* m = std::getenv("ROAR_MODEL_DIR")) models_dir = m;
   roar::cli::ArgParser p("roar-robot exec", "--scene FILE --action 'NAME(ARGS)' [options]",
                          "Runs one planning action on the (simulated) arm through the SEC "
@@ -74,7 +74,7 @@ int RunExec(std::span<const std::string> args) {
       .Option("backend", &backend, "NAME", "arm backend")
       .Option("trajectory", &trajectory_file, "FILE", "where to write the trajectory (CSV)")
       .Option("events", &events_file, "FILE", "where to write the event log (JSON)")
-      .Option("push", &pushes, "OBJ:FX,FY,FZ@T+D",
+      .Option("push", &push, "OBJ:FX,FY,FZ@T+D",
               "push an object with a force (N) from simulated second T for D seconds");
   auto parsed = p.Parse(args);
   if (!parsed.ok()) {
@@ -96,8 +96,8 @@ int RunExec(std::span<const std::string> args) {
   }
   ArmOptions options;
   options.model_dir = models_dir;
-  for (const auto& text : pushes) {
-    auto d = ParsePush(text);
+  if (!push.empty()) {
+    auto d = ParsePush(push);
     if (!d.ok()) {
       std::cerr << "roar-robot exec: " << d.status().message() << "\n";
       return roar::cli::kExitUsage;
