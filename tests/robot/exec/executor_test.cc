@@ -126,7 +126,8 @@ TEST(Recognition, ExecutionsFromRandomisedStartPosesAreRecognisedAsTheirAction) 
       {"cut", "cut(cucumber,knife,board)"},
       {"stir", "stir(bowl,spoon)"}};
   constexpr int kRuns = 5;
-  std::map<std::string, std::map<std::string, int>> confusion;
+  std::map<std::string, std::map<std::string, int>> confusion, raw_confusion;
+  int raw_columns = 0;
   std::mt19937 rng(20260214);
   double own_total = 0, other_total = 0;
   for (const auto& [name, call] : actions) {
@@ -137,6 +138,12 @@ TEST(Recognition, ExecutionsFromRandomisedStartPosesAreRecognisedAsTheirAction) 
       auto rec = Recognize(r.ObservedSec(), Library());
       ROAR_ASSERT_OK(rec);
       ++confusion[name][rec->action];
+      // Without the chatter filter too: every flicker of a contact becomes a column.
+      Sec raw = ExtractSec(r.graphs);
+      auto raw_rec = Recognize(raw, Library());
+      ROAR_ASSERT_OK(raw_rec);
+      ++raw_confusion[name][raw_rec->action];
+      raw_columns += raw.columns();
       double other = 0;
       for (const auto& [n, sim] : rec->scores) {
         if (n != name) other = std::max(other, sim.total);
@@ -159,7 +166,13 @@ TEST(Recognition, ExecutionsFromRandomisedStartPosesAreRecognisedAsTheirAction) 
   int n = kRuns * static_cast<int>(actions.size());
   std::cout << "Confusion matrix (" << kRuns << " randomised executions per action):\n"
             << table.str() << "mean similarity to the true action " << own_total / n
-            << ", to the best other action " << other_total / n << "\n";
+            << ", to the best other action " << other_total / n << "\n"
+            << "unfiltered extraction: mean " << static_cast<double>(raw_columns) / n
+            << " columns, recognised correctly " ;
+  int raw_correct = 0;
+  for (const auto& [name, call] : actions) raw_correct += raw_confusion[name][name];
+  std::cout << raw_correct << "/" << n << "\n";
+  EXPECT_EQ(raw_correct, n);
   RecordProperty("confusion", table.str());
   for (const auto& [name, call] : actions) {
     EXPECT_EQ(confusion[name][name], kRuns) << table.str();

@@ -1,0 +1,5 @@
+# Execution benchmark (plain program printing Markdown tables; results in RESULTS.md).
+add_executable(roar_bench_execution execution_bench.cc)
+target_link_libraries(roar_bench_execution PRIVATE roar::options roar::robot roar::common)
+target_compile_definitions(roar_bench_execution PRIVATE
+  ROAR_EXEC_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data/exec")
