@@ -20,7 +20,9 @@ using namespace roar::robot;        // NOLINT: a program, not a header
 using namespace roar::robot::exec;  // NOLINT
 using Clock = std::chrono::steady_clock;
 
-double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 struct Row {
   std::string what;
@@ -63,8 +65,9 @@ int main(int argc, char** argv) {
       {"cut.scene.json", "cut(cucumber,knife,board)"},
       {"stir.scene.json", "stir(bowl,spoon)"}};
 
-  std::printf("| run | simulated s | wall s | real-time factor | control step us | physics us | "
-              "IK us | contacts us | FSM + DMP + records us |\n");
+  std::printf(
+      "| run | simulated s | wall s | real-time factor | control step us | physics us | "
+      "IK us | contacts us | FSM + DMP + records us |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& [file, action] : cases) {
     auto scene = LoadScene(std::string(ROAR_EXEC_TEST_DATA) + "/" + file);
@@ -120,8 +123,8 @@ int main(int argc, char** argv) {
   std::vector<TrajectorySample> demo;
   for (int i = 0; i <= 75; ++i) {
     double u = i / 75.0, s = u * u * u * (10 - 15 * u + 6 * u * u);
-    demo.push_back({1.5 * u, {0.2 + 0.3 * s, 0.04 * std::sin(2 * M_PI * s),
-                              0.5 + 0.1 * std::sin(M_PI * s)}});
+    demo.push_back(
+        {1.5 * u, {0.2 + 0.3 * s, 0.04 * std::sin(2 * M_PI * s), 0.5 + 0.1 * std::sin(M_PI * s)}});
   }
   int reps = 20 * runs;
   auto start = Clock::now();
@@ -130,11 +133,13 @@ int main(int argc, char** argv) {
   double fit = Since(start) / reps;
   start = Clock::now();
   size_t n = 0;
-  for (int r = 0; r < reps; ++r) n += dmp->Rollout({0.5, -0.1, 0.45}, {0.5, 0.15, 0.45}, 1.5, 0.01).size();
+  for (int r = 0; r < reps; ++r)
+    n += dmp->Rollout({0.5, -0.1, 0.45}, {0.5, 0.15, 0.45}, 1.5, 0.01).size();
   double rollout = Since(start) / reps;
   Dmp unforced = Dmp::Unforced(1.5);
   start = Clock::now();
-  for (int r = 0; r < reps; ++r) n += unforced.Rollout({0.5, -0.1, 0.45}, {0.5, 0.15, 0.45}, 1.5, 0.01).size();
+  for (int r = 0; r < reps; ++r)
+    n += unforced.Rollout({0.5, -0.1, 0.45}, {0.5, 0.15, 0.45}, 1.5, 0.01).size();
   double baseline = Since(start) / reps;
   std::printf("\n| DMP (%d bases, 3 dimensions) | time ms |\n|---|---|\n", DmpParameters().basis);
   std::printf("| fit: 76-sample demonstration, 1.5 s (resampled at 1 kHz) | %.3f |\n", fit * 1e3);

@@ -13,10 +13,9 @@ set(ROAR_ROBOT_MODEL_FILES
   "${CMAKE_CURRENT_SOURCE_DIR}/models/arm7.xml"
   "${CMAKE_CURRENT_SOURCE_DIR}/models/objects.json"
 )
-roar_embed_files(roar_embedded_actions_cc NAME embedded_actions
-  NAMESPACE roar::robot::exec::embedded_actions FILES ${ROAR_ROBOT_ACTION_FILES})
-roar_embed_files(roar_embedded_models_cc NAME embedded_models
-  NAMESPACE roar::robot::exec::embedded_models FILES ${ROAR_ROBOT_MODEL_FILES})
+roar_embed_files(roar_embedded_exec_cc NAME embedded_exec_files
+  NAMESPACE roar::robot::exec::embedded
+  FILES ${ROAR_ROBOT_ACTION_FILES} ${ROAR_ROBOT_MODEL_FILES})
 
 set(ROAR_ROBOT_EXECUTION_SOURCES
   src/exec/sec.cc
@@ -26,8 +25,7 @@ set(ROAR_ROBOT_EXECUTION_SOURCES
   src/exec/mujoco_arm.cc
   src/exec/action_library.cc
   src/exec/executor.cc
-  "${roar_embedded_models_cc}"
-  "${roar_embedded_actions_cc}"
+  "${roar_embedded_exec_cc}"
 )
 set(ROAR_ROBOT_EXECUTION_CLI_SOURCES
   src/cli/exec_command.cc

@@ -113,8 +113,7 @@ int RunExec(std::span<const std::string> args) {
   if (!arm.ok()) return Fail(arm.status());
   Executor executor(*library, **arm);
   ExecutionReport report = executor.Execute(*call);
-  double wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall).count();
+  double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall).count();
 
   std::cout << report.call.ToString() << ":";
   for (int r = 0; r < kRoleCount; ++r) {
@@ -131,8 +130,8 @@ int RunExec(std::span<const std::string> args) {
   }
   if (report.status.ok()) {
     std::cout << "ActionDone: all " << report.expected_sec.columns() << " columns observed in "
-              << std::setprecision(2) << report.trajectory.back().time << " s simulated ("
-              << wall_s << " s wall)\n";
+              << std::setprecision(2) << report.trajectory.back().time << " s simulated (" << wall_s
+              << " s wall)\n";
   } else {
     std::cout << "Error: " << report.status.message() << "\n";
   }

@@ -10,16 +10,10 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "embedded_files.h"
 #include "roar/common/status.h"
 
 namespace roar::robot::exec {
-namespace embedded_actions {
-struct EmbeddedFile {
-  std::string_view name;
-  std::string_view text;
-};
-std::span<const EmbeddedFile> files();
-}  // namespace embedded_actions
 
 namespace {
 
@@ -63,7 +57,8 @@ class Reader {
     if (name.empty()) return fallback;
     if (name == "hand") return Role::kManipulator;
     auto role = ParseRole(name);
-    if (!role.ok()) return Error(absl::StrCat(path, ".", key), std::string(role.status().message()));
+    if (!role.ok())
+      return Error(absl::StrCat(path, ".", key), std::string(role.status().message()));
     return *role;
   }
 
@@ -81,7 +76,8 @@ absl::StatusOr<std::vector<TrajectorySample>> ReadDemo(const Reader& r, const js
         !s[2].is_number() || !s[3].is_number()) {
       return r.Error(absl::StrCat(path, "[", i, "]"), "expected [t, x, y, z]");
     }
-    demo.push_back({s[0].get<double>(), {s[1].get<double>(), s[2].get<double>(), s[3].get<double>()}});
+    demo.push_back(
+        {s[0].get<double>(), {s[1].get<double>(), s[2].get<double>(), s[3].get<double>()}});
   }
   return demo;
 }
@@ -92,11 +88,11 @@ absl::StatusOr<GoalSpec> ReadGoal(const Reader& r, const json& g, const std::str
   ROAR_ASSIGN_OR_RETURN(goal.role, r.RoleField(g, path, "role", Role::kManipulator));
   ROAR_ASSIGN_OR_RETURN(goal.at, r.String(g, path, "at", "origin", false));
   static const std::vector<std::string> kAnchors = {
-      "grasp", "top", "bottom", "center", "tool", "origin", "initial_grasp", "initial_tool",
-      "initial_origin"};
+      "grasp",  "top",           "bottom",       "center",        "tool",
+      "origin", "initial_grasp", "initial_tool", "initial_origin"};
   if (std::find(kAnchors.begin(), kAnchors.end(), goal.at) == kAnchors.end()) {
-    return r.Error(path + ".at", absl::StrCat("unknown anchor '", goal.at,
-                                              "' (expected ", absl::StrJoin(kAnchors, ", "), ")"));
+    return r.Error(path + ".at", absl::StrCat("unknown anchor '", goal.at, "' (expected ",
+                                              absl::StrJoin(kAnchors, ", "), ")"));
   }
   ROAR_ASSIGN_OR_RETURN(const json* offset, r.Field(g, path, "offset", false));
   if (offset != nullptr) {
@@ -151,7 +147,8 @@ absl::StatusOr<Primitive> ReadPrimitive(const Reader& r, const json& p, const st
     ROAR_ASSIGN_OR_RETURN(prim.demo, r.String(p, path, "demo"));
     auto d = demos.find(prim.demo);
     if (d == demos.end()) {
-      return r.Error(path + ".demo", absl::StrCat("no demonstration '", prim.demo, "' in \"demos\""));
+      return r.Error(path + ".demo",
+                     absl::StrCat("no demonstration '", prim.demo, "' in \"demos\""));
     }
     prim.dmp = d->second;
     if (p.contains("align")) {
@@ -169,8 +166,9 @@ absl::Status CheckTransition(const Reader& r, const std::vector<Primitive>& prim
   for (const Primitive& p : prims) {
     int want = p.expect == Expect::kStay ? 0 : p.expect == Expect::kAfter ? 2 : 1;
     if (want < phase || (want == 1 && changes > 0)) {
-      return r.Error(path, "primitives must be: any 'stay', then one 'until' or 'through', then "
-                           "any 'after'");
+      return r.Error(path,
+                     "primitives must be: any 'stay', then one 'until' or 'through', then "
+                     "any 'after'");
     }
     if (want == 1) ++changes;
     phase = want;
@@ -258,16 +256,14 @@ absl::StatusOr<ActionDefinition> ParseAction(std::string_view text, const std::s
   if (demo_obj != nullptr) {
     if (!demo_obj->is_object()) return r.Error("demos", "expected an object of demonstrations");
     for (const auto& [key, value] : demo_obj->items()) {
-      ROAR_ASSIGN_OR_RETURN(std::vector<TrajectorySample> demo,
-                            ReadDemo(r, value, "demos." + key));
+      ROAR_ASSIGN_OR_RETURN(std::vector<TrajectorySample> demo, ReadDemo(r, value, "demos." + key));
       auto dmp = Dmp::Fit(demo);
       if (!dmp.ok()) return r.Error("demos." + key, std::string(dmp.status().message()));
       demos.emplace(key, *std::move(dmp));
     }
   }
   ROAR_ASSIGN_OR_RETURN(const json* transitions, r.Field(doc, "(document)", "transitions"));
-  if (!transitions->is_array() ||
-      static_cast<int>(transitions->size()) != a.sec.columns() - 1) {
+  if (!transitions->is_array() || static_cast<int>(transitions->size()) != a.sec.columns() - 1) {
     return r.Error("transitions", absl::StrCat("expected one transition per SEC column after the "
                                                "first (",
                                                a.sec.columns() - 1, ")"));
@@ -277,15 +273,16 @@ absl::StatusOr<ActionDefinition> ParseAction(std::string_view text, const std::s
     const json& t = (*transitions)[k];
     if (!t.is_object()) return r.Error(path, "expected an object");
     if (t.contains("to") && (!t["to"].is_number_integer() || t["to"].get<int>() != int(k) + 2)) {
-      return r.Error(path + ".to", absl::StrCat("transitions are in column order; expected ", k + 2));
+      return r.Error(path + ".to",
+                     absl::StrCat("transitions are in column order; expected ", k + 2));
     }
     ROAR_ASSIGN_OR_RETURN(const json* prims, r.Field(t, path, "primitives"));
     if (!prims->is_array()) return r.Error(path + ".primitives", "expected an array");
     std::vector<Primitive> list;
     for (size_t i = 0; i < prims->size(); ++i) {
-      ROAR_ASSIGN_OR_RETURN(Primitive p, ReadPrimitive(r, (*prims)[i],
-                                                       absl::StrCat(path, ".primitives[", i, "]"),
-                                                       demos));
+      ROAR_ASSIGN_OR_RETURN(
+          Primitive p,
+          ReadPrimitive(r, (*prims)[i], absl::StrCat(path, ".primitives[", i, "]"), demos));
       list.push_back(std::move(p));
     }
     ROAR_RETURN_IF_ERROR(CheckTransition(r, list, path));
@@ -297,7 +294,8 @@ absl::StatusOr<ActionDefinition> ParseAction(std::string_view text, const std::s
 absl::StatusOr<ActionLibrary> ActionLibrary::Load(const std::string& dir) {
   ActionLibrary lib;
   if (dir.empty()) {
-    for (const auto& f : embedded_actions::files()) {
+    for (const auto& f : embedded::files()) {
+      if (!f.name.ends_with(kSuffix)) continue;
       ROAR_ASSIGN_OR_RETURN(ActionDefinition a, ParseAction(f.text, std::string(f.name)));
       ROAR_RETURN_IF_ERROR(lib.Add(std::move(a)));
     }
@@ -309,7 +307,9 @@ absl::StatusOr<ActionLibrary> ActionLibrary::Load(const std::string& dir) {
     std::string name = entry.path().filename().string();
     if (name.size() > kSuffix.size() && name.ends_with(kSuffix)) files.push_back(entry.path());
   }
-  if (ec) return absl::NotFoundError(absl::StrCat("cannot read action library '", dir, "': ", ec.message()));
+  if (ec)
+    return absl::NotFoundError(
+        absl::StrCat("cannot read action library '", dir, "': ", ec.message()));
   std::sort(files.begin(), files.end());
   for (const auto& path : files) {
     std::ifstream in(path, std::ios::binary);
@@ -375,9 +375,11 @@ absl::StatusOr<ActionCall> ParseActionCall(std::string_view text) {
     size_t start = 0;
     while (true) {
       size_t comma = args.find(',', start);
-      std::string_view a = trim(args.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start));
+      std::string_view a = trim(args.substr(
+          start, comma == std::string_view::npos ? std::string_view::npos : comma - start));
       if (a.empty()) return bad("an empty argument");
-      if (a.find_first_of("() \t") != std::string_view::npos) return bad(absl::StrCat("bad argument '", std::string(a), "'"));
+      if (a.find_first_of("() \t") != std::string_view::npos)
+        return bad(absl::StrCat("bad argument '", std::string(a), "'"));
       call.arguments.emplace_back(a);
       if (comma == std::string_view::npos) break;
       start = comma + 1;

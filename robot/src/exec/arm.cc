@@ -24,9 +24,8 @@ absl::StatusOr<std::unique_ptr<ArmBackend>> CreateArm(std::string_view name, con
                                                       const ArmOptions& options) {
   auto it = Registry().find(std::string(name));
   if (it == Registry().end()) {
-    return absl::NotFoundError(absl::StrCat("no arm backend '", std::string(name),
-                                            "' (known: ", absl::StrJoin(ArmBackendNames(), ", "),
-                                            ")"));
+    return absl::NotFoundError(absl::StrCat("no arm backend '", std::string(name), "' (known: ",
+                                            absl::StrJoin(ArmBackendNames(), ", "), ")"));
   }
   return it->second(scene, options);
 }

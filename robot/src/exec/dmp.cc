@@ -9,7 +9,7 @@
 namespace roar::robot::exec {
 namespace {
 
-constexpr double kFitStep = 0.001;       // resampling step of demonstrations (s)
+constexpr double kFitStep = 0.001;          // resampling step of demonstrations (s)
 constexpr double kIntegrationStep = 0.001;  // integration step of rollouts (s)
 
 double Norm(const Vec3& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
@@ -111,8 +111,7 @@ absl::StatusOr<Dmp> Dmp::Fit(std::span<const TrajectorySample> demo,
     for (int i = 0; i < n; ++i) {
       double yd = (y[std::min(i + 1, n - 1)][k] - y[std::max(i - 1, 0)][k]) /
                   (h * (std::min(i + 1, n - 1) - std::max(i - 1, 0)));
-      double ydd =
-          i == 0 || i == n - 1 ? 0.0 : (y[i + 1][k] - 2 * y[i][k] + y[i - 1][k]) / (h * h);
+      double ydd = i == 0 || i == n - 1 ? 0.0 : (y[i + 1][k] - 2 * y[i][k] + y[i - 1][k]) / (h * h);
       if (i == 0 || i == n - 1) yd = i == 0 ? 0.0 : yd;
       // f_target = tau^2 ydd - alpha_z (beta_z (g - y) - tau yd)
       f[i] = tau * tau * ydd - p.alpha_z * (p.beta_z * (dmp.demo_goal_[k] - y[i][k]) - tau * yd);
@@ -121,7 +120,8 @@ absl::StatusOr<Dmp> Dmp::Fit(std::span<const TrajectorySample> demo,
     for (int b = 0; b < p.basis; ++b) {
       double num = 0, den = 0;
       for (int i = 0; i < n; ++i) {
-        double psi = std::exp(-dmp.widths_[b] * (x[i] - dmp.centers_[b]) * (x[i] - dmp.centers_[b]));
+        double psi =
+            std::exp(-dmp.widths_[b] * (x[i] - dmp.centers_[b]) * (x[i] - dmp.centers_[b]));
         num += psi * x[i] * f[i];
         den += psi * x[i] * x[i];
       }
@@ -142,8 +142,8 @@ Dmp Dmp::Unforced(double duration, const DmpParameters& parameters) {
   // Centres spaced evenly in time, i.e. exponentially in the phase x.
   for (int b = 0; b < nb; ++b) dmp.centers_[b] = std::exp(-dmp.p_.alpha_x * b / (nb - 1.0));
   for (int b = 0; b < nb; ++b) {
-    double gap = b + 1 < nb ? dmp.centers_[b] - dmp.centers_[b + 1]
-                            : dmp.centers_[b - 1] - dmp.centers_[b];
+    double gap =
+        b + 1 < nb ? dmp.centers_[b] - dmp.centers_[b + 1] : dmp.centers_[b - 1] - dmp.centers_[b];
     dmp.widths_[b] = 1.0 / (0.55 * gap * 0.55 * gap);
   }
   for (auto& w : dmp.weights_) w.assign(nb, 0.0);

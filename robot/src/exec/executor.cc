@@ -79,8 +79,8 @@ class Execution {
 
  private:
   void Event(FsmState state, std::string detail) {
-    report_.events.push_back({arm_.time(), state, col_ + 1, prim_ ? prim_->name : "",
-                              std::move(detail)});
+    report_.events.push_back(
+        {arm_.time(), state, col_ + 1, prim_ ? prim_->name : "", std::move(detail)});
     report_.final_state = state;
   }
 
@@ -105,9 +105,8 @@ class Execution {
     report_.expected_sec = action_->sec;
     if (call.arguments.size() != action_->parameters.size()) {
       return absl::InvalidArgumentError(absl::StrCat(
-          call.ToString(), ": ", call.name, " takes ", action_->parameters.size(),
-          " arguments (", absl::StrJoin(action_->parameters, ", "), "), got ",
-          call.arguments.size()));
+          call.ToString(), ": ", call.name, " takes ", action_->parameters.size(), " arguments (",
+          absl::StrJoin(action_->parameters, ", "), "), got ", call.arguments.size()));
     }
     const auto& objects = arm_.objects();
     for (int r = 0; r < kRoleCount; ++r) {
@@ -157,8 +156,8 @@ class Execution {
     // Let the relations be read over a few control steps before judging them.
     expect_ = Expect::kStay;
     checking_ = false;
-    absl::Status s = arm_.Wait(options_.stable_steps * arm_.control_period() + 1e-9,
-                               [this] { return OnStep(); }, stop_);
+    absl::Status s = arm_.Wait(
+        options_.stable_steps * arm_.control_period() + 1e-9, [this] { return OnStep(); }, stop_);
     if (!s.ok()) return s;
     stable_ = Raw();
     const Relations& first = action_->sec.column(0);
@@ -191,15 +190,15 @@ class Execution {
     report_.error_observed = stable_;
     std::vector<std::string> diffs;
     for (int r : MismatchedRows(expected, stable_)) {
-      diffs.push_back(absl::StrCat(
-          RowName(r), " (", report_.roles[static_cast<int>(kRowRoles[r][0])], "-",
-          report_.roles[static_cast<int>(kRowRoles[r][1])], ") expected ",
-          std::string(1, RelationChar(expected[r])), ", observed ",
-          std::string(1, RelationChar(stable_[r]))));
+      diffs.push_back(absl::StrCat(RowName(r), " (",
+                                   report_.roles[static_cast<int>(kRowRoles[r][0])], "-",
+                                   report_.roles[static_cast<int>(kRowRoles[r][1])], ") expected ",
+                                   std::string(1, RelationChar(expected[r])), ", observed ",
+                                   std::string(1, RelationChar(stable_[r]))));
     }
-    return absl::Status(code, absl::StrCat(report_.call.ToString(), ": column ", column + 1,
-                                           " (", where, "): ", absl::StrJoin(diffs, "; "),
-                                           " [expected ", RelationsString(expected), ", observed ",
+    return absl::Status(code, absl::StrCat(report_.call.ToString(), ": column ", column + 1, " (",
+                                           where, "): ", absl::StrJoin(diffs, "; "), " [expected ",
+                                           RelationsString(expected), ", observed ",
                                            RelationsString(stable_), "]"));
   }
 
@@ -210,8 +209,8 @@ class Execution {
     double t = arm_.time();
     report_.graphs.push_back({t, raw});
     Pose hand = arm_.HandPose();
-    report_.trajectory.push_back({t, col_ + 1, prim_ ? prim_->name : "", hand, cmd_.position,
-                                  arm_.GripperOpening()});
+    report_.trajectory.push_back(
+        {t, col_ + 1, prim_ ? prim_->name : "", hand, cmd_.position, arm_.GripperOpening()});
     if (raw == candidate_) {
       ++candidate_steps_;
     } else {
@@ -373,10 +372,13 @@ class Execution {
     if (path.empty()) return absl::OkStatus();
     // cmd_ follows the path as it is commanded, so that records and anchors see it.
     size_t i = 0;
-    absl::Status s = arm_.Follow(path, [&] {
-      cmd_ = path[std::min(i++, path.size() - 1)];
-      return OnStep();
-    }, stop_);
+    absl::Status s = arm_.Follow(
+        path,
+        [&] {
+          cmd_ = path[std::min(i++, path.size() - 1)];
+          return OnStep();
+        },
+        stop_);
     return s;
   }
 
@@ -498,7 +500,9 @@ std::string EventLogJson(const ExecutionReport& report) {
   }
   doc["events"] = json::array();
   for (const auto& e : report.events) {
-    json j = {{"time", round_time(e.time)}, {"state", std::string(FsmStateName(e.state))}, {"column", e.column}};
+    json j = {{"time", round_time(e.time)},
+              {"state", std::string(FsmStateName(e.state))},
+              {"column", e.column}};
     if (!e.primitive.empty()) j["primitive"] = e.primitive;
     if (!e.detail.empty()) j["detail"] = e.detail;
     doc["events"].push_back(std::move(j));

@@ -30,10 +30,10 @@ constexpr int kSubsteps = 5;
 constexpr int kIkIterations = 3;
 constexpr double kIkDamping = 0.03;
 constexpr double kNullGain = 0.05;
-constexpr double kTouchDistance = 0.0015;   // a contact closer than this is touching (m)
-constexpr double kFingerSpeed = 0.15;       // m/s per finger while opening or closing
-constexpr double kFingerOpen = 0.045;       // per finger: 9 cm between the fingers
-constexpr double kSqueeze = 0.004;          // finger target inside the object once caught (m)
+constexpr double kTouchDistance = 0.0015;  // a contact closer than this is touching (m)
+constexpr double kFingerSpeed = 0.15;      // m/s per finger while opening or closing
+constexpr double kFingerOpen = 0.045;      // per finger: 9 cm between the fingers
+constexpr double kSqueeze = 0.004;         // finger target inside the object once caught (m)
 constexpr std::array<const char*, kArmJoints> kJointNames = {"a1", "a2", "a3", "a4",
                                                              "a5", "a6", "a7"};
 
@@ -150,7 +150,8 @@ absl::Status MujocoArm::Init(const Scene& scene, const ArmOptions& options) {
   // Arm, gripper and objects by name.
   for (int j = 0; j < kArmJoints; ++j) {
     int id = mj_name2id(m_, mjOBJ_JOINT, kJointNames[j]);
-    if (id < 0) return absl::InvalidArgumentError(absl::StrCat("arm model lacks joint ", kJointNames[j]));
+    if (id < 0)
+      return absl::InvalidArgumentError(absl::StrCat("arm model lacks joint ", kJointNames[j]));
     qadr_[j] = m_->jnt_qposadr[id];
     dadr_[j] = m_->jnt_dofadr[id];
     q_min_[j] = m_->jnt_range[2 * id];
@@ -169,7 +170,8 @@ absl::Status MujocoArm::Init(const Scene& scene, const ArmOptions& options) {
   hand_body_ = mj_name2id(m_, mjOBJ_BODY, "hand");
   int base = mj_name2id(m_, mjOBJ_BODY, "base");
   first_actuator_ = mj_name2id(m_, mjOBJ_ACTUATOR, "a1");
-  if (tcp_ < 0 || hand_body_ < 0 || base < 0 || first_actuator_ < 0 || m_->nu < first_actuator_ + 9) {
+  if (tcp_ < 0 || hand_body_ < 0 || base < 0 || first_actuator_ < 0 ||
+      m_->nu < first_actuator_ + 9) {
     return absl::InvalidArgumentError("arm model lacks the tcp site, hand, base or actuators");
   }
   // The arm's base goes where the scene puts the manipulator.
@@ -204,9 +206,9 @@ absl::Status MujocoArm::Init(const Scene& scene, const ArmOptions& options) {
   q_home_ << 0, 0.8, 0, -1.6, 0, 0.75, 0;
   q_cmd_ = q_home_;
   Eigen::Quaterniond base_q = ToEigen(world_.base.orientation);
-  Eigen::Vector3d home = Eigen::Vector3d(world_.base.position[0], world_.base.position[1],
-                                         world_.base.position[2]) +
-                         base_q * Eigen::Vector3d(0.45, 0, 0.25);
+  Eigen::Vector3d home =
+      Eigen::Vector3d(world_.base.position[0], world_.base.position[1], world_.base.position[2]) +
+      base_q * Eigen::Vector3d(0.45, 0, 0.25);
   Eigen::Quaterniond down = base_q * Eigen::Quaterniond(0, 1, 0, 0);
   Pose home_pose;
   home_pose.position = {home.x(), home.y(), home.z()};
@@ -261,7 +263,8 @@ absl::StatusOr<ObjectInfo> MujocoArm::Object(std::string_view name) const {
           e = std::abs(gr[3 * i + 2]) * s[1] + s[0];
           break;
         case mjGEOM_CYLINDER:
-          e = (std::abs(gr[3 * i]) + std::abs(gr[3 * i + 1])) * s[0] + std::abs(gr[3 * i + 2]) * s[1];
+          e = (std::abs(gr[3 * i]) + std::abs(gr[3 * i + 1])) * s[0] +
+              std::abs(gr[3 * i + 2]) * s[1];
           break;
         default:
           e = std::abs(gr[3 * i]) * s[0] + std::abs(gr[3 * i + 1]) * s[1] +
@@ -275,13 +278,13 @@ absl::StatusOr<ObjectInfo> MujocoArm::Object(std::string_view name) const {
   info.max = hi;
   auto to_world = [&](const Vec3& v) {
     Vec3 out;
-    for (int i = 0; i < 3; ++i) out[i] = p[i] + r[3 * i] * v[0] + r[3 * i + 1] * v[1] + r[3 * i + 2] * v[2];
+    for (int i = 0; i < 3; ++i)
+      out[i] = p[i] + r[3 * i] * v[0] + r[3 * i + 1] * v[1] + r[3 * i + 2] * v[2];
     return out;
   };
   info.grasp = to_world(w.grasp);
-  info.tool = std::isnan(w.tool[0])
-                  ? Vec3{0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), lo[2]}
-                  : to_world(w.tool);
+  info.tool = std::isnan(w.tool[0]) ? Vec3{0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), lo[2]}
+                                    : to_world(w.tool);
   // Heading of the body's long axis (its x axis turned by axis_yaw) about the vertical.
   double ca = std::cos(w.axis_yaw), sa = std::sin(w.axis_yaw);
   info.yaw = std::atan2(r[3] * ca + r[4] * sa, r[0] * ca + r[1] * sa);
@@ -331,7 +334,8 @@ void MujocoArm::SolveIk(const Pose& target, int iterations) {
     }
     Eigen::Matrix<double, 6, 6> jjt = jac * jac.transpose();
     jjt.diagonal().array() += kIkDamping * kIkDamping;
-    Eigen::Matrix<double, kArmJoints, 6> pinv = jac.transpose() * jjt.ldlt().solve(Eigen::Matrix<double, 6, 6>::Identity());
+    Eigen::Matrix<double, kArmJoints, 6> pinv =
+        jac.transpose() * jjt.ldlt().solve(Eigen::Matrix<double, 6, 6>::Identity());
     Vec7 step = pinv * err;
     Eigen::Matrix<double, kArmJoints, kArmJoints> null =
         Eigen::Matrix<double, kArmJoints, kArmJoints>::Identity() - pinv * jac;
@@ -359,7 +363,8 @@ absl::StatusOr<bool> MujocoArm::ControlStep(const StepMonitor& monitor, std::sto
       int idx = IndexOf(dist.object);
       if (idx < 0 || object_body_[idx] < 0) continue;
       bool on = d_->time >= dist.start && d_->time < dist.start + dist.duration;
-      for (int k = 0; k < 3; ++k) d_->xfrc_applied[6 * object_body_[idx] + k] = on ? dist.force[k] : 0;
+      for (int k = 0; k < 3; ++k)
+        d_->xfrc_applied[6 * object_body_[idx] + k] = on ? dist.force[k] : 0;
     }
     mj_step(m_, d_);
   }

@@ -10,16 +10,10 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "embedded_files.h"
 #include "roar/common/status.h"
 
 namespace roar::robot::exec {
-namespace embedded_models {
-struct EmbeddedFile {
-  std::string_view name;
-  std::string_view text;
-};
-std::span<const EmbeddedFile> files();
-}  // namespace embedded_models
 
 namespace {
 
@@ -30,7 +24,7 @@ constexpr char kObjectsFile[] = "objects.json";
 
 absl::StatusOr<std::string> ReadModelFile(const std::string& dir, const std::string& name) {
   if (dir.empty()) {
-    for (const auto& f : embedded_models::files()) {
+    for (const auto& f : embedded::files()) {
       if (f.name == name) return std::string(f.text);
     }
     return absl::NotFoundError(absl::StrCat("no built-in model file ", name));
@@ -98,8 +92,7 @@ struct GeomText {
 };
 
 // The geoms of a catalogue entry as MJCF, each named `prefix_gN`.
-absl::StatusOr<std::vector<GeomText>> Geoms(const json& c, const std::string& prefix,
-                                            double mass) {
+absl::StatusOr<std::vector<GeomText>> Geoms(const json& c, const std::string& prefix, double mass) {
   std::vector<json> expanded;
   for (const auto& g : c.at("geoms")) {
     if (g.value("type", "") != "ring") {
@@ -126,8 +119,8 @@ absl::StatusOr<std::vector<GeomText>> Geoms(const json& c, const std::string& pr
     t.name = absl::StrCat(prefix, "_g", i);
     t.blade = g.value("blade", false);
     std::string type = g.value("type", "box");
-    t.xml = absl::StrCat("<geom name=\"", t.name, "\" class=\"object\" type=\"", type,
-                         "\" size=\"", Nums(g.at("size")), "\"");
+    t.xml = absl::StrCat("<geom name=\"", t.name, "\" class=\"object\" type=\"", type, "\" size=\"",
+                         Nums(g.at("size")), "\"");
     if (g.contains("pos")) absl::StrAppend(&t.xml, " pos=\"", Nums(g["pos"]), "\"");
     if (g.contains("euler")) absl::StrAppend(&t.xml, " euler=\"", Nums(g["euler"]), "\"");
     if (g.contains("rgba")) absl::StrAppend(&t.xml, " rgba=\"", Nums(g["rgba"]), "\"");
@@ -192,9 +185,9 @@ absl::StatusOr<World> BuildWorld(const Scene& scene, const ModelFiles& files) {
     if (absl::IsNotFound(entry.status())) {
       std::vector<std::string> known = {"manipulator"};
       for (const auto& [k, v] : categories.items()) known.push_back(k);
-      return absl::InvalidArgumentError(absl::StrCat(where, ": no simulated body for category '",
-                                                     o.category,
-                                                     "' (known: ", absl::StrJoin(known, ", "), ")"));
+      return absl::InvalidArgumentError(
+          absl::StrCat(where, ": no simulated body for category '", o.category,
+                       "' (known: ", absl::StrJoin(known, ", "), ")"));
     }
     if (!entry.ok()) return entry.status();
     const json& c = *entry;
@@ -210,8 +203,8 @@ absl::StatusOr<World> BuildWorld(const Scene& scene, const ModelFiles& files) {
                             Geoms(c, w.body, w.fixed ? 0.0 : c.value("mass", 0.2)));
       const auto& p = o.pose.position;
       const auto& q = o.pose.orientation;
-      absl::StrAppend(&bodies, "<body name=\"", w.body, "\" pos=\"", Num(p[0]), " ", Num(p[1]),
-                      " ", Num(p[2]), "\" quat=\"", Num(q[0]), " ", Num(q[1]), " ", Num(q[2]), " ",
+      absl::StrAppend(&bodies, "<body name=\"", w.body, "\" pos=\"", Num(p[0]), " ", Num(p[1]), " ",
+                      Num(p[2]), "\" quat=\"", Num(q[0]), " ", Num(q[1]), " ", Num(q[2]), " ",
                       Num(q[3]), "\">");
       if (!w.fixed) absl::StrAppend(&bodies, "<freejoint name=\"", w.body, "\"/>");
       for (const auto& g : geoms) bodies += g.xml;
@@ -222,8 +215,8 @@ absl::StatusOr<World> BuildWorld(const Scene& scene, const ModelFiles& files) {
       if (w.cuts) cutters.push_back({w.body, geoms});
       if (w.cuttable) cuttables.push_back({w.body, geoms});
       if (w.graspable) {
-        absl::StrAppend(&welds, "<weld name=\"grasp_", o.name, "\" body1=\"hand\" body2=\"",
-                        w.body, "\" active=\"false\" solref=\"0.004 1\"/>\n");
+        absl::StrAppend(&welds, "<weld name=\"grasp_", o.name, "\" body1=\"hand\" body2=\"", w.body,
+                        "\" active=\"false\" solref=\"0.004 1\"/>\n");
       }
     } catch (const json::exception& e) {
       return absl::InvalidArgumentError(

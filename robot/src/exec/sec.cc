@@ -73,8 +73,9 @@ absl::StatusOr<Role> ParseRole(std::string_view name) {
   for (int i = 0; i < kRoleCount; ++i) {
     if (kRoleNames[i] == name) return static_cast<Role>(i);
   }
-  return absl::InvalidArgumentError(absl::StrCat(
-      "unknown role '", std::string(name), "' (expected manipulator, primary, secondary or support)"));
+  return absl::InvalidArgumentError(
+      absl::StrCat("unknown role '", std::string(name),
+                   "' (expected manipulator, primary, secondary or support)"));
 }
 
 std::string RowName(int row) {
@@ -156,8 +157,8 @@ absl::StatusOr<Sec> Sec::FromRows(const std::array<std::string, kPairCount>& row
   std::vector<Relations> columns(n);
   for (int r = 0; r < kPairCount; ++r) {
     if (rows[r].size() != n) {
-      return absl::InvalidArgumentError(absl::StrCat("row ", RowName(r), " has ", rows[r].size(),
-                                                     " columns, expected ", n));
+      return absl::InvalidArgumentError(
+          absl::StrCat("row ", RowName(r), " has ", rows[r].size(), " columns, expected ", n));
     }
     for (size_t c = 0; c < n; ++c) {
       auto rel = ParseRelation(rows[r][c]);
@@ -183,7 +184,8 @@ std::string Sec::ToString() const {
     std::string name = RowName(r);
     name.resize(24, ' ');
     out += name;
-    for (const auto& col : columns_) absl::StrAppend(&out, " ", std::string(1, RelationChar(col[r])));
+    for (const auto& col : columns_)
+      absl::StrAppend(&out, " ", std::string(1, RelationChar(col[r])));
     out += "\n";
   }
   return out;
@@ -218,8 +220,8 @@ SecSimilarity CompareSecs(const Sec& a, const Sec& b) {
     for (int k = 0; k < 3; ++k) map[k + 1] = others[perm[k]];
     std::array<int, kPairCount> row_map{};
     for (int r = 0; r < kPairCount; ++r) {
-      row_map[r] = RowOf(map[static_cast<int>(kRowRoles[r][0])],
-                         map[static_cast<int>(kRowRoles[r][1])]);
+      row_map[r] =
+          RowOf(map[static_cast<int>(kRowRoles[r][0])], map[static_cast<int>(kRowRoles[r][1])]);
     }
     SecSimilarity s;
     for (int r = 0; r < kPairCount; ++r) s.spatial += RowSimilarity(a, r, b, row_map[r]);

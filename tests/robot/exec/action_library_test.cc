@@ -112,14 +112,16 @@ TEST(ActionLibrary, ErrorsNameTheFileTheFieldAndWhatWasExpected) {
               "unknown primitive type 'fly'");
   ExpectError(kPush, "\"expect\": \"until\"", "\"expect\": \"stay\"", "transitions[0]",
               "exactly one primitive");
-  ExpectError(kPush, "\"demo\": \"line\", \"duration\": 1,\n       \"goal\": {\"role\": \"primary\"",
+  ExpectError(kPush,
+              "\"demo\": \"line\", \"duration\": 1,\n       \"goal\": {\"role\": \"primary\"",
               "\"demo\": \"wave\", \"duration\": 1,\n       \"goal\": {\"role\": \"primary\"",
               "transitions[0].primitives[0].demo", "no demonstration 'wave'");
   ExpectError(kPush, "\"at\": \"center\"", "\"at\": \"middle\"", "goal.at",
               "unknown anchor 'middle'");
-  ExpectError(kPush, "\"manipulator-primary\": \"NTN\", ", "", "sec", "missing row manipulator-primary");
-  ExpectError(kPush, "\"action\": \"push\",", "\"action\": \"push\" ", "push.action.json:3:",
-              "invalid JSON: syntax error");
+  ExpectError(kPush, "\"manipulator-primary\": \"NTN\", ", "", "sec",
+              "missing row manipulator-primary");
+  ExpectError(kPush, "\"action\": \"push\",", "\"action\": \"push\" ",
+              "push.action.json:3:", "invalid JSON: syntax error");
 }
 
 TEST(ActionLibrary, ParsesActionCalls) {

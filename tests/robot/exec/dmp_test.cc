@@ -15,8 +15,8 @@ std::vector<TrajectorySample> CurvedDemo() {
   std::vector<TrajectorySample> demo;
   for (int i = 0; i <= 75; ++i) {
     double u = i / 75.0, s = u * u * u * (10 - 15 * u + 6 * u * u);
-    demo.push_back({1.5 * u,
-                    {0.2 + 0.3 * s, 0.04 * std::sin(2 * M_PI * s), 0.5 + 0.1 * std::sin(M_PI * s)}});
+    demo.push_back(
+        {1.5 * u, {0.2 + 0.3 * s, 0.04 * std::sin(2 * M_PI * s), 0.5 + 0.1 * std::sin(M_PI * s)}});
   }
   return demo;
 }
@@ -45,7 +45,8 @@ TEST(Dmp, ReproducesACurvedDemonstrationWhereTheUnforcedSystemMissesIt) {
       Dmp::Unforced(1.5).Rollout(demo.front().position, demo.back().position, 1.5, 0.02);
   // The demonstration at the rollout's times.
   std::vector<TrajectorySample> reference;
-  for (const auto& s : rollout) reference.push_back(demo[static_cast<size_t>(std::lround(s.time / 0.02))]);
+  for (const auto& s : rollout)
+    reference.push_back(demo[static_cast<size_t>(std::lround(s.time / 0.02))]);
   double fitted = Rms(rollout, reference), unforced = Rms(baseline, reference);
   RecordProperty("rms_fitted_mm", std::to_string(fitted * 1000));
   RecordProperty("rms_unforced_mm", std::to_string(unforced * 1000));

@@ -46,9 +46,8 @@ TEST(ExecCommand, AFaultExitsOneAndNamesTheRelations) {
   roar::testing::TempDir dir;
   auto r = roar::testing::RunCommand(
       {ROAR_ROBOT_BINARY, "exec", "--scene", Data("pick_place.scene.json"), "--action",
-       "pick_place(cucumber,hand,table,board)", "--push", "cucumber:5,0,0@1.0+0.15",
-       "--trajectory", (dir.path() / "t.csv").string(), "--events",
-       (dir.path() / "e.json").string()});
+       "pick_place(cucumber,hand,table,board)", "--push", "cucumber:5,0,0@1.0+0.15", "--trajectory",
+       (dir.path() / "t.csv").string(), "--events", (dir.path() / "e.json").string()});
   EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
   EXPECT_NE(r.out.find("Error: pick_place(cucumber,hand,table,board): column"), std::string::npos)
       << r.out;
@@ -61,9 +60,9 @@ TEST(ExecCommand, UsageAndLookupErrors) {
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_NE(help.out.find("--scene"), std::string::npos);
   EXPECT_NE(help.out.find("--push"), std::string::npos);
-  EXPECT_EQ(roar::testing::RunCommand({ROAR_ROBOT_BINARY, "exec", "--action", "cut(a,b,c)"})
-                .exit_code,
-            2);
+  EXPECT_EQ(
+      roar::testing::RunCommand({ROAR_ROBOT_BINARY, "exec", "--action", "cut(a,b,c)"}).exit_code,
+      2);
   EXPECT_EQ(roar::testing::RunCommand(
                 {ROAR_ROBOT_BINARY, "exec", "--scene", Data("cut.scene.json"), "--action", "cut"})
                 .exit_code,

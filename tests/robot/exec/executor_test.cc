@@ -84,12 +84,18 @@ TEST_P(ExecutesAction, WithEverySecColumnObserved) {
   EXPECT_LT(r.trajectory.back().time, 15.0);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Library, ExecutesAction,
-    ::testing::Values(Case{"pick_place.scene.json", "pick_place(cucumber,hand,table,board)", 5},
-                      Case{"cut.scene.json", "cut(cucumber,knife,board)", 9},
-                      Case{"stir.scene.json", "stir(bowl,spoon)", 7}),
-    [](const auto& info) { return std::string(info.param.scene).substr(0, info.param.scene[0] == 'p' ? 10 : info.param.scene[0] == 'c' ? 3 : 4); });
+// Test output names a case by its action.
+void PrintTo(const Case& c, std::ostream* os) { *os << c.action; }
+
+INSTANTIATE_TEST_SUITE_P(Library, ExecutesAction,
+                         ::testing::Values(Case{"pick_place.scene.json",
+                                                "pick_place(cucumber,hand,table,board)", 5},
+                                           Case{"cut.scene.json", "cut(cucumber,knife,board)", 9},
+                                           Case{"stir.scene.json", "stir(bowl,spoon)", 7}),
+                         [](const auto& info) {
+                           std::string action = info.param.action;
+                           return action.substr(0, action.find('('));
+                         });
 
 // Scenes of the action with its objects moved at random (fixed seeds).
 Scene Randomised(const std::string& action, std::mt19937& rng) {
@@ -98,7 +104,9 @@ Scene Randomised(const std::string& action, std::mt19937& rng) {
     o.pose.position[0] += dx;
     o.pose.position[1] += dy;
   };
-  auto yaw = [](SceneObject& o, double a) { o.pose.orientation = {std::cos(a / 2), 0, 0, std::sin(a / 2)}; };
+  auto yaw = [](SceneObject& o, double a) {
+    o.pose.orientation = {std::cos(a / 2), 0, 0, std::sin(a / 2)};
+  };
   if (action == "pick_place") {
     Scene s = LoadTestScene("pick_place.scene.json");
     shift(Object(s, "cucumber"), 0.05 * u(rng), 0.04 * u(rng));
@@ -168,7 +176,7 @@ TEST(Recognition, ExecutionsFromRandomisedStartPosesAreRecognisedAsTheirAction) 
             << table.str() << "mean similarity to the true action " << own_total / n
             << ", to the best other action " << other_total / n << "\n"
             << "unfiltered extraction: mean " << static_cast<double>(raw_columns) / n
-            << " columns, recognised correctly " ;
+            << " columns, recognised correctly ";
   int raw_correct = 0;
   for (const auto& [name, call] : actions) raw_correct += raw_confusion[name][name];
   std::cout << raw_correct << "/" << n << "\n";
@@ -183,8 +191,8 @@ TEST(Faults, AnObjectPushedAwayBeforeTheGraspStopsTheFsmNamingTheRelations) {
   ArmOptions options;
   // A push across the cucumber's axis while the hand approaches: it rolls off the table.
   options.disturbances.push_back({"cucumber", {5, 0, 0}, 1.0, 0.15});
-  ExecutionReport r =
-      RunAction(LoadTestScene("pick_place.scene.json"), "pick_place(cucumber,hand,table,board)", options);
+  ExecutionReport r = RunAction(LoadTestScene("pick_place.scene.json"),
+                                "pick_place(cucumber,hand,table,board)", options);
   ASSERT_FALSE(r.status.ok());
   EXPECT_EQ(r.status.code(), absl::StatusCode::kAborted) << r.status;
   EXPECT_EQ(r.final_state, FsmState::kError);
@@ -202,7 +210,8 @@ TEST(Faults, ACucumberPushedOffTheBoardMidCutStopsTheFsm) {
   ArmOptions options;
   // While the knife is carried over, the cucumber is pushed off the board.
   options.disturbances.push_back({"cucumber", {6, 0, 0}, 3.2, 0.2});
-  ExecutionReport r = RunAction(LoadTestScene("cut.scene.json"), "cut(cucumber,knife,board)", options);
+  ExecutionReport r =
+      RunAction(LoadTestScene("cut.scene.json"), "cut(cucumber,knife,board)", options);
   ASSERT_FALSE(r.status.ok()) << Columns(r);
   EXPECT_EQ(r.status.code(), absl::StatusCode::kAborted) << r.status;
   EXPECT_GE(r.error_column, 3) << r.status;
@@ -235,8 +244,9 @@ TEST(Executor, ChecksComponentsBeforeMoving) {
   Scene scene = LoadTestScene("pick_place.scene.json");
   ExecutionReport unknown = RunAction(scene, "juggle(cucumber)");
   EXPECT_EQ(unknown.status.code(), absl::StatusCode::kNotFound);
-  EXPECT_NE(unknown.status.message().find("no action 'juggle' in the library (cut, pick_place, stir)"),
-            std::string::npos)
+  EXPECT_NE(
+      unknown.status.message().find("no action 'juggle' in the library (cut, pick_place, stir)"),
+      std::string::npos)
       << unknown.status;
   ExecutionReport arity = RunAction(scene, "cut(cucumber,knife)");
   EXPECT_EQ(arity.status.code(), absl::StatusCode::kInvalidArgument);
@@ -252,6 +262,18 @@ TEST(Executor, ChecksComponentsBeforeMoving) {
   EXPECT_EQ(missing.events.back().state, FsmState::kError);
 }
 
+TEST(Executor, AStopRequestCancelsTheAction) {
+  auto arm = CreateArm("mujoco", LoadTestScene("pick_place.scene.json"));
+  ROAR_ASSERT_OK(arm);
+  Executor executor(Library(), **arm);
+  std::stop_source stop;
+  stop.request_stop();
+  ExecutionReport r =
+      executor.Execute(*ParseActionCall("pick_place(cucumber,hand,table,board)"), stop.get_token());
+  EXPECT_EQ(r.status.code(), absl::StatusCode::kCancelled) << r.status;
+  EXPECT_EQ(r.final_state, FsmState::kError);
+}
+
 TEST(Executor, RunsOneStepOfAPlanAfterAnotherOnTheSameArm) {
   auto arm = CreateArm("mujoco", LoadTestScene("kitchen.scene.json"));
   ROAR_ASSERT_OK(arm);
@@ -264,14 +286,13 @@ TEST(Executor, RunsOneStepOfAPlanAfterAnotherOnTheSameArm) {
 }
 
 TEST(Executor, WritesTheTrajectoryAndTheEventLog) {
-  ExecutionReport r = RunAction(LoadTestScene("pick_place.scene.json"),
-                          "pick_place(cucumber,hand,table,board)");
+  ExecutionReport r =
+      RunAction(LoadTestScene("pick_place.scene.json"), "pick_place(cucumber,hand,table,board)");
   ROAR_ASSERT_OK(r.status);
   std::string csv = TrajectoryCsv(r);
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "time,column,primitive,x,y,z,qw,qx,qy,qz,target_x,target_y,target_z,gripper");
-  EXPECT_EQ(static_cast<size_t>(std::count(csv.begin(), csv.end(), '\n')),
-            r.trajectory.size() + 1);
+  EXPECT_EQ(static_cast<size_t>(std::count(csv.begin(), csv.end(), '\n')), r.trajectory.size() + 1);
   EXPECT_NE(csv.find(",1,approach,"), std::string::npos);
   EXPECT_NE(csv.find(",4,release,"), std::string::npos);
 

@@ -67,12 +67,14 @@ TEST(MujocoWorld, ErrorsNameTheObjectAndItsLine) {
     {"name": "duck", "category": "rubber_duck", "pose": {"position": [0.5, 0, 0.42]}}]})"),
                             *files);
   ASSERT_FALSE(unknown.ok());
-  EXPECT_NE(unknown.status().message().find("object 'duck' (line 3): no simulated body for "
-                                            "category 'rubber_duck' (known: manipulator, banana, board"),
-            std::string::npos)
+  EXPECT_NE(
+      unknown.status().message().find("object 'duck' (line 3): no simulated body for "
+                                      "category 'rubber_duck' (known: manipulator, banana, board"),
+      std::string::npos)
       << unknown.status();
   auto no_arm = BuildWorld(
-      Parse(R"({"objects": [{"name": "cup", "category": "cup", "pose": {"position": [0, 0, 1]}}]})"),
+      Parse(
+          R"({"objects": [{"name": "cup", "category": "cup", "pose": {"position": [0, 0, 1]}}]})"),
       *files);
   ASSERT_FALSE(no_arm.ok());
   EXPECT_NE(no_arm.status().message().find("exactly one object of category 'manipulator'"),

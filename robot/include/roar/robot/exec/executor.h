@@ -56,8 +56,8 @@ struct TrajectoryRow {
   double time = 0;
   int column = 0;  // the column being left (1-based)
   std::string primitive;
-  Pose hand;          // measured tool centre point
-  Vec3 target{};      // commanded tool centre point
+  Pose hand;           // measured tool centre point
+  Vec3 target{};       // commanded tool centre point
   double gripper = 0;  // finger opening (m)
 };
 
