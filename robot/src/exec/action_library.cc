@@ -51,6 +51,21 @@ class Reader {
     if (!v->is_number()) return Error(absl::StrCat(path, ".", key), "expected a number");
     return v->get<double>();
   }
+  // The value of `key` among `choices` (name, value); the error lists the names.
+  template <typename T>
+  absl::StatusOr<T> Choice(const json& obj, const std::string& path, const char* key,
+                           const char* what,
+                           const std::vector<std::pair<std::string, T>>& choices) const {
+    ROAR_ASSIGN_OR_RETURN(std::string name, String(obj, path, key));
+    std::vector<std::string> names;
+    for (const auto& [n, value] : choices) {
+      if (n == name) return value;
+      names.push_back(n);
+    }
+    return Error(absl::StrCat(path, ".", key),
+                 absl::StrCat("unknown ", what, " '", name, "' (expected ",
+                              absl::StrJoin(names, ", "), ")"));
+  }
   absl::StatusOr<Role> RoleField(const json& obj, const std::string& path, const char* key,
                                  Role fallback) const {
     ROAR_ASSIGN_OR_RETURN(std::string name, String(obj, path, key, "", false));
@@ -114,28 +129,18 @@ absl::StatusOr<Primitive> ReadPrimitive(const Reader& r, const json& p, const st
   if (!p.is_object()) return r.Error(path, "expected an object");
   Primitive prim;
   ROAR_ASSIGN_OR_RETURN(prim.name, r.String(p, path, "name"));
-  ROAR_ASSIGN_OR_RETURN(std::string type, r.String(p, path, "type"));
-  static const std::map<std::string, PrimitiveType> kTypes = {{"move", PrimitiveType::kMove},
-                                                              {"grasp", PrimitiveType::kGrasp},
-                                                              {"release", PrimitiveType::kRelease},
-                                                              {"wait", PrimitiveType::kWait}};
-  auto t = kTypes.find(type);
-  if (t == kTypes.end()) {
-    return r.Error(path + ".type", absl::StrCat("unknown primitive type '", type,
-                                                "' (expected move, grasp, release or wait)"));
-  }
-  prim.type = t->second;
-  ROAR_ASSIGN_OR_RETURN(std::string expect, r.String(p, path, "expect"));
-  static const std::map<std::string, Expect> kExpects = {{"stay", Expect::kStay},
-                                                         {"until", Expect::kUntil},
-                                                         {"through", Expect::kThrough},
-                                                         {"after", Expect::kAfter}};
-  auto e = kExpects.find(expect);
-  if (e == kExpects.end()) {
-    return r.Error(path + ".expect", absl::StrCat("unknown expectation '", expect,
-                                                  "' (expected stay, until, through or after)"));
-  }
-  prim.expect = e->second;
+  static const std::vector<std::pair<std::string, PrimitiveType>> kTypes = {
+      {"move", PrimitiveType::kMove},
+      {"grasp", PrimitiveType::kGrasp},
+      {"release", PrimitiveType::kRelease},
+      {"wait", PrimitiveType::kWait}};
+  static const std::vector<std::pair<std::string, Expect>> kExpects = {
+      {"stay", Expect::kStay},
+      {"until", Expect::kUntil},
+      {"through", Expect::kThrough},
+      {"after", Expect::kAfter}};
+  ROAR_ASSIGN_OR_RETURN(prim.type, r.Choice(p, path, "type", "primitive type", kTypes));
+  ROAR_ASSIGN_OR_RETURN(prim.expect, r.Choice(p, path, "expect", "expectation", kExpects));
   ROAR_ASSIGN_OR_RETURN(prim.duration, r.Number(p, path, "duration", 1.0));
   if (!(prim.duration > 0) || prim.duration > 60) {
     return r.Error(path + ".duration", "expected seconds in (0, 60]");
