@@ -1,6 +1,8 @@
 // Execution benchmark: simulation real-time factor and control-step cost of the FSM executor on
 // the MuJoCo arm (against the bare physics of an idle arm), and DMP fit and rollout times
 // (against an unforced rollout). Prints a Markdown table; `--runs N` repeats each measurement.
+#include <time.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -24,9 +26,16 @@ double Since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
+// CPU seconds of this thread: unlike wall time, not inflated by other processes on the machine.
+double CpuNow() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
 struct Row {
   std::string what;
-  double sim = 0, wall = 0;
+  double sim = 0, wall = 0, cpu = 0;
   long steps = 0;
   ArmTimings t;
 };
@@ -34,9 +43,9 @@ struct Row {
 void PrintRow(const Row& r) {
   double per = r.steps > 0 ? 1e6 / r.steps : 0;
   double other = r.wall - r.t.physics - r.t.ik - r.t.contacts;
-  std::printf("| %s | %.2f | %.3f | %.0f | %.1f | %.1f | %.2f | %.1f | %.1f |\n", r.what.c_str(),
-              r.sim, r.wall, r.sim / r.wall, r.wall * per, r.t.physics * per, r.t.ik * per,
-              r.t.contacts * per, other * per);
+  std::printf("| %s | %.2f | %.3f | %.0f | %.0f | %.1f | %.1f | %.2f | %.1f | %.1f |\n",
+              r.what.c_str(), r.sim, r.wall, r.sim / r.wall, r.sim / r.cpu, r.wall * per,
+              r.t.physics * per, r.t.ik * per, r.t.contacts * per, other * per);
 }
 
 }  // namespace
@@ -66,9 +75,9 @@ int main(int argc, char** argv) {
       {"stir.scene.json", "stir(bowl,spoon)"}};
 
   std::printf(
-      "| run | simulated s | wall s | real-time factor | control step us | physics us | "
-      "IK us | contacts us | FSM + DMP + records us |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+      "| run | simulated s | wall s | real-time factor | real-time factor (CPU time) | "
+      "control step us | physics us | IK us | contacts us | FSM + DMP + records us |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& [file, action] : cases) {
     auto scene = LoadScene(std::string(ROAR_EXEC_TEST_DATA) + "/" + file);
     if (!scene.ok()) {
@@ -88,8 +97,10 @@ int main(int argc, char** argv) {
       double t0 = (*arm)->time();
       Executor executor(*library, **arm);
       auto start = Clock::now();
+      double cpu = CpuNow();
       ExecutionReport report = executor.Execute(*ParseActionCall(action));
       exec.wall += Since(start);
+      exec.cpu += CpuNow() - cpu;
       if (!report.status.ok()) {
         std::cerr << report.status << "\n";
         return 1;
@@ -105,8 +116,10 @@ int main(int argc, char** argv) {
       auto still = CreateArm("mujoco", *scene);
       before = (*still)->timings();
       start = Clock::now();
+      cpu = CpuNow();
       (void)(*still)->Wait(sim, nullptr, {});
       idle.wall += Since(start);
+      idle.cpu += CpuNow() - cpu;
       after = (*still)->timings();
       idle.sim += sim;
       idle.steps += after.control_steps - before.control_steps;

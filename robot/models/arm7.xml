@@ -4,7 +4,7 @@
      the base to the manipulator's scene pose. Timestep 2 ms; the controller runs every 5 steps. -->
 <mujoco model="roar-arm7">
   <compiler angle="degree" autolimits="true"/>
-  <option timestep="0.002" integrator="Euler" cone="pyramidal" solver="Newton" iterations="20"
+  <option timestep="0.002" integrator="Euler" cone="elliptic" solver="Newton" iterations="20"
           tolerance="1e-8" noslip_iterations="0"/>
   <size nconmax="400" njmax="1200"/>
   <visual>

@@ -122,15 +122,6 @@ absl::StatusOr<Relation> ParseRelation(char c) {
       absl::StrCat("'", std::string(1, c), "' is not a relation (expected N, T, A or *)"));
 }
 
-std::string DescribeRelations(const Relations& relations) {
-  std::string out;
-  for (int r = 0; r < kPairCount; ++r) {
-    absl::StrAppend(&out, r == 0 ? "" : ", ", RowName(r), " ",
-                    std::string(1, RelationChar(relations[r])));
-  }
-  return out;
-}
-
 std::string RelationsString(const Relations& relations) {
   std::string out;
   for (Relation r : relations) out += RelationChar(r);

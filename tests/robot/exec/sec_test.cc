@@ -55,7 +55,6 @@ TEST(Sec, DontCareAndAbsentEntries) {
   EXPECT_TRUE(RelationsMatch(expected, Column("TNNNTA")));
   EXPECT_FALSE(RelationsMatch(expected, Column("TNNNTN")));
   EXPECT_EQ(MismatchedRows(expected, Column("NNNNNA")), (std::vector<int>{0, 4}));
-  EXPECT_EQ(DescribeRelations(Column("TNNNTA")).substr(0, 23), "manipulator-primary T, ");
 }
 
 TEST(Sec, ExtractionKeepsOnlyTheColumnsWhereARelationChanges) {

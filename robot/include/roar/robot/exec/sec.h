@@ -53,8 +53,6 @@ absl::StatusOr<Relation> ParseRelation(char c);
 // SEC column.
 using Relations = std::array<Relation, kPairCount>;
 
-// "M-P N, M-S N, ..." style text of a column, naming each row ("primary-support T").
-std::string DescribeRelations(const Relations& relations);
 // The six entries as a string in row order, e.g. "NNNNTT".
 std::string RelationsString(const Relations& relations);
 // True if every row of `observed` equals `expected`'s, don't-cares matching anything.
