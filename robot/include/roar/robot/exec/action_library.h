@@ -42,8 +42,10 @@ struct GoalSpec {
 
 // One primitive of a column transition.
 struct Primitive {
+  // Name in logs and trajectories ("approach", "slice").
   std::string name;
   PrimitiveType type = PrimitiveType::kMove;
+  // What the relations must do while it runs.
   Expect expect = Expect::kThrough;
   // Moves: the goal, the DMP learned from the named demonstration, the duration (seconds) and,
   // if set, the role whose object's long axis the gripper turns to (grasping across it).
@@ -59,17 +61,23 @@ struct Primitive {
 // How the operator's parameters bind to SEC roles: a parameter's index, or the scene object of
 // a category (the manipulator is the hand), or nothing (the role's rows are A).
 struct RoleBinding {
+  // Index of the operator parameter, or -1.
   int parameter = -1;
+  // Category of the scene object, or "".
   std::string category;
+  // Whether the role has an object at all.
   bool bound() const { return parameter >= 0 || !category.empty(); }
 };
 
 // One action of the library.
 struct ActionDefinition {
+  // The operator's name ("cut").
   std::string name;
   // Names of the operator's parameters, in order ("obj", "with", "on").
   std::vector<std::string> parameters;
+  // Binding of each role (indexed by Role).
   std::array<RoleBinding, kRoleCount> roles;
+  // The action's SEC; its first column is the precondition of Init.
   Sec sec;
   // transitions[k] carries column k to column k+1 (0-based); one per column after the first.
   std::vector<std::vector<Primitive>> transitions;
@@ -101,6 +109,7 @@ std::string ActionLibraryDirFromEnv();
 
 // A planning action to execute, e.g. cut(cucumber,knife,board).
 struct ActionCall {
+  // Operator name and arguments (scene object names), in order.
   std::string name;
   std::vector<std::string> arguments;
   // "cut(cucumber,knife,board)".
@@ -112,6 +121,7 @@ absl::StatusOr<ActionCall> ParseActionCall(std::string_view text);
 
 // The best-matching library action for an observed SEC, with every action's similarity.
 struct Recognition {
+  // The recognised action and its similarity; `scores` holds every action's, by name order.
   std::string action;
   SecSimilarity similarity;
   std::vector<std::pair<std::string, SecSimilarity>> scores;

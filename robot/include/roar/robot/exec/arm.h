@@ -19,6 +19,7 @@ namespace roar::robot::exec {
 
 // What a backend knows about one object of its world, in the world frame.
 struct ObjectInfo {
+  // Scene name and category.
   std::string name;
   std::string category;
   // Pose of the object's body.
@@ -30,6 +31,7 @@ struct ObjectInfo {
   Vec3 grasp{}, tool{};
   // Heading of the object's long axis about the vertical (radians).
   double yaw = 0;
+  // Whether the gripper can hold it.
   bool graspable = false;
 };
 
@@ -48,6 +50,7 @@ struct ArmOptions {
   std::string model_dir;
   // Simulated seconds the world settles before anything moves.
   double settle_time = 0.3;
+  // Pushes applied during the simulation (fault injection).
   std::vector<Disturbance> disturbances;
 };
 

@@ -23,6 +23,7 @@ struct TrajectorySample {
 // (critically damped), alpha_x = alpha_z / 3; 50 bases keep a 30 cm curved demonstration
 // within about 1 mm RMS.
 struct DmpParameters {
+  // Number of Gaussian bases per dimension, and the gains.
   int basis = 50;
   double alpha_z = 25.0;
   double beta_z = 25.0 / 4.0;

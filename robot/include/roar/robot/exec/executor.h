@@ -63,6 +63,7 @@ struct TrajectoryRow {
 
 // What happened when an action was executed.
 struct ExecutionReport {
+  // The action executed.
   ActionCall call;
   // The scene object bound to each role ("" if the action has no such role).
   std::array<std::string, kRoleCount> roles;
@@ -71,11 +72,14 @@ struct ExecutionReport {
   // reached, CANCELLED when stopped. The message names the action, the column, the primitive
   // and the expected and observed relations.
   absl::Status status;
+  // The state the FSM ended in: ActionDone or Error.
   FsmState final_state = FsmState::kWaitForCommand;
   // For FSM errors on relations: the column (1-based) and the relations expected and observed.
   int error_column = 0;
   Relations error_expected{}, error_observed{};
+  // The library's SEC of the action.
   Sec expected_sec;
+  // Each column reached (or failed on), in order; the event log; one row per control step.
   std::vector<ColumnObservation> columns;
   std::vector<ExecutionEvent> events;
   std::vector<TrajectoryRow> trajectory;

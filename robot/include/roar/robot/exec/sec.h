@@ -62,6 +62,7 @@ std::vector<int> MismatchedRows(const Relations& expected, const Relations& obse
 
 // A contact graph at a time (seconds): the observation SECs are extracted from.
 struct ContactGraph {
+  // Seconds, and the relations of the role pairs then.
   double time = 0;
   Relations relations{};
 };
@@ -76,6 +77,7 @@ class Sec {
   // kRowRoles. INVALID_ARGUMENT names the row and character when malformed.
   static absl::StatusOr<Sec> FromRows(const std::array<std::string, kPairCount>& rows);
 
+  // Number of columns.
   int columns() const { return static_cast<int>(columns_.size()); }
   // Column c (0-based).
   const Relations& column(int c) const { return columns_[c]; }
