@@ -7,3 +7,5 @@ add_executable(roar-bench-read-model read_model_bench.cc)
 target_include_directories(roar-bench-read-model PRIVATE "${PROJECT_SOURCE_DIR}/server/src")
 target_link_libraries(roar-bench-read-model PRIVATE roar::options roar::server roar::proto
                       benchmark::benchmark)
+
+include(execution.cmake)
