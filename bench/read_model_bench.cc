@@ -76,7 +76,7 @@ void BM_FindSubstitutes(benchmark::State& state) {
   const Snapshot& s = Knowledge();
   const bool serialise = state.range(0) != 0;
   std::mt19937 rng(1);
-  std::vector<roar::v1::FindSubstitutesRequest> reqs(64);
+  std::vector<roar::v1::FindSubstitutesRequest> reqs(static_cast<size_t>(state.range(1)));
   for (auto& r : reqs) {
     r.set_missing_object("obj" + std::to_string(rng() % 10000));
     for (int k = 0; k < 50; ++k) r.add_scene_objects("obj" + std::to_string(rng() % 10000));
@@ -90,7 +90,9 @@ void BM_FindSubstitutes(benchmark::State& state) {
   }
   state.counters["reply_bytes"] = static_cast<double>(out.size());
 }
-BENCHMARK(BM_FindSubstitutes)->Arg(0)->Arg(1);
+// Args: serialise the reply (0/1), number of distinct scenes cycled through
+// (1: one robot's scene, hot in cache; 64: scenes spread over the knowledge).
+BENCHMARK(BM_FindSubstitutes)->Args({0, 1})->Args({0, 64})->Args({1, 64});
 
 }  // namespace
 

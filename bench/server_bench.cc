@@ -45,6 +45,7 @@ struct Config {
 struct Result {
   std::string name;
   double qps = 0;
+  double cpu_us = 0;  // process CPU time (client + server) per call
   double p50_us = 0;
   double p99_us = 0;
   uint64_t errors = 0;
@@ -70,9 +71,16 @@ Result Summarise(const std::string& name, std::vector<std::vector<double>>& per_
 
 // Runs `call(thread, i)` -> ok from `threads` threads for `seconds`; closed
 // loop, or open loop at `rate` calls/s in total when rate > 0.
+double ProcessCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
 template <typename Call>
 Result Load(const std::string& name, int threads, double seconds, double rate, Call call) {
   std::vector<std::vector<double>> lat(threads);
+  double cpu0 = ProcessCpuSeconds();
   std::atomic<uint64_t> errors{0};
   auto start = Clock::now();
   auto end = start + std::chrono::duration<double>(seconds);
@@ -96,7 +104,12 @@ Result Load(const std::string& name, int threads, double seconds, double rate, C
     });
   }
   for (auto& th : pool) th.join();
-  return Summarise(name, lat, seconds, errors);
+  double cpu = ProcessCpuSeconds() - cpu0;
+  Result r = Summarise(name, lat, seconds, errors);
+  size_t calls = 0;
+  for (const auto& v : lat) calls += v.size();
+  r.cpu_us = calls ? cpu * 1e6 / calls : 0;
+  return r;
 }
 
 // Issues a callback-API call and waits for it; every measured gRPC call goes
@@ -121,7 +134,9 @@ grpc::Status CallAndWait(Start start) {
 // The echo baseline: a unary handler answering with fixed bytes.
 class EchoService {
  public:
-  explicit EchoService(std::string reply) : reply_(std::move(reply)) {}
+  // `get_reply` answers /roar.bench.Echo/Get, `subs_reply` /roar.bench.Echo/Subst.
+  EchoService(std::string get_reply, std::string subs_reply)
+      : reply_(std::move(get_reply)), subs_reply_(std::move(subs_reply)) {}
   void Register(grpc::ServerBuilder& builder) { builder.RegisterCallbackGenericService(&service_); }
 
  private:
@@ -146,14 +161,16 @@ class EchoService {
   };
   class Service : public grpc::CallbackGenericService {
    public:
-    explicit Service(const std::string* reply) : reply_(reply) {}
-    grpc::ServerGenericBidiReactor* CreateReactor(grpc::GenericCallbackServerContext*) override {
-      return new Reactor(*reply_);
+    Service(const std::string* reply, const std::string* subs) : reply_(reply), subs_(subs) {}
+    grpc::ServerGenericBidiReactor* CreateReactor(
+        grpc::GenericCallbackServerContext* ctx) override {
+      return new Reactor(ctx->method() == "/roar.bench.Echo/Subst" ? *subs_ : *reply_);
     }
     const std::string* reply_;
+    const std::string* subs_;
   };
-  std::string reply_;
-  Service service_{&reply_};
+  std::string reply_, subs_reply_;
+  Service service_{&reply_, &subs_reply_};
 };
 
 // Backend pids of the database and when each last started a query.
@@ -211,9 +228,9 @@ int main(int argc, char** argv) {
   // The echo service needs the reply size first: start the server with a
   // placeholder, measure a reply, restart with the echo registered.
   std::unique_ptr<roar::server::Server> server;
-  auto start_server = [&](const std::string& reply) {
-    options.configure_builder = [&, reply](grpc::ServerBuilder& b) {
-      *echo = std::make_unique<EchoService>(reply);
+  auto start_server = [&](const std::string& reply, const std::string& subs_reply) {
+    options.configure_builder = [&, reply, subs_reply](grpc::ServerBuilder& b) {
+      *echo = std::make_unique<EchoService>(reply, subs_reply);
       (*echo)->Register(b);
     };
     auto s = roar::server::Server::Start(options);
@@ -223,7 +240,7 @@ int main(int argc, char** argv) {
     }
     server = std::move(*s);
   };
-  start_server("");
+  start_server("", "");
   auto channel = grpc::CreateChannel(server->address(), grpc::InsecureChannelCredentials());
   auto knowledge = v1::KnowledgeService::NewStub(channel);
 
@@ -304,10 +321,26 @@ int main(int argc, char** argv) {
     affordances->GetAffordances(&ctx, req, &resp);
     resp.SerializeToString(&sample);
   }
-  // Restart with the echo reply of that size (data stays in the cluster).
+  std::vector<std::string> names;
+  for (int o = 0; o < cfg.objects; ++o) names.push_back(ObjectName(o));
+  // FindSubstitutes requests: a missing object and a scene of random objects.
+  std::vector<v1::FindSubstitutesRequest> subs_reqs(64);
+  for (auto& r : subs_reqs) {
+    r.set_missing_object(names[rng() % names.size()]);
+    for (int k = 0; k < cfg.scene; ++k) r.add_scene_objects(names[rng() % names.size()]);
+  }
+  std::string subs_sample, subs_request_bytes;
+  {
+    grpc::ClientContext ctx;
+    v1::FindSubstitutesResponse resp;
+    affordances->FindSubstitutes(&ctx, subs_reqs[0], &resp);
+    resp.SerializeToString(&subs_sample);
+    subs_reqs[0].SerializeToString(&subs_request_bytes);
+  }
+  // Restart with echo replies of those sizes (data stays in the cluster).
   server->Shutdown();
   server.reset();
-  start_server(sample);
+  start_server(sample, subs_sample);
   channel = grpc::CreateChannel(server->address(), grpc::InsecureChannelCredentials());
   affordances = v1::AffordanceService::NewStub(channel);
   while (!loaded()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
@@ -325,9 +358,6 @@ int main(int argc, char** argv) {
     stubs.push_back(v1::AffordanceService::NewStub(channels.back()));
     generic.push_back(std::make_unique<grpc::GenericStub>(channels.back()));
   }
-  std::vector<std::string> names;
-  for (int o = 0; o < cfg.objects; ++o) names.push_back(ObjectName(o));
-
   auto echo_call = [&](int t, uint64_t) {
     grpc::ClientContext ctx;
     grpc::Slice s(std::string("x"));
@@ -346,15 +376,20 @@ int main(int argc, char** argv) {
         CallAndWait([&](auto done) { stubs[t]->async()->GetAffordances(&ctx, &req, &resp, done); });
     return st.ok() && resp.affordances_size() > 0;
   };
-  std::vector<std::vector<std::string>> scenes(64);
-  for (auto& scene : scenes) {
-    for (int k = 0; k < cfg.scene; ++k) scene.push_back(names[rng() % names.size()]);
-  }
+  // The same request bytes to an echo that answers with a reply of the
+  // FindSubstitutes reply's size: the transport's ceiling for that call.
+  auto echo_subs_call = [&](int t, uint64_t) {
+    grpc::ClientContext ctx;
+    grpc::Slice s(subs_request_bytes);
+    grpc::ByteBuffer req(&s, 1), resp;
+    grpc::Status st = CallAndWait([&](auto done) {
+      generic[t]->UnaryCall(&ctx, "/roar.bench.Echo/Subst", grpc::StubOptions(), &req, &resp, done);
+    });
+    return st.ok() && resp.Length() == subs_sample.size();
+  };
   auto subs_call = [&](int t, uint64_t i) {
     grpc::ClientContext ctx;
-    v1::FindSubstitutesRequest req;
-    req.set_missing_object(names[(i * 31 + t) % names.size()]);
-    for (const auto& s : scenes[i % scenes.size()]) req.add_scene_objects(s);
+    const v1::FindSubstitutesRequest& req = subs_reqs[(i + t) % subs_reqs.size()];
     v1::FindSubstitutesResponse resp;
     grpc::Status st = CallAndWait(
         [&](auto done) { stubs[t]->async()->FindSubstitutes(&ctx, &req, &resp, done); });
@@ -378,10 +413,13 @@ int main(int argc, char** argv) {
             << " s each)...\n";
   std::vector<Result> results;
   Load("warm-up", cfg.threads, 1, 0, get_call);
-  results.push_back(Load("(a) echo, pre-serialised reply", cfg.threads, cfg.seconds, 0, echo_call));
+  results.push_back(
+      Load("(a) echo, reply of GetAffordances' size", cfg.threads, cfg.seconds, 0, echo_call));
   auto before = QueryStarts(conninfo);
   results.push_back(Load("GetAffordances", cfg.threads, cfg.seconds, 0, get_call));
   auto after = QueryStarts(conninfo);
+  results.push_back(Load("(a') echo, FindSubstitutes' request and reply sizes", cfg.threads,
+                         cfg.seconds, 0, echo_subs_call));
   results.push_back(Load("FindSubstitutes (" + std::to_string(cfg.scene) + "-object scene)",
                          cfg.threads, cfg.seconds, 0, subs_call));
   results.push_back(Load("(b) libpq, affordance view", cfg.threads, cfg.seconds, 0, pq_call));
@@ -397,7 +435,15 @@ int main(int argc, char** argv) {
     if (it != after.end() && it->second != started) ++server_queries;
   }
 
+  // Each call is compared with the echo of its own message sizes.
   double echo_qps = results[0].qps;
+  double echo_subs_qps = results[2].qps;
+  auto baseline = [&](const Result& r) {
+    return r.name.rfind("FindSubstitutes", 0) == 0 ? echo_subs_qps : echo_qps;
+  };
+  auto baseline_cpu = [&](const Result& r) {
+    return r.name.rfind("FindSubstitutes", 0) == 0 ? results[2].cpu_us : results[0].cpu_us;
+  };
   if (cfg.json) {
     std::cout << "{\"observe_per_s\":" << observe_rate << ",\"observe_errors\":" << observe_errors
               << ",\"server_backends_queried_during_reads\":" << server_queries << ",\"results\":[";
@@ -405,7 +451,9 @@ int main(int argc, char** argv) {
       const auto& r = results[i];
       std::cout << (i ? "," : "") << "{\"name\":\"" << r.name << "\",\"qps\":" << r.qps
                 << ",\"p50_us\":" << r.p50_us << ",\"p99_us\":" << r.p99_us
-                << ",\"vs_echo\":" << r.qps / echo_qps << ",\"errors\":" << r.errors << "}";
+                << ",\"vs_echo\":" << r.qps / baseline(r) << ",\"cpu_us_per_call\":" << r.cpu_us
+                << ",\"echo_cpu_over_cpu\":" << baseline_cpu(r) / r.cpu_us
+                << ",\"errors\":" << r.errors << "}";
     }
     std::cout << "]}\n";
     return 0;
@@ -415,11 +463,13 @@ int main(int argc, char** argv) {
       "threads\n\n",
       cfg.objects, cfg.relations, cfg.columns, sample.size(), cfg.threads);
   std::printf(
-      "| measurement | QPS | vs (a) | p50 µs | p99 µs | errors "
-      "|\n|---|---:|---:|---:|---:|---:|\n");
+      "| measurement | QPS | vs its echo | CPU µs/call | echo CPU ÷ CPU | p50 µs | p99 µs | errors "
+      "|\n"
+      "|---|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const auto& r : results) {
-    std::printf("| %s | %.0f | %.2f | %.0f | %.0f | %llu |\n", r.name.c_str(), r.qps,
-                r.qps / echo_qps, r.p50_us, r.p99_us, static_cast<unsigned long long>(r.errors));
+    std::printf("| %s | %.0f | %.2f | %.0f | %.2f | %.0f | %.0f | %llu |\n", r.name.c_str(), r.qps,
+                r.qps / baseline(r), r.cpu_us, baseline_cpu(r) / r.cpu_us, r.p50_us, r.p99_us,
+                static_cast<unsigned long long>(r.errors));
   }
   std::printf(
       "\nObserve: %zu observations in batches of %d from %d clients: %.0f observations/s (%llu "

@@ -29,7 +29,7 @@ target_include_directories(roar_server
   PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 target_link_libraries(roar_server
   PUBLIC roar::common absl::status absl::statusor
-  PRIVATE roar::options roar::proto absl::flat_hash_map
+  PRIVATE roar::options roar::proto absl::flat_hash_map absl::synchronization
           gRPC::grpc++ gRPC::grpc++_reflection
           PkgConfig::PQXX PkgConfig::LIBPQ
           absl::strings Boost::headers Threads::Threads)

@@ -151,7 +151,11 @@ struct AffordanceServiceImpl::Watchers {
 
 AffordanceServiceImpl::AffordanceServiceImpl(const SnapshotHolder* holder, ChangeLog* log,
                                              QueryLimits limits)
-    : holder_(holder), log_(log), limits_(limits), watchers_(std::make_shared<Watchers>()) {}
+    : holder_(holder), log_(log), limits_(limits), watchers_(std::make_shared<Watchers>()) {
+  SetMessageAllocatorFor_FindObjects(&find_objects_allocator_);
+  SetMessageAllocatorFor_FindSubstitutes(&substitutes_allocator_);
+  SetMessageAllocatorFor_ScoreRelations(&score_allocator_);
+}
 
 AffordanceServiceImpl::~AffordanceServiceImpl() { CloseStreams(); }
 

@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "affordance_queries.h"
+#include "arena_allocator.h"
 #include "change_log.h"
 #include "read_model.h"
 #include "roar/v1/affordance.grpc.pb.h"
@@ -42,6 +43,9 @@ class AffordanceServiceImpl final : public AffordanceServiceBase {
   struct Watchers;
   const SnapshotHolder* holder_;
   ChangeLog* log_;
+  ArenaAllocator<v1::FindObjectsRequest, v1::FindObjectsResponse> find_objects_allocator_;
+  ArenaAllocator<v1::FindSubstitutesRequest, v1::FindSubstitutesResponse> substitutes_allocator_;
+  ArenaAllocator<v1::ScoreRelationsRequest, v1::ScoreRelationsResponse> score_allocator_;
   QueryLimits limits_;
   std::shared_ptr<Watchers> watchers_;
 };

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "absl/synchronization/mutex.h"
 #include "affordance_service.h"
 #include "change_feed.h"
 #include "change_log.h"
@@ -76,6 +77,10 @@ struct Server::Impl {
 const char* Version() { return "0.2.0"; }
 
 absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
+  // Abseil's mutex deadlock detection (gRPC's mutexes are Abseil's) records a
+  // graph on every lock; the server's lock order is fixed and tested, so the
+  // per-call bookkeeping is not worth its cost.
+  absl::SetMutexDeadlockDetectionMode(absl::OnDeadlockCycle::kIgnore);
   auto impl = std::make_unique<Impl>();
   impl->options = std::move(options);
   ServerOptions& opt = impl->options;
