@@ -4,6 +4,7 @@ set(ROAR_PROTOS
   roar/v1/affordance.proto
   roar/v1/knowledge.proto
   roar/v1/learner.proto
+  roar/v1/sites.proto
   grpc/health/v1/health.proto
 )
 set(gen_dir "${CMAKE_CURRENT_BINARY_DIR}/gen")

@@ -3,6 +3,7 @@
 # Migrations, in order; a new one is added here and to sql/migrations/.
 set(ROAR_MIGRATION_FILES
   "${PROJECT_SOURCE_DIR}/sql/migrations/001_core.sql"
+  "${PROJECT_SOURCE_DIR}/sql/migrations/002_sites.sql"
 )
 roar_embed_files(migrations_cc NAME embedded_migrations NAMESPACE roar::sql
                  FILES ${ROAR_MIGRATION_FILES})
@@ -19,6 +20,8 @@ add_library(roar_server STATIC
   src/pg_status.cc
   src/read_model.cc
   src/server.cc
+  src/sites.cc
+  src/sites_service.cc
   src/store.cc
   src/validation.cc
   ${migrations_cc}

@@ -11,6 +11,7 @@
 #include "grpc_status.h"
 #include "roar/v1/affordance.grpc.pb.h"
 #include "roar/v1/knowledge.grpc.pb.h"
+#include "roar/v1/sites.grpc.pb.h"
 
 namespace roar {
 
@@ -20,6 +21,7 @@ struct Client::Impl {
   std::unique_ptr<grpc::health::v1::Health::Stub> health;
   std::unique_ptr<v1::AffordanceService::Stub> affordances;
   std::unique_ptr<v1::KnowledgeService::Stub> knowledge;
+  std::unique_ptr<v1::SiteService::Stub> sites;
 
   // Runs `call(context)` with the deadline, retrying UNAVAILABLE with back-off.
   template <typename Call>
@@ -110,6 +112,7 @@ Client::Client(ClientOptions options) : impl_(std::make_unique<Impl>()) {
   impl_->health = grpc::health::v1::Health::NewStub(impl_->channel);
   impl_->affordances = v1::AffordanceService::NewStub(impl_->channel);
   impl_->knowledge = v1::KnowledgeService::NewStub(impl_->channel);
+  impl_->sites = v1::SiteService::NewStub(impl_->channel);
 }
 
 Client::~Client() = default;
@@ -216,6 +219,20 @@ absl::StatusOr<v1::ListEntitiesResponse> Client::ListEntities(
     const v1::ListEntitiesRequest& request) {
   return impl_->Unary<v1::ListEntitiesResponse>("ListEntities", impl_->knowledge, request,
                                                 &v1::KnowledgeService::Stub::ListEntities);
+}
+
+absl::StatusOr<v1::Site> Client::AddSite(const v1::AddSiteRequest& request) {
+  return impl_->Unary<v1::Site>("AddSite", impl_->sites, request, &v1::SiteService::Stub::AddSite);
+}
+
+absl::StatusOr<v1::RemoveSiteResponse> Client::RemoveSite(const v1::RemoveSiteRequest& request) {
+  return impl_->Unary<v1::RemoveSiteResponse>("RemoveSite", impl_->sites, request,
+                                              &v1::SiteService::Stub::RemoveSite);
+}
+
+absl::StatusOr<v1::ListSitesResponse> Client::ListSites() {
+  return impl_->Unary<v1::ListSitesResponse>("ListSites", impl_->sites, v1::ListSitesRequest{},
+                                             &v1::SiteService::Stub::ListSites);
 }
 
 }  // namespace roar

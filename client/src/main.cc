@@ -747,6 +747,80 @@ int CmdWatch(Global& g, Args args) {
   return s.ok() ? roar::cli::kExitOk : Fail(s);
 }
 
+int CmdSites(Global& g, Args args) {
+  std::vector<std::string> rest;
+  std::string dsn;
+  ArgParser p("roar sites", "list | add NAME --dsn URI | remove NAME",
+              "This site's peers: the sites whose evidence it receives by PostgreSQL logical\n"
+              "replication. `add` checks the peer, creates its replication slot and subscribes\n"
+              "(copying its evidence); `list` shows each subscription's state, lag and last\n"
+              "error; `remove` unsubscribes (what was received stays).");
+  AddGlobal(p, g);
+  p.Rest("ARGS", &rest, "list, add NAME or remove NAME")
+      .Option("dsn", &dsn, "URI",
+              "add: the peer's database, as user roar_replication with its password");
+  if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
+  auto client = MakeClient(g);
+  const std::string verb = rest.empty() ? "list" : rest[0];
+  if (verb == "add") {
+    if (rest.size() != 2 || dsn.empty()) {
+      return Usage(absl::InvalidArgumentError("usage: roar sites add NAME --dsn URI"));
+    }
+    v1::AddSiteRequest req;
+    req.set_name(rest[1]);
+    req.set_dsn(dsn);
+    auto r = client.AddSite(req);
+    if (!r.ok()) return Fail(r.status());
+    if (g.json) {
+      std::cout << roar::cli::ToJson(*r) << "\n";
+    } else {
+      std::cout << "subscribed to site " << r->name() << " (" << r->state() << ", slot "
+                << r->slot() << ")\n";
+    }
+    return roar::cli::kExitOk;
+  }
+  if (verb == "remove") {
+    if (rest.size() != 2) return Usage(absl::InvalidArgumentError("usage: roar sites remove NAME"));
+    v1::RemoveSiteRequest req;
+    req.set_name(rest[1]);
+    auto r = client.RemoveSite(req);
+    if (!r.ok()) return Fail(r.status());
+    if (g.json) {
+      std::cout << roar::cli::ToJson(*r) << "\n";
+    } else {
+      std::cout << "removed site " << rest[1];
+      if (!r->slot_dropped() && !r->slot().empty()) {
+        std::cout << " (its replication slot " << r->slot()
+                  << " could not be dropped on the peer; drop it there: SELECT "
+                     "pg_drop_replication_slot('"
+                  << r->slot() << "'))";
+      }
+      std::cout << "\n";
+    }
+    return roar::cli::kExitOk;
+  }
+  if (verb != "list" || rest.size() > 1) {
+    return Usage(
+        absl::InvalidArgumentError("usage: roar sites list | add NAME --dsn URI | remove NAME"));
+  }
+  auto r = client.ListSites();
+  if (!r.ok()) return Fail(r.status());
+  if (g.json) {
+    std::cout << roar::cli::ToJson(*r) << "\n";
+    return roar::cli::kExitOk;
+  }
+  std::cout << "site " << r->site() << ": " << r->sites_size() << " peer"
+            << (r->sites_size() == 1 ? "" : "s") << "\n";
+  Table t({"peer", "state", "lag bytes", "last message s", "errors", "last error"});
+  for (const auto& s : r->sites()) {
+    t.Add({s.name(), s.state(), s.lag_bytes() < 0 ? "?" : std::to_string(s.lag_bytes()),
+           s.seconds_since_last_message() < 0 ? "-" : Fixed(s.seconds_since_last_message(), 1),
+           std::to_string(s.apply_errors() + s.sync_errors()), s.last_error()});
+  }
+  if (!t.empty()) std::cout << t.Render();
+  return roar::cli::kExitOk;
+}
+
 constexpr const char* kCommands =
     "commands:\n"
     "  health [SERVICE]                    whether the server serves (grpc.health.v1)\n"
@@ -761,6 +835,8 @@ constexpr const char* kCommands =
     "  predicates [define ACTION ROLE NAME]        list or define planning predicates\n"
     "  list objects|actions|roles          entity names\n"
     "  watch [--from REVISION]             stream changes\n"
+    "  sites list | add NAME --dsn URI | remove NAME   peer sites (logical replication)\n"
+    "  sites list | add NAME --dsn URI | remove NAME   peer sites (replication)\n"
     "\n"
     "Global options (--server, --json, --timeout-ms) may also follow the command.\n"
     "`roar COMMAND --help` describes one command.\n"
@@ -792,7 +868,7 @@ int main(int argc, char** argv) {
       {"score", CmdScore},           {"observe", CmdObserve},
       {"import", CmdImport},         {"features", CmdFeatures},
       {"predicates", CmdPredicates}, {"list", CmdList},
-      {"watch", CmdWatch},
+      {"watch", CmdWatch},           {"sites", CmdSites},
   };
   if (cmd_index == all.size()) {
     ArgParser p("roar", "[--server ADDR] [--json] COMMAND [ARGS...]",

@@ -451,9 +451,36 @@ fs::path EmbeddedPostgres::log_file() const { return options_.data_dir / "postgr
 
 std::string EmbeddedPostgres::LogTail(int lines) const { return Tail(ReadFile(log_file()), lines); }
 
+namespace {
+
+// Rewrites the block of pg_hba.conf that roar manages (between markers).
+absl::Status WriteHbaLines(const fs::path& data_dir, const std::vector<std::string>& lines) {
+  static const std::string kBegin = "# --- roar: managed by roar-server, rewritten at start ---";
+  static const std::string kEnd = "# --- roar: end ---";
+  fs::path hba = data_dir / "pg_hba.conf";
+  std::string text = ReadFile(hba);
+  if (auto b = text.find(kBegin); b != std::string::npos) {
+    auto e = text.find(kEnd, b);
+    text.erase(b, e == std::string::npos ? std::string::npos : e + kEnd.size() + 1 - b);
+  }
+  if (!lines.empty()) {
+    text += kBegin + "\n";
+    for (const auto& l : lines) text += l + "\n";
+    text += kEnd + "\n";
+  }
+  // Rewriting in place keeps the file's owner (the cluster user).
+  std::ofstream out(hba, std::ios::trunc);
+  out << text;
+  if (!out) return absl::PermissionDeniedError(absl::StrCat("cannot write ", hba.string()));
+  return absl::OkStatus();
+}
+
+}  // namespace
+
 absl::Status EmbeddedPostgres::Launch() {
   ROAR_ASSIGN_OR_RETURN(RunAs who, ClusterUser());
   ROAR_RETURN_IF_ERROR(CheckLockFile(options_.data_dir));
+  ROAR_RETURN_IF_ERROR(WriteHbaLines(options_.data_dir, options_.hba_lines));
   std::vector<std::string> args = {
       bin_dir_ + "/postgres", "-D", options_.data_dir.string(), "-k", socket_dir_, "-p",
       std::to_string(port_)};

@@ -1,30 +1,9 @@
 // KnowledgeService: thin handlers that run store calls on the thread pool.
 #include "knowledge_service.h"
 
-#include <boost/asio/post.hpp>
-#include <boost/asio/thread_pool.hpp>
-
 #include "grpc_util.h"
 
 namespace roar::server {
-namespace {
-
-// Runs `call(deadline)` -> StatusOr<Response> on the pool and finishes the RPC.
-template <typename Response, typename Call>
-grpc::ServerUnaryReactor* OnPool(boost::asio::thread_pool* pool,
-                                 grpc::CallbackServerContext* context, Response* response,
-                                 Call call) {
-  auto* reactor = context->DefaultReactor();
-  auto deadline = EffectiveDeadline(context->deadline());
-  boost::asio::post(*pool, [reactor, response, deadline, call = std::move(call)]() mutable {
-    auto result = call(deadline);
-    if (result.ok()) *response = std::move(*result);
-    reactor->Finish(ToGrpc(result.status()));
-  });
-  return reactor;
-}
-
-}  // namespace
 
 KnowledgeServiceImpl::KnowledgeServiceImpl(Store* store, boost::asio::thread_pool* pool)
     : store_(store), pool_(pool) {}

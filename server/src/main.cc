@@ -2,6 +2,8 @@
 #include <signal.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <iostream>
 
 #include "roar/common/args.h"
@@ -23,6 +25,8 @@ int main(int argc, char** argv) {
   int db_connections = static_cast<int>(options.db_connections);
   int max_batch = static_cast<int>(options.max_batch);
   int change_log = static_cast<int>(options.change_log_capacity);
+  std::string replication_password_file;
+  std::string pg_log;
   roar::cli::ArgParser args("roar-server", "[options]",
                             "Serves ROAR's affordance knowledge over gRPC, backed by PostgreSQL.\n"
                             "Without --db it runs its own PostgreSQL cluster in --data-dir.");
@@ -37,6 +41,15 @@ int main(int argc, char** argv) {
               "most observations per Observe, cells per ScoreRelations, scene objects per "
               "FindSubstitutes")
       .Option("change-log", &change_log, "N", "changes kept for resuming WatchAffordances")
+      .Option("replication-password-file", &replication_password_file, "FILE",
+              "password of the role roar_replication that peer sites connect as (first line of "
+              "FILE; or $ROAR_REPLICATION_PASSWORD)")
+      .Option("pg-port", &options.pg_port, "PORT",
+              "TCP port of the embedded cluster for peer sites (0: unix socket only)")
+      .Option("pg-listen", &options.pg_listen, "ADDR",
+              "address the embedded cluster listens on with --pg-port")
+      .Option("pg-log", &pg_log, "FILE",
+              "with --db: the PostgreSQL server log, read for the errors of subscriptions to peers")
       .Flag("version", &version, "print the version and exit");
   auto parsed = args.Parse(argc, argv);
   if (!parsed.ok()) {
@@ -52,6 +65,7 @@ int main(int argc, char** argv) {
     return roar::cli::kExitOk;
   }
   options.data_dir = data_dir;
+  options.pg_log = pg_log;
   if (db_connections < 1 || max_batch < 1 || change_log < 1) {
     std::cerr << "roar-server: --db-connections, --max-batch and --change-log must be at least 1\n";
     return roar::cli::kExitUsage;
@@ -59,6 +73,17 @@ int main(int argc, char** argv) {
   options.db_connections = static_cast<size_t>(db_connections);
   options.max_batch = static_cast<size_t>(max_batch);
   options.change_log_capacity = static_cast<size_t>(change_log);
+  if (!replication_password_file.empty()) {
+    std::ifstream in(replication_password_file);
+    if (!in || !std::getline(in, options.replication_password) ||
+        options.replication_password.empty()) {
+      std::cerr << "roar-server: cannot read a password from '" << replication_password_file
+                << "'\n";
+      return roar::cli::kExitUsage;
+    }
+  } else if (const char* env = std::getenv("ROAR_REPLICATION_PASSWORD"); env != nullptr) {
+    options.replication_password = env;
+  }
 
   auto server = roar::server::Server::Start(options);
   if (!server.ok()) {

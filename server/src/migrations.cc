@@ -94,9 +94,12 @@ absl::StatusOr<MigrationReport> ApplyMigrations(const std::string& conninfo) {
 }
 
 absl::Status ConfigureSite(const std::string& conninfo, const std::string& site) {
-  if (site.empty() || site.size() > 200 || site.find_first_of(" \t\n") != std::string::npos) {
+  // Site names become parts of PostgreSQL identifiers (at most 63 bytes).
+  if (site.empty() || site.size() > 40 ||
+      site.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-.") !=
+          std::string::npos) {
     return absl::InvalidArgumentError(
-        absl::StrCat("site name '", site, "' is invalid: 1-200 characters, no blanks"));
+        absl::StrCat("site name '", site, "' is invalid: 1-40 letters, digits, '_', '-' or '.'"));
   }
   try {
     pqxx::connection conn(conninfo);
@@ -104,19 +107,26 @@ absl::Status ConfigureSite(const std::string& conninfo, const std::string& site)
     std::string current =
         tx.exec1("SELECT value FROM roar.settings WHERE key = 'site' FOR UPDATE")[0]
             .as<std::string>();
-    if (current == site) return absl::OkStatus();
-    bool has_local =
-        tx.exec_params1("SELECT EXISTS (SELECT 1 FROM roar.observations WHERE site = $1)",
-                        current)[0]
-            .as<bool>();
-    if (current != "local" || has_local) {
-      return absl::FailedPreconditionError(absl::StrCat(
-          "this database belongs to site '", current, "', but the server was started with --site ",
-          site, "; start it with --site ", current, " or use another database"));
+    if (current != site) {
+      bool has_local =
+          tx.exec_params1("SELECT EXISTS (SELECT 1 FROM roar.observations WHERE site = $1)",
+                          current)[0]
+              .as<bool>();
+      if (current != "local" || has_local) {
+        return absl::FailedPreconditionError(
+            absl::StrCat("this database belongs to site '", current,
+                         "', but the server was started with --site ", site,
+                         "; start it with --site ", current, " or use another database"));
+      }
+      tx.exec_params("UPDATE roar.settings SET value = $1 WHERE key = 'site'", site);
+      tx.exec_params("UPDATE roar.predicates SET site = $1 WHERE site = 'local'", site);
+      log::Info("site_configured").Kv("site", site);
     }
-    tx.exec_params("UPDATE roar.settings SET value = $1 WHERE key = 'site'", site);
+    // Publish this site's own rows only (a literal: row filters take no parameters).
+    std::string lit = tx.quote(site);
+    tx.exec("ALTER PUBLICATION roar_evidence SET TABLE roar.observations WHERE (site = " + lit +
+            "), roar.predicates WHERE (site = " + lit + ")");
     tx.commit();
-    log::Info("site_configured").Kv("site", site);
   } catch (...) {
     return StatusFromCurrentException("configuring the site name");
   }

@@ -23,6 +23,8 @@
 #include "roar/common/status.h"
 #include "roar/server/embedded_postgres.h"
 #include "roar/server/migrations.h"
+#include "sites.h"
+#include "sites_service.h"
 #include "store.h"
 
 namespace roar::server {
@@ -60,6 +62,8 @@ struct Server::Impl {
   std::unique_ptr<ChangeFeed> feed;
   std::unique_ptr<AffordanceServiceImpl> affordances;
   std::unique_ptr<KnowledgeServiceImpl> knowledge;
+  std::unique_ptr<SiteAdmin> site_admin;
+  std::unique_ptr<SiteServiceImpl> sites;
   std::unique_ptr<grpc::Server> grpc_server;
   int port = 0;
   bool stopped = false;
@@ -91,6 +95,13 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
     pg.data_dir = opt.data_dir.empty() ? DefaultDataDir() : opt.data_dir;
     pg.durable = opt.durable;
     pg.template_dir = opt.pg_template_dir;
+    pg.tcp_port = opt.pg_port;
+    pg.listen_addresses = opt.pg_listen;
+    if (opt.pg_port > 0 && opt.pg_listen != "127.0.0.1" && opt.pg_listen != "localhost") {
+      // Peers on other hosts connect as the replication role, by password.
+      pg.hba_lines = {"host all roar_replication 0.0.0.0/0 scram-sha-256",
+                      "host all roar_replication ::/0 scram-sha-256"};
+    }
     ROAR_ASSIGN_OR_RETURN(impl->pg, EmbeddedPostgres::Start(std::move(pg)));
     impl->conninfo = impl->pg->conninfo();
     log::Info("embedded_postgres_started")
@@ -102,6 +113,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   }
   ROAR_ASSIGN_OR_RETURN(MigrationReport report, ApplyMigrations(impl->conninfo));
   ROAR_RETURN_IF_ERROR(ConfigureSite(impl->conninfo, opt.site));
+  ROAR_RETURN_IF_ERROR(EnsureReplicationRole(impl->conninfo, opt.replication_password));
 
   impl->store = std::make_unique<Store>(
       impl->conninfo, StoreOptions{.connections = opt.db_connections, .max_batch = opt.max_batch});
@@ -117,6 +129,9 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   impl->affordances = std::make_unique<AffordanceServiceImpl>(
       &impl->holder, impl->log.get(), QueryLimits{.max_batch = opt.max_batch});
   impl->knowledge = std::make_unique<KnowledgeServiceImpl>(impl->store.get(), impl->db_pool.get());
+  impl->site_admin = std::make_unique<SiteAdmin>(impl->conninfo, opt.site,
+                                                 impl->pg ? impl->pg->log_file() : opt.pg_log);
+  impl->sites = std::make_unique<SiteServiceImpl>(impl->site_admin.get(), impl->db_pool.get());
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -127,6 +142,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   builder.AddListeningPort(opt.listen, grpc::InsecureServerCredentials(), &impl->port);
   builder.RegisterService(impl->affordances.get());
   builder.RegisterService(impl->knowledge.get());
+  builder.RegisterService(impl->sites.get());
   if (opt.configure_builder) opt.configure_builder(builder);
   impl->grpc_server = builder.BuildAndStart();
   if (impl->grpc_server == nullptr || impl->port == 0) {
@@ -143,7 +159,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
       .Kv("objects", impl->holder.Get()->objects.size())
       .Kv("instance", impl->log->instance())
       .Kv("grpc", grpc::Version())
-      .Kv("database", impl->pg ? "embedded" : "external");
+      .Kv("database", impl->pg ? "embedded" : "external")
+      .Kv("pg_port", impl->pg ? impl->pg->port() : 0);
   return std::unique_ptr<Server>(new Server(std::move(impl)));
 }
 

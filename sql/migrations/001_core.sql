@@ -68,7 +68,12 @@ CREATE TABLE roar.object_features (
 -- every site, so that sites can share this table by logical replication.
 CREATE SEQUENCE roar.observation_id_seq;
 CREATE TABLE roar.observations (
-  site        roar.name NOT NULL DEFAULT roar.local_site(),
+  -- Plain text, not roar.name: publication row filters (002_sites) may not
+  -- use columns of user-defined types.
+  site        text NOT NULL DEFAULT roar.local_site()
+              CONSTRAINT observations_site_valid
+              CHECK (site <> '' AND length(site) <= 63 AND site = btrim(site)
+                     AND site !~ '[[:cntrl:]]'),
   id          bigint NOT NULL DEFAULT nextval('roar.observation_id_seq'),
   object      text NOT NULL REFERENCES roar.objects (name),
   action      text NOT NULL REFERENCES roar.actions (name),

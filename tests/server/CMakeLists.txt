@@ -14,3 +14,5 @@ roar_test(server_knowledge_service_test SOURCES knowledge_service_test.cc
           DEPENDS roar::server roar::client roar::proto gRPC::grpc++ PkgConfig::PQXX)
 roar_test(server_change_feed_test SOURCES change_feed_test.cc
           DEPENDS roar::server roar::client PkgConfig::PQXX)
+roar_test(server_sites_test SOURCES sites_test.cc
+          DEPENDS roar::server roar::client PkgConfig::PQXX TIMEOUT 600)

@@ -10,6 +10,7 @@
 #include "absl/status/statusor.h"
 #include "roar/v1/affordance.pb.h"
 #include "roar/v1/knowledge.pb.h"
+#include "roar/v1/sites.pb.h"
 
 namespace roar {
 
@@ -81,6 +82,11 @@ class Client {
   // Every predicate, following the pages.
   absl::StatusOr<std::vector<v1::Predicate>> AllPredicates();
   absl::StatusOr<v1::ListEntitiesResponse> ListEntities(const v1::ListEntitiesRequest& request);
+
+  // SiteService (see proto/roar/v1/sites.proto): this site's peers.
+  absl::StatusOr<v1::Site> AddSite(const v1::AddSiteRequest& request);
+  absl::StatusOr<v1::RemoveSiteResponse> RemoveSite(const v1::RemoveSiteRequest& request);
+  absl::StatusOr<v1::ListSitesResponse> ListSites();
 
   const ClientOptions& options() const;
 

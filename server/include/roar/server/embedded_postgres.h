@@ -32,6 +32,9 @@ struct EmbeddedPostgresOptions {
   std::string listen_addresses = "127.0.0.1";
   // fsync and synchronous commit; tests turn them off for speed.
   bool durable = true;
+  // Extra pg_hba.conf lines (e.g. to let peers' replication connections in
+  // over TCP); written at every start, after the initdb defaults.
+  std::vector<std::string> hba_lines;
   // Extra server settings passed as `-c name=value`.
   std::vector<std::pair<std::string, std::string>> settings;
   // How long to wait for the server to accept connections.

@@ -34,6 +34,16 @@ struct ServerOptions {
   std::filesystem::path pg_template_dir;
   // This site's name; every local observation carries it.
   std::string site = "local";
+  // Password of the role roar_replication that peer sites connect as (empty:
+  // the role keeps whatever login it has; peers cannot connect without one).
+  std::string replication_password;
+  // TCP port of the embedded cluster, for peer sites (0: unix socket only).
+  int pg_port = 0;
+  // Address the embedded cluster listens on when pg_port is set.
+  std::string pg_listen = "127.0.0.1";
+  // The PostgreSQL server log, if readable, for the errors of subscriptions
+  // to peers (the embedded cluster's log is found without it).
+  std::filesystem::path pg_log;
   // Database connections for writes and administration (one call each).
   size_t db_connections = 4;
   // Most items per request: observations of an Observe, cells of a

@@ -1,0 +1,31 @@
+// SiteService: thin handlers over SiteAdmin, on the database thread pool.
+#include "sites_service.h"
+
+#include "grpc_util.h"
+
+namespace roar::server {
+
+SiteServiceImpl::SiteServiceImpl(SiteAdmin* admin, boost::asio::thread_pool* pool)
+    : admin_(admin), pool_(pool) {}
+
+grpc::ServerUnaryReactor* SiteServiceImpl::AddSite(grpc::CallbackServerContext* context,
+                                                   const v1::AddSiteRequest* request,
+                                                   v1::Site* response) {
+  return OnPool(pool_, context, response,
+                [this, request](auto deadline) { return admin_->Add(*request, deadline); });
+}
+
+grpc::ServerUnaryReactor* SiteServiceImpl::RemoveSite(grpc::CallbackServerContext* context,
+                                                      const v1::RemoveSiteRequest* request,
+                                                      v1::RemoveSiteResponse* response) {
+  return OnPool(pool_, context, response,
+                [this, request](auto deadline) { return admin_->Remove(*request, deadline); });
+}
+
+grpc::ServerUnaryReactor* SiteServiceImpl::ListSites(grpc::CallbackServerContext* context,
+                                                     const v1::ListSitesRequest*,
+                                                     v1::ListSitesResponse* response) {
+  return OnPool(pool_, context, response, [this](auto deadline) { return admin_->List(deadline); });
+}
+
+}  // namespace roar::server
