@@ -1,5 +1,23 @@
 # Sources of the PDDL planner (part of roar::robot) and its roar-robot commands.
 set(ROAR_ROBOT_PLANNING_SOURCES
+  src/pddl/ast.cc
+  src/pddl/astar_search.cc
+  src/pddl/blind_heuristic.cc
+  src/pddl/ff_heuristic.cc
+  src/pddl/gbfs_search.cc
+  src/pddl/grounding.cc
+  src/pddl/hmax_heuristic.cc
+  src/pddl/limits.cc
+  src/pddl/normalize.cc
+  src/pddl/parser.cc
+  src/pddl/plan.cc
+  src/pddl/planner.cc
+  src/pddl/problem_edit.cc
+  src/pddl/registry.cc
+  src/pddl/relaxation.cc
+  src/pddl/search_common.cc
+  src/pddl/validator.cc
 )
 set(ROAR_ROBOT_PLANNING_CLI_SOURCES
+  src/cli/plan_command.cc
 )

@@ -1,0 +1,57 @@
+// The planner in one call: parse (optionally), ground, search, and the plan
+// as named steps, with the time of each phase.
+#pragma once
+
+#include <cstdint>
+#include <stop_token>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "roar/robot/pddl/ast.h"
+#include "roar/robot/pddl/limits.h"
+#include "roar/robot/pddl/plan.h"
+#include "roar/robot/pddl/search.h"
+#include "roar/robot/pddl/task.h"
+
+namespace roar::robot::pddl {
+
+// How to plan.
+struct PlannerOptions {
+  // A registered search algorithm ("gbfs-ff", "astar", ...).
+  std::string search = "gbfs-ff";
+  // A registered heuristic; empty means the algorithm's default.
+  std::string heuristic;
+  // Time (for grounding and search together), expansions, memory.
+  Limits limits;
+  // Asks a running planner to stop (status kStopped).
+  std::stop_token stop;
+};
+
+// What planning produced.
+struct PlannerResult {
+  SearchStatus status = SearchStatus::kUnsolvable;
+  std::vector<PlanStep> plan;  // when solved
+  int64_t cost = 0;            // action costs, or the length for unit-cost tasks
+  bool unit_cost = true;
+  int num_facts = 0;
+  int num_operators = 0;
+  GroundingStatistics grounding;
+  SearchStatistics search;
+  double parse_seconds = 0;
+  double ground_seconds = 0;
+  double search_seconds = 0;
+  double total_seconds = 0;
+};
+
+// Plans for a parsed problem. A time limit hit during grounding is a result
+// (kTimeLimit), not an error; errors are bad options or ungroundable input.
+absl::StatusOr<PlannerResult> Solve(const Domain& domain, const Problem& problem,
+                                    const PlannerOptions& options = {});
+
+// Reads both files, then Solve; parse time is included in the result.
+absl::StatusOr<PlannerResult> SolveFiles(const std::string& domain_path,
+                                         const std::string& problem_path,
+                                         const PlannerOptions& options = {});
+
+}  // namespace roar::robot::pddl

@@ -1,0 +1,177 @@
+// Disjunctive normal form with quantifier expansion.
+#include "normalize.h"
+
+#include <algorithm>
+
+#include "absl/strings/str_cat.h"
+#include "roar/common/status.h"
+
+namespace roar::robot::pddl {
+namespace {
+
+using Dnf = std::vector<Conjunction>;
+using K = Condition::Kind;
+
+void Substitute(Condition* c, int var, int object) {
+  if (c->kind == K::kAtom) {
+    for (Term& t : c->atom.args) {
+      if (t.is_variable() && t.index == var) t = Term::Obj(object);
+    }
+  }
+  for (Condition& ch : c->children) Substitute(&ch, var, object);
+}
+
+class DnfBuilder {
+ public:
+  DnfBuilder(const std::vector<Variable>& scope, const std::vector<std::vector<int>>& by_type,
+             bool expand_exists, size_t max_terms)
+      : scope_(scope), by_type_(by_type), expand_exists_(expand_exists), max_terms_(max_terms) {}
+
+  absl::StatusOr<Dnf> Build(const Condition& c, bool positive) {
+    switch (c.kind) {
+      case K::kTrue:
+        return positive ? Dnf{Conjunction{}} : Dnf{};
+      case K::kFalse:
+        return positive ? Dnf{} : Dnf{Conjunction{}};
+      case K::kAtom:
+        return Dnf{Conjunction{{}, {Literal{!positive, c.atom}}}};
+      case K::kNot:
+        return Build(c.children[0], !positive);
+      case K::kAnd:
+      case K::kOr: {
+        bool conjunctive = (c.kind == K::kAnd) == positive;
+        Dnf acc = conjunctive ? Dnf{Conjunction{}} : Dnf{};
+        for (const Condition& ch : c.children) {
+          ROAR_ASSIGN_OR_RETURN(Dnf d, Build(ch, positive));
+          if (conjunctive) {
+            ROAR_ASSIGN_OR_RETURN(acc, Cross(acc, d));
+          } else {
+            ROAR_RETURN_IF_ERROR(Append(&acc, std::move(d)));
+          }
+        }
+        return acc;
+      }
+      case K::kImply: {
+        // a -> b is (not a) or b.
+        ROAR_ASSIGN_OR_RETURN(Dnf a, Build(c.children[0], !positive));
+        ROAR_ASSIGN_OR_RETURN(Dnf b, Build(c.children[1], positive));
+        if (positive) {
+          ROAR_RETURN_IF_ERROR(Append(&a, std::move(b)));
+          return a;
+        }
+        return Cross(a, b);
+      }
+      case K::kExists:
+      case K::kForall: {
+        bool existential = (c.kind == K::kExists) == positive;
+        if (existential && !expand_exists_) {
+          ROAR_ASSIGN_OR_RETURN(Dnf d, Build(c.children[0], positive));
+          for (Conjunction& conj : d) {
+            conj.variables.insert(conj.variables.end(), c.variables.begin(), c.variables.end());
+          }
+          return d;
+        }
+        // Expand over every binding of the variables.
+        std::vector<Condition> instances{c.children[0]};
+        for (int v : c.variables) {
+          std::vector<int> objects = ObjectsOf(by_type_, scope_[v].type);
+          std::vector<Condition> next;
+          for (const Condition& inst : instances) {
+            for (int o : objects) {
+              next.push_back(inst);
+              Substitute(&next.back(), v, o);
+            }
+            if (next.size() > max_terms_) return TooBig();
+          }
+          instances = std::move(next);
+        }
+        Dnf acc = existential ? Dnf{} : Dnf{Conjunction{}};
+        for (const Condition& inst : instances) {
+          ROAR_ASSIGN_OR_RETURN(Dnf d, Build(inst, positive));
+          if (existential) {
+            ROAR_RETURN_IF_ERROR(Append(&acc, std::move(d)));
+          } else {
+            ROAR_ASSIGN_OR_RETURN(acc, Cross(acc, d));
+          }
+        }
+        return acc;
+      }
+    }
+    return Dnf{};
+  }
+
+ private:
+  absl::Status TooBig() const {
+    return absl::ResourceExhaustedError(
+        absl::StrCat("a condition expands to more than ", max_terms_,
+                     " conjunctions in disjunctive normal form"));
+  }
+  absl::Status Append(Dnf* acc, Dnf d) {
+    for (Conjunction& c : d) acc->push_back(std::move(c));
+    if (acc->size() > max_terms_) return TooBig();
+    return absl::OkStatus();
+  }
+  absl::StatusOr<Dnf> Cross(const Dnf& a, const Dnf& b) {
+    if (a.size() * b.size() > max_terms_) return TooBig();
+    Dnf out;
+    out.reserve(a.size() * b.size());
+    for (const Conjunction& x : a) {
+      for (const Conjunction& y : b) {
+        Conjunction c = x;
+        c.variables.insert(c.variables.end(), y.variables.begin(), y.variables.end());
+        c.literals.insert(c.literals.end(), y.literals.begin(), y.literals.end());
+        if (!Contradictory(c)) out.push_back(std::move(c));
+      }
+    }
+    return out;
+  }
+  // A conjunction holding an atom and its negation is dropped early.
+  static bool Contradictory(const Conjunction& c) {
+    for (size_t i = 0; i < c.literals.size(); ++i) {
+      for (size_t j = i + 1; j < c.literals.size(); ++j) {
+        if (c.literals[i].negated != c.literals[j].negated &&
+            c.literals[i].atom == c.literals[j].atom) {
+          return true;
+        }
+      }
+    }
+    return false;
+  }
+
+  const std::vector<Variable>& scope_;
+  const std::vector<std::vector<int>>& by_type_;
+  bool expand_exists_;
+  size_t max_terms_;
+};
+
+}  // namespace
+
+std::vector<std::vector<int>> ObjectsByType(const Domain& domain, const Problem& problem) {
+  std::vector<std::vector<int>> out(domain.types.size());
+  for (size_t o = 0; o < problem.objects.size(); ++o) {
+    for (size_t t = 0; t < domain.types.size(); ++t) {
+      if (domain.IsSubtype(problem.objects[o].type, static_cast<int>(t))) {
+        out[t].push_back(static_cast<int>(o));
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<int> ObjectsOf(const std::vector<std::vector<int>>& by_type, const TypeSet& set) {
+  if (set.size() == 1) return by_type[set[0]];
+  std::vector<int> out;
+  for (int t : set) out.insert(out.end(), by_type[t].begin(), by_type[t].end());
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+absl::StatusOr<std::vector<Conjunction>> ToDnf(const Condition& c,
+                                               const std::vector<Variable>& scope,
+                                               const std::vector<std::vector<int>>& by_type,
+                                               bool expand_exists, size_t max_terms) {
+  return DnfBuilder(scope, by_type, expand_exists, max_terms).Build(c, true);
+}
+
+}  // namespace roar::robot::pddl

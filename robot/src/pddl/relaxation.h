@@ -1,0 +1,85 @@
+// The delete relaxation of a ground task and the cost propagation (h_add,
+// h_max) over it that the FF, h_add and h_max heuristics share.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "roar/robot/pddl/heuristic.h"
+
+namespace roar::robot::pddl {
+
+// A monotone priority queue (radix heap) for Dijkstra-like propagation:
+// popped keys never decrease.
+class RadixHeap {
+ public:
+  bool empty() const { return size_ == 0; }
+  void clear();
+  // `key` must be at least the last popped key.
+  void push(uint64_t key, int value);
+  // Removes and returns the entry with the smallest key.
+  std::pair<uint64_t, int> pop();
+
+ private:
+  static int Bucket(uint64_t key, uint64_t last);
+  std::vector<std::pair<uint64_t, int>> buckets_[65];
+  uint64_t last_ = 0;
+  size_t size_ = 0;
+};
+
+// Propositions are the task's facts plus one "fact is false" proposition
+// for each fact some precondition, effect condition or goal requires false,
+// so that negative conditions keep their weight in the relaxation. Relaxed
+// operators: one per ground operator (its unconditional effects) and one per
+// conditional effect (its condition joins the precondition).
+class RelaxedTask {
+ public:
+  // With `unit_cost`, every operator costs 1 (cheaper guidance for greedy
+  // search); otherwise its real cost.
+  RelaxedTask(const Task& task, bool unit_cost);
+
+  enum class Combine { kSum, kMax };
+  // Propagates costs from `state`. Returns the goal cost (sum or max over the
+  // goal propositions), or Heuristic::kDeadEnd.
+  int64_t Explore(StateBits state, Combine combine);
+
+  // After Explore(kSum): marks a relaxed plan by following best supporters
+  // back from the goal. Returns its cost; the ground operators of the plan
+  // that are applicable in `state` go to `preferred` when given.
+  int64_t RelaxedPlan(StateBits state, std::vector<int>* preferred);
+
+  const Task& task() const { return task_; }
+
+ private:
+  struct RelaxedOp {
+    int op;  // ground operator
+    int64_t cost;
+    int pre_begin, pre_end;
+    int eff_begin, eff_end;
+  };
+  void Seed(StateBits state);
+  bool Applicable(StateBits state, int op) const;
+
+  const Task& task_;
+  int num_props_ = 0;
+  std::vector<int> neg_prop_;  // fact -> its "false" proposition or -1
+  std::vector<int> negated_facts_;
+  std::vector<RelaxedOp> ops_;
+  std::vector<int> pre_, eff_;
+  std::vector<int> pre_of_begin_, pre_of_;  // proposition -> relaxed ops (CSR)
+  std::vector<int> no_pre_ops_;
+  std::vector<int> goal_;
+  // Per evaluation.
+  std::vector<int64_t> cost_;
+  std::vector<int> supporter_;
+  std::vector<int> unsatisfied_;
+  std::vector<int64_t> op_cost_;
+  RadixHeap heap_;
+  std::vector<uint32_t> mark_;  // generation stamps: proposition / op marked
+  std::vector<uint32_t> op_mark_;
+  std::vector<uint32_t> ground_mark_;
+  uint32_t generation_ = 0;
+  std::vector<int> stack_;
+};
+
+}  // namespace roar::robot::pddl
