@@ -47,7 +47,8 @@ std::string JsonString(const std::string& s) {
 // Exit code for a failed load or plan call: missing files are "not found",
 // everything else (bad PDDL, bad options) is an input error.
 int ExitFor(const absl::Status& s) {
-  return s.code() == absl::StatusCode::kNotFound && s.message().find("cannot open") != std::string::npos
+  return s.code() == absl::StatusCode::kNotFound &&
+                 s.message().find("cannot open") != std::string::npos
              ? roar::cli::kExitNotFound
              : roar::cli::kExitUsage;
 }
@@ -66,8 +67,10 @@ int RunPlan(std::span<const std::string> args) {
   int64_t max_expansions = -1;
   bool json = false;
   std::string searches, heuristics;
-  for (const auto& [name, summary] : RegisteredSearches()) searches += "  " + name + ": " + summary + "\n";
-  for (const auto& [name, summary] : RegisteredHeuristics()) heuristics += "  " + name + ": " + summary + "\n";
+  for (const auto& [name, summary] : RegisteredSearches())
+    searches += "  " + name + ": " + summary + "\n";
+  for (const auto& [name, summary] : RegisteredHeuristics())
+    heuristics += "  " + name + ": " + summary + "\n";
   roar::cli::ArgParser p(
       "roar-robot plan", "--domain D --problem P [options]",
       "Plans with the built-in PDDL planner and writes the plan in the IPC format.\n"
@@ -135,7 +138,8 @@ int RunPlan(std::span<const std::string> args) {
       << ",\"parse_seconds\":" << r.parse_seconds << ",\"ground_seconds\":" << r.ground_seconds
       << ",\"search_seconds\":" << r.search_seconds << ",\"total_seconds\":" << r.total_seconds
       << ",\"plan\":[";
-    for (size_t i = 0; i < r.plan.size(); ++i) o << (i ? "," : "") << JsonString(r.plan[i].ToString());
+    for (size_t i = 0; i < r.plan.size(); ++i)
+      o << (i ? "," : "") << JsonString(r.plan[i].ToString());
     o << "]}\n";
     std::cout << o.str();
   } else {
@@ -159,9 +163,10 @@ int RunPlan(std::span<const std::string> args) {
 
 int RunValidate(std::span<const std::string> args) {
   std::string domain_path, problem_path, plan_path;
-  roar::cli::ArgParser p("roar-robot validate", "--domain D --problem P --plan FILE",
-                         "Checks a plan (IPC format) against a PDDL problem.\n"
-                         "Exit codes: 0 valid, 1 invalid, 2 usage or PDDL error, 3 file not found.");
+  roar::cli::ArgParser p(
+      "roar-robot validate", "--domain D --problem P --plan FILE",
+      "Checks a plan (IPC format) against a PDDL problem.\n"
+      "Exit codes: 0 valid, 1 invalid, 2 usage or PDDL error, 3 file not found.");
   p.Option("domain", &domain_path, "D", "the PDDL domain file")
       .Option("problem", &problem_path, "P", "the PDDL problem file")
       .Option("plan", &plan_path, "FILE", "the plan file");
@@ -199,8 +204,7 @@ int RunValidate(std::span<const std::string> args) {
 }
 
 const CommandRegistrar kPlan({"plan", "plan with the built-in PDDL planner", &RunPlan});
-const CommandRegistrar kValidate({"validate", "check a plan against a PDDL problem",
-                                  &RunValidate});
+const CommandRegistrar kValidate({"validate", "check a plan against a PDDL problem", &RunValidate});
 
 }  // namespace
 }  // namespace roar::robot::cli

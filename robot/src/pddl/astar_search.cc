@@ -6,7 +6,6 @@
 #include <queue>
 
 #include "absl/strings/str_cat.h"
-
 #include "roar/common/status.h"
 #include "search_common.h"
 
@@ -24,8 +23,8 @@ class AstarSearch final : public SearchEngine {
     SearchResult result;
     ROAR_ASSIGN_OR_RETURN(std::unique_ptr<Heuristic> h, MakeHeuristic(heuristic_, task));
     if (!h->admissible()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "A* needs an admissible heuristic; '", heuristic_, "' is not"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("A* needs an admissible heuristic; '", heuristic_, "' is not"));
     }
     SuccessorGenerator successors(task);
     StateRegistry registry(task.num_facts(), /*store_g=*/true);
@@ -108,8 +107,7 @@ absl::StatusOr<std::unique_ptr<SearchEngine>> MakeAstar(const SearchOptions& opt
   return std::make_unique<AstarSearch>(options.heuristic.empty() ? "hmax" : options.heuristic);
 }
 
-const SearchRegistrar kAstar("astar", "A* for optimal plans (default heuristic: hmax)",
-                             &MakeAstar);
+const SearchRegistrar kAstar("astar", "A* for optimal plans (default heuristic: hmax)", &MakeAstar);
 
 }  // namespace
 }  // namespace roar::robot::pddl

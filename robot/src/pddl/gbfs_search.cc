@@ -70,8 +70,8 @@ class LazyGreedySearch final : public SearchEngine {
     expand(id, value);
     for (;;) {
       if ((result.stats.expanded & 127) == 0) {
-        int64_t memory = static_cast<int64_t>(registry.allocated_bytes() +
-                                              (queues[0].size() + queues[1].size()) * sizeof(Entry));
+        int64_t memory = static_cast<int64_t>(
+            registry.allocated_bytes() + (queues[0].size() + queues[1].size()) * sizeof(Entry));
         if (auto why = stop.Check(result.stats.expanded, memory)) return finish(*why);
       }
       int q;

@@ -16,15 +16,19 @@ namespace {
 
 // A precondition disjunct of an action, the unit that is instantiated.
 struct EffectSchema {
-  int effect = 0;                  // index into Action::effects
-  Conjunction condition;           // one disjunct of the effect condition
-  std::vector<int> vars;           // effect variables not bound by the schema
-  int instantiation_rule = -1;     // rule that binds `vars` (when needed)
+  int effect = 0;               // index into Action::effects
+  Conjunction condition;        // one disjunct of the effect condition
+  std::vector<int> vars;        // effect variables not bound by the schema
+  int instantiation_rule = -1;  // rule that binds `vars` (when needed)
 };
 
 struct Schema {
   int action = 0;
   Conjunction pre;
+  // Precondition parts that are not conjunctions of literals (`or`, `imply`,
+  // `forall`, ...): reachability ignores them (an over-approximation); they
+  // are normalised per instance, once the parameters are bound.
+  std::vector<Condition> complex;
   std::vector<int> vars;  // parameters first, then existential variables
   TupleTable instances{0};
   std::vector<EffectSchema> effects;
@@ -58,9 +62,16 @@ class Grounder {
       index_.emplace_back(static_cast<size_t>(arity) * num_objects_);
     }
     processed_.assign(d_.predicates.size(), 0);
+    // The initial atoms first: static ones decide conditions while normalising.
+    for (const GroundAtom& a : p_.init) Derive(a.predicate, a.args.data());
+    oracle_ = [this](const Atom& a) -> std::optional<bool> {
+      if (fluent_[a.predicate]) return std::nullopt;
+      tuple_.clear();
+      for (const Term& t : a.args) tuple_.push_back(t.index);
+      return facts_[a.predicate].Find(tuple_.data()) >= 0;
+    };
     ROAR_RETURN_IF_ERROR(BuildSchemas());
     BuildRules();
-    for (const GroundAtom& a : p_.init) Derive(a.predicate, a.args.data());
     std::vector<int> binding;
     for (size_t r = 0; r < rules_.size(); ++r) {
       if (!rules_[r].body.empty()) continue;
@@ -86,7 +97,8 @@ class Grounder {
         if (aborted_) break;
       }
     }
-    if (aborted_) return absl::DeadlineExceededError("grounding stopped by the time limit");
+    if (aborted_)
+      return absl::DeadlineExceededError("grounding stopped (time limit or stop request)");
     return BuildTask();
   }
 
@@ -107,11 +119,16 @@ class Grounder {
         for (int o : TypeObjects(v.type)) f[o] = 1;
         fits_.back().push_back(std::move(f));
       }
-      ROAR_ASSIGN_OR_RETURN(auto pre, ToDnf(a.precondition, a.variables, by_type_, false));
+      // Conjunctive parts go to the lifted rules; the rest waits for bindings.
+      Condition simple;
+      simple.kind = Condition::Kind::kAnd;
+      std::vector<Condition> complex;
+      SplitConjunctive(a.precondition, &simple, &complex);
+      ROAR_ASSIGN_OR_RETURN(auto pre, ToDnf(simple, a.variables, by_type_, false, oracle_));
       // Effect conditions are normalised once per action.
       std::vector<std::vector<Conjunction>> effect_dnf;
       for (const Effect& e : a.effects) {
-        ROAR_ASSIGN_OR_RETURN(auto dnf, ToDnf(e.condition, a.variables, by_type_, false));
+        ROAR_ASSIGN_OR_RETURN(auto dnf, ToDnf(e.condition, a.variables, by_type_, false, oracle_));
         effect_dnf.push_back(std::move(dnf));
       }
       for (Conjunction& conj : pre) {
@@ -122,6 +139,7 @@ class Grounder {
           if (std::find(s.vars.begin(), s.vars.end(), v) == s.vars.end()) s.vars.push_back(v);
         }
         s.pre = std::move(conj);
+        s.complex = complex;
         s.instances = TupleTable(static_cast<int>(s.vars.size()));
         for (size_t ei = 0; ei < a.effects.size(); ++ei) {
           for (const Conjunction& c : effect_dnf[ei]) {
@@ -144,6 +162,38 @@ class Grounder {
       }
     }
     return absl::OkStatus();
+  }
+
+  static bool IsConjunctive(const Condition& c) {
+    using K = Condition::Kind;
+    switch (c.kind) {
+      case K::kTrue:
+      case K::kAtom:
+        return true;
+      case K::kNot:
+        return c.children[0].kind == K::kAtom;
+      case K::kAnd:
+      case K::kExists:
+        return std::all_of(c.children.begin(), c.children.end(), IsConjunctive);
+      default:
+        return false;
+    }
+  }
+  static void SplitConjunctive(const Condition& c, Condition* simple,
+                               std::vector<Condition>* complex) {
+    if (c.kind == Condition::Kind::kAnd) {
+      for (const Condition& ch : c.children) SplitConjunctive(ch, simple, complex);
+    } else if (IsConjunctive(c)) {
+      simple->children.push_back(c);
+    } else {
+      complex->push_back(c);
+    }
+  }
+  static void BindCondition(Condition* c, const std::vector<int>& b) {
+    for (Term& t : c->atom.args) {
+      if (t.is_variable() && b[t.index] >= 0) t = Term::Obj(b[t.index]);
+    }
+    for (Condition& ch : c->children) BindCondition(&ch, b);
   }
 
   // Splits a conjunction into reachable-atom body and exact checks.
@@ -198,7 +248,8 @@ class Grounder {
     triggers_.assign(d_.predicates.size(), {});
     for (size_t r = 0; r < rules_.size(); ++r) {
       for (size_t i = 0; i < rules_[r].body.size(); ++i) {
-        triggers_[rules_[r].body[i].predicate].push_back({static_cast<int>(r), static_cast<int>(i)});
+        triggers_[rules_[r].body[i].predicate].push_back(
+            {static_cast<int>(r), static_cast<int>(i)});
       }
     }
   }
@@ -386,9 +437,9 @@ class Grounder {
       total += value_of_[x.function][id];
     }
     if (total < 0 || total != std::floor(total) || total > 1e15) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "action '", a.name, "' has the cost ", total,
-          "; only non-negative integer costs are supported"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("action '", a.name, "' has the cost ", total,
+                       "; only non-negative integer costs are supported"));
     }
     return static_cast<int64_t>(total);
   }
@@ -435,8 +486,8 @@ class Grounder {
       fact_base_[p] = task.num_facts();
       for (int id = 0; id < facts_[p].size(); ++id) {
         const int* t = facts_[p].Get(id);
-        task.facts.push_back(GroundAtom{static_cast<int>(p),
-                                        std::vector<int>(t, t + facts_[p].arity())});
+        task.facts.push_back(
+            GroundAtom{static_cast<int>(p), std::vector<int>(t, t + facts_[p].arity())});
       }
     }
     for (const GroundAtom& a : p_.init) {
@@ -445,88 +496,113 @@ class Grounder {
     }
     SortUnique(&task.init);
     values_.clear();
-    for (const Function& f : d_.functions) values_.emplace_back(static_cast<int>(f.parameters.size()));
+    for (const Function& f : d_.functions)
+      values_.emplace_back(static_cast<int>(f.parameters.size()));
     value_of_.assign(d_.functions.size(), {});
     for (const FunctionValue& v : p_.init_values) {
       bool inserted = false;
       int id = values_[v.function].Insert(v.args.data(), &inserted);
-      if (inserted) value_of_[v.function].push_back(v.value);
-      else value_of_[v.function][id] = v.value;
+      if (inserted)
+        value_of_[v.function].push_back(v.value);
+      else
+        value_of_[v.function][id] = v.value;
     }
 
+    // After the fixpoint, unreachable fluent atoms are known to be false too.
+    final_oracle_ = [this](const Atom& a) -> std::optional<bool> {
+      tuple_.clear();
+      for (const Term& t : a.args) tuple_.push_back(t.index);
+      bool reachable = facts_[a.predicate].Find(tuple_.data()) >= 0;
+      if (!fluent_[a.predicate] || !reachable) return reachable;
+      return std::nullopt;
+    };
     std::vector<int> b;
     for (size_t si = 0; si < schemas_.size(); ++si) {
       Schema& s = schemas_[si];
       const Action& a = d_.actions[s.action];
       for (int inst = 0; inst < s.instances.size(); ++inst) {
         if ((inst & 1023) == 0 && stop_.Check()) {
-          return absl::DeadlineExceededError("grounding stopped by the time limit");
+          return absl::DeadlineExceededError("grounding stopped (time limit or stop request)");
         }
         b.assign(scope_size_[si], -1);
         const int* t = s.instances.Get(inst);
         for (size_t k = 0; k < s.vars.size(); ++k) b[s.vars[k]] = t[k];
-        GroundOperator op;
-        op.action = s.action;
-        op.args.assign(t, t + a.num_parameters);
-        if (!GroundLiterals(s.pre, b, &op.pre_pos, &op.pre_neg)) continue;
-        SortUnique(&op.pre_pos);
-        SortUnique(&op.pre_neg);
-        if (Intersects(op.pre_pos, op.pre_neg)) {
-          ++task.stats.pruned_operators;
-          continue;
+        GroundOperator base;
+        base.action = s.action;
+        base.args.assign(t, t + a.num_parameters);
+        if (!GroundLiterals(s.pre, b, &base.pre_pos, &base.pre_neg)) continue;
+        // One operator per disjunct of the complex parts under this binding.
+        std::vector<Conjunction> options{Conjunction{}};
+        if (!s.complex.empty()) {
+          Condition rest;
+          rest.kind = Condition::Kind::kAnd;
+          rest.children = s.complex;
+          BindCondition(&rest, b);
+          ROAR_ASSIGN_OR_RETURN(options, ToDnf(rest, a.variables, by_type_, true, final_oracle_));
         }
-        for (const EffectSchema& es : s.effects) {
-          const Effect& e = a.effects[es.effect];
-          auto emit = [&](std::vector<int>& bb) {
-            GroundConditionalEffect ce;
-            if (!GroundLiterals(es.condition, bb, &ce.pre_pos, &ce.pre_neg)) return;
-            ce.fact = FactId(e.atom, bb);
-            if (ce.fact < 0) return;  // deleting an unreachable fact
-            ce.is_delete = e.is_delete;
-            SortUnique(&ce.pre_pos);
-            SortUnique(&ce.pre_neg);
-            // Conditions implied by the precondition are dropped.
-            std::erase_if(ce.pre_pos, [&](int f) {
-              return std::binary_search(op.pre_pos.begin(), op.pre_pos.end(), f);
-            });
-            std::erase_if(ce.pre_neg, [&](int f) {
-              return std::binary_search(op.pre_neg.begin(), op.pre_neg.end(), f);
-            });
-            if (Intersects(ce.pre_pos, op.pre_neg) || Intersects(ce.pre_neg, op.pre_pos) ||
-                Intersects(ce.pre_pos, ce.pre_neg)) {
-              return;  // never fires
-            }
-            if (ce.pre_pos.empty() && ce.pre_neg.empty()) {
-              (ce.is_delete ? op.del : op.add).push_back(ce.fact);
-            } else {
-              op.conditional.push_back(std::move(ce));
-            }
-          };
-          if (es.instantiation_rule < 0) {
-            if (ChecksOf(es.condition, b)) emit(b);
+        for (const Conjunction& option : options) {
+          GroundOperator op = base;
+          if (!GroundLiterals(option, b, &op.pre_pos, &op.pre_neg)) continue;
+          SortUnique(&op.pre_pos);
+          SortUnique(&op.pre_neg);
+          if (Intersects(op.pre_pos, op.pre_neg)) {
+            ++task.stats.pruned_operators;
             continue;
           }
-          const Rule& r = inst_rules_[es.instantiation_rule];
-          std::vector<char> done(r.body.size(), 0);
-          Match(r, b, done, static_cast<int>(r.body.size()), false, emit);
+          for (const EffectSchema& es : s.effects) {
+            const Effect& e = a.effects[es.effect];
+            auto emit = [&](std::vector<int>& bb) {
+              GroundConditionalEffect ce;
+              if (!GroundLiterals(es.condition, bb, &ce.pre_pos, &ce.pre_neg)) return;
+              ce.fact = FactId(e.atom, bb);
+              if (ce.fact < 0) return;  // deleting an unreachable fact
+              ce.is_delete = e.is_delete;
+              SortUnique(&ce.pre_pos);
+              SortUnique(&ce.pre_neg);
+              // Conditions implied by the precondition are dropped.
+              std::erase_if(ce.pre_pos, [&](int f) {
+                return std::binary_search(op.pre_pos.begin(), op.pre_pos.end(), f);
+              });
+              std::erase_if(ce.pre_neg, [&](int f) {
+                return std::binary_search(op.pre_neg.begin(), op.pre_neg.end(), f);
+              });
+              if (Intersects(ce.pre_pos, op.pre_neg) || Intersects(ce.pre_neg, op.pre_pos) ||
+                  Intersects(ce.pre_pos, ce.pre_neg)) {
+                return;  // never fires
+              }
+              if (ce.pre_pos.empty() && ce.pre_neg.empty()) {
+                (ce.is_delete ? op.del : op.add).push_back(ce.fact);
+              } else {
+                op.conditional.push_back(std::move(ce));
+              }
+            };
+            if (es.instantiation_rule < 0) {
+              if (ChecksOf(es.condition, b)) emit(b);
+              continue;
+            }
+            const Rule& r = inst_rules_[es.instantiation_rule];
+            std::vector<char> done(r.body.size(), 0);
+            Match(r, b, done, static_cast<int>(r.body.size()), false, emit);
+          }
+          SortUnique(&op.add);
+          SortUnique(&op.del);
+          // Delete-then-add: a fact both deleted and added stays true.
+          std::erase_if(op.del,
+                        [&](int f) { return std::binary_search(op.add.begin(), op.add.end(), f); });
+          bool defined = true;
+          ROAR_ASSIGN_OR_RETURN(op.cost, Cost(a, b, &defined));
+          if (!defined) {
+            ++task.stats.pruned_operators;
+            continue;
+          }
+          task.operators.push_back(std::move(op));
         }
-        SortUnique(&op.add);
-        SortUnique(&op.del);
-        // Delete-then-add: a fact both deleted and added stays true.
-        std::erase_if(op.del,
-                      [&](int f) { return std::binary_search(op.add.begin(), op.add.end(), f); });
-        bool defined = true;
-        ROAR_ASSIGN_OR_RETURN(op.cost, Cost(a, b, &defined));
-        if (!defined) {
-          ++task.stats.pruned_operators;
-          continue;
-        }
-        task.operators.push_back(std::move(op));
       }
     }
     ROAR_RETURN_IF_ERROR(BuildGoal(&task));
-    task.unit_cost = std::all_of(task.operators.begin(), task.operators.end(),
-                                 [&](const GroundOperator& o) { return o.cost == 1 || o.action < 0; });
+    task.unit_cost =
+        std::all_of(task.operators.begin(), task.operators.end(),
+                    [&](const GroundOperator& o) { return o.cost == 1 || o.action < 0; });
     if (!task.unit_cost) {
       for (GroundOperator& o : task.operators) {
         if (o.action < 0) o.cost = 0;
@@ -554,7 +630,8 @@ class Grounder {
   }
 
   absl::Status BuildGoal(Task* task) {
-    ROAR_ASSIGN_OR_RETURN(auto dnf, ToDnf(p_.goal, p_.goal_variables, by_type_, true));
+    ROAR_ASSIGN_OR_RETURN(auto dnf,
+                          ToDnf(p_.goal, p_.goal_variables, by_type_, true, final_oracle_));
     std::vector<int> none;
     std::vector<std::pair<std::vector<int>, std::vector<int>>> options;
     for (const Conjunction& c : dnf) {
@@ -601,8 +678,8 @@ class Grounder {
   std::vector<std::pair<int, int>> queue_;
   size_t head_ = 0;
   std::vector<Schema> schemas_;
-  std::vector<int> scope_size_;                           // per schema
-  std::vector<std::vector<std::vector<char>>> fits_;      // [action][var][object]
+  std::vector<int> scope_size_;                       // per schema
+  std::vector<std::vector<std::vector<char>>> fits_;  // [action][var][object]
   const std::vector<std::vector<char>>* current_fits_ = nullptr;
   std::vector<Rule> rules_;
   std::vector<Rule> inst_rules_;
@@ -611,6 +688,8 @@ class Grounder {
   std::vector<TupleTable> values_;
   std::vector<std::vector<double>> value_of_;
   std::vector<int> tuple_;
+  AtomOracle oracle_;        // static atoms, while building the rules
+  AtomOracle final_oracle_;  // also unreachable fluent atoms, after the fixpoint
   int64_t fired_ = 0;
   bool aborted_ = false;
 };

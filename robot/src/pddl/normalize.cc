@@ -24,8 +24,12 @@ void Substitute(Condition* c, int var, int object) {
 class DnfBuilder {
  public:
   DnfBuilder(const std::vector<Variable>& scope, const std::vector<std::vector<int>>& by_type,
-             bool expand_exists, size_t max_terms)
-      : scope_(scope), by_type_(by_type), expand_exists_(expand_exists), max_terms_(max_terms) {}
+             bool expand_exists, const AtomOracle& oracle, size_t max_terms)
+      : scope_(scope),
+        by_type_(by_type),
+        expand_exists_(expand_exists),
+        oracle_(oracle),
+        max_terms_(max_terms) {}
 
   absl::StatusOr<Dnf> Build(const Condition& c, bool positive) {
     switch (c.kind) {
@@ -33,8 +37,20 @@ class DnfBuilder {
         return positive ? Dnf{Conjunction{}} : Dnf{};
       case K::kFalse:
         return positive ? Dnf{} : Dnf{Conjunction{}};
-      case K::kAtom:
+      case K::kAtom: {
+        bool ground = std::none_of(c.atom.args.begin(), c.atom.args.end(),
+                                   [](const Term& t) { return t.is_variable(); });
+        if (ground && c.atom.predicate == Atom::kEquality) {
+          bool holds = c.atom.args[0] == c.atom.args[1];
+          return holds == positive ? Dnf{Conjunction{}} : Dnf{};
+        }
+        if (ground && oracle_) {
+          if (std::optional<bool> holds = oracle_(c.atom)) {
+            return *holds == positive ? Dnf{Conjunction{}} : Dnf{};
+          }
+        }
         return Dnf{Conjunction{{}, {Literal{!positive, c.atom}}}};
+      }
       case K::kNot:
         return Build(c.children[0], !positive);
       case K::kAnd:
@@ -102,9 +118,9 @@ class DnfBuilder {
 
  private:
   absl::Status TooBig() const {
-    return absl::ResourceExhaustedError(
-        absl::StrCat("a condition expands to more than ", max_terms_,
-                     " conjunctions in disjunctive normal form"));
+    return absl::ResourceExhaustedError(absl::StrCat("a condition expands to more than ",
+                                                     max_terms_,
+                                                     " conjunctions in disjunctive normal form"));
   }
   absl::Status Append(Dnf* acc, Dnf d) {
     for (Conjunction& c : d) acc->push_back(std::move(c));
@@ -141,6 +157,7 @@ class DnfBuilder {
   const std::vector<Variable>& scope_;
   const std::vector<std::vector<int>>& by_type_;
   bool expand_exists_;
+  const AtomOracle& oracle_;
   size_t max_terms_;
 };
 
@@ -170,8 +187,47 @@ std::vector<int> ObjectsOf(const std::vector<std::vector<int>>& by_type, const T
 absl::StatusOr<std::vector<Conjunction>> ToDnf(const Condition& c,
                                                const std::vector<Variable>& scope,
                                                const std::vector<std::vector<int>>& by_type,
-                                               bool expand_exists, size_t max_terms) {
-  return DnfBuilder(scope, by_type, expand_exists, max_terms).Build(c, true);
+                                               bool expand_exists, const AtomOracle& oracle,
+                                               size_t max_terms) {
+  ROAR_ASSIGN_OR_RETURN(
+      std::vector<Conjunction> dnf,
+      DnfBuilder(scope, by_type, expand_exists, oracle, max_terms).Build(c, true));
+  // Drop duplicate literals, then conjunctions that contain another one (the
+  // smaller one is weaker, so it already covers them).
+  auto key = [](const Literal& l) {
+    std::vector<int> k{l.negated ? 1 : 0, l.atom.predicate};
+    for (const Term& t : l.atom.args) k.push_back(t.is_variable() ? -1 - t.index : t.index);
+    return k;
+  };
+  std::vector<std::vector<std::vector<int>>> keys;
+  for (Conjunction& conj : dnf) {
+    std::vector<std::vector<int>> ks;
+    std::vector<Literal> kept;
+    for (Literal& l : conj.literals) {
+      auto k = key(l);
+      if (std::find(ks.begin(), ks.end(), k) != ks.end()) continue;
+      ks.push_back(std::move(k));
+      kept.push_back(std::move(l));
+    }
+    conj.literals = std::move(kept);
+    std::sort(ks.begin(), ks.end());
+    keys.push_back(std::move(ks));
+  }
+  if (dnf.size() < 2 || dnf.size() > 2000) return dnf;
+  std::vector<bool> drop(dnf.size(), false);
+  for (size_t i = 0; i < dnf.size(); ++i) {
+    for (size_t j = 0; j < dnf.size() && !drop[i]; ++j) {
+      if (i == j || drop[j] || !dnf[j].variables.empty() || !dnf[i].variables.empty()) continue;
+      bool subset = std::includes(keys[i].begin(), keys[i].end(), keys[j].begin(), keys[j].end());
+      // Equal conjunctions: keep the first.
+      if (subset && (keys[i].size() > keys[j].size() || j < i)) drop[i] = true;
+    }
+  }
+  std::vector<Conjunction> out;
+  for (size_t i = 0; i < dnf.size(); ++i) {
+    if (!drop[i]) out.push_back(std::move(dnf[i]));
+  }
+  return out;
 }
 
 }  // namespace roar::robot::pddl

@@ -2,6 +2,8 @@
 // universal quantifiers expanded over the problem's objects.
 #pragma once
 
+#include <functional>
+#include <optional>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -28,13 +30,21 @@ std::vector<std::vector<int>> ObjectsByType(const Domain& domain, const Problem&
 // The objects fitting a type union, ascending.
 std::vector<int> ObjectsOf(const std::vector<std::vector<int>>& by_type, const TypeSet& set);
 
+// Decides an atom that is known before search (ground `=`, static atoms),
+// or returns nullopt.
+using AtomOracle = std::function<std::optional<bool>(const Atom&)>;
+
 // `c` as a disjunction of conjunctions. `forall` (and `exists` under
 // negation) is expanded over the objects of its variables' types; `exists`
 // becomes variables of the conjunction, or is expanded as well when
-// `expand_exists`. RESOURCE_EXHAUSTED past `max_terms` conjunctions.
+// `expand_exists`. Atoms the oracle decides become true or false, and
+// conjunctions that contain another are dropped, which keeps expansions of
+// `imply` over static predicates small. RESOURCE_EXHAUSTED past `max_terms`
+// conjunctions.
 absl::StatusOr<std::vector<Conjunction>> ToDnf(const Condition& c,
                                                const std::vector<Variable>& scope,
                                                const std::vector<std::vector<int>>& by_type,
-                                               bool expand_exists, size_t max_terms = 200000);
+                                               bool expand_exists, const AtomOracle& oracle = {},
+                                               size_t max_terms = 200000);
 
 }  // namespace roar::robot::pddl

@@ -136,20 +136,16 @@ class Interpreter {
   }
   // An error at the closing parenthesis of `list` (something is missing).
   absl::Status ExpectedAtEnd(const SExpr& list, const std::string& what) const {
-    return absl::InvalidArgumentError(absl::StrCat(file_, ":", list.end_line, ":",
-                                                   list.end_column, ": expected ", what,
-                                                   ", found ')'"));
+    return absl::InvalidArgumentError(absl::StrCat(file_, ":", list.end_line, ":", list.end_column,
+                                                   ": expected ", what, ", found ')'"));
   }
   absl::Status Unsupported(const SExpr& at, const std::string& what) const {
-    return absl::UnimplementedError(absl::StrCat(file_, ":", at.line, ":", at.column, ": ", what,
-                                                 " is not supported"));
+    return absl::UnimplementedError(
+        absl::StrCat(file_, ":", at.line, ":", at.column, ": ", what, " is not supported"));
   }
-  static bool IsKeyword(const SExpr& e, std::string_view kw) {
-    return !e.is_list && e.text == kw;
-  }
+  static bool IsKeyword(const SExpr& e, std::string_view kw) { return !e.is_list && e.text == kw; }
   static bool IsName(const SExpr& e) {
-    return !e.is_list && !e.text.empty() && e.text[0] != '?' && e.text[0] != ':' &&
-           e.text != "-";
+    return !e.is_list && !e.text.empty() && e.text[0] != '?' && e.text[0] != ':' && e.text != "-";
   }
   static bool IsVariable(const SExpr& e) {
     return !e.is_list && e.text.size() > 1 && e.text[0] == '?';
@@ -235,8 +231,8 @@ class Interpreter {
     if (!IsName(e)) return Expected(e, "a variable or an object name");
     int o = FindObject(e.text);
     if (o < 0) {
-      return Err(e, absl::StrCat("undefined ", problem_ ? "object" : "constant", " '", e.text,
-                                 "'"));
+      return Err(e,
+                 absl::StrCat("undefined ", problem_ ? "object" : "constant", " '", e.text, "'"));
     }
     return Term::Obj(o);
   }
@@ -258,7 +254,8 @@ class Interpreter {
       arity = 2;
     } else {
       atom.predicate = domain_->FindPredicate(head.text);
-      if (atom.predicate < 0) return Err(head, absl::StrCat("undefined predicate '", head.text, "'"));
+      if (atom.predicate < 0)
+        return Err(head, absl::StrCat("undefined predicate '", head.text, "'"));
       arity = domain_->predicates[atom.predicate].parameters.size();
     }
     if (e.items.size() - 1 != arity) {
@@ -511,7 +508,8 @@ class DomainInterpreter : public Interpreter {
       if (key.is_list || key.text.empty() || key.text[0] != ':') {
         return Expected(key, "':parameters', ':precondition' or ':effect'");
       }
-      if (i + 1 >= s.items.size()) return ExpectedAtEnd(s, absl::StrCat("a value for '", key.text, "'"));
+      if (i + 1 >= s.items.size())
+        return ExpectedAtEnd(s, absl::StrCat("a value for '", key.text, "'"));
       const SExpr& val = s.items[i + 1];
       if (key.text == ":parameters") {
         if (seen_params || a.variables.size() > 0) {
@@ -549,7 +547,8 @@ class DomainInterpreter : public Interpreter {
       return absl::OkStatus();
     }
     if (op == "forall") {
-      if (e.items.size() < 3) return ExpectedAtEnd(e, e.items.size() < 2 ? "a variable list" : "an effect");
+      if (e.items.size() < 3)
+        return ExpectedAtEnd(e, e.items.size() < 2 ? "a variable list" : "an effect");
       if (e.items.size() > 3) return Expected(e.items[3], "')'");
       ROAR_ASSIGN_OR_RETURN(std::vector<int> bound, VariableList(e.items[1], scope_));
       std::vector<int> all = vars;
@@ -561,7 +560,8 @@ class DomainInterpreter : public Interpreter {
       return st;
     }
     if (op == "when") {
-      if (e.items.size() < 3) return ExpectedAtEnd(e, e.items.size() < 2 ? "a condition" : "an effect");
+      if (e.items.size() < 3)
+        return ExpectedAtEnd(e, e.items.size() < 2 ? "a condition" : "an effect");
       if (e.items.size() > 3) return Expected(e.items[3], "')'");
       ROAR_ASSIGN_OR_RETURN(Condition c, ParseCondition(e.items[1]));
       Condition both;
@@ -577,7 +577,8 @@ class DomainInterpreter : public Interpreter {
     if (op == "increase") {
       if (e.items.size() != 3) return Expected(e, "'(increase (total-cost) VALUE)'");
       const SExpr& target = e.items[1];
-      if (!target.is_list || target.items.size() != 1 || !IsKeyword(target.items[0], "total-cost")) {
+      if (!target.is_list || target.items.size() != 1 ||
+          !IsKeyword(target.items[0], "total-cost")) {
         return Unsupported(target, "a numeric effect on anything but (total-cost)");
       }
       if (!vars.empty() || cond.kind != Condition::Kind::kTrue) {
@@ -628,7 +629,8 @@ class DomainInterpreter : public Interpreter {
     }
     x.kind = NumericExpr::Kind::kFunction;
     x.function = d_.FindFunction(e.items[0].text);
-    if (x.function < 0) return Err(e.items[0], absl::StrCat("undefined function '", e.items[0].text, "'"));
+    if (x.function < 0)
+      return Err(e.items[0], absl::StrCat("undefined function '", e.items[0].text, "'"));
     size_t arity = d_.functions[x.function].parameters.size();
     if (e.items.size() - 1 != arity) {
       return Err(e.items[0], absl::StrCat("function '", e.items[0].text, "' takes ", arity,
@@ -747,7 +749,9 @@ class ProblemInterpreter : public Interpreter {
       p_.init_values.push_back(std::move(v));
       return absl::OkStatus();
     }
-    if (IsKeyword(e.items[0], "not")) return Err(e.items[0], "expected a positive atom, found 'not' (the initial state is closed-world)");
+    if (IsKeyword(e.items[0], "not"))
+      return Err(e.items[0],
+                 "expected a positive atom, found 'not' (the initial state is closed-world)");
     ROAR_ASSIGN_OR_RETURN(Atom a, ParseAtom(e, /*allow_equality=*/false));
     GroundAtom g{a.predicate, {}};
     for (const Term& t : a.args) g.args.push_back(t.index);

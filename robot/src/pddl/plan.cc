@@ -64,7 +64,8 @@ absl::StatusOr<std::vector<PlanStep>> ParsePlan(std::string_view text, const std
       }
       if (i >= l.size() || l[i] != '(') return err(pos + i, pos, "expected '(' starting a step");
       size_t close = l.find(')', i);
-      if (close == std::string_view::npos) return err(pos + l.size(), pos, "expected ')' closing the step");
+      if (close == std::string_view::npos)
+        return err(pos + l.size(), pos, "expected ')' closing the step");
       std::vector<std::string> words;
       std::string word;
       for (size_t k = i + 1; k < close; ++k) {

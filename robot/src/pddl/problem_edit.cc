@@ -139,12 +139,15 @@ std::vector<ObjectRequirement> RequirementsOf(const Domain& domain,
       if (plan[s].args[k] != object) continue;
       ForEachAtom(a.precondition, false, [&](const Atom& atom, bool negated) {
         if (atom.predicate == Atom::kEquality) return;
-        bool mentions = std::any_of(atom.args.begin(), atom.args.end(), [&](const Term& t) {
-          return t.is_variable() && t.index == k;
-        });
+        bool mentions = std::any_of(atom.args.begin(), atom.args.end(),
+                                    [&](const Term& t) { return t.is_variable() && t.index == k; });
         if (!mentions) return;
-        ObjectRequirement r{static_cast<int>(s), a.name, a.variables[k].name,
-                            domain.predicates[atom.predicate].name, {}, negated};
+        ObjectRequirement r{static_cast<int>(s),
+                            a.name,
+                            a.variables[k].name,
+                            domain.predicates[atom.predicate].name,
+                            {},
+                            negated};
         for (const Term& t : atom.args) {
           if (!t.is_variable()) {
             r.args.push_back(domain.constants[t.index].name);

@@ -61,8 +61,8 @@ absl::StatusOr<std::unique_ptr<Heuristic>> MakeHeuristic(const std::string& name
                                                          const Task& task) {
   auto it = Heuristics().find(name);
   if (it == Heuristics().end()) {
-    return absl::NotFoundError(absl::StrCat("unknown heuristic '", name,
-                                            "' (known: ", Names(Heuristics()), ")"));
+    return absl::NotFoundError(
+        absl::StrCat("unknown heuristic '", name, "' (known: ", Names(Heuristics()), ")"));
   }
   return it->second.factory(task);
 }

@@ -101,7 +101,8 @@ RelaxedTask::RelaxedTask(const Task& task, bool unit_cost) : task_(task) {
   pre_of_.resize(pre_.size());
   std::vector<int> fill(pre_of_begin_.begin(), pre_of_begin_.end() - 1);
   for (size_t r = 0; r < ops_.size(); ++r) {
-    for (int i = ops_[r].pre_begin; i < ops_[r].pre_end; ++i) pre_of_[fill[pre_[i]]++] = static_cast<int>(r);
+    for (int i = ops_[r].pre_begin; i < ops_[r].pre_end; ++i)
+      pre_of_[fill[pre_[i]]++] = static_cast<int>(r);
     if (ops_[r].pre_begin == ops_[r].pre_end) no_pre_ops_.push_back(static_cast<int>(r));
   }
   goal_ = task.goal_pos;

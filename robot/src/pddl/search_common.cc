@@ -106,8 +106,9 @@ void ApplyOperator(const Task& task, int op, StateBits state, size_t num_words, 
   adds.assign(o.add.begin(), o.add.end());
   for (int f : o.del) out[f >> 6] &= ~(uint64_t{1} << (f & 63));
   for (const GroundConditionalEffect& e : o.conditional) {
-    bool fires = std::all_of(e.pre_pos.begin(), e.pre_pos.end(), [&](int f) { return Holds(state, f); }) &&
-                 std::none_of(e.pre_neg.begin(), e.pre_neg.end(), [&](int f) { return Holds(state, f); });
+    bool fires =
+        std::all_of(e.pre_pos.begin(), e.pre_pos.end(), [&](int f) { return Holds(state, f); }) &&
+        std::none_of(e.pre_neg.begin(), e.pre_neg.end(), [&](int f) { return Holds(state, f); });
     if (!fires) continue;
     if (e.is_delete) {
       out[e.fact >> 6] &= ~(uint64_t{1} << (e.fact & 63));
@@ -154,8 +155,9 @@ std::vector<int> ExtractPlan(const Task& task, const StateRegistry& registry,
       if (best < 0 || task.operators[op].cost < task.operators[best].cost) best = op;
     }
     if (best < 0) continue;  // cannot happen: the child was generated from the parent
+    if (task.IsArtificial(best)) continue;
     *cost += task.operators[best].cost;
-    if (!task.IsArtificial(best)) plan.push_back(best);
+    plan.push_back(best);
   }
   return plan;
 }
@@ -164,8 +166,10 @@ void RecordRegistry(const StateRegistry& registry, SearchStatistics* stats) {
   stats->stored_states = static_cast<int64_t>(registry.size());
   stats->registry_bytes = static_cast<int64_t>(registry.allocated_bytes());
   stats->packed_state_bytes = static_cast<int64_t>(registry.packed_bytes());
-  stats->bytes_per_state =
-      registry.size() ? static_cast<double>(registry.allocated_bytes()) / registry.size() : 0;
+  if (registry.size() == 0) return;
+  double n = static_cast<double>(registry.size());
+  stats->bytes_per_state = static_cast<double>(registry.used_bytes()) / n;
+  stats->allocated_bytes_per_state = static_cast<double>(registry.allocated_bytes()) / n;
 }
 
 }  // namespace roar::robot::pddl

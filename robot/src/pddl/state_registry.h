@@ -2,6 +2,7 @@
 // ceil(facts / 8) bytes, with a hash index, a parent link and (for A*) a g value.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <memory>
@@ -10,29 +11,31 @@
 
 namespace roar::robot::pddl {
 
-// A growable array in fixed-size chunks, so that growing never copies and
-// never holds more than one partly used chunk.
+// A growable array in fixed-size chunks (about 16 KiB), so that growing never
+// copies and never holds more than one partly used chunk.
 template <typename T>
 class ChunkedArray {
  public:
-  explicit ChunkedArray(size_t element_size = 1) : element_size_(element_size) {}
+  explicit ChunkedArray(size_t element_size = 1)
+      : element_size_(element_size),
+        chunk_(std::max<size_t>(16, 16384 / (element_size * sizeof(T)))) {}
   // Appends one element of element_size values (zeroed); returns its index.
   size_t Append() {
-    if (size_ % kChunk == 0) {
-      chunks_.push_back(std::make_unique<T[]>(kChunk * element_size_));
+    if (size_ % chunk_ == 0) {
+      chunks_.push_back(std::make_unique<T[]>(chunk_ * element_size_));
     }
     return size_++;
   }
-  T* operator[](size_t i) { return chunks_[i / kChunk].get() + (i % kChunk) * element_size_; }
+  T* operator[](size_t i) { return chunks_[i / chunk_].get() + (i % chunk_) * element_size_; }
   const T* operator[](size_t i) const {
-    return chunks_[i / kChunk].get() + (i % kChunk) * element_size_;
+    return chunks_[i / chunk_].get() + (i % chunk_) * element_size_;
   }
   size_t size() const { return size_; }
-  size_t allocated_bytes() const { return chunks_.size() * kChunk * element_size_ * sizeof(T); }
+  size_t allocated_bytes() const { return chunks_.size() * chunk_ * element_size_ * sizeof(T); }
 
  private:
-  static constexpr size_t kChunk = 4096;
   size_t element_size_;
+  size_t chunk_;
   size_t size_ = 0;
   std::vector<std::unique_ptr<T[]>> chunks_;
 };
@@ -48,7 +51,7 @@ class StateRegistry {
         packed_bytes_((num_facts + 7) / 8),
         states_(packed_bytes_ == 0 ? 1 : packed_bytes_),
         g_element_(store_g ? 1 : 0),
-        slots_(1024, kNone) {}
+        slots_(16, kNone) {}
 
   size_t num_words() const { return num_words_; }
   size_t packed_bytes() const { return packed_bytes_; }

@@ -137,8 +137,8 @@ ValidationResult ValidatePlan(const Domain& domain, const Problem& problem,
     r.cost = static_cast<int64_t>(cost);
     r.failed_step = step;
     r.failed_condition = std::move(condition);
-    r.message = step >= 0 ? absl::StrCat("step ", step + 1, " ", plan[step].ToString(), ": ", why)
-                          : why;
+    r.message =
+        step >= 0 ? absl::StrCat("step ", step + 1, " ", plan[step].ToString(), ": ", why) : why;
     r.final_state.assign(ev.state.begin(), ev.state.end());
     return r;
   };
@@ -149,16 +149,18 @@ ValidationResult ValidatePlan(const Domain& domain, const Problem& problem,
     if (ai < 0) return fail(step, "", absl::StrCat("unknown action '", s.action, "'"));
     const Action& a = domain.actions[ai];
     if (static_cast<int>(s.args.size()) != a.num_parameters) {
-      return fail(step, "", absl::StrCat("action '", a.name, "' takes ", a.num_parameters,
-                                         " arguments, the step has ", s.args.size()));
+      return fail(step, "",
+                  absl::StrCat("action '", a.name, "' takes ", a.num_parameters,
+                               " arguments, the step has ", s.args.size()));
     }
     std::vector<int> b(a.variables.size(), -1);
     for (int k = 0; k < a.num_parameters; ++k) {
       int o = problem.FindObject(s.args[k]);
       if (o < 0) return fail(step, "", absl::StrCat("unknown object '", s.args[k], "'"));
       if (!domain.Fits(problem.objects[o].type, a.variables[k].type)) {
-        return fail(step, "", absl::StrCat("object '", s.args[k], "' does not fit the type of ",
-                                           a.variables[k].name));
+        return fail(step, "",
+                    absl::StrCat("object '", s.args[k], "' does not fit the type of ",
+                                 a.variables[k].name));
       }
       b[k] = o;
     }

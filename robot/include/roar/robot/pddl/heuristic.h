@@ -47,8 +47,7 @@ class HeuristicRegistrar {
 };
 
 // Creates the heuristic called `name`; NOT_FOUND names the known ones.
-absl::StatusOr<std::unique_ptr<Heuristic>> MakeHeuristic(const std::string& name,
-                                                         const Task& task);
+absl::StatusOr<std::unique_ptr<Heuristic>> MakeHeuristic(const std::string& name, const Task& task);
 
 // (name, summary) of every registered heuristic, ordered by name.
 std::vector<std::pair<std::string, std::string>> RegisteredHeuristics();

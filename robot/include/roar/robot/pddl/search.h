@@ -22,10 +22,14 @@ struct SearchStatistics {
   int64_t evaluated = 0;  // heuristic evaluations
   int64_t reopened = 0;   // states expanded again with a cheaper path (A*)
   int64_t stored_states = 0;
-  // Bytes the state registry holds (packed states, hash index, parent
-  // links and g values) and that per stored state.
+  // Bytes the state registry allocated (packed states, hash index, parent
+  // links, g values), including the unused tail of its last chunks.
   int64_t registry_bytes = 0;
+  // Bytes per stored state that the representation needs: packed state,
+  // parent link, g value (A* only) and the state's share of the hash index.
   double bytes_per_state = 0;
+  // registry_bytes per stored state (approaches bytes_per_state as the search grows).
+  double allocated_bytes_per_state = 0;
   // Bytes of one packed state: ceil(facts / 8).
   int64_t packed_state_bytes = 0;
   int64_t initial_h = -1;
