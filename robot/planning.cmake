@@ -1,5 +1,6 @@
 # Sources of the PDDL planner (part of roar::robot) and its roar-robot commands.
 set(ROAR_ROBOT_PLANNING_SOURCES
+  src/pddl/add_heuristic.cc
   src/pddl/ast.cc
   src/pddl/astar_search.cc
   src/pddl/blind_heuristic.cc

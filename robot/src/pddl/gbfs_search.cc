@@ -8,7 +8,6 @@
 // Successors are queued with their parent's h; the helpful-action queue gets
 // 1000 extra turns whenever the best h improves.
 #include <memory>
-#include <queue>
 
 #include "roar/common/status.h"
 #include "search_common.h"
@@ -16,9 +15,9 @@
 namespace roar::robot::pddl {
 namespace {
 
-class LazyGreedySearch final : public SearchEngine {
+class GreedySearch final : public SearchEngine {
  public:
-  explicit LazyGreedySearch(std::string heuristic) : heuristic_(std::move(heuristic)) {}
+  GreedySearch(std::string heuristic, bool lazy) : heuristic_(std::move(heuristic)), lazy_(lazy) {}
 
   absl::StatusOr<SearchResult> Search(const Task& task, const TerminationCondition& stop) override {
     TerminationCondition clock;
@@ -43,30 +42,80 @@ class LazyGreedySearch final : public SearchEngine {
     if (value == Heuristic::kDeadEnd) return finish(SearchStatus::kUnsolvable);
 
     struct Entry {
-      int64_t key;
-      uint64_t seq;
       uint32_t parent;
-      int op;
-      bool operator>(const Entry& o) const { return key != o.key ? key > o.key : seq > o.seq; }
+      int op;  // -1: `parent` is the (eagerly evaluated) state itself
     };
-    using Queue = std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>>;
+    // FIFO buckets by key (h values are small integers): 8 bytes per entry.
+    class Queue {
+     public:
+      bool empty() const { return size_ == 0; }
+      size_t size() const { return size_; }
+      void push(int64_t key, Entry e) {
+        size_t k = static_cast<size_t>(key);
+        if (k >= buckets_.size()) buckets_.resize(k + 1);
+        buckets_[k].items.push_back(e);
+        if (k < min_) min_ = k;
+        ++size_;
+      }
+      Entry pop() {
+        while (buckets_[min_].head == buckets_[min_].items.size()) ++min_;
+        Bucket& b = buckets_[min_];
+        Entry e = b.items[b.head++];
+        if (b.head == b.items.size()) {
+          b.items.clear();
+          b.head = 0;
+        }
+        --size_;
+        return e;
+      }
+      size_t bytes() const {
+        size_t n = buckets_.capacity() * sizeof(Bucket);
+        for (const Bucket& b : buckets_) n += b.items.capacity() * sizeof(Entry);
+        return n;
+      }
+
+     private:
+      struct Bucket {
+        std::vector<Entry> items;
+        size_t head = 0;
+      };
+      std::vector<Bucket> buckets_;
+      size_t min_ = SIZE_MAX;
+      size_t size_ = 0;
+    };
     Queue queues[2];  // 0: every successor, 1: successors by helpful actions
     int64_t priority[2] = {0, 0};
-    uint64_t seq = 0;
     int64_t best = value;
     std::vector<uint32_t> is_preferred(task.operators.size(), 0);
     uint32_t stamp = 0;
+    std::vector<int> child_preferred;
+    std::vector<uint64_t> succ(words);
     auto expand = [&](uint32_t parent, int64_t key) {
       ++result.stats.expanded;
       ++stamp;
       for (int op : preferred) is_preferred[op] = stamp;
       successors.Applicable(state.data(), &applicable);
-      for (int op : applicable) {
-        queues[0].push({key, seq++, parent, op});
-        if (is_preferred[op] == stamp) queues[1].push({key, seq++, parent, op});
-      }
       result.stats.generated += static_cast<int64_t>(applicable.size());
+      if (lazy_) {
+        for (int op : applicable) {
+          queues[0].push(key, {parent, op});
+          if (is_preferred[op] == stamp) queues[1].push(key, {parent, op});
+        }
+        return;
+      }
+      for (int op : applicable) {
+        ApplyOperator(task, op, state.data(), words, succ.data());
+        auto [cid, fresh] = registry.Insert(succ.data());
+        if (!fresh) continue;
+        registry.set_parent(cid, parent);
+        int64_t hv = h->Evaluate(succ.data(), nullptr);
+        ++result.stats.evaluated;
+        if (hv == Heuristic::kDeadEnd) continue;
+        queues[0].push(hv, {cid, -1});
+        if (is_preferred[op] == stamp) queues[1].push(hv, {cid, -1});
+      }
     };
+    closed_.assign(1, true);  // the initial state
     expand(id, value);
     for (;;) {
       if ((result.stats.expanded & 127) == 0) {
@@ -83,14 +132,23 @@ class LazyGreedySearch final : public SearchEngine {
       } else {
         q = priority[1] <= priority[0] ? 1 : 0;
       }
-      Entry e = queues[q].top();
-      queues[q].pop();
+      Entry e = queues[q].pop();
       ++priority[q];
-      registry.Unpack(e.parent, child.data());
-      ApplyOperator(task, e.op, child.data(), words, state.data());
-      auto [sid, inserted] = registry.Insert(state.data());
-      if (!inserted) continue;
-      registry.set_parent(sid, e.parent);
+      uint32_t sid = e.parent;
+      if (e.op >= 0) {
+        registry.Unpack(e.parent, child.data());
+        ApplyOperator(task, e.op, child.data(), words, state.data());
+        auto [id2, inserted] = registry.Insert(state.data());
+        if (!inserted) continue;
+        registry.set_parent(id2, e.parent);
+        sid = id2;
+      } else {
+        // Eager: the entry is a stored state; skip the copy already expanded.
+        if (closed_.size() <= sid) closed_.resize(sid + 1 + sid / 2, false);
+        if (closed_[sid]) continue;
+        closed_[sid] = true;
+        registry.Unpack(sid, state.data());
+      }
       if (IsGoal(task, state.data())) {
         result.plan = ExtractPlan(task, registry, successors, sid, &result.cost);
         return finish(SearchStatus::kSolved);
@@ -108,16 +166,28 @@ class LazyGreedySearch final : public SearchEngine {
 
  private:
   std::string heuristic_;
+  bool lazy_;
+  std::vector<bool> closed_;  // eager only: states already expanded
 };
 
 absl::StatusOr<std::unique_ptr<SearchEngine>> MakeGbfs(const SearchOptions& options) {
-  return std::make_unique<LazyGreedySearch>(options.heuristic.empty() ? "ff" : options.heuristic);
+  return std::make_unique<GreedySearch>(options.heuristic.empty() ? "ff" : options.heuristic,
+                                        /*lazy=*/true);
+}
+
+absl::StatusOr<std::unique_ptr<SearchEngine>> MakeEagerGbfs(const SearchOptions& options) {
+  return std::make_unique<GreedySearch>(options.heuristic.empty() ? "ff" : options.heuristic,
+                                        /*lazy=*/false);
 }
 
 const SearchRegistrar kGbfs("gbfs-ff",
                             "greedy best-first search, lazy evaluation, helpful-action queue "
                             "(default heuristic: ff)",
                             &MakeGbfs);
+const SearchRegistrar kEagerGbfs("gbfs-eager",
+                                 "greedy best-first search, eager evaluation, helpful-action "
+                                 "queue (default heuristic: ff)",
+                                 &MakeEagerGbfs);
 
 }  // namespace
 }  // namespace roar::robot::pddl

@@ -37,6 +37,26 @@ std::pair<uint64_t, int> RadixHeap::pop() {
   return e;
 }
 
+void BucketQueue::clear() {
+  for (size_t k = current_; k < buckets_.size(); ++k) buckets_[k].clear();
+  current_ = 0;
+  size_ = 0;
+}
+
+void BucketQueue::push(uint64_t key, int value) {
+  if (key >= buckets_.size()) buckets_.resize(key + 1);
+  buckets_[key].push_back(value);
+  ++size_;
+}
+
+std::pair<uint64_t, int> BucketQueue::pop() {
+  while (buckets_[current_].empty()) ++current_;
+  int v = buckets_[current_].back();
+  buckets_[current_].pop_back();
+  --size_;
+  return {current_, v};
+}
+
 RelaxedTask::RelaxedTask(const Task& task, bool unit_cost) : task_(task) {
   const int f = task.num_facts();
   neg_prop_.assign(f, -1);
@@ -112,6 +132,10 @@ RelaxedTask::RelaxedTask(const Task& task, bool unit_cost) : task_(task) {
   cost_.resize(num_props_);
   supporter_.resize(num_props_);
   unsatisfied_.resize(ops_.size());
+  for (const RelaxedOp& r : ops_) {
+    num_pre_.push_back(r.pre_end - r.pre_begin);
+    if (r.cost > 1) small_costs_ = false;
+  }
   op_cost_.resize(ops_.size());
   mark_.assign(num_props_, 0);
   op_mark_.assign(ops_.size(), 0);
@@ -119,14 +143,17 @@ RelaxedTask::RelaxedTask(const Task& task, bool unit_cost) : task_(task) {
 }
 
 int64_t RelaxedTask::Explore(StateBits state, Combine combine) {
+  return small_costs_ ? ExploreWith(buckets_, state, combine) : ExploreWith(heap_, state, combine);
+}
+
+template <typename Queue>
+int64_t RelaxedTask::ExploreWith(Queue& queue, StateBits state, Combine combine) {
   constexpr int64_t kInf = Heuristic::kDeadEnd;
   std::fill(cost_.begin(), cost_.end(), kInf);
-  for (size_t r = 0; r < ops_.size(); ++r) {
-    unsatisfied_[r] = ops_[r].pre_end - ops_[r].pre_begin;
-    op_cost_[r] = 0;
-  }
-  heap_.clear();
-  Seed(state);
+  std::copy(num_pre_.begin(), num_pre_.end(), unsatisfied_.begin());
+  std::fill(op_cost_.begin(), op_cost_.end(), 0);
+  queue.clear();
+  Seed(queue, state);
   ++generation_;
   int goals_left = 0;
   for (int g : goal_) {
@@ -142,13 +169,13 @@ int64_t RelaxedTask::Explore(StateBits state, Combine combine) {
       if (v < cost_[e]) {
         cost_[e] = v;
         supporter_[e] = r;
-        heap_.push(static_cast<uint64_t>(v), e);
+        queue.push(static_cast<uint64_t>(v), e);
       }
     }
   };
   for (int r : no_pre_ops_) fire(r);
-  while (!heap_.empty() && goals_left > 0) {
-    auto [c, p] = heap_.pop();
+  while (!queue.empty() && goals_left > 0) {
+    auto [c, p] = queue.pop();
     if (static_cast<int64_t>(c) > cost_[p]) continue;
     if (mark_[p] == generation_) {
       mark_[p] = 0;
@@ -169,7 +196,8 @@ int64_t RelaxedTask::Explore(StateBits state, Combine combine) {
   return h;
 }
 
-void RelaxedTask::Seed(StateBits state) {
+template <typename Queue>
+void RelaxedTask::Seed(Queue& queue, StateBits state) {
   const int f = task_.num_facts();
   for (int w = 0; w * 64 < f; ++w) {
     uint64_t bits = state[w];
@@ -178,14 +206,14 @@ void RelaxedTask::Seed(StateBits state) {
       bits &= bits - 1;
       cost_[p] = 0;
       supporter_[p] = -1;
-      heap_.push(0, p);
+      queue.push(0, p);
     }
   }
   for (int x : negated_facts_) {
     if (!Holds(state, x)) {
       cost_[neg_prop_[x]] = 0;
       supporter_[neg_prop_[x]] = -1;
-      heap_.push(0, neg_prop_[x]);
+      queue.push(0, neg_prop_[x]);
     }
   }
 }

@@ -27,6 +27,20 @@ class RadixHeap {
   size_t size_ = 0;
 };
 
+// A monotone queue of small integer keys: one FIFO bucket per key.
+class BucketQueue {
+ public:
+  bool empty() const { return size_ == 0; }
+  void clear();
+  void push(uint64_t key, int value);
+  std::pair<uint64_t, int> pop();
+
+ private:
+  std::vector<std::vector<int>> buckets_;
+  size_t current_ = 0;
+  size_t size_ = 0;
+};
+
 // Propositions are the task's facts plus one "fact is false" proposition
 // for each fact some precondition, effect condition or goal requires false,
 // so that negative conditions keep their weight in the relaxation. Relaxed
@@ -57,7 +71,10 @@ class RelaxedTask {
     int pre_begin, pre_end;
     int eff_begin, eff_end;
   };
-  void Seed(StateBits state);
+  template <typename Queue>
+  int64_t ExploreWith(Queue& queue, StateBits state, Combine combine);
+  template <typename Queue>
+  void Seed(Queue& queue, StateBits state);
   bool Applicable(StateBits state, int op) const;
 
   const Task& task_;
@@ -73,8 +90,11 @@ class RelaxedTask {
   std::vector<int64_t> cost_;
   std::vector<int> supporter_;
   std::vector<int> unsatisfied_;
+  std::vector<int> num_pre_;  // per relaxed op, copied into unsatisfied_
+  bool small_costs_ = true;   // every relaxed op costs 0 or 1: bucket queue
   std::vector<int64_t> op_cost_;
   RadixHeap heap_;
+  BucketQueue buckets_;
   std::vector<uint32_t> mark_;  // generation stamps: proposition / op marked
   std::vector<uint32_t> op_mark_;
   std::vector<uint32_t> ground_mark_;
