@@ -17,7 +17,7 @@ class AddHeuristic final : public Heuristic {
       if (preferred) preferred->clear();
       return h;
     }
-    if (preferred) relaxed_.RelaxedPlan(state, preferred);
+    if (preferred) relaxed_.RelaxedPlan(preferred);
     return h;
   }
   bool admissible() const override { return false; }

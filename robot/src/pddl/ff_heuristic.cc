@@ -18,7 +18,7 @@ class FfHeuristic final : public Heuristic {
       if (preferred) preferred->clear();
       return kDeadEnd;
     }
-    return relaxed_.RelaxedPlan(state, preferred);
+    return relaxed_.RelaxedPlan(preferred);
   }
   bool admissible() const override { return false; }
 

@@ -8,12 +8,15 @@
 // Successors are queued with their parent's h; the helpful-action queue gets
 // 1000 extra turns whenever the best h improves.
 #include <memory>
+#include <random>
 
 #include "roar/common/status.h"
 #include "search_common.h"
 
 namespace roar::robot::pddl {
 namespace {
+
+constexpr double kEpsilon = 0.2;
 
 class GreedySearch final : public SearchEngine {
  public:
@@ -68,6 +71,26 @@ class GreedySearch final : public SearchEngine {
         --size_;
         return e;
       }
+      // Removes a uniformly random entry (for epsilon-greedy selection).
+      Entry pop_random(std::mt19937& rng) {
+        size_t r = std::uniform_int_distribution<size_t>(0, size_ - 1)(rng);
+        for (size_t k = min_;; ++k) {
+          Bucket& b = buckets_[k];
+          size_t n = b.items.size() - b.head;
+          if (r >= n) {
+            r -= n;
+            continue;
+          }
+          std::swap(b.items[b.head], b.items[b.head + r]);
+          Entry e = b.items[b.head++];
+          if (b.head == b.items.size()) {
+            b.items.clear();
+            b.head = 0;
+          }
+          --size_;
+          return e;
+        }
+      }
       size_t bytes() const {
         size_t n = buckets_.capacity() * sizeof(Bucket);
         for (const Bucket& b : buckets_) n += b.items.capacity() * sizeof(Entry);
@@ -86,6 +109,8 @@ class GreedySearch final : public SearchEngine {
     Queue queues[2];  // 0: every successor, 1: successors by helpful actions
     int64_t priority[2] = {0, 0};
     int64_t best = value;
+    std::mt19937 rng(2026);  // fixed: runs are reproducible
+    std::uniform_real_distribution<double> coin(0, 1);
     std::vector<uint32_t> is_preferred(task.operators.size(), 0);
     uint32_t stamp = 0;
     std::vector<int> child_preferred;
@@ -132,7 +157,9 @@ class GreedySearch final : public SearchEngine {
       } else {
         q = priority[1] <= priority[0] ? 1 : 0;
       }
-      Entry e = queues[q].pop();
+      // Epsilon-greedy: now and then a random open node instead of the best
+      // one, which gets greedy search off long plateaus (Valenzano et al. 2014).
+      Entry e = coin(rng) < kEpsilon ? queues[q].pop_random(rng) : queues[q].pop();
       ++priority[q];
       uint32_t sid = e.parent;
       if (e.op >= 0) {

@@ -127,8 +127,15 @@ class DnfBuilder {
     if (acc->size() > max_terms_) return TooBig();
     return absl::OkStatus();
   }
-  absl::StatusOr<Dnf> Cross(const Dnf& a, const Dnf& b) {
+  absl::StatusOr<Dnf> Cross(Dnf& a, const Dnf& b) {
     if (a.size() * b.size() > max_terms_) return TooBig();
+    if (a.size() == 1 && b.size() == 1) {
+      // The common case (a conjunction grows): append in place.
+      Conjunction& c = a[0];
+      c.variables.insert(c.variables.end(), b[0].variables.begin(), b[0].variables.end());
+      c.literals.insert(c.literals.end(), b[0].literals.begin(), b[0].literals.end());
+      return std::move(a);
+    }
     Dnf out;
     out.reserve(a.size() * b.size());
     for (const Conjunction& x : a) {
@@ -136,24 +143,11 @@ class DnfBuilder {
         Conjunction c = x;
         c.variables.insert(c.variables.end(), y.variables.begin(), y.variables.end());
         c.literals.insert(c.literals.end(), y.literals.begin(), y.literals.end());
-        if (!Contradictory(c)) out.push_back(std::move(c));
+        out.push_back(std::move(c));
       }
     }
     return out;
   }
-  // A conjunction holding an atom and its negation is dropped early.
-  static bool Contradictory(const Conjunction& c) {
-    for (size_t i = 0; i < c.literals.size(); ++i) {
-      for (size_t j = i + 1; j < c.literals.size(); ++j) {
-        if (c.literals[i].negated != c.literals[j].negated &&
-            c.literals[i].atom == c.literals[j].atom) {
-          return true;
-        }
-      }
-    }
-    return false;
-  }
-
   const std::vector<Variable>& scope_;
   const std::vector<std::vector<int>>& by_type_;
   bool expand_exists_;
@@ -192,27 +186,40 @@ absl::StatusOr<std::vector<Conjunction>> ToDnf(const Condition& c,
   ROAR_ASSIGN_OR_RETURN(
       std::vector<Conjunction> dnf,
       DnfBuilder(scope, by_type, expand_exists, oracle, max_terms).Build(c, true));
-  // Drop duplicate literals, then conjunctions that contain another one (the
-  // smaller one is weaker, so it already covers them).
+  // Drop duplicate literals and contradictory conjunctions (an atom and its
+  // negation), then conjunctions that contain another one (the smaller one
+  // is weaker, so it already covers them).
   auto key = [](const Literal& l) {
-    std::vector<int> k{l.negated ? 1 : 0, l.atom.predicate};
+    std::vector<int> k{l.atom.predicate};
     for (const Term& t : l.atom.args) k.push_back(t.is_variable() ? -1 - t.index : t.index);
+    k.push_back(l.negated ? 1 : 0);  // last, so that l and (not l) sort side by side
     return k;
   };
   std::vector<std::vector<std::vector<int>>> keys;
+  std::vector<Conjunction> consistent;
   for (Conjunction& conj : dnf) {
-    std::vector<std::vector<int>> ks;
-    std::vector<Literal> kept;
-    for (Literal& l : conj.literals) {
-      auto k = key(l);
-      if (std::find(ks.begin(), ks.end(), k) != ks.end()) continue;
-      ks.push_back(std::move(k));
-      kept.push_back(std::move(l));
-    }
-    conj.literals = std::move(kept);
+    std::vector<std::pair<std::vector<int>, size_t>> ks;
+    for (size_t i = 0; i < conj.literals.size(); ++i) ks.push_back({key(conj.literals[i]), i});
     std::sort(ks.begin(), ks.end());
-    keys.push_back(std::move(ks));
+    std::vector<std::vector<int>> unique;
+    std::vector<Literal> kept;
+    bool contradictory = false;
+    for (size_t i = 0; i < ks.size(); ++i) {
+      if (i > 0 && ks[i].first == ks[i - 1].first) continue;
+      if (i > 0 && std::equal(ks[i].first.begin(), ks[i].first.end() - 1, ks[i - 1].first.begin(),
+                              ks[i - 1].first.end() - 1)) {
+        contradictory = true;
+        break;
+      }
+      unique.push_back(std::move(ks[i].first));
+      kept.push_back(std::move(conj.literals[ks[i].second]));
+    }
+    if (contradictory) continue;
+    conj.literals = std::move(kept);
+    keys.push_back(std::move(unique));
+    consistent.push_back(std::move(conj));
   }
+  dnf = std::move(consistent);
   if (dnf.size() < 2 || dnf.size() > 2000) return dnf;
   std::vector<bool> drop(dnf.size(), false);
   for (size_t i = 0; i < dnf.size(); ++i) {

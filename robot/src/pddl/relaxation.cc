@@ -218,18 +218,7 @@ void RelaxedTask::Seed(Queue& queue, StateBits state) {
   }
 }
 
-bool RelaxedTask::Applicable(StateBits state, int op) const {
-  const GroundOperator& o = task_.operators[op];
-  for (int x : o.pre_pos) {
-    if (!Holds(state, x)) return false;
-  }
-  for (int x : o.pre_neg) {
-    if (Holds(state, x)) return false;
-  }
-  return true;
-}
-
-int64_t RelaxedTask::RelaxedPlan(StateBits state, std::vector<int>* preferred) {
+int64_t RelaxedTask::RelaxedPlan(std::vector<int>* preferred) {
   ++generation_;
   if (preferred) preferred->clear();
   int64_t h = 0;
@@ -247,7 +236,10 @@ int64_t RelaxedTask::RelaxedPlan(StateBits state, std::vector<int>* preferred) {
     if (ground_mark_[g] != generation_) {
       ground_mark_[g] = generation_;
       h += ops_[r].cost;
-      if (preferred && Applicable(state, g)) preferred->push_back(g);
+      // Its preconditions cost 0: they hold in the state (only zero-cost
+      // operators could make a cost-0 proposition that does not; preferred
+      // operators are hints, the search only applies applicable ones).
+      if (preferred && op_cost_[r] == 0) preferred->push_back(g);
     }
     for (int i = ops_[r].pre_begin; i < ops_[r].pre_end; ++i) {
       if (mark_[pre_[i]] != generation_) stack_.push_back(pre_[i]);

@@ -59,8 +59,8 @@ class RelaxedTask {
 
   // After Explore(kSum): marks a relaxed plan by following best supporters
   // back from the goal. Returns its cost; the ground operators of the plan
-  // that are applicable in `state` go to `preferred` when given.
-  int64_t RelaxedPlan(StateBits state, std::vector<int>* preferred);
+  // whose preconditions hold in the explored state go to `preferred`.
+  int64_t RelaxedPlan(std::vector<int>* preferred);
 
   const Task& task() const { return task_; }
 
@@ -75,7 +75,6 @@ class RelaxedTask {
   int64_t ExploreWith(Queue& queue, StateBits state, Combine combine);
   template <typename Queue>
   void Seed(Queue& queue, StateBits state);
-  bool Applicable(StateBits state, int op) const;
 
   const Task& task_;
   int num_props_ = 0;
