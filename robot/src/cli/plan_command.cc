@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "command.h"
@@ -53,6 +54,28 @@ int ExitFor(const absl::Status& s) {
              : roar::cli::kExitUsage;
 }
 
+// Parses the arguments; returns an exit code when the command should end
+// now (usage error, or --help printed).
+std::optional<int> ParseOrExit(roar::cli::ArgParser& p, std::span<const std::string> args,
+                               const std::string& program) {
+  auto parsed = p.Parse(args);
+  if (!parsed.ok()) {
+    std::cerr << program << ": " << parsed.status().message() << "\n";
+    return roar::cli::kExitUsage;
+  }
+  if (parsed->help) {
+    std::cout << p.Help();
+    return roar::cli::kExitOk;
+  }
+  return std::nullopt;
+}
+
+// Prints a failed load and returns its exit code.
+int Fail(const std::string& program, const absl::Status& s) {
+  std::cerr << program << ": " << s.message() << "\n";
+  return ExitFor(s);
+}
+
 std::string Seconds(double s) {
   std::ostringstream o;
   o.setf(std::ios::fixed);
@@ -86,15 +109,7 @@ int RunPlan(std::span<const std::string> args) {
       .Option("memory-limit", &memory_mb, "MB", "search memory limit in MiB (0: none)")
       .Flag("json", &json, "print the result as one JSON object")
       .Epilog("searches:\n" + searches + "heuristics:\n" + heuristics);
-  auto parsed = p.Parse(args);
-  if (!parsed.ok()) {
-    std::cerr << "roar-robot plan: " << parsed.status().message() << "\n";
-    return roar::cli::kExitUsage;
-  }
-  if (parsed->help) {
-    std::cout << p.Help();
-    return roar::cli::kExitOk;
-  }
+  if (auto code = ParseOrExit(p, args, "roar-robot plan")) return *code;
   if (domain_path.empty() || problem_path.empty()) {
     std::cerr << "roar-robot plan: --domain and --problem are required\n";
     return roar::cli::kExitUsage;
@@ -110,10 +125,7 @@ int RunPlan(std::span<const std::string> args) {
   options.limits.max_expansions = max_expansions;
   if (memory_mb > 0) options.limits.max_memory_bytes = static_cast<int64_t>(memory_mb * 1048576.0);
   auto result = SolveFiles(domain_path, problem_path, options);
-  if (!result.ok()) {
-    std::cerr << "roar-robot plan: " << result.status().message() << "\n";
-    return ExitFor(result.status());
-  }
+  if (!result.ok()) return Fail("roar-robot plan", result.status());
   const PlannerResult& r = *result;
   bool solved = r.status == SearchStatus::kSolved;
   std::string plan_text = solved ? FormatPlan(r.plan, r.cost, r.unit_cost) : "";
@@ -170,34 +182,18 @@ int RunValidate(std::span<const std::string> args) {
   p.Option("domain", &domain_path, "D", "the PDDL domain file")
       .Option("problem", &problem_path, "P", "the PDDL problem file")
       .Option("plan", &plan_path, "FILE", "the plan file");
-  auto parsed = p.Parse(args);
-  if (!parsed.ok()) {
-    std::cerr << "roar-robot validate: " << parsed.status().message() << "\n";
-    return roar::cli::kExitUsage;
-  }
-  if (parsed->help) {
-    std::cout << p.Help();
-    return roar::cli::kExitOk;
-  }
+  if (auto code = ParseOrExit(p, args, "roar-robot validate")) return *code;
   if (domain_path.empty() || problem_path.empty() || plan_path.empty()) {
     std::cerr << "roar-robot validate: --domain, --problem and --plan are required\n";
     return roar::cli::kExitUsage;
   }
+  const std::string program = "roar-robot validate";
   auto domain = LoadDomain(domain_path);
-  if (!domain.ok()) {
-    std::cerr << "roar-robot validate: " << domain.status().message() << "\n";
-    return ExitFor(domain.status());
-  }
+  if (!domain.ok()) return Fail(program, domain.status());
   auto problem = LoadProblem(problem_path, *domain);
-  if (!problem.ok()) {
-    std::cerr << "roar-robot validate: " << problem.status().message() << "\n";
-    return ExitFor(problem.status());
-  }
+  if (!problem.ok()) return Fail(program, problem.status());
   auto plan = LoadPlan(plan_path);
-  if (!plan.ok()) {
-    std::cerr << "roar-robot validate: " << plan.status().message() << "\n";
-    return ExitFor(plan.status());
-  }
+  if (!plan.ok()) return Fail(program, plan.status());
   ValidationResult v = ValidatePlan(*domain, *problem, *plan);
   std::cout << v.message << "\n";
   return v.valid ? roar::cli::kExitOk : roar::cli::kExitFailure;

@@ -60,35 +60,18 @@ class GreedySearch final : public SearchEngine {
         if (k < min_) min_ = k;
         ++size_;
       }
+      // Removes the oldest entry with the smallest key.
       Entry pop() {
         while (buckets_[min_].head == buckets_[min_].items.size()) ++min_;
-        Bucket& b = buckets_[min_];
-        Entry e = b.items[b.head++];
-        if (b.head == b.items.size()) {
-          b.items.clear();
-          b.head = 0;
-        }
-        --size_;
-        return e;
+        return Take(buckets_[min_], 0);
       }
       // Removes a uniformly random entry (for epsilon-greedy selection).
       Entry pop_random(std::mt19937& rng) {
         size_t r = std::uniform_int_distribution<size_t>(0, size_ - 1)(rng);
         for (size_t k = min_;; ++k) {
-          Bucket& b = buckets_[k];
-          size_t n = b.items.size() - b.head;
-          if (r >= n) {
-            r -= n;
-            continue;
-          }
-          std::swap(b.items[b.head], b.items[b.head + r]);
-          Entry e = b.items[b.head++];
-          if (b.head == b.items.size()) {
-            b.items.clear();
-            b.head = 0;
-          }
-          --size_;
-          return e;
+          size_t n = buckets_[k].items.size() - buckets_[k].head;
+          if (r < n) return Take(buckets_[k], r);
+          r -= n;
         }
       }
       size_t bytes() const {
@@ -102,6 +85,17 @@ class GreedySearch final : public SearchEngine {
         std::vector<Entry> items;
         size_t head = 0;
       };
+      // Removes the entry `offset` places after the bucket's head.
+      Entry Take(Bucket& b, size_t offset) {
+        std::swap(b.items[b.head], b.items[b.head + offset]);
+        Entry e = b.items[b.head++];
+        if (b.head == b.items.size()) {
+          b.items.clear();
+          b.head = 0;
+        }
+        --size_;
+        return e;
+      }
       std::vector<Bucket> buckets_;
       size_t min_ = SIZE_MAX;
       size_t size_ = 0;

@@ -271,6 +271,25 @@ class Interpreter {
 
   SourceLocation Loc(const SExpr& e) const { return {file_, e.line, e.column}; }
 
+  // The NAME of `(define (KIND NAME) ...)`; `other` is the kind a wrong file has.
+  absl::StatusOr<std::string> DefinitionName(const SExpr& top, const std::string& kind,
+                                             const std::string& other) const {
+    if (!top.is_list || top.items.empty() || !IsKeyword(top.items[0], "define")) {
+      return Expected(top.is_list && !top.items.empty() ? top.items[0] : top, "'(define'");
+    }
+    const std::string want = "'(" + kind + " NAME)'";
+    if (top.items.size() < 2) return ExpectedAtEnd(top, want);
+    const SExpr& head = top.items[1];
+    if (!head.is_list || head.items.size() != 2 || !IsKeyword(head.items[0], kind) ||
+        !IsName(head.items[1])) {
+      if (head.is_list && !head.items.empty() && IsKeyword(head.items[0], other)) {
+        return Err(head, "expected " + want + ", found a " + other + " definition");
+      }
+      return Expected(head, want);
+    }
+    return head.items[1].text;
+  }
+
   absl::StatusOr<Condition> ParseCondition(const SExpr& e) {
     Condition c;
     c.location = Loc(e);
@@ -341,19 +360,7 @@ class DomainInterpreter : public Interpreter {
   }
 
   absl::StatusOr<Domain> Run(const SExpr& top) {
-    if (!top.is_list || top.items.empty() || !IsKeyword(top.items[0], "define")) {
-      return Expected(top.is_list && !top.items.empty() ? top.items[0] : top, "'(define'");
-    }
-    if (top.items.size() < 2) return ExpectedAtEnd(top, "'(domain NAME)'");
-    const SExpr& head = top.items[1];
-    if (!head.is_list || head.items.size() != 2 || !IsKeyword(head.items[0], "domain") ||
-        !IsName(head.items[1])) {
-      if (head.is_list && !head.items.empty() && IsKeyword(head.items[0], "problem")) {
-        return Err(head, "expected '(domain NAME)', found a problem definition");
-      }
-      return Expected(head, "'(domain NAME)'");
-    }
-    d_.name = head.items[1].text;
+    ROAR_ASSIGN_OR_RETURN(d_.name, DefinitionName(top, "domain", "problem"));
     d_.types.push_back({"object", {}});
     for (size_t i = 2; i < top.items.size(); ++i) {
       const SExpr& s = top.items[i];
@@ -659,19 +666,7 @@ class ProblemInterpreter : public Interpreter {
   }
 
   absl::StatusOr<Problem> Run(const SExpr& top) {
-    if (!top.is_list || top.items.empty() || !IsKeyword(top.items[0], "define")) {
-      return Expected(top.is_list && !top.items.empty() ? top.items[0] : top, "'(define'");
-    }
-    if (top.items.size() < 2) return ExpectedAtEnd(top, "'(problem NAME)'");
-    const SExpr& head = top.items[1];
-    if (!head.is_list || head.items.size() != 2 || !IsKeyword(head.items[0], "problem") ||
-        !IsName(head.items[1])) {
-      if (head.is_list && !head.items.empty() && IsKeyword(head.items[0], "domain")) {
-        return Err(head, "expected '(problem NAME)', found a domain definition");
-      }
-      return Expected(head, "'(problem NAME)'");
-    }
-    p_.name = head.items[1].text;
+    ROAR_ASSIGN_OR_RETURN(p_.name, DefinitionName(top, "problem", "domain"));
     bool seen_goal = false;
     for (size_t i = 2; i < top.items.size(); ++i) {
       const SExpr& s = top.items[i];

@@ -3,6 +3,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "roar/common/status.h"
 #include "roar/robot/pddl/heuristic.h"
 #include "roar/robot/pddl/search.h"
 
@@ -32,6 +33,25 @@ std::string Names(const Map& m) {
   return absl::StrJoin(names, ", ");
 }
 
+// The entry called `name`, or NOT_FOUND listing the known ones.
+template <typename Map>
+absl::StatusOr<const typename Map::mapped_type*> Find(const Map& m, const std::string& kind,
+                                                      const std::string& name) {
+  auto it = m.find(name);
+  if (it == m.end()) {
+    return absl::NotFoundError(
+        absl::StrCat("unknown ", kind, " '", name, "' (known: ", Names(m), ")"));
+  }
+  return &it->second;
+}
+
+template <typename Map>
+std::vector<std::pair<std::string, std::string>> Summaries(const Map& m) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& [name, e] : m) out.push_back({name, e.summary});
+  return out;
+}
+
 }  // namespace
 
 SearchRegistrar::SearchRegistrar(std::string name, std::string summary, SearchFactory factory) {
@@ -45,38 +65,25 @@ HeuristicRegistrar::HeuristicRegistrar(std::string name, std::string summary,
 
 absl::StatusOr<std::unique_ptr<SearchEngine>> MakeSearch(const std::string& name,
                                                          const SearchOptions& options) {
-  auto it = Searches().find(name);
-  if (it == Searches().end()) {
-    return absl::NotFoundError(
-        absl::StrCat("unknown search '", name, "' (known: ", Names(Searches()), ")"));
+  ROAR_ASSIGN_OR_RETURN(const auto* entry, Find(Searches(), "search", name));
+  if (!options.heuristic.empty()) {
+    ROAR_RETURN_IF_ERROR(Find(Heuristics(), "heuristic", options.heuristic).status());
   }
-  if (!options.heuristic.empty() && !Heuristics().count(options.heuristic)) {
-    return absl::NotFoundError(absl::StrCat("unknown heuristic '", options.heuristic,
-                                            "' (known: ", Names(Heuristics()), ")"));
-  }
-  return it->second.factory(options);
+  return entry->factory(options);
 }
 
 absl::StatusOr<std::unique_ptr<Heuristic>> MakeHeuristic(const std::string& name,
                                                          const Task& task) {
-  auto it = Heuristics().find(name);
-  if (it == Heuristics().end()) {
-    return absl::NotFoundError(
-        absl::StrCat("unknown heuristic '", name, "' (known: ", Names(Heuristics()), ")"));
-  }
-  return it->second.factory(task);
+  ROAR_ASSIGN_OR_RETURN(const auto* entry, Find(Heuristics(), "heuristic", name));
+  return entry->factory(task);
 }
 
 std::vector<std::pair<std::string, std::string>> RegisteredSearches() {
-  std::vector<std::pair<std::string, std::string>> out;
-  for (const auto& [name, e] : Searches()) out.push_back({name, e.summary});
-  return out;
+  return Summaries(Searches());
 }
 
 std::vector<std::pair<std::string, std::string>> RegisteredHeuristics() {
-  std::vector<std::pair<std::string, std::string>> out;
-  for (const auto& [name, e] : Heuristics()) out.push_back({name, e.summary});
-  return out;
+  return Summaries(Heuristics());
 }
 
 }  // namespace roar::robot::pddl

@@ -248,4 +248,38 @@ int64_t RelaxedTask::RelaxedPlan(std::vector<int>* preferred) {
   return h;
 }
 
+namespace {
+
+class RelaxationHeuristicImpl final : public Heuristic {
+ public:
+  // Greedy search only needs guidance, so FF and h_add count actions (unit
+  // cost), which is cheaper and usually guides better; h_max keeps the real
+  // costs to stay admissible.
+  RelaxationHeuristicImpl(const Task& task, RelaxationHeuristic kind)
+      : kind_(kind), relaxed_(task, /*unit_cost=*/kind != RelaxationHeuristic::kMax) {}
+
+  int64_t Evaluate(StateBits state, std::vector<int>* preferred) override {
+    if (preferred) preferred->clear();
+    if (kind_ == RelaxationHeuristic::kMax) {
+      return relaxed_.Explore(state, RelaxedTask::Combine::kMax);
+    }
+    int64_t h = relaxed_.Explore(state, RelaxedTask::Combine::kSum);
+    if (h == kDeadEnd) return h;
+    if (kind_ == RelaxationHeuristic::kFf) return relaxed_.RelaxedPlan(preferred);
+    if (preferred) relaxed_.RelaxedPlan(preferred);
+    return h;
+  }
+  bool admissible() const override { return kind_ == RelaxationHeuristic::kMax; }
+
+ private:
+  RelaxationHeuristic kind_;
+  RelaxedTask relaxed_;
+};
+
+}  // namespace
+
+std::unique_ptr<Heuristic> MakeRelaxationHeuristic(const Task& task, RelaxationHeuristic kind) {
+  return std::make_unique<RelaxationHeuristicImpl>(task, kind);
+}
+
 }  // namespace roar::robot::pddl

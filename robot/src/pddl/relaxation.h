@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "roar/robot/pddl/heuristic.h"
@@ -100,5 +101,15 @@ class RelaxedTask {
   uint32_t generation_ = 0;
   std::vector<int> stack_;
 };
+
+// The heuristics read off the relaxation.
+enum class RelaxationHeuristic {
+  kFf,   // relaxed plan length (unit costs), helpful actions
+  kAdd,  // h_add (unit costs), helpful actions from the relaxed plan
+  kMax,  // h_max with the real costs (admissible), no helpful actions
+};
+
+// Creates one of them for `task` (which outlives it).
+std::unique_ptr<Heuristic> MakeRelaxationHeuristic(const Task& task, RelaxationHeuristic kind);
 
 }  // namespace roar::robot::pddl

@@ -91,6 +91,8 @@ struct BadInput {
   const char* message;
 };
 
+void PrintTo(const BadInput& b, std::ostream* os) { *os << b.what; }
+
 constexpr const char* kGoodDomain =
     "(define (domain d)\n"
     "  (:requirements :strips :typing)\n"
