@@ -9,6 +9,7 @@ set(ROAR_ROBOT_PLANNING_SOURCES
   src/pddl/grounding.cc
   src/pddl/hmax_heuristic.cc
   src/pddl/limits.cc
+  src/pddl/lmcut_heuristic.cc
   src/pddl/normalize.cc
   src/pddl/parser.cc
   src/pddl/plan.cc

@@ -104,10 +104,11 @@ class AstarSearch final : public SearchEngine {
 };
 
 absl::StatusOr<std::unique_ptr<SearchEngine>> MakeAstar(const SearchOptions& options) {
-  return std::make_unique<AstarSearch>(options.heuristic.empty() ? "hmax" : options.heuristic);
+  return std::make_unique<AstarSearch>(options.heuristic.empty() ? "lmcut" : options.heuristic);
 }
 
-const SearchRegistrar kAstar("astar", "A* for optimal plans (default heuristic: hmax)", &MakeAstar);
+const SearchRegistrar kAstar("astar", "A* for optimal plans (default heuristic: lmcut)",
+                             &MakeAstar);
 
 }  // namespace
 }  // namespace roar::robot::pddl

@@ -218,6 +218,18 @@ void RelaxedTask::Seed(Queue& queue, StateBits state) {
   }
 }
 
+void RelaxedTask::TrueProps(StateBits state, std::vector<int>* out) const {
+  out->clear();
+  const int f = task_.num_facts();
+  for (int w = 0; w * 64 < f; ++w) {
+    for (uint64_t bits = state[w]; bits; bits &= bits - 1)
+      out->push_back(w * 64 + __builtin_ctzll(bits));
+  }
+  for (int x : negated_facts_) {
+    if (!Holds(state, x)) out->push_back(neg_prop_[x]);
+  }
+}
+
 int64_t RelaxedTask::RelaxedPlan(std::vector<int>* preferred) {
   ++generation_;
   if (preferred) preferred->clear();

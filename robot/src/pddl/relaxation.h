@@ -65,13 +65,24 @@ class RelaxedTask {
 
   const Task& task() const { return task_; }
 
- private:
+  // A relaxed operator: preconditions pre()[pre_begin, pre_end), effects
+  // eff()[eff_begin, eff_end), both proposition ids.
   struct RelaxedOp {
     int op;  // ground operator
     int64_t cost;
     int pre_begin, pre_end;
     int eff_begin, eff_end;
   };
+  int num_props() const { return num_props_; }
+  const std::vector<RelaxedOp>& ops() const { return ops_; }
+  const std::vector<int>& pre() const { return pre_; }
+  const std::vector<int>& eff() const { return eff_; }
+  const std::vector<int>& goal() const { return goal_; }
+  // The propositions true in `state` (facts, and "false" propositions of
+  // facts that do not hold), appended to `out` (cleared first).
+  void TrueProps(StateBits state, std::vector<int>* out) const;
+
+ private:
   template <typename Queue>
   int64_t ExploreWith(Queue& queue, StateBits state, Combine combine);
   template <typename Queue>

@@ -54,7 +54,7 @@ TEST(PddlSearch, AstarFindsTheKnownOptimum) {
   for (const Known& k : KnownInstances()) {
     SCOPED_TRACE(k.family + "-" + k.name);
     Instance in = LoadInstance(k.family, k.name);
-    for (const std::string h : {"", "hmax", "blind"}) {
+    for (const std::string h : {"", "lmcut", "hmax", "blind"}) {
       SCOPED_TRACE("heuristic " + h);
       PlannerResult r = SolveOrDie(in, "astar", h);
       ASSERT_EQ(r.status, SearchStatus::kSolved);
@@ -101,6 +101,27 @@ TEST(PddlSearch, TheFfHeuristicSolvesTwelveBlocksWithinABudgetBlindSearchCannotM
     auto astar_blind = Solve(in.domain, in.problem, o);
     ROAR_ASSERT_OK(astar_blind);
     EXPECT_EQ(astar_blind->status, SearchStatus::kExpansionLimit);
+  }
+}
+
+TEST(PddlSearch, AdmissibleHeuristicsAgreeWithBlindSearchOnTheOptimum) {
+  for (uint32_t seed = 1; seed <= 6; ++seed) {
+    SCOPED_TRACE(seed);
+    Instance in = Blocks(6, seed);
+    PlannerOptions o;
+    o.search = "astar";
+    o.heuristic = "blind";
+    auto blind = Solve(in.domain, in.problem, o);
+    ROAR_ASSERT_OK(blind);
+    ASSERT_EQ(blind->status, SearchStatus::kSolved);
+    for (const std::string h : {"lmcut", "hmax"}) {
+      o.heuristic = h;
+      auto r = Solve(in.domain, in.problem, o);
+      ROAR_ASSERT_OK(r);
+      ASSERT_EQ(r->status, SearchStatus::kSolved);
+      EXPECT_EQ(r->cost, blind->cost) << h;
+      EXPECT_LE(r->search.expanded, blind->search.expanded) << h;
+    }
   }
 }
 
