@@ -85,6 +85,13 @@ class AstarSearch final : public SearchEngine {
           if (old == kDeadState || g2 >= old) continue;
           ++result.stats.reopened;
         }
+        // Evaluations can be slow (LM-cut on large tasks): the limits are
+        // checked between them too, not only between expansions.
+        if ((result.stats.evaluated & 31) == 0) {
+          int64_t memory =
+              static_cast<int64_t>(registry.allocated_bytes() + open.size() * sizeof(Entry));
+          if (auto why = stop.Check(result.stats.expanded, memory)) return finish(*why);
+        }
         int64_t hv = h->Evaluate(child.data(), nullptr);
         ++result.stats.evaluated;
         if (hv == Heuristic::kDeadEnd) {

@@ -109,6 +109,7 @@ class GreedySearch final : public SearchEngine {
     uint32_t stamp = 0;
     std::vector<int> child_preferred;
     std::vector<uint64_t> succ(words);
+    bool interrupted = false;
     auto expand = [&](uint32_t parent, int64_t key) {
       ++result.stats.expanded;
       ++stamp;
@@ -127,6 +128,10 @@ class GreedySearch final : public SearchEngine {
         auto [cid, fresh] = registry.Insert(succ.data());
         if (!fresh) continue;
         registry.set_parent(cid, parent);
+        if ((result.stats.evaluated & 31) == 0 && stop.Check()) {
+          interrupted = true;  // the main loop reports why
+          return;
+        }
         int64_t hv = h->Evaluate(succ.data(), nullptr);
         ++result.stats.evaluated;
         if (hv == Heuristic::kDeadEnd) continue;
@@ -137,7 +142,7 @@ class GreedySearch final : public SearchEngine {
     closed_.assign(1, true);  // the initial state
     expand(id, value);
     for (;;) {
-      if ((result.stats.expanded & 127) == 0) {
+      if (interrupted || (result.stats.expanded & 127) == 0) {
         int64_t memory = static_cast<int64_t>(
             registry.allocated_bytes() + (queues[0].size() + queues[1].size()) * sizeof(Entry));
         if (auto why = stop.Check(result.stats.expanded, memory)) return finish(*why);

@@ -392,9 +392,9 @@ class Grounder {
       if (!inserted) return;
     }
     for (const Atom& h : r.heads) {
-      std::vector<int> t;
-      for (const Term& term : h.args) t.push_back(Resolve(term, b));
-      Derive(h.predicate, t.data());
+      derived_.clear();
+      for (const Term& term : h.args) derived_.push_back(Resolve(term, b));
+      Derive(h.predicate, derived_.data());
     }
   }
 
@@ -688,8 +688,9 @@ class Grounder {
   std::vector<TupleTable> values_;
   std::vector<std::vector<double>> value_of_;
   std::vector<int> tuple_;
-  AtomOracle oracle_;        // static atoms, while building the rules
-  AtomOracle final_oracle_;  // also unreachable fluent atoms, after the fixpoint
+  std::vector<int> derived_;  // the atom a rule derives
+  AtomOracle oracle_;         // static atoms, while building the rules
+  AtomOracle final_oracle_;   // also unreachable fluent atoms, after the fixpoint
   int64_t fired_ = 0;
   bool aborted_ = false;
 };
