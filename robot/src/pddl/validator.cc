@@ -210,7 +210,8 @@ ValidationResult ValidatePlan(const Domain& domain, const Problem& problem,
     return fail(-1, what, absl::StrCat("the goal is not reached: ", what, " is false"));
   }
   r.valid = true;
-  r.message = absl::StrCat("valid plan: ", plan.size(), " steps, cost ", r.cost);
+  r.message = absl::StrCat("valid plan: ", plan.size(), plan.size() == 1 ? " step" : " steps",
+                           ", cost ", r.cost);
   r.final_state.assign(ev.state.begin(), ev.state.end());
   return r;
 }

@@ -41,12 +41,16 @@ TEST(PddlSearch, GreedyPlansPassTheValidator) {
   for (const Known& k : KnownInstances()) {
     SCOPED_TRACE(k.family + "-" + k.name);
     Instance in = LoadInstance(k.family, k.name);
-    PlannerResult r = SolveOrDie(in, "gbfs-ff");
-    ASSERT_EQ(r.status, SearchStatus::kSolved);
-    ValidationResult v = ValidatePlan(in.domain, in.problem, r.plan);
-    EXPECT_TRUE(v.valid) << v.message;
-    EXPECT_EQ(v.cost, r.cost);
-    EXPECT_GE(r.plan.size(), k.optimal_length);
+    for (const auto& [search, h] : std::vector<std::pair<std::string, std::string>>{
+             {"gbfs-ff", ""}, {"gbfs-ff", "add"}, {"gbfs-eager", ""}, {"gbfs-eager", "add"}}) {
+      SCOPED_TRACE(search + " " + h);
+      PlannerResult r = SolveOrDie(in, search, h);
+      ASSERT_EQ(r.status, SearchStatus::kSolved);
+      ValidationResult v = ValidatePlan(in.domain, in.problem, r.plan);
+      EXPECT_TRUE(v.valid) << v.message;
+      EXPECT_EQ(v.cost, r.cost);
+      EXPECT_GE(r.plan.size(), k.optimal_length);
+    }
   }
 }
 

@@ -1,5 +1,16 @@
 // The planner in one call: parse (optionally), ground, search, and the plan
 // as named steps, with the time of each phase.
+//
+// Typical use (object substitution, paper Alg. 1):
+//   ROAR_ASSIGN_OR_RETURN(Domain d, LoadDomain("salad-domain.pddl"));
+//   ROAR_ASSIGN_OR_RETURN(Problem p, LoadProblem("salad.pddl", d));
+//   ROAR_RETURN_IF_ERROR(AddInitialAtom(d, &p, "cutwith", {"knife"}));  // from ROAR
+//   ROAR_ASSIGN_OR_RETURN(PlannerResult r, Solve(d, p, {.limits = {.time_seconds = 10}}));
+//   if (r.status != SearchStatus::kSolved) ...;                          // no plan
+//   for (const std::string& o : ObjectsInPlan(r.plan)) ...;               // missing in the scene?
+//   auto needs = RequirementsOf(d, r.plan, "knife");   // e.g. (cutwith knife) at step 2
+//   ReplaceObject(&r.plan, "knife", "cleaver");        // after AddObject/AddInitialAtom
+//   ValidationResult v = ValidatePlan(d, p, r.plan);   // v.valid, or v.message
 #pragma once
 
 #include <cstdint>
