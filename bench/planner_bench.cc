@@ -4,6 +4,7 @@
 // what the heuristics buy. Prints a Markdown table.
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -31,7 +32,16 @@ struct Case {
   std::string family, size, domain_file, problem;
 };
 
+// CPU seconds of this process: unlike wall time, barely affected by other
+// programs sharing the machine.
+double CpuSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec + t.tv_nsec * 1e-9;
+}
+
 void Run(const Case& c, const std::string& search, const std::string& heuristic, double limit) {
+  double cpu_start = CpuSeconds();
   TerminationCondition clock;
   auto domain = ParseDomain(ReadFile(c.domain_file), c.domain_file);
   auto problem = domain.ok() ? ParseProblem(c.problem, c.family + ".pddl", *domain)
@@ -54,13 +64,14 @@ void Run(const Case& c, const std::string& search, const std::string& heuristic,
   std::string valid = "-";
   if (solved) valid = ValidatePlan(*domain, *problem, r->plan).valid ? "yes" : "NO";
   double total = parse + r->total_seconds;
+  double cpu = CpuSeconds() - cpu_start;
   int64_t bound = (r->num_facts + 7) / 8 + 16;
   std::printf(
-      "| %s | %s | %s%s | %.4f | %.4f | %.4f | %.4f | %d | %d | %lld | %s | %s | %.1f / %.1f / "
+      "| %s | %s | %s%s | %.4f | %.4f | %.4f | %.4f | %.4f | %d | %d | %lld | %s | %s | %.1f / %.1f / "
       "%lld |\n",
       c.family.c_str(), c.size.c_str(), search.c_str(),
       heuristic.empty() ? "" : ("(" + heuristic + ")").c_str(), parse, r->ground_seconds,
-      r->search_seconds, total, r->num_facts, r->num_operators,
+      r->search_seconds, total, cpu, r->num_facts, r->num_operators,
       static_cast<long long>(r->search.expanded),
       solved ? std::to_string(r->plan.size()).c_str()
              : std::string(SearchStatusName(r->status)).c_str(),
@@ -111,10 +122,10 @@ int main(int argc, char** argv) {
                      LogisticsProblem(cities, 3, std::max(1, cities / 3), n, 1)});
   }
   std::printf(
-      "| domain | size | search | parse s | ground s | search s | total s | facts | "
+      "| domain | size | search | parse s | ground s | search s | total s | total cpu s | facts | "
       "ground actions | expanded | plan length | valid | bytes/state: used / allocated / ⌈F/8⌉+16 "
       "|\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const Case& c : cases) {
     Run(c, "gbfs-ff", "", limit);
     Run(c, "astar", "", limit);

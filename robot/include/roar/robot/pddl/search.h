@@ -20,7 +20,7 @@ struct SearchStatistics {
   int64_t expanded = 0;   // states whose successors were generated
   int64_t generated = 0;  // successor states produced
   int64_t evaluated = 0;  // heuristic evaluations
-  int64_t reopened = 0;   // states expanded again with a cheaper path (A*)
+  int64_t reopened = 0;   // known states reached again on a cheaper path (A*)
   int64_t stored_states = 0;
   // Bytes the state registry allocated (packed states, hash index, parent
   // links, g values), including the unused tail of its last chunks.
