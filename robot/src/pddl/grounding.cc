@@ -14,6 +14,8 @@
 namespace roar::robot::pddl {
 namespace {
 
+constexpr const char* kStopped = "grounding stopped (time limit or stop request)";
+
 // A precondition disjunct of an action, the unit that is instantiated.
 struct EffectSchema {
   int effect = 0;               // index into Action::effects
@@ -97,8 +99,7 @@ class Grounder {
         if (aborted_) break;
       }
     }
-    if (aborted_)
-      return absl::DeadlineExceededError("grounding stopped (time limit or stop request)");
+    if (aborted_) return absl::DeadlineExceededError(kStopped);
     return BuildTask();
   }
 
@@ -343,6 +344,7 @@ class Grounder {
     done[best] = 1;
     std::vector<int> bound;
     auto visit = [&](int id) {
+      if (Tick()) return;
       bound.clear();
       if (!UnifyIn(a, table.Get(id), b, &bound)) return;
       MatchRec(r, b, done, remaining - 1, limited, f);
@@ -371,6 +373,7 @@ class Grounder {
     int v = r.vars[k];
     const Action& a = d_.actions[schemas_[r.schema].action];
     for (int o : TypeObjects(a.variables[v].type)) {
+      if (Tick()) break;
       b[v] = o;
       BindFree(r, b, k + 1, f);
       if (aborted_) break;
@@ -378,11 +381,15 @@ class Grounder {
     b[v] = -1;
   }
 
+  // Counts a unit of join work; every 64K units the termination condition
+  // is read. True once grounding must stop.
+  bool Tick() {
+    if ((++work_ & 0xFFFF) == 0 && stop_.Check()) aborted_ = true;
+    return aborted_;
+  }
+
   void Fire(const Rule& r, std::vector<int>& b) {
-    if ((++fired_ & 4095) == 0 && stop_.Check()) {
-      aborted_ = true;
-      return;
-    }
+    if (Tick()) return;
     if (r.records_instance) {
       Schema& s = schemas_[r.schema];
       tuple_.clear();
@@ -522,7 +529,7 @@ class Grounder {
       const Action& a = d_.actions[s.action];
       for (int inst = 0; inst < s.instances.size(); ++inst) {
         if ((inst & 1023) == 0 && stop_.Check()) {
-          return absl::DeadlineExceededError("grounding stopped (time limit or stop request)");
+          return absl::DeadlineExceededError(kStopped);
         }
         b.assign(scope_size_[si], -1);
         const int* t = s.instances.Get(inst);
@@ -583,6 +590,8 @@ class Grounder {
             const Rule& r = inst_rules_[es.instantiation_rule];
             std::vector<char> done(r.body.size(), 0);
             Match(r, b, done, static_cast<int>(r.body.size()), false, emit);
+            // A stop inside the match would leave the effects incomplete.
+            if (aborted_) return absl::DeadlineExceededError(kStopped);
           }
           SortUnique(&op.add);
           SortUnique(&op.del);
@@ -691,7 +700,7 @@ class Grounder {
   std::vector<int> derived_;  // the atom a rule derives
   AtomOracle oracle_;         // static atoms, while building the rules
   AtomOracle final_oracle_;   // also unreachable fluent atoms, after the fixpoint
-  int64_t fired_ = 0;
+  int64_t work_ = 0;
   bool aborted_ = false;
 };
 
