@@ -64,6 +64,9 @@ class LmCutHeuristic final : public Heuristic {
       FindCut();
       int64_t m = kDeadEnd;
       for (int o : cut_) m = std::min(m, cost_[o]);
+      // Cannot happen for a finite h_max > 0 (the supporters lead into the
+      // goal zone through an operator of positive cost); never loop on it.
+      if (cut_.empty() || m <= 0) return h;
       h += m;
       for (int o : cut_) cost_[o] -= m;
     }

@@ -13,15 +13,23 @@ namespace {
 
 struct Known {
   std::string family, name;
-  size_t optimal_length;
+  size_t optimal_length;  // 0: not unique (zero-cost actions), not checked
   int64_t optimal_cost;
 };
 
 const std::vector<Known>& KnownInstances() {
   static const std::vector<Known> known = {
-      {"blocksworld", "sussman", 6, 6}, {"blocksworld", "4", 8, 8}, {"gripper", "4", 11, 11},
-      {"logistics", "2", 11, 11},       {"sokoban", "3x3", 4, 4},   {"briefcase", "swap", 5, 5},
-      {"roads", "diamond", 2, 4},       {"lights", "report", 7, 7},
+      {"blocksworld", "sussman", 6, 6},
+      {"blocksworld", "4", 8, 8},
+      {"gripper", "4", 11, 11},
+      {"logistics", "2", 11, 11},
+      {"sokoban", "3x3", 4, 4},
+      {"briefcase", "swap", 5, 5},
+      {"roads", "diamond", 2, 4},
+      {"lights", "report", 7, 7},
+      // IPC-style, with action costs: optimal plans differ in length.
+      {"ipc/sokoban", "p01", 0, 5},
+      {"ipc/elevators", "p01", 0, 21},
   };
   return known;
 }
@@ -49,7 +57,7 @@ TEST(PddlSearch, GreedyPlansPassTheValidator) {
       ValidationResult v = ValidatePlan(in.domain, in.problem, r.plan);
       EXPECT_TRUE(v.valid) << v.message;
       EXPECT_EQ(v.cost, r.cost);
-      EXPECT_GE(r.plan.size(), k.optimal_length);
+      EXPECT_GE(r.cost, k.optimal_cost);
     }
   }
 }
@@ -62,7 +70,9 @@ TEST(PddlSearch, AstarFindsTheKnownOptimum) {
       SCOPED_TRACE("heuristic " + h);
       PlannerResult r = SolveOrDie(in, "astar", h);
       ASSERT_EQ(r.status, SearchStatus::kSolved);
-      EXPECT_EQ(r.plan.size(), k.optimal_length);
+      if (k.optimal_length > 0) {
+        EXPECT_EQ(r.plan.size(), k.optimal_length);
+      }
       EXPECT_EQ(r.cost, k.optimal_cost);
       ValidationResult v = ValidatePlan(in.domain, in.problem, r.plan);
       EXPECT_TRUE(v.valid) << v.message;
