@@ -207,7 +207,7 @@ absl::StatusOr<std::unique_ptr<SearchEngine>> MakeEagerGbfs(const SearchOptions&
 }
 
 const SearchRegistrar kGbfs("gbfs-ff",
-                            "greedy best-first search, lazy evaluation, helpful-action queue "
+                            "greedy best-first search, lazy evaluation, helpful-action queue, epsilon-greedy "
                             "(default heuristic: ff)",
                             &MakeGbfs);
 const SearchRegistrar kEagerGbfs("gbfs-eager",
