@@ -206,10 +206,11 @@ absl::StatusOr<std::unique_ptr<SearchEngine>> MakeEagerGbfs(const SearchOptions&
                                         /*lazy=*/false);
 }
 
-const SearchRegistrar kGbfs("gbfs-ff",
-                            "greedy best-first search, lazy evaluation, helpful-action queue, epsilon-greedy "
-                            "(default heuristic: ff)",
-                            &MakeGbfs);
+const SearchRegistrar kGbfs(
+    "gbfs-ff",
+    "greedy best-first search, lazy evaluation, helpful-action queue, epsilon-greedy "
+    "(default heuristic: ff)",
+    &MakeGbfs);
 const SearchRegistrar kEagerGbfs("gbfs-eager",
                                  "greedy best-first search, eager evaluation, helpful-action "
                                  "queue (default heuristic: ff)",
