@@ -12,7 +12,8 @@
 
 namespace roar::robot::pddl {
 
-// One plan step: an action schema name and its arguments (object names).
+// One plan step: an action schema name and its arguments (object names),
+// lower case like every name the parser stores.
 struct PlanStep {
   std::string action;
   std::vector<std::string> args;
