@@ -9,3 +9,4 @@ target_link_libraries(roar-bench-read-model PRIVATE roar::options roar::server r
                       benchmark::benchmark)
 
 include(execution.cmake)
+include(planning.cmake)

@@ -3,3 +3,4 @@ target_compile_definitions(robot_scene_test PRIVATE
   ROAR_ROBOT_BINARY="$<TARGET_FILE:roar-robot>")
 add_dependencies(robot_scene_test roar-robot)
 include(execution.cmake)
+include(planning.cmake)
