@@ -26,6 +26,7 @@ include(RoarHelpers)
 
 add_subdirectory(common)
 add_subdirectory(proto)
+add_subdirectory(learners)
 add_subdirectory(server)
 add_subdirectory(client)
 

@@ -33,6 +33,7 @@ endfunction()
 add_subdirectory(common)
 add_subdirectory(server)
 add_subdirectory(client)
+add_subdirectory(learners)
 
 # The deployment file, parsed with a YAML parser (no Docker engine here).
 add_test(NAME deploy.compose_file

@@ -1,0 +1,138 @@
+// Private helpers shared by the learners: checking a tensor is learnable,
+// parameter parsing, calibration of decision values, byte (de)serialisation,
+// parallel loops and progress reporting.
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+#include <functional>
+#include <span>
+#include <stop_token>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "roar/learners/learner.h"
+#include "roar/learners/tensor.h"
+
+namespace roar::learners::internal {
+
+// INVALID_ARGUMENT when the tensor has nothing to learn from: no cells, fewer
+// than two objects, no cell that holds, or all-equal scores with no
+// unobserved cell left to rank.
+absl::Status CheckTrainable(const RelationTensor& tensor);
+
+// Reads typed parameters, remembering which ones were used; Finish() reports
+// unknown names and the first parse error.
+class ParamReader {
+ public:
+  explicit ParamReader(const Params& params) : params_(params) {}
+  double Double(const std::string& name, double fallback, double low, double high);
+  int Int(const std::string& name, int fallback, int low, int high);
+  std::string Choice(const std::string& name, const std::string& fallback,
+                     const std::vector<std::string>& choices);
+  // The parameters as used, defaults filled in.
+  const Params& used() const { return used_; }
+  absl::Status Finish() const;
+
+ private:
+  const Params& params_;
+  Params used_;
+  absl::Status error_;
+};
+
+// Fits score = sigmoid(scale * decision + offset) to labelled decisions by
+// weighted logistic regression; returns {scale, offset}.
+std::pair<double, double> FitCalibration(std::span<const double> decisions,
+                                         std::span<const double> labels,
+                                         std::span<const double> weights);
+
+// Fits the model's score mapping on the tensor's known cells and a sample of
+// unobserved ones (label 0, weight `absent_weight`).
+void CalibrateOnTensor(const RelationTensor& tensor, double absent_weight, uint64_t seed,
+                       Model& model);
+
+// Fills the vocabulary and sorted known keys of a model's common part.
+Model::Common MakeCommon(const RelationTensor& tensor);
+
+// Runs fn(begin, end) over [0, n) split into `threads` contiguous chunks.
+void ParallelFor(int threads, size_t n, const std::function<void(size_t, size_t, int)>& fn);
+
+// CANCELLED if a stop was requested.
+inline absl::Status CheckStop(const std::stop_token& stop) {
+  return stop.stop_requested() ? absl::CancelledError("fit stopped by its stop token")
+                               : absl::OkStatus();
+}
+
+// Reports progress if the callback is set.
+inline void Report(const FitOptions& options, double fraction, std::string_view message) {
+  if (options.progress) options.progress(fraction, message);
+}
+
+// Appends plain values to a byte string.
+class ByteWriter {
+ public:
+  explicit ByteWriter(std::string* out) : out_(out) {}
+  template <typename T>
+  void Pod(const T& v) {
+    out_->append(reinterpret_cast<const char*>(&v), sizeof(T));
+  }
+  void Str(std::string_view s) {
+    Pod<uint64_t>(s.size());
+    out_->append(s.data(), s.size());
+  }
+  void Doubles(std::span<const double> v) {
+    Pod<uint64_t>(v.size());
+    out_->append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
+  }
+
+ private:
+  std::string* out_;
+};
+
+// Reads what ByteWriter wrote; every read checks bounds and sets ok() false.
+class ByteReader {
+ public:
+  explicit ByteReader(std::string_view in) : in_(in) {}
+  template <typename T>
+  T Pod() {
+    T v{};
+    if (!Need(sizeof(T))) return v;
+    std::memcpy(&v, in_.data() + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    return v;
+  }
+  std::string Str() {
+    const auto n = Pod<uint64_t>();
+    if (!Need(n)) return {};
+    std::string s(in_.substr(pos_, n));
+    pos_ += n;
+    return s;
+  }
+  std::vector<double> Doubles() {
+    const auto n = Pod<uint64_t>();
+    if (n > in_.size() / sizeof(double) || !Need(n * sizeof(double))) {
+      ok_ = false;
+      return {};
+    }
+    std::vector<double> v(n);
+    std::memcpy(v.data(), in_.data() + pos_, n * sizeof(double));
+    pos_ += n * sizeof(double);
+    return v;
+  }
+  bool ok() const { return ok_; }
+  bool done() const { return pos_ == in_.size(); }
+
+ private:
+  bool Need(size_t n) {
+    if (!ok_ || in_.size() - pos_ < n) ok_ = false;
+    return ok_;
+  }
+  std::string_view in_;
+  size_t pos_ = 0;
+  bool ok_ = true;
+};
+
+}  // namespace roar::learners::internal

@@ -1,0 +1,55 @@
+// Per-mode kernels of the relation tensor, built from each entity's profile
+// of known relations (as head and, in a graph, as tail), its marginal counts
+// and its feature vector, and their low-rank feature maps (K ≈ F Fᵀ).
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <stop_token>
+
+#include <Eigen/Dense>
+#include <Eigen/Sparse>
+
+#include "absl/status/statusor.h"
+#include "roar/learners/tensor.h"
+
+namespace roar::learners::internal {
+
+// How the profile kernels are built.
+struct KernelOptions {
+  // Weight of the identity in K = mu·I + (1 − mu)·C^q (C: profile cosine).
+  double mu = 0.2;
+  // Element-wise power q of the cosine (sharpens similarity; keeps K PSD).
+  int power = 1;
+  // Weight of the marginal-count block and of the feature block of a profile,
+  // relative to the pair block.
+  double marginal_weight = 1.0;
+  double feature_weight = 1.0;
+  // Largest feature-map dimension per mode.
+  int rank = 64;
+  // Exact eigendecomposition up to this many entities, Nyström above.
+  int max_exact = 1500;
+  uint64_t seed = 1;
+};
+
+// The three modes.
+enum class Mode { kObject = 0, kAction = 1, kRole = 2 };
+
+// Row-normalised sparse profiles of every entity of `mode` (rows = entity ids),
+// built from `cells`. In a kGraph tensor object and role modes are the same
+// entities and get the same profiles (as head and as tail).
+Eigen::SparseMatrix<double, Eigen::RowMajor> Profiles(const RelationTensor& tensor,
+                                                      std::span<const Cell> cells, Mode mode,
+                                                      const KernelOptions& options);
+
+// The exact kernel matrix of `mode` (for small modes and baselines).
+Eigen::MatrixXd ExactKernel(const Eigen::SparseMatrix<double, Eigen::RowMajor>& profiles,
+                            const KernelOptions& options);
+
+// A feature map F of the mode kernel (rows = entities): exact eigen features
+// when small, Nyström with random landmarks otherwise; at most options.rank
+// columns.
+Eigen::MatrixXd FeatureMap(const Eigen::SparseMatrix<double, Eigen::RowMajor>& profiles,
+                           const KernelOptions& options);
+
+}  // namespace roar::learners::internal

@@ -1,0 +1,475 @@
+// roar-learn: fits, evaluates and applies ROAR's learners on relation CSVs,
+// so that anyone can check the published comparisons with their own tools.
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "roar/common/args.h"
+#include "roar/common/status.h"
+#include "roar/learners/datasets.h"
+#include "roar/learners/evaluation.h"
+#include "roar/learners/learner.h"
+
+namespace {
+
+using roar::learners::CellKey;
+using roar::learners::CellTable;
+using roar::learners::NamedCell;
+using roar::learners::NamedFeature;
+using roar::learners::TensorKind;
+using Json = nlohmann::ordered_json;
+
+int Fail(const absl::Status& status) {
+  std::cerr << "roar-learn: " << status.message() << "\n";
+  switch (status.code()) {
+    case absl::StatusCode::kInvalidArgument:
+      return roar::cli::kExitUsage;
+    case absl::StatusCode::kNotFound:
+      return roar::cli::kExitNotFound;
+    default:
+      return roar::cli::kExitFailure;
+  }
+}
+
+// Options every fitting command shares.
+struct Common {
+  std::string train, valid, features, learner = "best";
+  std::vector<std::string> params;
+  int threads = 1;
+  int64_t seed = 1;
+  bool quiet = false;
+};
+
+void AddCommon(roar::cli::ArgParser& p, Common& c) {
+  p.Option("train", &c.train, "F", "training cells (CSV)")
+      .Option("valid", &c.valid, "F", "validation cells for choosing parameters (CSV)")
+      .Option("features", &c.features, "F", "object features: object,feature,value (CSV)")
+      .Option("learner", &c.learner, "NAME", "ha, mmr, or best (the better one on validation)")
+      .Option("param", &c.params, "K=V,...",
+              "fixed learner parameters (skips the parameter search)")
+      .Option("threads", &c.threads, "N", "worker threads")
+      .Option("seed", &c.seed, "N", "seed of every random choice")
+      .Flag("quiet", &c.quiet, "no progress lines on stderr");
+}
+
+// Progress on stderr, at most every 0.2 s.
+roar::learners::ProgressFn Progress(bool quiet) {
+  if (quiet) return {};
+  auto last = std::make_shared<std::chrono::steady_clock::time_point>();
+  return [last](double f, std::string_view msg) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now - *last < std::chrono::milliseconds(200) && f < 1.0) return;
+    *last = now;
+    std::cerr << "progress " << std::fixed << std::setprecision(2) << f << " " << msg << "\n";
+  };
+}
+
+struct Loaded {
+  CellTable train, valid;
+  std::vector<NamedFeature> features;
+};
+
+absl::StatusOr<Loaded> Load(const Common& c) {
+  if (c.train.empty()) return absl::InvalidArgumentError("--train is required");
+  if (c.threads < 1) return absl::InvalidArgumentError("--threads must be at least 1");
+  Loaded l;
+  ROAR_ASSIGN_OR_RETURN(l.train, roar::learners::ReadCellsCsv(c.train));
+  if (!c.valid.empty()) {
+    ROAR_ASSIGN_OR_RETURN(l.valid, roar::learners::ReadCellsCsv(c.valid));
+    if (l.valid.kind != l.train.kind) {
+      return absl::InvalidArgumentError(c.valid + ": has other columns than " + c.train);
+    }
+  }
+  if (!c.features.empty()) {
+    ROAR_ASSIGN_OR_RETURN(l.features, roar::learners::ReadFeaturesCsv(c.features));
+  }
+  return l;
+}
+
+absl::StatusOr<roar::learners::Params> ParseParams(const std::vector<std::string>& list) {
+  roar::learners::Params p;
+  for (const std::string& kv : list) {
+    std::vector<std::string> parts = absl::StrSplit(kv, absl::MaxSplits('=', 1));
+    if (parts.size() != 2 || parts[0].empty()) {
+      return absl::InvalidArgumentError(absl::StrCat("--param: expected K=V, got '", kv, "'"));
+    }
+    p[parts[0]] = parts[1];
+  }
+  return p;
+}
+
+// One learner's fitted model with what was chosen.
+struct Fitted {
+  std::string learner;
+  roar::learners::Params params;
+  std::string metric_name;
+  double metric = NAN;
+  double seconds = 0;
+  std::unique_ptr<roar::learners::Model> model;
+};
+
+// Fits the named learner (or both for "best"), choosing parameters on valid
+// or by cross-validation unless --param fixes them.
+absl::StatusOr<std::vector<Fitted>> FitAll(const Common& c, const roar::learners::RelationTensor& t,
+                                           const std::vector<NamedCell>& valid,
+                                           bool group_by_object) {
+  std::vector<std::string> names;
+  if (c.learner == "best") {
+    names = {"ha", "mmr"};
+  } else {
+    names = {c.learner};
+  }
+  ROAR_ASSIGN_OR_RETURN(auto fixed, ParseParams(c.params));
+  std::vector<Fitted> out;
+  for (const std::string& name : names) {
+    ROAR_ASSIGN_OR_RETURN(auto learner, roar::learners::MakeLearner(name));
+    roar::learners::FitOptions options;
+    options.threads = c.threads;
+    options.seed = static_cast<uint64_t>(c.seed);
+    options.progress = Progress(c.quiet);
+    options.params = fixed;
+    const auto start = std::chrono::steady_clock::now();
+    Fitted f;
+    f.learner = name;
+    if (!fixed.empty()) {
+      ROAR_ASSIGN_OR_RETURN(f.model, learner->Fit(t, options));
+      f.params = f.model->params();
+    } else {
+      ROAR_ASSIGN_OR_RETURN(auto sel, roar::learners::SelectAndFit(*learner, t, valid, options,
+                                                                   group_by_object));
+      f.params = sel.model->params();
+      f.metric_name = sel.metric.name;
+      f.metric = sel.metric.value;
+      f.model = std::move(sel.model);
+    }
+    f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
+std::string ParamsText(const roar::learners::Params& p) {
+  std::string s;
+  for (const auto& [k, v] : p) absl::StrAppend(&s, s.empty() ? "" : ",", k, "=", v);
+  return s;
+}
+
+Json IntervalJson(const roar::learners::Interval& i) {
+  return Json{{"value", i.value}, {"low", i.low}, {"high", i.high}};
+}
+
+Json SummaryJson(const roar::learners::RankingSummary& s) {
+  return Json{{"mrr", s.mrr},       {"hits1", s.hits1},         {"hits3", s.hits3},
+              {"hits10", s.hits10}, {"mean_rank", s.mean_rank}, {"count", s.count}};
+}
+
+std::string Fmt(double v) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(3) << v;
+  return s.str();
+}
+
+int CmdEval(std::span<const std::string> args) {
+  Common c;
+  std::string test, filter;
+  bool json = false;
+  roar::cli::ArgParser p("roar-learn eval",
+                         "--train F [--valid F] --test F [--filter GT] [--features F] "
+                         "[--learner ha|mmr|best] [--json]",
+                         "Fits on train (parameters chosen on valid, or by cross-validation on "
+                         "train) and evaluates on test: filtered MRR/Hits@k for positive-only "
+                         "test cells, ROC AUC for labelled ones, next to baselines.");
+  AddCommon(p, c);
+  p.Option("test", &test, "F", "test cells (CSV)")
+      .Option("filter", &filter, "F", "further true cells to filter from rankings (CSV)")
+      .Flag("json", &json, "print JSON instead of a table");
+  auto parsed = p.Parse(args);
+  if (!parsed.ok()) return Fail(parsed.status());
+  if (parsed->help) {
+    std::cout << p.Help();
+    return roar::cli::kExitOk;
+  }
+  if (test.empty()) return Fail(absl::InvalidArgumentError("--test is required"));
+  const auto start = std::chrono::steady_clock::now();
+  auto loaded = Load(c);
+  if (!loaded.ok()) return Fail(loaded.status());
+  auto test_table = roar::learners::ReadCellsCsv(test);
+  if (!test_table.ok()) return Fail(test_table.status());
+  if (test_table->kind != loaded->train.kind) {
+    return Fail(absl::InvalidArgumentError(test + ": has other columns than " + c.train));
+  }
+  CellTable filter_table;
+  if (!filter.empty()) {
+    auto f = roar::learners::ReadCellsCsv(filter);
+    if (!f.ok()) return Fail(f.status());
+    filter_table = std::move(*f);
+  }
+  std::vector<NamedCell> extra = loaded->valid.cells;
+  extra.insert(extra.end(), test_table->cells.begin(), test_table->cells.end());
+  extra.insert(extra.end(), filter_table.cells.begin(), filter_table.cells.end());
+  auto tensor = roar::learners::BuildTensor(loaded->train.kind, loaded->train.cells,
+                                            loaded->features, extra);
+  if (!tensor.ok()) return Fail(tensor.status());
+  // Novel test objects (none of their cells in train): cross-validate by object.
+  std::set<std::string> train_objects;
+  for (const auto& cell : loaded->train.cells) train_objects.insert(cell.object);
+  bool novel = true;
+  for (const auto& cell : test_table->cells) novel = novel && !train_objects.contains(cell.object);
+
+  auto fitted = FitAll(c, *tensor, loaded->valid.cells, novel);
+  if (!fitted.ok()) return Fail(fitted.status());
+  const roar::learners::Vocabulary vocab{tensor->kind(), tensor->objects().names(),
+                                         tensor->actions().names(), tensor->roles().names()};
+  auto keys = roar::learners::ToKeys(vocab, test_table->cells);
+  if (!keys.ok()) return Fail(keys.status());
+  std::vector<double> labels;
+  size_t positives = 0;
+  for (const auto& cell : test_table->cells) {
+    labels.push_back(cell.score);
+    positives += cell.score >= 0.5;
+  }
+  const bool classify = positives > 0 && positives < labels.size();
+  // "best": the learner with the better validation metric is reported first.
+  if (fitted->size() == 2 && (*fitted)[1].metric > (*fitted)[0].metric) {
+    std::swap((*fitted)[0], (*fitted)[1]);
+  }
+
+  std::vector<std::pair<std::string, roar::learners::Scorer>> scorers;
+  for (const auto& f : *fitted) scorers.emplace_back(f.learner, roar::learners::ScorerOf(*f.model));
+  if (classify) {
+    scorers.emplace_back("majority", roar::learners::MajorityBaseline(*tensor));
+    if (!loaded->features.empty()) {
+      scorers.emplace_back("knn", roar::learners::KnnBaseline(*tensor, 5));
+    }
+  } else {
+    scorers.emplace_back("popularity", roar::learners::PopularityBaseline(*tensor));
+  }
+  std::unordered_set<uint64_t> filter_keys;
+  for (const auto* table : {&loaded->train, &loaded->valid, &*test_table, &filter_table}) {
+    auto k = roar::learners::ToKeys(vocab, table->cells);
+    if (!k.ok()) return Fail(k.status());
+    for (const CellKey& key : *k) filter_keys.insert(roar::learners::PackKey(key));
+  }
+  Json out = Json::object();
+  out["task"] = classify ? "classification" : "link_prediction";
+  out["train_cells"] = loaded->train.cells.size();
+  out["test_cells"] = test_table->cells.size();
+  Json results = Json::array();
+  for (size_t i = 0; i < scorers.size(); ++i) {
+    Json r{{"name", scorers[i].first}};
+    if (i < fitted->size()) {
+      const Fitted& f = (*fitted)[i];
+      r["params"] = f.params;
+      if (!f.metric_name.empty()) r["valid_" + f.metric_name] = f.metric;
+      r["fit_seconds"] = f.seconds;
+    }
+    if (classify) {
+      auto report = roar::learners::EvaluateClassification(scorers[i].second, *keys, labels);
+      r["auc"] = IntervalJson(report.auc);
+      r["accuracy"] = report.accuracy;
+    } else {
+      auto report = roar::learners::EvaluateLinks(scorers[i].second, vocab, *keys, filter_keys);
+      r["head"] = SummaryJson(report.head);
+      r["tail"] = SummaryJson(report.tail);
+      r["mean"] = SummaryJson(report.both);
+      r["mrr"] = IntervalJson(report.mrr);
+      r["hits10"] = IntervalJson(report.hits10);
+    }
+    results.push_back(r);
+  }
+  out["results"] = results;
+  out["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (json) {
+    std::cout << out.dump(2) << "\n";
+    return roar::cli::kExitOk;
+  }
+  if (classify) {
+    std::cout << "name        AUC [95% CI]             accuracy  params\n";
+    for (const auto& r : results) {
+      std::cout << std::left << std::setw(12) << r["name"].get<std::string>()
+                << Fmt(r["auc"]["value"]) << " [" << Fmt(r["auc"]["low"]) << ", "
+                << Fmt(r["auc"]["high"]) << "]    " << Fmt(r["accuracy"]) << "     "
+                << (r.contains("params") ? ParamsText(r["params"]) : "") << "\n";
+    }
+  } else {
+    std::cout << "name        MRR [95% CI]             Hits@1 Hits@3 Hits@10 MR      head MRR "
+                 "tail MRR  params\n";
+    for (const auto& r : results) {
+      const auto& m = r["mean"];
+      std::cout << std::left << std::setw(12) << r["name"].get<std::string>()
+                << Fmt(r["mrr"]["value"]) << " [" << Fmt(r["mrr"]["low"]) << ", "
+                << Fmt(r["mrr"]["high"]) << "]    " << Fmt(m["hits1"]) << "  " << Fmt(m["hits3"])
+                << "  " << Fmt(m["hits10"]) << "   " << std::setw(7) << Fmt(m["mean_rank"])
+                << " " << Fmt(r["head"]["mrr"]) << "    " << Fmt(r["tail"]["mrr"]) << "     "
+                << (r.contains("params") ? ParamsText(r["params"]) : "") << "\n";
+    }
+  }
+  std::cout << "total " << Fmt(out["seconds"]) << " s\n";
+  return roar::cli::kExitOk;
+}
+
+int CmdFit(std::span<const std::string> args) {
+  Common c;
+  std::string out_path;
+  roar::cli::ArgParser p("roar-learn fit", "--train F --out MODEL [--learner ha|mmr|best]",
+                         "Fits a learner on train and writes the model file.");
+  AddCommon(p, c);
+  p.Option("out", &out_path, "MODEL", "model file to write");
+  auto parsed = p.Parse(args);
+  if (!parsed.ok()) return Fail(parsed.status());
+  if (parsed->help) {
+    std::cout << p.Help();
+    return roar::cli::kExitOk;
+  }
+  if (out_path.empty()) return Fail(absl::InvalidArgumentError("--out is required"));
+  auto loaded = Load(c);
+  if (!loaded.ok()) return Fail(loaded.status());
+  auto tensor = roar::learners::BuildTensor(loaded->train.kind, loaded->train.cells,
+                                            loaded->features, loaded->valid.cells);
+  if (!tensor.ok()) return Fail(tensor.status());
+  auto fitted = FitAll(c, *tensor, loaded->valid.cells, false);
+  if (!fitted.ok()) return Fail(fitted.status());
+  size_t best = 0;
+  for (size_t i = 1; i < fitted->size(); ++i) {
+    if ((*fitted)[i].metric > (*fitted)[best].metric) best = i;
+  }
+  const Fitted& f = (*fitted)[best];
+  if (auto s = f.model->Save(out_path); !s.ok()) return Fail(s);
+  std::cout << "wrote " << out_path << ": learner " << f.learner << " (" << ParamsText(f.params)
+            << ")";
+  if (!f.metric_name.empty()) std::cout << ", validation " << f.metric_name << " " << Fmt(f.metric);
+  std::cout << "\n";
+  return roar::cli::kExitOk;
+}
+
+int CmdPredict(std::span<const std::string> args) {
+  std::string model_path, cells_path, out_path;
+  roar::cli::ArgParser p("roar-learn predict", "--model MODEL --cells F [--out F]",
+                         "Writes object,action,role,score,confidence for every requested cell.");
+  p.Option("model", &model_path, "MODEL", "model file from roar-learn fit")
+      .Option("cells", &cells_path, "F", "cells to score (CSV, any score column is ignored)")
+      .Option("out", &out_path, "F", "output CSV (default: standard output)");
+  auto parsed = p.Parse(args);
+  if (!parsed.ok()) return Fail(parsed.status());
+  if (parsed->help) {
+    std::cout << p.Help();
+    return roar::cli::kExitOk;
+  }
+  if (model_path.empty() || cells_path.empty()) {
+    return Fail(absl::InvalidArgumentError("--model and --cells are required"));
+  }
+  auto model = roar::learners::LoadModelFile(model_path);
+  if (!model.ok()) return Fail(model.status());
+  auto table = roar::learners::ReadCellsCsv(cells_path);
+  if (!table.ok()) return Fail(table.status());
+  std::vector<CellKey> keys;
+  for (size_t i = 0; i < table->cells.size(); ++i) {
+    auto k = roar::learners::ToKeys((*model)->vocabulary(),
+                                    std::span<const NamedCell>(&table->cells[i], 1));
+    if (!k.ok()) {
+      return Fail(absl::NotFoundError(absl::StrCat(cells_path, ": cell ", i + 1, ": ",
+                                                   k.status().message())));
+    }
+    keys.push_back((*k)[0]);
+  }
+  std::vector<roar::learners::Prediction> preds(keys.size());
+  (*model)->Predict(keys, preds);
+  std::ofstream file;
+  if (!out_path.empty()) {
+    file.open(out_path);
+    if (!file) return Fail(absl::PermissionDeniedError("cannot write " + out_path));
+  }
+  std::ostream& out = out_path.empty() ? std::cout : file;
+  const bool graph = (*model)->vocabulary().kind == TensorKind::kGraph;
+  out << (graph ? "head,relation,tail" : "object,action,role") << ",score,confidence\n";
+  out << std::setprecision(6);
+  for (size_t i = 0; i < keys.size(); ++i) {
+    const auto& cell = table->cells[i];
+    out << cell.object << "," << cell.action << "," << cell.role << "," << preds[i].score << ","
+        << preds[i].confidence << "\n";
+  }
+  return roar::cli::kExitOk;
+}
+
+int CmdForbes(std::span<const std::string> args) {
+  std::string data, out_dir;
+  roar::cli::ArgParser p("roar-learn forbes", "--data DIR --out DIR",
+                         "Turns the situated part of Forbes et al. (2019) into train.csv, "
+                         "test.csv and features.csv for roar-learn eval.");
+  p.Option("data", &data, "DIR", "directory with object_splits.csv, "
+                                 "situated-affordances-sampled.csv, situated-properties.csv")
+      .Option("out", &out_dir, "DIR", "directory to write the CSVs to");
+  auto parsed = p.Parse(args);
+  if (!parsed.ok()) return Fail(parsed.status());
+  if (parsed->help) {
+    std::cout << p.Help();
+    return roar::cli::kExitOk;
+  }
+  if (data.empty() || out_dir.empty()) {
+    return Fail(absl::InvalidArgumentError("--data and --out are required"));
+  }
+  auto forbes = roar::learners::LoadForbesSituated(data);
+  if (!forbes.ok()) return Fail(forbes.status());
+  auto write = [&](const std::string& name, const std::vector<NamedCell>& cells) {
+    std::ofstream f(out_dir + "/" + name);
+    f << "object,action,preposition,score,weight\n";
+    for (const auto& c : cells) {
+      f << c.object << "," << c.action << "," << c.role << "," << c.score << "," << c.weight << "\n";
+    }
+    return static_cast<bool>(f);
+  };
+  std::ofstream feat(out_dir + "/features.csv");
+  feat << "object,feature,value\n";
+  for (const auto& f : forbes->features) feat << f.object << "," << f.feature << "," << f.value << "\n";
+  if (!write("train.csv", forbes->train) || !write("test.csv", forbes->test) || !feat) {
+    return Fail(absl::PermissionDeniedError("cannot write to " + out_dir));
+  }
+  std::cout << "train " << forbes->train.size() << " cells (" << forbes->train_objects.size()
+            << " objects), test " << forbes->test.size() << " cells ("
+            << forbes->test_objects.size() << " objects, " << forbes->ties
+            << " tied pairs left out), " << forbes->features.size() << " feature values\n";
+  return roar::cli::kExitOk;
+}
+
+constexpr const char* kUsage =
+    "usage: roar-learn COMMAND [options]\n"
+    "\n"
+    "Fits, evaluates and applies ROAR's relation learners (ha: homogeneity analysis,\n"
+    "mmr: tensor max-margin) on relation CSVs.\n"
+    "\n"
+    "commands:\n"
+    "  eval     fit on train, evaluate on test next to baselines\n"
+    "  fit      fit and write a model file\n"
+    "  predict  score requested cells with a model file\n"
+    "  forbes   convert Forbes et al. (2019) situated data to CSVs\n"
+    "\n"
+    "Run 'roar-learn COMMAND --help' for a command's options.\n";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    std::cout << kUsage;
+    return args.empty() ? roar::cli::kExitUsage : roar::cli::kExitOk;
+  }
+  const std::string cmd = args[0];
+  std::span<const std::string> rest(args.data() + 1, args.size() - 1);
+  if (cmd == "eval") return CmdEval(rest);
+  if (cmd == "fit") return CmdFit(rest);
+  if (cmd == "predict") return CmdPredict(rest);
+  if (cmd == "forbes") return CmdForbes(rest);
+  std::cerr << "roar-learn: unknown command '" << cmd << "'\n" << kUsage;
+  return roar::cli::kExitUsage;
+}

@@ -1,0 +1,1 @@
+# Tests of roar::learners, one file per source file.
