@@ -84,6 +84,19 @@ SparseRows Profiles(const RelationTensor& tensor, std::span<const Cell> cells, M
         as_tail.entries.emplace_back(c.key.role, c.key.object * na + c.key.action, value(c));
         tail_action.entries.emplace_back(c.key.role, c.key.action, value(c));
       }
+      if (options.neighbour_weight > 0) {
+        Block& near = block(no, options.neighbour_weight);
+        std::vector<char> seen(static_cast<size_t>(no), 0);
+        for (const Cell& c : cells) {
+          if (c.score < 0.5) continue;
+          near.entries.emplace_back(c.key.object, c.key.role, 1.0);
+          near.entries.emplace_back(c.key.role, c.key.object, 1.0);
+          for (int32_t e : {c.key.object, c.key.role}) {
+            if (!seen[static_cast<size_t>(e)]) near.entries.emplace_back(e, e, 1.0);
+            seen[static_cast<size_t>(e)] = 1;
+          }
+        }
+      }
     }
     if (!tensor.features().names().empty() && options.feature_weight > 0) {
       // Standardise every feature over the objects that have it.
@@ -130,6 +143,25 @@ SparseRows Profiles(const RelationTensor& tensor, std::span<const Cell> cells, M
 Eigen::MatrixXd ExactKernel(const SparseRows& profiles, const KernelOptions& options) {
   const Eigen::MatrixXd dense = Eigen::MatrixXd(profiles);
   Eigen::MatrixXd c = dense * dense.transpose();
+  if (options.order == 2) {
+    for (Eigen::Index i = 0; i < c.rows(); ++i) {
+      const double n = c.row(i).norm();
+      if (n > 0) c.row(i) /= n;
+    }
+    c = Eigen::MatrixXd(c * c.transpose());
+  }
+  if (options.latent > 0 && options.latent < c.rows()) {
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c);
+    const Eigen::Index n = c.rows(), k = options.latent;
+    const Eigen::MatrixXd u = eig.eigenvectors().rightCols(k);
+    const Eigen::VectorXd l = eig.eigenvalues().tail(k).cwiseMax(0.0);
+    Eigen::MatrixXd e = u * l.cwiseSqrt().asDiagonal();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double norm = e.row(i).norm();
+      if (norm > 0) e.row(i) /= norm;
+    }
+    c = e * e.transpose();
+  }
   for (Eigen::Index i = 0; i < c.rows(); ++i) {
     for (Eigen::Index j = 0; j < c.cols(); ++j) c(i, j) = Shape(c(i, j), i == j, options);
   }

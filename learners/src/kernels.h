@@ -25,10 +25,20 @@ struct KernelOptions {
   // relative to the pair block.
   double marginal_weight = 1.0;
   double feature_weight = 1.0;
+  // Graphs: weight of the neighbourhood block (the entity itself and every
+  // entity it is related to), which makes an entity similar to its
+  // neighbours so that relations compose (object → material → affordance).
+  double neighbour_weight = 0.0;
   // Largest feature-map dimension per mode.
   int rank = 64;
   // Exact eigendecomposition up to this many entities, Nyström above.
   int max_exact = 1500;
+  // 2: second-order similarity (cosine of the rows of the first-order
+  // cosine matrix), which links entities through shared neighbours.
+  int order = 1;
+  // > 0: cosine of the leading `latent` spectral components of the profiles
+  // (a latent semantic kernel that links entities through shared patterns).
+  int latent = 0;
   uint64_t seed = 1;
 };
 

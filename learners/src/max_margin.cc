@@ -57,46 +57,61 @@ class MaxMarginModel final : public Model {
   Params params() const override { return params_; }
   const Vocabulary& vocabulary() const override { return common().vocabulary; }
 
-  // Groups cells that share (object, action) or (action, role), whichever
-  // gives fewer groups, so that ranking all roles or all objects of a query
-  // costs one contraction of W plus one short dot product per cell.
+  // Groups cells that share (object, action), (action, role) or the object,
+  // whichever is cheapest, so that ranking all roles or all objects of a
+  // query costs one contraction of W plus one short dot product per cell.
   void Decide(std::span<const CellKey> cells, std::span<double> out) const override {
-    const Eigen::Index da = fa_.cols(), dr = fr_.cols();
-    std::vector<size_t> order(cells.size());
-    std::iota(order.begin(), order.end(), 0);
+    const Eigen::Index d_o = fo_.cols(), da = fa_.cols(), dr = fr_.cols();
+    const auto size = static_cast<double>(w_.size());
     auto oa = [&](size_t i) { return std::pair(cells[i].object, cells[i].action); };
     auto ar = [&](size_t i) { return std::pair(cells[i].action, cells[i].role); };
-    std::vector<size_t> by_oa = order, by_ar = order;
-    std::sort(by_oa.begin(), by_oa.end(), [&](size_t a, size_t b) { return oa(a) < oa(b); });
-    std::sort(by_ar.begin(), by_ar.end(), [&](size_t a, size_t b) { return ar(a) < ar(b); });
-    auto groups = [&](const std::vector<size_t>& v, auto key) {
+    auto ob = [&](size_t i) { return cells[i].object; };
+    auto sorted = [&](auto key) {
+      std::vector<size_t> v(cells.size());
+      std::iota(v.begin(), v.end(), 0);
+      std::sort(v.begin(), v.end(), [&](size_t a, size_t b) { return key(a) < key(b); });
       size_t g = 0;
       for (size_t i = 0; i < v.size(); ++i) g += (i == 0 || key(v[i]) != key(v[i - 1]));
-      return g;
+      return std::pair(std::move(v), static_cast<double>(g));
     };
-    if (groups(by_oa, oa) <= groups(by_ar, ar)) {
-      Eigen::VectorXd m;
+    const double n = static_cast<double>(cells.size());
+    auto [by_oa, g_oa] = sorted(oa);
+    auto [by_ar, g_ar] = sorted(ar);
+    auto [by_o, g_o] = sorted(ob);
+    const double c_oa = g_oa * size + n * static_cast<double>(dr);
+    const double c_ar = g_ar * size + n * static_cast<double>(d_o);
+    const double c_o = g_o * size + n * static_cast<double>(da * dr);
+    Eigen::VectorXd row, m;
+    if (c_oa <= c_ar && c_oa <= c_o) {
       for (size_t i = 0; i < by_oa.size(); ++i) {
         const CellKey& k = cells[by_oa[i]];
         if (i == 0 || oa(by_oa[i]) != oa(by_oa[i - 1])) {
-          const Eigen::VectorXd row = w_.transpose() * fo_.row(k.object).transpose();
+          row.noalias() = w_.transpose() * fo_.row(k.object).transpose();
           Eigen::Map<const RowMat> mm(row.data(), da, dr);
-          m = mm.transpose() * fa_.row(k.action).transpose();  // d_r
+          m.noalias() = mm.transpose() * fa_.row(k.action).transpose();  // d_r
         }
         out[by_oa[i]] = fr_.row(k.role).dot(m);
       }
-    } else {
-      Eigen::VectorXd v;
+    } else if (c_ar <= c_o) {
+      Eigen::VectorXd kron(da * dr);
       for (size_t i = 0; i < by_ar.size(); ++i) {
         const CellKey& k = cells[by_ar[i]];
         if (i == 0 || ar(by_ar[i]) != ar(by_ar[i - 1])) {
-          Eigen::VectorXd kron(da * dr);
           for (Eigen::Index j = 0; j < da; ++j) {
             kron.segment(j * dr, dr) = fa_(k.action, j) * fr_.row(k.role).transpose();
           }
-          v = w_ * kron;  // d_o
+          m.noalias() = w_ * kron;  // d_o
         }
-        out[by_ar[i]] = fo_.row(k.object).dot(v);
+        out[by_ar[i]] = fo_.row(k.object).dot(m);
+      }
+    } else {
+      for (size_t i = 0; i < by_o.size(); ++i) {
+        const CellKey& k = cells[by_o[i]];
+        if (i == 0 || ob(by_o[i]) != ob(by_o[i - 1])) {
+          row.noalias() = w_.transpose() * fo_.row(k.object).transpose();
+        }
+        Eigen::Map<const RowMat> mm(row.data(), da, dr);
+        out[by_o[i]] = fa_.row(k.action).dot(mm * fr_.row(k.role).transpose());
       }
     }
   }
@@ -154,32 +169,43 @@ class MaxMarginLearner final : public Learner {
 
   std::vector<std::pair<std::string, std::string>> ParamHelp() const override {
     return {{"loss", "hinge (eq. 1) or squared (kernel ridge); default hinge"},
-            {"rank", "feature-map dimension per mode; default 48"},
-            {"mu", "identity weight in each mode kernel; default 0.2"},
+            {"rank", "feature-map dimension per mode; default 256"},
+            {"mu", "identity weight in the object and role kernels; default 0.2"},
+            {"action_mu", "identity weight in the action kernel; default 0.8"},
+            {"neighbour_weight", "graphs: weight of an entity's neighbours in its profile; default 3"},
+            {"order", "1: profile cosine, 2: second-order cosine; default 1"},
+            {"latent", "> 0: cosine of that many spectral components of the profiles; default 0"},
             {"power", "element-wise power of the profile cosine; default 2"},
             {"marginal_weight", "weight of marginal counts in profiles; default 1"},
             {"feature_weight", "weight of object features in profiles; default 1"},
             {"absent_weight", "weight of unobserved cells (closed world); default 0.1"},
             {"lambda", "ridge strength (squared loss); default 0.1"},
             {"C", "box bound of the dual (hinge); default 1"},
-            {"epochs", "dual coordinate descent passes (hinge); default 15"},
-            {"negatives", "unobserved cells sampled per known cell (hinge); default 8"},
-            {"cg_iterations", "conjugate gradient iterations (squared); default 40"}};
+            {"epochs", "dual coordinate descent passes (hinge); default 5"},
+            {"negatives", "unobserved cells sampled per known cell (hinge); default 20"},
+            {"cg_iterations", "conjugate gradient iterations (squared); default 12"}};
   }
 
   std::vector<Params> ParamGrid(const RelationTensor& tensor) const override {
     std::vector<Params> grid;
     const bool features = !tensor.features().names().empty();
-    static const char* const kLosses[] = {"hinge", "squared"};
-    static const char* const kPowers[] = {"1", "2"};
-    static const char* const kWeights[] = {"0.05", "0.3"};
-    for (const char* loss : kLosses) {
-      for (const char* power : kPowers) {
-        for (const char* w : kWeights) {
+    // The hinge loss of eq. 1 and its squared-loss variant; in graphs the
+    // neighbourhood weight, elsewhere the closed-world weight.
+    static const char* const kActionMu[] = {"0.5", "0.8"};
+    const bool graph = tensor.kind() == TensorKind::kGraph;
+    for (const char* loss : {"hinge", "squared"}) {
+      for (const char* level : {"low", "high"}) {
+        if (std::string_view(loss) == "hinge" && std::string_view(level) == "low") continue;
+        for (const char* amu : kActionMu) {
           Params p;
           p.emplace("loss", loss);
-          p.emplace("power", power);
-          p.emplace("absent_weight", w);
+          p.emplace("action_mu", amu);
+          const bool low = std::string_view(level) == "low";
+          if (graph) {
+            p.emplace("neighbour_weight", low ? "1" : "3");
+          } else {
+            p.emplace("absent_weight", low ? "0.05" : "0.3");
+          }
           if (features) p.emplace("feature_weight", "2");
           grid.push_back(std::move(p));
         }
@@ -194,18 +220,23 @@ class MaxMarginLearner final : public Learner {
     internal::ParamReader pr(options.params);
     MmrConfig cfg;
     cfg.loss = pr.Choice("loss", "hinge", {"hinge", "squared"});
-    cfg.kernel.rank = pr.Int("rank", 48, 1, 4096);
+    cfg.kernel.rank = pr.Int("rank", 256, 1, 4096);
     cfg.kernel.mu = pr.Double("mu", 0.2, 0.0, 1.0);
     cfg.kernel.power = pr.Int("power", 2, 1, 8);
     cfg.kernel.marginal_weight = pr.Double("marginal_weight", 1.0, 0.0, 1e6);
     cfg.kernel.feature_weight = pr.Double("feature_weight", 1.0, 0.0, 1e6);
+    cfg.kernel.order = pr.Int("order", 1, 1, 2);
+    cfg.kernel.neighbour_weight = pr.Double("neighbour_weight", 3.0, 0.0, 1e6);
+    cfg.kernel.latent = pr.Int("latent", 0, 0, 100000);
     cfg.kernel.seed = options.seed;
     cfg.absent_weight = pr.Double("absent_weight", 0.1, 0.0, 1.0);
     cfg.lambda = pr.Double("lambda", 0.1, 1e-9, 1e9);
     cfg.c = pr.Double("C", 1.0, 1e-9, 1e9);
-    cfg.epochs = pr.Int("epochs", 15, 1, 10000);
-    cfg.negatives = pr.Int("negatives", 8, 0, 1000);
-    cfg.cg_iterations = pr.Int("cg_iterations", 40, 1, 10000);
+    cfg.epochs = pr.Int("epochs", 5, 1, 10000);
+    cfg.negatives = pr.Int("negatives", 20, 0, 1000);
+    cfg.cg_iterations = pr.Int("cg_iterations", 12, 1, 10000);
+    internal::KernelOptions action_kernel = cfg.kernel;
+    action_kernel.mu = pr.Double("action_mu", 0.8, 0.0, 1.0);
     ROAR_RETURN_IF_ERROR(pr.Finish());
 
     internal::Report(options, 0.0, "building mode kernels");
@@ -214,7 +245,7 @@ class MaxMarginLearner final : public Learner {
         internal::Profiles(tensor, cells, internal::Mode::kObject, cfg.kernel), cfg.kernel);
     ROAR_RETURN_IF_ERROR(internal::CheckStop(options.stop));
     Eigen::MatrixXd fa = internal::FeatureMap(
-        internal::Profiles(tensor, cells, internal::Mode::kAction, cfg.kernel), cfg.kernel);
+        internal::Profiles(tensor, cells, internal::Mode::kAction, action_kernel), action_kernel);
     Eigen::MatrixXd fr =
         tensor.kind() == TensorKind::kGraph
             ? fo
@@ -377,7 +408,7 @@ class MaxMarginLearner final : public Learner {
     const double bnorm = std::max(b.norm(), 1e-300);
     for (int it = 0; it < cfg.cg_iterations; ++it) {
       ROAR_RETURN_IF_ERROR(internal::CheckStop(options.stop));
-      if (r.norm() / bnorm < 1e-6) break;
+      if (r.norm() / bnorm < 1e-4) break;
       const Eigen::MatrixXd ap = apply(p);
       const double alpha = rz / std::max((p.array() * ap.array()).sum(), 1e-300);
       x += alpha * p;

@@ -285,6 +285,16 @@ int CmdEval(std::span<const std::string> args) {
       r["mean"] = SummaryJson(report.both);
       r["mrr"] = IntervalJson(report.mrr);
       r["hits10"] = IntervalJson(report.hits10);
+      // MRR per action (relation), both directions.
+      std::map<std::string, std::pair<double, int>> by_action;
+      for (size_t j = 0; j < keys->size(); ++j) {
+        auto& [sum, n] = by_action[vocab.actions[static_cast<size_t>((*keys)[j].action)]];
+        sum += 1.0 / report.head_ranks[j] + 1.0 / report.tail_ranks[j];
+        n += 2;
+      }
+      Json per = Json::object();
+      for (const auto& [name, v] : by_action) per[name] = Json{{"mrr", v.first / v.second}, {"count", v.second / 2}};
+      r["by_action"] = per;
     }
     results.push_back(r);
   }
