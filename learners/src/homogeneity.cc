@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <unordered_set>
 
 #include <Eigen/Dense>
 #include <Spectra/SymEigsSolver.h>
@@ -220,19 +221,24 @@ class HomogeneityLearner final : public Learner {
     return {{"dims", "number of dimensions of the object space; default 16"},
             {"absent_weight", "weight of unobserved cells (closed world); default 0.2"},
             {"feature_weight", "weight of each object-feature variable; default 1"},
-            {"principal", "1: distances in principal coordinates, 0: standard; default 1"}};
+            {"principal", "dimension scaling σ^p: 1 principal coordinates, 0 standard; default 1"},
+            {"neighbour_weight", "graphs: weight of the related-to-entity variables; default 3"}};
   }
 
   std::vector<Params> ParamGrid(const RelationTensor& tensor) const override {
     std::vector<Params> grid;
     const bool features = !tensor.features().names().empty();
-    static const char* const kDims[] = {"8", "16", "32", "64"};
-    static const char* const kWeights[] = {"0.1", "0.5"};
-    for (const char* dims : kDims) {
-      for (const char* w : kWeights) {
-        Params p;
-        p.emplace("dims", dims);
-        p.emplace("absent_weight", w);
+    if (tensor.kind() == TensorKind::kGraph) {
+      for (const char* dims : {"32", "64", "100"}) {
+        for (const char* nb : {"3", "5"}) {
+          grid.push_back(Params{{"dims", dims}, {"neighbour_weight", nb}, {"absent_weight", "0.1"}});
+        }
+      }
+      return grid;
+    }
+    for (const char* dims : {"8", "16", "32", "64"}) {
+      for (const char* w : {"0.1", "0.5"}) {
+        Params p{{"dims", dims}, {"absent_weight", w}};
         if (features) p.emplace("feature_weight", "3");
         grid.push_back(std::move(p));
       }
@@ -247,7 +253,8 @@ class HomogeneityLearner final : public Learner {
     const int dims = pr.Int("dims", 16, 1, 1000);
     const double w = pr.Double("absent_weight", 0.2, 0.0, 1.0);
     const double feature_weight = pr.Double("feature_weight", 1.0, 0.0, 1e6);
-    const int principal = pr.Int("principal", 1, 0, 1);
+    const double principal = pr.Double("principal", 1.0, 0.0, 4.0);
+    const double neighbour_weight = pr.Double("neighbour_weight", 3.0, 0.0, 1e6);
     ROAR_RETURN_IF_ERROR(pr.Finish());
     internal::Report(options, 0.0, "coding variables");
 
@@ -258,7 +265,9 @@ class HomogeneityLearner final : public Learner {
     layout.graph = tensor.kind() == TensorKind::kGraph;
     const int64_t n = layout.no;
     // Variables: columns with at least one cell that holds.
-    std::vector<int32_t> active(static_cast<size_t>(layout.size()), -1);
+    // Graphs may add one variable per entity: "related to it" (either way).
+    const bool neighbours = layout.graph && neighbour_weight > 0;
+    std::vector<int32_t> active(static_cast<size_t>(layout.size() + (neighbours ? n : 0)), -1);
     int32_t nvars = 0;
     auto activate = [&](int64_t col) {
       if (active[static_cast<size_t>(col)] < 0) active[static_cast<size_t>(col)] = nvars++;
@@ -267,6 +276,10 @@ class HomogeneityLearner final : public Learner {
       if (c.score < 0.5) continue;
       activate(layout.Out(c.key));
       if (layout.graph) activate(layout.In(c.key));
+      if (neighbours) {
+        activate(layout.size() + c.key.object);
+        activate(layout.size() + c.key.role);
+      }
     }
     // Feature variables: above / not above the feature's median.
     const int32_t nf = feature_weight > 0 ? tensor.features().size() : 0;
@@ -294,15 +307,28 @@ class HomogeneityLearner final : public Learner {
     // Sparse part E: fuzzy-coded known cells (minus the implicit absent
     // weight they replace) and feature categories.
     std::vector<std::tuple<int64_t, int64_t, double>> entries;
-    auto code = [&](int64_t row, int64_t col, const Cell& c) {
+    auto code = [&](int64_t row, int64_t col, const Cell& c, double scale) {
       const int32_t j = active[static_cast<size_t>(col)];
       if (j < 0) return;
-      entries.emplace_back(row, 2 * j, c.weight * c.score);
-      entries.emplace_back(row, 2 * j + 1, c.weight * (1.0 - c.score) - w);
+      entries.emplace_back(row, 2 * j, scale * c.weight * c.score);
+      entries.emplace_back(row, 2 * j + 1, scale * c.weight * (1.0 - c.score) - w);
     };
     for (const Cell& c : tensor.cells()) {
-      code(c.key.object, layout.Out(c.key), c);
-      if (layout.graph) code(c.key.role, layout.In(c.key), c);
+      code(c.key.object, layout.Out(c.key), c, 1.0);
+      if (layout.graph) code(c.key.role, layout.In(c.key), c, 1.0);
+    }
+    if (neighbours) {
+      // One entry per related pair, however many relations link them.
+      std::unordered_set<uint64_t> seen;
+      for (const Cell& c : tensor.cells()) {
+        if (c.score < 0.5) continue;
+        for (auto [row, other] : {std::pair(c.key.object, c.key.role), std::pair(c.key.role, c.key.object)}) {
+          if (!seen.insert(PackKey({row, 0, other})).second) continue;
+          const int32_t j = active[static_cast<size_t>(layout.size() + other)];
+          entries.emplace_back(row, 2 * j, neighbour_weight);
+          entries.emplace_back(row, 2 * j + 1, -w);
+        }
+      }
     }
     for (int32_t o = 0; o < n; ++o) {
       for (auto [f, v] : tensor.FeaturesOf(o)) {
@@ -376,7 +402,7 @@ class HomogeneityLearner final : public Learner {
     // Object points (standard coordinates, optionally scaled by σ) and the
     // category points as weighted centroids of the objects in them.
     Eigen::MatrixXd x = s.row_scale().asDiagonal() * u * std::sqrt(s.total());
-    if (principal) x = x * sigma.asDiagonal();
+    x = x * sigma.array().pow(principal).matrix().asDiagonal();
     Eigen::MatrixXd cat(p, x.cols());
     for (Eigen::Index d = 0; d < x.cols(); ++d) cat.col(d) = s.ApplyT(x.col(d));
     const Eigen::VectorXd& c = s.col_sums();

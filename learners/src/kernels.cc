@@ -22,13 +22,24 @@ struct Block {
 };
 
 // Appends normalised blocks side by side and normalises each row.
-SparseRows Assemble(int64_t rows, std::vector<Block>& blocks) {
+SparseRows Assemble(int64_t rows, std::vector<Block>& blocks, bool idf) {
   std::vector<Eigen::Triplet<double>> all;
   int64_t offset = 0;
   for (Block& b : blocks) {
     // Sum duplicates first, then normalise each row of the block.
     SparseRows m(rows, std::max<int64_t>(b.width, 1));
     m.setFromTriplets(b.entries.begin(), b.entries.end());
+    if (idf) {
+      std::vector<double> df(static_cast<size_t>(m.cols()), 0.0);
+      for (int64_t r = 0; r < rows; ++r) {
+        for (SparseRows::InnerIterator it(m, r); it; ++it) df[static_cast<size_t>(it.col())] += 1;
+      }
+      for (int64_t r = 0; r < rows; ++r) {
+        for (SparseRows::InnerIterator it(m, r); it; ++it) {
+          it.valueRef() *= std::log((static_cast<double>(rows) + 1.0) / df[static_cast<size_t>(it.col())]);
+        }
+      }
+    }
     for (int64_t r = 0; r < rows; ++r) {
       const double n = m.row(r).norm();
       if (n <= 0) continue;
@@ -51,7 +62,7 @@ SparseRows Assemble(int64_t rows, std::vector<Block>& blocks) {
 // mu·[same entity] + (1 − mu)·max(cos, 0)... kept signed: C^q stays PSD for
 // integer q by the Schur product theorem.
 double Shape(double cosine, bool same, const KernelOptions& o) {
-  return (1.0 - o.mu) * std::pow(cosine, o.power) + (same ? o.mu : 0.0);
+  return (1.0 - o.mu) * std::pow(cosine, o.power) + (same ? o.mu : 0.0) + o.offset;
 }
 
 }  // namespace
@@ -86,14 +97,23 @@ SparseRows Profiles(const RelationTensor& tensor, std::span<const Cell> cells, M
       }
       if (options.neighbour_weight > 0) {
         Block& near = block(no, options.neighbour_weight);
-        std::vector<char> seen(static_cast<size_t>(no), 0);
+        std::vector<std::vector<int32_t>> adj(static_cast<size_t>(no));
         for (const Cell& c : cells) {
           if (c.score < 0.5) continue;
-          near.entries.emplace_back(c.key.object, c.key.role, 1.0);
-          near.entries.emplace_back(c.key.role, c.key.object, 1.0);
-          for (int32_t e : {c.key.object, c.key.role}) {
-            if (!seen[static_cast<size_t>(e)]) near.entries.emplace_back(e, e, 1.0);
-            seen[static_cast<size_t>(e)] = 1;
+          adj[static_cast<size_t>(c.key.object)].push_back(c.key.role);
+          adj[static_cast<size_t>(c.key.role)].push_back(c.key.object);
+        }
+        for (int32_t e = 0; e < no; ++e) {
+          const auto& first = adj[static_cast<size_t>(e)];
+          if (first.empty()) continue;
+          near.entries.emplace_back(e, e, 1.0);
+          for (int32_t x : first) {
+            near.entries.emplace_back(e, x, 1.0);
+            if (options.two_step <= 0) continue;
+            const auto& second = adj[static_cast<size_t>(x)];
+            for (int32_t y : second) {
+              near.entries.emplace_back(e, y, options.two_step / static_cast<double>(second.size()));
+            }
           }
         }
       }
@@ -137,7 +157,7 @@ SparseRows Profiles(const RelationTensor& tensor, std::span<const Cell> cells, M
       by_action.entries.emplace_back(c.key.role, c.key.action, value(c));
     }
   }
-  return Assemble(rows, blocks);
+  return Assemble(rows, blocks, options.idf);
 }
 
 Eigen::MatrixXd ExactKernel(const SparseRows& profiles, const KernelOptions& options) {

@@ -226,6 +226,9 @@ class MaxMarginLearner final : public Learner {
     cfg.kernel.marginal_weight = pr.Double("marginal_weight", 1.0, 0.0, 1e6);
     cfg.kernel.feature_weight = pr.Double("feature_weight", 1.0, 0.0, 1e6);
     cfg.kernel.order = pr.Int("order", 1, 1, 2);
+    cfg.kernel.offset = pr.Double("offset", 0.0, 0.0, 100.0);
+    cfg.kernel.idf = pr.Int("idf", 0, 0, 1) == 1;
+    cfg.kernel.two_step = pr.Double("two_step", 0.0, 0.0, 1e6);
     cfg.kernel.neighbour_weight = pr.Double("neighbour_weight", 3.0, 0.0, 1e6);
     cfg.kernel.latent = pr.Int("latent", 0, 0, 100000);
     cfg.kernel.seed = options.seed;
@@ -237,6 +240,9 @@ class MaxMarginLearner final : public Learner {
     cfg.cg_iterations = pr.Int("cg_iterations", 12, 1, 10000);
     internal::KernelOptions action_kernel = cfg.kernel;
     action_kernel.mu = pr.Double("action_mu", 0.8, 0.0, 1.0);
+    action_kernel.offset = pr.Double("action_offset", 0.0, 0.0, 100.0);
+    action_kernel.power = pr.Int("action_power", cfg.kernel.power, 1, 8);
+    action_kernel.marginal_weight = pr.Double("action_marginal_weight", cfg.kernel.marginal_weight, 0.0, 1e6);
     ROAR_RETURN_IF_ERROR(pr.Finish());
 
     internal::Report(options, 0.0, "building mode kernels");
@@ -408,6 +414,7 @@ class MaxMarginLearner final : public Learner {
     const double bnorm = std::max(b.norm(), 1e-300);
     for (int it = 0; it < cfg.cg_iterations; ++it) {
       ROAR_RETURN_IF_ERROR(internal::CheckStop(options.stop));
+      if (std::getenv("ROAR_DEBUG_CG")) fprintf(stderr, "cg %d %g\n", it, r.norm() / bnorm);
       if (r.norm() / bnorm < 1e-4) break;
       const Eigen::MatrixXd ap = apply(p);
       const double alpha = rz / std::max((p.array() * ap.array()).sum(), 1e-300);
