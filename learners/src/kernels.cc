@@ -2,6 +2,7 @@
 #include "kernels.h"
 
 #include <algorithm>
+#include <deque>
 #include <cmath>
 #include <numeric>
 #include <random>
@@ -22,24 +23,13 @@ struct Block {
 };
 
 // Appends normalised blocks side by side and normalises each row.
-SparseRows Assemble(int64_t rows, std::vector<Block>& blocks, bool idf) {
+SparseRows Assemble(int64_t rows, std::deque<Block>& blocks) {
   std::vector<Eigen::Triplet<double>> all;
   int64_t offset = 0;
   for (Block& b : blocks) {
     // Sum duplicates first, then normalise each row of the block.
     SparseRows m(rows, std::max<int64_t>(b.width, 1));
     m.setFromTriplets(b.entries.begin(), b.entries.end());
-    if (idf) {
-      std::vector<double> df(static_cast<size_t>(m.cols()), 0.0);
-      for (int64_t r = 0; r < rows; ++r) {
-        for (SparseRows::InnerIterator it(m, r); it; ++it) df[static_cast<size_t>(it.col())] += 1;
-      }
-      for (int64_t r = 0; r < rows; ++r) {
-        for (SparseRows::InnerIterator it(m, r); it; ++it) {
-          it.valueRef() *= std::log((static_cast<double>(rows) + 1.0) / df[static_cast<size_t>(it.col())]);
-        }
-      }
-    }
     for (int64_t r = 0; r < rows; ++r) {
       const double n = m.row(r).norm();
       if (n <= 0) continue;
@@ -59,10 +49,10 @@ SparseRows Assemble(int64_t rows, std::vector<Block>& blocks, bool idf) {
   return p;
 }
 
-// mu·[same entity] + (1 − mu)·max(cos, 0)... kept signed: C^q stays PSD for
-// integer q by the Schur product theorem.
+// mu·[same entity] + (1 − mu)·cos^q; C^q stays PSD for integer q by the
+// Schur product theorem.
 double Shape(double cosine, bool same, const KernelOptions& o) {
-  return (1.0 - o.mu) * std::pow(cosine, o.power) + (same ? o.mu : 0.0) + o.offset;
+  return (1.0 - o.mu) * std::pow(cosine, o.power) + (same ? o.mu : 0.0);
 }
 
 }  // namespace
@@ -72,9 +62,13 @@ SparseRows Profiles(const RelationTensor& tensor, std::span<const Cell> cells, M
   const int64_t no = tensor.objects().size(), na = tensor.actions().size(),
                 nr = tensor.roles().size();
   const bool graph = tensor.kind() == TensorKind::kGraph;
-  if (graph && mode == Mode::kRole) mode = Mode::kObject;
+  // In a graph the tail kernel is the head kernel with the sides' weights swapped.
+  const bool tail_side = graph && mode == Mode::kRole;
+  if (tail_side) mode = Mode::kObject;
+  const double head_w = tail_side ? options.other_side : 1.0;
+  const double tail_w = tail_side ? 1.0 : options.other_side;
   const int64_t rows = mode == Mode::kObject ? no : mode == Mode::kAction ? na : nr;
-  std::vector<Block> blocks;
+  std::deque<Block> blocks;  // references to earlier blocks stay valid
   auto block = [&](int64_t width, double weight) -> Block& {
     blocks.push_back(Block{width, weight, {}});
     return blocks.back();
@@ -82,15 +76,15 @@ SparseRows Profiles(const RelationTensor& tensor, std::span<const Cell> cells, M
   // Known negatives (score 0) count against, positives for.
   auto value = [](const Cell& c) { return 2.0 * c.score - 1.0; };
   if (mode == Mode::kObject) {
-    Block& pair = block(na * nr, 1.0);
-    Block& by_action = block(na, options.marginal_weight);
+    Block& pair = block(na * nr, graph ? head_w : 1.0);
+    Block& by_action = block(na, options.marginal_weight * (graph ? head_w : 1.0));
     for (const Cell& c : cells) {
       pair.entries.emplace_back(c.key.object, c.key.action * nr + c.key.role, value(c));
       by_action.entries.emplace_back(c.key.object, c.key.action, value(c));
     }
     if (graph) {
-      Block& as_tail = block(no * na, 1.0);
-      Block& tail_action = block(na, options.marginal_weight);
+      Block& as_tail = block(no * na, tail_w);
+      Block& tail_action = block(na, options.marginal_weight * tail_w);
       for (const Cell& c : cells) {
         as_tail.entries.emplace_back(c.key.role, c.key.object * na + c.key.action, value(c));
         tail_action.entries.emplace_back(c.key.role, c.key.action, value(c));
@@ -109,11 +103,6 @@ SparseRows Profiles(const RelationTensor& tensor, std::span<const Cell> cells, M
           near.entries.emplace_back(e, e, 1.0);
           for (int32_t x : first) {
             near.entries.emplace_back(e, x, 1.0);
-            if (options.two_step <= 0) continue;
-            const auto& second = adj[static_cast<size_t>(x)];
-            for (int32_t y : second) {
-              near.entries.emplace_back(e, y, options.two_step / static_cast<double>(second.size()));
-            }
           }
         }
       }
@@ -157,31 +146,12 @@ SparseRows Profiles(const RelationTensor& tensor, std::span<const Cell> cells, M
       by_action.entries.emplace_back(c.key.role, c.key.action, value(c));
     }
   }
-  return Assemble(rows, blocks, options.idf);
+  return Assemble(rows, blocks);
 }
 
 Eigen::MatrixXd ExactKernel(const SparseRows& profiles, const KernelOptions& options) {
   const Eigen::MatrixXd dense = Eigen::MatrixXd(profiles);
   Eigen::MatrixXd c = dense * dense.transpose();
-  if (options.order == 2) {
-    for (Eigen::Index i = 0; i < c.rows(); ++i) {
-      const double n = c.row(i).norm();
-      if (n > 0) c.row(i) /= n;
-    }
-    c = Eigen::MatrixXd(c * c.transpose());
-  }
-  if (options.latent > 0 && options.latent < c.rows()) {
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c);
-    const Eigen::Index n = c.rows(), k = options.latent;
-    const Eigen::MatrixXd u = eig.eigenvectors().rightCols(k);
-    const Eigen::VectorXd l = eig.eigenvalues().tail(k).cwiseMax(0.0);
-    Eigen::MatrixXd e = u * l.cwiseSqrt().asDiagonal();
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const double norm = e.row(i).norm();
-      if (norm > 0) e.row(i) /= norm;
-    }
-    c = e * e.transpose();
-  }
   for (Eigen::Index i = 0; i < c.rows(); ++i) {
     for (Eigen::Index j = 0; j < c.cols(); ++j) c(i, j) = Shape(c(i, j), i == j, options);
   }

@@ -19,9 +19,6 @@ namespace roar::learners::internal {
 struct KernelOptions {
   // Weight of the identity in K = mu·I + (1 − mu)·C^q (C: profile cosine).
   double mu = 0.2;
-  // A constant added to every kernel value (K + c·11ᵀ stays PSD): lets
-  // evidence about (h, r, anything) count for every tail, like a bias.
-  double offset = 0.0;
   // Element-wise power q of the cosine (sharpens similarity; keeps K PSD).
   int power = 1;
   // Weight of the marginal-count block and of the feature block of a profile,
@@ -32,21 +29,13 @@ struct KernelOptions {
   // entity it is related to), which makes an entity similar to its
   // neighbours so that relations compose (object → material → affordance).
   double neighbour_weight = 0.0;
-  // Scale profile columns by their inverse document frequency, so that hubs
-  // (a room every object is in) make entities less alike than rare links.
-  bool idf = false;
-  // Relative weight of two-step neighbours in that block.
-  double two_step = 0.0;
+  // Graphs: weight of the tail-side blocks in the head kernel and of the
+  // head-side blocks in the tail kernel (1: one kernel for both sides).
+  double other_side = 1.0;
   // Largest feature-map dimension per mode.
   int rank = 64;
   // Exact eigendecomposition up to this many entities, Nyström above.
   int max_exact = 1500;
-  // 2: second-order similarity (cosine of the rows of the first-order
-  // cosine matrix), which links entities through shared neighbours.
-  int order = 1;
-  // > 0: cosine of the leading `latent` spectral components of the profiles
-  // (a latent semantic kernel that links entities through shared patterns).
-  int latent = 0;
   uint64_t seed = 1;
 };
 

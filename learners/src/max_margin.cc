@@ -173,8 +173,7 @@ class MaxMarginLearner final : public Learner {
             {"mu", "identity weight in the object and role kernels; default 0.2"},
             {"action_mu", "identity weight in the action kernel; default 0.8"},
             {"neighbour_weight", "graphs: weight of an entity's neighbours in its profile; default 3"},
-            {"order", "1: profile cosine, 2: second-order cosine; default 1"},
-            {"latent", "> 0: cosine of that many spectral components of the profiles; default 0"},
+            {"other_side", "graphs: weight of the other side's blocks in the head and tail kernels; default 1"},
             {"power", "element-wise power of the profile cosine; default 2"},
             {"marginal_weight", "weight of marginal counts in profiles; default 1"},
             {"feature_weight", "weight of object features in profiles; default 1"},
@@ -189,26 +188,23 @@ class MaxMarginLearner final : public Learner {
   std::vector<Params> ParamGrid(const RelationTensor& tensor) const override {
     std::vector<Params> grid;
     const bool features = !tensor.features().names().empty();
-    // The hinge loss of eq. 1 and its squared-loss variant; in graphs the
-    // neighbourhood weight, elsewhere the closed-world weight.
-    static const char* const kActionMu[] = {"0.5", "0.8"};
-    const bool graph = tensor.kind() == TensorKind::kGraph;
+    // The hinge loss of eq. 1 and its squared-loss variant, each with a few
+    // kernel shapes: in graphs how alike the head and tail kernels are and
+    // how much the relation kernel leans on identity; elsewhere the
+    // closed-world weight.
+    if (tensor.kind() == TensorKind::kGraph) {
+      grid.push_back(Params{{"loss", "hinge"}, {"other_side", "0.5"}});
+      grid.push_back(Params{{"loss", "squared"}, {"other_side", "1"}});
+      for (const char* amu : {"0.5", "0.8"}) {
+        grid.push_back(Params{{"loss", "squared"}, {"other_side", "0.5"}, {"action_mu", amu}});
+      }
+      return grid;
+    }
     for (const char* loss : {"hinge", "squared"}) {
-      for (const char* level : {"low", "high"}) {
-        if (std::string_view(loss) == "hinge" && std::string_view(level) == "low") continue;
-        for (const char* amu : kActionMu) {
-          Params p;
-          p.emplace("loss", loss);
-          p.emplace("action_mu", amu);
-          const bool low = std::string_view(level) == "low";
-          if (graph) {
-            p.emplace("neighbour_weight", low ? "1" : "3");
-          } else {
-            p.emplace("absent_weight", low ? "0.05" : "0.3");
-          }
-          if (features) p.emplace("feature_weight", "2");
-          grid.push_back(std::move(p));
-        }
+      for (const char* w : {"0.05", "0.3"}) {
+        Params p{{"loss", loss}, {"absent_weight", w}};
+        if (features) p.emplace("feature_weight", "2");
+        grid.push_back(std::move(p));
       }
     }
     return grid;
@@ -225,12 +221,8 @@ class MaxMarginLearner final : public Learner {
     cfg.kernel.power = pr.Int("power", 2, 1, 8);
     cfg.kernel.marginal_weight = pr.Double("marginal_weight", 1.0, 0.0, 1e6);
     cfg.kernel.feature_weight = pr.Double("feature_weight", 1.0, 0.0, 1e6);
-    cfg.kernel.order = pr.Int("order", 1, 1, 2);
-    cfg.kernel.offset = pr.Double("offset", 0.0, 0.0, 100.0);
-    cfg.kernel.idf = pr.Int("idf", 0, 0, 1) == 1;
-    cfg.kernel.two_step = pr.Double("two_step", 0.0, 0.0, 1e6);
+    cfg.kernel.other_side = pr.Double("other_side", 1.0, 0.0, 1e6);
     cfg.kernel.neighbour_weight = pr.Double("neighbour_weight", 3.0, 0.0, 1e6);
-    cfg.kernel.latent = pr.Int("latent", 0, 0, 100000);
     cfg.kernel.seed = options.seed;
     cfg.absent_weight = pr.Double("absent_weight", 0.1, 0.0, 1.0);
     cfg.lambda = pr.Double("lambda", 0.1, 1e-9, 1e9);
@@ -240,9 +232,6 @@ class MaxMarginLearner final : public Learner {
     cfg.cg_iterations = pr.Int("cg_iterations", 12, 1, 10000);
     internal::KernelOptions action_kernel = cfg.kernel;
     action_kernel.mu = pr.Double("action_mu", 0.8, 0.0, 1.0);
-    action_kernel.offset = pr.Double("action_offset", 0.0, 0.0, 100.0);
-    action_kernel.power = pr.Int("action_power", cfg.kernel.power, 1, 8);
-    action_kernel.marginal_weight = pr.Double("action_marginal_weight", cfg.kernel.marginal_weight, 0.0, 1e6);
     ROAR_RETURN_IF_ERROR(pr.Finish());
 
     internal::Report(options, 0.0, "building mode kernels");
@@ -253,7 +242,7 @@ class MaxMarginLearner final : public Learner {
     Eigen::MatrixXd fa = internal::FeatureMap(
         internal::Profiles(tensor, cells, internal::Mode::kAction, action_kernel), action_kernel);
     Eigen::MatrixXd fr =
-        tensor.kind() == TensorKind::kGraph
+        tensor.kind() == TensorKind::kGraph && cfg.kernel.other_side == 1.0
             ? fo
             : internal::FeatureMap(
                   internal::Profiles(tensor, cells, internal::Mode::kRole, cfg.kernel),
@@ -414,8 +403,7 @@ class MaxMarginLearner final : public Learner {
     const double bnorm = std::max(b.norm(), 1e-300);
     for (int it = 0; it < cfg.cg_iterations; ++it) {
       ROAR_RETURN_IF_ERROR(internal::CheckStop(options.stop));
-      if (std::getenv("ROAR_DEBUG_CG")) fprintf(stderr, "cg %d %g\n", it, r.norm() / bnorm);
-      if (r.norm() / bnorm < 1e-4) break;
+      if (r.norm() / bnorm < 1e-3) break;
       const Eigen::MatrixXd ap = apply(p);
       const double alpha = rz / std::max((p.array() * ap.array()).sum(), 1e-300);
       x += alpha * p;
