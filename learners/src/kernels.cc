@@ -52,7 +52,7 @@ SparseRows Assemble(int64_t rows, std::deque<Block>& blocks) {
 // mu·[same entity] + (1 − mu)·cos^q; C^q stays PSD for integer q by the
 // Schur product theorem.
 double Shape(double cosine, bool same, const KernelOptions& o) {
-  return (1.0 - o.mu) * std::pow(cosine, o.power) + (same ? o.mu : 0.0);
+  return (1.0 - o.mu) * std::pow(cosine, o.power) + (same ? o.mu : 0.0) + o.offset;
 }
 
 }  // namespace

@@ -19,6 +19,10 @@ namespace roar::learners::internal {
 struct KernelOptions {
   // Weight of the identity in K = mu·I + (1 − mu)·C^q (C: profile cosine).
   double mu = 0.2;
+  // A constant added to every kernel value (K + c·11ᵀ stays PSD), so that
+  // what holds for an action across all objects (its base rate) carries to
+  // objects that are like no other.
+  double offset = 0.0;
   // Element-wise power q of the cosine (sharpens similarity; keeps K PSD).
   int power = 1;
   // Weight of the marginal-count block and of the feature block of a profile,

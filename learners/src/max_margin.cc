@@ -172,6 +172,7 @@ class MaxMarginLearner final : public Learner {
             {"rank", "feature-map dimension per mode; default 256"},
             {"mu", "identity weight in the object and role kernels; default 0.2"},
             {"action_mu", "identity weight in the action kernel; default 0.8"},
+            {"object_offset", "constant added to the object kernel (action base rates); default 1, graphs 0"},
             {"neighbour_weight", "graphs: weight of an entity's neighbours in its profile; default 3"},
             {"other_side", "graphs: weight of the other side's blocks in the head and tail kernels; default 1"},
             {"power", "element-wise power of the profile cosine; default 2"},
@@ -200,11 +201,18 @@ class MaxMarginLearner final : public Learner {
       }
       return grid;
     }
+    if (features) {
+      // Novel objects are known by their features: how local the object
+      // kernel is (power) and how much the features count in it.
+      grid.push_back(Params{{"loss", "squared"}, {"power", "2"}, {"feature_weight", "2"}});
+      grid.push_back(Params{{"loss", "squared"}, {"power", "4"}, {"feature_weight", "10"}});
+      grid.push_back(Params{{"loss", "squared"}, {"power", "4"}, {"feature_weight", "30"}});
+      grid.push_back(Params{{"loss", "hinge"}, {"power", "4"}, {"feature_weight", "10"}});
+      return grid;
+    }
     for (const char* loss : {"hinge", "squared"}) {
       for (const char* w : {"0.05", "0.3"}) {
-        Params p{{"loss", loss}, {"absent_weight", w}};
-        if (features) p.emplace("feature_weight", "2");
-        grid.push_back(std::move(p));
+        grid.push_back(Params{{"loss", loss}, {"absent_weight", w}});
       }
     }
     return grid;
@@ -230,6 +238,8 @@ class MaxMarginLearner final : public Learner {
     cfg.epochs = pr.Int("epochs", 5, 1, 10000);
     cfg.negatives = pr.Int("negatives", 20, 0, 1000);
     cfg.cg_iterations = pr.Int("cg_iterations", 12, 1, 10000);
+    internal::KernelOptions object_kernel = cfg.kernel;
+    object_kernel.offset = pr.Double("object_offset", tensor.kind() == TensorKind::kGraph ? 0.0 : 1.0, 0.0, 100.0);
     internal::KernelOptions action_kernel = cfg.kernel;
     action_kernel.mu = pr.Double("action_mu", 0.8, 0.0, 1.0);
     ROAR_RETURN_IF_ERROR(pr.Finish());
@@ -237,7 +247,7 @@ class MaxMarginLearner final : public Learner {
     internal::Report(options, 0.0, "building mode kernels");
     const std::span<const Cell> cells(tensor.cells());
     Eigen::MatrixXd fo = internal::FeatureMap(
-        internal::Profiles(tensor, cells, internal::Mode::kObject, cfg.kernel), cfg.kernel);
+        internal::Profiles(tensor, cells, internal::Mode::kObject, object_kernel), object_kernel);
     ROAR_RETURN_IF_ERROR(internal::CheckStop(options.stop));
     Eigen::MatrixXd fa = internal::FeatureMap(
         internal::Profiles(tensor, cells, internal::Mode::kAction, action_kernel), action_kernel);
