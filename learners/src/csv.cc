@@ -7,7 +7,7 @@ namespace roar::learners::internal {
 
 absl::StatusOr<std::vector<CsvRow>> ParseCsv(std::string_view text, const std::string& name) {
   std::vector<CsvRow> rows;
-  size_t line = 1, i = 0;
+  size_t line = 1, i = 0, line_start = 0;
   while (i < text.size()) {
     CsvRow row;
     row.line = line;
@@ -15,12 +15,12 @@ absl::StatusOr<std::vector<CsvRow>> ParseCsv(std::string_view text, const std::s
     bool any = false;
     for (;;) {
       if (i < text.size() && text[i] == '"') {
-        const size_t start_line = line, start_col = i;
+        const size_t start_line = line, start_col = i - line_start + 1;
         ++i;
         for (;;) {
           if (i >= text.size()) {
             return absl::InvalidArgumentError(absl::StrCat(name, ":", start_line, ":",
-                                                           start_col + 1,
+                                                           start_col,
                                                            ": unterminated quoted field"));
           }
           if (text[i] == '"') {
@@ -32,7 +32,10 @@ absl::StatusOr<std::vector<CsvRow>> ParseCsv(std::string_view text, const std::s
             ++i;
             break;
           }
-          if (text[i] == '\n') ++line;
+          if (text[i] == '\n') {
+            ++line;
+            line_start = i + 1;
+          }
           field += text[i++];
         }
         any = true;
@@ -51,6 +54,7 @@ absl::StatusOr<std::vector<CsvRow>> ParseCsv(std::string_view text, const std::s
       if (i < text.size() && text[i] == '\r') ++i;
       if (i < text.size() && text[i] == '\n') ++i;
       ++line;
+      line_start = i;
       break;
     }
     if (any) {

@@ -40,26 +40,6 @@ absl::StatusOr<std::string> ReadFile(const std::string& path) {
   return s.str();
 }
 
-// A copy of `tensor` with the same dictionaries and features and only the
-// cells for which keep(i) is true.
-RelationTensor Subset(const RelationTensor& tensor, const std::function<bool(size_t)>& keep) {
-  RelationTensor out(tensor.kind());
-  for (const auto& n : tensor.objects().names()) out.AddObject(n);
-  for (const auto& n : tensor.actions().names()) out.AddAction(n);
-  for (const auto& n : tensor.roles().names()) out.AddRole(n);
-  for (int32_t o = 0; o < tensor.objects().size(); ++o) {
-    for (auto [f, v] : tensor.FeaturesOf(o)) {
-      out.SetFeature(tensor.objects().Name(o), tensor.features().Name(f), v).IgnoreError();
-    }
-  }
-  for (size_t i = 0; i < tensor.cells().size(); ++i) {
-    if (!keep(i)) continue;
-    const Cell& c = tensor.cells()[i];
-    out.AddIds(c.key, c.score, c.weight).IgnoreError();
-  }
-  return out;
-}
-
 std::unordered_set<uint64_t> KeysOf(const RelationTensor& tensor) {
   std::unordered_set<uint64_t> keys;
   for (const Cell& c : tensor.cells()) keys.insert(PackKey(c.key));
@@ -436,18 +416,25 @@ absl::StatusOr<Selection> SelectAndFit(const Learner& learner, const RelationTen
     }
     if (!group_by_object) std::shuffle(fold.begin(), fold.end(), rng);
   }
+  // Selection compares decisions only; the score mapping is fitted once, on
+  // the final model.
+  auto select_options = [&](const Params& p) {
+    FitOptions o = options_for(p);
+    o.params.emplace("calibration", "train");
+    return o;
+  };
   for (const Params& p : grid) {
     double value = 0;
     std::string metric_name;
     if (!valid.empty()) {
-      ROAR_ASSIGN_OR_RETURN(auto model, learner.Fit(tensor, options_for(p)));
+      ROAR_ASSIGN_OR_RETURN(auto model, learner.Fit(tensor, select_options(p)));
       const ValidMetric m = ScoreValidation(ScorerOf(*model), vocab, valid_keys, valid_labels, filter);
       value = m.value;
       metric_name = m.name;
     } else {
       int counted = 0;
       for (int f = 0; f < folds; ++f) {
-        RelationTensor train = Subset(tensor, [&](size_t i) { return fold[i] != f; });
+        RelationTensor train = internal::Subset(tensor, [&](size_t i) { return fold[i] != f; });
         std::vector<CellKey> held;
         std::vector<double> labels;
         for (size_t i = 0; i < fold.size(); ++i) {
@@ -457,7 +444,7 @@ absl::StatusOr<Selection> SelectAndFit(const Learner& learner, const RelationTen
           }
         }
         if (held.empty() || !internal::CheckTrainable(train).ok()) continue;
-        auto model = learner.Fit(train, options_for(p));
+        auto model = learner.Fit(train, select_options(p));
         if (model.status().code() == absl::StatusCode::kCancelled) return model.status();
         if (!model.ok()) continue;
         const ValidMetric m = ScoreValidation(ScorerOf(**model), vocab, held, labels, filter);
@@ -493,7 +480,7 @@ absl::StatusOr<ValidationReport> Validate(const Learner& learner, const Relation
   size_t count = 0;
   for (auto& h : held) count += (h = withhold(rng));
   if (count == 0 && !held.empty()) held[0] = 1, count = 1;
-  RelationTensor train = Subset(tensor, [&](size_t i) { return !held[i]; });
+  RelationTensor train = internal::Subset(tensor, [&](size_t i) { return !held[i]; });
   ROAR_ASSIGN_OR_RETURN(auto model, learner.Fit(train, options));
   std::vector<CellKey> keys;
   std::vector<double> labels;

@@ -169,32 +169,106 @@ Model::Common MakeCommon(const RelationTensor& tensor) {
   return c;
 }
 
-void CalibrateOnTensor(const RelationTensor& tensor, double absent_weight, uint64_t seed,
-                      Model& model) {
+namespace {
+
+// Fits the score mapping of `model` on the decisions of `scorer` for the
+// cells of `positives` against as many unobserved cells of `tensor` (half of
+// them those cells with the role or the object replaced); both classes weigh
+// the same, so that 0.5 separates cells like the positives from unobserved ones.
+void FitMapping(const RelationTensor& tensor, const std::vector<Cell>& positives,
+                const Model& scorer, uint64_t seed, Model& model) {
+  std::mt19937_64 rng(seed ^ 0x5eedULL);
   std::vector<CellKey> keys;
   std::vector<double> labels, weights;
-  for (const Cell& c : tensor.cells()) {
+  double positive_weight = 0;
+  for (const Cell& c : positives) {
     keys.push_back(c.key);
     labels.push_back(c.score);
     weights.push_back(c.weight);
+    positive_weight += c.weight;
   }
-  std::mt19937_64 rng(seed ^ 0x5eedULL);
   std::uniform_int_distribution<int32_t> po(0, tensor.objects().size() - 1),
       pa(0, tensor.actions().size() - 1), pr(0, tensor.roles().size() - 1);
-  const size_t want = std::min<size_t>(20000, 4 * tensor.cells().size());
-  for (size_t n = 0, tries = 0; n < want && tries < 4 * want; ++tries) {
-    CellKey k{po(rng), pa(rng), pr(rng)};
+  std::uniform_int_distribution<size_t> pick(0, positives.size() - 1);
+  const size_t want = positives.size();
+  size_t negatives = 0;
+  for (size_t tries = 0; negatives < want && tries < 20 * want; ++tries) {
+    CellKey k = positives[pick(rng)].key;
+    switch (tries % 4) {
+      case 0: k.role = pr(rng); break;
+      case 1: k.object = po(rng); break;
+      default: k = CellKey{po(rng), pa(rng), pr(rng)};
+    }
     if (tensor.Find(k)) continue;
     keys.push_back(k);
     labels.push_back(0.0);
-    weights.push_back(std::max(absent_weight, 1e-3));
-    ++n;
+    ++negatives;
   }
+  weights.resize(keys.size(), negatives > 0 ? positive_weight / static_cast<double>(negatives) : 1.0);
   std::vector<double> d(keys.size());
-  model.Decide(keys, d);
-  auto [scale, offset] = internal::FitCalibration(d, labels, weights);
+  scorer.Decide(keys, d);
+  auto [scale, offset] = FitCalibration(d, labels, weights);
   model.common().calib_scale = scale;
   model.common().calib_offset = offset;
+}
+
+}  // namespace
+
+RelationTensor Subset(const RelationTensor& tensor, const std::function<bool(size_t)>& keep) {
+  RelationTensor out(tensor.kind());
+  for (const auto& n : tensor.objects().names()) out.AddObject(n);
+  for (const auto& n : tensor.actions().names()) out.AddAction(n);
+  for (const auto& n : tensor.roles().names()) out.AddRole(n);
+  for (int32_t o = 0; o < tensor.objects().size(); ++o) {
+    for (auto [f, v] : tensor.FeaturesOf(o)) {
+      out.SetFeature(tensor.objects().Name(o), tensor.features().Name(f), v).IgnoreError();
+    }
+  }
+  for (size_t i = 0; i < tensor.cells().size(); ++i) {
+    if (!keep(i)) continue;
+    const Cell& c = tensor.cells()[i];
+    out.AddIds(c.key, c.score, c.weight).IgnoreError();
+  }
+  return out;
+}
+
+absl::Status Calibrate(const Learner& learner, const RelationTensor& tensor,
+                       const FitOptions& options, const std::string& how, Model& model) {
+  const auto& cells = tensor.cells();
+  if (how == "holdout" && cells.size() >= 20) {
+    // Withhold a tenth of the cells (at most 5000), fit the same learner on
+    // the rest and map its decisions on what it did not see.
+    std::mt19937_64 rng(options.seed ^ 0xca11ULL);
+    std::vector<size_t> order(cells.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::shuffle(order.begin(), order.end(), rng);
+    order.resize(std::min<size_t>(5000, std::max<size_t>(2, cells.size() / 10)));
+    std::vector<char> held(cells.size(), 0);
+    std::vector<Cell> positives;
+    for (size_t i : order) {
+      held[i] = 1;
+      positives.push_back(cells[i]);
+    }
+    RelationTensor rest = Subset(tensor, [&](size_t i) { return !held[i]; });
+    if (CheckTrainable(rest).ok()) {
+      FitOptions aux;
+      aux.stop = options.stop;
+      aux.threads = options.threads;
+      aux.seed = options.seed;
+      aux.params = options.params;
+      aux.params["calibration"] = "train";
+      auto scorer = learner.Fit(rest, aux);
+      if (!scorer.ok()) return scorer.status();
+      FitMapping(tensor, positives, **scorer, options.seed, model);
+      return absl::OkStatus();
+    }
+  }
+  std::vector<Cell> sample = cells;
+  std::mt19937_64 rng(options.seed ^ 0x5a3bULL);
+  std::shuffle(sample.begin(), sample.end(), rng);
+  sample.resize(std::min<size_t>(sample.size(), 20000));
+  FitMapping(tensor, sample, model, options.seed, model);
+  return absl::OkStatus();
 }
 
 void ParallelFor(int threads, size_t n, const std::function<void(size_t, size_t, int)>& fn) {

@@ -49,10 +49,17 @@ std::pair<double, double> FitCalibration(std::span<const double> decisions,
                                          std::span<const double> labels,
                                          std::span<const double> weights);
 
-// Fits the model's score mapping on the tensor's known cells and a sample of
-// unobserved ones (label 0, weight `absent_weight`).
-void CalibrateOnTensor(const RelationTensor& tensor, double absent_weight, uint64_t seed,
-                       Model& model);
+// Fits the model's score mapping (decision → score in [0, 1]) on known cells
+// against as many unobserved ones. `how` = "holdout": on cells the same
+// learner did not see (a tenth withheld and refitted), so that unobserved
+// cells that hold get the scores they deserve; "train": on the training
+// cells themselves (cheaper, but unseen cells score lower).
+absl::Status Calibrate(const Learner& learner, const RelationTensor& tensor,
+                       const FitOptions& options, const std::string& how, Model& model);
+
+// A copy of `tensor` with the same dictionaries and features and only the
+// cells for which keep(i) is true.
+RelationTensor Subset(const RelationTensor& tensor, const std::function<bool(size_t)>& keep);
 
 // Fills the vocabulary and sorted known keys of a model's common part.
 Model::Common MakeCommon(const RelationTensor& tensor);

@@ -218,7 +218,8 @@ class HomogeneityLearner final : public Learner {
   std::string name() const override { return "ha"; }
 
   std::vector<std::pair<std::string, std::string>> ParamHelp() const override {
-    return {{"dims", "number of dimensions of the object space; default 16"},
+    return {{"calibration", "holdout (score mapping fitted on withheld cells) or train; default holdout"},
+            {"dims", "number of dimensions of the object space; default 16"},
             {"absent_weight", "weight of unobserved cells (closed world); default 0.2"},
             {"feature_weight", "weight of each object-feature variable; default 1"},
             {"principal", "dimension scaling σ^p: 1 principal coordinates, 0 standard; default 1"},
@@ -255,6 +256,7 @@ class HomogeneityLearner final : public Learner {
     const double feature_weight = pr.Double("feature_weight", 1.0, 0.0, 1e6);
     const double principal = pr.Double("principal", 1.0, 0.0, 4.0);
     const double neighbour_weight = pr.Double("neighbour_weight", 3.0, 0.0, 1e6);
+    const std::string calibration = pr.Choice("calibration", "holdout", {"holdout", "train"});
     ROAR_RETURN_IF_ERROR(pr.Finish());
     internal::Report(options, 0.0, "coding variables");
 
@@ -398,6 +400,7 @@ class HomogeneityLearner final : public Learner {
       sigma = eigs.eigenvalues().cwiseMax(0.0).cwiseSqrt();
       u = Left(s, by_rows, eigs.eigenvectors(), sigma, n);
     }
+    ROAR_RETURN_IF_ERROR(internal::CheckStop(options.stop));
     internal::Report(options, 0.8, "category points");
     // Object points (standard coordinates, optionally scaled by σ) and the
     // category points as weighted centroids of the objects in them.
@@ -427,7 +430,7 @@ class HomogeneityLearner final : public Learner {
     auto model = std::make_unique<HomogeneityModel>(std::move(common), pr.used(), std::move(x),
                                                     std::move(active), std::move(delta),
                                                     std::move(offset), floor);
-    internal::CalibrateOnTensor(tensor, w, options.seed, *model);
+    ROAR_RETURN_IF_ERROR(internal::Calibrate(*this, tensor, options, calibration, *model));
     internal::Report(options, 1.0, "done");
     return model;
   }

@@ -168,7 +168,8 @@ class MaxMarginLearner final : public Learner {
   std::string name() const override { return "mmr"; }
 
   std::vector<std::pair<std::string, std::string>> ParamHelp() const override {
-    return {{"loss", "hinge (eq. 1) or squared (kernel ridge); default hinge"},
+    return {{"calibration", "holdout (score mapping fitted on withheld cells) or train; default holdout"},
+            {"loss", "hinge (eq. 1) or squared (kernel ridge); default hinge"},
             {"rank", "feature-map dimension per mode; default 256"},
             {"mu", "identity weight in the object and role kernels; default 0.2"},
             {"action_mu", "identity weight in the action kernel; default 0.8"},
@@ -242,6 +243,7 @@ class MaxMarginLearner final : public Learner {
     object_kernel.offset = pr.Double("object_offset", tensor.kind() == TensorKind::kGraph ? 0.0 : 1.0, 0.0, 100.0);
     internal::KernelOptions action_kernel = cfg.kernel;
     action_kernel.mu = pr.Double("action_mu", 0.8, 0.0, 1.0);
+    const std::string calibration = pr.Choice("calibration", "holdout", {"holdout", "train"});
     ROAR_RETURN_IF_ERROR(pr.Finish());
 
     internal::Report(options, 0.0, "building mode kernels");
@@ -316,7 +318,7 @@ class MaxMarginLearner final : public Learner {
     auto common = internal::MakeCommon(tensor);
     auto model = std::make_unique<MaxMarginModel>(std::move(common), pr.used(), std::move(fo),
                                                   std::move(fa), std::move(fr), std::move(w));
-    internal::CalibrateOnTensor(tensor, cfg.absent_weight, options.seed, *model);
+    ROAR_RETURN_IF_ERROR(internal::Calibrate(*this, tensor, options, calibration, *model));
     internal::Report(options, 1.0, "done");
     return model;
   }

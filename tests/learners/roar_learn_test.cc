@@ -1,0 +1,109 @@
+// Tests of the roar-learn program, run as a user would.
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "absl/strings/str_split.h"
+#include "planted.h"
+#include "roar_testing.h"
+
+namespace roar::learners {
+namespace {
+
+using ::roar::testing::RunCommand;
+
+std::string Write(const std::filesystem::path& path, const std::string& text) {
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+TEST(RoarLearn, HelpListsTheCommandsAndEachCommandsOptions) {
+  auto r = RunCommand({ROAR_LEARN_BINARY, "--help"});
+  EXPECT_EQ(r.exit_code, 0);
+  for (const char* cmd : {"eval", "fit", "predict", "forbes"}) {
+    EXPECT_NE(r.out.find(cmd), std::string::npos) << cmd;
+  }
+  auto e = RunCommand({ROAR_LEARN_BINARY, "eval", "--help"});
+  EXPECT_EQ(e.exit_code, 0);
+  for (const char* flag : {"--train", "--valid", "--test", "--filter", "--features", "--learner",
+                           "--json", "--threads"}) {
+    EXPECT_NE(e.out.find(flag), std::string::npos) << flag;
+  }
+  EXPECT_EQ(RunCommand({ROAR_LEARN_BINARY, "train"}).exit_code, 2);
+}
+
+TEST(RoarLearn, FitsSavesAndPredictsEveryRequestedCell) {
+  ::roar::testing::TempDir dir;
+  const std::string model = (dir.path() / "salad.model").string();
+  auto fit = RunCommand({ROAR_LEARN_BINARY, "fit", "--train", testing::DataDir("salad/roar-table2.csv"),
+                         "--learner", "mmr", "--param", "loss=squared", "--out", model});
+  ASSERT_EQ(fit.exit_code, 0) << fit.err;
+  EXPECT_NE(fit.out.find("learner mmr"), std::string::npos);
+  const std::string cells = Write(dir.path() / "cells.csv",
+                                  "object,action,preposition\nknife,stir,with\nbanana,stir,with\n"
+                                  "cleaver,stir,with\nspoon,cut,null\n");
+  auto pred = RunCommand({ROAR_LEARN_BINARY, "predict", "--model", model, "--cells", cells});
+  ASSERT_EQ(pred.exit_code, 0) << pred.err;
+  std::vector<std::string> lines = absl::StrSplit(pred.out, '\n', absl::SkipEmpty());
+  ASSERT_EQ(lines.size(), 5u);
+  EXPECT_EQ(lines[0], "object,action,role,score,confidence");
+  for (size_t i = 1; i < lines.size(); ++i) {
+    std::vector<std::string> f = absl::StrSplit(lines[i], ',');
+    ASSERT_EQ(f.size(), 5u) << lines[i];
+    const double score = std::stod(f[3]), confidence = std::stod(f[4]);
+    EXPECT_GE(score, 0.0);
+    EXPECT_LE(score, 1.0);
+    EXPECT_GE(confidence, 0.0);
+    EXPECT_LE(confidence, 1.0);
+  }
+  // The known (knife, stir, with) outscores (spoon, cut, null).
+  EXPECT_GT(std::stod(std::vector<std::string>(absl::StrSplit(lines[1], ','))[3]),
+            std::stod(std::vector<std::string>(absl::StrSplit(lines[4], ','))[3]));
+  const std::string unknown = Write(dir.path() / "unknown.csv", "object,action,role\nmango,cut,null\n");
+  auto bad = RunCommand({ROAR_LEARN_BINARY, "predict", "--model", model, "--cells", unknown});
+  EXPECT_EQ(bad.exit_code, 3);
+  EXPECT_NE(bad.err.find("unknown object 'mango'"), std::string::npos) << bad.err;
+}
+
+TEST(RoarLearn, EvaluatesAGraphAsJsonNextToItsBaseline) {
+  const std::string dir = testing::DataDir("robocse-thor-u");
+  auto r = RunCommand({ROAR_LEARN_BINARY, "eval", "--train", dir + "/train.csv", "--valid",
+                       dir + "/valid.csv", "--test", dir + "/test.csv", "--filter",
+                       dir + "/gt.csv", "--learner", "ha", "--json", "--threads", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("progress"), std::string::npos);  // progress lines during the fit
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["task"], "link_prediction");
+  ASSERT_EQ(j["results"].size(), 2u);
+  EXPECT_EQ(j["results"][0]["name"], "ha");
+  EXPECT_EQ(j["results"][1]["name"], "popularity");
+  EXPECT_GT(j["results"][0]["mean"]["mrr"].get<double>(), j["results"][1]["mean"]["mrr"].get<double>());
+  EXPECT_TRUE(j["results"][0]["head"].contains("hits10"));
+  EXPECT_TRUE(j["results"][0]["mrr"].contains("low"));
+}
+
+TEST(RoarLearn, BadInputExitsWithAClearMessage) {
+  ::roar::testing::TempDir dir;
+  const std::string train = testing::DataDir("salad/roar-table2.csv");
+  auto unknown = RunCommand({ROAR_LEARN_BINARY, "eval", "--train", train, "--test", train,
+                             "--learner", "svm"});
+  EXPECT_EQ(unknown.exit_code, 3);
+  EXPECT_NE(unknown.err.find("unknown learner 'svm'"), std::string::npos) << unknown.err;
+  auto missing = RunCommand({ROAR_LEARN_BINARY, "fit", "--train", "/nonexistent.csv", "--out",
+                             (dir.path() / "m").string()});
+  EXPECT_EQ(missing.exit_code, 3);
+  EXPECT_NE(missing.err.find("/nonexistent.csv"), std::string::npos);
+  const std::string nan = Write(dir.path() / "nan.csv", "object,action,role,score\nknife,cut,with,nan\n");
+  auto bad = RunCommand({ROAR_LEARN_BINARY, "fit", "--train", nan, "--out", (dir.path() / "m").string()});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("nan.csv:2:4"), std::string::npos) << bad.err;
+  const std::string one = Write(dir.path() / "one.csv", "object,action,role\nknife,cut,with\n");
+  auto single = RunCommand({ROAR_LEARN_BINARY, "fit", "--train", one, "--learner", "ha",
+                            "--param", "dims=2", "--out", (dir.path() / "m").string()});
+  EXPECT_EQ(single.exit_code, 2);
+  EXPECT_NE(single.err.find("single object"), std::string::npos) << single.err;
+}
+
+}  // namespace
+}  // namespace roar::learners
