@@ -15,6 +15,7 @@
 #include <unordered_set>
 
 #include <Eigen/Dense>
+#include <Eigen/SVD>
 #include <Spectra/SymEigsSolver.h>
 
 #include "absl/strings/str_cat.h"
@@ -219,6 +220,7 @@ class HomogeneityLearner final : public Learner {
 
   std::vector<std::pair<std::string, std::string>> ParamHelp() const override {
     return {{"calibration", "holdout (score mapping fitted on withheld cells) or train; default holdout"},
+            {"solver", "sparse (Spectra on the implicit operator) or dense (Eigen SVD, a baseline); default sparse"},
             {"dims", "number of dimensions of the object space; default 16"},
             {"absent_weight", "weight of unobserved cells (closed world); default 0.2"},
             {"feature_weight", "weight of each object-feature variable; default 1"},
@@ -257,6 +259,7 @@ class HomogeneityLearner final : public Learner {
     const double principal = pr.Double("principal", 1.0, 0.0, 4.0);
     const double neighbour_weight = pr.Double("neighbour_weight", 3.0, 0.0, 1e6);
     const std::string calibration = pr.Choice("calibration", "holdout", {"holdout", "train"});
+    const std::string solver = pr.Choice("solver", "sparse", {"sparse", "dense"});
     ROAR_RETURN_IF_ERROR(pr.Finish());
     internal::Report(options, 0.0, "coding variables");
 
@@ -369,7 +372,21 @@ class HomogeneityLearner final : public Learner {
     internal::Report(options, 0.1, absl::StrCat("truncated SVD, ", k, " dimensions"));
     Eigen::VectorXd sigma;
     Eigen::MatrixXd u;  // n × k left singular vectors
-    if (size <= 400) {
+    if (solver == "dense") {
+      // Baseline: the whole normalised indicator matrix, dense, and Eigen's
+      // divide-and-conquer SVD (what the sparse solve avoids).
+      Eigen::MatrixXd dense(n, p);
+      Eigen::VectorXd unit = Eigen::VectorXd::Zero(p);
+      for (Eigen::Index j = 0; j < p; ++j) {
+        unit(j) = 1;
+        dense.col(j) = s.S(unit);
+        unit(j) = 0;
+        if (j % 256 == 0) ROAR_RETURN_IF_ERROR(internal::CheckStop(options.stop));
+      }
+      Eigen::BDCSVD<Eigen::MatrixXd> svd(dense, Eigen::ComputeThinU);
+      sigma = svd.singularValues().head(k);
+      u = svd.matrixU().leftCols(k);
+    } else if (size <= 400) {
       // Small problems: the Gram matrix itself, column by column.
       Eigen::MatrixXd gram(size, size);
       GramOp op(s, by_rows, size, options.stop);

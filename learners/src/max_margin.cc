@@ -168,7 +168,8 @@ class MaxMarginLearner final : public Learner {
   std::string name() const override { return "mmr"; }
 
   std::vector<std::pair<std::string, std::string>> ParamHelp() const override {
-    return {{"calibration", "holdout (score mapping fitted on withheld cells) or train; default holdout"},
+    return {{"solver", "lowrank (feature maps) or dual (full kernel matrix, a baseline); default lowrank"},
+            {"calibration", "holdout (score mapping fitted on withheld cells) or train; default holdout"},
             {"loss", "hinge (eq. 1) or squared (kernel ridge); default hinge"},
             {"rank", "feature-map dimension per mode; default 256"},
             {"mu", "identity weight in the object and role kernels; default 0.2"},
@@ -239,6 +240,17 @@ class MaxMarginLearner final : public Learner {
     cfg.epochs = pr.Int("epochs", 5, 1, 10000);
     cfg.negatives = pr.Int("negatives", 20, 0, 1000);
     cfg.cg_iterations = pr.Int("cg_iterations", 12, 1, 10000);
+    const std::string solver = pr.Choice("solver", "lowrank", {"lowrank", "dual"});
+    if (solver == "dual") {
+      // Baseline: the exact kernels (full-rank feature maps) and the dual
+      // solved over the full kernel matrix of the training cells.
+      if (cfg.loss != "hinge") return absl::InvalidArgumentError("solver=dual needs loss=hinge");
+      if (std::max({tensor.objects().size(), tensor.actions().size(), tensor.roles().size()}) > 5000) {
+        return absl::InvalidArgumentError("solver=dual needs at most 5000 entities per mode");
+      }
+      cfg.kernel.rank = 5000;
+      cfg.kernel.max_exact = 5000;
+    }
     internal::KernelOptions object_kernel = cfg.kernel;
     object_kernel.offset = pr.Double("object_offset", tensor.kind() == TensorKind::kGraph ? 0.0 : 1.0, 0.0, 100.0);
     internal::KernelOptions action_kernel = cfg.kernel;
@@ -312,7 +324,11 @@ class MaxMarginLearner final : public Learner {
           }
         }
       }
-      ROAR_RETURN_IF_ERROR(SolveHinge(GroupByObject(train), fo, fa, fr, cfg, options, rng, &w));
+      if (solver == "dual") {
+        ROAR_RETURN_IF_ERROR(SolveDual(GroupByObject(train), fo, fa, fr, cfg, options, rng, &w));
+      } else {
+        ROAR_RETURN_IF_ERROR(SolveHinge(GroupByObject(train), fo, fa, fr, cfg, options, rng, &w));
+      }
     }
 
     auto common = internal::MakeCommon(tensor);
@@ -428,6 +444,49 @@ class MaxMarginLearner final : public Learner {
                        absl::StrCat("conjugate gradients ", it + 1, "/", cfg.cg_iterations));
     }
     *w = std::move(x);
+    return absl::OkStatus();
+  }
+
+  // The hinge dual by coordinate descent over the full kernel matrix
+  // K_ij = K_o K_a K_r of the training cells (O(n²) per pass), then W from
+  // the dual coefficients with the exact feature maps.
+  static absl::Status SolveDual(const Rows& rows, const Eigen::MatrixXd& fo,
+                                const Eigen::MatrixXd& fa, const Eigen::MatrixXd& fr,
+                                const MmrConfig& cfg, const FitOptions& options,
+                                std::mt19937_64& rng, Eigen::MatrixXd* w) {
+    const Eigen::MatrixXd ko = fo * fo.transpose(), ka = fa * fa.transpose(),
+                          kr = fr * fr.transpose();
+    const size_t n = rows.y.size();
+    std::vector<int32_t> obj(n);
+    for (size_t i = 0; i + 1 < rows.begin.size(); ++i) {
+      for (size_t j = rows.begin[i]; j < rows.begin[i + 1]; ++j) obj[j] = rows.objects[i];
+    }
+    std::vector<double> alpha(n, 0.0), f(n, 0.0), y(n);
+    for (size_t i = 0; i < n; ++i) y[i] = rows.y[i] >= 0.5 ? 1.0 : -1.0;
+    std::vector<size_t> order(n);
+    std::iota(order.begin(), order.end(), 0);
+    for (int epoch = 0; epoch < cfg.epochs; ++epoch) {
+      std::shuffle(order.begin(), order.end(), rng);
+      size_t done = 0;
+      for (size_t i : order) {
+        if (++done % 1024 == 0) ROAR_RETURN_IF_ERROR(internal::CheckStop(options.stop));
+        const int32_t oi = obj[i], ai = rows.action[i], ri = rows.role[i];
+        const double q = ko(oi, oi) * ka(ai, ai) * kr(ri, ri);
+        if (q <= 1e-300) continue;
+        const double next = std::clamp(alpha[i] - (y[i] * f[i] - 1.0) / q, 0.0, cfg.c * rows.weight[i]);
+        const double delta = (next - alpha[i]) * y[i];
+        if (delta == 0.0) continue;
+        alpha[i] = next;
+        for (size_t j = 0; j < n; ++j) {
+          f[j] += delta * ko(oi, obj[j]) * ka(ai, rows.action[j]) * kr(ri, rows.role[j]);
+        }
+      }
+      internal::Report(options, 0.1 + 0.85 * (epoch + 1) / cfg.epochs,
+                       absl::StrCat("full-kernel dual epoch ", epoch + 1, "/", cfg.epochs));
+    }
+    std::vector<double> coef(n);
+    for (size_t i = 0; i < n; ++i) coef[i] = alpha[i] * y[i];
+    KnownPass(rows, fo, fa, fr, nullptr, coef, options.threads, w);
     return absl::OkStatus();
   }
 
