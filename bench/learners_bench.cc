@@ -7,12 +7,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <iomanip>
 #include <iostream>
-#include <algorithm>
 #include <random>
 #include <sstream>
 #include <string>
@@ -65,8 +65,8 @@ Synthetic Make(int64_t known, uint64_t seed) {
     const int r = role_kind[static_cast<size_t>(k.role)];
     return pattern[static_cast<size_t>((t * kActionKinds + a) * kRoleKinds + r)];
   };
-  std::uniform_int_distribution<int32_t> po(0, static_cast<int32_t>(objects - 1)), pa(0, kActions - 1),
-      pr(0, kRoles - 1);
+  std::uniform_int_distribution<int32_t> po(0, static_cast<int32_t>(objects - 1)),
+      pa(0, kActions - 1), pr(0, kRoles - 1);
   Synthetic s;
   for (int64_t o = 0; o < objects; ++o) s.tensor.AddObject("o" + std::to_string(o));
   for (int i = 0; i < kActions; ++i) s.tensor.AddAction("a" + std::to_string(i));
@@ -166,7 +166,8 @@ int main(int argc, char** argv) {
   const std::vector<Config> configs = {
       {"ha (Spectra, sparse)", "ha", "dims=20,calibration=train", 1LL << 40},
       {"ha baseline: dense Eigen SVD", "ha", "dims=20,calibration=train,solver=dense", 100000},
-      {"mmr hinge (low-rank primal DCD)", "mmr", "rank=24,negatives=2,calibration=train", 1LL << 40},
+      {"mmr hinge (low-rank primal DCD)", "mmr", "rank=24,negatives=2,calibration=train",
+       1LL << 40},
       {"mmr squared (low-rank PCG)", "mmr", "loss=squared,rank=24,calibration=train", 1LL << 40},
       {"mmr baseline: full-kernel dual", "mmr", "solver=dual,negatives=1,calibration=train", 20000},
   };
@@ -193,7 +194,8 @@ int main(int argc, char** argv) {
       close(fds[1]);
       std::string out;
       char buf[512];
-      for (ssize_t n; (n = read(fds[0], buf, sizeof buf)) > 0;) out.append(buf, static_cast<size_t>(n));
+      for (ssize_t n; (n = read(fds[0], buf, sizeof buf)) > 0;)
+        out.append(buf, static_cast<size_t>(n));
       close(fds[0]);
       int status = 0;
       struct rusage usage {};
@@ -204,10 +206,9 @@ int main(int argc, char** argv) {
       in >> k >> fit >> k >> predict >> k >> cells >> k >> accuracy >> k >> auc;
       std::cout << "| " << known << " | " << std::max<int64_t>(100, known / 100) << " | " << c.name
                 << " | " << std::fixed << std::setprecision(2) << fit << " | " << predict << " ("
-                << std::setprecision(0) << cells << ") | "
-                << std::setprecision(0) << usage.ru_maxrss / 1024.0 << " | " << std::setprecision(3)
-                << accuracy << " | " << auc << " |" << (status == 0 ? "" : " (failed: " + out + ")")
-                << std::endl;
+                << std::setprecision(0) << cells << ") | " << std::setprecision(0)
+                << usage.ru_maxrss / 1024.0 << " | " << std::setprecision(3) << accuracy << " | "
+                << auc << " |" << (status == 0 ? "" : " (failed: " + out + ")") << std::endl;
     }
   }
   return 0;

@@ -19,9 +19,8 @@ absl::StatusOr<std::vector<CsvRow>> ParseCsv(std::string_view text, const std::s
         ++i;
         for (;;) {
           if (i >= text.size()) {
-            return absl::InvalidArgumentError(absl::StrCat(name, ":", start_line, ":",
-                                                           start_col,
-                                                           ": unterminated quoted field"));
+            return absl::InvalidArgumentError(
+                absl::StrCat(name, ":", start_line, ":", start_col, ": unterminated quoted field"));
           }
           if (text[i] == '"') {
             if (i + 1 < text.size() && text[i + 1] == '"') {

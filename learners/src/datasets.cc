@@ -19,7 +19,17 @@ absl::StatusOr<std::vector<internal::CsvRow>> ReadCsv(const std::string& path) {
   if (!f) return absl::NotFoundError(absl::StrCat("cannot read ", path));
   std::stringstream s;
   s << f.rdbuf();
-  return internal::ParseCsv(s.str(), path);
+  ROAR_ASSIGN_OR_RETURN(auto rows, internal::ParseCsv(s.str(), path));
+  if (rows.empty()) return absl::InvalidArgumentError(path + ": empty, expected a header");
+  // Every record has as many fields as the header.
+  for (const auto& row : rows) {
+    if (row.fields.size() != rows[0].fields.size()) {
+      return absl::InvalidArgumentError(absl::StrCat(path, ":", row.line, ": expected ",
+                                                     rows[0].fields.size(), " fields, got ",
+                                                     row.fields.size()));
+    }
+  }
+  return rows;
 }
 
 absl::StatusOr<int> Column(const internal::CsvRow& header, const std::string& name,
@@ -36,17 +46,12 @@ absl::StatusOr<ForbesSituated> LoadForbesSituated(const std::string& dir) {
   ForbesSituated out;
   const std::string splits_path = dir + "/object_splits.csv";
   ROAR_ASSIGN_OR_RETURN(auto splits, ReadCsv(splits_path));
-  if (splits.empty()) return absl::InvalidArgumentError(splits_path + ": empty");
   ROAR_ASSIGN_OR_RETURN(int c_ds, Column(splits[0], "dataset", splits_path));
   ROAR_ASSIGN_OR_RETURN(int c_split, Column(splits[0], "split", splits_path));
   ROAR_ASSIGN_OR_RETURN(int c_obj, Column(splits[0], "objectUID", splits_path));
   std::map<std::string, bool> is_test;
   for (size_t i = 1; i < splits.size(); ++i) {
     const auto& f = splits[i].fields;
-    if (f.size() != splits[0].fields.size()) {
-      return absl::InvalidArgumentError(absl::StrCat(splits_path, ":", splits[i].line, ": expected ",
-                                                     splits[0].fields.size(), " fields"));
-    }
     if (f[static_cast<size_t>(c_ds)] != "situated") continue;
     const std::string& obj = f[static_cast<size_t>(c_obj)];
     is_test[obj] = f[static_cast<size_t>(c_split)] == "test";
@@ -55,17 +60,12 @@ absl::StatusOr<ForbesSituated> LoadForbesSituated(const std::string& dir) {
 
   const std::string aff_path = dir + "/situated-affordances-sampled.csv";
   ROAR_ASSIGN_OR_RETURN(auto aff, ReadCsv(aff_path));
-  if (aff.empty()) return absl::InvalidArgumentError(aff_path + ": empty");
   ROAR_ASSIGN_OR_RETURN(int c_no, Column(aff[0], "affordancesNo", aff_path));
   ROAR_ASSIGN_OR_RETURN(int c_yes, Column(aff[0], "affordancesYes", aff_path));
   ROAR_ASSIGN_OR_RETURN(int c_aobj, Column(aff[0], "objectUID", aff_path));
   std::map<std::pair<std::string, std::string>, std::pair<int, int>> votes;  // (yes, no)
   for (size_t i = 1; i < aff.size(); ++i) {
     const auto& f = aff[i].fields;
-    if (f.size() != aff[0].fields.size()) {
-      return absl::InvalidArgumentError(absl::StrCat(aff_path, ":", aff[i].line, ": expected ",
-                                                     aff[0].fields.size(), " fields"));
-    }
     const std::string& obj = f[static_cast<size_t>(c_aobj)];
     if (!is_test.contains(obj)) continue;
     for (auto verb : absl::StrSplit(f[static_cast<size_t>(c_yes)], ',', absl::SkipEmpty())) {
@@ -92,17 +92,12 @@ absl::StatusOr<ForbesSituated> LoadForbesSituated(const std::string& dir) {
 
   const std::string prop_path = dir + "/situated-properties.csv";
   ROAR_ASSIGN_OR_RETURN(auto props, ReadCsv(prop_path));
-  if (props.empty()) return absl::InvalidArgumentError(prop_path + ": empty");
   ROAR_ASSIGN_OR_RETURN(int c_pobj, Column(props[0], "objectUID", prop_path));
   const std::set<std::string> skip = {"cocoImgID", "cocoAnnID", "objectUID"};
   std::map<std::string, std::pair<std::vector<double>, int>> sums;
   const size_t width = props[0].fields.size();
   for (size_t i = 1; i < props.size(); ++i) {
     const auto& f = props[i].fields;
-    if (f.size() != width) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(prop_path, ":", props[i].line, ": expected ", width, " fields"));
-    }
     auto& [sum, n] = sums[f[static_cast<size_t>(c_pobj)]];
     sum.resize(width, 0.0);
     for (size_t c = 0; c < width; ++c) {

@@ -50,7 +50,8 @@ std::unordered_set<uint64_t> KeysOf(const RelationTensor& tensor) {
 
 absl::StatusOr<CellTable> ParseCellsCsv(std::string_view text, const std::string& name) {
   ROAR_ASSIGN_OR_RETURN(auto rows, internal::ParseCsv(text, name));
-  if (rows.empty()) return absl::InvalidArgumentError(absl::StrCat(name, ": empty file, expected a header"));
+  if (rows.empty())
+    return absl::InvalidArgumentError(absl::StrCat(name, ": empty file, expected a header"));
   const auto& header = rows[0].fields;
   auto col = [&](std::initializer_list<const char*> names) -> int {
     for (size_t i = 0; i < header.size(); ++i) {
@@ -70,9 +71,10 @@ absl::StatusOr<CellTable> ParseCellsCsv(std::string_view text, const std::string
     ca = col({"action"});
     cr = col({"preposition", "role"});
     if (co < 0 || ca < 0 || cr < 0) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          name, ":1:1: expected a header 'head,relation,tail' or "
-                "'object,action,preposition[,score][,weight]'"));
+      return absl::InvalidArgumentError(
+          absl::StrCat(name,
+                       ":1:1: expected a header 'head,relation,tail' or "
+                       "'object,action,preposition[,score][,weight]'"));
     }
   }
   const int cs = col({"score"}), cw = col({"weight"});
@@ -80,8 +82,8 @@ absl::StatusOr<CellTable> ParseCellsCsv(std::string_view text, const std::string
     const auto& f = rows[i].fields;
     const std::string where = absl::StrCat(name, ":", rows[i].line);
     if (f.size() != header.size()) {
-      return absl::InvalidArgumentError(absl::StrCat(where, ":1: expected ", header.size(),
-                                                     " fields, got ", f.size()));
+      return absl::InvalidArgumentError(
+          absl::StrCat(where, ":1: expected ", header.size(), " fields, got ", f.size()));
     }
     NamedCell c;
     c.object = std::string(absl::StripAsciiWhitespace(f[static_cast<size_t>(co)]));
@@ -167,8 +169,10 @@ absl::StatusOr<std::vector<CellKey>> ToKeys(const Vocabulary& vocabulary,
     auto o = objects.find(c.object);
     auto a = actions.find(c.action);
     auto r = roles.find(c.role);
-    if (o == objects.end()) return absl::NotFoundError(absl::StrCat("unknown object '", c.object, "'"));
-    if (a == actions.end()) return absl::NotFoundError(absl::StrCat("unknown action '", c.action, "'"));
+    if (o == objects.end())
+      return absl::NotFoundError(absl::StrCat("unknown object '", c.object, "'"));
+    if (a == actions.end())
+      return absl::NotFoundError(absl::StrCat("unknown action '", c.action, "'"));
     if (r == roles.end()) return absl::NotFoundError(absl::StrCat("unknown role '", c.role, "'"));
     keys.push_back(CellKey{o->second, a->second, r->second});
   }
@@ -176,9 +180,8 @@ absl::StatusOr<std::vector<CellKey>> ToKeys(const Vocabulary& vocabulary,
 }
 
 Scorer ScorerOf(const Model& model) {
-  return [&model](std::span<const CellKey> cells, std::span<double> out) {
-    model.Decide(cells, out);
-  };
+  return
+      [&model](std::span<const CellKey> cells, std::span<double> out) { model.Decide(cells, out); };
 }
 
 LinkReport EvaluateLinks(const Scorer& scorer, const Vocabulary& vocabulary,
@@ -232,9 +235,8 @@ ClassReport EvaluateClassification(const Scorer& scorer, std::span<const CellKey
   // of the decision values of the known-positive rate instead: sign at 0.
   std::vector<double> sorted = d;
   std::sort(sorted.begin(), sorted.end());
-  const double cut = sorted.empty() ? 0.0
-                                    : sorted[std::min(sorted.size() - 1,
-                                                      static_cast<size_t>(r.negatives))];
+  const double cut =
+      sorted.empty() ? 0.0 : sorted[std::min(sorted.size() - 1, static_cast<size_t>(r.negatives))];
   r.accuracy = Accuracy(labels, d, cut);
   return r;
 }
@@ -299,15 +301,18 @@ Scorer KnnBaseline(const RelationTensor& tensor, int k) {
   for (const Cell& c : tensor.cells()) st->known[PackKey(c.key)] = c.score;
   const int32_t no = tensor.objects().size(), nf = tensor.features().size();
   // Standardised feature vectors, then cosine similarity.
-  std::vector<std::vector<double>> x(static_cast<size_t>(no), std::vector<double>(static_cast<size_t>(nf), 0));
+  std::vector<std::vector<double>> x(static_cast<size_t>(no),
+                                     std::vector<double>(static_cast<size_t>(nf), 0));
   std::vector<double> mean(static_cast<size_t>(nf), 0), sd(static_cast<size_t>(nf), 0);
   for (int32_t o = 0; o < no; ++o) {
     for (auto [f, v] : tensor.FeaturesOf(o)) x[static_cast<size_t>(o)][static_cast<size_t>(f)] = v;
   }
   for (int32_t f = 0; f < nf; ++f) {
-    for (int32_t o = 0; o < no; ++o) mean[static_cast<size_t>(f)] += x[static_cast<size_t>(o)][static_cast<size_t>(f)] / no;
+    for (int32_t o = 0; o < no; ++o)
+      mean[static_cast<size_t>(f)] += x[static_cast<size_t>(o)][static_cast<size_t>(f)] / no;
     for (int32_t o = 0; o < no; ++o) {
-      const double d = x[static_cast<size_t>(o)][static_cast<size_t>(f)] - mean[static_cast<size_t>(f)];
+      const double d =
+          x[static_cast<size_t>(o)][static_cast<size_t>(f)] - mean[static_cast<size_t>(f)];
       sd[static_cast<size_t>(f)] += d * d / no;
     }
   }
@@ -328,7 +333,9 @@ Scorer KnnBaseline(const RelationTensor& tensor, int k) {
     for (int32_t p = 0; p < no; ++p) {
       if (p == o || !has_cells[static_cast<size_t>(p)]) continue;
       double s = 0;
-      for (int32_t f = 0; f < nf; ++f) s += x[static_cast<size_t>(o)][static_cast<size_t>(f)] * x[static_cast<size_t>(p)][static_cast<size_t>(f)];
+      for (int32_t f = 0; f < nf; ++f)
+        s += x[static_cast<size_t>(o)][static_cast<size_t>(f)] *
+             x[static_cast<size_t>(p)][static_cast<size_t>(f)];
       nb.emplace_back(s, p);
     }
     std::sort(nb.begin(), nb.end(), std::greater<>());
@@ -369,9 +376,8 @@ ValidMetric ScoreValidation(const Scorer& scorer, const Vocabulary& vocabulary,
 }
 
 absl::StatusOr<Selection> SelectAndFit(const Learner& learner, const RelationTensor& tensor,
-                                       std::span<const NamedCell> valid,
-                                       const FitOptions& options, bool group_by_object,
-                                       int folds) {
+                                       std::span<const NamedCell> valid, const FitOptions& options,
+                                       bool group_by_object, int folds) {
   const std::vector<Params> grid = learner.ParamGrid(tensor);
   Selection sel;
   double best = -1;
@@ -408,7 +414,8 @@ absl::StatusOr<Selection> SelectAndFit(const Learner& learner, const RelationTen
   if (valid.empty()) {
     std::mt19937_64 rng(options.seed ^ 0xf01dULL);
     std::vector<int> object_fold(static_cast<size_t>(tensor.objects().size()));
-    for (size_t i = 0; i < object_fold.size(); ++i) object_fold[i] = static_cast<int>(i % static_cast<size_t>(folds));
+    for (size_t i = 0; i < object_fold.size(); ++i)
+      object_fold[i] = static_cast<int>(i % static_cast<size_t>(folds));
     std::shuffle(object_fold.begin(), object_fold.end(), rng);
     for (size_t i = 0; i < fold.size(); ++i) {
       fold[i] = group_by_object ? object_fold[static_cast<size_t>(tensor.cells()[i].key.object)]
@@ -428,7 +435,8 @@ absl::StatusOr<Selection> SelectAndFit(const Learner& learner, const RelationTen
     std::string metric_name;
     if (!valid.empty()) {
       ROAR_ASSIGN_OR_RETURN(auto model, learner.Fit(tensor, select_options(p)));
-      const ValidMetric m = ScoreValidation(ScorerOf(*model), vocab, valid_keys, valid_labels, filter);
+      const ValidMetric m =
+          ScoreValidation(ScorerOf(*model), vocab, valid_keys, valid_labels, filter);
       value = m.value;
       metric_name = m.name;
     } else {
@@ -492,7 +500,8 @@ absl::StatusOr<ValidationReport> Validate(const Learner& learner, const Relation
   }
   ValidationReport report;
   report.withheld = count;
-  report.metric = ScoreValidation(ScorerOf(*model), model->vocabulary(), keys, labels, KeysOf(tensor));
+  report.metric =
+      ScoreValidation(ScorerOf(*model), model->vocabulary(), keys, labels, KeysOf(tensor));
   // Withheld positives against as many random unobserved cells.
   std::vector<CellKey> auc_keys;
   std::vector<double> auc_labels;

@@ -24,9 +24,9 @@ absl::Status CheckTrainable(const RelationTensor& tensor) {
     high = std::max(high, c.score);
   }
   if (tensor.objects().size() < 2) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("the tensor has a single object (", tensor.objects().Name(0),
-                     "): nothing to compare it with"));
+    return absl::InvalidArgumentError(absl::StrCat("the tensor has a single object (",
+                                                   tensor.objects().Name(0),
+                                                   "): nothing to compare it with"));
   }
   if (high < 0.5) {
     return absl::InvalidArgumentError("no known cell holds (every score is below 0.5)");
@@ -50,9 +50,8 @@ double ParamReader::Double(const std::string& name, double fallback, double low,
     if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v) || v < low ||
         v > high) {
       if (error_.ok()) {
-        error_ = absl::InvalidArgumentError(absl::StrCat("parameter ", name, "=", text,
-                                                         ": expected a number in [", low, ", ",
-                                                         high, "]"));
+        error_ = absl::InvalidArgumentError(absl::StrCat(
+            "parameter ", name, "=", text, ": expected a number in [", low, ", ", high, "]"));
       }
       v = fallback;
     }
@@ -106,8 +105,8 @@ absl::Status ParamReader::Finish() const {
     if (!used_.contains(name)) {
       std::vector<std::string> known;
       for (const auto& [k, v] : used_) known.push_back(k);
-      return absl::InvalidArgumentError(absl::StrCat("unknown parameter '", name,
-                                                     "'; known: ", absl::StrJoin(known, ", ")));
+      return absl::InvalidArgumentError(
+          absl::StrCat("unknown parameter '", name, "'; known: ", absl::StrJoin(known, ", ")));
     }
   }
   return absl::OkStatus();
@@ -195,16 +194,22 @@ void FitMapping(const RelationTensor& tensor, const std::vector<Cell>& positives
   for (size_t tries = 0; negatives < want && tries < 20 * want; ++tries) {
     CellKey k = positives[pick(rng)].key;
     switch (tries % 4) {
-      case 0: k.role = pr(rng); break;
-      case 1: k.object = po(rng); break;
-      default: k = CellKey{po(rng), pa(rng), pr(rng)};
+      case 0:
+        k.role = pr(rng);
+        break;
+      case 1:
+        k.object = po(rng);
+        break;
+      default:
+        k = CellKey{po(rng), pa(rng), pr(rng)};
     }
     if (tensor.Find(k)) continue;
     keys.push_back(k);
     labels.push_back(0.0);
     ++negatives;
   }
-  weights.resize(keys.size(), negatives > 0 ? positive_weight / static_cast<double>(negatives) : 1.0);
+  weights.resize(keys.size(),
+                 negatives > 0 ? positive_weight / static_cast<double>(negatives) : 1.0);
   std::vector<double> d(keys.size());
   scorer.Decide(keys, d);
   auto [scale, offset] = FitCalibration(d, labels, weights);

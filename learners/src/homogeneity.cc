@@ -9,14 +9,14 @@
 // closed-world `absent` block is a rank-one term, never stored). A cell is
 // scored by how much nearer its object point lies to the variable's
 // `present` point than to its `absent` point.
+#include <Spectra/SymEigsSolver.h>
+
+#include <Eigen/Dense>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <unordered_set>
-
-#include <Eigen/Dense>
-#include <Eigen/SVD>
-#include <Spectra/SymEigsSolver.h>
 
 #include "absl/strings/str_cat.h"
 #include "cholmod.h"
@@ -134,8 +134,7 @@ cholmod_dense View(double* data, size_t rows, size_t cols) {
 // with G = E + w·m·aᵀ (E sparse, m the observed rows, a the absent columns).
 class IndicatorOperator {
  public:
-  IndicatorOperator(Cholmod& cm, cholmod_sparse* e, Eigen::VectorXd m, Eigen::VectorXd a,
-                    double w)
+  IndicatorOperator(Cholmod& cm, cholmod_sparse* e, Eigen::VectorXd m, Eigen::VectorXd a, double w)
       : cm_(cm), e_(e), m_(std::move(m)), a_(std::move(a)), w_(w) {
     const auto n = static_cast<Eigen::Index>(e->nrow), p = static_cast<Eigen::Index>(e->ncol);
     Eigen::VectorXd ones_p = Eigen::VectorXd::Ones(p), ones_n = Eigen::VectorXd::Ones(n);
@@ -219,8 +218,11 @@ class HomogeneityLearner final : public Learner {
   std::string name() const override { return "ha"; }
 
   std::vector<std::pair<std::string, std::string>> ParamHelp() const override {
-    return {{"calibration", "holdout (score mapping fitted on withheld cells) or train; default holdout"},
-            {"solver", "sparse (Spectra on the implicit operator) or dense (Eigen SVD, a baseline); default sparse"},
+    return {{"calibration",
+             "holdout (score mapping fitted on withheld cells) or train; default holdout"},
+            {"solver",
+             "sparse (Spectra on the implicit operator) or dense (Eigen SVD, a baseline); default "
+             "sparse"},
             {"dims", "number of dimensions of the object space; default 16"},
             {"absent_weight", "weight of unobserved cells (closed world); default 0.2"},
             {"feature_weight", "weight of each object-feature variable; default 1"},
@@ -234,7 +236,8 @@ class HomogeneityLearner final : public Learner {
     if (tensor.kind() == TensorKind::kGraph) {
       for (const char* dims : {"32", "64", "100"}) {
         for (const char* nb : {"3", "5"}) {
-          grid.push_back(Params{{"dims", dims}, {"neighbour_weight", nb}, {"absent_weight", "0.1"}});
+          grid.push_back(
+              Params{{"dims", dims}, {"neighbour_weight", nb}, {"absent_weight", "0.1"}});
         }
       }
       return grid;
@@ -327,7 +330,8 @@ class HomogeneityLearner final : public Learner {
       std::unordered_set<uint64_t> seen;
       for (const Cell& c : tensor.cells()) {
         if (c.score < 0.5) continue;
-        for (auto [row, other] : {std::pair(c.key.object, c.key.role), std::pair(c.key.role, c.key.object)}) {
+        for (auto [row, other] :
+             {std::pair(c.key.object, c.key.role), std::pair(c.key.role, c.key.object)}) {
           if (!seen.insert(PackKey({row, 0, other})).second) continue;
           const int32_t j = active[static_cast<size_t>(layout.size() + other)];
           entries.emplace_back(row, 2 * j, neighbour_weight);
@@ -406,10 +410,11 @@ class HomogeneityLearner final : public Learner {
       u = Left(s, by_rows, vecs, sigma, n);
     } else {
       GramOp op(s, by_rows, size, options.stop);
-      const Eigen::Index ncv = std::min<Eigen::Index>(size, std::max<Eigen::Index>(2 * k + 1, k + 24));
+      const Eigen::Index ncv =
+          std::min<Eigen::Index>(size, std::max<Eigen::Index>(2 * k + 1, k + 24));
       Spectra::SymEigsSolver<GramOp> eigs(op, k, ncv);
       eigs.init();
-      eigs.compute(Spectra::SortRule::LargestAlge, 1000, 1e-8);
+      eigs.compute(Spectra::SortRule::LargestAlge, 1000, 1e-6);
       ROAR_RETURN_IF_ERROR(internal::CheckStop(options.stop));
       if (eigs.info() != Spectra::CompInfo::Successful) {
         return absl::InternalError("the truncated eigen solve did not converge");
@@ -429,18 +434,21 @@ class HomogeneityLearner final : public Learner {
     Eigen::MatrixXd delta(x.cols(), nvars);
     Eigen::VectorXd offset(nvars);
     for (int32_t j = 0; j < nvars; ++j) {
-      const Eigen::VectorXd pres = c(2 * j) > 0 ? Eigen::VectorXd(cat.row(2 * j).transpose() / c(2 * j))
-                                                : Eigen::VectorXd::Zero(x.cols());
-      const Eigen::VectorXd abs = c(2 * j + 1) > 0
-                                      ? Eigen::VectorXd(cat.row(2 * j + 1).transpose() / c(2 * j + 1))
-                                      : Eigen::VectorXd::Zero(x.cols());
+      const Eigen::VectorXd pres = c(2 * j) > 0
+                                       ? Eigen::VectorXd(cat.row(2 * j).transpose() / c(2 * j))
+                                       : Eigen::VectorXd::Zero(x.cols());
+      const Eigen::VectorXd abs =
+          c(2 * j + 1) > 0 ? Eigen::VectorXd(cat.row(2 * j + 1).transpose() / c(2 * j + 1))
+                           : Eigen::VectorXd::Zero(x.cols());
       delta.col(j) = 2.0 * (pres - abs);
       offset(j) = abs.squaredNorm() - pres.squaredNorm();
     }
-    // Cells of columns that never hold rank below every other cell.
+    // Cells of columns that never hold rank below every other cell: below
+    // the Cauchy–Schwarz bound of every decision.
+    const double longest = x.rowwise().norm().maxCoeff();
     double floor = 0;
     for (int32_t j = 0; j < nvars; ++j) {
-      for (Eigen::Index i = 0; i < n; ++i) floor = std::min(floor, x.row(i).dot(delta.col(j)) + offset(j));
+      floor = std::min(floor, offset(j) - longest * delta.col(j).norm());
     }
     floor -= 1.0;
     auto common = internal::MakeCommon(tensor);
@@ -459,7 +467,8 @@ class HomogeneityLearner final : public Learner {
     std::vector<double> pts = r.Doubles();
     const auto nactive = r.Pod<uint64_t>();
     std::vector<int32_t> active;
-    for (uint64_t i = 0; i < nactive && r.ok() && i <= payload.size(); ++i) active.push_back(r.Pod<int32_t>());
+    for (uint64_t i = 0; i < nactive && r.ok() && i <= payload.size(); ++i)
+      active.push_back(r.Pod<int32_t>());
     const auto dcols = r.Pod<int64_t>();
     std::vector<double> delta = r.Doubles(), offset = r.Doubles();
     const auto floor = r.Pod<double>();

@@ -1,14 +1,13 @@
 // Profile kernels and their feature maps.
 #include "kernels.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
-#include <deque>
 #include <cmath>
+#include <deque>
 #include <numeric>
 #include <random>
 #include <vector>
-
-#include <Eigen/Eigenvalues>
 
 namespace roar::learners::internal {
 namespace {
@@ -182,11 +181,12 @@ Eigen::MatrixXd FeatureMap(const SparseRows& profiles, const KernelOptions& opti
   if (candidates.empty()) candidates.push_back(0);
   std::mt19937_64 rng(options.seed);
   std::shuffle(candidates.begin(), candidates.end(), rng);
-  const auto m = static_cast<Eigen::Index>(
-      std::min<size_t>(candidates.size(), static_cast<size_t>(std::max<Eigen::Index>(2 * rank, 128))));
+  const auto m = static_cast<Eigen::Index>(std::min<size_t>(
+      candidates.size(), static_cast<size_t>(std::max<Eigen::Index>(2 * rank, 128))));
   candidates.resize(static_cast<size_t>(m));
   Eigen::MatrixXd landmarks(m, profiles.cols());
-  for (Eigen::Index j = 0; j < m; ++j) landmarks.row(j) = profiles.row(candidates[static_cast<size_t>(j)]);
+  for (Eigen::Index j = 0; j < m; ++j)
+    landmarks.row(j) = profiles.row(candidates[static_cast<size_t>(j)]);
   Eigen::MatrixXd knl = profiles * landmarks.transpose();  // n × m cosines
   for (Eigen::Index j = 0; j < m; ++j) {
     const Eigen::Index self = candidates[static_cast<size_t>(j)];

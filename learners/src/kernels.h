@@ -3,12 +3,11 @@
 // and its feature vector, and their low-rank feature maps (K ≈ F Fᵀ).
 #pragma once
 
+#include <Eigen/Dense>
+#include <Eigen/Sparse>
 #include <cstdint>
 #include <span>
 #include <stop_token>
-
-#include <Eigen/Dense>
-#include <Eigen/Sparse>
 
 #include "absl/status/statusor.h"
 #include "roar/learners/tensor.h"

@@ -84,9 +84,12 @@ absl::StatusOr<Prediction> Model::Predict(std::string_view object, std::string_v
     return it == names.end() ? -1 : static_cast<int32_t>(it - names.begin());
   };
   CellKey key{find(v.objects, object), find(v.actions, action), find(v.roles, role)};
-  if (key.object < 0) return absl::NotFoundError(absl::StrCat("unknown object '", std::string(object), "'"));
-  if (key.action < 0) return absl::NotFoundError(absl::StrCat("unknown action '", std::string(action), "'"));
-  if (key.role < 0) return absl::NotFoundError(absl::StrCat("unknown role '", std::string(role), "'"));
+  if (key.object < 0)
+    return absl::NotFoundError(absl::StrCat("unknown object '", std::string(object), "'"));
+  if (key.action < 0)
+    return absl::NotFoundError(absl::StrCat("unknown action '", std::string(action), "'"));
+  if (key.role < 0)
+    return absl::NotFoundError(absl::StrCat("unknown role '", std::string(role), "'"));
   Prediction p;
   Predict(std::span<const CellKey>(&key, 1), std::span<Prediction>(&p, 1));
   return p;
@@ -204,8 +207,7 @@ absl::StatusOr<std::unique_ptr<Model>> LoadModelFile(const std::string& path) {
   s << f.rdbuf();
   auto model = LoadModel(s.str());
   if (!model.ok()) {
-    return absl::Status(model.status().code(),
-                        absl::StrCat(path, ": ", model.status().message()));
+    return absl::Status(model.status().code(), absl::StrCat(path, ": ", model.status().message()));
   }
   return model;
 }

@@ -6,13 +6,12 @@
 // The hinge loss of eq. 1 is solved by dual coordinate descent (0 ≤ α ≤ C,
 // W = Σ α_i y_i φ_i); the squared-loss variant (kernel ridge on the closed
 // world) by conjugate gradients preconditioned with its Kronecker part.
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <random>
 #include <unordered_set>
-
-#include <Eigen/Dense>
 
 #include "absl/strings/str_cat.h"
 #include "fit_support.h"
@@ -35,7 +34,8 @@ void WriteMatrix(ByteWriter& w, const Eigen::MatrixXd& m) {
 bool ReadMatrix(ByteReader& r, Eigen::MatrixXd* m) {
   const auto rows = r.Pod<int64_t>(), cols = r.Pod<int64_t>();
   std::vector<double> v = r.Doubles();
-  if (!r.ok() || rows < 0 || cols < 0 || static_cast<int64_t>(v.size()) != rows * cols) return false;
+  if (!r.ok() || rows < 0 || cols < 0 || static_cast<int64_t>(v.size()) != rows * cols)
+    return false;
   *m = Eigen::Map<Eigen::MatrixXd>(v.data(), rows, cols);
   return true;
 }
@@ -132,8 +132,8 @@ class MaxMarginModel final : public Model {
 
 // Training data grouped by object row.
 struct Rows {
-  std::vector<int32_t> objects;           // rows with cells
-  std::vector<size_t> begin;              // cells of row i: [begin[i], begin[i+1])
+  std::vector<int32_t> objects;  // rows with cells
+  std::vector<size_t> begin;     // cells of row i: [begin[i], begin[i+1])
   std::vector<int32_t> action, role;
   std::vector<double> y, weight;
 };
@@ -168,24 +168,29 @@ class MaxMarginLearner final : public Learner {
   std::string name() const override { return "mmr"; }
 
   std::vector<std::pair<std::string, std::string>> ParamHelp() const override {
-    return {{"solver", "lowrank (feature maps) or dual (full kernel matrix, a baseline); default lowrank"},
-            {"calibration", "holdout (score mapping fitted on withheld cells) or train; default holdout"},
-            {"loss", "hinge (eq. 1) or squared (kernel ridge); default hinge"},
-            {"rank", "feature-map dimension per mode; default 256"},
-            {"mu", "identity weight in the object and role kernels; default 0.2"},
-            {"action_mu", "identity weight in the action kernel; default 0.8"},
-            {"object_offset", "constant added to the object kernel (action base rates); default 1, graphs 0"},
-            {"neighbour_weight", "graphs: weight of an entity's neighbours in its profile; default 3"},
-            {"other_side", "graphs: weight of the other side's blocks in the head and tail kernels; default 1"},
-            {"power", "element-wise power of the profile cosine; default 2"},
-            {"marginal_weight", "weight of marginal counts in profiles; default 1"},
-            {"feature_weight", "weight of object features in profiles; default 1"},
-            {"absent_weight", "weight of unobserved cells (closed world); default 0.1"},
-            {"lambda", "ridge strength (squared loss); default 0.1"},
-            {"C", "box bound of the dual (hinge); default 1"},
-            {"epochs", "dual coordinate descent passes (hinge); default 5"},
-            {"negatives", "unobserved cells sampled per known cell (hinge); default 20"},
-            {"cg_iterations", "conjugate gradient iterations (squared); default 12"}};
+    return {
+        {"solver",
+         "lowrank (feature maps) or dual (full kernel matrix, a baseline); default lowrank"},
+        {"calibration",
+         "holdout (score mapping fitted on withheld cells) or train; default holdout"},
+        {"loss", "hinge (eq. 1) or squared (kernel ridge); default hinge"},
+        {"rank", "feature-map dimension per mode; default 256"},
+        {"mu", "identity weight in the object and role kernels; default 0.2"},
+        {"action_mu", "identity weight in the action kernel; default 0.8"},
+        {"object_offset",
+         "constant added to the object kernel (action base rates); default 1, graphs 0"},
+        {"neighbour_weight", "graphs: weight of an entity's neighbours in its profile; default 3"},
+        {"other_side",
+         "graphs: weight of the other side's blocks in the head and tail kernels; default 1"},
+        {"power", "element-wise power of the profile cosine; default 2"},
+        {"marginal_weight", "weight of marginal counts in profiles; default 1"},
+        {"feature_weight", "weight of object features in profiles; default 1"},
+        {"absent_weight", "weight of unobserved cells (closed world); default 0.1"},
+        {"lambda", "ridge strength (squared loss); default 0.1"},
+        {"C", "box bound of the dual (hinge); default 1"},
+        {"epochs", "dual coordinate descent passes (hinge); default 5"},
+        {"negatives", "unobserved cells sampled per known cell (hinge); default 20"},
+        {"cg_iterations", "conjugate gradient iterations (squared); default 12"}};
   }
 
   std::vector<Params> ParamGrid(const RelationTensor& tensor) const override {
@@ -245,14 +250,16 @@ class MaxMarginLearner final : public Learner {
       // Baseline: the exact kernels (full-rank feature maps) and the dual
       // solved over the full kernel matrix of the training cells.
       if (cfg.loss != "hinge") return absl::InvalidArgumentError("solver=dual needs loss=hinge");
-      if (std::max({tensor.objects().size(), tensor.actions().size(), tensor.roles().size()}) > 5000) {
+      if (std::max({tensor.objects().size(), tensor.actions().size(), tensor.roles().size()}) >
+          5000) {
         return absl::InvalidArgumentError("solver=dual needs at most 5000 entities per mode");
       }
       cfg.kernel.rank = 5000;
       cfg.kernel.max_exact = 5000;
     }
     internal::KernelOptions object_kernel = cfg.kernel;
-    object_kernel.offset = pr.Double("object_offset", tensor.kind() == TensorKind::kGraph ? 0.0 : 1.0, 0.0, 100.0);
+    object_kernel.offset =
+        pr.Double("object_offset", tensor.kind() == TensorKind::kGraph ? 0.0 : 1.0, 0.0, 100.0);
     internal::KernelOptions action_kernel = cfg.kernel;
     action_kernel.mu = pr.Double("action_mu", 0.8, 0.0, 1.0);
     const std::string calibration = pr.Choice("calibration", "holdout", {"holdout", "train"});
@@ -269,8 +276,7 @@ class MaxMarginLearner final : public Learner {
         tensor.kind() == TensorKind::kGraph && cfg.kernel.other_side == 1.0
             ? fo
             : internal::FeatureMap(
-                  internal::Profiles(tensor, cells, internal::Mode::kRole, cfg.kernel),
-                  cfg.kernel);
+                  internal::Profiles(tensor, cells, internal::Mode::kRole, cfg.kernel), cfg.kernel);
     ROAR_RETURN_IF_ERROR(internal::CheckStop(options.stop));
 
     // Rows that have known cells take part in the closed world.
@@ -371,7 +377,8 @@ class MaxMarginLearner final : public Learner {
         const size_t c1 = std::min(hi, c0 + kChunk);
         const auto n = static_cast<Eigen::Index>(c1 - c0);
         Eigen::MatrixXd f(n, d_o);
-        for (size_t i = c0; i < c1; ++i) f.row(static_cast<Eigen::Index>(i - c0)) = fo.row(rows.objects[i]);
+        for (size_t i = c0; i < c1; ++i)
+          f.row(static_cast<Eigen::Index>(i - c0)) = fo.row(rows.objects[i]);
         RowMat m;
         if (w) m = f * *w;  // n × d_a·d_r
         RowMat acc_rows = RowMat::Zero(n, da * dr);
@@ -473,7 +480,8 @@ class MaxMarginLearner final : public Learner {
         const int32_t oi = obj[i], ai = rows.action[i], ri = rows.role[i];
         const double q = ko(oi, oi) * ka(ai, ai) * kr(ri, ri);
         if (q <= 1e-300) continue;
-        const double next = std::clamp(alpha[i] - (y[i] * f[i] - 1.0) / q, 0.0, cfg.c * rows.weight[i]);
+        const double next =
+            std::clamp(alpha[i] - (y[i] * f[i] - 1.0) / q, 0.0, cfg.c * rows.weight[i]);
         const double delta = (next - alpha[i]) * y[i];
         if (delta == 0.0) continue;
         alpha[i] = next;

@@ -105,8 +105,8 @@ Interval Bootstrap(size_t n, const std::function<double(std::span<const size_t>)
   return out;
 }
 
-Interval BootstrapAuc(std::span<const double> labels, std::span<const double> scores,
-                      int resamples, uint64_t seed) {
+Interval BootstrapAuc(std::span<const double> labels, std::span<const double> scores, int resamples,
+                      uint64_t seed) {
   return Bootstrap(
       labels.size(),
       [&](std::span<const size_t> idx) {

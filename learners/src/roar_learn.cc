@@ -6,12 +6,12 @@
 #include <iomanip>
 #include <iostream>
 #include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
@@ -40,6 +40,18 @@ int Fail(const absl::Status& status) {
     default:
       return roar::cli::kExitFailure;
   }
+}
+
+// Parses a command's arguments; returns the exit code when the command is
+// done (help printed, or a usage error), nothing when it should run.
+std::optional<int> ParseArgs(roar::cli::ArgParser& p, std::span<const std::string> args) {
+  auto parsed = p.Parse(args);
+  if (!parsed.ok()) return Fail(parsed.status());
+  if (parsed->help) {
+    std::cout << p.Help();
+    return roar::cli::kExitOk;
+  }
+  return std::nullopt;
 }
 
 // Options every fitting command shares.
@@ -146,8 +158,8 @@ absl::StatusOr<std::vector<Fitted>> FitAll(const Common& c, const roar::learners
       ROAR_ASSIGN_OR_RETURN(f.model, learner->Fit(t, options));
       f.params = f.model->params();
     } else {
-      ROAR_ASSIGN_OR_RETURN(auto sel, roar::learners::SelectAndFit(*learner, t, valid, options,
-                                                                   group_by_object));
+      ROAR_ASSIGN_OR_RETURN(
+          auto sel, roar::learners::SelectAndFit(*learner, t, valid, options, group_by_object));
       f.params = sel.model->params();
       f.metric_name = sel.metric.name;
       f.metric = sel.metric.value;
@@ -194,12 +206,7 @@ int CmdEval(std::span<const std::string> args) {
   p.Option("test", &test, "F", "test cells (CSV)")
       .Option("filter", &filter, "F", "further true cells to filter from rankings (CSV)")
       .Flag("json", &json, "print JSON instead of a table");
-  auto parsed = p.Parse(args);
-  if (!parsed.ok()) return Fail(parsed.status());
-  if (parsed->help) {
-    std::cout << p.Help();
-    return roar::cli::kExitOk;
-  }
+  if (auto done = ParseArgs(p, args)) return *done;
   if (test.empty()) return Fail(absl::InvalidArgumentError("--test is required"));
   const auto start = std::chrono::steady_clock::now();
   auto loaded = Load(c);
@@ -218,8 +225,8 @@ int CmdEval(std::span<const std::string> args) {
   std::vector<NamedCell> extra = loaded->valid.cells;
   extra.insert(extra.end(), test_table->cells.begin(), test_table->cells.end());
   extra.insert(extra.end(), filter_table.cells.begin(), filter_table.cells.end());
-  auto tensor = roar::learners::BuildTensor(loaded->train.kind, loaded->train.cells,
-                                            loaded->features, extra);
+  auto tensor =
+      roar::learners::BuildTensor(loaded->train.kind, loaded->train.cells, loaded->features, extra);
   if (!tensor.ok()) return Fail(tensor.status());
   // Novel test objects (none of their cells in train): cross-validate by object.
   std::set<std::string> train_objects;
@@ -293,7 +300,8 @@ int CmdEval(std::span<const std::string> args) {
         n += 2;
       }
       Json per = Json::object();
-      for (const auto& [name, v] : by_action) per[name] = Json{{"mrr", v.first / v.second}, {"count", v.second / 2}};
+      for (const auto& [name, v] : by_action)
+        per[name] = Json{{"mrr", v.first / v.second}, {"count", v.second / 2}};
       r["by_action"] = per;
     }
     results.push_back(r);
@@ -320,8 +328,8 @@ int CmdEval(std::span<const std::string> args) {
       std::cout << std::left << std::setw(12) << r["name"].get<std::string>()
                 << Fmt(r["mrr"]["value"]) << " [" << Fmt(r["mrr"]["low"]) << ", "
                 << Fmt(r["mrr"]["high"]) << "]    " << Fmt(m["hits1"]) << "  " << Fmt(m["hits3"])
-                << "  " << Fmt(m["hits10"]) << "   " << std::setw(7) << Fmt(m["mean_rank"])
-                << " " << Fmt(r["head"]["mrr"]) << "    " << Fmt(r["tail"]["mrr"]) << "     "
+                << "  " << Fmt(m["hits10"]) << "   " << std::setw(7) << Fmt(m["mean_rank"]) << " "
+                << Fmt(r["head"]["mrr"]) << "    " << Fmt(r["tail"]["mrr"]) << "     "
                 << (r.contains("params") ? ParamsText(r["params"]) : "") << "\n";
     }
   }
@@ -336,12 +344,7 @@ int CmdFit(std::span<const std::string> args) {
                          "Fits a learner on train and writes the model file.");
   AddCommon(p, c);
   p.Option("out", &out_path, "MODEL", "model file to write");
-  auto parsed = p.Parse(args);
-  if (!parsed.ok()) return Fail(parsed.status());
-  if (parsed->help) {
-    std::cout << p.Help();
-    return roar::cli::kExitOk;
-  }
+  if (auto done = ParseArgs(p, args)) return *done;
   if (out_path.empty()) return Fail(absl::InvalidArgumentError("--out is required"));
   auto loaded = Load(c);
   if (!loaded.ok()) return Fail(loaded.status());
@@ -370,12 +373,7 @@ int CmdPredict(std::span<const std::string> args) {
   p.Option("model", &model_path, "MODEL", "model file from roar-learn fit")
       .Option("cells", &cells_path, "F", "cells to score (CSV, any score column is ignored)")
       .Option("out", &out_path, "F", "output CSV (default: standard output)");
-  auto parsed = p.Parse(args);
-  if (!parsed.ok()) return Fail(parsed.status());
-  if (parsed->help) {
-    std::cout << p.Help();
-    return roar::cli::kExitOk;
-  }
+  if (auto done = ParseArgs(p, args)) return *done;
   if (model_path.empty() || cells_path.empty()) {
     return Fail(absl::InvalidArgumentError("--model and --cells are required"));
   }
@@ -388,8 +386,8 @@ int CmdPredict(std::span<const std::string> args) {
     auto k = roar::learners::ToKeys((*model)->vocabulary(),
                                     std::span<const NamedCell>(&table->cells[i], 1));
     if (!k.ok()) {
-      return Fail(absl::NotFoundError(absl::StrCat(cells_path, ": cell ", i + 1, ": ",
-                                                   k.status().message())));
+      return Fail(absl::NotFoundError(
+          absl::StrCat(cells_path, ": cell ", i + 1, ": ", k.status().message())));
     }
     keys.push_back((*k)[0]);
   }
@@ -417,15 +415,11 @@ int CmdForbes(std::span<const std::string> args) {
   roar::cli::ArgParser p("roar-learn forbes", "--data DIR --out DIR",
                          "Turns the situated part of Forbes et al. (2019) into train.csv, "
                          "test.csv and features.csv for roar-learn eval.");
-  p.Option("data", &data, "DIR", "directory with object_splits.csv, "
-                                 "situated-affordances-sampled.csv, situated-properties.csv")
+  p.Option("data", &data, "DIR",
+           "directory with object_splits.csv, "
+           "situated-affordances-sampled.csv, situated-properties.csv")
       .Option("out", &out_dir, "DIR", "directory to write the CSVs to");
-  auto parsed = p.Parse(args);
-  if (!parsed.ok()) return Fail(parsed.status());
-  if (parsed->help) {
-    std::cout << p.Help();
-    return roar::cli::kExitOk;
-  }
+  if (auto done = ParseArgs(p, args)) return *done;
   if (data.empty() || out_dir.empty()) {
     return Fail(absl::InvalidArgumentError("--data and --out are required"));
   }
@@ -435,13 +429,15 @@ int CmdForbes(std::span<const std::string> args) {
     std::ofstream f(out_dir + "/" + name);
     f << "object,action,preposition,score,weight\n";
     for (const auto& c : cells) {
-      f << c.object << "," << c.action << "," << c.role << "," << c.score << "," << c.weight << "\n";
+      f << c.object << "," << c.action << "," << c.role << "," << c.score << "," << c.weight
+        << "\n";
     }
     return static_cast<bool>(f);
   };
   std::ofstream feat(out_dir + "/features.csv");
   feat << "object,feature,value\n";
-  for (const auto& f : forbes->features) feat << f.object << "," << f.feature << "," << f.value << "\n";
+  for (const auto& f : forbes->features)
+    feat << f.object << "," << f.feature << "," << f.value << "\n";
   if (!write("train.csv", forbes->train) || !write("test.csv", forbes->test) || !feat) {
     return Fail(absl::PermissionDeniedError("cannot write to " + out_dir));
   }

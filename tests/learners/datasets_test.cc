@@ -1,9 +1,9 @@
 // Tests of the published data set loaders.
 #include "roar/learners/datasets.h"
 
-#include <set>
-
 #include <gtest/gtest.h>
+
+#include <set>
 
 #include "planted.h"
 #include "roar_testing.h"

@@ -3,9 +3,9 @@
 // et al.'s situated physical commonsense) against fixed floors.
 #include "roar/learners/evaluation.h"
 
-#include <random>
-
 #include <gtest/gtest.h>
+
+#include <random>
 
 #include "planted.h"
 #include "roar/learners/datasets.h"
@@ -42,8 +42,10 @@ TEST(CellsCsv, ErrorsNameFileLineAndWhatWasExpected) {
     EXPECT_NE(r.status().message().find(message), std::string::npos) << r.status();
   };
   expect("a,b,c\n", "bad.csv:1:1: expected a header");
-  expect("object,action,role,score\nknife,cut,with,high\n", "bad.csv:2:4: score: expected a number");
-  expect("object,action,role,score\nknife,cut,with,nan\n", "bad.csv:2:4: score: 'nan' is not finite");
+  expect("object,action,role,score\nknife,cut,with,high\n",
+         "bad.csv:2:4: score: expected a number");
+  expect("object,action,role,score\nknife,cut,with,nan\n",
+         "bad.csv:2:4: score: 'nan' is not finite");
   expect("object,action,role,score\nknife,cut,with,1.5\n", "not in [0, 1]");
   expect("object,action,role\nknife,cut\n", "bad.csv:2:1: expected 3 fields");
   expect("object,action,role,weight\nknife,cut,with,0\n", "weight must be positive");
@@ -107,14 +109,16 @@ class ThorU : public ::testing::TestWithParam<const char*> {};
 TEST_P(ThorU, BeatsPerRelationPopularityByAWideMargin) {
   const Thor& thor = LoadThor();
   const double popularity =
-      EvaluateLinks(PopularityBaseline(thor.tensor), thor.vocab, thor.test_keys, thor.filter).both.mrr;
+      EvaluateLinks(PopularityBaseline(thor.tensor), thor.vocab, thor.test_keys, thor.filter)
+          .both.mrr;
   EXPECT_NEAR(popularity, 0.42, 0.02);  // the published per-relation popularity
   FitOptions options;
   options.threads = 2;
   auto sel = SelectAndFit(*MakeLearner(GetParam()).value(), thor.tensor, thor.valid.cells, options);
   ROAR_ASSERT_OK(sel);
   EXPECT_EQ(sel->metric.name, "mrr");
-  const LinkReport r = EvaluateLinks(ScorerOf(*sel->model), thor.vocab, thor.test_keys, thor.filter);
+  const LinkReport r =
+      EvaluateLinks(ScorerOf(*sel->model), thor.vocab, thor.test_keys, thor.filter);
   EXPECT_GE(r.both.mrr, popularity + 0.15) << GetParam();
   EXPECT_GT(r.both.hits10, 0.75) << GetParam();
   EXPECT_LE(r.mrr.low, r.both.mrr);
@@ -159,7 +163,8 @@ TEST(ThorU, PredictsAWithheldSliceOfObjectAffordancesWithConfidence) {
   FitOptions options;
   options.threads = 2;
   auto share = [](const std::vector<Prediction>& p, auto pred) {
-    return static_cast<double>(std::count_if(p.begin(), p.end(), pred)) / static_cast<double>(p.size());
+    return static_cast<double>(std::count_if(p.begin(), p.end(), pred)) /
+           static_cast<double>(p.size());
   };
   for (const char* name : {"ha", "mmr"}) {
     auto model = MakeLearner(name).value()->Fit(train, options);
@@ -195,11 +200,13 @@ TEST(Forbes, TheMaxMarginLearnerBeatsTheMajorityAndNearestNeighbourBaselines) {
   ROAR_ASSERT_OK(keys);
   std::vector<double> labels;
   for (const auto& c : f->test) labels.push_back(c.score);
-  const double majority = EvaluateClassification(MajorityBaseline(*tensor), *keys, labels).auc.value;
+  const double majority =
+      EvaluateClassification(MajorityBaseline(*tensor), *keys, labels).auc.value;
   const double knn = EvaluateClassification(KnnBaseline(*tensor, 5), *keys, labels).auc.value;
   FitOptions options;
   options.threads = 2;
-  auto sel = SelectAndFit(*MakeLearner("mmr").value(), *tensor, {}, options, /*group_by_object=*/true);
+  auto sel =
+      SelectAndFit(*MakeLearner("mmr").value(), *tensor, {}, options, /*group_by_object=*/true);
   ROAR_ASSERT_OK(sel);
   EXPECT_EQ(sel->metric.name, "auc");
   const ClassReport mmr = EvaluateClassification(ScorerOf(*sel->model), *keys, labels);

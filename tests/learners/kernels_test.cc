@@ -1,8 +1,9 @@
 // Tests of the per-mode profile kernels.
 #include "kernels.h"
 
-#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
 
 #include "planted.h"
 
@@ -41,8 +42,8 @@ TEST(Kernels, ObjectsKnownOnlyByFeaturesAreSimilarToLookalikes) {
   RelationTensor t;
   ASSERT_TRUE(t.Add("cucumber", "cut", "null").ok());
   ASSERT_TRUE(t.Add("knife", "cut", "with").ok());
-  for (auto [obj, edible, sharp] : {std::tuple{"cucumber", 1.0, 0.0}, {"knife", 0.0, 1.0},
-                                    {"banana", 1.0, 0.0}}) {
+  for (auto [obj, edible, sharp] :
+       {std::tuple{"cucumber", 1.0, 0.0}, {"knife", 0.0, 1.0}, {"banana", 1.0, 0.0}}) {
     ASSERT_TRUE(t.SetFeature(obj, "edible", edible).ok());
     ASSERT_TRUE(t.SetFeature(obj, "sharp", sharp).ok());
   }

@@ -56,7 +56,8 @@ TEST(ModelFile, SavesAndLoadsAFile) {
   ROAR_ASSERT_OK(b);
   EXPECT_DOUBLE_EQ(a->score, b->score);
   EXPECT_DOUBLE_EQ(a->confidence, b->confidence);
-  EXPECT_EQ((*loaded)->Predict("obj0", "fly", "role0").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ((*loaded)->Predict("obj0", "fly", "role0").status().code(),
+            absl::StatusCode::kNotFound);
 }
 
 }  // namespace

@@ -1,10 +1,10 @@
 // Tests of the evaluation metrics.
 #include "roar/learners/metrics.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace roar::learners {
 namespace {
@@ -38,8 +38,10 @@ TEST(Metrics, SummarizesRanks) {
 }
 
 TEST(Metrics, AccuracyUsesTheThreshold) {
-  EXPECT_DOUBLE_EQ(Accuracy(std::vector<double>{1, 0, 1}, std::vector<double>{0.9, 0.2, 0.4}), 2.0 / 3);
-  EXPECT_DOUBLE_EQ(Accuracy(std::vector<double>{1, 0, 1}, std::vector<double>{0.9, 0.2, 0.4}, 0.3), 1.0);
+  EXPECT_DOUBLE_EQ(Accuracy(std::vector<double>{1, 0, 1}, std::vector<double>{0.9, 0.2, 0.4}),
+                   2.0 / 3);
+  EXPECT_DOUBLE_EQ(Accuracy(std::vector<double>{1, 0, 1}, std::vector<double>{0.9, 0.2, 0.4}, 0.3),
+                   1.0);
 }
 
 TEST(Metrics, BootstrapIntervalBracketsTheEstimate) {

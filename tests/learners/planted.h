@@ -4,12 +4,12 @@
 // withheld and must be predicted.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <random>
 #include <stop_token>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "roar/learners/evaluation.h"
 #include "roar/learners/learner.h"
@@ -33,7 +33,8 @@ inline Planted MakePlanted(int groups = 3, int per_group = 12, int actions = 9, 
   std::bernoulli_distribution withhold(held);
   const int roles = 2;
   for (int g = 0; g < groups; ++g) {
-    for (int i = 0; i < per_group; ++i) p.tensor.AddObject("obj" + std::to_string(g * per_group + i));
+    for (int i = 0; i < per_group; ++i)
+      p.tensor.AddObject("obj" + std::to_string(g * per_group + i));
   }
   for (int a = 0; a < actions; ++a) p.tensor.AddAction("act" + std::to_string(a));
   for (int r = 0; r < roles; ++r) p.tensor.AddRole("role" + std::to_string(r));
@@ -65,7 +66,9 @@ inline double HeldOutAuc(const Model& model, const Planted& p) {
 }
 
 // Where the tests find the copied data sets.
-inline std::string DataDir(const std::string& name) { return std::string(ROAR_TEST_DATA) + "/" + name; }
+inline std::string DataDir(const std::string& name) {
+  return std::string(ROAR_TEST_DATA) + "/" + name;
+}
 
 }  // namespace roar::learners::testing
 

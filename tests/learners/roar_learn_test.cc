@@ -1,7 +1,7 @@
 // Tests of the roar-learn program, run as a user would.
-#include <fstream>
-
 #include <gtest/gtest.h>
+
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "absl/strings/str_split.h"
@@ -36,8 +36,9 @@ TEST(RoarLearn, HelpListsTheCommandsAndEachCommandsOptions) {
 TEST(RoarLearn, FitsSavesAndPredictsEveryRequestedCell) {
   ::roar::testing::TempDir dir;
   const std::string model = (dir.path() / "salad.model").string();
-  auto fit = RunCommand({ROAR_LEARN_BINARY, "fit", "--train", testing::DataDir("salad/roar-table2.csv"),
-                         "--learner", "mmr", "--param", "loss=squared", "--out", model});
+  auto fit =
+      RunCommand({ROAR_LEARN_BINARY, "fit", "--train", testing::DataDir("salad/roar-table2.csv"),
+                  "--learner", "mmr", "--param", "loss=squared", "--out", model});
   ASSERT_EQ(fit.exit_code, 0) << fit.err;
   EXPECT_NE(fit.out.find("learner mmr"), std::string::npos);
   const std::string cells = Write(dir.path() / "cells.csv",
@@ -60,7 +61,8 @@ TEST(RoarLearn, FitsSavesAndPredictsEveryRequestedCell) {
   // The known (knife, stir, with) outscores (spoon, cut, null).
   EXPECT_GT(std::stod(std::vector<std::string>(absl::StrSplit(lines[1], ','))[3]),
             std::stod(std::vector<std::string>(absl::StrSplit(lines[4], ','))[3]));
-  const std::string unknown = Write(dir.path() / "unknown.csv", "object,action,role\nmango,cut,null\n");
+  const std::string unknown =
+      Write(dir.path() / "unknown.csv", "object,action,role\nmango,cut,null\n");
   auto bad = RunCommand({ROAR_LEARN_BINARY, "predict", "--model", model, "--cells", unknown});
   EXPECT_EQ(bad.exit_code, 3);
   EXPECT_NE(bad.err.find("unknown object 'mango'"), std::string::npos) << bad.err;
@@ -69,8 +71,8 @@ TEST(RoarLearn, FitsSavesAndPredictsEveryRequestedCell) {
 TEST(RoarLearn, EvaluatesAGraphAsJsonNextToItsBaseline) {
   const std::string dir = testing::DataDir("robocse-thor-u");
   auto r = RunCommand({ROAR_LEARN_BINARY, "eval", "--train", dir + "/train.csv", "--valid",
-                       dir + "/valid.csv", "--test", dir + "/test.csv", "--filter",
-                       dir + "/gt.csv", "--learner", "ha", "--json", "--threads", "2"});
+                       dir + "/valid.csv", "--test", dir + "/test.csv", "--filter", dir + "/gt.csv",
+                       "--learner", "ha", "--json", "--threads", "2"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("progress"), std::string::npos);  // progress lines during the fit
   auto j = nlohmann::json::parse(r.out);
@@ -78,7 +80,8 @@ TEST(RoarLearn, EvaluatesAGraphAsJsonNextToItsBaseline) {
   ASSERT_EQ(j["results"].size(), 2u);
   EXPECT_EQ(j["results"][0]["name"], "ha");
   EXPECT_EQ(j["results"][1]["name"], "popularity");
-  EXPECT_GT(j["results"][0]["mean"]["mrr"].get<double>(), j["results"][1]["mean"]["mrr"].get<double>());
+  EXPECT_GT(j["results"][0]["mean"]["mrr"].get<double>(),
+            j["results"][1]["mean"]["mrr"].get<double>());
   EXPECT_TRUE(j["results"][0]["head"].contains("hits10"));
   EXPECT_TRUE(j["results"][0]["mrr"].contains("low"));
 }
@@ -86,21 +89,23 @@ TEST(RoarLearn, EvaluatesAGraphAsJsonNextToItsBaseline) {
 TEST(RoarLearn, BadInputExitsWithAClearMessage) {
   ::roar::testing::TempDir dir;
   const std::string train = testing::DataDir("salad/roar-table2.csv");
-  auto unknown = RunCommand({ROAR_LEARN_BINARY, "eval", "--train", train, "--test", train,
-                             "--learner", "svm"});
+  auto unknown = RunCommand(
+      {ROAR_LEARN_BINARY, "eval", "--train", train, "--test", train, "--learner", "svm"});
   EXPECT_EQ(unknown.exit_code, 3);
   EXPECT_NE(unknown.err.find("unknown learner 'svm'"), std::string::npos) << unknown.err;
   auto missing = RunCommand({ROAR_LEARN_BINARY, "fit", "--train", "/nonexistent.csv", "--out",
                              (dir.path() / "m").string()});
   EXPECT_EQ(missing.exit_code, 3);
   EXPECT_NE(missing.err.find("/nonexistent.csv"), std::string::npos);
-  const std::string nan = Write(dir.path() / "nan.csv", "object,action,role,score\nknife,cut,with,nan\n");
-  auto bad = RunCommand({ROAR_LEARN_BINARY, "fit", "--train", nan, "--out", (dir.path() / "m").string()});
+  const std::string nan =
+      Write(dir.path() / "nan.csv", "object,action,role,score\nknife,cut,with,nan\n");
+  auto bad =
+      RunCommand({ROAR_LEARN_BINARY, "fit", "--train", nan, "--out", (dir.path() / "m").string()});
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("nan.csv:2:4"), std::string::npos) << bad.err;
   const std::string one = Write(dir.path() / "one.csv", "object,action,role\nknife,cut,with\n");
-  auto single = RunCommand({ROAR_LEARN_BINARY, "fit", "--train", one, "--learner", "ha",
-                            "--param", "dims=2", "--out", (dir.path() / "m").string()});
+  auto single = RunCommand({ROAR_LEARN_BINARY, "fit", "--train", one, "--learner", "ha", "--param",
+                            "dims=2", "--out", (dir.path() / "m").string()});
   EXPECT_EQ(single.exit_code, 2);
   EXPECT_NE(single.err.find("single object"), std::string::npos) << single.err;
 }

@@ -1,10 +1,10 @@
 // Tests of the relation tensor.
 #include "roar/learners/tensor.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <limits>
-
-#include <gtest/gtest.h>
 
 namespace roar::learners {
 namespace {
@@ -15,7 +15,8 @@ TEST(RelationTensor, AddsCellsAndMergesRepeatedEvidence) {
   ASSERT_TRUE(t.Add("knife", "cut", "with", 0.0, 3.0).ok());
   ASSERT_TRUE(t.Add("cucumber", "cut", "null").ok());
   ASSERT_EQ(t.cells().size(), 2u);
-  const Cell* c = t.Find({t.objects().Find("knife"), t.actions().Find("cut"), t.roles().Find("with")});
+  const Cell* c =
+      t.Find({t.objects().Find("knife"), t.actions().Find("cut"), t.roles().Find("with")});
   ASSERT_NE(c, nullptr);
   EXPECT_DOUBLE_EQ(c->score, 0.25);  // weighted mean
   EXPECT_DOUBLE_EQ(c->weight, 4.0);

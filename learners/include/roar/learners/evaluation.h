@@ -69,8 +69,7 @@ struct LinkReport {
   Interval mrr, hits10;  // over both directions
 };
 LinkReport EvaluateLinks(const Scorer& scorer, const Vocabulary& vocabulary,
-                         std::span<const CellKey> test,
-                         const std::unordered_set<uint64_t>& filter);
+                         std::span<const CellKey> test, const std::unordered_set<uint64_t>& filter);
 
 // Classification of labelled cells (label = score >= 0.5).
 struct ClassReport {
@@ -110,9 +109,8 @@ struct Selection {
   std::unique_ptr<Model> model;
 };
 absl::StatusOr<Selection> SelectAndFit(const Learner& learner, const RelationTensor& tensor,
-                                       std::span<const NamedCell> valid,
-                                       const FitOptions& options, bool group_by_object = false,
-                                       int folds = 3);
+                                       std::span<const NamedCell> valid, const FitOptions& options,
+                                       bool group_by_object = false, int folds = 3);
 
 // Withholds a random `fraction` of the known cells, fits on the rest and
 // scores the withheld ones (the server promotes a model only if this is not
