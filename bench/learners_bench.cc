@@ -100,6 +100,11 @@ int RunOne(int64_t known, const std::string& learner, const std::string& params,
     std::vector<std::string> p = absl::StrSplit(kv, absl::MaxSplits('=', 1));
     options.params[p[0]] = p.size() > 1 ? p[1] : "";
   }
+  // Progress with elapsed time on stderr, to see where a fit spends it.
+  const auto begin = std::chrono::steady_clock::now();
+  options.progress = [&](double f, std::string_view msg) {
+    std::cerr << Seconds(begin) << " s " << f << " " << msg << "\n";
+  };
   auto made = roar::learners::MakeLearner(learner);
   if (!made.ok()) return 1;
   const auto start = std::chrono::steady_clock::now();

@@ -315,6 +315,7 @@ class HomogeneityLearner final : public Learner {
     // Sparse part E: fuzzy-coded known cells (minus the implicit absent
     // weight they replace) and feature categories.
     std::vector<std::tuple<int64_t, int64_t, double>> entries;
+    entries.reserve(tensor.cells().size() * (layout.graph ? 4 : 2));
     auto code = [&](int64_t row, int64_t col, const Cell& c, double scale) {
       const int32_t j = active[static_cast<size_t>(col)];
       if (j < 0) return;
