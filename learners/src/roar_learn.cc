@@ -135,7 +135,7 @@ struct Fitted {
 // or by cross-validation unless --param fixes them.
 absl::StatusOr<std::vector<Fitted>> FitAll(const Common& c, const roar::learners::RelationTensor& t,
                                            const std::vector<NamedCell>& valid,
-                                           bool group_by_object) {
+                                           bool group_by_object, bool scores_matter) {
   std::vector<std::string> names;
   if (c.learner == "best") {
     names = {"ha", "mmr"};
@@ -151,6 +151,9 @@ absl::StatusOr<std::vector<Fitted>> FitAll(const Common& c, const roar::learners
     options.seed = static_cast<uint64_t>(c.seed);
     options.progress = Progress(c.quiet);
     options.params = fixed;
+    // Metrics only rank decisions; the score mapping (one more fit) is for
+    // models that are kept.
+    if (!scores_matter) options.params.emplace("calibration", "train");
     const auto start = std::chrono::steady_clock::now();
     Fitted f;
     f.learner = name;
@@ -234,7 +237,7 @@ int CmdEval(std::span<const std::string> args) {
   bool novel = true;
   for (const auto& cell : test_table->cells) novel = novel && !train_objects.contains(cell.object);
 
-  auto fitted = FitAll(c, *tensor, loaded->valid.cells, novel);
+  auto fitted = FitAll(c, *tensor, loaded->valid.cells, novel, /*scores_matter=*/false);
   if (!fitted.ok()) return Fail(fitted.status());
   const roar::learners::Vocabulary vocab{tensor->kind(), tensor->objects().names(),
                                          tensor->actions().names(), tensor->roles().names()};
@@ -351,7 +354,7 @@ int CmdFit(std::span<const std::string> args) {
   auto tensor = roar::learners::BuildTensor(loaded->train.kind, loaded->train.cells,
                                             loaded->features, loaded->valid.cells);
   if (!tensor.ok()) return Fail(tensor.status());
-  auto fitted = FitAll(c, *tensor, loaded->valid.cells, false);
+  auto fitted = FitAll(c, *tensor, loaded->valid.cells, false, /*scores_matter=*/true);
   if (!fitted.ok()) return Fail(fitted.status());
   size_t best = 0;
   for (size_t i = 1; i < fitted->size(); ++i) {
