@@ -10,3 +10,9 @@ target_link_libraries(roar-bench-read-model PRIVATE roar::options roar::server r
 
 include(execution.cmake)
 include(planning.cmake)
+
+# roar-bench-learners: both learners on planted synthetic tensors next to a
+# dense SVD and a full-kernel dual solve (writes the table in RESULTS.md).
+add_executable(roar-bench-learners learners_bench.cc)
+target_link_libraries(roar-bench-learners PRIVATE roar::options roar::learners roar::common
+                      absl::strings)

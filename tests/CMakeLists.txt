@@ -35,6 +35,7 @@ add_subdirectory(common)
 add_subdirectory(server)
 add_subdirectory(client)
 add_subdirectory(robot)
+add_subdirectory(learners)
 
 # The deployment file, parsed with a YAML parser (no Docker engine here).
 add_test(NAME deploy.compose_file
