@@ -22,7 +22,7 @@ TEST(CellsCsv, ReadsGraphAndAffordanceFiles) {
   EXPECT_EQ(g->cells[0].role, "kitchen.r");
   EXPECT_DOUBLE_EQ(g->cells[0].score, 1.0);
   // The paper's Table II layout: the predicate column is ignored.
-  auto t = ReadCellsCsv(testing::DataDir("salad/roar-table2.csv"));
+  auto t = ReadCellsCsv(testing::Table2Csv());
   ROAR_ASSERT_OK(t);
   EXPECT_EQ(t->kind, TensorKind::kAffordance);
   EXPECT_EQ(t->cells.size(), 16u);

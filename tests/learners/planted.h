@@ -70,6 +70,11 @@ inline std::string DataDir(const std::string& name) {
   return std::string(ROAR_TEST_DATA) + "/" + name;
 }
 
+// The paper's Table II, as the salad scenario ships it.
+inline std::string Table2Csv() {
+  return std::string(ROAR_TEST_DATA) + "/../../robot/scenarios/salad/roar-table2.csv";
+}
+
 }  // namespace roar::learners::testing
 
 namespace roar::learners::testing {

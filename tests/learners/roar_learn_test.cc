@@ -37,7 +37,7 @@ TEST(RoarLearn, FitsSavesAndPredictsEveryRequestedCell) {
   ::roar::testing::TempDir dir;
   const std::string model = (dir.path() / "salad.model").string();
   auto fit =
-      RunCommand({ROAR_LEARN_BINARY, "fit", "--train", testing::DataDir("salad/roar-table2.csv"),
+      RunCommand({ROAR_LEARN_BINARY, "fit", "--train", testing::Table2Csv(),
                   "--learner", "mmr", "--param", "loss=squared", "--out", model});
   ASSERT_EQ(fit.exit_code, 0) << fit.err;
   EXPECT_NE(fit.out.find("learner mmr"), std::string::npos);
@@ -88,7 +88,7 @@ TEST(RoarLearn, EvaluatesAGraphAsJsonNextToItsBaseline) {
 
 TEST(RoarLearn, BadInputExitsWithAClearMessage) {
   ::roar::testing::TempDir dir;
-  const std::string train = testing::DataDir("salad/roar-table2.csv");
+  const std::string train = testing::Table2Csv();
   auto unknown = RunCommand(
       {ROAR_LEARN_BINARY, "eval", "--train", train, "--test", train, "--learner", "svm"});
   EXPECT_EQ(unknown.exit_code, 3);
