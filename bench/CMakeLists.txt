@@ -16,3 +16,8 @@ include(planning.cmake)
 add_executable(roar-bench-learners learners_bench.cc)
 target_link_libraries(roar-bench-learners PRIVATE roar::options roar::learners roar::common
                       absl::strings)
+
+# roar-bench-replication: lag and catch-up between two sites on loopback.
+add_executable(roar-bench-replication replication_bench.cc)
+target_link_libraries(roar-bench-replication PRIVATE roar::options roar::server roar::client
+                      roar::common PkgConfig::PQXX Threads::Threads)

@@ -41,3 +41,8 @@ add_subdirectory(learners)
 add_test(NAME deploy.compose_file
          COMMAND python3 "${PROJECT_SOURCE_DIR}/scripts/check-compose"
                  "${PROJECT_SOURCE_DIR}/docker-compose.yml")
+# ... and the check fails on a deployment where one site does not subscribe.
+add_test(NAME deploy.compose_check_rejects_a_one_way_deployment
+         COMMAND python3 "${PROJECT_SOURCE_DIR}/scripts/check-compose"
+                 "${PROJECT_SOURCE_DIR}/tests/data/compose/one-way.yml")
+set_tests_properties(deploy.compose_check_rejects_a_one_way_deployment PROPERTIES WILL_FAIL TRUE)

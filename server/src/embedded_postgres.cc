@@ -496,6 +496,8 @@ absl::Status EmbeddedPostgres::Launch() {
   set("wal_level", "logical");
   set("max_wal_senders", "16");
   set("max_replication_slots", "16");
+  // Restart a subscription's stopped worker after 1 s, not PostgreSQL's 5 s.
+  set("wal_retrieve_retry_interval", "1s");
   if (!options_.durable) {
     set("fsync", "off");
     set("synchronous_commit", "off");

@@ -227,7 +227,7 @@ absl::StatusOr<v1::Site> SiteAdmin::Add(const v1::AddSiteRequest& req, Clock::ti
     tx.exec("CREATE SUBSCRIPTION " + tx.quote_name(SubscriptionName(req.name())) + " CONNECTION " +
             tx.quote(req.dsn()) +
             " PUBLICATION roar_evidence WITH (create_slot = false, slot_name = " + tx.quote(slot) +
-            ", copy_data = true, disable_on_error = true)");
+            ", copy_data = true, disable_on_error = true, binary = true)");
   } catch (const pqxx::sql_error& e) {
     if (SqlStateOf(e) == "42710") {
       return absl::AlreadyExistsError(absl::StrCat("site '", req.name(), "' is already a peer"));

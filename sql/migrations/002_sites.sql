@@ -23,9 +23,17 @@ BEGIN
   IF EXISTS (SELECT 1 FROM roar.observations WHERE site = NEW.site AND id = NEW.id) THEN
     RETURN NULL;
   END IF;
-  INSERT INTO roar.objects (name) VALUES (NEW.object) ON CONFLICT DO NOTHING;
-  INSERT INTO roar.actions (name) VALUES (NEW.action) ON CONFLICT DO NOTHING;
-  INSERT INTO roar.roles (name) VALUES (NEW.role) ON CONFLICT DO NOTHING;
+  -- Probing first is cheaper than an INSERT ... ON CONFLICT for the common
+  -- case of a known entity.
+  IF NOT EXISTS (SELECT 1 FROM roar.objects WHERE name = NEW.object) THEN
+    INSERT INTO roar.objects (name) VALUES (NEW.object) ON CONFLICT DO NOTHING;
+  END IF;
+  IF NOT EXISTS (SELECT 1 FROM roar.actions WHERE name = NEW.action) THEN
+    INSERT INTO roar.actions (name) VALUES (NEW.action) ON CONFLICT DO NOTHING;
+  END IF;
+  IF NOT EXISTS (SELECT 1 FROM roar.roles WHERE name = NEW.role) THEN
+    INSERT INTO roar.roles (name) VALUES (NEW.role) ON CONFLICT DO NOTHING;
+  END IF;
   RETURN NEW;
 END
 $$;
