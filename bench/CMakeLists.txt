@@ -21,3 +21,9 @@ target_link_libraries(roar-bench-learners PRIVATE roar::options roar::learners r
 add_executable(roar-bench-replication replication_bench.cc)
 target_link_libraries(roar-bench-replication PRIVATE roar::options roar::server roar::client
                       roar::common PkgConfig::PQXX Threads::Threads)
+
+# roar-bench-substitution: the salad experiments end to end against a server.
+add_executable(roar-bench-substitution substitution_bench.cc)
+target_compile_definitions(roar-bench-substitution PRIVATE ROAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(roar-bench-substitution PRIVATE roar::options roar::robot roar::client
+                      roar::server roar::common Threads::Threads)

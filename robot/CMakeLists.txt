@@ -5,6 +5,7 @@ include(execution.cmake)
 
 add_library(roar_robot STATIC
   src/scene.cc
+  src/substitution.cc
   ${ROAR_ROBOT_PLANNING_SOURCES}
   ${ROAR_ROBOT_EXECUTION_SOURCES}
 )
@@ -13,7 +14,7 @@ target_include_directories(roar_robot
   PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 target_link_libraries(roar_robot
   PUBLIC roar::common absl::status absl::statusor
-  PRIVATE roar::options absl::strings nlohmann_json::nlohmann_json)
+  PRIVATE roar::options roar::client absl::strings nlohmann_json::nlohmann_json)
 target_link_libraries(roar_robot PRIVATE ${ROAR_ROBOT_EXECUTION_LIBS})
 set_target_properties(roar_robot PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
@@ -31,4 +32,4 @@ add_executable(roar-robot
   ${ROAR_ROBOT_EXECUTION_CLI_SOURCES}
 )
 target_include_directories(roar-robot PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src/cli")
-target_link_libraries(roar-robot PRIVATE roar::options roar::robot roar::common)
+target_link_libraries(roar-robot PRIVATE roar::options roar::robot roar::client roar::common)

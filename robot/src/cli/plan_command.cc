@@ -7,12 +7,15 @@
 #include <sstream>
 
 #include "command.h"
+#include "roar/client/client.h"
 #include "roar/common/args.h"
 #include "roar/robot/pddl/heuristic.h"
 #include "roar/robot/pddl/parser.h"
 #include "roar/robot/pddl/plan.h"
 #include "roar/robot/pddl/planner.h"
 #include "roar/robot/pddl/validator.h"
+#include "roar/robot/scene.h"
+#include "roar/robot/substitution.h"
 
 namespace roar::robot::cli {
 namespace {
@@ -84,8 +87,158 @@ std::string Seconds(double s) {
   return o.str();
 }
 
+std::string JsonSteps(const std::vector<PlanStep>& plan) {
+  std::string o = "[";
+  for (size_t i = 0; i < plan.size(); ++i) o += (i ? "," : "") + JsonString(plan[i].ToString());
+  return o + "]";
+}
+
+std::string JsonStrings(const std::vector<std::string>& v) {
+  std::string o = "[";
+  for (size_t i = 0; i < v.size(); ++i) o += (i ? "," : "") + JsonString(v[i]);
+  return o + "]";
+}
+
+std::string Fixed(double v, int decimals = 2) {
+  std::ostringstream o;
+  o.setf(std::ios::fixed);
+  o.precision(decimals);
+  o << v;
+  return o.str();
+}
+
+// `roar-robot plan ... --scene S`: plan with object substitution (Alg. 1)
+// against the ROAR server.
+int PlanWithScene(const std::string& domain_path, const std::string& problem_path,
+                  const std::string& scene_path, const std::string& server, int64_t timeout_ms,
+                  const SubstitutionOptions& options, const std::string& plan_out, bool json) {
+  const std::string program = "roar-robot plan";
+  auto domain = LoadDomain(domain_path);
+  if (!domain.ok()) return Fail(program, domain.status());
+  auto problem = LoadProblem(problem_path, *domain);
+  if (!problem.ok()) return Fail(program, problem.status());
+  auto affordances = DeclaredAffordances(domain_path, *domain);
+  if (!affordances.ok()) return Fail(program, affordances.status());
+  auto scene = LoadScene(scene_path);
+  if (!scene.ok()) {
+    std::cerr << program << ": " << scene.status().message() << "\n";
+    return scene.status().code() == absl::StatusCode::kNotFound ? roar::cli::kExitNotFound
+                                                                : roar::cli::kExitUsage;
+  }
+  for (const auto& atom : AffordanceAtomsIn(*domain, *problem, *affordances)) {
+    std::cerr << program << ": warning: the problem lists the affordance atom " << atom
+              << " (affordance facts come from ROAR)\n";
+  }
+  roar::Client client(
+      roar::ClientOptions{.address = server, .deadline = std::chrono::milliseconds(timeout_ms)});
+  auto r = PlanWithSubstitution(*domain, *affordances, *problem, *scene, client, options);
+  if (!r.ok()) {
+    std::cerr << program << ": " << r.status().message() << "\n";
+    auto code = r.status().code();
+    if (code == absl::StatusCode::kUnavailable || code == absl::StatusCode::kDeadlineExceeded) {
+      return roar::cli::kExitServer;
+    }
+    return code == absl::StatusCode::kFailedPrecondition ? roar::cli::kExitFailure
+                                                         : roar::cli::kExitUsage;
+  }
+  if (r->has_plan && !plan_out.empty()) {
+    std::ofstream out(plan_out);
+    out << FormatPlan(r->plan, static_cast<int64_t>(r->plan.size()), true);
+    if (!out) {
+      std::cerr << program << ": cannot write " << plan_out << "\n";
+      return roar::cli::kExitFailure;
+    }
+  }
+  if (json) {
+    std::ostringstream o;
+    o << "{\"status\":" << JsonString(r->has_plan ? "plan" : "no plan")
+      << ",\"explanation\":" << JsonString(r->explanation)
+      << ",\"prototypical_plan\":" << JsonSteps(r->prototypical_plan)
+      << ",\"missing\":" << JsonStrings(r->missing)
+      << ",\"unknown_scene_objects\":" << JsonStrings(r->unknown_scene_objects)
+      << ",\"substitutions\":[";
+    for (size_t i = 0; i < r->substitutions.size(); ++i) {
+      const Substitution& sub = r->substitutions[i];
+      o << (i ? "," : "") << "{\"missing\":" << JsonString(sub.missing)
+        << ",\"required\":" << JsonStrings(sub.required)
+        << ",\"used_by\":" << JsonStrings(sub.used_by) << ",\"unmet\":" << JsonStrings(sub.unmet)
+        << ",\"chosen\":" << JsonString(sub.chosen) << ",\"candidates\":[";
+      for (size_t k = 0; k < sub.candidates.size(); ++k) {
+        const Candidate& c = sub.candidates[k];
+        o << (k ? "," : "") << "{\"object\":" << JsonString(c.object) << ",\"rank\":" << c.rank
+          << ",\"accepted\":" << (c.accepted ? "true" : "false")
+          << ",\"verdict\":" << JsonString(c.verdict) << ",\"evidence\":[";
+        for (size_t e = 0; e < c.evidence.size(); ++e) {
+          const AffordanceEvidence& ev = c.evidence[e];
+          o << (e ? "," : "") << "{\"predicate\":" << JsonString(ev.predicate)
+            << ",\"score\":" << ev.score << ",\"confidence\":" << ev.confidence
+            << ",\"provenance\":" << JsonString(ev.inferred ? "inferred" : "known")
+            << ",\"model_version\":" << ev.model_version << "}";
+        }
+        o << "]}";
+      }
+      o << "]}";
+    }
+    o << "],\"plan\":" << JsonSteps(r->plan) << ",\"fetch_seconds\":" << r->fetch_seconds
+      << ",\"plan_seconds\":" << r->plan_seconds
+      << ",\"substitution_seconds\":" << r->substitution_seconds
+      << ",\"total_seconds\":" << r->total_seconds << "}\n";
+    std::cout << o.str();
+  } else {
+    std::cout << "prototypical plan (" << r->prototypical_plan.size() << " steps):\n";
+    for (const auto& s : r->prototypical_plan) std::cout << "  " << s.ToString() << "\n";
+    if (!r->unknown_scene_objects.empty()) {
+      std::cout << "scene objects ROAR knows no affordance of: ";
+      for (size_t i = 0; i < r->unknown_scene_objects.size(); ++i) {
+        std::cout << (i ? ", " : "") << r->unknown_scene_objects[i];
+      }
+      std::cout << "\n";
+    }
+    if (r->missing.empty()) {
+      std::cout << "missing from the scene: none\n";
+    } else {
+      std::cout << "missing from the scene: ";
+      for (size_t i = 0; i < r->missing.size(); ++i) std::cout << (i ? ", " : "") << r->missing[i];
+      std::cout << "\n";
+    }
+    for (const auto& sub : r->substitutions) {
+      std::cout << "substitutes for " << sub.missing << " (needs";
+      for (const auto& p : sub.required) std::cout << " " << p;
+      std::cout << "; used by";
+      for (const auto& u : sub.used_by) std::cout << " " << u;
+      std::cout << "):\n";
+      if (sub.candidates.empty()) std::cout << "  none in the scene\n";
+      for (const auto& c : sub.candidates) {
+        std::cout << "  " << c.object << "  rank " << Fixed(c.rank) << "  [";
+        for (size_t e = 0; e < c.evidence.size(); ++e) {
+          const auto& ev = c.evidence[e];
+          std::cout << (e ? ", " : "") << ev.predicate << " " << Fixed(ev.score) << "/"
+                    << Fixed(ev.confidence)
+                    << (ev.inferred ? " inferred (model " + std::to_string(ev.model_version) + ")"
+                                    : " known");
+        }
+        std::cout << "]  " << (c.accepted ? "chosen: " : "") << c.verdict << "\n";
+      }
+    }
+    if (r->has_plan) {
+      std::cout << (r->missing.empty() ? "plan" : "updated plan") << " (" << r->plan.size()
+                << " steps):\n";
+      for (const auto& s : r->plan) std::cout << "  " << s.ToString() << "\n";
+    } else {
+      std::cout << r->explanation << "\n";
+    }
+    std::cout << "time: affordances " << Seconds(r->fetch_seconds) << " s, planning "
+              << Seconds(r->plan_seconds) << " s, substitution " << Seconds(r->substitution_seconds)
+              << " s, total " << Seconds(r->total_seconds) << " s\n";
+  }
+  return r->has_plan ? roar::cli::kExitOk : roar::cli::kExitFailure;
+}
+
 int RunPlan(std::span<const std::string> args) {
   std::string domain_path, problem_path, plan_out, search = "gbfs-ff", heuristic;
+  std::string scene_path, server = "127.0.0.1:50051";
+  int64_t timeout_ms = 5000;
+  SubstitutionOptions substitution;
   double time_limit = 0, memory_mb = 0;
   int64_t max_expansions = -1;
   bool json = false;
@@ -97,8 +250,13 @@ int RunPlan(std::span<const std::string> args) {
   roar::cli::ArgParser p(
       "roar-robot plan", "--domain D --problem P [options]",
       "Plans with the built-in PDDL planner and writes the plan in the IPC format.\n"
-      "Exit codes: 0 plan found, 1 no plan (unsolvable or a limit was hit), 2 usage or\n"
-      "PDDL error, 3 a file was not found.");
+      "With --scene, plans the way the paper's Alg. 1 does, against the ROAR server: the\n"
+      "problem's and the scene's objects get their affordance facts from ROAR, the plan's\n"
+      "objects missing from the scene are replaced by the scene objects ROAR ranks best\n"
+      "among those holding every affordance the plan needs of them, and the updated plan\n"
+      "is checked (or re-planned) before it is printed.\n"
+      "Exit codes: 0 plan found, 1 no plan (unsolvable, a limit was hit, or no substitute),\n"
+      "2 usage or PDDL error, 3 a file was not found, 4 the server could not be reached.");
   p.Option("domain", &domain_path, "D", "the PDDL domain file")
       .Option("problem", &problem_path, "P", "the PDDL problem file")
       .Option("plan-out", &plan_out, "FILE", "write the plan here (default: print it)")
@@ -108,6 +266,14 @@ int RunPlan(std::span<const std::string> args) {
       .Option("max-expansions", &max_expansions, "N", "expansion budget (-1: none)")
       .Option("memory-limit", &memory_mb, "MB", "search memory limit in MiB (0: none)")
       .Flag("json", &json, "print the result as one JSON object")
+      .Option("scene", &scene_path, "S", "the scene file (*.scene.json): plan with substitution")
+      .Option("server", &server, "ADDR", "with --scene: the ROAR server")
+      .Option("min-score", &substitution.min_score, "X",
+              "with --scene: an affordance holds with score >= X")
+      .Option("min-confidence", &substitution.min_confidence, "X", "... and confidence >= X")
+      .Flag("known-only", &substitution.known_only,
+            "with --scene: only known facts, no inferred ones")
+      .Option("timeout-ms", &timeout_ms, "MS", "with --scene: deadline of each call to the server")
       .Epilog("searches:\n" + searches + "heuristics:\n" + heuristics);
   if (auto code = ParseOrExit(p, args, "roar-robot plan")) return *code;
   if (domain_path.empty() || problem_path.empty()) {
@@ -124,6 +290,16 @@ int RunPlan(std::span<const std::string> args) {
   if (time_limit > 0) options.limits.time_seconds = time_limit;
   options.limits.max_expansions = max_expansions;
   if (memory_mb > 0) options.limits.max_memory_bytes = static_cast<int64_t>(memory_mb * 1048576.0);
+  if (!scene_path.empty()) {
+    if (substitution.min_score < 0 || substitution.min_score > 1 ||
+        substitution.min_confidence < 0 || substitution.min_confidence > 1) {
+      std::cerr << "roar-robot plan: --min-score and --min-confidence are in [0, 1]\n";
+      return roar::cli::kExitUsage;
+    }
+    substitution.planner = options;
+    return PlanWithScene(domain_path, problem_path, scene_path, server, timeout_ms, substitution,
+                         plan_out, json);
+  }
   auto result = SolveFiles(domain_path, problem_path, options);
   if (!result.ok()) return Fail("roar-robot plan", result.status());
   const PlannerResult& r = *result;
