@@ -130,7 +130,10 @@ int main(int argc, char** argv) {
   {
     v1::ObserveRequest req;
     *req.add_observations() = Obs("warmup");
-    a.client->Observe(req);
+    if (auto r = a.client->Observe(req); !r.ok()) {
+      std::cerr << "warm-up observation failed: " << r.status() << "\n";
+      return 1;
+    }
     while (!served_at_b("warmup")) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
 

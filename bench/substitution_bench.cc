@@ -114,7 +114,8 @@ int main(int argc, char** argv) {
   };
   std::vector<Row> rows;
   auto measure = [&](const std::string& name, const robot::Scene& scene) {
-    Row row{name};
+    Row row;
+    row.name = name;
     for (int i = 0; i < runs; ++i) {
       auto t0 = Clock::now();
       auto r = robot::PlanWithSubstitution(*domain, *affordances, *problem, scene, client);
@@ -187,7 +188,7 @@ int main(int argc, char** argv) {
                      big->objects.end());
   while (static_cast<int>(big->objects.size()) < scene_size) {
     big->objects.push_back(robot::SceneObject{
-        .name = "thing" + std::to_string(big->objects.size() * 37 % objects), .category = "thing"});
+        .name = "thing" + std::to_string(big->objects.size() * 37 % objects), .category = "thing", .pose = {}, .attributes = {}});
   }
   while (!client.GetAffordances("thing" + std::to_string(objects - 1)).ok()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));

@@ -137,7 +137,7 @@ TEST_F(Salad, Experiment4WithoutKnifeOrCleaverThereIsNoPlanAndItSaysWhy) {
 TEST_F(Salad, KnowledgeLearnedLaterMakesAnImpossibleSubstitutionSucceed) {
   auto scene = LoadScene(SaladFile("experiment4.scene.json"));
   ROAR_ASSERT_OK(scene);
-  scene->objects.push_back(SceneObject{.name = "scissors", .category = "scissors"});
+  scene->objects.push_back(SceneObject{.name = "scissors", .category = "scissors", .pose = {}, .attributes = {}});
   EXPECT_FALSE(Run(*scene).has_plan);
   // A robot learns by doing that scissors cut; nothing is restarted.
   Observe("scissors", "cut", "with", 1.0);
@@ -196,8 +196,8 @@ TEST_F(Salad, InferredAffordancesCountOnlyWhenAllowed) {
   scene->objects.erase(std::remove_if(scene->objects.begin(), scene->objects.end(),
                                       [](const SceneObject& o) { return o.name == "knife"; }),
                        scene->objects.end());
-  scene->objects.push_back(SceneObject{.name = "fork", .category = "fork"});
-  scene->objects.push_back(SceneObject{.name = "cleaver", .category = "cleaver"});
+  scene->objects.push_back(SceneObject{.name = "fork", .category = "fork", .pose = {}, .attributes = {}});
+  scene->objects.push_back(SceneObject{.name = "cleaver", .category = "cleaver", .pose = {}, .attributes = {}});
   ASSERT_TRUE(roar::testing::WaitFor([&] {
     auto a = client_->GetAffordances("fork");
     return a.ok() && a->affordances_size() == 1;
