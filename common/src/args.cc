@@ -1,13 +1,21 @@
 // Command-line parsing for ROAR's programs.
 #include "roar/common/args.h"
 
+#include <algorithm>
+#include <cerrno>
 #include <charconv>
+#include <cstring>
 #include <cmath>
+#include <fstream>
+#include <map>
+#include <memory>
 #include <sstream>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "absl/strings/str_replace.h"
 #include "absl/strings/str_split.h"
+#include "absl/strings/strip.h"
 
 namespace roar::cli {
 namespace {
@@ -45,7 +53,8 @@ ArgParser::Opt* ArgParser::Find(const std::string& name) {
 }
 
 ArgParser& ArgParser::Flag(const std::string& name, bool* out, const std::string& help) {
-  opts_.push_back(Opt{name, "", help, *out ? "on" : "", nullptr, out});
+  opts_.push_back(Opt{name, "", help, *out ? "on" : "", nullptr, out,
+                      [out] { return std::string(*out ? "true" : "false"); }, nullptr});
   return *this;
 }
 
@@ -56,7 +65,7 @@ ArgParser& ArgParser::Option(const std::string& name, std::string* out,
                         *out = v;
                         return absl::OkStatus();
                       },
-                      nullptr});
+                      nullptr, [out] { return *out; }, nullptr});
   return *this;
 }
 
@@ -64,7 +73,7 @@ ArgParser& ArgParser::Option(const std::string& name, int* out, const std::strin
                              const std::string& help) {
   opts_.push_back(Opt{name, value_name, help, std::to_string(*out),
                       [name, out](const std::string& v) { return ParseInteger(name, v, out); },
-                      nullptr});
+                      nullptr, [out] { return std::to_string(*out); }, nullptr});
   return *this;
 }
 
@@ -72,7 +81,7 @@ ArgParser& ArgParser::Option(const std::string& name, int64_t* out, const std::s
                              const std::string& help) {
   opts_.push_back(Opt{name, value_name, help, std::to_string(*out),
                       [name, out](const std::string& v) { return ParseInteger(name, v, out); },
-                      nullptr});
+                      nullptr, [out] { return std::to_string(*out); }, nullptr});
   return *this;
 }
 
@@ -93,22 +102,31 @@ ArgParser& ArgParser::Option(const std::string& name, double* out, const std::st
                         *out = d;
                         return absl::OkStatus();
                       },
+                      nullptr,
+                      [out] {
+                        std::ostringstream text;
+                        text.precision(17);
+                        text << *out;
+                        return text.str();
+                      },
                       nullptr});
   return *this;
 }
 
 ArgParser& ArgParser::Option(const std::string& name, std::vector<std::string>* out,
                              const std::string& value_name, const std::string& help) {
+  auto fresh = std::make_shared<bool>(true);
   opts_.push_back(Opt{name, value_name, help, absl::StrJoin(*out, ","),
-                      [out, fresh = true](const std::string& v) mutable {
-                        if (fresh) out->clear();  // the first use replaces the default
-                        fresh = false;
+                      [out, fresh](const std::string& v) {
+                        if (*fresh) out->clear();  // the first use replaces the default
+                        *fresh = false;
                         for (auto part : absl::StrSplit(v, ',', absl::SkipWhitespace())) {
                           out->emplace_back(absl::StripAsciiWhitespace(part));
                         }
                         return absl::OkStatus();
                       },
-                      nullptr});
+                      nullptr, [out] { return absl::StrJoin(*out, ","); },
+                      [fresh] { *fresh = true; }});
   return *this;
 }
 
@@ -131,6 +149,116 @@ ArgParser& ArgParser::Epilog(std::string text) {
   return *this;
 }
 
+ArgParser& ArgParser::ConfigFile(const std::string& name, std::string* out,
+                                 const std::string& help) {
+  Option(name, out, "FILE", help);
+  opts_.back().command_line_only = true;
+  config_name_ = name;
+  config_ = out;
+  return *this;
+}
+
+ArgParser& ArgParser::CommandLineOnly(std::initializer_list<std::string> names) {
+  for (const auto& name : names) {
+    if (Opt* opt = Find(name); opt != nullptr) opt->command_line_only = true;
+  }
+  return *this;
+}
+
+absl::Status ArgParser::ApplyConfig(const std::string& text, const std::string& origin) {
+  std::map<std::string, int> seen;
+  int line_no = 0;
+  for (absl::string_view line : absl::StrSplit(text, '\n')) {
+    ++line_no;
+    line = absl::StripAsciiWhitespace(line);
+    if (line.empty() || line.front() == '#') continue;
+    auto where = [&] { return absl::StrCat(origin, ":", line_no, ": "); };
+    size_t eq = line.find('=');
+    if (eq == absl::string_view::npos) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(where(), "expected 'option = value', got '", std::string(line), "'"));
+    }
+    std::string key(absl::StripAsciiWhitespace(line.substr(0, eq)));
+    std::string value(absl::StripAsciiWhitespace(line.substr(eq + 1)));
+    if (value.size() >= 2 && value.front() == '"' && value.back() == '"') {
+      value = value.substr(1, value.size() - 2);
+    }
+    Opt* opt = Find(key);
+    if (opt == nullptr || opt->command_line_only) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          where(), opt == nullptr ? "unknown option '" : "option not allowed in a file: '", key,
+          "' (see ", program_, " --help)"));
+    }
+    if (auto [it, fresh] = seen.emplace(key, line_no); !fresh) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(where(), "'", key, "' is set twice (first on line ", it->second, ")"));
+    }
+    if (opt->flag != nullptr) {
+      if (value == "true" || value == "1" || value == "on") {
+        *opt->flag = true;
+      } else if (value == "false" || value == "0" || value == "off") {
+        *opt->flag = false;
+      } else {
+        return absl::InvalidArgumentError(
+            absl::StrCat(where(), key, ": expected true or false, got '", value, "'"));
+      }
+      continue;
+    }
+    if (absl::Status s = opt->set(value); !s.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat(where(), s.message()));
+    }
+  }
+  // The command line replaces lists the file set rather than appending.
+  for (auto& o : opts_) {
+    if (o.restart) o.restart();
+  }
+  return absl::OkStatus();
+}
+
+absl::Status ArgParser::ApplyConfigFile(std::span<const std::string> args) {
+  if (config_ == nullptr) return absl::OkStatus();
+  std::string path;
+  const std::string flag = "--" + config_name_;
+  for (size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--") break;
+    if (args[i] == flag) {
+      if (i + 1 >= args.size()) return absl::OkStatus();  // Parse reports the missing value
+      path = args[++i];
+    } else if (args[i].starts_with(flag + "=")) {
+      path = args[i].substr(flag.size() + 1);
+    }
+  }
+  if (path.empty()) path = *config_;  // a default configuration file, if any
+  if (path.empty()) return absl::OkStatus();
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    return absl::InvalidArgumentError(absl::StrCat("--", config_name_,
+                                                   ": cannot read configuration file '", path,
+                                                   "': ", std::strerror(errno)));
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  *config_ = path;
+  return ApplyConfig(text.str(), path);
+}
+
+std::string ArgParser::ConfigText() const {
+  std::ostringstream out;
+  out << "# " << program_ << " configuration: `option = value` lines named like its long options;\n"
+      << "# command-line flags override them. Blank lines and lines starting with '#' are\n"
+      << "# ignored; wrap a value in double quotes to keep surrounding spaces.\n";
+  for (const auto& o : opts_) {
+    if (o.command_line_only || !o.show) continue;
+    out << "\n# " << absl::StrReplaceAll(o.help, {{"\n", "\n# "}}) << "\n";
+    std::string value = o.show();
+    bool quote = !value.empty() && (value.front() == ' ' || value.back() == ' ' ||
+                                    (value.front() == '"' && value.back() == '"'));
+    out << o.name << " =" << (value.empty() ? "" : " ") << (quote ? "\"" : "") << value
+        << (quote ? "\"" : "") << "\n";
+  }
+  return out.str();
+}
+
 absl::StatusOr<ParseResult> ArgParser::Parse(int argc, char** argv) {
   std::vector<std::string> args(argv + (argc > 0 ? 1 : 0), argv + argc);
   return Parse(args);
@@ -138,6 +266,10 @@ absl::StatusOr<ParseResult> ArgParser::Parse(int argc, char** argv) {
 
 absl::StatusOr<ParseResult> ArgParser::Parse(std::span<const std::string> args) {
   ParseResult result;
+  if (std::find(args.begin(), args.end(), "--help") == args.end() &&
+      std::find(args.begin(), args.end(), "-h") == args.end()) {
+    if (absl::Status s = ApplyConfigFile(args); !s.ok()) return s;
+  }
   size_t next_positional = 0;
   bool options_done = false;
   for (size_t i = 0; i < args.size(); ++i) {

@@ -343,9 +343,24 @@ absl::Status CheckLockFile(const fs::path& data_dir) {
   if (!fs::exists(lock, ec)) return absl::OkStatus();
   std::string text = ReadFile(lock);
   pid_t other = static_cast<pid_t>(std::atol(text.c_str()));
-  if (other > 0 && (::kill(other, 0) == 0 || errno == EPERM)) {
-    std::string comm = ReadFile(fs::path("/proc") / std::to_string(other) / "comm");
-    if (comm.starts_with("postgres") || comm.starts_with("postmaster")) {
+  auto alive = [other] { return ::kill(other, 0) == 0 || errno == EPERM; };
+  if (other > 0 && alive()) {
+    fs::path proc = fs::path("/proc") / std::to_string(other);
+    std::string comm = ReadFile(proc / "comm");
+    // A postmaster whose server died (kill -9) was re-parented to init and
+    // told to stop by its parent-death signal: wait for it to finish.
+    std::string status = ReadFile(proc / "status");
+    bool orphan = status.find("\nPPid:\t1\n") != std::string::npos;
+    if ((comm.starts_with("postgres") || comm.starts_with("postmaster")) && orphan) {
+      log::Warning("waiting_for_previous_postgres").Kv("pid", other).Kv("file", lock.string());
+      auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+      while (alive() && std::chrono::steady_clock::now() < deadline) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    }
+    if (!alive()) {
+      if (!fs::exists(lock, ec)) return absl::OkStatus();
+    } else if (comm.starts_with("postgres") || comm.starts_with("postmaster")) {
       return absl::FailedPreconditionError(absl::StrCat(
           "a PostgreSQL server (pid ", other, ") is already running on data directory '",
           data_dir.string(), "' (lock file ", lock.string(), "); stop it first"));

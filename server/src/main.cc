@@ -1,15 +1,75 @@
 // roar-server: the ROAR knowledge service.
 #include <signal.h>
 
+#include <cerrno>
+#include <charconv>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 
+#include "absl/strings/str_cat.h"
 #include "roar/common/args.h"
 #include "roar/common/log.h"
 #include "roar/server/embedded_postgres.h"
 #include "roar/server/server.h"
+
+namespace {
+
+// A TCP port number in 0..65535 (0: any free port).
+bool IsPort(const std::string& text) {
+  int port = -1;
+  auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), port);
+  return !text.empty() && ec == std::errc() && ptr == text.data() + text.size() && port >= 0 &&
+         port <= 65535;
+}
+
+// What the server would refuse or trip over, checked before anything starts
+// (also all that --check-config does).
+absl::Status CheckSettings(const roar::server::ServerOptions& options, int db_connections,
+                           int max_batch, int change_log, int drain_seconds,
+                           const std::string& replication_password_file) {
+  auto invalid = [](auto... parts) { return absl::InvalidArgumentError(absl::StrCat(parts...)); };
+  size_t colon = options.listen.rfind(':');
+  if (colon == std::string::npos || colon == 0 || !IsPort(options.listen.substr(colon + 1))) {
+    return invalid("--listen: expected HOST:PORT (port 0-65535), got '", options.listen, "'");
+  }
+  if (db_connections < 1) return invalid("--db-connections must be at least 1");
+  if (max_batch < 1) return invalid("--max-batch must be at least 1");
+  if (change_log < 1) return invalid("--change-log must be at least 1");
+  if (drain_seconds < 0) return invalid("--drain-seconds must not be negative");
+  if (options.pg_port < 0 || options.pg_port > 65535) {
+    return invalid("--pg-port: expected 0-65535, got ", options.pg_port);
+  }
+  if (options.site.empty()) return invalid("--site must not be empty");
+  if (!replication_password_file.empty()) {
+    std::ifstream in(replication_password_file);
+    std::string password;
+    if (!in || !std::getline(in, password) || password.empty()) {
+      return invalid("--replication-password-file: cannot read a password from '",
+                     replication_password_file, "'");
+    }
+  }
+  if (options.db.empty()) {
+    // The embedded cluster's directory, or the nearest parent it will be made in.
+    std::error_code ec;
+    std::filesystem::path dir = std::filesystem::absolute(options.data_dir, ec);
+    while (!dir.empty() && !std::filesystem::exists(dir, ec) && dir != dir.parent_path()) {
+      dir = dir.parent_path();
+    }
+    if (!std::filesystem::is_directory(dir, ec)) {
+      return invalid("--data-dir: '", dir.string(), "' is not a directory");
+    }
+  }
+  if (!options.pg_log.empty() && !std::filesystem::exists(options.pg_log)) {
+    return invalid("--pg-log: '", options.pg_log.string(), "' does not exist");
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   // Block the stop signals in every thread; main waits for them with sigwait.
@@ -27,10 +87,17 @@ int main(int argc, char** argv) {
   int change_log = static_cast<int>(options.change_log_capacity);
   std::string replication_password_file;
   std::string pg_log;
+  std::string config_file;
+  int drain_seconds = 10;
+  bool check_config = false;
+  bool print_config = false;
   roar::cli::ArgParser args("roar-server", "[options]",
                             "Serves ROAR's affordance knowledge over gRPC, backed by PostgreSQL.\n"
                             "Without --db it runs its own PostgreSQL cluster in --data-dir.");
-  args.Option("listen", &options.listen, "ADDR", "gRPC listening address (host:port)")
+  args.ConfigFile("config", &config_file,
+                  "configuration file of `option = value` lines (see --print-config); flags "
+                  "override it")
+      .Option("listen", &options.listen, "ADDR", "gRPC listening address (host:port)")
       .Option("db", &options.db, "URI",
               "external PostgreSQL (libpq URI or connection string); absent: embedded cluster")
       .Option("data-dir", &data_dir, "DIR", "data directory of the embedded cluster")
@@ -50,7 +117,15 @@ int main(int argc, char** argv) {
               "address the embedded cluster listens on with --pg-port")
       .Option("pg-log", &pg_log, "FILE",
               "with --db: the PostgreSQL server log, read for the errors of subscriptions to peers")
-      .Flag("version", &version, "print the version and exit");
+      .Option("drain-seconds", &drain_seconds, "N",
+              "on SIGTERM or SIGINT health goes NOT_SERVING and calls in flight get N seconds to "
+              "finish before the server stops")
+      .Flag("check-config", &check_config,
+            "check the configuration (file and flags), print it and exit: 0 if valid, 2 if not")
+      .Flag("print-config", &print_config,
+            "print the effective configuration as a configuration file and exit")
+      .Flag("version", &version, "print the version and exit")
+      .CommandLineOnly({"check-config", "print-config", "version"});
   auto parsed = args.Parse(argc, argv);
   if (!parsed.ok()) {
     std::cerr << "roar-server: " << parsed.status().message() << "\n";
@@ -64,11 +139,24 @@ int main(int argc, char** argv) {
     std::cout << "roar-server " << roar::server::Version() << "\n";
     return roar::cli::kExitOk;
   }
+  if (print_config) {
+    std::cout << args.ConfigText();
+    return roar::cli::kExitOk;
+  }
   options.data_dir = data_dir;
   options.pg_log = pg_log;
-  if (db_connections < 1 || max_batch < 1 || change_log < 1) {
-    std::cerr << "roar-server: --db-connections, --max-batch and --change-log must be at least 1\n";
+  if (absl::Status s = CheckSettings(options, db_connections, max_batch, change_log,
+                                     drain_seconds, replication_password_file);
+      !s.ok()) {
+    std::cerr << "roar-server: " << (config_file.empty() ? "" : "with " + config_file + ": ")
+              << s.message() << "\n";
     return roar::cli::kExitUsage;
+  }
+  if (check_config) {
+    std::cout << args.ConfigText();
+    std::cerr << "roar-server: configuration is valid"
+              << (config_file.empty() ? "" : " (" + config_file + " and flags)") << "\n";
+    return roar::cli::kExitOk;
   }
   options.db_connections = static_cast<size_t>(db_connections);
   options.max_batch = static_cast<size_t>(max_batch);
@@ -94,6 +182,6 @@ int main(int argc, char** argv) {
   int sig = 0;
   sigwait(&stop_signals, &sig);
   roar::log::Info("server_stopping").Kv("signal", sig == SIGINT ? "SIGINT" : "SIGTERM");
-  (*server)->Shutdown();
+  (*server)->Shutdown(std::chrono::seconds(drain_seconds));
   return roar::cli::kExitOk;
 }

@@ -16,3 +16,5 @@ roar_test(server_change_feed_test SOURCES change_feed_test.cc
           DEPENDS roar::server roar::client PkgConfig::PQXX)
 roar_test(server_sites_test SOURCES sites_test.cc
           DEPENDS roar::server roar::client PkgConfig::PQXX TIMEOUT 600)
+roar_test(server_operation_test SOURCES operation_test.cc
+          DEPENDS roar::server roar::client TIMEOUT 600)

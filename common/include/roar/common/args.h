@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <initializer_list>
 #include <span>
 #include <string>
 #include <vector>
@@ -59,6 +60,25 @@ class ArgParser {
   // Extra text printed at the end of --help (e.g. a list of commands).
   ArgParser& Epilog(std::string text);
 
+  // Declares --NAME FILE: a configuration file applied before the command
+  // line, wherever --NAME appears in it, so that flags override the file.
+  // The file holds `option = value` lines named like the long options
+  // ("listen = 0.0.0.0:7700", "verbose = true"); blank lines and lines
+  // starting with '#' are ignored; a value may be wrapped in double quotes
+  // (to keep surrounding spaces); a list option on the command line replaces
+  // the file's list.
+  ArgParser& ConfigFile(const std::string& name, std::string* out, const std::string& help);
+  // Options that belong on the command line only (e.g. --version): neither
+  // accepted in nor written to a configuration file.
+  ArgParser& CommandLineOnly(std::initializer_list<std::string> names);
+  // Applies configuration text; `origin` names it in errors, which are
+  // INVALID_ARGUMENT "ORIGIN:LINE: ...".
+  absl::Status ApplyConfig(const std::string& text, const std::string& origin);
+  // The current values of every option as a configuration file, each with
+  // its help as a comment: before Parse, the documented defaults; after, the
+  // effective configuration.
+  std::string ConfigText() const;
+
   // Parses `args` (without the program name). Options may come before,
   // between or after positionals; "--" ends the options. Errors are
   // INVALID_ARGUMENT naming the argument.
@@ -76,6 +96,11 @@ class ArgParser {
     std::string default_text;
     std::function<absl::Status(const std::string&)> set;
     bool* flag = nullptr;
+    // The current value as text (for ConfigText).
+    std::function<std::string()> show;
+    // For list options: makes the next set replace the list again.
+    std::function<void()> restart;
+    bool command_line_only = false;
   };
   struct Pos {
     std::string name;
@@ -84,12 +109,15 @@ class ArgParser {
     std::string* out;
   };
   Opt* Find(const std::string& name);
+  absl::Status ApplyConfigFile(std::span<const std::string> args);
 
   std::string program_, usage_, summary_, epilog_;
   std::vector<Opt> opts_;
   std::vector<Pos> positionals_;
   std::string rest_name_, rest_help_;
   std::vector<std::string>* rest_ = nullptr;
+  std::string config_name_;
+  std::string* config_ = nullptr;
 };
 
 }  // namespace roar::cli

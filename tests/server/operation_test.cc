@@ -1,0 +1,248 @@
+// Tests of running roar-server in production: its configuration file and
+// --check-config, draining on SIGTERM, and kill -9 in the middle of Observe
+// batches. Real processes, real embedded PostgreSQL, real gRPC on loopback.
+#include <signal.h>
+
+#include <atomic>
+#include <fstream>
+#include <mutex>
+#include <regex>
+#include <set>
+#include <thread>
+
+#include "roar/client/client.h"
+#include "roar_testing.h"
+
+namespace roar::server {
+namespace {
+using roar::testing::RunCommand;
+using roar::testing::ServerBinary;
+using roar::testing::ServerProcess;
+using roar::testing::SourcePath;
+using roar::testing::TempDir;
+
+std::set<std::string> ConfigKeys(const std::string& text) {
+  std::set<std::string> keys;
+  std::regex line("^([a-z0-9-]+) =", std::regex::multiline);
+  for (std::sregex_iterator it(text.begin(), text.end(), line), end; it != end; ++it) {
+    keys.insert((*it)[1]);
+  }
+  return keys;
+}
+
+TEST(ServerConfig, TheShippedFileListsEveryOptionAndIsValid) {
+  std::string shipped = SourcePath("server/roar-server.conf");
+  std::ifstream in(shipped);
+  ASSERT_TRUE(in) << shipped;
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto printed = RunCommand({ServerBinary(), "--print-config"});
+  ASSERT_EQ(printed.exit_code, 0) << printed.err;
+  EXPECT_EQ(ConfigKeys(text), ConfigKeys(printed.out))
+      << "server/roar-server.conf must document every option: regenerate it with "
+         "roar-server --print-config";
+  EXPECT_GE(ConfigKeys(text).size(), 10u);
+
+  auto check = RunCommand({ServerBinary(), "--check-config", "--config", shipped});
+  EXPECT_EQ(check.exit_code, 0) << check.err;
+  EXPECT_NE(check.err.find("configuration is valid"), std::string::npos) << check.err;
+}
+
+TEST(ServerConfig, CheckConfigNamesWhatIsWrong) {
+  TempDir dir;
+  std::string file = (dir.path() / "roar.conf").string();
+  std::ofstream(file) << "# site A\nsite = lab-a\nlisen = 0.0.0.0:1\n";
+  auto typo = RunCommand({ServerBinary(), "--check-config", "--config", file});
+  EXPECT_EQ(typo.exit_code, 2);
+  EXPECT_NE(typo.err.find(file + ":3: unknown option 'lisen'"), std::string::npos) << typo.err;
+
+  std::ofstream(file) << "site = lab-a\nlisten = nowhere\n";
+  auto bad = RunCommand({ServerBinary(), "--check-config", "--config", file});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--listen: expected HOST:PORT"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find(file), std::string::npos) << bad.err;
+
+  // A flag fixes the file's mistake: flags override the file.
+  auto fixed =
+      RunCommand({ServerBinary(), "--config", file, "--listen", "0.0.0.0:7700", "--check-config"});
+  EXPECT_EQ(fixed.exit_code, 0) << fixed.err;
+  EXPECT_NE(fixed.out.find("\nlisten = 0.0.0.0:7700\n"), std::string::npos) << fixed.out;
+  EXPECT_NE(fixed.out.find("\nsite = lab-a\n"), std::string::npos) << fixed.out;
+
+  auto missing = RunCommand({ServerBinary(), "--config", (dir.path() / "none.conf").string()});
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("cannot read configuration file"), std::string::npos) << missing.err;
+}
+
+TEST(ServerConfig, TheServerRunsWithItsFileAndFlagsOverrideIt) {
+  TempDir dir;
+  std::string file = (dir.path() / "roar.conf").string();
+  std::ofstream(file) << "site = lab-file\ndata-dir = " << (dir.path() / "data").string()
+                      << "\ndrain-seconds = 3\n";
+  {
+    ServerProcess server({"--config", file});
+    ASSERT_GT(server.port(), 0);
+    EXPECT_NE(server.process().Stderr().find("site=lab-file"), std::string::npos);
+    EXPECT_TRUE(std::filesystem::exists(dir.path() / "data" / "PG_VERSION"));
+  }
+  ServerProcess server({"--config", file, "--data-dir", (dir.path() / "other").string()});
+  ASSERT_GT(server.port(), 0);
+  EXPECT_NE(server.process().Stderr().find("site=lab-file"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "other" / "PG_VERSION"))
+      << "the flag overrides the file's data-dir";
+}
+
+// Observations of batch `b`: `per_batch` objects of their own.
+v1::ObserveRequest Batch(int b, int per_batch) {
+  v1::ObserveRequest req;
+  req.set_request_id("batch-" + std::to_string(b));
+  for (int j = 0; j < per_batch; ++j) {
+    auto* o = req.add_observations();
+    o->set_object("b" + std::to_string(b) + "o" + std::to_string(j));
+    o->set_action("stir");
+    o->set_role("with");
+    o->set_score(1);
+    o->set_source(v1::SOURCE_EXECUTION);
+  }
+  return req;
+}
+
+// Writes batches from two clients until told to stop or the server fails;
+// records which batches were acknowledged.
+struct Writers {
+  std::atomic<bool> stop{false};
+  std::atomic<int> next{0};
+  std::mutex mu;
+  std::set<int> acked;
+  std::vector<std::thread> threads;
+  Writers(const std::string& address, int per_batch) {
+    for (int t = 0; t < 2; ++t) {
+      threads.emplace_back([this, address, per_batch] {
+        Client client(ClientOptions{.address = address,
+                                    .deadline = std::chrono::seconds(20),
+                                    .max_attempts = 1});
+        while (!stop) {
+          int b = next++;
+          auto r = client.Observe(Batch(b, per_batch));
+          if (!r.ok()) break;  // the server went away
+          std::lock_guard lock(mu);
+          acked.insert(b);
+        }
+      });
+    }
+  }
+  size_t Acked() {
+    std::lock_guard lock(mu);
+    return acked.size();
+  }
+  void Join() {
+    stop = true;
+    for (auto& t : threads) t.join();
+  }
+};
+
+// For each batch started, how many of its observations the server holds.
+std::vector<int> StoredPerBatch(const std::string& address, int batches, int per_batch) {
+  Client client(ClientOptions{.address = address});
+  std::vector<int> stored(batches, 0);
+  for (int b = 0; b < batches; ++b) {
+    v1::ScoreRelationsRequest req;
+    for (int j = 0; j < per_batch; ++j) {
+      auto* c = req.add_cells();
+      c->set_object("b" + std::to_string(b) + "o" + std::to_string(j));
+      c->set_action("stir");
+      c->set_role("with");
+    }
+    auto r = client.ScoreRelations(req);
+    EXPECT_TRUE(r.ok()) << r.status();
+    if (!r.ok()) continue;
+    for (const auto& s : r->scores()) stored[b] += s.provenance() == v1::PROVENANCE_KNOWN;
+  }
+  return stored;
+}
+
+pid_t PostgresPid(const std::string& log) {
+  std::smatch m;
+  if (!std::regex_search(log, m, std::regex("event=embedded_postgres_started.* pid=([0-9]+)"))) {
+    return 0;
+  }
+  return std::stoi(m[1]);
+}
+
+// SIGTERM while batches are in flight: the server drains them, exits 0, and
+// after a restart holds every acknowledged batch whole.
+TEST(ServerOperation, SigtermDrainsCallsInFlightAndLosesNothing) {
+  constexpr int kPerBatch = 500;
+  TempDir dir;
+  std::string data = (dir.path() / "data").string();
+  int started = 0;
+  std::set<int> acked;
+  {
+    ServerProcess server({"--data-dir", data, "--drain-seconds", "20"});
+    ASSERT_GT(server.port(), 0);
+    Writers writers(server.address(), kPerBatch);
+    ASSERT_TRUE(roar::testing::WaitFor([&] { return writers.Acked() >= 4; },
+                                       std::chrono::seconds(60)));
+    server.process().Signal(SIGTERM);
+    auto code = server.process().Wait(std::chrono::seconds(60));
+    writers.Join();
+    ASSERT_TRUE(code.has_value()) << "roar-server did not stop";
+    EXPECT_EQ(*code, 0) << server.process().Stderr();
+    EXPECT_NE(server.process().Stderr().find("event=server_stopped"), std::string::npos);
+    started = writers.next;
+    acked = writers.acked;
+  }
+  ServerProcess again({"--data-dir", data});
+  ASSERT_GT(again.port(), 0);
+  auto stored = StoredPerBatch(again.address(), started, kPerBatch);
+  for (int b = 0; b < started; ++b) {
+    if (acked.count(b)) {
+      EXPECT_EQ(stored[b], kPerBatch) << "acknowledged batch " << b << " is not whole";
+    } else {
+      EXPECT_TRUE(stored[b] == 0 || stored[b] == kPerBatch)
+          << "batch " << b << " is half-written: " << stored[b];
+    }
+  }
+}
+
+// kill -9 in the middle of Observe batches: after a restart every
+// acknowledged observation is there, and no batch is half-written.
+TEST(ServerOperation, KillNineMidBatchLosesNoAcknowledgedObservation) {
+  constexpr int kPerBatch = 500;
+  TempDir dir;
+  std::string data = (dir.path() / "data").string();
+  int started = 0;
+  std::set<int> acked;
+  {
+    ServerProcess server({"--data-dir", data});
+    ASSERT_GT(server.port(), 0);
+    pid_t pg = PostgresPid(server.process().Stderr());
+    ASSERT_GT(pg, 0);
+    Writers writers(server.address(), kPerBatch);
+    ASSERT_TRUE(roar::testing::WaitFor([&] { return writers.Acked() >= 6; },
+                                       std::chrono::seconds(60)));
+    server.process().Signal(SIGKILL);
+    auto code = server.process().Wait(std::chrono::seconds(30));
+    writers.Join();
+    ASSERT_EQ(code, 128 + SIGKILL);
+    started = writers.next;
+    acked = writers.acked;
+  }
+  // The restart waits for the orphaned cluster to finish stopping.
+  ServerProcess again({"--data-dir", data});
+  ASSERT_GT(again.port(), 0) << again.process().Stderr();
+  auto stored = StoredPerBatch(again.address(), started, kPerBatch);
+  int whole = 0;
+  for (int b = 0; b < started; ++b) {
+    if (acked.count(b)) {
+      EXPECT_EQ(stored[b], kPerBatch) << "acknowledged batch " << b << " was lost";
+    } else {
+      EXPECT_TRUE(stored[b] == 0 || stored[b] == kPerBatch)
+          << "batch " << b << " is half-written: " << stored[b];
+    }
+    whole += stored[b] == kPerBatch;
+  }
+  EXPECT_GE(whole, static_cast<int>(acked.size()));
+}
+
+}  // namespace
+}  // namespace roar::server
