@@ -5,6 +5,7 @@ set(ROAR_PROTOS
   roar/v1/knowledge.proto
   roar/v1/learner.proto
   roar/v1/sites.proto
+  roar/v1/tokens.proto
   grpc/health/v1/health.proto
 )
 set(gen_dir "${CMAKE_CURRENT_BINARY_DIR}/gen")

@@ -4,6 +4,7 @@
 set(ROAR_MIGRATION_FILES
   "${PROJECT_SOURCE_DIR}/sql/migrations/001_core.sql"
   "${PROJECT_SOURCE_DIR}/sql/migrations/002_sites.sql"
+  "${PROJECT_SOURCE_DIR}/sql/migrations/003_tokens.sql"
 )
 roar_embed_files(migrations_cc NAME embedded_migrations NAMESPACE roar::sql
                  FILES ${ROAR_MIGRATION_FILES})
@@ -11,6 +12,7 @@ roar_embed_files(migrations_cc NAME embedded_migrations NAMESPACE roar::sql
 add_library(roar_server STATIC
   src/affordance_queries.cc
   src/affordance_service.cc
+  src/auth.cc
   src/belief.cc
   src/change_feed.cc
   src/change_log.cc
@@ -23,6 +25,7 @@ add_library(roar_server STATIC
   src/sites.cc
   src/sites_service.cc
   src/store.cc
+  src/token_service.cc
   src/validation.cc
   ${migrations_cc}
 )
@@ -35,7 +38,7 @@ target_link_libraries(roar_server
   PRIVATE roar::options roar::proto absl::flat_hash_map absl::synchronization
           gRPC::grpc++ gRPC::grpc++_reflection
           PkgConfig::PQXX PkgConfig::LIBPQ
-          absl::strings Boost::headers Threads::Threads)
+          absl::strings Boost::headers Threads::Threads OpenSSL::Crypto)
 
 add_executable(roar-server src/main.cc)
 target_link_libraries(roar-server PRIVATE roar::options roar::server roar::common)

@@ -12,6 +12,7 @@
 #include "roar/v1/affordance.grpc.pb.h"
 #include "roar/v1/knowledge.grpc.pb.h"
 #include "roar/v1/sites.grpc.pb.h"
+#include "roar/v1/tokens.grpc.pb.h"
 
 namespace roar {
 
@@ -22,6 +23,7 @@ struct Client::Impl {
   std::unique_ptr<v1::AffordanceService::Stub> affordances;
   std::unique_ptr<v1::KnowledgeService::Stub> knowledge;
   std::unique_ptr<v1::SiteService::Stub> sites;
+  std::unique_ptr<v1::TokenService::Stub> tokens;
 
   // Runs `call(context)` with the deadline, retrying UNAVAILABLE with back-off.
   template <typename Call>
@@ -31,6 +33,7 @@ struct Client::Impl {
     for (int attempt = 1;; ++attempt) {
       grpc::ClientContext context;
       context.set_deadline(std::chrono::system_clock::now() + options.deadline);
+      if (!options.token.empty()) context.AddMetadata("authorization", "Bearer " + options.token);
       status = internal::FromGrpc(call(&context), method, options.address);
       if (status.code() != absl::StatusCode::kUnavailable || attempt >= options.max_attempts) {
         return status;
@@ -58,8 +61,9 @@ namespace {
 class GrpcChangeStream final : public ChangeStream {
  public:
   GrpcChangeStream(v1::AffordanceService::Stub* stub, const v1::WatchAffordancesRequest& request,
-                   std::string address)
+                   std::string address, const std::string& token)
       : address_(std::move(address)) {
+    if (!token.empty()) context_.AddMetadata("authorization", "Bearer " + token);
     reader_ = stub->WatchAffordances(&context_, request);
   }
   bool Next(v1::AffordanceChange* change) override { return reader_->Read(change); }
@@ -107,12 +111,23 @@ Client::Client(ClientOptions options) : impl_(std::make_unique<Impl>()) {
   grpc::ChannelArguments args;
   args.SetInt(GRPC_ARG_ENABLE_RETRIES, 0);  // retries are ours
   args.SetMaxReceiveMessageSize(64 << 20);
-  impl_->channel =
-      grpc::CreateCustomChannel(impl_->options.address, grpc::InsecureChannelCredentials(), args);
+  std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
+  if (impl_->options.tls) {
+    grpc::SslCredentialsOptions ssl;
+    ssl.pem_root_certs = impl_->options.tls_ca_pem;
+    ssl.pem_cert_chain = impl_->options.tls_cert_pem;
+    ssl.pem_private_key = impl_->options.tls_key_pem;
+    credentials = grpc::SslCredentials(ssl);
+    if (!impl_->options.tls_server_name.empty()) {
+      args.SetSslTargetNameOverride(impl_->options.tls_server_name);
+    }
+  }
+  impl_->channel = grpc::CreateCustomChannel(impl_->options.address, credentials, args);
   impl_->health = grpc::health::v1::Health::NewStub(impl_->channel);
   impl_->affordances = v1::AffordanceService::NewStub(impl_->channel);
   impl_->knowledge = v1::KnowledgeService::NewStub(impl_->channel);
   impl_->sites = v1::SiteService::NewStub(impl_->channel);
+  impl_->tokens = v1::TokenService::NewStub(impl_->channel);
 }
 
 Client::~Client() = default;
@@ -172,7 +187,7 @@ absl::StatusOr<v1::ScoreRelationsResponse> Client::ScoreRelations(
 
 std::unique_ptr<ChangeStream> Client::Watch(const v1::WatchAffordancesRequest& request) {
   return std::make_unique<GrpcChangeStream>(impl_->affordances.get(), request,
-                                            impl_->options.address);
+                                            impl_->options.address, impl_->options.token);
 }
 
 absl::StatusOr<v1::ObserveResponse> Client::Observe(v1::ObserveRequest request) {
@@ -233,6 +248,29 @@ absl::StatusOr<v1::RemoveSiteResponse> Client::RemoveSite(const v1::RemoveSiteRe
 absl::StatusOr<v1::ListSitesResponse> Client::ListSites() {
   return impl_->Unary<v1::ListSitesResponse>("ListSites", impl_->sites, v1::ListSitesRequest{},
                                              &v1::SiteService::Stub::ListSites);
+}
+
+absl::StatusOr<v1::CreateTokenResponse> Client::CreateToken(const v1::CreateTokenRequest& request) {
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + impl_->options.deadline);
+  if (!impl_->options.token.empty()) {
+    context.AddMetadata("authorization", "Bearer " + impl_->options.token);
+  }
+  v1::CreateTokenResponse response;
+  absl::Status s = internal::FromGrpc(impl_->tokens->CreateToken(&context, request, &response),
+                                      "CreateToken", impl_->options.address);
+  if (!s.ok()) return s;
+  return response;
+}
+
+absl::StatusOr<v1::RevokeTokenResponse> Client::RevokeToken(const v1::RevokeTokenRequest& request) {
+  return impl_->Unary<v1::RevokeTokenResponse>("RevokeToken", impl_->tokens, request,
+                                               &v1::TokenService::Stub::RevokeToken);
+}
+
+absl::StatusOr<v1::ListTokensResponse> Client::ListTokens() {
+  return impl_->Unary<v1::ListTokensResponse>("ListTokens", impl_->tokens, v1::ListTokensRequest{},
+                                              &v1::TokenService::Stub::ListTokens);
 }
 
 }  // namespace roar

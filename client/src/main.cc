@@ -4,7 +4,11 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
+#include <ctime>
+#include <fstream>
 #include <iostream>
+#include <sstream>
 #include <map>
 #include <set>
 #include <string>
@@ -28,7 +32,15 @@ struct Global {
   std::string server = "127.0.0.1:50051";
   bool json = false;
   int64_t timeout_ms = 5000;
+  std::string token_file;
+  bool tls = false;
+  std::string tls_ca, tls_cert, tls_key, tls_server_name;
 };
+
+// Global options that take a value (the command is found after them).
+const std::set<std::string> kGlobalValueOptions = {
+    "--server", "--timeout-ms", "--token-file", "--tls-ca", "--tls-cert", "--tls-key",
+    "--tls-server-name"};
 
 using Args = std::span<const std::string>;
 
@@ -45,7 +57,27 @@ int Usage(const absl::Status& status) {
 void AddGlobal(ArgParser& p, Global& g) {
   p.Option("server", &g.server, "ADDR", "ROAR server address (host:port)")
       .Flag("json", &g.json, "print JSON for scripts instead of tables")
-      .Option("timeout-ms", &g.timeout_ms, "MS", "deadline of each call");
+      .Option("timeout-ms", &g.timeout_ms, "MS", "deadline of each call")
+      .Option("token-file", &g.token_file, "FILE",
+              "bearer token to send (first line of FILE; or $ROAR_TOKEN)")
+      .Flag("tls", &g.tls, "connect with TLS (implied by the --tls-* files)")
+      .Option("tls-ca", &g.tls_ca, "FILE", "TLS: PEM CA to check the server against")
+      .Option("tls-cert", &g.tls_cert, "FILE", "mutual TLS: this client's PEM certificate")
+      .Option("tls-key", &g.tls_key, "FILE", "mutual TLS: this client's PEM private key")
+      .Option("tls-server-name", &g.tls_server_name, "NAME",
+              "TLS: the name the server's certificate carries (default: the address's host)");
+}
+
+// The contents of a file named by a flag; exits 2 naming it when unreadable.
+std::string ReadFlagFile(const char* flag, const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    std::cerr << "roar: " << flag << ": cannot read '" << path << "'\n";
+    std::exit(roar::cli::kExitUsage);
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
 }
 
 // Parses a command's arguments; returns an exit code to stop with, or -1.
@@ -63,6 +95,25 @@ roar::Client MakeClient(const Global& g) {
   roar::ClientOptions options;
   options.address = g.server;
   options.deadline = std::chrono::milliseconds(g.timeout_ms);
+  if (!g.token_file.empty()) {
+    std::string text = ReadFlagFile("--token-file", g.token_file);
+    options.token = text.substr(0, text.find_first_of("\r\n"));
+    if (options.token.empty()) {
+      std::cerr << "roar: --token-file: '" << g.token_file << "' holds no token\n";
+      std::exit(roar::cli::kExitUsage);
+    }
+  } else if (const char* env = std::getenv("ROAR_TOKEN"); env != nullptr) {
+    options.token = env;
+  }
+  options.tls = g.tls || !g.tls_ca.empty() || !g.tls_cert.empty() || !g.tls_key.empty();
+  if (!g.tls_ca.empty()) options.tls_ca_pem = ReadFlagFile("--tls-ca", g.tls_ca);
+  if (g.tls_cert.empty() != g.tls_key.empty()) {
+    std::cerr << "roar: --tls-cert and --tls-key go together\n";
+    std::exit(roar::cli::kExitUsage);
+  }
+  if (!g.tls_cert.empty()) options.tls_cert_pem = ReadFlagFile("--tls-cert", g.tls_cert);
+  if (!g.tls_key.empty()) options.tls_key_pem = ReadFlagFile("--tls-key", g.tls_key);
+  options.tls_server_name = g.tls_server_name;
   return roar::Client(options);
 }
 
@@ -821,6 +872,100 @@ int CmdSites(Global& g, Args args) {
   return roar::cli::kExitOk;
 }
 
+const char* TokenRoleName(v1::TokenRole role) {
+  switch (role) {
+    case v1::TOKEN_ROLE_READER:
+      return "reader";
+    case v1::TOKEN_ROLE_WRITER:
+      return "writer";
+    case v1::TOKEN_ROLE_ADMIN:
+      return "admin";
+    default:
+      return "?";
+  }
+}
+
+std::string UnixTime(int64_t seconds) {
+  if (seconds <= 0) return "-";
+  std::time_t t = static_cast<std::time_t>(seconds);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S", std::gmtime(&t));
+  return buf;
+}
+
+int CmdToken(Global& g, Args args) {
+  std::vector<std::string> rest;
+  std::string role;
+  ArgParser p("roar token", "create --role reader|writer|admin NAME | revoke NAME | list",
+              "Bearer tokens of this site (needs an admin token: --token-file or $ROAR_TOKEN).\n"
+              "`create` prints the new token's secret once; keep it in a file and pass it with\n"
+              "--token-file. `revoke` stops a token within a second on every server of the\n"
+              "site. `list` shows every token without secrets.");
+  AddGlobal(p, g);
+  p.Rest("ARGS", &rest, "create NAME, revoke NAME or list")
+      .Option("role", &role, "ROLE", "create: reader, writer or admin");
+  if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
+  auto client = MakeClient(g);
+  const std::string verb = rest.empty() ? "list" : rest[0];
+  if (verb == "create") {
+    v1::CreateTokenRequest req;
+    if (role == "reader") {
+      req.set_role(v1::TOKEN_ROLE_READER);
+    } else if (role == "writer") {
+      req.set_role(v1::TOKEN_ROLE_WRITER);
+    } else if (role == "admin") {
+      req.set_role(v1::TOKEN_ROLE_ADMIN);
+    } else {
+      return Usage(absl::InvalidArgumentError(
+          absl::StrCat("--role: expected reader, writer or admin, got '", role, "'")));
+    }
+    if (rest.size() != 2) {
+      return Usage(absl::InvalidArgumentError("usage: roar token create --role ROLE NAME"));
+    }
+    req.set_name(rest[1]);
+    auto r = client.CreateToken(req);
+    if (!r.ok()) return Fail(r.status());
+    if (g.json) {
+      std::cout << roar::cli::ToJson(*r) << "\n";
+    } else {
+      std::cout << r->secret() << "\n";
+      std::cerr << "roar: token '" << r->token().name() << "' (" << role
+                << ") created; its secret above is shown only now\n";
+    }
+    return roar::cli::kExitOk;
+  }
+  if (verb == "revoke") {
+    if (rest.size() != 2) return Usage(absl::InvalidArgumentError("usage: roar token revoke NAME"));
+    v1::RevokeTokenRequest req;
+    req.set_name(rest[1]);
+    auto r = client.RevokeToken(req);
+    if (!r.ok()) return Fail(r.status());
+    if (g.json) {
+      std::cout << roar::cli::ToJson(*r) << "\n";
+    } else {
+      std::cout << "revoked token " << rest[1] << "\n";
+    }
+    return roar::cli::kExitOk;
+  }
+  if (verb != "list" || rest.size() > 1) {
+    return Usage(absl::InvalidArgumentError(
+        "usage: roar token create --role ROLE NAME | revoke NAME | list"));
+  }
+  auto r = client.ListTokens();
+  if (!r.ok()) return Fail(r.status());
+  if (g.json) {
+    std::cout << roar::cli::ToJson(*r) << "\n";
+    return roar::cli::kExitOk;
+  }
+  Table t({"id", "name", "role", "created (UTC)", "revoked (UTC)"});
+  for (const auto& k : r->tokens()) {
+    t.Add({std::to_string(k.id()), k.name(), TokenRoleName(k.role()), UnixTime(k.created_at()),
+           UnixTime(k.revoked_at())});
+  }
+  if (!t.empty()) std::cout << t.Render();
+  return roar::cli::kExitOk;
+}
+
 constexpr const char* kCommands =
     "commands:\n"
     "  health [SERVICE]                    whether the server serves (grpc.health.v1)\n"
@@ -836,9 +981,10 @@ constexpr const char* kCommands =
     "  list objects|actions|roles          entity names\n"
     "  watch [--from REVISION]             stream changes\n"
     "  sites list | add NAME --dsn URI | remove NAME   peer sites (logical replication)\n"
-    "  sites list | add NAME --dsn URI | remove NAME   peer sites (replication)\n"
+    "  token create --role ROLE NAME | revoke NAME | list   bearer tokens\n"
     "\n"
-    "Global options (--server, --json, --timeout-ms) may also follow the command.\n"
+    "Global options (--server, --json, --timeout-ms, --token-file, --tls-*) may also follow\n"
+    "the command.\n"
     "`roar COMMAND --help` describes one command.\n"
     "Exit codes: 0 ok, 1 failure, 2 usage error or bad input, 3 not found,\n"
     "4 server unreachable or failed.";
@@ -853,7 +999,7 @@ int main(int argc, char** argv) {
   size_t cmd_index = all.size();
   for (size_t i = 0; i < all.size(); ++i) {
     const std::string& a = all[i];
-    if (a == "--server" || a == "--timeout-ms") {
+    if (kGlobalValueOptions.count(a)) {
       ++i;
       continue;
     }
@@ -869,6 +1015,7 @@ int main(int argc, char** argv) {
       {"import", CmdImport},         {"features", CmdFeatures},
       {"predicates", CmdPredicates}, {"list", CmdList},
       {"watch", CmdWatch},           {"sites", CmdSites},
+      {"token", CmdToken},
   };
   if (cmd_index == all.size()) {
     ArgParser p("roar", "[--server ADDR] [--json] COMMAND [ARGS...]",

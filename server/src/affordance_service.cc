@@ -16,6 +16,13 @@ grpc::ServerUnaryReactor* Answer(grpc::CallbackServerContext* context, Query&& q
   return reactor;
 }
 
+// A stream refused before it starts; deletes itself when done.
+class DeniedStream : public grpc::ServerWriteReactor<v1::AffordanceChange> {
+ public:
+  explicit DeniedStream(grpc::Status status) { Finish(std::move(status)); }
+  void OnDone() override { delete this; }
+};
+
 // One watch stream. Writes one change at a time; woken by the change log.
 class WatchReactor : public grpc::ServerWriteReactor<v1::AffordanceChange>,
                      public std::enable_shared_from_this<WatchReactor> {
@@ -150,8 +157,12 @@ struct AffordanceServiceImpl::Watchers {
 };
 
 AffordanceServiceImpl::AffordanceServiceImpl(const SnapshotHolder* holder, ChangeLog* log,
-                                             QueryLimits limits)
-    : holder_(holder), log_(log), limits_(limits), watchers_(std::make_shared<Watchers>()) {
+                                             QueryLimits limits, const Authorizer* auth)
+    : holder_(holder),
+      log_(log),
+      limits_(limits),
+      auth_(auth),
+      watchers_(std::make_shared<Watchers>()) {
   SetMessageAllocatorFor_FindObjects(&find_objects_allocator_);
   SetMessageAllocatorFor_FindSubstitutes(&substitutes_allocator_);
   SetMessageAllocatorFor_ScoreRelations(&score_allocator_);
@@ -174,6 +185,7 @@ grpc::Slice Borrow(std::shared_ptr<const std::string> bytes) {
 grpc::ServerUnaryReactor* AffordanceServiceImpl::GetAffordances(
     grpc::CallbackServerContext* context, const grpc::ByteBuffer* request,
     grpc::ByteBuffer* response) {
+  if (auto* denied = Deny(auth_, context, Access::kRead)) return denied;
   auto* reactor = context->DefaultReactor();
   grpc::Slice flat;
   v1::GetAffordancesRequest req;
@@ -210,6 +222,7 @@ grpc::ServerUnaryReactor* AffordanceServiceImpl::GetAffordances(
 grpc::ServerUnaryReactor* AffordanceServiceImpl::FindObjects(grpc::CallbackServerContext* context,
                                                              const v1::FindObjectsRequest* request,
                                                              v1::FindObjectsResponse* response) {
+  if (auto* denied = Deny(auth_, context, Access::kRead)) return denied;
   return Answer(context,
                 [&] { return server::FindObjects(*holder_->Get(), *request, limits_, response); });
 }
@@ -217,6 +230,7 @@ grpc::ServerUnaryReactor* AffordanceServiceImpl::FindObjects(grpc::CallbackServe
 grpc::ServerUnaryReactor* AffordanceServiceImpl::FindSubstitutes(
     grpc::CallbackServerContext* context, const v1::FindSubstitutesRequest* request,
     v1::FindSubstitutesResponse* response) {
+  if (auto* denied = Deny(auth_, context, Access::kRead)) return denied;
   return Answer(context, [&] {
     return server::FindSubstitutes(*holder_->Get(), *request, limits_, response);
   });
@@ -225,13 +239,19 @@ grpc::ServerUnaryReactor* AffordanceServiceImpl::FindSubstitutes(
 grpc::ServerUnaryReactor* AffordanceServiceImpl::ScoreRelations(
     grpc::CallbackServerContext* context, const v1::ScoreRelationsRequest* request,
     v1::ScoreRelationsResponse* response) {
+  if (auto* denied = Deny(auth_, context, Access::kRead)) return denied;
   return Answer(context, [&] {
     return server::ScoreRelations(*holder_->Get(), *request, limits_, response);
   });
 }
 
 grpc::ServerWriteReactor<v1::AffordanceChange>* AffordanceServiceImpl::WatchAffordances(
-    grpc::CallbackServerContext*, const v1::WatchAffordancesRequest* request) {
+    grpc::CallbackServerContext* context, const v1::WatchAffordancesRequest* request) {
+  if (auth_ != nullptr) {
+    if (grpc::Status s = auth_->Check(*context, Access::kRead); !s.ok()) {
+      return new DeniedStream(std::move(s));
+    }
+  }
   auto reactor = std::make_shared<WatchReactor>(log_);
   std::weak_ptr<WatchReactor> weak = reactor;
   std::weak_ptr<Watchers> weak_watchers = watchers_;

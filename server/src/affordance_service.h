@@ -5,6 +5,7 @@
 
 #include "affordance_queries.h"
 #include "arena_allocator.h"
+#include "auth.h"
 #include "change_log.h"
 #include "read_model.h"
 #include "roar/v1/affordance.grpc.pb.h"
@@ -18,7 +19,8 @@ using AffordanceServiceBase = v1::AffordanceService::WithRawCallbackMethod_GetAf
 
 class AffordanceServiceImpl final : public AffordanceServiceBase {
  public:
-  AffordanceServiceImpl(const SnapshotHolder* holder, ChangeLog* log, QueryLimits limits);
+  AffordanceServiceImpl(const SnapshotHolder* holder, ChangeLog* log, QueryLimits limits,
+                        const Authorizer* auth);
   ~AffordanceServiceImpl() override;
 
   grpc::ServerUnaryReactor* GetAffordances(grpc::CallbackServerContext* context,
@@ -47,6 +49,7 @@ class AffordanceServiceImpl final : public AffordanceServiceBase {
   ArenaAllocator<v1::FindSubstitutesRequest, v1::FindSubstitutesResponse> substitutes_allocator_;
   ArenaAllocator<v1::ScoreRelationsRequest, v1::ScoreRelationsResponse> score_allocator_;
   QueryLimits limits_;
+  const Authorizer* auth_;
   std::shared_ptr<Watchers> watchers_;
 };
 

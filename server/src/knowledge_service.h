@@ -3,6 +3,7 @@
 #pragma once
 
 #include "roar/v1/knowledge.grpc.pb.h"
+#include "auth.h"
 #include "store.h"
 
 namespace boost::asio {
@@ -13,7 +14,7 @@ namespace roar::server {
 
 class KnowledgeServiceImpl final : public v1::KnowledgeService::CallbackService {
  public:
-  KnowledgeServiceImpl(Store* store, boost::asio::thread_pool* pool);
+  KnowledgeServiceImpl(Store* store, boost::asio::thread_pool* pool, const Authorizer* auth);
 
   grpc::ServerUnaryReactor* Observe(grpc::CallbackServerContext* context,
                                     const v1::ObserveRequest* request,
@@ -37,6 +38,7 @@ class KnowledgeServiceImpl final : public v1::KnowledgeService::CallbackService 
  private:
   Store* store_;
   boost::asio::thread_pool* pool_;
+  const Authorizer* auth_;
 };
 
 }  // namespace roar::server

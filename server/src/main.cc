@@ -44,6 +44,19 @@ absl::Status CheckSettings(const roar::server::ServerOptions& options, int db_co
     return invalid("--pg-port: expected 0-65535, got ", options.pg_port);
   }
   if (options.site.empty()) return invalid("--site must not be empty");
+  if (options.tls_cert.empty() != options.tls_key.empty()) {
+    return invalid("--tls-cert and --tls-key go together");
+  }
+  if (!options.tls_client_ca.empty() && options.tls_cert.empty()) {
+    return invalid("--tls-client-ca needs --tls-cert and --tls-key");
+  }
+  for (const auto& [flag, file] : {std::pair{"--tls-cert", options.tls_cert},
+                                   std::pair{"--tls-key", options.tls_key},
+                                   std::pair{"--tls-client-ca", options.tls_client_ca}}) {
+    if (!file.empty() && !std::ifstream(file)) {
+      return invalid(flag, ": cannot read '", file.string(), "'");
+    }
+  }
   if (!replication_password_file.empty()) {
     std::ifstream in(replication_password_file);
     std::string password;
@@ -91,6 +104,8 @@ int main(int argc, char** argv) {
   int drain_seconds = 10;
   bool check_config = false;
   bool print_config = false;
+  std::string auth = "off";
+  std::string admin_token_file, tls_cert, tls_key, tls_client_ca;
   roar::cli::ArgParser args("roar-server", "[options]",
                             "Serves ROAR's affordance knowledge over gRPC, backed by PostgreSQL.\n"
                             "Without --db it runs its own PostgreSQL cluster in --data-dir.");
@@ -117,6 +132,15 @@ int main(int argc, char** argv) {
               "address the embedded cluster listens on with --pg-port")
       .Option("pg-log", &pg_log, "FILE",
               "with --db: the PostgreSQL server log, read for the errors of subscriptions to peers")
+      .Option("auth", &auth, "off|writes|all",
+              "which calls need a bearer token: none, writes and administration, or all")
+      .Option("admin-token-file", &admin_token_file, "FILE",
+              "with --auth: if FILE does not exist, create an admin token and write its secret "
+              "there (mode 0600)")
+      .Option("tls-cert", &tls_cert, "FILE", "TLS: the server's PEM certificate chain")
+      .Option("tls-key", &tls_key, "FILE", "TLS: the server's PEM private key")
+      .Option("tls-client-ca", &tls_client_ca, "FILE",
+              "mutual TLS: clients must present a certificate signed by this PEM CA")
       .Option("drain-seconds", &drain_seconds, "N",
               "on SIGTERM or SIGINT health goes NOT_SERVING and calls in flight get N seconds to "
               "finish before the server stops")
@@ -145,6 +169,17 @@ int main(int argc, char** argv) {
   }
   options.data_dir = data_dir;
   options.pg_log = pg_log;
+  options.admin_token_file = admin_token_file;
+  options.tls_cert = tls_cert;
+  options.tls_key = tls_key;
+  options.tls_client_ca = tls_client_ca;
+  if (auto mode = roar::server::ParseAuthMode(auth); mode.ok()) {
+    options.auth = *mode;
+  } else {
+    std::cerr << "roar-server: " << (config_file.empty() ? "" : "with " + config_file + ": ")
+              << mode.status().message() << "\n";
+    return roar::cli::kExitUsage;
+  }
   if (absl::Status s = CheckSettings(options, db_connections, max_batch, change_log,
                                      drain_seconds, replication_password_file);
       !s.ok()) {

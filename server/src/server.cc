@@ -9,12 +9,20 @@
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/thread_pool.hpp>
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "absl/synchronization/mutex.h"
 #include "affordance_service.h"
+#include "auth.h"
 #include "change_feed.h"
 #include "change_log.h"
 #include "knowledge_service.h"
@@ -26,6 +34,7 @@
 #include "sites.h"
 #include "sites_service.h"
 #include "store.h"
+#include "token_service.h"
 
 namespace roar::server {
 namespace asio = boost::asio;
@@ -64,12 +73,17 @@ struct Server::Impl {
   std::unique_ptr<KnowledgeServiceImpl> knowledge;
   std::unique_ptr<SiteAdmin> site_admin;
   std::unique_ptr<SiteServiceImpl> sites;
+  std::unique_ptr<Authorizer> auth;
+  std::unique_ptr<TokenAdmin> token_admin;
+  std::unique_ptr<TokenRefresher> token_refresher;
+  std::unique_ptr<TokenServiceImpl> tokens;
   std::unique_ptr<grpc::Server> grpc_server;
   int port = 0;
   bool stopped = false;
 
   ~Impl() {
     // Also on a failed start: stop the executor before what it uses.
+    if (token_refresher) token_refresher->Stop();
     if (feed) feed->Stop();
     work.reset();
     io.stop();
@@ -79,6 +93,74 @@ struct Server::Impl {
 };
 
 const char* Version() { return "0.2.0"; }
+
+namespace {
+
+absl::StatusOr<std::string> ReadPem(const std::filesystem::path& path, const char* flag) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(flag, ": cannot read '", path.string(), "': ", std::strerror(errno)));
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (text.str().find("-----BEGIN ") == std::string::npos) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(flag, ": '", path.string(), "' is not a PEM file"));
+  }
+  return text.str();
+}
+
+// The listening credentials: TLS (optionally mutual) or plaintext.
+absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> ListenCredentials(
+    const ServerOptions& opt) {
+  if (opt.tls_cert.empty() != opt.tls_key.empty()) {
+    return absl::InvalidArgumentError("--tls-cert and --tls-key go together");
+  }
+  if (opt.tls_cert.empty()) {
+    if (!opt.tls_client_ca.empty()) {
+      return absl::InvalidArgumentError("--tls-client-ca needs --tls-cert and --tls-key");
+    }
+    return grpc::InsecureServerCredentials();
+  }
+  grpc::SslServerCredentialsOptions ssl;
+  grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
+  ROAR_ASSIGN_OR_RETURN(pair.private_key, ReadPem(opt.tls_key, "--tls-key"));
+  ROAR_ASSIGN_OR_RETURN(pair.cert_chain, ReadPem(opt.tls_cert, "--tls-cert"));
+  ssl.pem_key_cert_pairs.push_back(std::move(pair));
+  if (!opt.tls_client_ca.empty()) {
+    ROAR_ASSIGN_OR_RETURN(ssl.pem_root_certs, ReadPem(opt.tls_client_ca, "--tls-client-ca"));
+    ssl.client_certificate_request = GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY;
+  }
+  return grpc::SslServerCredentials(ssl);
+}
+
+// With tokens checked and no admin token file yet: a new admin token whose
+// secret goes to the file (0600). Any earlier bootstrap token is revoked.
+absl::Status BootstrapAdminToken(TokenAdmin& admin, const std::filesystem::path& file) {
+  std::error_code ec;
+  if (file.empty() || std::filesystem::exists(file, ec)) return absl::OkStatus();
+  v1::RevokeTokenRequest revoke;
+  revoke.set_name("bootstrap-admin");
+  (void)admin.Revoke(revoke);  // NOT_FOUND when there was none
+  v1::CreateTokenRequest create;
+  create.set_role(v1::TOKEN_ROLE_ADMIN);
+  create.set_name("bootstrap-admin");
+  ROAR_ASSIGN_OR_RETURN(v1::CreateTokenResponse made, admin.Create(create));
+  int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
+  if (fd < 0) {
+    return absl::InvalidArgumentError(absl::StrCat("--admin-token-file: cannot create '",
+                                                   file.string(), "': ", std::strerror(errno)));
+  }
+  std::string line = made.secret() + "\n";
+  bool written = ::write(fd, line.data(), line.size()) == static_cast<ssize_t>(line.size());
+  ::close(fd);
+  if (!written) return absl::InternalError(absl::StrCat("cannot write '", file.string(), "'"));
+  log::Info("admin_token_created").Kv("file", file.string()).Kv("name", "bootstrap-admin");
+  return absl::OkStatus();
+}
+
+}  // namespace
 
 absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   // Abseil's mutex deadlock detection (gRPC's mutexes are Abseil's) records a
@@ -126,12 +208,27 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   ROAR_RETURN_IF_ERROR(impl->feed->Start());
   impl->io_threads.emplace_back([io = &impl->io] { io->run(); });
 
+  ROAR_ASSIGN_OR_RETURN(auto credentials, ListenCredentials(opt));
+  impl->auth = std::make_unique<Authorizer>(opt.auth);
+  impl->token_admin = std::make_unique<TokenAdmin>(impl->conninfo);
+  if (opt.auth != AuthMode::kOff) {
+    ROAR_RETURN_IF_ERROR(BootstrapAdminToken(*impl->token_admin, opt.admin_token_file));
+    impl->token_refresher = std::make_unique<TokenRefresher>(
+        impl->token_admin.get(), impl->auth.get(), opt.token_refresh);
+    ROAR_RETURN_IF_ERROR(impl->token_refresher->LoadNow());
+    impl->token_refresher->Start();
+  }
+  const Authorizer* auth = impl->auth.get();
   impl->affordances = std::make_unique<AffordanceServiceImpl>(
-      &impl->holder, impl->log.get(), QueryLimits{.max_batch = opt.max_batch});
-  impl->knowledge = std::make_unique<KnowledgeServiceImpl>(impl->store.get(), impl->db_pool.get());
+      &impl->holder, impl->log.get(), QueryLimits{.max_batch = opt.max_batch}, auth);
+  impl->knowledge =
+      std::make_unique<KnowledgeServiceImpl>(impl->store.get(), impl->db_pool.get(), auth);
   impl->site_admin = std::make_unique<SiteAdmin>(impl->conninfo, opt.site,
                                                  impl->pg ? impl->pg->log_file() : opt.pg_log);
-  impl->sites = std::make_unique<SiteServiceImpl>(impl->site_admin.get(), impl->db_pool.get());
+  impl->sites =
+      std::make_unique<SiteServiceImpl>(impl->site_admin.get(), impl->db_pool.get(), auth);
+  impl->tokens = std::make_unique<TokenServiceImpl>(
+      impl->token_admin.get(), impl->token_refresher.get(), impl->db_pool.get(), auth);
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -139,10 +236,11 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   // gRPC sets SO_REUSEPORT by default: a second server on a taken port would
   // silently share it. One server per address.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
-  builder.AddListeningPort(opt.listen, grpc::InsecureServerCredentials(), &impl->port);
+  builder.AddListeningPort(opt.listen, credentials, &impl->port);
   builder.RegisterService(impl->affordances.get());
   builder.RegisterService(impl->knowledge.get());
   builder.RegisterService(impl->sites.get());
+  builder.RegisterService(impl->tokens.get());
   if (opt.configure_builder) opt.configure_builder(builder);
   impl->grpc_server = builder.BuildAndStart();
   if (impl->grpc_server == nullptr || impl->port == 0) {
@@ -160,6 +258,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
       .Kv("instance", impl->log->instance())
       .Kv("grpc", grpc::Version())
       .Kv("database", impl->pg ? "embedded" : "external")
+      .Kv("tls", opt.tls_cert.empty() ? "off" : (opt.tls_client_ca.empty() ? "on" : "mutual"))
+      .Kv("auth", AuthModeName(opt.auth))
       .Kv("pg_port", impl->pg ? impl->pg->port() : 0);
   return std::unique_ptr<Server>(new Server(std::move(impl)));
 }
@@ -175,6 +275,7 @@ void Server::Shutdown(std::chrono::milliseconds grace) {
   impl_->affordances->CloseStreams();
   impl_->grpc_server->Shutdown(std::chrono::system_clock::now() + grace);
   impl_->grpc_server->Wait();
+  if (impl_->token_refresher) impl_->token_refresher->Stop();
   impl_->feed->Stop();
   impl_->work.reset();
   impl_->io.stop();

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "roar/v1/sites.grpc.pb.h"
+#include "auth.h"
 #include "sites.h"
 
 namespace boost::asio {
@@ -13,7 +14,7 @@ namespace roar::server {
 
 class SiteServiceImpl final : public v1::SiteService::CallbackService {
  public:
-  SiteServiceImpl(SiteAdmin* admin, boost::asio::thread_pool* pool);
+  SiteServiceImpl(SiteAdmin* admin, boost::asio::thread_pool* pool, const Authorizer* auth);
 
   grpc::ServerUnaryReactor* AddSite(grpc::CallbackServerContext* context,
                                     const v1::AddSiteRequest* request, v1::Site* response) override;
@@ -27,6 +28,7 @@ class SiteServiceImpl final : public v1::SiteService::CallbackService {
  private:
   SiteAdmin* admin_;
   boost::asio::thread_pool* pool_;
+  const Authorizer* auth_;
 };
 
 }  // namespace roar::server

@@ -18,3 +18,5 @@ roar_test(server_sites_test SOURCES sites_test.cc
           DEPENDS roar::server roar::client PkgConfig::PQXX TIMEOUT 600)
 roar_test(server_operation_test SOURCES operation_test.cc
           DEPENDS roar::server roar::client TIMEOUT 600)
+roar_test(server_auth_test SOURCES auth_test.cc
+          DEPENDS roar::server roar::client)

@@ -11,6 +11,7 @@
 #include "roar/v1/affordance.pb.h"
 #include "roar/v1/knowledge.pb.h"
 #include "roar/v1/sites.pb.h"
+#include "roar/v1/tokens.pb.h"
 
 namespace roar {
 
@@ -25,6 +26,18 @@ struct ClientOptions {
   int max_attempts = 4;
   // First back-off between attempts; doubled after each one.
   std::chrono::milliseconds initial_backoff{50};
+  // Bearer token sent with every call ("authorization: Bearer TOKEN");
+  // empty: none.
+  std::string token{};
+  // TLS instead of plaintext. The server's certificate is checked against
+  // tls_ca_pem (PEM; empty: the system's roots).
+  bool tls = false;
+  std::string tls_ca_pem{};
+  // Mutual TLS: this client's PEM certificate chain and private key.
+  std::string tls_cert_pem{};
+  std::string tls_key_pem{};
+  // The name the server's certificate must carry (empty: the address's host).
+  std::string tls_server_name{};
 };
 
 // Serving status reported by the server's grpc.health.v1 service.
@@ -87,6 +100,13 @@ class Client {
   absl::StatusOr<v1::Site> AddSite(const v1::AddSiteRequest& request);
   absl::StatusOr<v1::RemoveSiteResponse> RemoveSite(const v1::RemoveSiteRequest& request);
   absl::StatusOr<v1::ListSitesResponse> ListSites();
+
+  // TokenService (see proto/roar/v1/tokens.proto; needs an admin token).
+  // CreateToken is not retried: a lost reply would leave a token whose secret
+  // nobody has.
+  absl::StatusOr<v1::CreateTokenResponse> CreateToken(const v1::CreateTokenRequest& request);
+  absl::StatusOr<v1::RevokeTokenResponse> RevokeToken(const v1::RevokeTokenRequest& request);
+  absl::StatusOr<v1::ListTokensResponse> ListTokens();
 
   const ClientOptions& options() const;
 

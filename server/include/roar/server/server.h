@@ -20,6 +20,16 @@ namespace roar::server {
 class EmbeddedPostgres;
 
 // Everything roar-server can be configured with.
+// Which calls need a bearer token (see proto/roar/v1/tokens.proto).
+enum class AuthMode {
+  kOff,     // none: anyone who reaches the port may do anything
+  kWrites,  // writes and administration; queries are open
+  kAll,     // every call except health
+};
+// "off", "writes", "all".
+const char* AuthModeName(AuthMode mode);
+absl::StatusOr<AuthMode> ParseAuthMode(const std::string& name);
+
 struct ServerOptions {
   // gRPC listening address; port 0 picks a free port (see Server::port()).
   std::string listen = "127.0.0.1:50051";
@@ -51,6 +61,20 @@ struct ServerOptions {
   size_t max_batch = 10000;
   // Changes kept for resuming WatchAffordances streams.
   size_t change_log_capacity = 10000;
+  // Which calls need a token.
+  AuthMode auth = AuthMode::kOff;
+  // With auth on and this file absent: an admin token is created and its
+  // secret written to the file (mode 0600), to bootstrap administration.
+  std::filesystem::path admin_token_file;
+  // How often the live tokens are reloaded from the database (a revocation
+  // takes effect within this).
+  std::chrono::milliseconds token_refresh{1000};
+  // TLS: PEM certificate chain and private key of the server (both or
+  // neither; neither: plaintext).
+  std::filesystem::path tls_cert;
+  std::filesystem::path tls_key;
+  // With TLS: clients must present a certificate signed by this CA (PEM).
+  std::filesystem::path tls_client_ca;
   // Called with the gRPC builder before the server starts (e.g. to add a
   // service of a benchmark next to ROAR's).
   std::function<void(grpc::ServerBuilder&)> configure_builder;

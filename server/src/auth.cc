@@ -1,0 +1,277 @@
+// Bearer tokens: the check on every call, their storage and reloads.
+#include "auth.h"
+
+#include <openssl/evp.h>
+
+#include <pqxx/pqxx>
+
+#include "absl/strings/str_cat.h"
+#include "pg_status.h"
+#include "roar/common/log.h"
+
+namespace roar::server {
+namespace {
+
+const char* RoleName(v1::TokenRole role) {
+  switch (role) {
+    case v1::TOKEN_ROLE_READER:
+      return "reader";
+    case v1::TOKEN_ROLE_WRITER:
+      return "writer";
+    case v1::TOKEN_ROLE_ADMIN:
+      return "admin";
+    default:
+      return "none";
+  }
+}
+
+v1::TokenRole RoleFromName(const std::string& name) {
+  if (name == "reader") return v1::TOKEN_ROLE_READER;
+  if (name == "writer") return v1::TOKEN_ROLE_WRITER;
+  if (name == "admin") return v1::TOKEN_ROLE_ADMIN;
+  return v1::TOKEN_ROLE_UNSPECIFIED;
+}
+
+v1::TokenRole Needed(Access access) {
+  switch (access) {
+    case Access::kRead:
+      return v1::TOKEN_ROLE_READER;
+    case Access::kWrite:
+      return v1::TOKEN_ROLE_WRITER;
+    case Access::kAdmin:
+      return v1::TOKEN_ROLE_ADMIN;
+  }
+  return v1::TOKEN_ROLE_ADMIN;
+}
+
+// Errors of the database as statuses (a connection failure is UNAVAILABLE).
+absl::Status FromSql(const std::exception& e, const char* what) {
+  return absl::UnavailableError(absl::StrCat(what, ": ", e.what()));
+}
+
+}  // namespace
+
+const char* AuthModeName(AuthMode mode) {
+  switch (mode) {
+    case AuthMode::kOff:
+      return "off";
+    case AuthMode::kWrites:
+      return "writes";
+    case AuthMode::kAll:
+      return "all";
+  }
+  return "off";
+}
+
+absl::StatusOr<AuthMode> ParseAuthMode(const std::string& name) {
+  if (name == "off") return AuthMode::kOff;
+  if (name == "writes") return AuthMode::kWrites;
+  if (name == "all") return AuthMode::kAll;
+  return absl::InvalidArgumentError(
+      absl::StrCat("--auth: expected off, writes or all, got '", name, "'"));
+}
+
+std::string Sha256(const std::string& text) {
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int size = 0;
+  EVP_Digest(text.data(), text.size(), digest, &size, EVP_sha256(), nullptr);
+  return std::string(reinterpret_cast<const char*>(digest), size);
+}
+
+grpc::Status Authorizer::Check(const grpc::ServerContextBase& context, Access needed) const {
+  if (mode_ == AuthMode::kOff) return grpc::Status::OK;
+  const auto& metadata = context.client_metadata();
+  auto it = metadata.find("authorization");
+  if (it == metadata.end()) {
+    if (needed == Access::kRead && mode_ == AuthMode::kWrites) return grpc::Status::OK;
+    return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
+                        absl::StrCat("this call needs a token with role ", RoleName(Needed(needed)),
+                                     " (metadata 'authorization: Bearer SECRET'; an "
+                                     "administrator makes one with roar token create)"));
+  }
+  std::string value(it->second.data(), it->second.size());
+  constexpr std::string_view kBearer = "Bearer ";
+  if (!value.starts_with(kBearer) || value.size() == kBearer.size()) {
+    return grpc::Status(grpc::StatusCode::UNAUTHENTICATED,
+                        "malformed authorization metadata: expected 'Bearer SECRET'");
+  }
+  std::string hash = Sha256(value.substr(kBearer.size()));
+  std::shared_ptr<const absl::flat_hash_map<std::string, TokenInfo>> tokens;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    tokens = tokens_;
+  }
+  auto token = tokens->find(hash);
+  if (token == tokens->end()) {
+    return grpc::Status(grpc::StatusCode::UNAUTHENTICATED, "unknown or revoked token");
+  }
+  if (token->second.role < Needed(needed)) {
+    return grpc::Status(grpc::StatusCode::PERMISSION_DENIED,
+                        absl::StrCat("token '", token->second.name, "' has role ",
+                                     RoleName(token->second.role), "; this call needs ",
+                                     RoleName(Needed(needed))));
+  }
+  return grpc::Status::OK;
+}
+
+void Authorizer::Replace(absl::flat_hash_map<std::string, TokenInfo> tokens) {
+  auto next = std::make_shared<const absl::flat_hash_map<std::string, TokenInfo>>(std::move(tokens));
+  std::lock_guard<std::mutex> lock(mu_);
+  tokens_ = std::move(next);
+}
+
+grpc::ServerUnaryReactor* Deny(const Authorizer* auth, grpc::CallbackServerContext* context,
+                               Access needed) {
+  if (auth == nullptr) return nullptr;
+  grpc::Status s = auth->Check(*context, needed);
+  if (s.ok()) return nullptr;
+  auto* reactor = context->DefaultReactor();
+  reactor->Finish(s);
+  return reactor;
+}
+
+absl::StatusOr<v1::CreateTokenResponse> TokenAdmin::Create(const v1::CreateTokenRequest& request) {
+  const char* role = RoleName(request.role());
+  if (request.role() == v1::TOKEN_ROLE_UNSPECIFIED || std::string(role) == "none") {
+    return absl::InvalidArgumentError("role: expected reader, writer or admin");
+  }
+  const std::string& name = request.name();
+  if (name.empty() || name.size() > 100 ||
+      name.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_.@-") !=
+          std::string::npos) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "name: expected 1-100 letters, digits and _.@-, got '", name.substr(0, 120), "'"));
+  }
+  try {
+    pqxx::connection c(conninfo_);
+    pqxx::work tx(c);
+    std::string secret = tx.exec_params1("SELECT roar.create_token($1, $2)", role, name)[0].as<std::string>();
+    auto row = tx.exec_params1(
+        "SELECT id, extract(epoch FROM created_at)::bigint FROM roar.tokens "
+        "WHERE name = $1 AND revoked_at IS NULL",
+        name);
+    tx.commit();
+    v1::CreateTokenResponse out;
+    out.set_secret(secret);
+    auto* t = out.mutable_token();
+    t->set_id(row[0].as<int64_t>());
+    t->set_name(name);
+    t->set_role(request.role());
+    t->set_created_at(row[1].as<int64_t>());
+    log::Info("token_created").Kv("name", name).Kv("role", role);
+    return out;
+  } catch (const pqxx::sql_error& e) {
+    if (SqlStateOf(e) == "23505") {
+      return absl::AlreadyExistsError(absl::StrCat(
+          "a live token named '", name, "' exists; revoke it first or choose another name"));
+    }
+    return FromSql(e, "creating token");
+  } catch (const std::exception& e) {
+    return FromSql(e, "creating token");
+  }
+}
+
+absl::StatusOr<v1::RevokeTokenResponse> TokenAdmin::Revoke(const v1::RevokeTokenRequest& request) {
+  try {
+    pqxx::connection c(conninfo_);
+    pqxx::work tx(c);
+    bool revoked =
+        tx.exec_params1("SELECT roar.revoke_token($1)", request.name())[0].as<bool>();
+    tx.commit();
+    if (!revoked) {
+      return absl::NotFoundError(absl::StrCat("no live token named '", request.name(), "'"));
+    }
+    log::Info("token_revoked").Kv("name", request.name());
+    v1::RevokeTokenResponse out;
+    out.set_revoked(true);
+    return out;
+  } catch (const std::exception& e) {
+    return FromSql(e, "revoking token");
+  }
+}
+
+absl::StatusOr<v1::ListTokensResponse> TokenAdmin::List() {
+  try {
+    pqxx::connection c(conninfo_);
+    pqxx::read_transaction tx(c);
+    v1::ListTokensResponse out;
+    for (const auto& row : tx.exec(
+             "SELECT id, name, role, extract(epoch FROM created_at)::bigint, "
+             "coalesce(extract(epoch FROM revoked_at)::bigint, 0) FROM roar.tokens ORDER BY id")) {
+      auto* t = out.add_tokens();
+      t->set_id(row[0].as<int64_t>());
+      t->set_name(row[1].as<std::string>());
+      t->set_role(RoleFromName(row[2].as<std::string>()));
+      t->set_created_at(row[3].as<int64_t>());
+      t->set_revoked_at(row[4].as<int64_t>());
+    }
+    return out;
+  } catch (const std::exception& e) {
+    return FromSql(e, "listing tokens");
+  }
+}
+
+absl::StatusOr<absl::flat_hash_map<std::string, TokenInfo>> TokenAdmin::Live() {
+  try {
+    pqxx::connection c(conninfo_);
+    pqxx::read_transaction tx(c);
+    absl::flat_hash_map<std::string, TokenInfo> out;
+    for (const auto& row :
+         tx.exec("SELECT hash, name, role FROM roar.tokens WHERE revoked_at IS NULL")) {
+      pqxx::binarystring hash(row[0]);
+      out[hash.str()] = TokenInfo{row[1].as<std::string>(), RoleFromName(row[2].as<std::string>())};
+    }
+    return out;
+  } catch (const std::exception& e) {
+    return FromSql(e, "loading tokens");
+  }
+}
+
+TokenRefresher::TokenRefresher(TokenAdmin* admin, Authorizer* auth,
+                               std::chrono::milliseconds period)
+    : admin_(admin), auth_(auth), period_(period) {}
+
+TokenRefresher::~TokenRefresher() { Stop(); }
+
+absl::Status TokenRefresher::LoadNow() {
+  auto live = admin_->Live();
+  if (!live.ok()) return live.status();
+  auth_->Replace(std::move(*live));
+  return absl::OkStatus();
+}
+
+void TokenRefresher::Start() { thread_ = std::thread([this] { Run(); }); }
+
+void TokenRefresher::Poke() {
+  std::lock_guard<std::mutex> lock(mu_);
+  poked_ = true;
+  cv_.notify_all();
+}
+
+void TokenRefresher::Stop() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stop_ = true;
+    cv_.notify_all();
+  }
+  if (thread_.joinable()) thread_.join();
+}
+
+void TokenRefresher::Run() {
+  bool failing = false;
+  std::unique_lock<std::mutex> lock(mu_);
+  while (!stop_) {
+    cv_.wait_for(lock, period_, [this] { return stop_ || poked_; });
+    if (stop_) break;
+    poked_ = false;
+    lock.unlock();
+    // On failure the last known tokens stay in force.
+    absl::Status s = LoadNow();
+    if (!s.ok() && !failing) log::Warning("token_reload_failed").Kv("error", s.message());
+    if (s.ok() && failing) log::Info("token_reload_recovered");
+    failing = !s.ok();
+    lock.lock();
+  }
+}
+
+}  // namespace roar::server
