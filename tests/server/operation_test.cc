@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <regex>
 #include <set>
@@ -113,19 +114,25 @@ struct Writers {
   std::atomic<int> next{0};
   std::mutex mu;
   std::set<int> acked;
+  std::map<absl::StatusCode, int> failures;
   std::vector<std::thread> threads;
-  Writers(const std::string& address, int per_batch) {
+  // `keep_going`: write on after a failure (else stop at the first).
+  Writers(const std::string& address, int per_batch, bool keep_going = false) {
     for (int t = 0; t < 2; ++t) {
-      threads.emplace_back([this, address, per_batch] {
+      threads.emplace_back([this, address, per_batch, keep_going] {
         Client client(ClientOptions{.address = address,
                                     .deadline = std::chrono::seconds(20),
                                     .max_attempts = 1});
         while (!stop) {
           int b = next++;
           auto r = client.Observe(Batch(b, per_batch));
-          if (!r.ok()) break;  // the server went away
           std::lock_guard lock(mu);
-          acked.insert(b);
+          if (r.ok()) {
+            acked.insert(b);
+          } else {
+            ++failures[r.status().code()];
+            if (!keep_going) break;  // the server went away
+          }
         }
       });
     }
@@ -242,6 +249,67 @@ TEST(ServerOperation, KillNineMidBatchLosesNoAcknowledgedObservation) {
     whole += stored[b] == kPerBatch;
   }
   EXPECT_GE(whole, static_cast<int>(acked.size()));
+}
+
+// PostgreSQL killed (immediate shutdown, as a crash) and restarted under a
+// mixed load: reads never fail, writes fail UNAVAILABLE and then resume, and
+// every acknowledged observation is there afterwards.
+TEST(ServerOperation, PostgresKilledAndRestartedUnderLoad) {
+  constexpr int kPerBatch = 50;
+  roar::testing::TestCluster cluster(/*tcp=*/false, /*durable=*/true);
+  auto options = roar::testing::ServerOptionsFor(cluster.conninfo());
+  auto started = Server::Start(options);
+  ROAR_ASSERT_OK(started);
+  auto& server = *started;
+  {
+    Client setup(ClientOptions{.address = server->address()});
+    ROAR_ASSERT_OK(setup.Observe(Batch(-1, 1)));
+    ASSERT_TRUE(roar::testing::WaitFor([&] { return setup.GetAffordances("b-1o0").ok(); }));
+  }
+  std::atomic<bool> stop{false};
+  std::atomic<int> reads{0}, failed_reads{0};
+  std::thread reader([&] {
+    Client c(ClientOptions{.address = server->address(), .max_attempts = 1});
+    while (!stop) {
+      auto r = c.GetAffordances("b-1o0");
+      r.ok() ? ++reads : ++failed_reads;
+    }
+  });
+  Writers writers(server->address(), kPerBatch, /*keep_going=*/true);
+  ASSERT_TRUE(roar::testing::WaitFor([&] { return writers.Acked() >= 5; },
+                                     std::chrono::seconds(30)));
+  cluster.pg().Kill();
+  ASSERT_TRUE(roar::testing::WaitFor(
+      [&] {
+        std::lock_guard lock(writers.mu);
+        return writers.failures[absl::StatusCode::kUnavailable] > 0;
+      },
+      std::chrono::seconds(30)));
+  int reads_while_down = reads;
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_GT(reads.load(), reads_while_down) << "reads are answered while PostgreSQL is down";
+  ROAR_ASSERT_OK(cluster.pg().Restart());
+  size_t acked_at_restart = writers.Acked();
+  ASSERT_TRUE(roar::testing::WaitFor([&] { return writers.Acked() > acked_at_restart + 5; },
+                                     std::chrono::seconds(30)))
+      << "writes resume after the restart";
+  writers.Join();
+  stop = true;
+  reader.join();
+
+  EXPECT_EQ(failed_reads, 0) << "reads must never fail while PostgreSQL restarts";
+  for (const auto& [code, count] : writers.failures) {
+    EXPECT_EQ(code, absl::StatusCode::kUnavailable) << count << " writes failed with " << code;
+  }
+  ASSERT_TRUE(roar::testing::WaitFor([&] { return server->read_model_connected(); },
+                                     std::chrono::seconds(10)));
+  auto stored = StoredPerBatch(server->address(), writers.next, kPerBatch);
+  for (int b : writers.acked) {
+    EXPECT_EQ(stored[b], kPerBatch) << "acknowledged batch " << b << " was lost";
+  }
+  for (int b = 0; b < writers.next; ++b) {
+    EXPECT_TRUE(stored[b] == 0 || stored[b] == kPerBatch) << "batch " << b << ": " << stored[b];
+  }
 }
 
 }  // namespace
