@@ -18,6 +18,7 @@ add_library(roar_server STATIC
   src/change_log.cc
   src/embedded_postgres.cc
   src/knowledge_service.cc
+  src/metrics.cc
   src/migrations.cc
   src/pg_status.cc
   src/read_model.cc
@@ -38,7 +39,8 @@ target_link_libraries(roar_server
   PRIVATE roar::options roar::proto absl::flat_hash_map absl::synchronization
           gRPC::grpc++ gRPC::grpc++_reflection
           PkgConfig::PQXX PkgConfig::LIBPQ
-          absl::strings Boost::headers Threads::Threads OpenSSL::Crypto)
+          absl::strings Boost::headers Threads::Threads OpenSSL::Crypto
+          prometheus-cpp::pull prometheus-cpp::core)
 
 add_executable(roar-server src/main.cc)
 target_link_libraries(roar-server PRIVATE roar::options roar::server roar::common)

@@ -141,6 +141,8 @@ int main(int argc, char** argv) {
       .Option("tls-key", &tls_key, "FILE", "TLS: the server's PEM private key")
       .Option("tls-client-ca", &tls_client_ca, "FILE",
               "mutual TLS: clients must present a certificate signed by this PEM CA")
+      .Option("metrics-listen", &options.metrics_listen, "ADDR",
+              "HOST:PORT of the Prometheus metrics endpoint (GET /metrics); empty: none")
       .Option("drain-seconds", &drain_seconds, "N",
               "on SIGTERM or SIGINT health goes NOT_SERVING and calls in flight get N seconds to "
               "finish before the server stops")

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -157,10 +158,19 @@ class SnapshotHolder {
   std::shared_ptr<const Snapshot> Get() const { return current_.load(std::memory_order_acquire); }
   void Set(std::shared_ptr<const Snapshot> s) {
     current_.store(std::move(s), std::memory_order_release);
+    set_at_.store(std::chrono::steady_clock::now().time_since_epoch().count(),
+                  std::memory_order_relaxed);
+  }
+  // When the current snapshot was set (steady clock).
+  std::chrono::steady_clock::time_point set_at() const {
+    return std::chrono::steady_clock::time_point(
+        std::chrono::steady_clock::duration(set_at_.load(std::memory_order_relaxed)));
   }
 
  private:
   std::atomic<std::shared_ptr<const Snapshot>> current_;
+  std::atomic<std::chrono::steady_clock::rep> set_at_{
+      std::chrono::steady_clock::now().time_since_epoch().count()};
 };
 
 }  // namespace roar::server

@@ -26,6 +26,7 @@
 #include "change_feed.h"
 #include "change_log.h"
 #include "knowledge_service.h"
+#include "metrics.h"
 #include "read_model.h"
 #include "roar/common/log.h"
 #include "roar/common/status.h"
@@ -78,6 +79,8 @@ struct Server::Impl {
   std::unique_ptr<TokenRefresher> token_refresher;
   std::unique_ptr<TokenServiceImpl> tokens;
   std::unique_ptr<grpc::Server> grpc_server;
+  // After grpc_server: destroyed first (its state callback reads the above).
+  std::unique_ptr<Metrics> metrics;
   int port = 0;
   bool stopped = false;
 
@@ -230,6 +233,32 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   impl->tokens = std::make_unique<TokenServiceImpl>(
       impl->token_admin.get(), impl->token_refresher.get(), impl->db_pool.get(), auth);
 
+  if (!opt.metrics_listen.empty()) {
+    Impl* self = impl.get();
+    ROAR_ASSIGN_OR_RETURN(impl->metrics, Metrics::Start(opt.metrics_listen, [self] {
+      ServerState state;
+      auto snapshot = self->holder.Get();
+      state.revision = snapshot->revision;
+      state.objects = snapshot->objects.size();
+      state.active_model_version = snapshot->model_version;
+      state.snapshot_age_seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - self->holder.set_at())
+              .count();
+      state.read_model_connected = self->feed && self->feed->connected();
+      auto sites = self->site_admin->List(std::chrono::system_clock::now() +
+                                          std::chrono::seconds(2));
+      if (sites.ok()) {
+        for (const auto& site : sites->sites()) {
+          state.peers.push_back(ServerState::Peer{
+              .name = site.name(),
+              .lag_bytes = static_cast<double>(site.lag_bytes()),
+              .lag_seconds = site.seconds_since_last_message(),
+              .enabled = site.enabled()});
+        }
+      }
+      return state;
+    }));
+  }
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
@@ -241,6 +270,11 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   builder.RegisterService(impl->knowledge.get());
   builder.RegisterService(impl->sites.get());
   builder.RegisterService(impl->tokens.get());
+  if (impl->metrics) {
+    std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> creators;
+    creators.push_back(impl->metrics->InterceptorFactory());
+    builder.experimental().SetInterceptorCreators(std::move(creators));
+  }
   if (opt.configure_builder) opt.configure_builder(builder);
   impl->grpc_server = builder.BuildAndStart();
   if (impl->grpc_server == nullptr || impl->port == 0) {
@@ -260,6 +294,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
       .Kv("database", impl->pg ? "embedded" : "external")
       .Kv("tls", opt.tls_cert.empty() ? "off" : (opt.tls_client_ca.empty() ? "on" : "mutual"))
       .Kv("auth", AuthModeName(opt.auth))
+      .Kv("metrics_port", impl->metrics ? impl->metrics->port() : 0)
       .Kv("pg_port", impl->pg ? impl->pg->port() : 0);
   return std::unique_ptr<Server>(new Server(std::move(impl)));
 }
@@ -275,6 +310,7 @@ void Server::Shutdown(std::chrono::milliseconds grace) {
   impl_->affordances->CloseStreams();
   impl_->grpc_server->Shutdown(std::chrono::system_clock::now() + grace);
   impl_->grpc_server->Wait();
+  impl_->metrics.reset();
   if (impl_->token_refresher) impl_->token_refresher->Stop();
   impl_->feed->Stop();
   impl_->work.reset();
@@ -299,6 +335,7 @@ const std::string& Server::db_conninfo() const { return impl_->conninfo; }
 EmbeddedPostgres* Server::embedded_postgres() { return impl_->pg.get(); }
 const ServerOptions& Server::options() const { return impl_->options; }
 uint64_t Server::revision() const { return impl_->holder.Get()->revision; }
+int Server::metrics_port() const { return impl_->metrics ? impl_->metrics->port() : 0; }
 bool Server::read_model_connected() const { return impl_->feed && impl_->feed->connected(); }
 
 }  // namespace roar::server

@@ -75,6 +75,8 @@ struct ServerOptions {
   std::filesystem::path tls_key;
   // With TLS: clients must present a certificate signed by this CA (PEM).
   std::filesystem::path tls_client_ca;
+  // HOST:PORT of the Prometheus metrics endpoint (GET /metrics); empty: none.
+  std::string metrics_listen;
   // Called with the gRPC builder before the server starts (e.g. to add a
   // service of a benchmark next to ROAR's).
   std::function<void(grpc::ServerBuilder&)> configure_builder;
@@ -107,6 +109,8 @@ class Server {
   uint64_t revision() const;
   // Whether the read model is connected to PostgreSQL (it serves either way).
   bool read_model_connected() const;
+  // The metrics endpoint's port (0 without one).
+  int metrics_port() const;
 
  private:
   struct Impl;

@@ -1,0 +1,130 @@
+// Tests of the Prometheus endpoint: scraped over real HTTP from a real server
+// after real RPCs, and parsed as the text exposition format.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <map>
+#include <regex>
+#include <sstream>
+
+#include "roar/client/client.h"
+#include "roar/server/server.h"
+#include "roar_testing.h"
+
+namespace roar::server {
+namespace {
+using roar::testing::FreshDatabase;
+using roar::testing::ServerOptionsFor;
+
+// GET http://127.0.0.1:PORT/PATH; the body ("" on failure).
+std::string HttpGet(int port, const std::string& path, int* status) {
+  int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<uint16_t>(port));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    ::close(fd);
+    return "";
+  }
+  std::string request = "GET " + path + " HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n";
+  ::send(fd, request.data(), request.size(), 0);
+  std::string response;
+  char buf[8192];
+  ssize_t n;
+  while ((n = ::recv(fd, buf, sizeof buf, 0)) > 0) response.append(buf, n);
+  ::close(fd);
+  std::smatch m;
+  if (std::regex_search(response, m, std::regex("^HTTP/1\\.[01] ([0-9]+)"))) *status = std::stoi(m[1]);
+  size_t body = response.find("\r\n\r\n");
+  return body == std::string::npos ? "" : response.substr(body + 4);
+}
+
+// Samples of the text format: "name{labels}" -> value. Every line must be a
+// comment or a sample.
+std::map<std::string, double> ParseSamples(const std::string& text) {
+  std::map<std::string, double> out;
+  std::istringstream in(text);
+  std::string line;
+  std::regex sample(R"(^([a-zA-Z_:][a-zA-Z0-9_:]*(\{[^}]*\})?) (\S+)$)");
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::smatch m;
+    EXPECT_TRUE(std::regex_match(line, m, sample)) << "not a sample: " << line;
+    if (!m.empty()) out[m[1]] = std::stod(m[3]);
+  }
+  return out;
+}
+
+TEST(ServerMetrics, CountsRpcsByMethodAndCodeAndReportsState) {
+  auto options = ServerOptionsFor(FreshDatabase());
+  options.metrics_listen = "127.0.0.1:0";
+  auto started = Server::Start(options);
+  ROAR_ASSERT_OK(started);
+  auto& server = *started;
+  ASSERT_GT(server->metrics_port(), 0);
+
+  Client client(ClientOptions{.address = server->address(), .max_attempts = 1});
+  v1::ObserveRequest req;
+  auto* o = req.add_observations();
+  o->set_object("knife");
+  o->set_action("cut");
+  o->set_role("with");
+  o->set_score(1);
+  o->set_source(v1::SOURCE_MANUAL);
+  ROAR_ASSERT_OK(client.Observe(req));
+  ASSERT_TRUE(roar::testing::WaitFor([&] { return client.GetAffordances("knife").ok(); }));
+  const std::string get = "method=\"/roar.v1.AffordanceService/GetAffordances\"";
+  const std::string observe = "method=\"/roar.v1.KnowledgeService/Observe\"";
+  int status = 0;
+  // (Waiting for the read model may have met NOT_FOUND already.)
+  double not_found_before = ParseSamples(HttpGet(server->metrics_port(), "/metrics", &status))
+      ["roar_rpc_requests_total{code=\"NOT_FOUND\"," + get + "}"];
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(client.GetAffordances("unicorn").status().code(), absl::StatusCode::kNotFound);
+  }
+  v1::ObserveRequest bad;
+  bad.add_observations()->set_object("knife");  // no action, role, source
+  EXPECT_EQ(client.Observe(bad).status().code(), absl::StatusCode::kInvalidArgument);
+
+  std::string text = HttpGet(server->metrics_port(), "/metrics", &status);
+  ASSERT_EQ(status, 200) << text;
+  auto samples = ParseSamples(text);
+  EXPECT_EQ(samples["roar_rpc_requests_total{code=\"NOT_FOUND\"," + get + "}"],
+            not_found_before + 3)
+      << text;
+  EXPECT_GE(samples["roar_rpc_requests_total{code=\"OK\"," + get + "}"], 1) << text;
+  EXPECT_EQ(samples["roar_rpc_requests_total{code=\"OK\"," + observe + "}"], 1) << text;
+  EXPECT_EQ(samples["roar_rpc_requests_total{code=\"INVALID_ARGUMENT\"," + observe + "}"], 1)
+      << text;
+  double get_count = samples["roar_rpc_latency_seconds_count{" + get + "}"];
+  EXPECT_EQ(get_count, samples["roar_rpc_requests_total{code=\"NOT_FOUND\"," + get + "}"] +
+                           samples["roar_rpc_requests_total{code=\"OK\"," + get + "}"]);
+  EXPECT_EQ(samples["roar_rpc_latency_seconds_bucket{" + get + ",le=\"+Inf\"}"], get_count);
+  EXPECT_GT(samples["roar_rpc_latency_seconds_sum{" + get + "}"], 0);
+
+  EXPECT_EQ(samples["roar_snapshot_revision"], static_cast<double>(server->revision()));
+  EXPECT_EQ(samples["roar_snapshot_objects"], 1);
+  EXPECT_EQ(samples["roar_read_model_connected"], 1);
+  EXPECT_EQ(samples["roar_active_model_version"], 0);
+  EXPECT_GE(samples["roar_snapshot_age_seconds"], 0);
+  EXPECT_NE(text.find("# TYPE roar_replication_lag_bytes gauge"), std::string::npos) << text;
+  EXPECT_NE(text.find("# TYPE roar_rpc_latency_seconds histogram"), std::string::npos) << text;
+}
+
+TEST(ServerMetrics, ATakenMetricsPortIsAClearError) {
+  auto options = ServerOptionsFor(FreshDatabase());
+  options.metrics_listen = "127.0.0.1:0";
+  auto first = Server::Start(options);
+  ROAR_ASSERT_OK(first);
+  options.metrics_listen = "127.0.0.1:" + std::to_string((*first)->metrics_port());
+  auto second = Server::Start(options);
+  ASSERT_FALSE(second.ok());
+  EXPECT_NE(second.status().message().find("--metrics-listen"), std::string::npos)
+      << second.status();
+}
+
+}  // namespace
+}  // namespace roar::server
