@@ -27,3 +27,8 @@ add_executable(roar-bench-substitution substitution_bench.cc)
 target_compile_definitions(roar-bench-substitution PRIVATE ROAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(roar-bench-substitution PRIVATE roar::options roar::robot roar::client
                       roar::server roar::common Threads::Threads)
+
+# roar-bench-soak: a minute of mixed reads and writes; errors and RSS over time.
+add_executable(roar-bench-soak soak_bench.cc)
+target_link_libraries(roar-bench-soak PRIVATE roar::options roar::server roar::client
+                      roar::common Threads::Threads)

@@ -1,0 +1,195 @@
+// roar-bench-soak: mixed reads and writes at a fixed rate for a minute,
+// against a server on its embedded PostgreSQL; counts errors and samples the
+// resident memory of the process (server and clients) to show it stays flat.
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <thread>
+#include <vector>
+
+#include "roar/client/client.h"
+#include "roar/common/args.h"
+#include "roar/server/server.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+namespace v1 = roar::v1;
+
+double RssMiB() {
+  std::ifstream statm("/proc/self/statm");
+  long pages = 0, resident = 0;
+  statm >> pages >> resident;
+  return resident * static_cast<double>(::sysconf(_SC_PAGESIZE)) / (1 << 20);
+}
+
+v1::Observation Obs(int object, int column, double score) {
+  v1::Observation o;
+  o.set_object("obj" + std::to_string(object));
+  o.set_action("act" + std::to_string(column % 20));
+  o.set_role("role" + std::to_string(column / 20));
+  o.set_score(score);
+  o.set_source(v1::SOURCE_EXECUTION);
+  return o;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  double seconds = 60;
+  int objects = 2000;
+  int read_qps = 1000;
+  int write_batches = 20;
+  int batch = 500;
+  std::string data_dir = "/tmp/roar-bench-soak";
+  bool json = false;
+  roar::cli::ArgParser args(
+      "roar-bench-soak", "[options]",
+      "Mixed load for a while: GetAffordances and FindSubstitutes at --read-qps (open loop) and\n"
+      "Observe batches at --write-batches per second, on a server with its embedded PostgreSQL\n"
+      "(fsync on). Writes re-observe existing cells, so the knowledge keeps its size and the\n"
+      "resident memory must stay flat. Reports errors and RSS every 5 s.");
+  args.Option("seconds", &seconds, "S", "how long the mixed load runs")
+      .Option("objects", &objects, "N", "objects in the knowledge (20 relations each)")
+      .Option("read-qps", &read_qps, "N", "reads per second (half of them FindSubstitutes)")
+      .Option("write-batches", &write_batches, "N", "Observe batches per second")
+      .Option("batch", &batch, "N", "observations per batch")
+      .Option("data-dir", &data_dir, "DIR", "embedded cluster (wiped first)")
+      .Flag("json", &json, "print the summary as JSON");
+  auto parsed = args.Parse(argc, argv);
+  if (!parsed.ok()) {
+    std::cerr << "roar-bench-soak: " << parsed.status().message() << "\n";
+    return 2;
+  }
+  if (parsed->help) {
+    std::cout << args.Help();
+    return 0;
+  }
+  std::filesystem::remove_all(data_dir);
+  roar::server::ServerOptions options;
+  options.listen = "127.0.0.1:0";
+  options.data_dir = data_dir;
+  auto server = roar::server::Server::Start(options);
+  if (!server.ok()) {
+    std::cerr << "roar-bench-soak: " << server.status() << "\n";
+    return 1;
+  }
+  std::string address = (*server)->address();
+  roar::Client loader(roar::ClientOptions{.address = address,
+                                          .deadline = std::chrono::seconds(60)});
+  std::cerr << "loading " << objects << " objects x 20 relations...\n";
+  for (int first = 0; first < objects; first += 25) {
+    v1::ObserveRequest req;
+    for (int i = first; i < std::min(objects, first + 25); ++i) {
+      for (int r = 0; r < 20; ++r) {
+        int column = (i * 7 + r * 13) % 200;
+        auto* o = req.add_observations();
+        *o = Obs(i, column, 1);
+        o->set_predicate("p" + std::to_string(column));  // one planning predicate a column
+      }
+    }
+    if (auto s = loader.Observe(req); !s.ok()) {
+      std::cerr << "loading: " << s.status() << "\n";
+      return 1;
+    }
+  }
+  while (!loader.GetAffordances("obj" + std::to_string(objects - 1)).ok()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+
+  std::atomic<bool> stop{false};
+  std::atomic<uint64_t> reads{0}, read_errors{0}, writes{0}, write_errors{0};
+  auto start = Clock::now();
+  auto end = start + std::chrono::duration<double>(seconds);
+  std::vector<std::thread> threads;
+  constexpr int kReaders = 2;
+  for (int t = 0; t < kReaders; ++t) {
+    threads.emplace_back([&, t] {
+      roar::Client c(roar::ClientOptions{.address = address, .max_attempts = 1});
+      auto period = std::chrono::duration<double>(kReaders / static_cast<double>(read_qps));
+      auto next = Clock::now();
+      for (uint64_t i = t; Clock::now() < end; i += kReaders) {
+        std::this_thread::sleep_until(next);
+        next += std::chrono::duration_cast<Clock::duration>(period);
+        int object = static_cast<int>((i * 7919) % objects);
+        absl::Status status;
+        if (i % 2 == 0) {
+          status = c.GetAffordances("obj" + std::to_string(object)).status();
+        } else {
+          v1::FindSubstitutesRequest req;
+          req.set_missing_object("obj" + std::to_string(object));
+          for (int k = 1; k <= 50; ++k) {
+            req.add_scene_objects("obj" + std::to_string((object + k * 31) % objects));
+          }
+          status = c.FindSubstitutes(req).status();
+        }
+        ++reads;
+        if (!status.ok() && read_errors++ == 0) std::cerr << "first read error: " << status << "\n";
+      }
+    });
+  }
+  threads.emplace_back([&] {
+    roar::Client c(roar::ClientOptions{.address = address, .max_attempts = 1});
+    auto period = std::chrono::duration<double>(1.0 / write_batches);
+    auto next = Clock::now();
+    for (uint64_t b = 0; Clock::now() < end; ++b) {
+      std::this_thread::sleep_until(next);
+      next += std::chrono::duration_cast<Clock::duration>(period);
+      v1::ObserveRequest req;
+      for (int k = 0; k < batch; ++k) {
+        int i = static_cast<int>((b * batch + k) % objects);
+        *req.add_observations() = Obs(i, (i * 7 + (k % 20) * 13) % 200, k % 2 ? 1.0 : 0.8);
+      }
+      writes += batch;
+      if (auto r = c.Observe(req); !r.ok()) {
+        if (write_errors == 0) std::cerr << "first write error: " << r.status() << "\n";
+        write_errors += batch;
+      }
+    }
+  });
+  std::vector<std::pair<double, double>> rss;  // (seconds, MiB)
+  while (Clock::now() < end) {
+    double t = std::chrono::duration<double>(Clock::now() - start).count();
+    rss.emplace_back(t, RssMiB());
+    std::cerr << "t=" << static_cast<int>(t) << "s reads=" << reads << " (errors " << read_errors
+              << ") observations=" << writes << " (errors " << write_errors
+              << ") rss=" << rss.back().second << " MiB\n";
+    std::this_thread::sleep_for(std::chrono::seconds(5));
+  }
+  for (auto& t : threads) t.join();
+  rss.emplace_back(seconds, RssMiB());
+  double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+  // Flatness: after a warm-up of a fifth of the run, the spread of RSS.
+  double warm_min = 1e18, warm_max = 0;
+  for (const auto& [t, mib] : rss) {
+    if (t < seconds / 5) continue;
+    warm_min = std::min(warm_min, mib);
+    warm_max = std::max(warm_max, mib);
+  }
+  double growth = warm_min > 0 ? (warm_max - warm_min) / warm_min : 0;
+  if (json) {
+    std::cout << "{\"seconds\":" << elapsed << ",\"reads\":" << reads
+              << ",\"read_errors\":" << read_errors << ",\"observations\":" << writes
+              << ",\"write_errors\":" << write_errors << ",\"read_qps\":" << reads / elapsed
+              << ",\"observations_per_s\":" << writes / elapsed << ",\"rss_start_mib\":" << warm_min
+              << ",\"rss_max_mib\":" << warm_max << ",\"rss_growth\":" << growth << "}\n";
+  } else {
+    std::cout << "| measurement | value |\n|---|---:|\n"
+              << "| duration | " << elapsed << " s |\n"
+              << "| reads (GetAffordances + FindSubstitutes) | " << reads << " ("
+              << reads / elapsed << "/s) |\n"
+              << "| read errors | " << read_errors << " |\n"
+              << "| observations written | " << writes << " (" << writes / elapsed << "/s) |\n"
+              << "| write errors | " << write_errors << " |\n"
+              << "| RSS after warm-up: min / max | " << warm_min << " / " << warm_max << " MiB |\n"
+              << "| RSS spread after warm-up | " << growth * 100 << " % |\n";
+  }
+  (*server)->Shutdown();
+  std::filesystem::remove_all(data_dir);
+  return read_errors + write_errors == 0 ? 0 : 1;
+}
