@@ -60,6 +60,10 @@ absl::StatusOr<std::vector<CsvRecord>> ReadCsv(const std::string& path, std::str
   if (!in) return absl::NotFoundError(absl::StrCat("cannot read '", path, "'"));
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (contents != nullptr) *contents = text;
+  return ParseCsv(text, path);
+}
+
+absl::StatusOr<std::vector<CsvRecord>> ParseCsv(const std::string& text, const std::string& path) {
   std::vector<CsvRecord> records;
   CsvRecord rec;
   std::string field;

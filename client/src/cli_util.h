@@ -39,6 +39,8 @@ struct CsvRecord {
 // Reads a CSV file (RFC 4180: commas, optional double quotes with "" inside).
 // Errors name the file and line.
 absl::StatusOr<std::vector<CsvRecord>> ReadCsv(const std::string& path, std::string* contents);
+// The same for text in memory; `path` names it in errors.
+absl::StatusOr<std::vector<CsvRecord>> ParseCsv(const std::string& text, const std::string& path);
 
 // The message as JSON (proto field names, every field printed).
 std::string ToJson(const google::protobuf::Message& message);

@@ -227,9 +227,8 @@ absl::StatusOr<absl::flat_hash_map<std::string, TokenInfo>> TokenAdmin::Live() {
   }
 }
 
-TokenRefresher::TokenRefresher(TokenAdmin* admin, Authorizer* auth,
-                               std::chrono::milliseconds period)
-    : admin_(admin), auth_(auth), period_(period) {}
+TokenRefresher::TokenRefresher(std::string conninfo, TokenAdmin* admin, Authorizer* auth)
+    : conninfo_(std::move(conninfo)), admin_(admin), auth_(auth) {}
 
 TokenRefresher::~TokenRefresher() { Stop(); }
 
@@ -245,32 +244,67 @@ void TokenRefresher::Start() { thread_ = std::thread([this] { Run(); }); }
 void TokenRefresher::Poke() {
   std::lock_guard<std::mutex> lock(mu_);
   poked_ = true;
-  cv_.notify_all();
 }
 
 void TokenRefresher::Stop() {
   {
     std::lock_guard<std::mutex> lock(mu_);
     stop_ = true;
-    cv_.notify_all();
   }
   if (thread_.joinable()) thread_.join();
 }
 
+namespace {
+
+struct TokensReceiver : pqxx::notification_receiver {
+  TokensReceiver(pqxx::connection_base& c, bool* flag)
+      : pqxx::notification_receiver(c, "roar_tokens"), flag_(flag) {}
+  void operator()(const std::string&, int) override { *flag_ = true; }
+  bool* flag_;
+};
+
+}  // namespace
+
 void TokenRefresher::Run() {
+  auto backoff = std::chrono::milliseconds(100);
   bool failing = false;
-  std::unique_lock<std::mutex> lock(mu_);
-  while (!stop_) {
-    cv_.wait_for(lock, period_, [this] { return stop_ || poked_; });
-    if (stop_) break;
-    poked_ = false;
-    lock.unlock();
-    // On failure the last known tokens stay in force.
-    absl::Status s = LoadNow();
-    if (!s.ok() && !failing) log::Warning("token_reload_failed").Kv("error", s.message());
-    if (s.ok() && failing) log::Info("token_reload_recovered");
-    failing = !s.ok();
-    lock.lock();
+  auto stopping = [this] {
+    std::lock_guard<std::mutex> lock(mu_);
+    return stop_;
+  };
+  while (!stopping()) {
+    try {
+      pqxx::connection conn(conninfo_);
+      bool changed = false;
+      TokensReceiver receiver(conn, &changed);
+      conn.get_notifs();  // LISTEN is in place: what changes from now on is announced
+      // Whatever changed while not listening.
+      if (absl::Status s = LoadNow(); !s.ok()) throw std::runtime_error(std::string(s.message()));
+      if (failing) log::Info("token_listener_recovered");
+      failing = false;
+      backoff = std::chrono::milliseconds(100);
+      while (!stopping()) {
+        // Wakes at least every 200 ms to notice Stop.
+        conn.await_notification(0, 200000);
+        bool poked = false;
+        {
+          std::lock_guard<std::mutex> lock(mu_);
+          std::swap(poked, poked_);
+        }
+        if (changed || poked) {
+          changed = false;
+          if (absl::Status s = LoadNow(); !s.ok()) {
+            throw std::runtime_error(std::string(s.message()));
+          }
+        }
+        if (!conn.is_open()) throw std::runtime_error("connection closed");
+      }
+    } catch (const std::exception& e) {
+      if (!failing) log::Warning("token_listener_failed").Kv("error", e.what());
+      failing = true;
+      std::this_thread::sleep_for(backoff);
+      backoff = std::min(backoff * 2, std::chrono::milliseconds(5000));
+    }
   }
 }
 

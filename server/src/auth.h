@@ -73,28 +73,28 @@ class TokenAdmin {
   std::string conninfo_;
 };
 
-// Reloads the live tokens into an Authorizer every `period` (and at once
-// after Poke), so that a token created or revoked anywhere — through any
-// server of the site or in SQL — takes effect within a period.
+// Keeps an Authorizer's tokens current: LISTENs on roar_tokens over a
+// connection of its own and reloads when told (a token made or revoked
+// anywhere — any server of the site, psql), and at once after Poke; a lost
+// connection is re-made with back-off, the last known tokens staying in force.
 class TokenRefresher {
  public:
-  TokenRefresher(TokenAdmin* admin, Authorizer* auth, std::chrono::milliseconds period);
+  TokenRefresher(std::string conninfo, TokenAdmin* admin, Authorizer* auth);
   ~TokenRefresher();
   // Loads once, synchronously (at start: an error stops the start).
   absl::Status LoadNow();
-  // Starts the background reloads.
+  // Starts listening in the background.
   void Start();
-  // Reloads soon (after this server created or revoked a token).
+  // Reloads soon.
   void Poke();
   void Stop();
 
  private:
   void Run();
+  std::string conninfo_;
   TokenAdmin* admin_;
   Authorizer* auth_;
-  std::chrono::milliseconds period_;
   std::mutex mu_;
-  std::condition_variable cv_;
   bool stop_ = false;
   bool poked_ = false;
   std::thread thread_;

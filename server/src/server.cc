@@ -217,7 +217,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   if (opt.auth != AuthMode::kOff) {
     ROAR_RETURN_IF_ERROR(BootstrapAdminToken(*impl->token_admin, opt.admin_token_file));
     impl->token_refresher = std::make_unique<TokenRefresher>(
-        impl->token_admin.get(), impl->auth.get(), opt.token_refresh);
+        impl->conninfo, impl->token_admin.get(), impl->auth.get());
     ROAR_RETURN_IF_ERROR(impl->token_refresher->LoadNow());
     impl->token_refresher->Start();
   }

@@ -62,3 +62,16 @@ BEGIN
 END
 $grants$;
 REVOKE EXECUTE ON FUNCTION roar.create_token(text, text), roar.revoke_token(text) FROM PUBLIC;
+
+-- Servers reload their tokens when told (LISTEN roar_tokens), not by polling.
+CREATE FUNCTION roar.notify_tokens() RETURNS trigger
+LANGUAGE plpgsql
+SET search_path = pg_catalog, pg_temp
+AS $$
+BEGIN
+  PERFORM pg_notify('roar_tokens', '');
+  RETURN NULL;
+END
+$$;
+CREATE TRIGGER tokens_changed AFTER INSERT OR UPDATE OR DELETE ON roar.tokens
+  FOR EACH STATEMENT EXECUTE FUNCTION roar.notify_tokens();

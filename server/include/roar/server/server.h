@@ -66,9 +66,6 @@ struct ServerOptions {
   // With auth on and this file absent: an admin token is created and its
   // secret written to the file (mode 0600), to bootstrap administration.
   std::filesystem::path admin_token_file;
-  // How often the live tokens are reloaded from the database (a revocation
-  // takes effect within this).
-  std::chrono::milliseconds token_refresh{1000};
   // TLS: PEM certificate chain and private key of the server (both or
   // neither; neither: plaintext).
   std::filesystem::path tls_cert;
