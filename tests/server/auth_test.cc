@@ -176,7 +176,7 @@ TEST(Tokens, RevokedTokensStopAndSqlMadeTokensWork) {
   ASSERT_EQ(made.exit_code, 0) << made.err;
   std::string secret = made.out.substr(0, made.out.find('\n'));
   Client as_sql = ClientWith(*s.server, secret);
-  EXPECT_TRUE(WaitFor([&] { return ObserveCode(as_sql) == absl::StatusCode::kOk; }, std::chrono::seconds(2)));
+  EXPECT_TRUE(WaitFor([&] { return ObserveCode(as_sql) == absl::StatusCode::kOk; }));
   Psql(s.conninfo, "SELECT roar.revoke_token('sql-robot')");
   EXPECT_TRUE(WaitFor([&] { return ObserveCode(as_sql) == absl::StatusCode::kUnauthenticated; }));
 }
