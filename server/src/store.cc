@@ -1,6 +1,8 @@
 // The store: libpqxx queries for writes, administration and the read model.
 #include "store.h"
 
+#include <atomic>
+
 #include <charconv>
 #include <cmath>
 #include <condition_variable>
@@ -123,6 +125,20 @@ void AddCurrentRows(const pqxx::result& rows, std::map<std::string, LoadedObject
 
 }  // namespace
 
+// Takes on `role` for the session when the login user may (is a member of
+// it, as the embedded cluster's superuser is), so that a connection can do no
+// more than its duty needs; returns whether it did. Without the role (an
+// administrator who did not create it) the connection keeps the login user's
+// rights.
+bool AssumeRole(pqxx::connection& c, const std::string& role) {
+  pqxx::nontransaction tx(c);
+  pqxx::result r = tx.exec_params(
+      "SELECT pg_has_role(session_user, oid, 'MEMBER') FROM pg_roles WHERE rolname = $1", role);
+  if (r.empty() || !r[0][0].as<bool>()) return false;
+  tx.exec("SET ROLE " + tx.quote_name(role));
+  return true;
+}
+
 // ---------------------------------------------------------------- FeedConnection
 
 struct FeedConnection::Impl {
@@ -150,6 +166,7 @@ absl::StatusOr<std::unique_ptr<FeedConnection>> FeedConnection::Open(const std::
   auto impl = std::make_unique<Impl>();
   try {
     impl->conn = std::make_unique<pqxx::connection>(conninfo);
+    AssumeRole(*impl->conn, "roar_reader");  // the read model only reads
     impl->receiver = std::make_unique<Impl::Receiver>(*impl->conn, &impl->received);
     // Registering the receiver LISTENs; make sure that happened now.
     impl->conn->get_notifs();
@@ -272,6 +289,8 @@ struct Store::Impl {
   std::condition_variable cv;
   std::vector<std::unique_ptr<pqxx::connection>> idle;
   size_t open = 0;  // connections in use or idle
+  // Whether the connections run as roar_writer (and may raise to roar_admin).
+  std::atomic<bool> roles{false};
 
   // A connection borrowed from the pool; returned on destruction unless it broke.
   class Lease {
@@ -303,6 +322,8 @@ struct Store::Impl {
     lock.unlock();
     try {
       auto c = std::make_unique<pqxx::connection>(conninfo);
+      // Writes of evidence; administration raises it per transaction.
+      roles = AssumeRole(*c, "roar_writer");
       return std::make_unique<Lease>(this, std::move(c));
     } catch (...) {
       Return(nullptr, true);
@@ -634,6 +655,7 @@ absl::StatusOr<v1::DefinePredicateResponse> Store::DefinePredicate(
   v1::DefinePredicateResponse resp;
   ROAR_RETURN_IF_ERROR(
       impl_->Transact("defining a predicate", deadline, [&](pqxx::work& tx) -> absl::Status {
+        if (impl_->roles) tx.exec("SET LOCAL ROLE roar_admin");  // redefining is administration
         EnsureEntities(tx, "actions", {p.action()});
         EnsureEntities(tx, "roles", {p.role()});
         pqxx::result other = tx.exec_params(

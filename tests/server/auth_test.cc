@@ -234,6 +234,35 @@ TEST(Tokens, TheCliCreatesAndUsesTokens) {
   EXPECT_NE(missing.err.find("--token-file: cannot read"), std::string::npos) << missing.err;
 }
 
+// The server's connections run as the least-privileged role of their duty:
+// taking a right from roar_writer stops Observe, and from roar_admin (not
+// roar_writer) DefinePredicate.
+TEST(LeastPrivilege, EachDutyRunsAsItsOwnRole) {
+  std::string conninfo = FreshDatabase();
+  auto started = Server::Start(ServerOptionsFor(conninfo));
+  ROAR_ASSERT_OK(started);
+  auto& server = *started;
+  Client client(ClientOptions{.address = server->address(), .max_attempts = 1});
+  ASSERT_EQ(ObserveCode(client, "knife"), absl::StatusCode::kOk);
+
+  ASSERT_EQ(Psql(conninfo, "REVOKE INSERT ON roar.observations FROM roar_writer").exit_code, 0);
+  auto refused = client.Observe(OneObservation("board"));
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kPermissionDenied) << refused.status();
+  ASSERT_EQ(Psql(conninfo, "GRANT INSERT ON roar.observations TO roar_writer").exit_code, 0);
+  EXPECT_EQ(ObserveCode(client, "board"), absl::StatusCode::kOk);
+
+  v1::DefinePredicateRequest define;
+  define.mutable_predicate()->set_action("cut");
+  define.mutable_predicate()->set_role("with");
+  define.mutable_predicate()->set_name("cutWith");
+  ROAR_ASSERT_OK(client.DefinePredicate(define));
+  ASSERT_EQ(Psql(conninfo, "REVOKE UPDATE ON roar.predicates FROM roar_admin").exit_code, 0);
+  define.mutable_predicate()->set_name("canCut");
+  EXPECT_EQ(client.DefinePredicate(define).status().code(), absl::StatusCode::kPermissionDenied);
+  ASSERT_EQ(Psql(conninfo, "GRANT UPDATE ON roar.predicates TO roar_admin").exit_code, 0);
+  ROAR_ASSERT_OK(client.DefinePredicate(define));
+}
+
 // Certificates for the TLS tests, made with the openssl program.
 struct Pki {
   TempDir dir;
