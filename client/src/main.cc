@@ -872,17 +872,12 @@ int CmdSites(Global& g, Args args) {
   return roar::cli::kExitOk;
 }
 
-const char* TokenRoleName(v1::TokenRole role) {
-  switch (role) {
-    case v1::TOKEN_ROLE_READER:
-      return "reader";
-    case v1::TOKEN_ROLE_WRITER:
-      return "writer";
-    case v1::TOKEN_ROLE_ADMIN:
-      return "admin";
-    default:
-      return "?";
-  }
+// "reader", "writer", "admin" (the enum's name without its prefix).
+std::string TokenRoleName(v1::TokenRole role) {
+  std::string name = v1::TokenRole_Name(role);
+  name = name.substr(std::min(name.size(), std::string("TOKEN_ROLE_").size()));
+  for (auto& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return name;
 }
 
 std::string UnixTime(int64_t seconds) {
@@ -909,12 +904,11 @@ int CmdToken(Global& g, Args args) {
   const std::string verb = rest.empty() ? "list" : rest[0];
   if (verb == "create") {
     v1::CreateTokenRequest req;
-    if (role == "reader") {
-      req.set_role(v1::TOKEN_ROLE_READER);
-    } else if (role == "writer") {
-      req.set_role(v1::TOKEN_ROLE_WRITER);
-    } else if (role == "admin") {
-      req.set_role(v1::TOKEN_ROLE_ADMIN);
+    v1::TokenRole parsed = v1::TOKEN_ROLE_UNSPECIFIED;
+    std::string upper = "TOKEN_ROLE_" + role;
+    for (auto& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    if (role != "unspecified" && v1::TokenRole_Parse(upper, &parsed)) {
+      req.set_role(parsed);
     } else {
       return Usage(absl::InvalidArgumentError(
           absl::StrCat("--role: expected reader, writer or admin, got '", role, "'")));

@@ -12,24 +12,20 @@
 namespace roar::server {
 namespace {
 
-const char* RoleName(v1::TokenRole role) {
-  switch (role) {
-    case v1::TOKEN_ROLE_READER:
-      return "reader";
-    case v1::TOKEN_ROLE_WRITER:
-      return "writer";
-    case v1::TOKEN_ROLE_ADMIN:
-      return "admin";
-    default:
-      return "none";
-  }
+// "reader", "writer", "admin" (the enum's name without its prefix).
+std::string RoleName(v1::TokenRole role) {
+  if (role == v1::TOKEN_ROLE_UNSPECIFIED || !v1::TokenRole_IsValid(role)) return "none";
+  std::string name = v1::TokenRole_Name(role).substr(std::string("TOKEN_ROLE_").size());
+  for (auto& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return name;
 }
 
 v1::TokenRole RoleFromName(const std::string& name) {
-  if (name == "reader") return v1::TOKEN_ROLE_READER;
-  if (name == "writer") return v1::TOKEN_ROLE_WRITER;
-  if (name == "admin") return v1::TOKEN_ROLE_ADMIN;
-  return v1::TOKEN_ROLE_UNSPECIFIED;
+  std::string upper = "TOKEN_ROLE_" + name;
+  for (auto& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  v1::TokenRole role = v1::TOKEN_ROLE_UNSPECIFIED;
+  return name != "unspecified" && v1::TokenRole_Parse(upper, &role) ? role
+                                                                     : v1::TOKEN_ROLE_UNSPECIFIED;
 }
 
 v1::TokenRole Needed(Access access) {
@@ -131,8 +127,8 @@ grpc::ServerUnaryReactor* Deny(const Authorizer* auth, grpc::CallbackServerConte
 }
 
 absl::StatusOr<v1::CreateTokenResponse> TokenAdmin::Create(const v1::CreateTokenRequest& request) {
-  const char* role = RoleName(request.role());
-  if (request.role() == v1::TOKEN_ROLE_UNSPECIFIED || std::string(role) == "none") {
+  std::string role = RoleName(request.role());
+  if (!v1::TokenRole_IsValid(request.role()) || request.role() == v1::TOKEN_ROLE_UNSPECIFIED) {
     return absl::InvalidArgumentError("role: expected reader, writer or admin");
   }
   const std::string& name = request.name();

@@ -164,6 +164,10 @@ TEST(Tokens, RevokedTokensStopAndSqlMadeTokensWork) {
   bad_name.set_role(v1::TOKEN_ROLE_READER);
   bad_name.set_name("has space");
   EXPECT_EQ(as_admin.CreateToken(bad_name).status().code(), absl::StatusCode::kInvalidArgument);
+  v1::CreateTokenRequest bad_role;
+  bad_role.set_role(static_cast<v1::TokenRole>(7));  // not a role of this protocol
+  bad_role.set_name("robot-2");
+  EXPECT_EQ(as_admin.CreateToken(bad_role).status().code(), absl::StatusCode::kInvalidArgument);
 
   v1::RevokeTokenRequest revoke;
   revoke.set_name("robot-1");
