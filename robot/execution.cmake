@@ -6,8 +6,14 @@
 # load other copies instead.
 set(ROAR_ROBOT_ACTION_FILES
   "${CMAKE_CURRENT_SOURCE_DIR}/actions/pick_place.action.json"
+  "${CMAKE_CURRENT_SOURCE_DIR}/actions/take_down.action.json"
+  "${CMAKE_CURRENT_SOURCE_DIR}/actions/pour.action.json"
+  "${CMAKE_CURRENT_SOURCE_DIR}/actions/put_in.action.json"
   "${CMAKE_CURRENT_SOURCE_DIR}/actions/cut.action.json"
+  "${CMAKE_CURRENT_SOURCE_DIR}/actions/drop.action.json"
   "${CMAKE_CURRENT_SOURCE_DIR}/actions/stir.action.json"
+  "${CMAKE_CURRENT_SOURCE_DIR}/actions/push.action.json"
+  "${CMAKE_CURRENT_SOURCE_DIR}/actions/poke.action.json"
 )
 set(ROAR_ROBOT_MODEL_FILES
   "${CMAKE_CURRENT_SOURCE_DIR}/models/arm7.xml"
@@ -23,13 +29,16 @@ set(ROAR_ROBOT_EXECUTION_SOURCES
   src/exec/arm.cc
   src/exec/mujoco_world.cc
   src/exec/mujoco_arm.cc
+  src/exec/mujoco_render.cc
+  src/exec/png.cc
   src/exec/action_library.cc
   src/exec/executor.cc
+  src/exec/effects.cc
   "${roar_embedded_exec_cc}"
 )
 set(ROAR_ROBOT_EXECUTION_CLI_SOURCES
   src/cli/exec_command.cc
 )
-# Extra libraries of roar_robot (private: MuJoCo and Eigen types stay out of
-# the public headers).
-set(ROAR_ROBOT_EXECUTION_LIBS mujoco::mujoco Eigen3::Eigen)
+# Extra libraries of roar_robot (private: MuJoCo, Eigen, OSMesa and libpng types
+# stay out of the public headers).
+set(ROAR_ROBOT_EXECUTION_LIBS mujoco::mujoco Eigen3::Eigen PkgConfig::OSMESA PNG::PNG)

@@ -3,17 +3,21 @@
 // the event log (JSON).
 #include <chrono>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
 
 #include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "command.h"
 #include "roar/common/args.h"
 #include "roar/robot/exec/action_library.h"
 #include "roar/robot/exec/arm.h"
+#include "roar/robot/exec/effects.h"
 #include "roar/robot/exec/executor.h"
+#include "roar/robot/exec/png.h"
 
 namespace roar::robot::cli {
 namespace {
@@ -58,7 +62,7 @@ int RunExec(std::span<const std::string> args) {
   std::string scene_file, action_text, actions_dir = ActionLibraryDirFromEnv();
   std::string models_dir, backend = "mujoco";
   std::string trajectory_file = "trajectory.csv", events_file = "events.json";
-  std::string push;
+  std::string push, snapshots;
   if (const char* m = std::getenv("ROAR_MODEL_DIR")) models_dir = m;
   roar::cli::ArgParser p("roar-robot exec", "--scene FILE --action 'NAME(ARGS)' [options]",
                          "Runs one planning action on the (simulated) arm through the SEC "
@@ -75,7 +79,9 @@ int RunExec(std::span<const std::string> args) {
       .Option("trajectory", &trajectory_file, "FILE", "where to write the trajectory (CSV)")
       .Option("events", &events_file, "FILE", "where to write the event log (JSON)")
       .Option("push", &push, "OBJ:FX,FY,FZ@T+D",
-              "push an object with a force (N) from simulated second T for D seconds");
+              "push an object with a force (N) from simulated second T for D seconds")
+      .Option("snapshots", &snapshots, "DIR",
+              "write a PNG frame at each SEC column into DIR (column-NN.png)");
   auto parsed = p.Parse(args);
   if (!parsed.ok()) {
     std::cerr << "roar-robot exec: " << parsed.status().message() << "\n";
@@ -111,8 +117,27 @@ int RunExec(std::span<const std::string> args) {
   auto wall = std::chrono::steady_clock::now();
   auto arm = CreateArm(backend, *scene, options);
   if (!arm.ok()) return Fail(arm.status());
-  Executor executor(*library, **arm);
+  ExecutorOptions exec_options;
+  absl::Status snapshot_status;
+  if (!snapshots.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(snapshots, ec);
+    exec_options.on_column = [&](const ColumnObservation& c) {
+      auto image = (*arm)->Snapshot(CameraView{});
+      absl::Status s =
+          image.ok() ? WritePng(*image, absl::StrCat(snapshots, "/column-",
+                                                     absl::Dec(c.column, absl::kZeroPad2), ".png"))
+                     : image.status();
+      if (snapshot_status.ok()) snapshot_status = s;
+    };
+  }
+  Executor executor(*library, **arm, exec_options);
   ExecutionReport report = executor.Execute(*call);
+  if (!snapshots.empty() && !report.status.ok()) {
+    // The frame where it went wrong.
+    auto image = (*arm)->Snapshot(CameraView{});
+    if (image.ok()) snapshot_status.Update(WritePng(*image, snapshots + "/error.png"));
+  }
   double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall).count();
 
   std::cout << report.call.ToString() << ":";
@@ -134,6 +159,9 @@ int RunExec(std::span<const std::string> args) {
               << " s wall)\n";
   } else {
     std::cout << "Error: " << report.status.message() << "\n";
+  }
+  if (std::string world = DescribeWorld(WorldState(**arm)); !world.empty()) {
+    std::cout << "world: " << world << "\n";
   }
   if (!WriteFile(trajectory_file, TrajectoryCsv(report)) ||
       !WriteFile(events_file, EventLogJson(report))) {

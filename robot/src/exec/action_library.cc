@@ -1,6 +1,7 @@
 // Action files (*.action.json): parsing, validation, the library, action calls, recognition.
 #include "roar/robot/exec/action_library.h"
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -103,8 +104,8 @@ absl::StatusOr<GoalSpec> ReadGoal(const Reader& r, const json& g, const std::str
   ROAR_ASSIGN_OR_RETURN(goal.role, r.RoleField(g, path, "role", Role::kManipulator));
   ROAR_ASSIGN_OR_RETURN(goal.at, r.String(g, path, "at", "origin", false));
   static const std::vector<std::string> kAnchors = {
-      "grasp",  "top",           "bottom",       "center",        "tool",
-      "origin", "initial_grasp", "initial_tool", "initial_origin"};
+      "grasp", "top",    "bottom",        "center",       "tool",
+      "rim",   "origin", "initial_grasp", "initial_tool", "initial_origin"};
   if (std::find(kAnchors.begin(), kAnchors.end(), goal.at) == kAnchors.end()) {
     return r.Error(path + ".at", absl::StrCat("unknown anchor '", goal.at, "' (expected ",
                                               absl::StrJoin(kAnchors, ", "), ")"));
@@ -119,6 +120,8 @@ absl::StatusOr<GoalSpec> ReadGoal(const Reader& r, const json& g, const std::str
       goal.offset[k] = (*offset)[k].get<double>();
     }
   }
+  ROAR_ASSIGN_OR_RETURN(goal.along, r.Number(g, path, "along", 0.0));
+  ROAR_ASSIGN_OR_RETURN(goal.toward, r.Number(g, path, "toward", 0.0));
   goal.keep_xy = g.value("keep_xy", false);
   goal.carried = g.value("carried", false);
   return goal;
@@ -133,6 +136,7 @@ absl::StatusOr<Primitive> ReadPrimitive(const Reader& r, const json& p, const st
       {"move", PrimitiveType::kMove},
       {"grasp", PrimitiveType::kGrasp},
       {"release", PrimitiveType::kRelease},
+      {"close", PrimitiveType::kClose},
       {"wait", PrimitiveType::kWait}};
   static const std::vector<std::pair<std::string, Expect>> kExpects = {
       {"stay", Expect::kStay},
@@ -146,6 +150,9 @@ absl::StatusOr<Primitive> ReadPrimitive(const Reader& r, const json& p, const st
     return r.Error(path + ".duration", "expected seconds in (0, 60]");
   }
   ROAR_ASSIGN_OR_RETURN(prim.object, r.RoleField(p, path, "object", Role::kPrimary));
+  ROAR_ASSIGN_OR_RETURN(prim.hold, r.Number(p, path, "hold", 0.0));
+  if (prim.hold < 0 || prim.hold > 10)
+    return r.Error(path + ".hold", "expected seconds in [0, 10]");
   if (prim.type == PrimitiveType::kMove) {
     ROAR_ASSIGN_OR_RETURN(const json* goal, r.Field(p, path, "goal"));
     ROAR_ASSIGN_OR_RETURN(prim.goal, ReadGoal(r, *goal, path + ".goal"));
@@ -159,6 +166,27 @@ absl::StatusOr<Primitive> ReadPrimitive(const Reader& r, const json& p, const st
     if (p.contains("align")) {
       ROAR_ASSIGN_OR_RETURN(Role align, r.RoleField(p, path, "align", Role::kPrimary));
       prim.align_to = align;
+    }
+    if (p.contains("tilt")) {
+      const json& t = p["tilt"];
+      std::string tpath = path + ".tilt";
+      if (!t.is_object()) {
+        return r.Error(tpath,
+                       "expected {\"axis\": \"x|y|z\", \"degrees\": D} or {\"tool\": \"down\"}");
+      }
+      Tilt tilt;
+      if (t.contains("tool")) {
+        if (t["tool"] != "down") return r.Error(tpath + ".tool", "expected \"down\"");
+        tilt.tool_down = true;
+      } else {
+        static const std::vector<std::pair<std::string, int>> kAxes = {
+            {"x", 0}, {"y", 1}, {"z", 2}};
+        ROAR_ASSIGN_OR_RETURN(tilt.axis, r.Choice(t, tpath, "axis", "axis", kAxes));
+        ROAR_ASSIGN_OR_RETURN(double degrees, r.Number(t, tpath, "degrees", 0.0));
+        if (std::abs(degrees) > 180) return r.Error(tpath + ".degrees", "expected [-180, 180]");
+        tilt.angle = degrees * M_PI / 180;
+      }
+      prim.tilt = tilt;
     }
   }
   return prim;
@@ -218,6 +246,28 @@ absl::StatusOr<ActionDefinition> ParseAction(std::string_view text, const std::s
   for (const auto& p : *params) {
     if (!p.is_string()) return r.Error("parameters", "expected an array of names");
     a.parameters.push_back(p.get<std::string>());
+  }
+  // What the action relies on each parameter's object for: {"PARAM": {"action", "role",
+  // "predicate"}}.
+  a.affordances.resize(a.parameters.size());
+  ROAR_ASSIGN_OR_RETURN(const json* cells, r.Field(doc, "(document)", "affordances", false));
+  if (cells != nullptr) {
+    if (!cells->is_object()) return r.Error("affordances", "expected an object");
+    for (const auto& [key, value] : cells->items()) {
+      std::string path = "affordances." + key;
+      auto it = std::find(a.parameters.begin(), a.parameters.end(), key);
+      if (it == a.parameters.end()) {
+        return r.Error(path, absl::StrCat("'", key, "' is not a parameter (",
+                                          absl::StrJoin(a.parameters, ", "), ")"));
+      }
+      if (!value.is_object())
+        return r.Error(path, "expected {\"action\", \"role\", \"predicate\"}");
+      AffordanceCell cell;
+      ROAR_ASSIGN_OR_RETURN(cell.action, r.String(value, path, "action"));
+      ROAR_ASSIGN_OR_RETURN(cell.role, r.String(value, path, "role"));
+      ROAR_ASSIGN_OR_RETURN(cell.predicate, r.String(value, path, "predicate", "", false));
+      a.affordances[it - a.parameters.begin()] = std::move(cell);
+    }
   }
   // Roles: a parameter name, or "category:NAME".
   ROAR_ASSIGN_OR_RETURN(const json* roles, r.Field(doc, "(document)", "roles"));
@@ -395,12 +445,16 @@ absl::StatusOr<ActionCall> ParseActionCall(std::string_view text) {
 
 absl::StatusOr<Recognition> Recognize(const Sec& observed, const ActionLibrary& library) {
   Recognition rec;
-  double best = -1;
+  SecSimilarity best;
+  best.total = -1;
   for (const ActionDefinition* a : library.actions()) {
     SecSimilarity s = CompareSecs(observed, a->sec);
     rec.scores.emplace_back(a->name, s);
-    if (s.total > best) {
-      best = s.total;
+    // Ties (chains equal up to renaming roles) go to the action whose roles match as labelled.
+    constexpr double kTie = 1e-9;
+    if (s.total > best.total + kTie ||
+        (s.total > best.total - kTie && s.aligned > best.aligned + kTie)) {
+      best = s;
       rec.action = a->name;
       rec.similarity = s;
     }

@@ -1,4 +1,4 @@
-// The registry of arm backends.
+// The registry of arm backends, and what a backend without a camera answers.
 #include "roar/robot/exec/arm.h"
 
 #include <map>
@@ -28,6 +28,10 @@ absl::StatusOr<std::unique_ptr<ArmBackend>> CreateArm(std::string_view name, con
                                             absl::StrJoin(ArmBackendNames(), ", "), ")"));
   }
   return it->second(scene, options);
+}
+
+absl::StatusOr<Image> ArmBackend::Snapshot(const CameraView&) {
+  return absl::UnimplementedError("this arm backend takes no snapshots");
 }
 
 std::vector<std::string> ArmBackendNames() {

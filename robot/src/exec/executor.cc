@@ -2,6 +2,7 @@
 // primitives on the arm while watching the touching relations, and reports.
 #include "roar/robot/exec/executor.h"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -46,6 +47,16 @@ Quat Slerp(const Quat& a, Quat b, double t) {
 
 double MinimumJerk(double u) { return u * u * u * (10 - 15 * u + 6 * u * u); }
 
+double Distance(const Vec3& a, const Vec3& b) {
+  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                   (a[2] - b[2]) * (a[2] - b[2]));
+}
+
+Eigen::Quaterniond ToEigen(const Quat& q) { return Eigen::Quaterniond(q[0], q[1], q[2], q[3]); }
+Quat FromEigen(const Eigen::Quaterniond& q) { return {q.w(), q.x(), q.y(), q.z()}; }
+Eigen::Vector3d ToEigen(const Vec3& v) { return Eigen::Vector3d(v[0], v[1], v[2]); }
+Vec3 FromEigen(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
 // One execution of one action.
 class Execution {
  public:
@@ -82,6 +93,11 @@ class Execution {
     report_.events.push_back(
         {arm_.time(), state, col_ + 1, prim_ ? prim_->name : "", std::move(detail)});
     report_.final_state = state;
+  }
+
+  void AddColumn(const ColumnObservation& c) {
+    report_.columns.push_back(c);
+    if (options_.on_column) options_.on_column(c);
   }
 
   ExecutionReport Fail(const absl::Status& s) {
@@ -162,7 +178,7 @@ class Execution {
     stable_ = Raw();
     const Relations& first = action_->sec.column(0);
     bool ok = RelationsMatch(first, stable_);
-    report_.columns.push_back({1, first, stable_, arm_.time(), ok});
+    AddColumn({1, first, stable_, arm_.time(), ok});
     if (!ok) return RelationError(absl::StatusCode::kFailedPrecondition, 0, first, "Init");
     checking_ = true;
     return absl::OkStatus();
@@ -209,8 +225,12 @@ class Execution {
     double t = arm_.time();
     report_.graphs.push_back({t, raw});
     Pose hand = arm_.HandPose();
+    Vec3 tool = hand.position;
+    if (auto held = arm_.Held()) {
+      if (auto h = arm_.Object(*held); h.ok()) tool = h->tool;
+    }
     report_.trajectory.push_back(
-        {t, col_ + 1, prim_ ? prim_->name : "", hand, cmd_.position, arm_.GripperOpening()});
+        {t, col_ + 1, prim_ ? prim_->name : "", hand, cmd_.position, arm_.GripperOpening(), tool});
     if (raw == candidate_) {
       ++candidate_steps_;
     } else {
@@ -230,17 +250,25 @@ class Execution {
         }
         break;
       case Expect::kUntil:
-      case Expect::kThrough:
-        if (at_next && !reached_) {
+      case Expect::kThrough: {
+        // The next column counts once it has held for the primitive's `hold` seconds.
+        if (!at_next) {
+          next_since_ = -1;
+        } else if (next_since_ < 0) {
+          next_since_ = t;
+        }
+        bool arrived = at_next && t - next_since_ >= prim_->hold - 1e-9;
+        if (arrived && !reached_) {
           reached_ = true;
-          report_.columns.push_back({col_ + 2, next, stable_, t, true});
+          AddColumn({col_ + 2, next, stable_, t, true});
         }
         if (!at_now && !at_next) {
           error_ = RelationError(absl::StatusCode::kAborted, col_ + 1, next,
                                  absl::StrCat(prim_->name, ": unexpected change"));
         }
-        if (expect_ == Expect::kUntil && at_next) return false;
+        if (expect_ == Expect::kUntil && arrived) return false;
         break;
+      }
       case Expect::kAfter:
         if (!at_next) {
           error_ = RelationError(absl::StatusCode::kAborted, col_ + 1, next,
@@ -255,11 +283,12 @@ class Execution {
     return [this] { return OnStep(); };
   }
 
-  absl::StatusOr<Vec3> Anchor(const GoalSpec& g) {
-    Pose hand = arm_.HandPose();
+  // Where the goal sends what moves (`moved`: the carried point or the hand, as commanded): a
+  // point of the goal role's object plus the offsets, or `moved` plus the offset for the
+  // manipulator.
+  absl::StatusOr<Vec3> Target(const GoalSpec& g, const Vec3& moved) {
     if (g.role == Role::kManipulator) {
-      const Vec3& p = cmd_.position;
-      return Vec3{p[0] + g.offset[0], p[1] + g.offset[1], p[2] + g.offset[2]};
+      return Vec3{moved[0] + g.offset[0], moved[1] + g.offset[1], moved[2] + g.offset[2]};
     }
     const std::string& name = report_.roles[static_cast<int>(g.role)];
     if (name.empty()) {
@@ -283,27 +312,58 @@ class Execution {
     if (at == "center") p = c;
     if (at == "top") p = {c[0], c[1], info.max[2]};
     if (at == "bottom") p = {c[0], c[1], info.min[2]};
-    // What moves to the anchor: the held object's functional point, or the hand.
-    Vec3 moved = cmd_.position;
-    if (g.carried) {
-      if (auto held = arm_.Held()) {
-        auto h = arm_.Object(*held);
-        if (h.ok()) {
-          for (int k = 0; k < 3; ++k) moved[k] = h->tool[k] + (cmd_.position[k] - hand.position[k]);
-        }
-      }
+    if (double dx = moved[0] - c[0], dy = moved[1] - c[1], d = std::hypot(dx, dy);
+        at == "rim" && d > 1e-6) {
+      // The point of the top's inscribed circle nearest to what moves.
+      double radius = 0.5 * std::min(info.max[0] - info.min[0], info.max[1] - info.min[1]);
+      p = {c[0] + radius * dx / d, c[1] + radius * dy / d, info.max[2]};
+    }
+    p[0] += g.along * std::cos(info.yaw);
+    p[1] += g.along * std::sin(info.yaw);
+    if (double dx = moved[0] - p[0], dy = moved[1] - p[1], d = std::hypot(dx, dy);
+        g.toward != 0 && d > 1e-6) {
+      p[0] += g.toward * dx / d;
+      p[1] += g.toward * dy / d;
     }
     if (g.keep_xy) {
       p[0] = moved[0];
       p[1] = moved[1];
     }
-    Vec3 goal;
-    for (int k = 0; k < 3; ++k) goal[k] = p[k] + g.offset[k] + (cmd_.position[k] - moved[k]);
-    return goal;
+    return Vec3{p[0] + g.offset[0], p[1] + g.offset[1], p[2] + g.offset[2]};
+  }
+
+  // The orientation a tilt turns the hand to: the held object (or the hand) back to its
+  // orientation when the action began, turned about one of that orientation's axes.
+  Quat Tilted(const Tilt& tilt, const Pose& hand) {
+    Eigen::Quaterniond level = ToEigen(DownWithYaw(YawOf(cmd_.orientation)));
+    Eigen::Quaterniond grip = Eigen::Quaterniond::Identity();  // the hand in the object's frame
+    if (auto held = arm_.Held()) {
+      auto now = arm_.Object(*held);
+      for (int r = 1; r < kRoleCount && now.ok(); ++r) {
+        if (report_.roles[r] != *held) continue;
+        level = ToEigen(initial_[r].pose.orientation);
+        grip = ToEigen(now->pose.orientation).conjugate() * ToEigen(hand.orientation);
+        break;
+      }
+    }
+    if (tilt.tool_down) {
+      if (auto held = arm_.Held()) {
+        auto now = arm_.Object(*held);
+        if (now.ok()) {
+          Eigen::Quaterniond turn = Eigen::Quaterniond::FromTwoVectors(ToEigen(now->tool_axis),
+                                                                       Eigen::Vector3d(0, 0, -1));
+          return FromEigen((turn * ToEigen(hand.orientation)).normalized());
+        }
+      }
+      return cmd_.orientation;
+    }
+    Eigen::Vector3d axis = Eigen::Vector3d::Unit(tilt.axis);
+    return FromEigen((level * Eigen::AngleAxisd(tilt.angle, axis) * grip).normalized());
   }
 
   absl::Status ExecutePrimitive(const Primitive& p) {
     expect_ = p.expect;
+    next_since_ = -1;
     absl::Status s;
     switch (p.type) {
       case PrimitiveType::kMove:
@@ -316,6 +376,9 @@ class Execution {
       }
       case PrimitiveType::kRelease:
         s = arm_.Release(Monitor(), stop_);
+        break;
+      case PrimitiveType::kClose:
+        s = arm_.Close(Monitor(), stop_);
         break;
       case PrimitiveType::kWait:
         s = arm_.Wait(p.duration, Monitor(), stop_);
@@ -339,15 +402,26 @@ class Execution {
       if (!RelationsMatch(next, stable_)) {
         error_ = RelationError(absl::StatusCode::kAborted, col_ + 1, next,
                                absl::StrCat(p.name, ": expected relations not reached"));
-        report_.columns.push_back({col_ + 2, next, stable_, arm_.time(), false});
+        AddColumn({col_ + 2, next, stable_, arm_.time(), false});
       }
     }
     return absl::OkStatus();
   }
 
   absl::Status Move(const Primitive& p) {
-    auto goal = Anchor(p.goal);
-    if (!goal.ok()) return goal.status();
+    Pose hand = arm_.HandPose();
+    // What moves: the held object's functional point when carried, as an offset in the hand's
+    // frame, else the hand itself.
+    Eigen::Vector3d lever = Eigen::Vector3d::Zero();
+    if (p.goal.carried) {
+      if (auto held = arm_.Held()) {
+        auto h = arm_.Object(*held);
+        if (h.ok()) {
+          lever =
+              ToEigen(hand.orientation).conjugate() * (ToEigen(h->tool) - ToEigen(hand.position));
+        }
+      }
+    }
     Quat q0 = cmd_.orientation, q1 = cmd_.orientation;
     if (p.align_to) {
       const std::string& name = report_.roles[static_cast<int>(*p.align_to)];
@@ -359,14 +433,26 @@ class Execution {
       while (yaw - cur < -M_PI / 2) yaw += M_PI;
       q1 = DownWithYaw(yaw);
     }
+    if (p.tilt) q1 = Tilted(*p.tilt, hand);
+    Vec3 start = FromEigen(ToEigen(cmd_.position) + ToEigen(q0) * lever);
+    auto goal = Target(p.goal, start);
+    if (!goal.ok()) return goal.status();
     double dt = arm_.control_period();
-    auto samples = p.dmp.Rollout(cmd_.position, *goal, p.duration, dt);
+    // A move that goes nowhere (only turning, say) with a point-to-point demonstration stays
+    // put; replayed as demonstrated, the demonstration's path would wander off and back.
+    const Dmp* dmp = &p.dmp;
+    Dmp still = Dmp::Unforced(p.duration);
+    if (Distance(start, *goal) < 1e-4 && Distance(p.dmp.demo_start(), p.dmp.demo_goal()) > 1e-3) {
+      dmp = &still;
+    }
+    auto samples = dmp->Rollout(start, *goal, p.duration, dt);
     std::vector<Pose> path;
     path.reserve(samples.size());
     for (size_t i = 1; i < samples.size(); ++i) {
       Pose pose;
-      pose.position = samples[i].position;
       pose.orientation = Slerp(q0, q1, MinimumJerk(static_cast<double>(i) / (samples.size() - 1)));
+      // The hand pivots about the moved point.
+      pose.position = FromEigen(ToEigen(samples[i].position) - ToEigen(pose.orientation) * lever);
       path.push_back(pose);
     }
     if (path.empty()) return absl::OkStatus();
@@ -394,6 +480,7 @@ class Execution {
   Expect expect_ = Expect::kStay;
   bool checking_ = false, reached_ = false;
   Relations stable_{}, candidate_{};
+  double next_since_ = -1;  // since when the next column has been observed (-1: it is not)
   int candidate_steps_ = 0;
   absl::Status error_;
   Pose cmd_;
@@ -448,13 +535,16 @@ std::string TrajectoryCsv(const ExecutionReport& report) {
   std::ostringstream out;
   out.setf(std::ios::fixed);
   out.precision(5);
-  out << "time,column,primitive,x,y,z,qw,qx,qy,qz,target_x,target_y,target_z,gripper\n";
+  out << "time,column,primitive,x,y,z,qw,qx,qy,qz,target_x,target_y,target_z,gripper,tool_x,"
+         "tool_y,tool_z\n";
   for (const auto& r : report.trajectory) {
     out << r.time << "," << r.column << "," << r.primitive;
     for (double v : r.hand.position) out << "," << v;
     for (double v : r.hand.orientation) out << "," << v;
     for (double v : r.target) out << "," << v;
-    out << "," << r.gripper << "\n";
+    out << "," << r.gripper;
+    for (double v : r.tool) out << "," << v;
+    out << "\n";
   }
   return out.str();
 }

@@ -1,6 +1,7 @@
 // The MuJoCo arm backend ("mujoco"): a simulated 7-DoF arm with a two-finger gripper, inverse
 // kinematics by damped least squares, grasping by finger contact plus a weld, touching relations
-// from MuJoCo's contacts.
+// from MuJoCo's contacts, cutting (segment welds that a blade going through to the support
+// breaks), offscreen snapshots.
 //
 // Timing: physics steps every 2 ms (arm7.xml); the controller runs every 5 steps (100 Hz): it
 // solves the IK for the commanded pose, sets the joint servos, steps, then reads the contacts.
@@ -16,8 +17,10 @@
 #include <cstring>
 #include <map>
 #include <memory>
+#include <mutex>
 
 #include "absl/strings/str_cat.h"
+#include "mujoco_render.h"
 #include "mujoco_world.h"
 #include "roar/common/status.h"
 #include "roar/robot/exec/arm.h"
@@ -39,6 +42,31 @@ constexpr std::array<const char*, kArmJoints> kJointNames = {"a1", "a2", "a3", "
 
 using Clock = std::chrono::steady_clock;
 using Vec7 = Eigen::Matrix<double, kArmJoints, 1>;
+
+// MuJoCo 2.2.2's box-box test sometimes adds a contact centimetres to a metre deep among the
+// right ones (boxes resting at exactly zero distance; squares turned by 22.5 degrees stacked on
+// each other), which throws the boxes away. No contact in these worlds is deeper than a few
+// millimetres, so the wrapper drops the ones deeper than this.
+constexpr double kBogusDepth = 0.01;
+mjfCollision box_box = nullptr;
+
+int BoxBoxWithoutBogusContacts(const mjModel* m, const mjData* d, mjContact* con, int g1, int g2,
+                               mjtNum margin) {
+  int n = box_box(m, d, con, g1, g2, margin);
+  int kept = 0;
+  for (int i = 0; i < n; ++i) {
+    if (con[i].dist > -kBogusDepth) con[kept++] = con[i];
+  }
+  return kept;
+}
+
+void InstallBoxBoxFilter() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    box_box = mjCOLLISIONFUNC[mjGEOM_BOX][mjGEOM_BOX];
+    mjCOLLISIONFUNC[mjGEOM_BOX][mjGEOM_BOX] = &BoxBoxWithoutBogusContacts;
+  });
+}
 
 double Seconds(Clock::time_point since) {
   return std::chrono::duration<double>(Clock::now() - since).count();
@@ -78,8 +106,10 @@ class MujocoArm final : public ArmBackend {
   absl::Status Grasp(std::string_view object, const StepMonitor& monitor,
                      std::stop_token stop) override;
   absl::Status Release(const StepMonitor& monitor, std::stop_token stop) override;
+  absl::Status Close(const StepMonitor& monitor, std::stop_token stop) override;
   absl::Status Wait(double seconds, const StepMonitor& monitor, std::stop_token stop) override;
   ArmTimings timings() const override { return timings_; }
+  absl::StatusOr<Image> Snapshot(const CameraView& view) override;
 
  private:
   MujocoArm() = default;
@@ -88,6 +118,8 @@ class MujocoArm final : public ArmBackend {
   absl::StatusOr<bool> ControlStep(const StepMonitor& monitor, std::stop_token stop);
   void SolveIk(const Pose& target, int iterations);
   void ReadContacts();
+  // Breaks the segment welds a blade has gone through (see Blade).
+  void Cut();
   int IndexOf(std::string_view name) const {
     auto it = index_.find(std::string(name));
     return it == index_.end() ? -1 : it->second;
@@ -101,10 +133,22 @@ class MujocoArm final : public ArmBackend {
   std::string manipulator_;
   std::vector<std::string> names_;
   std::map<std::string, int> index_;
-  std::vector<int> object_body_;  // object index -> body id (-1: the arm)
+  std::vector<int> object_body_;  // object index -> root body id (-1: the arm)
   std::vector<int> body_object_;  // body id -> object index (-1: none, e.g. the floor)
   std::vector<int> weld_;         // object index -> weld equality id (-1: not graspable)
-  std::vector<char> touching_;    // objects x objects, at the last control step
+  std::vector<std::vector<int>> object_bodies_;  // object index -> its body ids, root first
+  std::vector<std::vector<int>> segment_welds_;  // object index -> welds between its segments
+  std::vector<char> cuttable_;                   // object index -> whether blades cut it
+  // A cutter's blade geom. A weld between two segments breaks when the blade touches one of
+  // them near their joint while the cutter touches something firm (the board below).
+  struct Blade {
+    int object = -1, geom = -1;
+  };
+  std::vector<Blade> blades_;
+  std::vector<char> is_blade_;     // geom id -> a blade
+  std::vector<char> blade_touch_;  // body id -> a blade touched it at the last control step
+  std::unique_ptr<OffscreenRenderer> renderer_;
+  std::vector<char> touching_;                     // objects x objects, at the last control step
   std::array<std::vector<char>, 2> finger_touch_;  // per finger: objects it touches
   int tcp_ = -1, hand_body_ = -1;
   std::array<int, kArmJoints> qadr_{}, dadr_{};
@@ -125,6 +169,7 @@ absl::StatusOr<std::unique_ptr<ArmBackend>> MujocoArm::Create(const Scene& scene
 }
 
 absl::Status MujocoArm::Init(const Scene& scene, const ArmOptions& options) {
+  InstallBoxBoxFilter();
   options_ = options;
   ROAR_ASSIGN_OR_RETURN(ModelFiles files, LoadModelFiles(options.model_dir));
   ROAR_ASSIGN_OR_RETURN(world_, BuildWorld(scene, files));
@@ -191,12 +236,27 @@ absl::Status MujocoArm::Init(const Scene& scene, const ArmOptions& options) {
         if (m_->body_rootid[b] == base) body_object_[b] = idx;
       }
     } else {
-      int b = mj_name2id(m_, mjOBJ_BODY, o.body.c_str());
-      object_body_.push_back(b);
+      object_body_.push_back(mj_name2id(m_, mjOBJ_BODY, o.body().c_str()));
+    }
+    object_bodies_.emplace_back();
+    for (const std::string& body : o.bodies) {
+      int b = mj_name2id(m_, mjOBJ_BODY, body.c_str());
+      object_bodies_.back().push_back(b);
       body_object_[b] = idx;
+    }
+    segment_welds_.emplace_back();
+    for (const std::string& weld : o.segment_welds) {
+      segment_welds_.back().push_back(mj_name2id(m_, mjOBJ_EQUALITY, weld.c_str()));
+    }
+    cuttable_.push_back(o.cuttable ? 1 : 0);
+    for (const std::string& g : o.blade_geoms) {
+      blades_.push_back({idx, mj_name2id(m_, mjOBJ_GEOM, g.c_str())});
     }
     weld_.push_back(o.graspable ? mj_name2id(m_, mjOBJ_EQUALITY, ("grasp_" + o.name).c_str()) : -1);
   }
+  is_blade_.assign(m_->ngeom, 0);
+  for (const Blade& b : blades_) is_blade_[b.geom] = 1;
+  blade_touch_.assign(m_->nbody, 0);
   int n = static_cast<int>(names_.size());
   touching_.assign(n * n, 0);
   for (auto& ft : finger_touch_) ft.assign(n, 0);
@@ -235,6 +295,7 @@ absl::StatusOr<ObjectInfo> MujocoArm::Object(std::string_view name) const {
   info.name = w.name;
   info.category = w.category;
   info.graspable = w.graspable;
+  info.container = w.container;
   int b = object_body_[idx];
   if (b < 0) {
     info.pose = HandPose();
@@ -246,10 +307,10 @@ absl::StatusOr<ObjectInfo> MujocoArm::Object(std::string_view name) const {
   const mjtNum* r = d_->xmat + 9 * b;
   info.pose.position = {p[0], p[1], p[2]};
   info.pose.orientation = {q[0], q[1], q[2], q[3]};
-  // Bounds from the geoms' world extents.
+  // Bounds from the geoms' world extents, over every part.
   Vec3 lo = {1e9, 1e9, 1e9}, hi = {-1e9, -1e9, -1e9};
   for (int g = 0; g < m_->ngeom; ++g) {
-    if (m_->geom_bodyid[g] != b) continue;
+    if (body_object_[m_->geom_bodyid[g]] != idx) continue;
     const mjtNum* s = m_->geom_size + 3 * g;
     const mjtNum* gr = d_->geom_xmat + 9 * g;
     const mjtNum* gp = d_->geom_xpos + 3 * g;
@@ -276,6 +337,15 @@ absl::StatusOr<ObjectInfo> MujocoArm::Object(std::string_view name) const {
   }
   info.min = lo;
   info.max = hi;
+  for (int part : object_bodies_[idx]) {
+    // The part's centre of mass: a root body's frame is the object's, not its first part's.
+    info.parts.push_back({d_->xipos[3 * part], d_->xipos[3 * part + 1], d_->xipos[3 * part + 2]});
+  }
+  if (!segment_welds_[idx].empty()) {
+    for (int weld : segment_welds_[idx]) info.pieces += m_->eq_active[weld] ? 0 : 1;
+  } else {
+    info.pieces = static_cast<int>(object_bodies_[idx].size());
+  }
   auto to_world = [&](const Vec3& v) {
     Vec3 out;
     for (int i = 0; i < 3; ++i)
@@ -285,6 +355,13 @@ absl::StatusOr<ObjectInfo> MujocoArm::Object(std::string_view name) const {
   info.grasp = to_world(w.grasp);
   info.tool = std::isnan(w.tool[0]) ? Vec3{0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), lo[2]}
                                     : to_world(w.tool);
+  double norm = std::sqrt(w.tool_axis[0] * w.tool_axis[0] + w.tool_axis[1] * w.tool_axis[1] +
+                          w.tool_axis[2] * w.tool_axis[2]);
+  for (int i = 0; i < 3; ++i) {
+    info.tool_axis[i] = (r[3 * i] * w.tool_axis[0] + r[3 * i + 1] * w.tool_axis[1] +
+                         r[3 * i + 2] * w.tool_axis[2]) /
+                        std::max(norm, 1e-9);
+  }
   // Heading of the body's long axis (its x axis turned by axis_yaw) about the vertical.
   double ca = std::cos(w.axis_yaw), sa = std::sin(w.axis_yaw);
   info.yaw = std::atan2(r[3] * ca + r[4] * sa, r[0] * ca + r[1] * sa);
@@ -370,6 +447,7 @@ absl::StatusOr<bool> MujocoArm::ControlStep(const StepMonitor& monitor, std::sto
   }
   timings_.physics += Seconds(start);
   ReadContacts();
+  if (!blades_.empty()) Cut();
   ++timings_.control_steps;
   if (d_->warning[mjWARN_BADQACC].number > 0) {
     return absl::InternalError("the simulation became unstable (bad accelerations)");
@@ -381,10 +459,13 @@ void MujocoArm::ReadContacts() {
   auto start = Clock::now();
   std::fill(touching_.begin(), touching_.end(), 0);
   for (auto& ft : finger_touch_) std::fill(ft.begin(), ft.end(), 0);
+  std::fill(blade_touch_.begin(), blade_touch_.end(), 0);
   size_t n = names_.size();
   for (int c = 0; c < d_->ncon; ++c) {
     const mjContact& con = d_->contact[c];
     if (con.dist > kTouchDistance) continue;
+    if (is_blade_[con.geom1]) blade_touch_[m_->geom_bodyid[con.geom2]] = 1;
+    if (is_blade_[con.geom2]) blade_touch_[m_->geom_bodyid[con.geom1]] = 1;
     int a = body_object_[m_->geom_bodyid[con.geom1]];
     int b = body_object_[m_->geom_bodyid[con.geom2]];
     if (a < 0 || b < 0 || a == b) continue;
@@ -395,6 +476,50 @@ void MujocoArm::ReadContacts() {
     }
   }
   timings_.contacts += Seconds(start);
+}
+
+void MujocoArm::Cut() {
+  size_t n = names_.size();
+  int hand = IndexOf(manipulator_);
+  for (const Blade& blade : blades_) {
+    // Through to the support: the cutter touches something that is neither cut nor the hand.
+    bool through = false;
+    for (size_t j = 0; j < n && !through; ++j) {
+      through = static_cast<int>(j) != blade.object && static_cast<int>(j) != hand &&
+                !cuttable_[j] && touching_[blade.object * n + j];
+    }
+    if (!through) continue;
+    // The blade's plane: its normal is the geom's thinnest axis.
+    const mjtNum* size = m_->geom_size + 3 * blade.geom;
+    int thin = size[0] <= size[1] ? (size[0] <= size[2] ? 0 : 2) : (size[1] <= size[2] ? 1 : 2);
+    const mjtNum* gp = d_->geom_xpos + 3 * blade.geom;
+    const mjtNum* gr = d_->geom_xmat + 9 * blade.geom;
+    for (size_t o = 0; o < n; ++o) {
+      const std::vector<int>& bodies = object_bodies_[o];
+      const std::vector<int>& welds = segment_welds_[o];
+      // The joint nearest to the blade's plane among those next to a segment it touches.
+      int best = -1;
+      double best_distance = 1e9;
+      for (size_t k = 0; k < welds.size(); ++k) {
+        int b0 = bodies[k], b1 = bodies[k + 1];
+        if (!m_->eq_active[welds[k]] || (!blade_touch_[b0] && !blade_touch_[b1])) continue;
+        // Segment centres are the bodies' centres of mass (a root body's frame is the object's).
+        const mjtNum* c0 = d_->xipos + 3 * b0;
+        const mjtNum* c1 = d_->xipos + 3 * b1;
+        double spacing = 0, distance = 0;
+        for (int i = 0; i < 3; ++i) {
+          distance += (0.5 * (c0[i] + c1[i]) - gp[i]) * gr[3 * i + thin];
+          spacing += (c1[i] - c0[i]) * (c1[i] - c0[i]);
+        }
+        distance = std::abs(distance);
+        if (distance < 0.4 * std::sqrt(spacing) && distance < best_distance) {
+          best = static_cast<int>(k);
+          best_distance = distance;
+        }
+      }
+      if (best >= 0) m_->eq_active[welds[best]] = 0;
+    }
+  }
 }
 
 absl::Status MujocoArm::Follow(std::span<const Pose> path, const StepMonitor& monitor,
@@ -464,6 +589,23 @@ absl::Status MujocoArm::Release(const StepMonitor& monitor, std::stop_token stop
     if (!more) return absl::OkStatus();
   }
   return Wait(0.1, monitor, stop);
+}
+
+absl::Status MujocoArm::Close(const StepMonitor& monitor, std::stop_token stop) {
+  double step = kFingerSpeed * control_period();
+  while (finger_cmd_ > 0) {
+    finger_cmd_ = std::max(0.0, finger_cmd_ - step);
+    ROAR_ASSIGN_OR_RETURN(bool more, ControlStep(monitor, stop));
+    if (!more) return absl::OkStatus();
+  }
+  return Wait(0.1, monitor, stop);
+}
+
+absl::StatusOr<Image> MujocoArm::Snapshot(const CameraView& view) {
+  if (renderer_ == nullptr) {
+    ROAR_ASSIGN_OR_RETURN(renderer_, OffscreenRenderer::Create(m_));
+  }
+  return renderer_->Render(m_, d_, view);
 }
 
 const ArmRegistrar kMujocoArm("mujoco", &MujocoArm::Create);

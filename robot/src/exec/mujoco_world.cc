@@ -1,7 +1,8 @@
-// MJCF generation for the simulated world: object bodies by category, cutting contact pairs,
-// grasp welds.
+// MJCF generation for the simulated world: object bodies by category (segmented vegetables,
+// dressing drops), cutting contact pairs, segment and grasp welds.
 #include "mujoco_world.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -91,10 +92,22 @@ struct GeomText {
   std::string name;
 };
 
-// The geoms of a catalogue entry as MJCF, each named `prefix_gN`.
-absl::StatusOr<std::vector<GeomText>> Geoms(const json& c, const std::string& prefix, double mass) {
+// Geom attributes a catalogue entry may set besides its shape: friction (1 to 3 numbers),
+// contact dimensionality, priority (the higher-priority geom's friction and condim win) and
+// solref (stiffness and damping of its contacts).
+void AppendContactAttributes(const json& g, std::string* xml) {
+  if (g.contains("friction")) absl::StrAppend(xml, " friction=\"", Nums(g["friction"]), "\"");
+  if (g.contains("condim")) absl::StrAppend(xml, " condim=\"", g["condim"].get<int>(), "\"");
+  if (g.contains("priority")) absl::StrAppend(xml, " priority=\"", g["priority"].get<int>(), "\"");
+  if (g.contains("solref")) absl::StrAppend(xml, " solref=\"", Nums(g["solref"]), "\"");
+}
+
+// The geoms of a list as MJCF, each named `prefix_gN`; `mass` is shared among them. A "ring"
+// expands into `count` boxes around the z axis, leaving out the indices in `skip` (an opening).
+absl::StatusOr<std::vector<GeomText>> Geoms(const json& list, const std::string& prefix,
+                                            double mass) {
   std::vector<json> expanded;
-  for (const auto& g : c.at("geoms")) {
+  for (const auto& g : list) {
     if (g.value("type", "") != "ring") {
       expanded.push_back(g);
       continue;
@@ -102,9 +115,12 @@ absl::StatusOr<std::vector<GeomText>> Geoms(const json& c, const std::string& pr
     int count = g.value("count", 12);
     double radius = g.at("radius").get<double>();
     Vec3 pos = ReadVec3(g, "pos", {0, 0, 0});
+    std::vector<int> skip = g.value("skip", std::vector<int>{});
     for (int k = 0; k < count; ++k) {
+      if (std::find(skip.begin(), skip.end(), k) != skip.end()) continue;
       double a = 2 * M_PI * k / count;
       json box = g;
+      box.erase("skip");
       box["type"] = "box";
       box["pos"] = {pos[0] + radius * std::cos(a), pos[1] + radius * std::sin(a), pos[2]};
       box["euler"] = {0, 0, a * 180 / M_PI};
@@ -124,10 +140,101 @@ absl::StatusOr<std::vector<GeomText>> Geoms(const json& c, const std::string& pr
     if (g.contains("pos")) absl::StrAppend(&t.xml, " pos=\"", Nums(g["pos"]), "\"");
     if (g.contains("euler")) absl::StrAppend(&t.xml, " euler=\"", Nums(g["euler"]), "\"");
     if (g.contains("rgba")) absl::StrAppend(&t.xml, " rgba=\"", Nums(g["rgba"]), "\"");
+    AppendContactAttributes(g, &t.xml);
     if (each > 0) absl::StrAppend(&t.xml, " mass=\"", Num(each), "\"");
     t.xml += "/>";
     out.push_back(std::move(t));
   }
+  return out;
+}
+
+// One MuJoCo body of a scene object: its name, pose (world) and geoms (body frame).
+struct BodyText {
+  std::string name;
+  Vec3 pos{};
+  std::array<double, 4> quat{1, 0, 0, 0};
+  std::vector<GeomText> geoms;
+};
+
+// v turned by the unit quaternion q (w, x, y, z).
+Vec3 Rotate(const std::array<double, 4>& q, const Vec3& v) {
+  double w = q[0], x = q[1], y = q[2], z = q[3];
+  // t = 2 (q_vec x v); v' = v + w t + q_vec x t
+  Vec3 t = {2 * (y * v[2] - z * v[1]), 2 * (z * v[0] - x * v[2]), 2 * (x * v[1] - y * v[0])};
+  return {v[0] + w * t[0] + (y * t[2] - z * t[1]), v[1] + w * t[1] + (z * t[0] - x * t[2]),
+          v[2] + w * t[2] + (x * t[1] - y * t[0])};
+}
+
+// The bodies of a catalogue entry placed at `pose`:
+// - "segments" {count, length, radius, ...}: `count` capsules in a row along the body's x axis,
+//   1 mm apart, one body each (the root holds the first, offset so that the root's frame is
+//   the middle of the row): a cuttable vegetable whose pieces come apart;
+// - "particles" {count, radius, per_layer, ...}: spheres stacked in layers of 1, 2 or 4 above
+//   the pose, one body each: the drops of a dressing;
+// - otherwise one body with the entry's "geoms".
+absl::StatusOr<std::vector<BodyText>> Bodies(const json& c, const std::string& root,
+                                             const Pose& pose, double mass) {
+  std::vector<BodyText> out;
+  auto body_at = [&](const std::string& name, const Vec3& offset) {
+    BodyText b;
+    b.name = name;
+    Vec3 r = Rotate(pose.orientation, offset);
+    for (int k = 0; k < 3; ++k) b.pos[k] = pose.position[k] + r[k];
+    b.quat = pose.orientation;
+    return b;
+  };
+  if (c.contains("segments")) {
+    const json& s = c["segments"];
+    int count = s.value("count", 4);
+    double length = s.at("length").get<double>(), radius = s.at("radius").get<double>();
+    double piece = length / count, half = std::max(0.0, 0.5 * (piece - 0.001) - radius);
+    json g = s;
+    for (const char* k : {"count", "length", "radius"}) g.erase(k);
+    g["type"] = "capsule";
+    g["size"] = {radius, half};
+    g["euler"] = {0, 90, 0};
+    for (int i = 0; i < count; ++i) {
+      double x = -0.5 * length + (i + 0.5) * piece;
+      std::string name = i == 0 ? root : absl::StrCat(root, "_s", i);
+      BodyText b = body_at(name, i == 0 ? Vec3{0, 0, 0} : Vec3{x, 0, 0});
+      json gi = g;
+      if (i == 0) gi["pos"] = {x, 0, 0};
+      ROAR_ASSIGN_OR_RETURN(b.geoms, Geoms(json::array({gi}), name, mass / count));
+      out.push_back(std::move(b));
+    }
+    return out;
+  }
+  if (c.contains("particles")) {
+    const json& s = c["particles"];
+    int count = s.value("count", 10), per_layer = s.value("per_layer", 4);
+    double radius = s.at("radius").get<double>(), step = 2 * radius + 0.001;
+    json g = s;
+    for (const char* k : {"count", "radius", "per_layer"}) g.erase(k);
+    g["type"] = "sphere";
+    g["size"] = {radius};
+    for (int i = 0; i < count; ++i) {
+      int layer = i / per_layer, k = i % per_layer;
+      Vec3 offset = {0, 0, layer * step};
+      if (per_layer >= 2) offset[0] = (k % 2 - 0.5) * step;
+      if (per_layer >= 4) offset[1] = (k / 2 - 0.5) * step;
+      std::string name = i == 0 ? root : absl::StrCat(root, "_p", i);
+      BodyText b = body_at(name, {0, 0, 0});
+      // Layers are stacked along the world's vertical whatever the pose's orientation.
+      for (int d = 0; d < 3; ++d) b.pos[d] = pose.position[d] + offset[d];
+      if (i == 0) {
+        b.pos = pose.position;
+        g["pos"] = {offset[0], offset[1], offset[2]};
+      } else {
+        g.erase("pos");
+      }
+      ROAR_ASSIGN_OR_RETURN(b.geoms, Geoms(json::array({g}), name, mass / count));
+      out.push_back(std::move(b));
+    }
+    return out;
+  }
+  BodyText b = body_at(root, {0, 0, 0});
+  ROAR_ASSIGN_OR_RETURN(b.geoms, Geoms(c.at("geoms"), root, mass));
+  out.push_back(std::move(b));
   return out;
 }
 
@@ -141,6 +248,11 @@ absl::Status Replace(std::string* xml, const std::string& marker, const std::str
 }
 
 }  // namespace
+
+const std::string& WorldObject::body() const {
+  static const std::string kNone;
+  return bodies.empty() ? kNone : bodies.front();
+}
 
 absl::StatusOr<ModelFiles> LoadModelFiles(const std::string& dir) {
   ModelFiles files;
@@ -192,30 +304,51 @@ absl::StatusOr<World> BuildWorld(const Scene& scene, const ModelFiles& files) {
     if (!entry.ok()) return entry.status();
     const json& c = *entry;
     try {
-      w.body = "o_" + o.name;
+      std::string root = "o_" + o.name;
       w.fixed = c.value("fixed", false);
       w.graspable = c.value("graspable", false);
       w.cuts = c.value("cuts", false);
       w.cuttable = c.value("cuttable", false);
+      w.container = c.value("container", false);
       w.grasp = ReadVec3(c, "grasp", {0, 0, 0});
       w.axis_yaw = c.value("axis_yaw", 0.0) * M_PI / 180;
-      ROAR_ASSIGN_OR_RETURN(std::vector<GeomText> geoms,
-                            Geoms(c, w.body, w.fixed ? 0.0 : c.value("mass", 0.2)));
-      const auto& p = o.pose.position;
-      const auto& q = o.pose.orientation;
-      absl::StrAppend(&bodies, "<body name=\"", w.body, "\" pos=\"", Num(p[0]), " ", Num(p[1]), " ",
-                      Num(p[2]), "\" quat=\"", Num(q[0]), " ", Num(q[1]), " ", Num(q[2]), " ",
-                      Num(q[3]), "\">");
-      if (!w.fixed) absl::StrAppend(&bodies, "<freejoint name=\"", w.body, "\"/>");
-      for (const auto& g : geoms) bodies += g.xml;
-      bodies += "</body>\n";
+      w.tool_axis = ReadVec3(c, "tool_axis", {0, 0, -1});
+      ROAR_ASSIGN_OR_RETURN(std::vector<BodyText> parts,
+                            Bodies(c, root, o.pose, w.fixed ? 0.0 : c.value("mass", 0.2)));
+      for (const BodyText& b : parts) {
+        const auto& p = b.pos;
+        const auto& q = b.quat;
+        absl::StrAppend(&bodies, "<body name=\"", b.name, "\" pos=\"", Num(p[0]), " ", Num(p[1]),
+                        " ", Num(p[2]), "\" quat=\"", Num(q[0]), " ", Num(q[1]), " ", Num(q[2]),
+                        " ", Num(q[3]), "\">");
+        if (!w.fixed) absl::StrAppend(&bodies, "<freejoint name=\"", b.name, "\"/>");
+        for (const auto& g : b.geoms) bodies += g.xml;
+        bodies += "</body>\n";
+        w.bodies.push_back(b.name);
+        for (const auto& g : b.geoms) {
+          if (w.cuts && g.blade) w.blade_geoms.push_back(g.name);
+        }
+        if (w.cuts) cutters.push_back({b.name, b.geoms});
+        if (w.cuttable) cuttables.push_back({b.name, b.geoms});
+      }
+      // Consecutive segments are welded where they were built; a scene attribute "cut" of 1
+      // or more starts them apart (a vegetable cut before the scene begins).
+      auto cut = o.attributes.find("cut");
+      bool precut = cut != o.attributes.end() && cut->second >= 1;
+      if (c.contains("segments")) {
+        for (size_t i = 1; i < w.bodies.size(); ++i) {
+          std::string weld = absl::StrCat("segment_", o.name, "_", i);
+          absl::StrAppend(&welds, "<weld name=\"", weld, "\" body1=\"", w.bodies[i - 1],
+                          "\" body2=\"", w.bodies[i], "\" active=\"", precut ? "false" : "true",
+                          "\" solref=\"0.004 1\"/>\n");
+          w.segment_welds.push_back(weld);
+        }
+      }
       // The tool point defaults to the bottom centre of the body's geometry, which the arm
       // computes from the compiled model; mark it unset here with NaN.
       w.tool = ReadVec3(c, "tool", {NAN, NAN, NAN});
-      if (w.cuts) cutters.push_back({w.body, geoms});
-      if (w.cuttable) cuttables.push_back({w.body, geoms});
       if (w.graspable) {
-        absl::StrAppend(&welds, "<weld name=\"grasp_", o.name, "\" body1=\"hand\" body2=\"", w.body,
+        absl::StrAppend(&welds, "<weld name=\"grasp_", o.name, "\" body1=\"hand\" body2=\"", root,
                         "\" active=\"false\" solref=\"0.004 1\"/>\n");
       }
     } catch (const json::exception& e) {

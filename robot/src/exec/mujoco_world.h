@@ -25,16 +25,27 @@ absl::StatusOr<ModelFiles> LoadModelFiles(const std::string& dir);
 struct WorldObject {
   std::string name;
   std::string category;
-  // Name of its MuJoCo body ("" for the manipulator, which is the arm).
-  std::string body;
+  // Names of its MuJoCo bodies, the root first (none for the manipulator, which is the arm).
+  // A segmented object (a cucumber) has one body per segment, a particle object (the dressing)
+  // one per particle; the others have one.
+  std::vector<std::string> bodies;
+  // Welds holding consecutive segments together (cutting deactivates them), in segment order.
+  std::vector<std::string> segment_welds;
+  // Geoms of a cutter's blades (they pass through cuttable objects).
+  std::vector<std::string> blade_geoms;
   bool manipulator = false;
   bool fixed = false;
   bool graspable = false;
   bool cuts = false;
   bool cuttable = false;
-  // Grasp and tool points and the long axis's heading, in the body frame.
+  bool container = false;
+  // The root body's name ("" for the manipulator).
+  const std::string& body() const;
+  // Grasp and tool points and the long axis's heading, in the root body's frame.
   Vec3 grasp{}, tool{};
   double axis_yaw = 0;
+  // The direction from the grasp towards the functional end, in the root body's frame.
+  Vec3 tool_axis{0, 0, -1};
 };
 
 // A world ready to load: MJCF text, the objects in scene order, the pose of the arm's base.

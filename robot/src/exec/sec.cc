@@ -202,6 +202,7 @@ Sec ExtractSec(std::span<const ContactGraph> graphs, double min_duration) {
 SecSimilarity CompareSecs(const Sec& a, const Sec& b) {
   SecSimilarity best;
   best.total = -1;
+  double aligned = 0;
   // The manipulator is known to the observer; the other three roles may be permuted.
   std::array<Role, 3> others = {Role::kPrimary, Role::kSecondary, Role::kSupport};
   std::array<int, 3> perm = {0, 1, 2};
@@ -219,8 +220,11 @@ SecSimilarity CompareSecs(const Sec& a, const Sec& b) {
     s.spatial /= kPairCount;
     s.temporal = ColumnSimilarity(a, b, row_map);
     s.total = 0.5 * (s.spatial + s.temporal);
+    // The first permutation is the identity.
+    if (perm == std::array<int, 3>{0, 1, 2}) aligned = s.total;
     if (s.total > best.total) best = s;
   } while (std::next_permutation(perm.begin(), perm.end()));
+  best.aligned = aligned;
   return best;
 }
 

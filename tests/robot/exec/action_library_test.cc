@@ -2,6 +2,7 @@
 // adding a file), errors naming the file and field, action calls, recognition of library SECs.
 #include "roar/robot/exec/action_library.h"
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -29,12 +30,13 @@ constexpr const char* kPush = R"({
   ]
 })";
 
-TEST(ActionLibrary, BuiltInLibraryHasPickPlaceCutAndStir) {
+TEST(ActionLibrary, BuiltInLibraryHasTheNineActionsOfTableOne) {
   auto lib = ActionLibrary::Load();
   ROAR_ASSERT_OK(lib);
   std::vector<std::string> names;
   for (const auto* a : lib->actions()) names.push_back(a->name);
-  EXPECT_EQ(names, (std::vector<std::string>{"cut", "pick_place", "stir"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"cut", "drop", "pick_place", "poke", "pour", "push",
+                                             "put_in", "stir", "take_down"}));
 
   const ActionDefinition* cut = lib->Find("cut");
   ASSERT_NE(cut, nullptr);
@@ -44,7 +46,8 @@ TEST(ActionLibrary, BuiltInLibraryHasPickPlaceCutAndStir) {
   EXPECT_EQ(cut->roles[static_cast<int>(Role::kSecondary)].parameter, 0);
   EXPECT_EQ(cut->roles[static_cast<int>(Role::kSupport)].parameter, 2);
   EXPECT_EQ(cut->roles[static_cast<int>(Role::kManipulator)].category, "manipulator");
-  EXPECT_EQ(cut->sec.columns(), 9);
+  // Three slices: on the cucumber, through to the board, off the board, out, each time.
+  EXPECT_EQ(cut->sec.columns(), 15);
   EXPECT_EQ(static_cast<int>(cut->transitions.size()), cut->sec.columns() - 1);
 
   const ActionDefinition* pick = lib->Find("pick_place");
@@ -53,7 +56,23 @@ TEST(ActionLibrary, BuiltInLibraryHasPickPlaceCutAndStir) {
   EXPECT_EQ(pick->roles[static_cast<int>(Role::kManipulator)].parameter, 1);
   EXPECT_EQ(pick->transitions[0].back().type, PrimitiveType::kGrasp);
   EXPECT_EQ(pick->transitions[2].back().expect, Expect::kUntil);
-  EXPECT_EQ(lib->Find("pour"), nullptr);
+  EXPECT_EQ(lib->Find("juggle"), nullptr);
+  // What each parameter's object is relied on for, as ROAR and the planning domain name it.
+  ASSERT_EQ(pick->affordances.size(), 4u);
+  EXPECT_EQ(pick->affordances[0]->action, "pick place");
+  EXPECT_EQ(pick->affordances[0]->role, "null");
+  EXPECT_EQ(pick->affordances[0]->predicate, "PPObj");
+  EXPECT_FALSE(pick->affordances[1].has_value());  // the hand
+  EXPECT_EQ(pick->affordances[3]->predicate, "PPto");
+  EXPECT_EQ(cut->affordances[1]->predicate, "cutWith");
+  EXPECT_EQ(cut->affordances[2]->predicate, "cutOn");
+  // Pouring turns the bottle about its spout; stirring turns the stirrer's tool end down.
+  const ActionDefinition* pour = lib->Find("pour");
+  ASSERT_NE(pour, nullptr);
+  ASSERT_TRUE(pour->transitions[1].back().tilt.has_value());
+  EXPECT_NEAR(pour->transitions[1].back().tilt->angle, -105 * M_PI / 180, 1e-9);
+  EXPECT_TRUE(lib->Find("stir")->transitions[2][0].tilt->tool_down);
+  EXPECT_EQ(lib->Find("push")->transitions[0][0].type, PrimitiveType::kClose);
 }
 
 TEST(ActionLibrary, TheSourceFilesMatchTheBuiltInCopies) {
@@ -144,10 +163,23 @@ TEST(ActionLibrary, RecognisesEachLibrarySecAsItsOwnAction) {
     ROAR_ASSERT_OK(rec);
     EXPECT_EQ(rec->action, a->name);
     EXPECT_DOUBLE_EQ(rec->similarity.total, 1.0);
-    EXPECT_EQ(rec->scores.size(), 3u);
+    EXPECT_EQ(rec->scores.size(), 9u);
   }
   EXPECT_EQ(Recognize(lib->Find("cut")->sec, ActionLibrary()).status().code(),
             absl::StatusCode::kNotFound);
+}
+
+TEST(ActionLibrary, ChainsEqualUpToRenamingRolesGoToTheActionWhoseRolesMatch) {
+  auto lib = ActionLibrary::Load();
+  ROAR_ASSERT_OK(lib);
+  // Taking down is putting on with the source and the destination exchanged.
+  const Sec& take_down = lib->Find("take_down")->sec;
+  SecSimilarity to_pick = CompareSecs(take_down, lib->Find("pick_place")->sec);
+  EXPECT_DOUBLE_EQ(to_pick.total, 1.0);
+  EXPECT_LT(to_pick.aligned, 1.0);
+  EXPECT_DOUBLE_EQ(CompareSecs(take_down, take_down).aligned, 1.0);
+  EXPECT_EQ(Recognize(take_down, *lib)->action, "take_down");
+  EXPECT_EQ(Recognize(lib->Find("pick_place")->sec, *lib)->action, "pick_place");
 }
 
 }  // namespace

@@ -29,11 +29,15 @@ TEST(ExecCommand, RunsAnActionPrintsEveryColumnAndWritesTrajectoryAndEventLog) {
             std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("column  time(s)  expected  observed"), std::string::npos) << r.out;
-  for (int c = 1; c <= 9; ++c) {
-    EXPECT_NE(r.out.find("\n" + std::to_string(c) + "       "), std::string::npos) << r.out;
+  for (int c = 1; c <= 15; ++c) {
+    std::string column = std::to_string(c);
+    column.resize(8, ' ');
+    EXPECT_NE(r.out.find("\n" + column), std::string::npos) << r.out;
   }
   EXPECT_EQ(r.out.find("MISMATCH"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("ActionDone: all 9 columns observed"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("ActionDone: all 15 columns observed"), std::string::npos) << r.out;
+  // Three slices through to the board part the cucumber's four segments.
+  EXPECT_NE(r.out.find("world: cucumber: 4 pieces"), std::string::npos) << r.out;
   std::string trajectory = Read(csv);
   EXPECT_EQ(trajectory.rfind("time,column,primitive,", 0), 0u);
   EXPECT_NE(trajectory.find(",slice,"), std::string::npos);
@@ -72,10 +76,10 @@ TEST(ExecCommand, UsageAndLookupErrors) {
                 .exit_code,
             2);
   auto unknown = roar::testing::RunCommand({ROAR_ROBOT_BINARY, "exec", "--scene",
-                                            Data("cut.scene.json"), "--action", "pour(a,b,c,d)",
+                                            Data("cut.scene.json"), "--action", "juggle(a,b)",
                                             "--trajectory", "/dev/null", "--events", "/dev/null"});
   EXPECT_EQ(unknown.exit_code, 3) << unknown.out << unknown.err;
-  EXPECT_NE(unknown.out.find("no action 'pour'"), std::string::npos) << unknown.out;
+  EXPECT_NE(unknown.out.find("no action 'juggle'"), std::string::npos) << unknown.out;
   auto no_scene = roar::testing::RunCommand(
       {ROAR_ROBOT_BINARY, "exec", "--scene", "/nonexistent.scene.json", "--action", "cut(a,b,c)"});
   EXPECT_EQ(no_scene.exit_code, 3) << no_scene.err;

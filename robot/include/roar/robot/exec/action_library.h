@@ -16,8 +16,9 @@
 
 namespace roar::robot::exec {
 
-// What a primitive does.
-enum class PrimitiveType { kMove, kGrasp, kRelease, kWait };
+// What a primitive does: move the hand, grasp an object, release it, close the empty fingers
+// (to push or poke with them), or wait.
+enum class PrimitiveType { kMove, kGrasp, kRelease, kClose, kWait };
 
 // What the relations must do while a primitive runs (k is the column being left):
 // kStay: remain column k throughout (an approach before contact);
@@ -30,14 +31,32 @@ enum class Expect { kStay, kUntil, kThrough, kAfter };
 struct GoalSpec {
   // Whose point: the manipulator means the hand's current position.
   Role role = Role::kManipulator;
-  // "grasp", "top", "bottom", "center", "tool", "origin", or the same of the object's pose when
-  // the action began: "initial_grasp", "initial_tool", "initial_origin".
+  // "grasp", "top", "bottom", "center", "tool", "origin", "rim" (the point of the top's
+  // inscribed circle nearest to what moves: where a board rests on a bowl), or the same of the
+  // object's pose when the action began: "initial_grasp", "initial_tool", "initial_origin".
   std::string at = "origin";
   Vec3 offset{};
+  // Metres along the object's long axis (its heading), added to the anchor: where along a
+  // cucumber a slice goes.
+  double along = 0;
+  // Metres horizontally from the anchor towards what moves: the near rim of a bowl, seen from
+  // where the board comes.
+  double toward = 0;
   // Keep the current horizontal position and take only the height from the anchor.
   bool keep_xy = false;
   // The goal is for the functional point of the held object, not for the hand.
   bool carried = false;
+};
+
+// An orientation goal: the held object (or, with nothing held, the hand) turned to its
+// orientation when the action began, then by `angle` radians about that orientation's `axis`
+// (0: x, 1: y, 2: z); angle 0 levels it again. With `tool_down`, instead, the held object is
+// turned the least that makes its tool axis point straight down (a knife held to stir like a
+// spoon). The motion pivots about the carried point, so a bottle pours about its spout.
+struct Tilt {
+  int axis = 1;
+  double angle = 0;
+  bool tool_down = false;
 };
 
 // One primitive of a column transition.
@@ -54,8 +73,12 @@ struct Primitive {
   Dmp dmp = Dmp::Unforced(1.0);
   double duration = 1.0;
   std::optional<Role> align_to;
+  std::optional<Tilt> tilt;
   // Grasp: the role whose object is grasped. Wait: `duration`.
   Role object = Role::kPrimary;
+  // Until and through: seconds the next column must hold before it counts as reached (a
+  // bottle is empty only when no drop has touched it for a while).
+  double hold = 0;
 };
 
 // How the operator's parameters bind to SEC roles: a parameter's index, or the scene object of
@@ -67,6 +90,15 @@ struct RoleBinding {
   std::string category;
   // Whether the role has an object at all.
   bool bound() const { return parameter >= 0 || !category.empty(); }
+};
+
+// The affordance an action relies on an operator parameter's object for, as ROAR knows it:
+// the (action, role) cell and the planning predicate naming it, e.g. cut's `with` parameter:
+// ("cut", "with", "cutWith"); pick_place's `obj`: ("pick place", "null", "PPObj").
+struct AffordanceCell {
+  std::string action;
+  std::string role;
+  std::string predicate;
 };
 
 // One action of the library.
@@ -81,6 +113,8 @@ struct ActionDefinition {
   Sec sec;
   // transitions[k] carries column k to column k+1 (0-based); one per column after the first.
   std::vector<std::vector<Primitive>> transitions;
+  // Per parameter (same order), the affordance relied on; empty where none (the hand).
+  std::vector<std::optional<AffordanceCell>> affordances;
   // Where it was read from ("cut.action.json").
   std::string source;
 };
@@ -126,8 +160,9 @@ struct Recognition {
   SecSimilarity similarity;
   std::vector<std::pair<std::string, SecSimilarity>> scores;
 };
-// Recognises `observed` as the library action whose SEC is most similar (CompareSecs).
-// NOT_FOUND on an empty library.
+// Recognises `observed` as the library action whose SEC is most similar (CompareSecs); of
+// equally similar ones, the one most similar with the roles as labelled. NOT_FOUND on an empty
+// library.
 absl::StatusOr<Recognition> Recognize(const Sec& observed, const ActionLibrary& library);
 
 }  // namespace roar::robot::exec

@@ -2,6 +2,7 @@
 // implementations, which register themselves by name in their own .cc.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -31,8 +32,33 @@ struct ObjectInfo {
   Vec3 grasp{}, tool{};
   // Heading of the object's long axis about the vertical (radians).
   double yaw = 0;
-  // Whether the gripper can hold it.
+  // The direction from its grasp towards its functional end (a knife's tip, a spoon's head).
+  Vec3 tool_axis{0, 0, -1};
+  // Whether the gripper can hold it, and whether it holds things (a bowl, a bottle).
   bool graspable = false;
+  bool container = false;
+  // Positions of its parts: the segments of a cuttable vegetable, the drops of a dressing;
+  // the body's position for other objects.
+  std::vector<Vec3> parts;
+  // How many pieces it is in: 1 for a whole object, more once cut (a dressing: its drops).
+  int pieces = 1;
+};
+
+// An RGB image, 3 bytes per pixel, rows from the top.
+struct Image {
+  int width = 0, height = 0;
+  std::vector<uint8_t> rgb;
+};
+
+// Where a snapshot is taken from: a camera orbiting `lookat` (world frame) at `distance`
+// metres, `azimuth` degrees about the vertical (0: looking along +x) and `elevation` degrees
+// (negative: from above). A size of 0 takes the backend's default.
+struct CameraView {
+  Vec3 lookat{0.55, -0.05, 0.45};
+  double distance = 1.25;
+  double azimuth = 205;
+  double elevation = -38;
+  int width = 0, height = 0;
 };
 
 // A force pushed on an object's centre of mass during [start, start + duration) seconds of
@@ -99,11 +125,16 @@ class ArmBackend {
                              std::stop_token stop) = 0;
   // Lets go of the held object and opens the fingers.
   virtual absl::Status Release(const StepMonitor& monitor, std::stop_token stop) = 0;
+  // Closes the fingers fully without holding anything (to push or poke with them).
+  virtual absl::Status Close(const StepMonitor& monitor, std::stop_token stop) = 0;
   // Waits `seconds` holding the current command.
   virtual absl::Status Wait(double seconds, const StepMonitor& monitor, std::stop_token stop) = 0;
 
   // Time spent so far (benchmarks).
   virtual ArmTimings timings() const = 0;
+
+  // An image of the world now; UNIMPLEMENTED for a backend without a camera.
+  virtual absl::StatusOr<Image> Snapshot(const CameraView& view);
 };
 
 // Builds a backend for the world of `scene`.

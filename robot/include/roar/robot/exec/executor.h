@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <stop_token>
 #include <string>
 #include <string_view>
@@ -59,6 +60,7 @@ struct TrajectoryRow {
   Pose hand;           // measured tool centre point
   Vec3 target{};       // commanded tool centre point
   double gripper = 0;  // finger opening (m)
+  Vec3 tool{};         // functional point of the held object (the tool centre point if none)
 };
 
 // What happened when an action was executed.
@@ -98,6 +100,9 @@ struct ExecutorOptions {
   int stable_steps = 3;
   // Seconds a primitive that ended may wait for its expected relations to appear.
   double settle_timeout = 0.5;
+  // Called whenever a SEC column is reached (or failed on), with the arm as it is then: where
+  // snapshots are taken.
+  std::function<void(const ColumnObservation&)> on_column;
 };
 
 // Executes planning actions with an action library on an arm; reusable for every step of a
@@ -116,7 +121,7 @@ class Executor {
 };
 
 // The trajectory as CSV: a header line, then one line per control step:
-// time,column,primitive,x,y,z,qw,qx,qy,qz,target_x,target_y,target_z,gripper
+// time,column,primitive,x,y,z,qw,qx,qy,qz,target_x,target_y,target_z,gripper,tool_x,tool_y,tool_z
 std::string TrajectoryCsv(const ExecutionReport& report);
 // The event log as JSON: the action, roles, status, the expected and observed SECs, the
 // columns (expected, observed, time) and the FSM events.

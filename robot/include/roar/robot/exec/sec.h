@@ -102,11 +102,15 @@ Sec ExtractSec(std::span<const ContactGraph> graphs, double min_duration = 0.0);
 // object-action relations by observation": `spatial` compares rows (best shift of each row
 // against its counterpart), `temporal` compares the column sequences (longest common
 // subsequence); rows are put into correspondence over every permutation of the roles, since an
-// observer does not know which object played which role. `total` is their mean.
+// observer does not know which object played which role. `total` is their mean. `aligned` is
+// the total with the roles as they are labelled (no permutation): it tells apart chains that
+// are the same up to renaming roles, as putting on and taking down are (the source of one is
+// the destination of the other).
 struct SecSimilarity {
   double spatial = 0;
   double temporal = 0;
   double total = 0;
+  double aligned = 0;
 };
 SecSimilarity CompareSecs(const Sec& a, const Sec& b);
 
