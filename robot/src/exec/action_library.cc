@@ -151,8 +151,14 @@ absl::StatusOr<Primitive> ReadPrimitive(const Reader& r, const json& p, const st
   }
   ROAR_ASSIGN_OR_RETURN(prim.object, r.RoleField(p, path, "object", Role::kPrimary));
   ROAR_ASSIGN_OR_RETURN(prim.hold, r.Number(p, path, "hold", 0.0));
-  if (prim.hold < 0 || prim.hold > 10)
+  if (prim.hold < 0 || prim.hold > 10) {
     return r.Error(path + ".hold", "expected seconds in [0, 10]");
+  }
+  prim.transient = p.value("transient", false);
+  ROAR_ASSIGN_OR_RETURN(prim.debounce, r.Number(p, path, "debounce", 0.0));
+  if (prim.debounce < 0 || prim.debounce > 1) {
+    return r.Error(path + ".debounce", "expected seconds in [0, 1]");
+  }
   if (prim.type == PrimitiveType::kMove) {
     ROAR_ASSIGN_OR_RETURN(const json* goal, r.Field(p, path, "goal"));
     ROAR_ASSIGN_OR_RETURN(prim.goal, ReadGoal(r, *goal, path + ".goal"));

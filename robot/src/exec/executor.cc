@@ -237,7 +237,12 @@ class Execution {
       candidate_ = raw;
       candidate_steps_ = 1;
     }
-    if (candidate_steps_ >= options_.stable_steps) stable_ = candidate_;
+    // A primitive may ask for a longer persistence (pieces bouncing as they land).
+    int needed = options_.stable_steps;
+    if (prim_ != nullptr && prim_->debounce > 0) {
+      needed = std::max(needed, static_cast<int>(std::ceil(prim_->debounce / arm_.control_period())));
+    }
+    if (candidate_steps_ >= needed) stable_ = candidate_;
     if (!checking_ || !error_.ok()) return error_.ok();
     const Relations& now = action_->sec.column(col_);
     const Relations& next = action_->sec.column(col_ + 1);
@@ -262,7 +267,7 @@ class Execution {
           reached_ = true;
           AddColumn({col_ + 2, next, stable_, t, true});
         }
-        if (!at_now && !at_next) {
+        if (!at_now && !at_next && !prim_->transient) {
           error_ = RelationError(absl::StatusCode::kAborted, col_ + 1, next,
                                  absl::StrCat(prim_->name, ": unexpected change"));
         }

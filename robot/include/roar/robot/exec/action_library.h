@@ -79,6 +79,12 @@ struct Primitive {
   // Until and through: seconds the next column must hold before it counts as reached (a
   // bottle is empty only when no drop has touched it for a while).
   double hold = 0;
+  // Seconds a change of relations must persist, while this primitive runs, before it counts
+  // (more than the executor's stable_steps: pieces bouncing as they land in a bowl).
+  double debounce = 0;
+  // Until and through: the relations may pass through other combinations meanwhile (pieces
+  // sliding off a board land one by one or all at once); only the next column is required.
+  bool transient = false;
 };
 
 // How the operator's parameters bind to SEC roles: a parameter's index, or the scene object of
