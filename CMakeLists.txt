@@ -18,7 +18,10 @@ add_library(roar_options INTERFACE)
 add_library(roar::options ALIAS roar_options)
 target_compile_features(roar_options INTERFACE cxx_std_20)
 target_compile_options(roar_options INTERFACE -Wall -Wextra -Wpedantic
-                       $<$<BOOL:${ROAR_WERROR}>:-Werror>)
+                       $<$<BOOL:${ROAR_WERROR}>:-Werror>
+                       # GCC 12 at -O3 (Release) reports impossible overlaps in inlined
+                       # std::string concatenation (GCC bug 105651): not errors.
+                       $<$<AND:$<CXX_COMPILER_ID:GNU>,$<BOOL:${ROAR_WERROR}>>:-Wno-error=restrict>)
 set(CMAKE_CXX_EXTENSIONS OFF)
 
 include(RoarDependencies)

@@ -27,3 +27,9 @@ add_executable(roar-bench-substitution substitution_bench.cc)
 target_compile_definitions(roar-bench-substitution PRIVATE ROAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(roar-bench-substitution PRIVATE roar::options roar::robot roar::client
                       roar::server roar::common Threads::Threads)
+
+# roar-bench-salad: the salad experiments 1-3 executed on the simulated arm against a server.
+add_executable(roar-bench-salad salad_bench.cc)
+target_compile_definitions(roar-bench-salad PRIVATE ROAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(roar-bench-salad PRIVATE roar::options roar::robot roar::client
+                      roar::server roar::common Threads::Threads)

@@ -6,6 +6,7 @@ include(execution.cmake)
 add_library(roar_robot STATIC
   src/scene.cc
   src/substitution.cc
+  src/plan_execution.cc
   ${ROAR_ROBOT_PLANNING_SOURCES}
   ${ROAR_ROBOT_EXECUTION_SOURCES}
 )
@@ -32,4 +33,5 @@ add_executable(roar-robot
   ${ROAR_ROBOT_EXECUTION_CLI_SOURCES}
 )
 target_include_directories(roar-robot PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src/cli")
-target_link_libraries(roar-robot PRIVATE roar::options roar::robot roar::client roar::common)
+target_link_libraries(roar-robot PRIVATE roar::options roar::robot roar::client roar::common
+  nlohmann_json::nlohmann_json)

@@ -34,10 +34,13 @@ set(ROAR_ROBOT_EXECUTION_SOURCES
   src/exec/action_library.cc
   src/exec/executor.cc
   src/exec/effects.cc
+  src/exec/learn.cc
   "${roar_embedded_exec_cc}"
 )
 set(ROAR_ROBOT_EXECUTION_CLI_SOURCES
   src/cli/exec_command.cc
+  src/cli/run_command.cc
+  src/cli/learn_command.cc
 )
 # Extra libraries of roar_robot (private: MuJoCo, Eigen, OSMesa and libpng types
 # stay out of the public headers).

@@ -9,3 +9,9 @@ roar_test(robot_substitution_test SOURCES substitution_test.cc
 target_compile_definitions(robot_substitution_test PRIVATE
   ROAR_ROBOT_BINARY="$<TARGET_FILE:roar-robot>")
 add_dependencies(robot_substitution_test roar-robot)
+# The salad experiments executed end to end (plan, substitution, MuJoCo, outcomes in ROAR).
+roar_test(robot_run_test SOURCES run_test.cc
+          DEPENDS roar::robot roar::client roar::server nlohmann_json::nlohmann_json)
+target_compile_definitions(robot_run_test PRIVATE
+  ROAR_ROBOT_BINARY="$<TARGET_FILE:roar-robot>")
+add_dependencies(robot_run_test roar-robot roar)

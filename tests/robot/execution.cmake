@@ -24,3 +24,9 @@ target_compile_definitions(robot_exec_command_test PRIVATE
   ROAR_EXEC_TEST_DATA="${ROAR_EXEC_TEST_DATA}"
   ROAR_ROBOT_BINARY="$<TARGET_FILE:roar-robot>")
 add_dependencies(robot_exec_command_test roar-robot)
+roar_test(robot_exec_learn_test SOURCES exec/learn_test.cc
+  DEPENDS roar::robot nlohmann_json::nlohmann_json)
+target_compile_definitions(robot_exec_learn_test PRIVATE
+  ROAR_EXEC_TEST_DATA="${ROAR_EXEC_TEST_DATA}"
+  ROAR_ROBOT_BINARY="$<TARGET_FILE:roar-robot>")
+add_dependencies(robot_exec_learn_test roar-robot)

@@ -12,40 +12,19 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "command.h"
+#include "push_option.h"
 #include "roar/common/args.h"
 #include "roar/robot/exec/action_library.h"
 #include "roar/robot/exec/arm.h"
 #include "roar/robot/exec/effects.h"
 #include "roar/robot/exec/executor.h"
+#include "roar/robot/exec/learn.h"
 #include "roar/robot/exec/png.h"
 
 namespace roar::robot::cli {
 namespace {
 
 using namespace roar::robot::exec;  // NOLINT: a command file, not a header
-
-// Parses OBJECT:FX,FY,FZ@START+DURATION.
-absl::StatusOr<Disturbance> ParsePush(const std::string& text) {
-  Disturbance d;
-  auto bad = absl::InvalidArgumentError("--push '" + text +
-                                        "': expected OBJECT:FX,FY,FZ@START+DURATION (N, s)");
-  size_t colon = text.find(':'), at = text.find('@'), plus = text.find('+', at);
-  if (colon == std::string::npos || at == std::string::npos || plus == std::string::npos ||
-      colon > at) {
-    return bad;
-  }
-  d.object = text.substr(0, colon);
-  std::vector<std::string> f = absl::StrSplit(text.substr(colon + 1, at - colon - 1), ',');
-  if (f.size() != 3) return bad;
-  for (int k = 0; k < 3; ++k) {
-    if (!absl::SimpleAtod(f[k], &d.force[k])) return bad;
-  }
-  if (!absl::SimpleAtod(text.substr(at + 1, plus - at - 1), &d.start) ||
-      !absl::SimpleAtod(text.substr(plus + 1), &d.duration)) {
-    return bad;
-  }
-  return d;
-}
 
 int Fail(const absl::Status& s) {
   std::cerr << "roar-robot exec: " << s.message() << "\n";
@@ -62,7 +41,7 @@ int RunExec(std::span<const std::string> args) {
   std::string scene_file, action_text, actions_dir = ActionLibraryDirFromEnv();
   std::string models_dir, backend = "mujoco";
   std::string trajectory_file = "trajectory.csv", events_file = "events.json";
-  std::string push, snapshots;
+  std::string push, snapshots, demo_out, demo_name;
   if (const char* m = std::getenv("ROAR_MODEL_DIR")) models_dir = m;
   roar::cli::ArgParser p("roar-robot exec", "--scene FILE --action 'NAME(ARGS)' [options]",
                          "Runs one planning action on the (simulated) arm through the SEC "
@@ -81,7 +60,11 @@ int RunExec(std::span<const std::string> args) {
       .Option("push", &push, "OBJ:FX,FY,FZ@T+D",
               "push an object with a force (N) from simulated second T for D seconds")
       .Option("snapshots", &snapshots, "DIR",
-              "write a PNG frame at each SEC column into DIR (column-NN.png)");
+              "write a PNG frame at each SEC column into DIR (column-NN.png)")
+      .Option("demo-out", &demo_out, "FILE",
+              "record the execution as a demonstration for `roar-robot learn-action`")
+      .Option("demo-name", &demo_name, "NAME",
+              "with --demo-out: the name of the action to learn (default: the action's)");
   auto parsed = p.Parse(args);
   if (!parsed.ok()) {
     std::cerr << "roar-robot exec: " << parsed.status().message() << "\n";
@@ -131,8 +114,34 @@ int RunExec(std::span<const std::string> args) {
       if (snapshot_status.ok()) snapshot_status = s;
     };
   }
+  // The role objects' origins before anything moves (a demonstration anchors goals on them).
+  std::array<Vec3, kRoleCount> start_origins{};
+  if (const ActionDefinition* def = library->Find(call->name); def != nullptr) {
+    for (int r = 0; r < kRoleCount; ++r) {
+      const RoleBinding& b = def->roles[r];
+      std::string name;
+      if (b.parameter >= 0 && b.parameter < static_cast<int>(call->arguments.size())) {
+        name = call->arguments[b.parameter];
+      } else if (r == static_cast<int>(Role::kManipulator)) {
+        name = (*arm)->manipulator();
+      }
+      if (auto info = (*arm)->Object(name); !name.empty() && info.ok()) {
+        start_origins[r] = info->pose.position;
+      }
+    }
+  }
   Executor executor(*library, **arm, exec_options);
   ExecutionReport report = executor.Execute(*call);
+  if (!demo_out.empty()) {
+    const ActionDefinition* def = library->Find(call->name);
+    if (def == nullptr || !report.status.ok()) {
+      std::cerr << "roar-robot exec: no demonstration written (the execution failed)\n";
+    } else if (!WriteFile(demo_out, DemonstrationJson(report, *def, start_origins,
+                                                       demo_name.empty() ? def->name : demo_name))) {
+      std::cerr << "roar-robot exec: cannot write " << demo_out << "\n";
+      return roar::cli::kExitFailure;
+    }
+  }
   if (!snapshots.empty() && !report.status.ok()) {
     // The frame where it went wrong.
     auto image = (*arm)->Snapshot(CameraView{});

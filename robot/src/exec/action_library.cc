@@ -295,6 +295,13 @@ absl::StatusOr<ActionDefinition> ParseAction(std::string_view text, const std::s
       b.parameter = static_cast<int>(it - a.parameters.begin());
     }
   }
+  if (doc.contains("contents")) {
+    ROAR_ASSIGN_OR_RETURN(Role c, r.RoleField(doc, "(document)", "contents", Role::kSecondary));
+    if (c == Role::kManipulator || c == Role::kPrimary) {
+      return r.Error("contents", "expected the secondary or the support (a container)");
+    }
+    a.contents_role = c;
+  }
   // The SEC, row by row.
   ROAR_ASSIGN_OR_RETURN(const json* sec, r.Field(doc, "(document)", "sec"));
   if (!sec->is_object()) return r.Error("sec", "expected an object of six rows");

@@ -93,6 +93,8 @@ StirringMeasure MeasureStirring(const ExecutionReport& report, const std::string
     if (rows[k] < report.graphs.size() &&
         report.graphs[rows[k]].relations[kPrimarySecondary] != Relation::kTouching) {
       m.touching_throughout = false;
+    } else if (rows[k] < report.graphs.size()) {
+      m.touching_fraction += 1.0 / rows.size();
     }
   }
   m.revolutions = std::abs(swept) / (2 * M_PI);

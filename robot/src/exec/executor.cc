@@ -3,12 +3,14 @@
 #include "roar/robot/exec/executor.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "roar/robot/exec/effects.h"
 
 namespace roar::robot::exec {
 namespace {
@@ -162,6 +164,19 @@ class Execution {
       if (!info.ok()) return info.status();
       initial_[r] = *info;
     }
+    // What lies in the container whose contents count as part of it (the salad a spoon stirs).
+    if (action_->contents_role) {
+      int c = static_cast<int>(*action_->contents_role);
+      if (!report_.roles[c].empty() && initial_[c].container) {
+        for (const std::string& o : arm_.objects()) {
+          bool role_object = std::find(report_.roles.begin(), report_.roles.end(), o) !=
+                             report_.roles.end();
+          if (role_object) continue;
+          auto info = arm_.Object(o);
+          if (info.ok() && PartsInside(initial_[c], *info) > 0) contents_.push_back(o);
+        }
+      }
+    }
     return absl::OkStatus();
   }
 
@@ -193,7 +208,13 @@ class Execution {
       if (a.empty() || b.empty()) {
         rel[r] = Relation::kAbsent;
       } else {
-        rel[r] = arm_.Touching(a, b) ? Relation::kTouching : Relation::kNotTouching;
+        bool touching = arm_.Touching(a, b);
+        // The primary touching what lies in the container touches the container.
+        if (!touching && !contents_.empty() && kRowRoles[r][0] == Role::kPrimary &&
+            kRowRoles[r][1] == *action_->contents_role) {
+          for (const std::string& c : contents_) touching = touching || arm_.Touching(a, c);
+        }
+        rel[r] = touching ? Relation::kTouching : Relation::kNotTouching;
       }
     }
     return rel;
@@ -480,6 +501,8 @@ class Execution {
   ExecutionReport report_;
   const ActionDefinition* action_ = nullptr;
   std::array<ObjectInfo, kRoleCount> initial_;
+  // Objects inside the action's contents role's container when the action began.
+  std::vector<std::string> contents_;
   const Primitive* prim_ = nullptr;
   int col_ = 0;
   Expect expect_ = Expect::kStay;

@@ -4,6 +4,8 @@
 // the relations named.
 #include "roar/robot/exec/executor.h"
 
+#include "roar/robot/exec/effects.h"
+
 #include <functional>
 #include <iomanip>
 #include <iostream>
@@ -40,14 +42,35 @@ SceneObject& Object(Scene& scene, const std::string& name) {
   return scene.objects.front();
 }
 
-ExecutionReport RunAction(const Scene& scene, const std::string& action, ArmOptions options = {}) {
+// Runs `action` on a new arm in the world of `scene`; `world` gets the world after it.
+ExecutionReport RunAction(const Scene& scene, const std::string& action, ArmOptions options = {},
+                          std::vector<ObjectState>* world = nullptr) {
   auto arm = CreateArm("mujoco", scene, options);
   EXPECT_TRUE(arm.ok()) << arm.status();
   if (!arm.ok()) return {};
   auto call = ParseActionCall(action);
   EXPECT_TRUE(call.ok()) << call.status();
   Executor executor(Library(), **arm);
-  return executor.Execute(*call);
+  ExecutionReport r = executor.Execute(*call);
+  if (world != nullptr) *world = WorldState(**arm);
+  return r;
+}
+
+const ObjectState& StateOf(const std::vector<ObjectState>& world, const std::string& name) {
+  for (const auto& o : world) {
+    if (o.name == name) return o;
+  }
+  static const ObjectState none;
+  ADD_FAILURE() << "no " << name << " in the world";
+  return none;
+}
+
+int Holds(const std::vector<ObjectState>& world, const std::string& container,
+          const std::string& contents) {
+  for (const auto& [n, k] : StateOf(world, container).contents) {
+    if (n == contents) return k;
+  }
+  return 0;
 }
 
 std::string Columns(const ExecutionReport& r) {
@@ -66,6 +89,8 @@ struct Case {
   int columns;
   // Moves the scene's objects at random (uniform in [-1, 1] from `u`).
   std::function<void(Scene&, const std::function<double()>&)> vary;
+  // Checks what the action did to the world (measured from the simulation state), if set.
+  std::function<void(const ExecutionReport&, const std::vector<ObjectState>&)> effect;
 };
 
 void Shift(SceneObject& o, double dx, double dy) {
@@ -90,47 +115,82 @@ const std::vector<Case>& Cases() {
          Shift(Object(s, "cucumber"), 0.05 * u(), 0.04 * u());
          Yaw(Object(s, "cucumber"), M_PI / 2 + 0.45 * u());
          Shift(Object(s, "board"), 0.03 * u(), 0.03 * u());
+       },
+       [](const ExecutionReport&, const auto& w) {
+         EXPECT_EQ(StateOf(w, "cucumber").pieces, 1);
        }},
       {"take_down(cup,hand,bucket,table)", "robot/scenarios/kitchen/take_down.scene.json", 5,
        [](Scene& s, const auto& u) {
          ShiftTogether(s, {"bucket", "cup"}, 0.04, u);
+       },
+       [](const ExecutionReport&, const auto& w) {
+         EXPECT_EQ(Holds(w, "bucket", "cup"), 0) << DescribeWorld(w);
        }},
       {"pour(dressing,hand,bottle,bowl)", "robot/scenarios/kitchen/pour.scene.json", 5,
        [](Scene& s, const auto& u) {
          ShiftTogether(s, {"bottle", "dressing"}, 0.04, u);
          Shift(Object(s, "bowl"), 0.04 * u(), 0.04 * u());
+       },
+       [](const ExecutionReport&, const auto& w) {
+         // The drops left the tilted bottle and lie in the bowl.
+         int drops = StateOf(w, "dressing").pieces;
+         EXPECT_GE(Holds(w, "bowl", "dressing"), drops / 2) << DescribeWorld(w);
+         EXPECT_LE(Holds(w, "bottle", "dressing"), drops / 4) << DescribeWorld(w);
        }},
       {"put_in(cup,hand,table,bucket)", "robot/scenarios/kitchen/put_in.scene.json", 5,
        [](Scene& s, const auto& u) {
          Shift(Object(s, "cup"), 0.04 * u(), 0.04 * u());
          Shift(Object(s, "bucket"), 0.04 * u(), 0.04 * u());
+       },
+       [](const ExecutionReport&, const auto& w) {
+         EXPECT_EQ(Holds(w, "bucket", "cup"), 1) << DescribeWorld(w);
        }},
       {"cut(cucumber,knife,board)", "cut.scene.json", 15,
        [](Scene& s, const auto& u) {
          ShiftTogether(s, {"board", "cucumber", "knife"}, 0.04, u);
          Shift(Object(s, "cucumber"), 0.015 * u(), 0.015 * u());
          Shift(Object(s, "knife"), 0.02 * u(), 0.02 * u());
+       },
+       [](const ExecutionReport&, const auto& w) {
+         // Three slices through the welded segments: four pieces.
+         EXPECT_EQ(StateOf(w, "cucumber").pieces, 4) << DescribeWorld(w);
        }},
-      {"drop(cucumber,hand,board,bowl)", "robot/scenarios/kitchen/drop.scene.json", 7,
+      {"drop(cucumber,hand,board,bowl)", "robot/scenarios/kitchen/drop.scene.json", 6,
        [](Scene& s, const auto& u) {
          ShiftTogether(s, {"board", "cucumber"}, 0.03, u);
          Shift(Object(s, "bowl"), 0.04 * u(), 0.03 * u());
+       },
+       [](const ExecutionReport&, const auto& w) {
+         // Tipping the board put every piece into the bowl.
+         EXPECT_GE(StateOf(w, "cucumber").pieces, 2);
+         EXPECT_EQ(Holds(w, "bowl", "cucumber"), StateOf(w, "cucumber").pieces) << DescribeWorld(w);
        }},
       {"stir(bowl,spoon)", "stir.scene.json", 7,
        [](Scene& s, const auto& u) {
          Shift(Object(s, "bowl"), 0.04 * u(), 0.04 * u());
          Shift(Object(s, "spoon"), 0.03 * u(), 0.03 * u());
+       },
+       [](const ExecutionReport& r, const auto&) {
+         // A periodic motion inside the bowl, measured from the tool's simulated positions.
+         StirringMeasure m = MeasureStirring(r);
+         EXPECT_GE(m.revolutions, 1.0);
+         EXPECT_GT(m.period, 0.0);
+         EXPECT_GT(m.radius, 0.005);
+         EXPECT_LT(m.radius, 0.1);
+         EXPECT_GE(m.touching_fraction, 0.8);
        }},
       {"push(box,hand)", "robot/scenarios/kitchen/box.scene.json", 3,
        [](Scene& s, const auto& u) {
          Shift(Object(s, "box"), 0.05 * u(), 0.05 * u());
          Yaw(Object(s, "box"), 0.3 * u());
-       }},
+       },
+       nullptr},
       {"poke(box,hand)", "robot/scenarios/kitchen/box.scene.json", 5,
        [](Scene& s, const auto& u) {
          Shift(Object(s, "box"), 0.05 * u(), 0.05 * u());
          Yaw(Object(s, "box"), 0.3 * u());
-       }},
+       },
+       nullptr},
   };
   return cases;
 }
@@ -165,8 +225,10 @@ class ExecutesAction : public ::testing::TestWithParam<Case> {};
 
 TEST_P(ExecutesAction, WithEverySecColumnObserved) {
   const Case& c = GetParam();
-  ExecutionReport r = RunAction(CaseScene(c), c.action);
+  std::vector<ObjectState> world;
+  ExecutionReport r = RunAction(CaseScene(c), c.action, {}, &world);
   ExpectEveryColumnObserved(r, c.columns);
+  if (c.effect) c.effect(r, world);
   // The chain the simulation really went through is the library's.
   EXPECT_EQ(Recognize(r.ObservedSec(), Library())->action, r.call.name);
   // A few simulated seconds per action.

@@ -121,6 +121,9 @@ struct ActionDefinition {
   std::vector<std::vector<Primitive>> transitions;
   // Per parameter (same order), the affordance relied on; empty where none (the hand).
   std::vector<std::optional<AffordanceCell>> affordances;
+  // The role (a container) whose contents count as part of it: the primary touching what lies
+  // in it touches it (a spoon stirring the salad in a bowl). Read from "contents": "secondary".
+  std::optional<Role> contents_role;
   // Where it was read from ("cut.action.json").
   std::string source;
 };

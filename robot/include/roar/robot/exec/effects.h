@@ -39,8 +39,10 @@ struct StirringMeasure {
   double radius = 0;  // metres
   double period = 0;  // seconds per revolution (0 without a whole one)
   double duration = 0;
-  // Whether the stirrer touched the container (primary-secondary T) at every step of it.
+  // Whether the stirrer touched the container (primary-secondary T, raw relations: the
+  // contents count for stir) at every step of it, and at which share of its steps.
   bool touching_throughout = false;
+  double touching_fraction = 0;
 };
 StirringMeasure MeasureStirring(const ExecutionReport& report,
                                 const std::string& primitive = "stir");

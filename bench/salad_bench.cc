@@ -1,0 +1,209 @@
+// roar-bench-salad: the paper's salad experiments 1-3 executed end to end on the simulated arm
+// against a real server (embedded PostgreSQL): wall time of each experiment's execution against
+// its simulated time (snapshots off), and the frames per second of the offscreen renderer
+// (OSMesa). Prints Markdown tables (results in RESULTS.md).
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <thread>
+
+#include "roar/client/client.h"
+#include "roar/common/args.h"
+#include "roar/robot/exec/action_library.h"
+#include "roar/robot/exec/arm.h"
+#include "roar/robot/pddl/parser.h"
+#include "roar/robot/plan_execution.h"
+#include "roar/robot/substitution.h"
+#include "roar/server/server.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+namespace v1 = roar::v1;
+namespace robot = roar::robot;
+
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+double CpuNow() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[v.size() / 2];
+}
+
+std::string F(double v, int d = 2) {
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(d) << v;
+  return o.str();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string scenario = ROAR_SOURCE_DIR "/robot/scenarios/salad";
+  std::string dir = "/tmp/roar-bench-salad";
+  int runs = 1, frames = 30;
+  roar::cli::ArgParser args("roar-bench-salad", "[options]",
+                            "Executes the salad experiments 1-3 on the simulated arm against a "
+                            "real server and times them; times the offscreen renderer.");
+  args.Option("scenario", &scenario, "DIR", "the salad scenario (domain, problem, scenes)")
+      .Option("dir", &dir, "DIR", "the embedded cluster's directory (wiped first)")
+      .Option("runs", &runs, "N", "runs of each experiment (the median is reported)")
+      .Option("frames", &frames, "N", "frames rendered for the renderer's rate (0: skip)");
+  auto parsed = args.Parse(argc, argv);
+  if (!parsed.ok()) {
+    std::cerr << "roar-bench-salad: " << parsed.status().message() << "\n";
+    return 2;
+  }
+  if (parsed->help) {
+    std::cout << args.Help();
+    return 0;
+  }
+  std::error_code ec;
+  std::filesystem::remove_all(dir, ec);
+  roar::server::ServerOptions so;
+  so.listen = "127.0.0.1:0";
+  so.data_dir = dir;
+  auto server = roar::server::Server::Start(so);
+  if (!server.ok()) {
+    std::cerr << server.status() << "\n";
+    return 1;
+  }
+  roar::Client client(roar::ClientOptions{.address = (*server)->address(),
+                                          .deadline = std::chrono::milliseconds(10000),
+                                          .max_attempts = 4,
+                                          .initial_backoff = std::chrono::milliseconds(50)});
+  {
+    std::ifstream in(scenario + "/knowledge.csv");
+    std::string line;
+    std::getline(in, line);
+    v1::ObserveRequest req;
+    req.set_request_id(roar::NewRequestId());
+    while (std::getline(in, line)) {
+      std::vector<std::string> f;
+      size_t start = 0;
+      for (size_t pos; (pos = line.find(',', start)) != std::string::npos; start = pos + 1) {
+        f.push_back(line.substr(start, pos - start));
+      }
+      f.push_back(line.substr(start));
+      if (f.size() < 6) continue;
+      auto* o = req.add_observations();
+      o->set_object(f[0]);
+      o->set_action(f[1]);
+      o->set_role(f[2]);
+      o->set_predicate(f[3]);
+      o->set_score(std::stod(f[4]));
+      o->set_source(f[5] == "domain" ? v1::SOURCE_DOMAIN : v1::SOURCE_IMPORT);
+    }
+    if (auto r = client.Observe(req); !r.ok()) {
+      std::cerr << r.status() << "\n";
+      return 1;
+    }
+    while (!client.GetAffordances("spoon").ok())
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  auto domain = robot::pddl::LoadDomain(scenario + "/domain.pddl");
+  auto problem = domain.ok() ? robot::pddl::LoadProblem(scenario + "/problem.pddl", *domain)
+                             : absl::StatusOr<robot::pddl::Problem>(domain.status());
+  if (!problem.ok()) {
+    std::cerr << problem.status() << "\n";
+    return 1;
+  }
+  auto affordances = robot::DeclaredAffordances(scenario + "/domain.pddl", *domain);
+  auto library = robot::exec::ActionLibrary::Load();
+  if (!affordances.ok() || !library.ok()) {
+    std::cerr << (affordances.ok() ? library.status() : affordances.status()) << "\n";
+    return 1;
+  }
+  robot::SubstitutionOptions sub;
+  sub.known_only = true;
+
+  std::cout << "| experiment | plan (substitution) | steps done | simulated s | wall s | CPU s | "
+               "real-time factor (sim/wall) |\n|---|---|---|---|---|---|---|\n";
+  double total_wall = 0, total_sim = 0, total_cpu = 0;
+  bool all_done = true;
+  for (const char* e : {"experiment1", "experiment2", "experiment3"}) {
+    auto scene = robot::LoadScene(scenario + "/" + e + ".scene.json");
+    if (!scene.ok()) {
+      std::cerr << scene.status() << "\n";
+      return 1;
+    }
+    std::vector<double> walls, sims, cpus;
+    std::string what;
+    size_t done = 0, steps = 0;
+    for (int i = 0; i < std::max(1, runs); ++i) {
+      auto planned =
+          robot::PlanWithSubstitution(*domain, *affordances, *problem, *scene, client, sub);
+      if (!planned.ok() || !planned->has_plan) {
+        std::cerr << e << ": no plan\n";
+        return 1;
+      }
+      what = planned->missing.empty()
+                 ? "as planned"
+                 : planned->substitutions[0].missing + " -> " + planned->substitutions[0].chosen;
+      double cpu0 = CpuNow();
+      auto t0 = Clock::now();
+      auto r = robot::ExecutePlan(*domain, *affordances, planned->plan, *scene, *library, &client);
+      double wall = Since(t0), cpu = CpuNow() - cpu0;
+      if (!r.ok()) {
+        std::cerr << e << ": " << r.status() << "\n";
+        return 1;
+      }
+      all_done = all_done && r->completed;
+      done = 0;
+      for (const auto& s : r->steps) done += s.report.status.ok() ? 1 : 0;
+      steps = planned->plan.size();
+      walls.push_back(wall);
+      sims.push_back(r->simulated_seconds);
+      cpus.push_back(cpu);
+    }
+    double wall = Median(walls), sim = Median(sims), cpu = Median(cpus);
+    total_wall += wall;
+    total_sim += sim;
+    total_cpu += cpu;
+    std::cout << "| " << e << " | " << what << " | " << done << "/" << steps << " | " << F(sim)
+              << " | " << F(wall) << " | " << F(cpu) << " | " << F(sim / wall, 1) << " |\n";
+  }
+  std::cout << "| **three together** | | | " << F(total_sim) << " | **" << F(total_wall)
+            << "** | " << F(total_cpu) << " | " << F(total_sim / total_wall, 1) << " |\n";
+  std::cout << "\ntarget: three experiments < 20 s wall: "
+            << (total_wall < 20 ? "met" : "NOT met") << (all_done ? "" : " (a step failed)")
+            << "\n";
+
+  if (frames > 0) {
+    auto scene = robot::LoadScene(scenario + "/experiment2.scene.json");
+    auto arm = robot::exec::CreateArm("mujoco", *scene);
+    if (!arm.ok()) {
+      std::cerr << arm.status() << "\n";
+      return 1;
+    }
+    auto first = (*arm)->Snapshot(robot::exec::CameraView{});  // context creation
+    if (!first.ok()) {
+      std::cerr << "renderer: " << first.status() << "\n";
+      return 1;
+    }
+    auto t0 = Clock::now();
+    for (int i = 0; i < frames; ++i) {
+      auto img = (*arm)->Snapshot(robot::exec::CameraView{});
+      if (!img.ok()) return 1;
+    }
+    double s = Since(t0);
+    std::cout << "\n| renderer (OSMesa, software) | frame size | frames | ms per frame | fps |\n"
+              << "|---|---|---|---|---|\n| experiment 2 scene | " << first->width << "x"
+              << first->height << " | " << frames << " | " << F(1e3 * s / frames, 1) << " | "
+              << F(frames / s, 1) << " |\n";
+  }
+  return all_done ? 0 : 1;
+}
