@@ -216,6 +216,7 @@ absl::StatusOr<LearnedAction> LearnAction(std::string_view demo_text, const std:
                   Role role, std::optional<Role> align) -> json {
     std::string demo_name = absl::StrCat("segment", ++segment);
     demos[demo_name] = SegmentDemo(traj, t0, t1);
+    const double demo_duration = demos[demo_name].back()[0].get<double>();
     Vec3 end = At(traj, t1).position, start = At(traj, t0).position;
     Vec3 offset = role == Role::kManipulator ? Sub(end, start)
                                              : Sub(end, origins[static_cast<int>(role)]);
@@ -223,7 +224,7 @@ absl::StatusOr<LearnedAction> LearnAction(std::string_view demo_text, const std:
               {"type", "move"},
               {"expect", expect},
               {"demo", demo_name},
-              {"duration", std::max(0.2, t1 - t0)},
+              {"duration", std::max(0.2, demo_duration)},
               {"goal",
                {{"role", std::string(RoleName(role))},
                 {"at", "origin"},
@@ -252,7 +253,18 @@ absl::StatusOr<LearnedAction> LearnAction(std::string_view demo_text, const std:
       }
       int r = static_cast<int>(Role::kPrimary);
       if (!has_origin[r]) return Bad(source, "objects", "the primary's origin is needed (grasp)");
-      prims.push_back(move(t0, close, "reach", "stay", Role::kPrimary, Role::kPrimary));
+      // The reach is cut where its final descent begins (the last point 3 cm above where it
+      // ends), so that the object is approached from above wherever it lies.
+      double descent = 0, end_z = At(traj, close).position[2];
+      for (const auto& s : traj) {
+        if (s.time > t0 && s.time < close && s.position[2] > end_z + 0.03) descent = s.time;
+      }
+      if (descent > t0 + 0.1 && close - descent > 0.1) {
+        prims.push_back(move(t0, descent, "reach", "stay", Role::kPrimary, Role::kPrimary));
+        prims.push_back(move(descent, close, "descend", "stay", Role::kPrimary, std::nullopt));
+      } else {
+        prims.push_back(move(t0, close, "reach", "stay", Role::kPrimary, Role::kPrimary));
+      }
       prims.push_back({{"name", "grasp"}, {"type", "grasp"}, {"expect", "through"},
                        {"object", "primary"}});
     } else if (held && next[kMP] == Relation::kNotTouching) {
@@ -264,8 +276,12 @@ absl::StatusOr<LearnedAction> LearnAction(std::string_view demo_text, const std:
           break;
         }
       }
+      // The carried primary goes where it is let go relative to the destination (the
+      // secondary), else relative to where the hand was.
       if (displacement(t0, open) > kMinMove) {
-        prims.push_back(move(t0, open, "settle", "stay", Role::kManipulator, std::nullopt));
+        bool to_secondary = has_origin[static_cast<int>(Role::kSecondary)];
+        prims.push_back(move(t0, open, to_secondary ? "place" : "settle", "stay",
+                             to_secondary ? Role::kSecondary : Role::kManipulator, std::nullopt));
       }
       prims.push_back({{"name", "release"}, {"type", "release"}, {"expect", "through"}});
     } else {
