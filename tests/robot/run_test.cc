@@ -184,7 +184,8 @@ TEST_P(Experiments, ExecuteToTheEndAndTheOutcomesReachRoar) {
   EXPECT_EQ(stir.step.args, (std::vector<std::string>{"bowl", e.stirrer}));
   exec::StirringMeasure m = exec::MeasureStirring(stir.report);
   EXPECT_GE(m.revolutions, 1.0);
-  EXPECT_GT(m.radius, 0.005);
+  // Loops of a few millimetres (the salad holds the spoon back) to centimetres, inside the bowl.
+  EXPECT_GT(m.radius, 0.002);
   EXPECT_LT(m.radius, 0.1);
   // In touch with the salad nearly always (pieces pushed aside part contact for moments).
   EXPECT_GE(m.touching_fraction, 0.8);

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "command.h"
 #include "push_option.h"
@@ -119,7 +120,7 @@ void PrintStep(size_t index, size_t count, const StepOutcome& s) {
 
 int RunRun(std::span<const std::string> args) {
   std::string domain_path, problem_path, scene_path, server = "127.0.0.1:50051";
-  std::string snapshots, push, actions_dir = exec::ActionLibraryDirFromEnv(), models_dir;
+  std::string snapshots, snapshot_size, push, actions_dir = exec::ActionLibraryDirFromEnv(), models_dir;
   if (const char* m = std::getenv("ROAR_MODEL_DIR")) models_dir = m;
   int64_t timeout_ms = 5000;
   bool json_out = false, no_record = false;
@@ -146,6 +147,8 @@ int RunRun(std::span<const std::string> args) {
       .Flag("json", &json_out, "print the result as one JSON object")
       .Option("snapshots", &snapshots, "DIR",
               "write a PNG frame at each SEC column (DIR/stepN-ACTION-column-NN.png)")
+      .Option("snapshot-size", &snapshot_size, "WxH",
+              "frame size (default the model's offscreen size, 640x480)")
       .Option("push", &push, "OBJ:FX,FY,FZ@T+D",
               "push an object with a force (N) from simulated second T for D seconds")
       .Option("actions", &actions_dir, "DIR",
@@ -169,6 +172,17 @@ int RunRun(std::span<const std::string> args) {
       substitution.min_confidence < 0 || substitution.min_confidence > 1) {
     std::cerr << kProgram << ": --min-score and --min-confidence are in [0, 1]\n";
     return roar::cli::kExitUsage;
+  }
+  exec::CameraView view;
+  if (!snapshot_size.empty()) {
+    size_t x = snapshot_size.find('x');
+    if (x == std::string::npos || !absl::SimpleAtoi(snapshot_size.substr(0, x), &view.width) ||
+        !absl::SimpleAtoi(snapshot_size.substr(x + 1), &view.height) || view.width <= 0 ||
+        view.height <= 0) {
+      std::cerr << kProgram << ": --snapshot-size '" << snapshot_size
+                << "': expected WIDTHxHEIGHT, e.g. 320x240\n";
+      return roar::cli::kExitUsage;
+    }
   }
   PlanExecutionOptions options;
   options.arm.model_dir = models_dir;
@@ -241,7 +255,7 @@ int RunRun(std::span<const std::string> args) {
     options.on_start = [&](exec::ArmBackend& a) { arm = &a; };
     options.executor.on_column = [&](const exec::ColumnObservation& c) {
       if (arm == nullptr) return;
-      auto image = arm->Snapshot(exec::CameraView{});
+      auto image = arm->Snapshot(view);
       std::string file = absl::StrCat(snapshots, "/step", step_index + 1, "-",
                                       planned->plan[step_index].action, "-column-",
                                       absl::Dec(c.column, absl::kZeroPad2), ".png");
@@ -251,7 +265,7 @@ int RunRun(std::span<const std::string> args) {
   }
   options.on_step = [&](const StepOutcome& s, exec::ArmBackend& a) {
     if (!snapshots.empty() && !s.report.status.ok()) {
-      auto image = a.Snapshot(exec::CameraView{});
+      auto image = a.Snapshot(view);
       if (image.ok()) {
         snapshot_status.Update(exec::WritePng(
             *image, absl::StrCat(snapshots, "/step", step_index + 1, "-error.png")));

@@ -17,7 +17,7 @@ namespace {
 
 using Quat = std::array<double, 4>;
 
-constexpr double kMinChange = 0.03;  // s: shorter relation changes are chatter in ObservedSec
+constexpr double kMinChange = 0.1;  // s: shorter relation changes are chatter in ObservedSec
 
 // Hand orientation pointing down with the fingers closing across heading `yaw`.
 Quat DownWithYaw(double yaw) { return {0, std::cos(yaw / 2), std::sin(yaw / 2), 0}; }
@@ -420,12 +420,13 @@ class Execution {
     if (p.expect == Expect::kUntil || p.expect == Expect::kThrough) {
       // The motion is over; give the relations a moment to settle into the next column.
       const Relations& next = action_->sec.column(col_ + 1);
-      int steps = static_cast<int>(options_.settle_timeout / arm_.control_period());
-      for (int i = 0; i < steps && !RelationsMatch(next, stable_) && error_.ok(); ++i) {
+      int steps = static_cast<int>((options_.settle_timeout + p.hold) / arm_.control_period());
+      // (Until the column counts as reached: matched for the primitive's `hold` seconds.)
+      for (int i = 0; i < steps && !reached_ && error_.ok(); ++i) {
         if (absl::Status w = arm_.Wait(arm_.control_period(), Monitor(), stop_); !w.ok()) return w;
       }
       if (!error_.ok()) return absl::OkStatus();
-      if (!RelationsMatch(next, stable_)) {
+      if (!reached_) {
         error_ = RelationError(absl::StatusCode::kAborted, col_ + 1, next,
                                absl::StrCat(p.name, ": expected relations not reached"));
         AddColumn({col_ + 2, next, stable_, arm_.time(), false});

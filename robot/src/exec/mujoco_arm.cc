@@ -184,7 +184,13 @@ absl::Status MujocoArm::Init(const Scene& scene, const ArmOptions& options) {
   int f = mj_findFileVFS(vfs.get(), kName);
   std::memcpy(vfs->filedata[f], world_.xml.data(), world_.xml.size());
   char error[1000] = "";
-  m_ = mj_loadXML(kName, vfs.get(), error, sizeof(error));
+  {
+    // MuJoCo 2.2's XML parser and compiler are not thread-safe: arms built on several threads
+    // (the benchmark runs the experiments side by side) load one at a time.
+    static std::mutex load_mutex;
+    std::lock_guard<std::mutex> lock(load_mutex);
+    m_ = mj_loadXML(kName, vfs.get(), error, sizeof(error));
+  }
   mj_deleteVFS(vfs.get());
   if (m_ == nullptr) {
     return absl::InvalidArgumentError(absl::StrCat("the simulated world does not load: ", error));
