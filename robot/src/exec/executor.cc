@@ -17,7 +17,10 @@ namespace {
 
 using Quat = std::array<double, 4>;
 
-constexpr double kMinChange = 0.1;  // s: shorter relation changes are chatter in ObservedSec
+constexpr double kMinChange = 0.03;  // s: shorter relation changes are chatter in ObservedSec
+// s: a change that reverts within this long is chatter too (pieces bouncing as they land); a
+// short state that leads on to a new one is an event (a release right after a put).
+constexpr double kMaxFlicker = 0.1;
 
 // Hand orientation pointing down with the fingers closing across heading `yaw`.
 Quat DownWithYaw(double yaw) { return {0, std::cos(yaw / 2), std::sin(yaw / 2), 0}; }
@@ -541,7 +544,46 @@ std::string_view FsmStateName(FsmState state) {
   return "?";
 }
 
-Sec ExecutionReport::ObservedSec() const { return ExtractSec(graphs, kMinChange); }
+Sec ExecutionReport::ObservedSec() const {
+  // Runs of equal relations, without the ones shorter than kMinChange (as ExtractSec).
+  struct Run {
+    Relations relations;
+    double start, end;
+  };
+  std::vector<Run> runs;
+  size_t i = 0;
+  while (i < graphs.size()) {
+    size_t j = i + 1;
+    while (j < graphs.size() && graphs[j].relations == graphs[i].relations) ++j;
+    double end = j < graphs.size() ? graphs[j].time : graphs.back().time;
+    bool lasting = runs.empty() || j == graphs.size() || end - graphs[i].time >= kMinChange;
+    if (lasting) {
+      if (!runs.empty() && runs.back().relations == graphs[i].relations) {
+        runs.back().end = end;
+      } else {
+        runs.push_back({graphs[i].relations, graphs[i].time, end});
+      }
+    } else if (!runs.empty()) {
+      runs.back().end = end;
+    }
+    i = j;
+  }
+  // Flickers A B A with B shorter than kMaxFlicker become A.
+  for (size_t k = 1; k + 1 < runs.size();) {
+    if (runs[k - 1].relations == runs[k + 1].relations &&
+        runs[k].end - runs[k].start < kMaxFlicker) {
+      runs[k - 1].end = runs[k + 1].end;
+      runs.erase(runs.begin() + static_cast<long>(k), runs.begin() + static_cast<long>(k) + 2);
+      if (k > 1) --k;
+    } else {
+      ++k;
+    }
+  }
+  std::vector<Relations> columns;
+  for (const auto& r : runs) columns.push_back(r.relations);
+  if (columns.empty()) return Sec();
+  return Sec(std::move(columns));
+}
 
 bool ExecutionReport::AllColumnsObserved() const {
   if (expected_sec.columns() == 0) return false;

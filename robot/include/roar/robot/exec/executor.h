@@ -88,8 +88,8 @@ struct ExecutionReport {
   // The role relations at every control step (raw, before debouncing).
   std::vector<ContactGraph> graphs;
 
-  // The SEC extracted from `graphs` (changes lasting under 100 ms ignored: contact chatter,
-  // pieces bouncing as they land).
+  // The SEC extracted from `graphs`: changes lasting under 30 ms are ignored, and so are
+  // changes that revert within 100 ms (contact chatter, pieces bouncing as they land).
   Sec ObservedSec() const;
   // Whether every column of the expected SEC was observed.
   bool AllColumnsObserved() const;
