@@ -4,6 +4,7 @@
 set(ROAR_MIGRATION_FILES
   "${PROJECT_SOURCE_DIR}/sql/migrations/001_core.sql"
   "${PROJECT_SOURCE_DIR}/sql/migrations/002_sites.sql"
+  "${PROJECT_SOURCE_DIR}/sql/migrations/003_learning.sql"
 )
 roar_embed_files(migrations_cc NAME embedded_migrations NAMESPACE roar::sql
                  FILES ${ROAR_MIGRATION_FILES})
@@ -16,6 +17,9 @@ add_library(roar_server STATIC
   src/change_log.cc
   src/embedded_postgres.cc
   src/knowledge_service.cc
+  src/learner_service.cc
+  src/learning.cc
+  src/learning_store.cc
   src/migrations.cc
   src/pg_status.cc
   src/read_model.cc
@@ -32,10 +36,11 @@ target_include_directories(roar_server
   PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 target_link_libraries(roar_server
   PUBLIC roar::common absl::status absl::statusor
-  PRIVATE roar::options roar::proto absl::flat_hash_map absl::synchronization
+  PRIVATE roar::options roar::proto roar::learners absl::flat_hash_map absl::synchronization
           gRPC::grpc++ gRPC::grpc++_reflection
           PkgConfig::PQXX PkgConfig::LIBPQ
-          absl::strings Boost::headers Threads::Threads)
+          absl::strings absl::str_format nlohmann_json::nlohmann_json Boost::headers
+          Threads::Threads)
 
 add_executable(roar-server src/main.cc)
 target_link_libraries(roar-server PRIVATE roar::options roar::server roar::common)

@@ -11,6 +11,7 @@
 #include "grpc_status.h"
 #include "roar/v1/affordance.grpc.pb.h"
 #include "roar/v1/knowledge.grpc.pb.h"
+#include "roar/v1/learner.grpc.pb.h"
 #include "roar/v1/sites.grpc.pb.h"
 
 namespace roar {
@@ -22,6 +23,7 @@ struct Client::Impl {
   std::unique_ptr<v1::AffordanceService::Stub> affordances;
   std::unique_ptr<v1::KnowledgeService::Stub> knowledge;
   std::unique_ptr<v1::SiteService::Stub> sites;
+  std::unique_ptr<v1::LearnerService::Stub> learner;
 
   // Runs `call(context)` with the deadline, retrying UNAVAILABLE with back-off.
   template <typename Call>
@@ -113,6 +115,7 @@ Client::Client(ClientOptions options) : impl_(std::make_unique<Impl>()) {
   impl_->affordances = v1::AffordanceService::NewStub(impl_->channel);
   impl_->knowledge = v1::KnowledgeService::NewStub(impl_->channel);
   impl_->sites = v1::SiteService::NewStub(impl_->channel);
+  impl_->learner = v1::LearnerService::NewStub(impl_->channel);
 }
 
 Client::~Client() = default;
@@ -233,6 +236,53 @@ absl::StatusOr<v1::RemoveSiteResponse> Client::RemoveSite(const v1::RemoveSiteRe
 absl::StatusOr<v1::ListSitesResponse> Client::ListSites() {
   return impl_->Unary<v1::ListSitesResponse>("ListSites", impl_->sites, v1::ListSitesRequest{},
                                              &v1::SiteService::Stub::ListSites);
+}
+
+absl::StatusOr<v1::StartTrainingResponse> Client::StartTraining(
+    v1::StartTrainingRequest request) {
+  if (request.request_id().empty()) request.set_request_id(NewRequestId());
+  return impl_->Unary<v1::StartTrainingResponse>("StartTraining", impl_->learner, request,
+                                                 &v1::LearnerService::Stub::StartTraining);
+}
+
+absl::StatusOr<v1::Job> Client::GetJob(const std::string& job_id) {
+  v1::GetJobRequest request;
+  request.set_job_id(job_id);
+  return impl_->Unary<v1::Job>("GetJob", impl_->learner, request,
+                               &v1::LearnerService::Stub::GetJob);
+}
+
+absl::StatusOr<v1::ListJobsResponse> Client::ListJobs(uint32_t limit) {
+  v1::ListJobsRequest request;
+  request.set_limit(limit);
+  return impl_->Unary<v1::ListJobsResponse>("ListJobs", impl_->learner, request,
+                                            &v1::LearnerService::Stub::ListJobs);
+}
+
+absl::StatusOr<v1::Job> Client::CancelJob(const std::string& job_id) {
+  v1::CancelJobRequest request;
+  request.set_job_id(job_id);
+  return impl_->Unary<v1::Job>("CancelJob", impl_->learner, request,
+                               &v1::LearnerService::Stub::CancelJob);
+}
+
+absl::StatusOr<v1::ListModelsResponse> Client::ListModels(uint32_t limit) {
+  v1::ListModelsRequest request;
+  request.set_limit(limit);
+  return impl_->Unary<v1::ListModelsResponse>("ListModels", impl_->learner, request,
+                                              &v1::LearnerService::Stub::ListModels);
+}
+
+absl::StatusOr<v1::Model> Client::ActivateModel(int64_t version) {
+  v1::ActivateModelRequest request;
+  request.set_version(version);
+  return impl_->Unary<v1::Model>("ActivateModel", impl_->learner, request,
+                                 &v1::LearnerService::Stub::ActivateModel);
+}
+
+absl::StatusOr<v1::Model> Client::RollbackModel() {
+  return impl_->Unary<v1::Model>("RollbackModel", impl_->learner, v1::RollbackModelRequest{},
+                                 &v1::LearnerService::Stub::RollbackModel);
 }
 
 }  // namespace roar

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <ctime>
 #include <iostream>
 #include <map>
 #include <set>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_join.h"
 #include "cli_util.h"
 #include "roar/client/client.h"
@@ -821,6 +823,224 @@ int CmdSites(Global& g, Args args) {
   return roar::cli::kExitOk;
 }
 
+// ---------------------------------------------------------------- learn
+
+// A protobuf timestamp as "YYYY-MM-DD HH:MM:SS" (UTC), "-" when unset.
+std::string TimeText(const google::protobuf::Timestamp& ts) {
+  if (ts.seconds() == 0 && ts.nanos() == 0) return "-";
+  time_t t = static_cast<time_t>(ts.seconds());
+  tm parts{};
+  gmtime_r(&t, &parts);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S", &parts);
+  return buf;
+}
+
+const char* JobStateName(v1::JobState s) {
+  switch (s) {
+    case v1::JOB_STATE_QUEUED:
+      return "queued";
+    case v1::JOB_STATE_RUNNING:
+      return "running";
+    case v1::JOB_STATE_SUCCEEDED:
+      return "succeeded";
+    case v1::JOB_STATE_FAILED:
+      return "failed";
+    case v1::JOB_STATE_CANCELLED:
+      return "cancelled";
+    default:
+      return "?";
+  }
+}
+
+bool Finished(v1::JobState s) {
+  return s == v1::JOB_STATE_SUCCEEDED || s == v1::JOB_STATE_FAILED ||
+         s == v1::JOB_STATE_CANCELLED;
+}
+
+// "k=v, ..." sorted by key.
+template <typename Map>
+std::string Pairs(const Map& map, int decimals = -1) {
+  std::map<std::string, std::string> sorted;
+  for (const auto& [k, v] : map) {
+    if constexpr (std::is_arithmetic_v<std::decay_t<decltype(v)>>) {
+      sorted[k] = decimals < 0 ? absl::StrCat(v) : Fixed(v, decimals);
+    } else {
+      sorted[k] = v;
+    }
+  }
+  std::vector<std::string> parts;
+  for (const auto& [k, v] : sorted) parts.push_back(absl::StrCat(k, "=", v));
+  return parts.empty() ? "-" : absl::StrJoin(parts, ", ");
+}
+
+void PrintJob(const v1::Job& j) {
+  std::cout << "job " << j.id() << ": " << j.learner() << " (" << j.trigger() << "), "
+            << JobStateName(j.state()) << ", " << static_cast<int>(j.progress() * 100 + 0.5)
+            << "%\n";
+  if (!j.parameters().empty()) std::cout << "  parameters: " << Pairs(j.parameters()) << "\n";
+  std::cout << "  created " << TimeText(j.created_at()) << ", started "
+            << TimeText(j.started_at()) << ", finished " << TimeText(j.finished_at()) << "\n";
+  if (j.model_version() != 0) std::cout << "  model " << j.model_version() << "\n";
+  if (!j.error().empty()) std::cout << "  error: " << j.error() << "\n";
+  for (const auto& line : j.log()) std::cout << "  | " << line << "\n";
+}
+
+int CmdLearn(Global& g, Args args) {
+  std::vector<std::string> rest, params;
+  std::string learner;
+  bool wait = false;
+  int limit = 0;
+  ArgParser p("roar learn",
+              "train [--learner ha|mmr] [--param K=V,...] [--wait] | jobs [JOB] | cancel JOB |\n"
+              "       models | activate VERSION | rollback",
+              "Background learning. `train` starts a training job (its id is printed; --wait\n"
+              "follows it to the end); `jobs` lists jobs with state and progress (one JOB: its\n"
+              "log); `models` lists the models, the active one marked, with parameters,\n"
+              "training size and held-out metrics; `activate` makes a model active; `rollback`\n"
+              "re-activates the model active before the current one.");
+  AddGlobal(p, g);
+  p.Rest("ARGS", &rest, "train, jobs [JOB], cancel JOB, models, activate VERSION or rollback")
+      .Option("learner", &learner, "NAME", "train: ha or mmr (default: the server's first)")
+      .Option("param", &params, "K=V,...", "train: learner parameters")
+      .Flag("wait", &wait, "train: wait for the job to end; exit 1 unless it succeeded")
+      .Option("limit", &limit, "N", "jobs, models: at most N (0: the server's default)");
+  if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
+  if (limit < 0) return Usage(absl::InvalidArgumentError("--limit must be >= 0"));
+  auto client = MakeClient(g);
+  const std::string verb = rest.empty() ? "" : rest[0];
+  auto usage = [&](const char* text) { return Usage(absl::InvalidArgumentError(text)); };
+  if (verb == "train") {
+    if (rest.size() != 1) return usage("usage: roar learn train [--learner NAME] [--wait]");
+    v1::StartTrainingRequest req;
+    req.set_learner(learner);
+    for (const auto& kv : params) {
+      auto eq = kv.find('=');
+      if (eq == std::string::npos || eq == 0) {
+        return Usage(
+            absl::InvalidArgumentError(absl::StrCat("--param '", kv, "' is not KEY=VALUE")));
+      }
+      (*req.mutable_parameters())[kv.substr(0, eq)] = kv.substr(eq + 1);
+    }
+    auto started = client.StartTraining(req);
+    if (!started.ok()) return Fail(started.status());
+    if (!wait) {
+      if (g.json) {
+        std::cout << roar::cli::ToJson(*started) << "\n";
+      } else {
+        std::cout << "job " << started->job_id() << " queued\n";
+      }
+      return roar::cli::kExitOk;
+    }
+    // Follows the job: its new log lines on stderr, the outcome on stdout.
+    int shown = 0;
+    absl::StatusOr<v1::Job> job;
+    while (true) {
+      job = client.GetJob(started->job_id());
+      if (!job.ok()) return Fail(job.status());
+      for (; shown < job->log_size(); ++shown) {
+        std::cerr << "job " << job->id() << ": " << job->log(shown) << "\n";
+      }
+      if (Finished(job->state())) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    if (g.json) {
+      std::cout << roar::cli::ToJson(*job) << "\n";
+    } else {
+      std::cout << "job " << job->id() << " " << JobStateName(job->state());
+      if (job->model_version() != 0) std::cout << ": model " << job->model_version();
+      if (!job->error().empty()) std::cout << ": " << job->error();
+      std::cout << "\n";
+    }
+    return job->state() == v1::JOB_STATE_SUCCEEDED ? roar::cli::kExitOk
+                                                   : roar::cli::kExitFailure;
+  }
+  if (verb == "jobs" && rest.size() == 2) {
+    auto job = client.GetJob(rest[1]);
+    if (!job.ok()) return Fail(job.status());
+    if (g.json) {
+      std::cout << roar::cli::ToJson(*job) << "\n";
+    } else {
+      PrintJob(*job);
+    }
+    return roar::cli::kExitOk;
+  }
+  if (verb == "jobs" && rest.size() == 1) {
+    auto jobs = client.ListJobs(static_cast<uint32_t>(limit));
+    if (!jobs.ok()) return Fail(jobs.status());
+    if (g.json) {
+      std::cout << roar::cli::ToJson(*jobs) << "\n";
+      return roar::cli::kExitOk;
+    }
+    Table t({"job", "learner", "trigger", "state", "progress", "model", "created", "last"});
+    for (const auto& j : jobs->jobs()) {
+      std::string last = !j.error().empty() ? j.error() : j.log().empty() ? "" : *j.log().rbegin();
+      t.Add({j.id(), j.learner(), j.trigger(), JobStateName(j.state()),
+             absl::StrCat(static_cast<int>(j.progress() * 100 + 0.5), "%"),
+             j.model_version() == 0 ? "-" : std::to_string(j.model_version()),
+             TimeText(j.created_at()), last});
+    }
+    std::cout << jobs->jobs_size() << " job" << (jobs->jobs_size() == 1 ? "" : "s") << "\n";
+    if (!t.empty()) std::cout << t.Render();
+    return roar::cli::kExitOk;
+  }
+  if (verb == "cancel") {
+    if (rest.size() != 2) return usage("usage: roar learn cancel JOB");
+    auto job = client.CancelJob(rest[1]);
+    if (!job.ok()) return Fail(job.status());
+    if (g.json) {
+      std::cout << roar::cli::ToJson(*job) << "\n";
+    } else {
+      std::cout << "job " << job->id() << " " << JobStateName(job->state()) << "\n";
+    }
+    return roar::cli::kExitOk;
+  }
+  if (verb == "models") {
+    if (rest.size() != 1) return usage("usage: roar learn models [--limit N]");
+    auto models = client.ListModels(static_cast<uint32_t>(limit));
+    if (!models.ok()) return Fail(models.status());
+    if (g.json) {
+      std::cout << roar::cli::ToJson(*models) << "\n";
+      return roar::cli::kExitOk;
+    }
+    Table t({"version", "learner", "active", "status", "trained", "cells", "predictions",
+             "metrics", "parameters", "reason"});
+    for (const auto& m : models->models()) {
+      t.Add({std::to_string(m.version()), m.learner(), m.active() ? "active" : "", m.status(),
+             TimeText(m.trained_at()), std::to_string(m.training_size()),
+             m.predictions_pruned() ? "pruned" : std::to_string(m.prediction_count()),
+             Pairs(m.metrics(), 4), Pairs(m.parameters()), m.reason()});
+    }
+    std::cout << models->models_size() << " model" << (models->models_size() == 1 ? "" : "s")
+              << "\n";
+    if (!t.empty()) std::cout << t.Render();
+    return roar::cli::kExitOk;
+  }
+  if (verb == "activate" || verb == "rollback") {
+    absl::StatusOr<v1::Model> model;
+    if (verb == "activate") {
+      int64_t version = 0;
+      if (rest.size() != 2 || !absl::SimpleAtoi(rest[1], &version) || version <= 0) {
+        return usage("usage: roar learn activate VERSION (a model version > 0)");
+      }
+      model = client.ActivateModel(version);
+    } else {
+      if (rest.size() != 1) return usage("usage: roar learn rollback");
+      model = client.RollbackModel();
+    }
+    if (!model.ok()) return Fail(model.status());
+    if (g.json) {
+      std::cout << roar::cli::ToJson(*model) << "\n";
+    } else {
+      std::cout << "model " << model->version() << " (" << model->learner() << ") is active\n";
+    }
+    return roar::cli::kExitOk;
+  }
+  return usage(
+      "usage: roar learn train [--learner NAME] [--wait] | jobs [JOB] | cancel JOB | models | "
+      "activate VERSION | rollback");
+}
+
 constexpr const char* kCommands =
     "commands:\n"
     "  health [SERVICE]                    whether the server serves (grpc.health.v1)\n"
@@ -837,6 +1057,7 @@ constexpr const char* kCommands =
     "  watch [--from REVISION]             stream changes\n"
     "  sites list | add NAME --dsn URI | remove NAME   peer sites (logical replication)\n"
     "  sites list | add NAME --dsn URI | remove NAME   peer sites (replication)\n"
+    "  learn train|jobs|cancel|models|activate|rollback  background learning and models\n"
     "\n"
     "Global options (--server, --json, --timeout-ms) may also follow the command.\n"
     "`roar COMMAND --help` describes one command.\n"
@@ -869,6 +1090,7 @@ int main(int argc, char** argv) {
       {"import", CmdImport},         {"features", CmdFeatures},
       {"predicates", CmdPredicates}, {"list", CmdList},
       {"watch", CmdWatch},           {"sites", CmdSites},
+      {"learn", CmdLearn},
   };
   if (cmd_index == all.size()) {
     ArgParser p("roar", "[--server ADDR] [--json] COMMAND [ARGS...]",

@@ -208,7 +208,12 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
       Lost(payloads.status());
       return false;
     }
-    for (const auto& p : *payloads) Parse(p);
+    size_t evidence = 0;
+    for (const auto& p : *payloads) {
+      Parse(p);
+      if (p.starts_with("facts:")) ++evidence;
+    }
+    if (evidence > 0 && options.on_evidence) options.on_evidence(evidence);
     bool pending = !objects.empty() || !features.empty() || predicates || model;
     if (pending && !flush_armed) {
       flush_armed = true;

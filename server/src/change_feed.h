@@ -3,6 +3,7 @@
 // logs the changes. Survives database restarts (reconnects and reloads).
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -22,6 +23,10 @@ struct ChangeFeedOptions {
   std::chrono::milliseconds coalesce{5};
   // Longest wait between reconnection attempts.
   std::chrono::milliseconds max_backoff{500};
+  // Called on the feed's strand with the number of new-evidence
+  // notifications (one per committed transaction and object) as they arrive
+  // (e.g. to schedule retraining); may be empty.
+  std::function<void(size_t)> on_evidence;
 };
 
 class ChangeFeed {

@@ -27,6 +27,12 @@ int main(int argc, char** argv) {
   int change_log = static_cast<int>(options.change_log_capacity);
   std::string replication_password_file;
   std::string pg_log;
+  std::string learners = "ha";
+  int64_t retrain_after_observations =
+      static_cast<int64_t>(options.learning.retrain_after_observations);
+  int64_t retrain_after_s = options.learning.retrain_after.count();
+  int64_t predictions_per_object = static_cast<int64_t>(options.learning.predictions_per_object);
+  int64_t model_retention = static_cast<int64_t>(options.learning.model_retention);
   roar::cli::ArgParser args("roar-server", "[options]",
                             "Serves ROAR's affordance knowledge over gRPC, backed by PostgreSQL.\n"
                             "Without --db it runs its own PostgreSQL cluster in --data-dir.");
@@ -50,6 +56,19 @@ int main(int argc, char** argv) {
               "address the embedded cluster listens on with --pg-port")
       .Option("pg-log", &pg_log, "FILE",
               "with --db: the PostgreSQL server log, read for the errors of subscriptions to peers")
+      .Option("learners", &learners, "off|ha|mmr|both",
+              "learners of the background training (both: one job each; the better is promoted)")
+      .Option("retrain-after-observations", &retrain_after_observations, "N",
+              "retrain after N new evidence notifications (one per transaction and object; 0: "
+              "never)")
+      .Option("retrain-after", &retrain_after_s, "SECONDS",
+              "retrain this long after the last training when new evidence arrived (0: never)")
+      .Option("prediction-floor", &options.learning.prediction_floor, "X",
+              "store predictions with confidence >= X (of cells predicted to hold)")
+      .Option("predictions-per-object", &predictions_per_object, "N",
+              "store at most N predictions per object, best first")
+      .Option("model-retention", &model_retention, "N",
+              "keep the predictions of the N newest models (and of the active one)")
       .Flag("version", &version, "print the version and exit");
   auto parsed = args.Parse(argc, argv);
   if (!parsed.ok()) {
@@ -70,6 +89,28 @@ int main(int argc, char** argv) {
     std::cerr << "roar-server: --db-connections, --max-batch and --change-log must be at least 1\n";
     return roar::cli::kExitUsage;
   }
+  if (learners == "off") {
+    options.learning.learners.clear();
+  } else if (learners == "both") {
+    options.learning.learners = {"ha", "mmr"};
+  } else if (learners == "ha" || learners == "mmr") {
+    options.learning.learners = {learners};
+  } else {
+    std::cerr << "roar-server: --learners '" << learners << "' is not off, ha, mmr or both\n";
+    return roar::cli::kExitUsage;
+  }
+  if (retrain_after_observations < 0 || retrain_after_s < 0 || predictions_per_object < 1 ||
+      model_retention < 1 || !(options.learning.prediction_floor >= 0) ||
+      options.learning.prediction_floor > 1) {
+    std::cerr << "roar-server: --retrain-after-observations and --retrain-after must be >= 0, "
+                 "--predictions-per-object and --model-retention >= 1, --prediction-floor in "
+                 "[0, 1]\n";
+    return roar::cli::kExitUsage;
+  }
+  options.learning.retrain_after_observations = static_cast<uint64_t>(retrain_after_observations);
+  options.learning.retrain_after = std::chrono::seconds(retrain_after_s);
+  options.learning.predictions_per_object = static_cast<size_t>(predictions_per_object);
+  options.learning.model_retention = static_cast<size_t>(model_retention);
   options.db_connections = static_cast<size_t>(db_connections);
   options.max_batch = static_cast<size_t>(max_batch);
   options.change_log_capacity = static_cast<size_t>(change_log);

@@ -18,6 +18,8 @@
 #include "change_feed.h"
 #include "change_log.h"
 #include "knowledge_service.h"
+#include "learner_service.h"
+#include "learning.h"
 #include "read_model.h"
 #include "roar/common/log.h"
 #include "roar/common/status.h"
@@ -57,6 +59,9 @@ struct Server::Impl {
   std::unique_ptr<asio::thread_pool> db_pool;
 
   std::unique_ptr<Store> store;
+  // Training runs on its own low-priority thread (see learning.h); declared
+  // before the feed, which reports evidence to it.
+  std::unique_ptr<Learning> learning;
   SnapshotHolder holder;
   std::unique_ptr<ChangeLog> log;
   std::unique_ptr<ChangeFeed> feed;
@@ -64,12 +69,14 @@ struct Server::Impl {
   std::unique_ptr<KnowledgeServiceImpl> knowledge;
   std::unique_ptr<SiteAdmin> site_admin;
   std::unique_ptr<SiteServiceImpl> sites;
+  std::unique_ptr<LearnerServiceImpl> learner_service;
   std::unique_ptr<grpc::Server> grpc_server;
   int port = 0;
   bool stopped = false;
 
   ~Impl() {
-    // Also on a failed start: stop the executor before what it uses.
+    // Also on a failed start: stop the executors before what they use.
+    if (learning) learning->Stop();
     if (feed) feed->Stop();
     work.reset();
     io.stop();
@@ -121,8 +128,15 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   impl->log = std::make_unique<ChangeLog>(opt.change_log_capacity, NewInstanceId());
   impl->work = std::make_unique<asio::executor_work_guard<asio::io_context::executor_type>>(
       impl->io.get_executor());
-  impl->feed =
-      std::make_unique<ChangeFeed>(impl->io, impl->conninfo, &impl->holder, impl->log.get());
+  impl->learning =
+      std::make_unique<Learning>(impl->conninfo, opt.learning, impl->log->instance());
+  ROAR_RETURN_IF_ERROR(impl->learning->Start());
+  ChangeFeedOptions feed_options;
+  feed_options.on_evidence = [learning = impl->learning.get()](size_t n) {
+    learning->OnEvidence(n);
+  };
+  impl->feed = std::make_unique<ChangeFeed>(impl->io, impl->conninfo, &impl->holder,
+                                            impl->log.get(), feed_options);
   ROAR_RETURN_IF_ERROR(impl->feed->Start());
   impl->io_threads.emplace_back([io = &impl->io] { io->run(); });
 
@@ -132,6 +146,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   impl->site_admin = std::make_unique<SiteAdmin>(impl->conninfo, opt.site,
                                                  impl->pg ? impl->pg->log_file() : opt.pg_log);
   impl->sites = std::make_unique<SiteServiceImpl>(impl->site_admin.get(), impl->db_pool.get());
+  impl->learner_service =
+      std::make_unique<LearnerServiceImpl>(impl->learning.get(), impl->db_pool.get());
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
@@ -143,6 +159,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   builder.RegisterService(impl->affordances.get());
   builder.RegisterService(impl->knowledge.get());
   builder.RegisterService(impl->sites.get());
+  builder.RegisterService(impl->learner_service.get());
   if (opt.configure_builder) opt.configure_builder(builder);
   impl->grpc_server = builder.BuildAndStart();
   if (impl->grpc_server == nullptr || impl->port == 0) {
@@ -175,6 +192,7 @@ void Server::Shutdown(std::chrono::milliseconds grace) {
   impl_->affordances->CloseStreams();
   impl_->grpc_server->Shutdown(std::chrono::system_clock::now() + grace);
   impl_->grpc_server->Wait();
+  impl_->learning->Stop();
   impl_->feed->Stop();
   impl_->work.reset();
   impl_->io.stop();

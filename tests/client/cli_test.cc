@@ -151,5 +151,62 @@ TEST_F(Cli, WatchPrintsChanges) {
       << watch.Stdout();
 }
 
+TEST(CliLearn, TrainsListsActivatesAndRollsBackModels) {
+  auto options = roar::testing::ServerOptionsFor(roar::testing::FreshDatabase());
+  options.learning.learners = {"ha"};
+  options.learning.retrain_after_observations = 0;
+  auto server = server::Server::Start(options);
+  ROAR_ASSERT_OK(server);
+  auto roar = [&](std::vector<std::string> args) {
+    std::vector<std::string> argv = {CliBinary(), "--server", (*server)->address()};
+    argv.insert(argv.end(), args.begin(), args.end());
+    return RunCommand(argv);
+  };
+  ASSERT_EQ(roar({"import", SourcePath("robot/scenarios/salad/roar-table2.csv")}).exit_code, 0);
+  auto models = roar({"learn", "models"});
+  EXPECT_EQ(models.exit_code, 0) << models.err;
+  EXPECT_EQ(models.out, "0 models\n");
+
+  auto train = roar({"learn", "train", "--learner", "ha", "--wait"});
+  ASSERT_EQ(train.exit_code, 0) << train.err;
+  EXPECT_NE(train.out.find("job 1 succeeded: model 1"), std::string::npos) << train.out;
+  EXPECT_NE(train.err.find("validating ha"), std::string::npos) << "the log, as it goes";
+  // The same learner on the same data is not worse: promoted.
+  auto queued = roar({"learn", "train", "--param", "dims=16"});
+  EXPECT_EQ(queued.exit_code, 0) << queued.err;
+  EXPECT_NE(queued.out.find("job 2 queued"), std::string::npos) << queued.out;
+  ASSERT_TRUE(WaitFor(
+      [&] { return roar({"learn", "jobs", "2"}).out.find("succeeded") != std::string::npos; },
+      std::chrono::seconds(30)));
+
+  auto jobs = roar({"learn", "jobs"});
+  EXPECT_EQ(jobs.exit_code, 0);
+  EXPECT_NE(jobs.out.find("2 jobs"), std::string::npos) << jobs.out;
+  EXPECT_NE(jobs.out.find("request"), std::string::npos) << jobs.out;
+  auto one = roar({"learn", "jobs", "1"});
+  EXPECT_NE(one.out.find("| "), std::string::npos) << "a job's log\n" << one.out;
+  models = roar({"learn", "models"});
+  EXPECT_NE(models.out.find("2 models"), std::string::npos) << models.out;
+  EXPECT_NE(models.out.find("active"), std::string::npos) << models.out;
+  EXPECT_NE(models.out.find("held_out_auc="), std::string::npos) << models.out;
+  EXPECT_NE(models.out.find("dims=16"), std::string::npos) << models.out;
+  EXPECT_EQ(models.out.find("rejected"), std::string::npos) << models.out;
+  auto json = roar({"learn", "models", "--json"});
+  EXPECT_NE(json.out.find("\"training_size\""), std::string::npos) << json.out;
+
+  auto activate = roar({"learn", "activate", "1"});
+  EXPECT_EQ(activate.exit_code, 0) << activate.err;
+  EXPECT_EQ(activate.out, "model 1 (ha) is active\n");
+  auto rollback = roar({"learn", "rollback"});
+  EXPECT_EQ(rollback.exit_code, 0) << rollback.err;
+  EXPECT_EQ(rollback.out, "model 2 (ha) is active\n");
+  EXPECT_NE(roar({"learn", "models"}).out.find("retired"), std::string::npos);
+  EXPECT_EQ(roar({"learn", "activate", "99"}).exit_code, 3);
+  EXPECT_EQ(roar({"learn", "activate", "x"}).exit_code, 2);
+  EXPECT_EQ(roar({"learn", "jobs", "77"}).exit_code, 3);
+  EXPECT_EQ(roar({"learn", "train", "--learner", "nope"}).exit_code, 2);
+  EXPECT_EQ(roar({"learn", "fly"}).exit_code, 2);
+}
+
 }  // namespace
 }  // namespace roar

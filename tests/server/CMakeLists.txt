@@ -16,3 +16,9 @@ roar_test(server_change_feed_test SOURCES change_feed_test.cc
           DEPENDS roar::server roar::client PkgConfig::PQXX)
 roar_test(server_sites_test SOURCES sites_test.cc
           DEPENDS roar::server roar::client PkgConfig::PQXX TIMEOUT 600)
+roar_test(server_learning_test SOURCES learning_test.cc
+          DEPENDS roar::server roar::client PkgConfig::PQXX)
+roar_test(server_learning_store_test SOURCES learning_store_test.cc
+          DEPENDS roar::server roar::client PkgConfig::PQXX)
+roar_test(server_learner_service_test SOURCES learner_service_test.cc
+          DEPENDS roar::server roar::client)

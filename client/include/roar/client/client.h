@@ -10,6 +10,7 @@
 #include "absl/status/statusor.h"
 #include "roar/v1/affordance.pb.h"
 #include "roar/v1/knowledge.pb.h"
+#include "roar/v1/learner.pb.h"
 #include "roar/v1/sites.pb.h"
 
 namespace roar {
@@ -87,6 +88,17 @@ class Client {
   absl::StatusOr<v1::Site> AddSite(const v1::AddSiteRequest& request);
   absl::StatusOr<v1::RemoveSiteResponse> RemoveSite(const v1::RemoveSiteRequest& request);
   absl::StatusOr<v1::ListSitesResponse> ListSites();
+
+  // LearnerService (see proto/roar/v1/learner.proto): training jobs and
+  // models. A StartTraining request without a request id gets a new one, so
+  // that its retries start one job.
+  absl::StatusOr<v1::StartTrainingResponse> StartTraining(v1::StartTrainingRequest request);
+  absl::StatusOr<v1::Job> GetJob(const std::string& job_id);
+  absl::StatusOr<v1::ListJobsResponse> ListJobs(uint32_t limit = 0);
+  absl::StatusOr<v1::Job> CancelJob(const std::string& job_id);
+  absl::StatusOr<v1::ListModelsResponse> ListModels(uint32_t limit = 0);
+  absl::StatusOr<v1::Model> ActivateModel(int64_t version);
+  absl::StatusOr<v1::Model> RollbackModel();
 
   const ClientOptions& options() const;
 

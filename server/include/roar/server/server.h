@@ -8,6 +8,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "absl/status/statusor.h"
 
@@ -18,6 +19,31 @@ class ServerBuilder;
 namespace roar::server {
 
 class EmbeddedPostgres;
+
+// Background learning: which learners retrain when, and what they store.
+struct LearningOptions {
+  // Learners the schedule trains, one job each, in order ("ha", "mmr"); empty:
+  // learning is off (no training; stored models are still served).
+  std::vector<std::string> learners = {"ha"};
+  // Retrain once this much new evidence arrived: each committed transaction
+  // counts the objects it observed (what NOTIFY reports; at start, the
+  // observations newer than the newest model). 0: never.
+  uint64_t retrain_after_observations = 1000;
+  // Retrain this long after the last training if new evidence arrived since
+  // (0: never).
+  std::chrono::seconds retrain_after{3600};
+  // Stored predictions: the unknown cells of each object predicted to hold
+  // (score >= 0.5) with confidence >= prediction_floor, at most
+  // predictions_per_object of them, best first.
+  double prediction_floor = 0.2;
+  size_t predictions_per_object = 50;
+  // Models whose predictions are kept: the newest N and the active one.
+  size_t model_retention = 5;
+  // Share of the known cells withheld to validate a new model (promotion).
+  double validation_fraction = 0.1;
+  // Niceness (0-19) of the training thread, so that serving keeps the CPU.
+  int training_nice = 19;
+};
 
 // Everything roar-server can be configured with.
 struct ServerOptions {
@@ -51,6 +77,8 @@ struct ServerOptions {
   size_t max_batch = 10000;
   // Changes kept for resuming WatchAffordances streams.
   size_t change_log_capacity = 10000;
+  // Background learning.
+  LearningOptions learning;
   // Called with the gRPC builder before the server starts (e.g. to add a
   // service of a benchmark next to ROAR's).
   std::function<void(grpc::ServerBuilder&)> configure_builder;

@@ -1,0 +1,596 @@
+// Background learning: the training thread, the schedule, a job's phases
+// (read, validate, fit, predict, store and promote) and administration.
+#include "learning.h"
+
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <boost/asio/executor_work_guard.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <charconv>
+#include <cmath>
+#include <condition_variable>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <stop_token>
+#include <thread>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "learning_store.h"
+#include "roar/common/log.h"
+#include "roar/common/status.h"
+#include "roar/learners/evaluation.h"
+#include "roar/learners/learner.h"
+
+namespace roar::server {
+namespace asio = boost::asio;
+namespace {
+
+using SteadyClock = std::chrono::steady_clock;
+
+// The metric a candidate is compared on, and the fallback every model has.
+constexpr const char* kHeldOutAuc = "held_out_auc";
+
+absl::StatusOr<int64_t> ParseJobId(const std::string& text) {
+  int64_t id = 0;
+  auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), id);
+  if (text.empty() || ec != std::errc() || end != text.data() + text.size() || id <= 0) {
+    return absl::InvalidArgumentError(absl::StrCat("job_id: '", text, "' is not a job id"));
+  }
+  return id;
+}
+
+// Checks a learner name and its parameter names before a job is queued.
+absl::Status CheckLearner(const std::string& name, const std::map<std::string, std::string>& params) {
+  auto learner = learners::MakeLearner(name);
+  if (!learner.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("learner: '", name, "' is not one of ",
+                                                   absl::StrJoin(learners::LearnerNames(), ", ")));
+  }
+  std::set<std::string> known;
+  for (const auto& [k, help] : (*learner)->ParamHelp()) known.insert(k);
+  for (const auto& [k, v] : params) {
+    if (!known.count(k)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("parameters: '", k, "' is not a parameter of ", name, " (",
+                       absl::StrJoin(known, ", "), ")"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+// The tensor of the facts and features (known cells with their belief as
+// score and their total evidence weight as weight).
+absl::StatusOr<learners::RelationTensor> TensorOf(const TrainingData& data) {
+  learners::RelationTensor t(learners::TensorKind::kAffordance);
+  for (const auto& f : data.facts) {
+    ROAR_RETURN_IF_ERROR(t.Add(f.object, f.action, f.role, f.score, f.weight));
+  }
+  for (const auto& f : data.features) ROAR_RETURN_IF_ERROR(t.SetFeature(f.object, f.feature, f.value));
+  return t;
+}
+
+// The predictions worth storing: for every object, the cells of the
+// (action, role) columns that hold a known cell somewhere, unknown for the
+// object, predicted to hold (score >= 0.5) with confidence >= `floor`; at
+// most `per_object` of them, best first.
+absl::StatusOr<std::vector<CellPrediction>> PredictMissing(const learners::Model& model,
+                                                           const learners::RelationTensor& t,
+                                                           double floor, size_t per_object,
+                                                           const std::stop_token& stop) {
+  std::set<std::pair<int32_t, int32_t>> column_set;
+  for (const auto& c : t.cells()) column_set.emplace(c.key.action, c.key.role);
+  const std::vector<std::pair<int32_t, int32_t>> columns(column_set.begin(), column_set.end());
+  std::vector<CellPrediction> out;
+  std::vector<learners::CellKey> keys;
+  std::vector<learners::Prediction> preds;
+  std::vector<size_t> order;
+  for (int32_t o = 0; o < t.objects().size(); ++o) {
+    if (o % 256 == 0 && stop.stop_requested()) return absl::CancelledError("cancelled");
+    keys.clear();
+    for (const auto& [a, r] : columns) {
+      learners::CellKey k{o, a, r};
+      if (t.Find(k) == nullptr) keys.push_back(k);
+    }
+    preds.resize(keys.size());
+    model.Predict(keys, preds);
+    order.clear();
+    for (size_t i = 0; i < keys.size(); ++i) {
+      if (preds[i].score >= 0.5 && preds[i].confidence >= floor) order.push_back(i);
+    }
+    const size_t n = std::min(order.size(), per_object);
+    std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(n), order.end(),
+                      [&](size_t a, size_t b) {
+                        if (preds[a].score != preds[b].score) return preds[a].score > preds[b].score;
+                        return a < b;
+                      });
+    for (size_t i = 0; i < n; ++i) {
+      const auto& k = keys[order[i]];
+      out.push_back(CellPrediction{t.objects().Name(k.object), t.actions().Name(k.action),
+                                   t.roles().Name(k.role), preds[order[i]].score,
+                                   preds[order[i]].confidence});
+    }
+  }
+  return out;
+}
+
+// Promotion: a candidate replaces the active model if its validation metric
+// is not worse than the one stored with the active model; compared on the
+// same metric (AUC on labelled cells or MRR on positive ones, whichever the
+// validation slice allowed), else on the held-out AUC every model has.
+Promotion Decide(const std::map<std::string, double>& candidate, const std::string& metric,
+                 const ActiveModel& active) {
+  if (active.version == 0) return {true, "no model was active"};
+  for (const std::string& name : {metric, std::string(kHeldOutAuc)}) {
+    auto c = candidate.find(name);
+    auto a = active.metrics.find(name);
+    if (c == candidate.end() || a == active.metrics.end() || !std::isfinite(a->second)) continue;
+    if (!std::isfinite(c->second)) continue;
+    if (c->second >= a->second) {
+      return {true, absl::StrFormat("%s %.4f >= %.4f of model %d", name, c->second, a->second,
+                                    active.version)};
+    }
+    return {false, absl::StrFormat("%s %.4f < %.4f of the active model %d", name, c->second,
+                                   a->second, active.version)};
+  }
+  return {false, absl::StrCat("no metric comparable with the active model ", active.version)};
+}
+
+std::string SnapshotJson(const TrainingData& data, const learners::RelationTensor& t) {
+  nlohmann::json j;
+  j["observations"] = data.observations;
+  j["newest_observation_ids"] = data.newest_ids;
+  j["cells"] = t.cells().size();
+  j["objects"] = t.objects().size();
+  j["features"] = data.features.size();
+  return j.dump();
+}
+
+}  // namespace
+
+struct Learning::Impl {
+  Impl(std::string conninfo, LearningOptions o, std::string inst)
+      : options(std::move(o)),
+        instance(std::move(inst)),
+        store(std::move(conninfo), instance),
+        work(asio::make_work_guard(io)),
+        timer(io) {}
+
+  LearningOptions options;
+  std::string instance;
+  LearningStore store;
+
+  // The training executor: one thread, at low priority.
+  asio::io_context io;
+  asio::executor_work_guard<asio::io_context::executor_type> work;
+  asio::steady_timer timer;
+  std::thread thread;
+
+  // The schedule (training thread only).
+  uint64_t pending = 0;  // evidence since the last job began
+  int scheduled = 0;     // scheduled jobs queued or running
+  bool timer_armed = false;
+  SteadyClock::time_point last_training = SteadyClock::now();
+
+  // The running job, shared with the RPC threads.
+  std::mutex mu;
+  std::condition_variable ended;
+  int64_t running = 0;
+  std::stop_source stop;
+  std::string cancel_reason;
+  double progress = 0;
+  std::vector<std::string> log;
+  bool stopping = false;
+  bool started = false;
+
+  bool enabled() const { return !options.learners.empty(); }
+
+  void Run() {
+    // Niceness is per thread on Linux; serving threads keep theirs.
+    if (setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)),
+                    options.training_nice) != 0) {
+      log::Warning("training_priority").Kv("error", std::strerror(errno));
+    }
+    io.run();
+  }
+
+  // ------------------------------------------------------------ schedule
+
+  void MaybeSchedule() {
+    if (!enabled() || scheduled > 0) return;
+    {
+      std::lock_guard lock(mu);
+      if (stopping) return;
+    }
+    if (options.retrain_after_observations > 0 && pending >= options.retrain_after_observations) {
+      if (Unseen()) Queue("evidence");
+      return;
+    }
+    if (pending == 0 || options.retrain_after.count() == 0 || timer_armed) return;
+    timer_armed = true;
+    timer.expires_at(std::max(SteadyClock::now(), last_training + options.retrain_after));
+    timer.async_wait([this](boost::system::error_code ec) {
+      timer_armed = false;
+      if (ec || scheduled > 0 || pending == 0) return;
+      if (Unseen()) Queue("schedule");
+    });
+  }
+
+  // Whether some observation is newer than the newest model: notifications
+  // may also count evidence that a job had already read when they arrived.
+  // (Asked only once evidence arrived, so an idle server stays quiet.)
+  bool Unseen() {
+    auto n = store.ObservationsSinceNewestModel();
+    if (!n.ok()) return true;  // the job will say what is wrong
+    if (*n == 0) pending = 0;
+    return *n > 0;
+  }
+
+  // Queues one job per scheduled learner.
+  void Queue(const std::string& trigger) {
+    timer.cancel();
+    for (const auto& learner : options.learners) {
+      JobSpec spec;
+      spec.learner = learner;
+      spec.trigger = trigger;
+      auto job = store.CreateJob(spec, std::chrono::system_clock::now() + std::chrono::seconds(30));
+      if (!job.ok()) {
+        log::Warning("training_not_scheduled").Kv("error", job.status().ToString());
+        return;
+      }
+      log::Info("training_scheduled")
+          .Kv("job", job->first.id())
+          .Kv("learner", learner)
+          .Kv("trigger", trigger)
+          .Kv("pending_evidence", pending);
+      ++scheduled;
+      Enqueue(std::stoll(job->first.id()), spec);
+    }
+  }
+
+  void Enqueue(int64_t id, JobSpec spec) {
+    asio::post(io, [this, id, spec = std::move(spec)] { RunJob(id, spec); });
+  }
+
+  // ------------------------------------------------------------ a job
+
+  void Log(const std::string& line, double at) {
+    std::lock_guard lock(mu);
+    log.push_back(line);
+    progress = at;
+  }
+
+  std::vector<std::string> LogCopy() {
+    std::lock_guard lock(mu);
+    return log;
+  }
+
+  void RunJob(int64_t id, const JobSpec& spec) {
+    std::stop_token token;
+    {
+      std::lock_guard lock(mu);
+      if (stopping) return;
+      running = id;
+      stop = std::stop_source();
+      token = stop.get_token();
+      cancel_reason = "cancelled";
+      progress = 0;
+      log.clear();
+    }
+    auto begun = store.BeginJob(id);
+    if (!begun.ok() || !*begun) {
+      if (!begun.ok()) log::Warning("training_not_started").Kv("job", id).Kv("error", begun.status().ToString());
+      Finished(id, spec);
+      return;
+    }
+    pending = 0;
+    last_training = SteadyClock::now();
+    log::Info("training_started").Kv("job", id).Kv("learner", spec.learner).Kv("trigger", spec.trigger);
+    absl::Status s = Train(id, spec, token);
+    if (!s.ok()) {
+      bool cancelled = s.code() == absl::StatusCode::kCancelled || token.stop_requested();
+      std::string error;
+      {
+        std::lock_guard lock(mu);
+        error = cancelled ? cancel_reason : std::string(s.message());
+        log.push_back(error);
+      }
+      log::Info("training_ended")
+          .Kv("job", id)
+          .Kv("state", cancelled ? "cancelled" : "failed")
+          .Kv("error", error);
+      if (absl::Status e = store.EndJob(id, cancelled ? "cancelled" : "failed", error, LogCopy());
+          !e.ok()) {
+        log::Warning("training_end_not_recorded").Kv("job", id).Kv("error", e.ToString());
+      }
+    }
+    Finished(id, spec);
+  }
+
+  void Finished(int64_t, const JobSpec& spec) {
+    {
+      std::lock_guard lock(mu);
+      running = 0;
+    }
+    ended.notify_all();
+    if (spec.trigger != "request") --scheduled;
+    MaybeSchedule();
+  }
+
+  absl::Status Train(int64_t id, const JobSpec& spec, const std::stop_token& stop) {
+    const auto t0 = SteadyClock::now();
+    auto at = [&] { return std::chrono::duration<double>(SteadyClock::now() - t0).count(); };
+    auto phase = [&](const std::string& text, double progress_at) {
+      Log(absl::StrFormat("%.2f s: %s", at(), text), progress_at);
+      if (absl::Status s = store.UpdateJob(id, progress_at, LogCopy()); !s.ok()) {
+        log::Warning("training_progress_not_recorded").Kv("job", id).Kv("error", s.ToString());
+      }
+      // Between phases, give the serving threads the processor first.
+      std::this_thread::yield();
+    };
+    auto cancelled = [&]() -> absl::Status {
+      return stop.stop_requested() ? absl::CancelledError("cancelled") : absl::OkStatus();
+    };
+
+    phase("reading the training data", 0.01);
+    ROAR_ASSIGN_OR_RETURN(TrainingData data, store.LoadTrainingData());
+    ROAR_ASSIGN_OR_RETURN(learners::RelationTensor tensor, TensorOf(data));
+    if (tensor.cells().empty()) return absl::FailedPreconditionError("no facts to learn from");
+    ROAR_ASSIGN_OR_RETURN(auto learner, learners::MakeLearner(spec.learner));
+    ROAR_RETURN_IF_ERROR(cancelled());
+
+    // Fit progress goes to memory (GetJob shows it) and, at most once a
+    // second, to the job's row.
+    auto last_write = SteadyClock::now();
+    auto fit_options = [&](double from, double to) {
+      learners::FitOptions o;
+      o.stop = stop;
+      o.threads = 1;
+      o.params = learners::Params(spec.parameters.begin(), spec.parameters.end());
+      o.progress = [this, id, from, to, &last_write](double f, std::string_view) {
+        double p = from + (to - from) * std::clamp(f, 0.0, 1.0);
+        {
+          std::lock_guard lock(mu);
+          progress = p;
+        }
+        if (SteadyClock::now() - last_write > std::chrono::seconds(1)) {
+          last_write = SteadyClock::now();
+          (void)store.UpdateJob(id, p, LogCopy());
+        }
+      };
+      return o;
+    };
+
+    phase(absl::StrFormat("validating %s on %d cells of %d objects (%.0f%% withheld)",
+                          spec.learner, tensor.cells().size(), tensor.objects().size(),
+                          100 * options.validation_fraction),
+          0.05);
+    ROAR_ASSIGN_OR_RETURN(
+        learners::ValidationReport report,
+        learners::Validate(*learner, tensor, fit_options(0.05, 0.45), options.validation_fraction));
+    std::map<std::string, double> metrics = {{kHeldOutAuc, report.auc},
+                                             {"withheld", static_cast<double>(report.withheld)}};
+    if (std::isfinite(report.metric.value)) metrics[report.metric.name] = report.metric.value;
+    ROAR_RETURN_IF_ERROR(cancelled());
+
+    phase(absl::StrFormat("validation: %s %.4f, held-out AUC %.4f on %d withheld cells; fitting",
+                          report.metric.name, report.metric.value, report.auc, report.withheld),
+          0.45);
+    ROAR_ASSIGN_OR_RETURN(auto model, learner->Fit(tensor, fit_options(0.45, 0.85)));
+    ROAR_RETURN_IF_ERROR(cancelled());
+
+    phase("predicting the unknown cells", 0.85);
+    ROAR_ASSIGN_OR_RETURN(auto predictions,
+                          PredictMissing(*model, tensor, options.prediction_floor,
+                                         options.predictions_per_object, stop));
+
+    phase(absl::StrFormat("storing the model and %d predictions", predictions.size()), 0.9);
+    ModelRecord record;
+    record.learner = spec.learner;
+    auto params = model->params();
+    record.parameters.insert(params.begin(), params.end());
+    record.training_size = tensor.cells().size();
+    record.data_snapshot = SnapshotJson(data, tensor);
+    record.metrics = metrics;
+    const std::string metric = report.metric.name;
+    auto rule = [&](const ActiveModel& active) { return Decide(metrics, metric, active); };
+    auto write_started = SteadyClock::now();
+    std::string outcome;
+    auto describe = [&](const StoredModel& s) {
+      double copy_s = std::chrono::duration<double>(SteadyClock::now() - write_started).count();
+      outcome = absl::StrFormat("%.2f s: model %d %s: %s; %d predictions written in %.2f s%s",
+                                at(), s.version, s.promotion.promote ? "promoted" : "rejected",
+                                s.promotion.reason, predictions.size(), copy_s,
+                                s.pruned > 0 ? absl::StrCat("; predictions of ", s.pruned,
+                                                            " older models pruned")
+                                             : "");
+      return outcome;
+    };
+    ROAR_ASSIGN_OR_RETURN(
+        StoredModel stored,
+        store.StoreModel(id, record, predictions, rule, options.model_retention, stop, LogCopy(),
+                         describe));
+    double write_s = std::chrono::duration<double>(SteadyClock::now() - write_started).count();
+    Log(outcome, 1.0);
+    log::Info("training_ended")
+        .Kv("job", id)
+        .Kv("state", "succeeded")
+        .Kv("model_version", stored.version)
+        .Kv("promoted", stored.promotion.promote)
+        .Kv("reason", stored.promotion.reason)
+        .Kv("predictions", predictions.size())
+        .Kv("predictions_per_s", write_s > 0 ? predictions.size() / write_s : 0)
+        .Kv("seconds", at());
+    if (stored.pruned > 0) {
+      log::Info("predictions_pruned").Kv("models", stored.pruned).Kv("retention", options.model_retention);
+    }
+    return absl::OkStatus();
+  }
+
+  // The job's row, with the live progress and log when it runs here.
+  void Overlay(v1::Job* job) {
+    std::lock_guard lock(mu);
+    if (running == 0 || job->id() != std::to_string(running) ||
+        job->state() != v1::JOB_STATE_RUNNING) {
+      return;
+    }
+    job->set_progress(std::max(job->progress(), progress));
+    job->clear_log();
+    for (const auto& line : log) job->add_log(line);
+  }
+};
+
+Learning::Learning(std::string conninfo, LearningOptions options, std::string instance)
+    : impl_(std::make_unique<Impl>(std::move(conninfo), std::move(options), std::move(instance))) {}
+
+Learning::~Learning() { Stop(); }
+
+absl::Status Learning::Start() {
+  ROAR_ASSIGN_OR_RETURN(int64_t interrupted, impl_->store.Open());
+  if (interrupted > 0) log::Warning("training_jobs_interrupted").Kv("jobs", interrupted);
+  if (impl_->enabled()) {
+    ROAR_ASSIGN_OR_RETURN(int64_t unseen, impl_->store.ObservationsSinceNewestModel());
+    impl_->pending = static_cast<uint64_t>(unseen);
+  }
+  log::Info("learning_started")
+      .Kv("learners", impl_->enabled() ? absl::StrJoin(impl_->options.learners, ",") : "off")
+      .Kv("unseen_observations", impl_->pending)
+      .Kv("retrain_after_observations", impl_->options.retrain_after_observations)
+      .Kv("retrain_after_s", impl_->options.retrain_after.count());
+  impl_->started = true;
+  impl_->thread = std::thread([impl = impl_.get()] { impl->Run(); });
+  asio::post(impl_->io, [impl = impl_.get()] { impl->MaybeSchedule(); });
+  return absl::OkStatus();
+}
+
+void Learning::Stop() {
+  {
+    std::lock_guard lock(impl_->mu);
+    if (impl_->stopping) return;
+    impl_->stopping = true;
+    impl_->cancel_reason = "cancelled: the server stopped";
+    impl_->stop.request_stop();
+  }
+  if (!impl_->started) return;
+  if (absl::Status s = impl_->store.CancelQueuedJobsOfThisServer(
+          "cancelled: the server stopped before the job started");
+      !s.ok()) {
+    log::Warning("training_jobs_not_cancelled").Kv("error", s.ToString());
+  }
+  asio::post(impl_->io, [impl = impl_.get()] { impl->timer.cancel(); });
+  impl_->work.reset();
+  impl_->thread.join();
+}
+
+void Learning::OnEvidence(size_t count) {
+  if (!impl_->enabled() || count == 0) return;
+  asio::post(impl_->io, [impl = impl_.get(), count] {
+    impl->pending += count;
+    impl->MaybeSchedule();
+  });
+}
+
+absl::StatusOr<v1::StartTrainingResponse> Learning::StartTraining(
+    const v1::StartTrainingRequest& request, Deadline deadline) {
+  if (!impl_->enabled()) {
+    return absl::FailedPreconditionError(
+        "learning is off on this server (roar-server --learners off)");
+  }
+  JobSpec spec;
+  spec.learner = request.learner().empty() ? impl_->options.learners.front() : request.learner();
+  spec.parameters.insert(request.parameters().begin(), request.parameters().end());
+  spec.request_id = request.request_id();
+  if (spec.request_id.size() > 200) {
+    return absl::InvalidArgumentError("request_id: at most 200 characters");
+  }
+  ROAR_RETURN_IF_ERROR(CheckLearner(spec.learner, spec.parameters));
+  {
+    std::lock_guard lock(impl_->mu);
+    if (impl_->stopping) return absl::UnavailableError("the server is stopping");
+  }
+  ROAR_ASSIGN_OR_RETURN(auto job, impl_->store.CreateJob(spec, deadline));
+  if (job.second) impl_->Enqueue(std::stoll(job.first.id()), spec);
+  v1::StartTrainingResponse resp;
+  resp.set_job_id(job.first.id());
+  return resp;
+}
+
+absl::StatusOr<v1::Job> Learning::GetJob(const v1::GetJobRequest& request, Deadline deadline) {
+  ROAR_ASSIGN_OR_RETURN(int64_t id, ParseJobId(request.job_id()));
+  ROAR_ASSIGN_OR_RETURN(v1::Job job, impl_->store.GetJob(id, deadline));
+  impl_->Overlay(&job);
+  return job;
+}
+
+absl::StatusOr<v1::ListJobsResponse> Learning::ListJobs(const v1::ListJobsRequest& request,
+                                                        Deadline deadline) {
+  if (request.limit() > 1000) return absl::InvalidArgumentError("limit: at most 1000");
+  ROAR_ASSIGN_OR_RETURN(v1::ListJobsResponse resp, impl_->store.ListJobs(request.limit(), deadline));
+  for (auto& job : *resp.mutable_jobs()) impl_->Overlay(&job);
+  return resp;
+}
+
+absl::StatusOr<v1::Job> Learning::CancelJob(const v1::CancelJobRequest& request,
+                                            Deadline deadline) {
+  ROAR_ASSIGN_OR_RETURN(int64_t id, ParseJobId(request.job_id()));
+  // Stops the job if it runs here, and waits for it to end.
+  auto stop_running = [&] {
+    std::unique_lock lock(impl_->mu);
+    if (impl_->running != id) return false;
+    impl_->cancel_reason = "cancelled by request";
+    impl_->stop.request_stop();
+    impl_->ended.wait_until(lock, deadline - std::chrono::milliseconds(200),
+                            [&] { return impl_->running != id; });
+    return true;
+  };
+  bool here = stop_running();
+  if (!here) {
+    ROAR_ASSIGN_OR_RETURN(bool cancelled,
+                          impl_->store.CancelQueuedJob(id, "cancelled by request", deadline));
+    // It may have begun in between.
+    if (!cancelled) here = stop_running();
+  }
+  ROAR_ASSIGN_OR_RETURN(v1::Job job, impl_->store.GetJob(id, deadline));
+  impl_->Overlay(&job);
+  switch (job.state()) {
+    case v1::JOB_STATE_SUCCEEDED:
+    case v1::JOB_STATE_FAILED:
+      return absl::FailedPreconditionError(
+          absl::StrCat("job ", id, " already ",
+                       job.state() == v1::JOB_STATE_SUCCEEDED ? "succeeded" : "failed"));
+    case v1::JOB_STATE_RUNNING:
+      if (!here) {
+        return absl::FailedPreconditionError(
+            absl::StrCat("job ", id, " runs on another server; cancel it there"));
+      }
+      break;  // still stopping when the deadline came
+    default:
+      break;
+  }
+  return job;
+}
+
+absl::StatusOr<v1::ListModelsResponse> Learning::ListModels(const v1::ListModelsRequest& request,
+                                                            Deadline deadline) {
+  return impl_->store.ListModels(request.limit(), deadline);
+}
+
+absl::StatusOr<v1::Model> Learning::ActivateModel(const v1::ActivateModelRequest& request,
+                                                  Deadline deadline) {
+  if (request.version() <= 0) return absl::InvalidArgumentError("version: required (> 0)");
+  return impl_->store.Activate(request.version(), deadline);
+}
+
+absl::StatusOr<v1::Model> Learning::RollbackModel(const v1::RollbackModelRequest&,
+                                                  Deadline deadline) {
+  return impl_->store.Rollback(deadline);
+}
+
+}  // namespace roar::server

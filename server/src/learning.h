@@ -1,0 +1,59 @@
+// Background learning: training jobs on a dedicated low-priority thread of
+// their own Boost.Asio executor (never a gRPC or database-pool thread), the
+// retraining schedule fed by the change notifications, validation and
+// promotion of new models, and model administration.
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "roar/server/server.h"
+#include "roar/v1/learner.pb.h"
+
+namespace roar::server {
+
+// Thread-safe. Every model it stores is a row of roar.models with its
+// predictions; a job that fails or is cancelled changes no model.
+class Learning {
+ public:
+  using Deadline = std::chrono::system_clock::time_point;
+
+  // `instance` is the server's instance id (it tags the jobs).
+  Learning(std::string conninfo, LearningOptions options, std::string instance);
+  ~Learning();  // Stop()s
+
+  // Marks jobs of servers that are gone as interrupted, counts the evidence
+  // the newest model has not seen and starts the training thread.
+  absl::Status Start();
+  // Cancels the running job and the queued ones, and joins the thread.
+  // Idempotent.
+  void Stop();
+
+  // New evidence was committed: `count` (transaction, object) notifications.
+  // Called by the change feed; never blocks.
+  void OnEvidence(size_t count);
+
+  // LearnerService (proto/roar/v1/learner.proto). Each call blocks on the
+  // database: run them off the gRPC threads.
+  absl::StatusOr<v1::StartTrainingResponse> StartTraining(const v1::StartTrainingRequest& request,
+                                                          Deadline deadline);
+  absl::StatusOr<v1::Job> GetJob(const v1::GetJobRequest& request, Deadline deadline);
+  absl::StatusOr<v1::ListJobsResponse> ListJobs(const v1::ListJobsRequest& request,
+                                                Deadline deadline);
+  // Waits (until the deadline) for a running job to stop, then returns it.
+  absl::StatusOr<v1::Job> CancelJob(const v1::CancelJobRequest& request, Deadline deadline);
+  absl::StatusOr<v1::ListModelsResponse> ListModels(const v1::ListModelsRequest& request,
+                                                    Deadline deadline);
+  absl::StatusOr<v1::Model> ActivateModel(const v1::ActivateModelRequest& request,
+                                          Deadline deadline);
+  absl::StatusOr<v1::Model> RollbackModel(const v1::RollbackModelRequest& request,
+                                          Deadline deadline);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace roar::server

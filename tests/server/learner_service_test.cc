@@ -1,0 +1,116 @@
+// The LearnerService contract over gRPC: bad input is INVALID_ARGUMENT naming
+// the field, unknown jobs and models NOT_FOUND, retried requests start one
+// job, jobs list newest first.
+#include "learning_helpers.h"
+
+namespace roar::server {
+namespace {
+using roar::testing::FreshDatabase;
+using roar::testing::LearningServerOptions;
+using roar::testing::ObserveCells;
+using roar::testing::StartServerWith;
+using roar::testing::TestCell;
+using roar::testing::ThorAffordances;
+using roar::testing::WaitForJob;
+
+class LearnerService : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    server_ = StartServerWith(LearningServerOptions(FreshDatabase(), {"ha"}));
+    ASSERT_NE(server_, nullptr);
+    client_ = std::make_unique<Client>(ClientOptions{.address = server_->address()});
+  }
+  absl::StatusOr<v1::StartTrainingResponse> Start(const std::string& learner,
+                                                  std::map<std::string, std::string> params = {},
+                                                  const std::string& request_id = "") {
+    v1::StartTrainingRequest req;
+    req.set_learner(learner);
+    for (auto& [k, v] : params) (*req.mutable_parameters())[k] = v;
+    req.set_request_id(request_id);
+    return client_->StartTraining(req);
+  }
+  std::unique_ptr<Server> server_;
+  std::unique_ptr<Client> client_;
+};
+
+TEST_F(LearnerService, BadRequestsNameWhatIsWrong) {
+  auto unknown = Start("svm");
+  EXPECT_EQ(unknown.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(unknown.status().message().find("learner: 'svm' is not one of ha, mmr"),
+            std::string::npos)
+      << unknown.status();
+  auto param = Start("ha", {{"depth", "3"}});
+  EXPECT_EQ(param.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(param.status().message().find("'depth' is not a parameter of ha"), std::string::npos)
+      << param.status();
+  EXPECT_EQ(Start("ha", {}, std::string(201, 'x')).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(client_->GetJob("seven").status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(client_->GetJob("").status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(client_->GetJob("999").status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(client_->CancelJob("999").status().code(), absl::StatusCode::kNotFound)
+      << client_->CancelJob("999").status();
+  EXPECT_EQ(client_->ActivateModel(0).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(client_->ActivateModel(5).status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(client_->RollbackModel().status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(client_->ListJobs(5000).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST_F(LearnerService, ARetriedRequestStartsOneJob) {
+  auto a = Start("ha", {}, "retry-1");
+  ROAR_ASSERT_OK(a);
+  auto b = Start("ha", {}, "retry-1");
+  ROAR_ASSERT_OK(b);
+  EXPECT_EQ(a->job_id(), b->job_id());
+  auto c = Start("", {{"dims", "4"}});  // the server's first learner
+  ROAR_ASSERT_OK(c);
+  EXPECT_NE(c->job_id(), a->job_id());
+  auto jobs = client_->ListJobs();
+  ROAR_ASSERT_OK(jobs);
+  ASSERT_EQ(jobs->jobs_size(), 2);
+  EXPECT_EQ(jobs->jobs(0).id(), c->job_id()) << "newest first";
+  EXPECT_EQ(jobs->jobs(0).learner(), "ha");
+  EXPECT_EQ(jobs->jobs(0).parameters().at("dims"), "4");
+  EXPECT_EQ(jobs->jobs(0).trigger(), "request");
+  EXPECT_TRUE(jobs->jobs(1).has_created_at());
+  EXPECT_EQ(client_->ListJobs(1)->jobs_size(), 1);
+}
+
+TEST_F(LearnerService, AJobWithoutFactsFailsAndSaysWhy) {
+  auto job = Start("ha");
+  ROAR_ASSERT_OK(job);
+  auto done = WaitForJob(*client_, job->job_id());
+  ROAR_ASSERT_OK(done);
+  EXPECT_EQ(done->state(), v1::JOB_STATE_FAILED);
+  EXPECT_EQ(done->error(), "no facts to learn from");
+  EXPECT_EQ(done->model_version(), 0);
+  EXPECT_TRUE(done->has_finished_at());
+  EXPECT_EQ(client_->ListModels()->models_size(), 0);
+}
+
+TEST_F(LearnerService, ASucceededJobNamesItsModelAndLogsItsPhases) {
+  std::vector<TestCell> imported, held_out;
+  ThorAffordances(&imported, &held_out);
+  ROAR_ASSERT_OK(ObserveCells(*client_, imported));
+  auto job = Start("mmr", {{"loss", "squared"}});
+  ROAR_ASSERT_OK(job);
+  auto done = WaitForJob(*client_, job->job_id());
+  ROAR_ASSERT_OK(done);
+  ASSERT_EQ(done->state(), v1::JOB_STATE_SUCCEEDED) << done->error();
+  EXPECT_DOUBLE_EQ(done->progress(), 1.0);
+  std::string log;
+  for (const auto& line : done->log()) log += line + "\n";
+  for (const char* phase : {"reading the training data", "validating mmr", "fitting",
+                            "predicting", "storing the model", "promoted: no model was active"}) {
+    EXPECT_NE(log.find(phase), std::string::npos) << phase << "\n" << log;
+  }
+  auto models = client_->ListModels();
+  ROAR_ASSERT_OK(models);
+  ASSERT_EQ(models->models_size(), 1);
+  EXPECT_EQ(models->models(0).version(), done->model_version());
+  EXPECT_EQ(models->models(0).learner(), "mmr");
+  EXPECT_EQ(models->models(0).parameters().at("loss"), "squared");
+}
+
+}  // namespace
+}  // namespace roar::server

@@ -1,0 +1,448 @@
+// Background learning on a real server and embedded PostgreSQL: observations
+// in, a training job, a promoted model served as inferred affordances while
+// robots keep querying; rejection of worse models, rollback, cancellation,
+// the schedule, learners off, and restarts in the middle of a training.
+#include <signal.h>
+
+#include <atomic>
+#include <pqxx/pqxx>
+#include <thread>
+
+#include "learning_helpers.h"
+
+namespace roar::server {
+namespace {
+using roar::testing::ActiveVersion;
+using roar::testing::EndlessMmr;
+using roar::testing::FreshDatabase;
+using roar::testing::InferredOf;
+using roar::testing::LearningServerOptions;
+using roar::testing::ModelOf;
+using roar::testing::ObserveCells;
+using roar::testing::PlantedAffordances;
+using roar::testing::Psql;
+using roar::testing::ServerProcess;
+using roar::testing::StartServerWith;
+using roar::testing::TestCell;
+using roar::testing::ThorAffordances;
+using roar::testing::Train;
+using roar::testing::WaitFor;
+using roar::testing::WaitForJob;
+using Clock = std::chrono::steady_clock;
+
+std::set<std::string> ObjectsOf(const std::vector<TestCell>& cells) {
+  std::set<std::string> out;
+  for (const auto& c : cells) out.insert(c.object);
+  return out;
+}
+
+// Whether every inferred cell the server serves for `objects` comes from
+// model `version` (and there is at least one).
+bool Serves(Client& client, const std::set<std::string>& objects, int64_t version) {
+  auto inferred = InferredOf(client, objects);
+  if (inferred.empty()) return false;
+  for (const auto& [cell, value] : inferred) {
+    if (value.second != version) return false;
+  }
+  return true;
+}
+
+// Waits until a job runs.
+bool Running(Client& client, const std::string& id) {
+  return WaitFor(
+      [&] {
+        auto j = client.GetJob(id);
+        return j.ok() && j->state() == v1::JOB_STATE_RUNNING;
+      },
+      std::chrono::seconds(20));
+}
+
+TEST(Learning, APromotedModelIsServedAsInferredWhileQueriesRunWithoutStalls) {
+  std::string db = FreshDatabase();
+  auto server = StartServerWith(LearningServerOptions(db, {"ha"}));
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  std::vector<TestCell> observed;
+  std::set<TestCell> hidden;
+  PlantedAffordances(2000, 0.7, &observed, &hidden);
+  ROAR_ASSERT_OK(ObserveCells(client, observed));
+
+  // WatchAffordances must announce the promotion.
+  auto stream = client.Watch(v1::WatchAffordancesRequest());
+  std::atomic<int64_t> announced{0};
+  std::thread watcher([&] {
+    v1::AffordanceChange change;
+    while (stream->Next(&change)) {
+      if (change.kind() == v1::CHANGE_KIND_MODEL) announced = change.model_version();
+    }
+  });
+
+  // A robot's query loop for the whole job: every call's latency.
+  std::atomic<bool> stop{false};
+  std::vector<double> latency_ms;
+  int errors = 0;
+  std::thread robot([&] {
+    Client reader(ClientOptions{.address = server->address()});
+    uint64_t i = 0;
+    while (!stop) {
+      auto t0 = Clock::now();
+      auto r = reader.GetAffordances("thing" + std::to_string((i++ * 7919) % 2000));
+      latency_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      if (!r.ok()) ++errors;
+    }
+  });
+
+  auto job = Train(client, "ha");
+  ROAR_ASSERT_OK(job);
+  ASSERT_EQ(job->state(), v1::JOB_STATE_SUCCEEDED) << job->error();
+  ASSERT_GT(job->model_version(), 0);
+  const int64_t version = job->model_version();
+  std::set<std::string> some;
+  for (int o = 0; o < 200; ++o) some.insert("thing" + std::to_string(o));
+  ASSERT_TRUE(WaitFor([&] { return Serves(client, some, version); }, std::chrono::seconds(10)));
+  ASSERT_TRUE(WaitFor([&] { return announced == version; }, std::chrono::seconds(5)));
+  stop = true;
+  robot.join();
+  stream->Cancel();
+  watcher.join();
+
+  v1::Model model = ModelOf(client, version);
+  EXPECT_TRUE(model.active());
+  EXPECT_EQ(model.status(), "promoted");
+  EXPECT_EQ(model.learner(), "ha");
+  EXPECT_EQ(model.training_size(), observed.size());
+  EXPECT_GT(model.prediction_count(), 0u);
+  EXPECT_TRUE(model.metrics().contains("held_out_auc"));
+  EXPECT_FALSE(model.parameters().empty()) << "the fitted parameters, defaults filled in";
+  EXPECT_NE(model.data_snapshot().find("\"observations\":" + std::to_string(observed.size())),
+            std::string::npos)
+      << model.data_snapshot();
+  EXPECT_GE(job->log_size(), 5) << "phases are logged";
+
+  // The inferred cells are mostly the planted cells nobody observed.
+  auto inferred = InferredOf(client, some);
+  size_t true_ones = 0;
+  for (const auto& [cell, value] : inferred) {
+    auto [object, action, role] = cell;
+    true_ones += hidden.count(TestCell{object, action, role});
+  }
+  EXPECT_GE(true_ones, inferred.size() * 7 / 10) << true_ones << " of " << inferred.size();
+
+  // The other reads serve them with provenance too.
+  const auto& [object, action, role] = inferred.begin()->first;
+  v1::ScoreRelationsRequest score;
+  auto* cell = score.add_cells();
+  cell->set_object(object);
+  cell->set_action(action);
+  cell->set_role(role);
+  auto scored = client.ScoreRelations(score);
+  ROAR_ASSERT_OK(scored);
+  EXPECT_EQ(scored->scores(0).provenance(), v1::PROVENANCE_INFERRED);
+  EXPECT_EQ(scored->scores(0).model_version(), version);
+  EXPECT_GT(scored->scores(0).confidence(), 0);
+
+  // Serving never waited for the training. Single gaps on a loaded 2-core
+  // machine come from the scheduler, not from ROAR, so the assertion is on
+  // the 99th percentile; the worst is printed.
+  ASSERT_FALSE(latency_ms.empty());
+  std::sort(latency_ms.begin(), latency_ms.end());
+  double p99 = latency_ms[latency_ms.size() * 99 / 100];
+  EXPECT_EQ(errors, 0);
+  EXPECT_LT(p99, 50.0) << "worst " << latency_ms.back() << " ms of " << latency_ms.size();
+  std::cout << "query loop during training: " << latency_ms.size() << " calls, p99 " << p99
+            << " ms, worst " << latency_ms.back() << " ms\n";
+}
+
+TEST(Learning, AWorseModelIsNotPromotedAndRollbackRestoresTheEarlierAnswers) {
+  std::string db = FreshDatabase();
+  auto server = StartServerWith(LearningServerOptions(db, {"ha"}));
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  std::vector<TestCell> imported, held_out;
+  ThorAffordances(&imported, &held_out);
+  ROAR_ASSERT_OK(ObserveCells(client, imported));
+  const auto objects = ObjectsOf(imported);
+
+  auto first = Train(client, "ha");
+  ROAR_ASSERT_OK(first);
+  ASSERT_EQ(first->state(), v1::JOB_STATE_SUCCEEDED) << first->error();
+  const int64_t v1 = first->model_version();
+  EXPECT_EQ(ModelOf(client, v1).reason(), "no model was active");
+  ASSERT_TRUE(WaitFor([&] { return Serves(client, objects, v1); }));
+  const auto answers = InferredOf(client, objects);
+
+  // One dimension cannot tell THOR's objects apart: worse on validation.
+  auto worse = Train(client, "ha", {{"dims", "1"}});
+  ROAR_ASSERT_OK(worse);
+  ASSERT_EQ(worse->state(), v1::JOB_STATE_SUCCEEDED) << worse->error();
+  const int64_t v2 = worse->model_version();
+  v1::Model rejected = ModelOf(client, v2);
+  EXPECT_EQ(rejected.status(), "rejected");
+  EXPECT_FALSE(rejected.active());
+  EXPECT_NE(rejected.reason().find("of the active model " + std::to_string(v1)),
+            std::string::npos)
+      << rejected.reason();
+  EXPECT_EQ(ActiveVersion(client), v1);
+  EXPECT_EQ(InferredOf(client, objects), answers);
+
+  // An administrator activates it anyway, then rolls back.
+  auto activated = client.ActivateModel(v2);
+  ROAR_ASSERT_OK(activated);
+  EXPECT_TRUE(activated->active());
+  ASSERT_TRUE(WaitFor([&] { return Serves(client, objects, v2); }));
+  EXPECT_NE(InferredOf(client, objects), answers);
+  auto rolled = client.RollbackModel();
+  ROAR_ASSERT_OK(rolled);
+  EXPECT_EQ(rolled->version(), v1);
+  ASSERT_TRUE(WaitFor([&] { return Serves(client, objects, v1); }));
+  EXPECT_EQ(InferredOf(client, objects), answers);
+  EXPECT_EQ(ModelOf(client, v2).status(), "retired");
+  // Nothing earlier than model 1.
+  EXPECT_EQ(client.RollbackModel().status().code(), absl::StatusCode::kNotFound);
+  EXPECT_EQ(client.ActivateModel(999).status().code(), absl::StatusCode::kNotFound);
+}
+
+TEST(Learning, ACancelledJobChangesNothing) {
+  std::string db = FreshDatabase();
+  auto server = StartServerWith(LearningServerOptions(db, {"ha"}));
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  std::vector<TestCell> imported, held_out;
+  ThorAffordances(&imported, &held_out);
+  ROAR_ASSERT_OK(ObserveCells(client, imported));
+  const auto objects = ObjectsOf(imported);
+  auto first = Train(client, "ha");
+  ROAR_ASSERT_OK(first);
+  const int64_t active = first->model_version();
+  ASSERT_TRUE(WaitFor([&] { return Serves(client, objects, active); }));
+  const auto answers = InferredOf(client, objects);
+
+  v1::StartTrainingRequest endless;
+  endless.set_learner("mmr");
+  for (const auto& [k, v] : EndlessMmr()) (*endless.mutable_parameters())[k] = v;
+  auto running = client.StartTraining(endless);
+  ROAR_ASSERT_OK(running);
+  auto queued = client.StartTraining(endless);
+  ROAR_ASSERT_OK(queued);
+  ASSERT_TRUE(Running(client, running->job_id()));
+
+  // Queued: it never starts.
+  auto q = client.CancelJob(queued->job_id());
+  ROAR_ASSERT_OK(q);
+  EXPECT_EQ(q->state(), v1::JOB_STATE_CANCELLED);
+  EXPECT_FALSE(q->has_started_at());
+  // Running: the fit stops (CancelJob waits for it).
+  auto r = client.CancelJob(running->job_id());
+  ROAR_ASSERT_OK(r);
+  EXPECT_EQ(r->state(), v1::JOB_STATE_CANCELLED);
+  EXPECT_EQ(r->error(), "cancelled by request");
+  EXPECT_EQ(r->model_version(), 0);
+  // Cancelling again is harmless; a finished job cannot be cancelled.
+  EXPECT_EQ(client.CancelJob(running->job_id())->state(), v1::JOB_STATE_CANCELLED);
+  EXPECT_EQ(client.CancelJob(first->id()).status().code(), absl::StatusCode::kFailedPrecondition);
+
+  auto models = client.ListModels();
+  ROAR_ASSERT_OK(models);
+  EXPECT_EQ(models->models_size(), 1);
+  EXPECT_EQ(ActiveVersion(client), active);
+  EXPECT_EQ(InferredOf(client, objects), answers);
+  // The training thread is free again.
+  auto next = Train(client, "ha");
+  ROAR_ASSERT_OK(next);
+  EXPECT_EQ(next->state(), v1::JOB_STATE_SUCCEEDED) << next->error();
+}
+
+// Counts the held-out cells served as inferred by `version`.
+size_t InferredHeldOut(Client& client, const std::vector<TestCell>& held_out, int64_t version) {
+  v1::ScoreRelationsRequest req;
+  for (const auto& c : held_out) {
+    auto* cell = req.add_cells();
+    cell->set_object(c.object);
+    cell->set_action(c.action);
+    cell->set_role(c.role);
+  }
+  auto r = client.ScoreRelations(req);
+  if (!r.ok()) return 0;
+  size_t n = 0;
+  for (const auto& s : r->scores()) {
+    n += s.provenance() == v1::PROVENANCE_INFERRED && s.model_version() == version &&
+         s.confidence() > 0 && s.score() >= 0.5;
+  }
+  return n;
+}
+
+TEST(Learning, WithLearnersOnAnObjectLackingARelationGetsItInferred) {
+  std::string db = FreshDatabase();
+  // Retraining starts by itself after 100 new evidence notifications.
+  auto server = StartServerWith(LearningServerOptions(db, {"ha"}, 100));
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  std::vector<TestCell> imported, held_out;
+  ThorAffordances(&imported, &held_out);
+  ASSERT_GE(held_out.size(), 30u);
+  // One transaction of ~100 objects: one job, after the whole import.
+  ROAR_ASSERT_OK(ObserveCells(client, imported));
+
+  int64_t version = 0;
+  ASSERT_TRUE(WaitFor(
+      [&] {
+        auto jobs = client.ListJobs();
+        if (!jobs.ok()) return false;
+        for (const auto& j : jobs->jobs()) {
+          if (j.state() == v1::JOB_STATE_RUNNING || j.state() == v1::JOB_STATE_QUEUED) {
+            return false;
+          }
+        }
+        version = ActiveVersion(client);
+        return version > 0;
+      },
+      std::chrono::seconds(60)));
+  auto jobs = client.ListJobs();
+  ROAR_ASSERT_OK(jobs);
+  ASSERT_GE(jobs->jobs_size(), 1);
+  EXPECT_EQ(jobs->jobs(jobs->jobs_size() - 1).trigger(), "evidence");
+  // The held-out relations: at least a third of them come back as inferred,
+  // with a confidence and the model version.
+  ASSERT_TRUE(WaitFor([&] { return InferredHeldOut(client, held_out, version) > 0; }));
+  size_t found = InferredHeldOut(client, held_out, version);
+  EXPECT_GE(found * 3, held_out.size()) << found << " of " << held_out.size();
+  std::cout << "held-out THOR_U relations inferred: " << found << " of " << held_out.size()
+            << "\n";
+}
+
+TEST(Learning, WithLearnersOffNothingIsInferred) {
+  std::string db = FreshDatabase();
+  auto server = StartServerWith(LearningServerOptions(db, {}, 100));
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  std::vector<TestCell> imported, held_out;
+  ThorAffordances(&imported, &held_out);
+  ROAR_ASSERT_OK(ObserveCells(client, imported));
+  v1::StartTrainingRequest req;
+  req.set_learner("ha");
+  EXPECT_EQ(client.StartTraining(req).status().code(), absl::StatusCode::kFailedPrecondition);
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  EXPECT_EQ(client.ListModels()->models_size(), 0);
+  EXPECT_EQ(client.ListJobs()->jobs_size(), 0);
+  EXPECT_EQ(InferredOf(client, ObjectsOf(imported)).size(), 0u);
+  EXPECT_EQ(InferredHeldOut(client, held_out, 0), 0u);
+}
+
+TEST(Learning, RetrainingStartsAfterTimeWhenEvidenceArrived) {
+  std::string db = FreshDatabase();
+  auto options = LearningServerOptions(db, {"ha"});
+  options.learning.retrain_after = std::chrono::seconds(1);
+  auto server = StartServerWith(options);
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  std::vector<TestCell> imported, held_out;
+  ThorAffordances(&imported, &held_out);
+  ROAR_ASSERT_OK(ObserveCells(client, imported));
+  ASSERT_TRUE(WaitFor([&] { return ActiveVersion(client) > 0; }, std::chrono::seconds(30)));
+  auto jobs = client.ListJobs();
+  ROAR_ASSERT_OK(jobs);
+  ASSERT_EQ(jobs->jobs_size(), 1) << "no new evidence since: no second job";
+  EXPECT_EQ(jobs->jobs(0).trigger(), "schedule");
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  EXPECT_EQ(client.ListJobs()->jobs_size(), 1);
+}
+
+TEST(Learning, AServerStoppedMidTrainingCancelsItsJobAndKeepsTheModel) {
+  std::string db = FreshDatabase();
+  auto server = StartServerWith(LearningServerOptions(db, {"ha"}));
+  ASSERT_NE(server, nullptr);
+  std::string job_id;
+  int64_t active = 0;
+  {
+    Client client(ClientOptions{.address = server->address()});
+    std::vector<TestCell> imported, held_out;
+    ThorAffordances(&imported, &held_out);
+    ROAR_ASSERT_OK(ObserveCells(client, imported));
+    auto first = Train(client, "ha");
+    ROAR_ASSERT_OK(first);
+    active = first->model_version();
+    v1::StartTrainingRequest endless;
+    endless.set_learner("mmr");
+    for (const auto& [k, v] : EndlessMmr()) (*endless.mutable_parameters())[k] = v;
+    auto started = client.StartTraining(endless);
+    ROAR_ASSERT_OK(started);
+    job_id = started->job_id();
+    ASSERT_TRUE(Running(client, job_id));
+  }
+  server->Shutdown();
+  auto row = Psql(db, "SELECT state || '|' || error FROM roar.training_jobs WHERE id = " + job_id);
+  EXPECT_EQ(row.out, "cancelled|cancelled: the server stopped\n") << row.err;
+  EXPECT_EQ(Psql(db, "SELECT version FROM roar.models WHERE active").out,
+            std::to_string(active) + "\n");
+}
+
+TEST(Learning, AServerKilledMidTrainingRestartsCleanly) {
+  std::string db = FreshDatabase();
+  std::vector<std::string> args = {"--db", db, "--learners", "ha", "--retrain-after-observations",
+                                   "0"};
+  std::string job_id;
+  int64_t active = 0;
+  {
+    ServerProcess server(args);
+    Client client(ClientOptions{.address = server.address()});
+    std::vector<TestCell> imported, held_out;
+    ThorAffordances(&imported, &held_out);
+    ROAR_ASSERT_OK(ObserveCells(client, imported));
+    auto first = Train(client, "ha");
+    ROAR_ASSERT_OK(first);
+    active = first->model_version();
+    v1::StartTrainingRequest endless;
+    endless.set_learner("mmr");
+    for (const auto& [k, v] : EndlessMmr()) (*endless.mutable_parameters())[k] = v;
+    auto started = client.StartTraining(endless);
+    ROAR_ASSERT_OK(started);
+    job_id = started->job_id();
+    ASSERT_TRUE(Running(client, job_id));
+    server.process().Signal(SIGKILL);
+    server.process().Wait(std::chrono::seconds(10));
+  }
+  ServerProcess again(args);
+  Client client(ClientOptions{.address = again.address()});
+  auto job = client.GetJob(job_id);
+  ROAR_ASSERT_OK(job);
+  EXPECT_EQ(job->state(), v1::JOB_STATE_FAILED);
+  EXPECT_NE(job->error().find("interrupted"), std::string::npos) << job->error();
+  EXPECT_EQ(ActiveVersion(client), active);
+  EXPECT_EQ(client.ListModels()->models_size(), 1);
+  auto next = Train(client, "ha");
+  ROAR_ASSERT_OK(next);
+  EXPECT_EQ(next->state(), v1::JOB_STATE_SUCCEEDED) << next->error();
+}
+
+TEST(Learning, AnIdleServerWithLearnersOnSendsPostgresNoQueries) {
+  std::string db = FreshDatabase();
+  auto options = LearningServerOptions(db, {"ha"}, 100);
+  options.learning.retrain_after = std::chrono::seconds(2);
+  auto server = StartServerWith(options);
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  std::vector<TestCell> imported, held_out;
+  ThorAffordances(&imported, &held_out);
+  ROAR_ASSERT_OK(ObserveCells(client, imported));
+  ASSERT_TRUE(WaitFor([&] { return ActiveVersion(client) > 0; }, std::chrono::seconds(30)));
+  std::this_thread::sleep_for(std::chrono::seconds(3));  // past --retrain-after
+  ASSERT_EQ(client.ListJobs()->jobs_size(), 1) << "the evidence was seen by the first job";
+  pqxx::connection watcher(db);
+  auto starts = [&] {
+    pqxx::work tx(watcher);
+    std::map<int, std::string> out;
+    for (const auto& r :
+         tx.exec("SELECT pid, coalesce(query_start::text, '') FROM pg_stat_activity WHERE "
+                 "datname = current_database() AND pid <> pg_backend_pid() AND backend_type = "
+                 "'client backend'")) {
+      out[r[0].as<int>()] = r[1].as<std::string>();
+    }
+    return out;
+  };
+  auto before = starts();
+  std::this_thread::sleep_for(std::chrono::seconds(5));
+  EXPECT_EQ(before, starts()) << "query_start of the server's backends advanced while idle";
+}
+
+}  // namespace
+}  // namespace roar::server
