@@ -27,3 +27,9 @@ add_executable(roar-bench-substitution substitution_bench.cc)
 target_compile_definitions(roar-bench-substitution PRIVATE ROAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(roar-bench-substitution PRIVATE roar::options roar::robot roar::client
                       roar::server roar::common Threads::Threads)
+
+# roar-bench-learning: GetAffordances latency during training against without
+# (same run), last observation to promoted model, predictions written per s.
+add_executable(roar-bench-learning learning_bench.cc)
+target_link_libraries(roar-bench-learning PRIVATE roar::options roar::server roar::client
+                      roar::common PkgConfig::PQXX Threads::Threads)

@@ -16,8 +16,12 @@ namespace {
 using Clock = std::chrono::system_clock;
 using Json = nlohmann::json;
 
-void ToTimestamp(const pqxx::field& epoch_seconds, google::protobuf::Timestamp* ts) {
+// Sets the timestamp `mutable_ts()` returns from epoch seconds; a NULL leaves
+// it unset (mutable_ would mark it present).
+template <typename MutableTs>
+void ToTimestamp(const pqxx::field& epoch_seconds, MutableTs mutable_ts) {
   if (epoch_seconds.is_null()) return;
+  google::protobuf::Timestamp* ts = mutable_ts();
   double s = epoch_seconds.as<double>(), whole = std::floor(s);
   ts->set_seconds(static_cast<int64_t>(whole));
   ts->set_nanos(static_cast<int32_t>((s - whole) * 1e9));
@@ -80,9 +84,9 @@ v1::Job JobOf(const pqxx::row& r) {
   }
   job.set_error(r[7].as<std::string>());
   job.set_model_version(r[8].as<int64_t>());
-  ToTimestamp(r[9], job.mutable_created_at());
-  ToTimestamp(r[10], job.mutable_started_at());
-  ToTimestamp(r[11], job.mutable_finished_at());
+  ToTimestamp(r[9], [&] { return job.mutable_created_at(); });
+  ToTimestamp(r[10], [&] { return job.mutable_started_at(); });
+  ToTimestamp(r[11], [&] { return job.mutable_finished_at(); });
   return job;
 }
 
@@ -99,7 +103,7 @@ v1::Model ModelOf(const pqxx::row& r) {
   m.set_training_size(r[3].as<uint64_t>());
   m.set_data_snapshot(r[4].as<std::string>());
   ParseNumberMap(r[5].as<std::string>(), m.mutable_metrics());
-  ToTimestamp(r[6], m.mutable_trained_at());
+  ToTimestamp(r[6], [&] { return m.mutable_trained_at(); });
   m.set_active(r[7].as<bool>());
   m.set_status(r[8].as<std::string>());
   m.set_reason(r[9].as<std::string>());

@@ -188,9 +188,11 @@ inline std::unique_ptr<server::Server> StartServerWith(server::ServerOptions opt
 }
 
 // Parameters that make mmr train until cancelled (for cancel and restart
-// tests): a practically endless number of coordinate-descent passes.
+// tests): the most coordinate-descent passes mmr allows, each over 1000
+// sampled negatives per known cell (tens of minutes on THOR_U; the fit
+// checks for a stop every 1024 updates).
 inline std::map<std::string, std::string> EndlessMmr() {
-  return {{"epochs", "100000000"}, {"calibration", "train"}};
+  return {{"epochs", "10000"}, {"negatives", "1000"}, {"calibration", "train"}};
 }
 
 }  // namespace roar::testing
