@@ -97,7 +97,9 @@ std::vector<double> QueryLoad(const std::string& address, int threads, double ra
       }
     });
   }
-  while (!done()) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  // Polled 4 times a second: the poll itself (GetJob reads the job's row)
+  // must not be a load the baseline does not have.
+  while (!done()) std::this_thread::sleep_for(std::chrono::milliseconds(250));
   stop = true;
   for (auto& th : pool) th.join();
   std::vector<double> all;
@@ -128,7 +130,7 @@ double CopySecondsOf(const v1::Job& job) {
 
 int main(int argc, char** argv) {
   int observations = 100000, batch = 5000, threads = 2, jobs = 3;
-  double rate = 1000, seconds = 10;
+  double rate = 1000;
   std::string learner = "ha", dir = "/tmp/roar-bench-learning";
   bool json = false;
   roar::cli::ArgParser args(
@@ -142,8 +144,7 @@ int main(int argc, char** argv) {
       .Option("learner", &learner, "ha|mmr", "the learner trained")
       .Option("threads", &threads, "N", "query threads")
       .Option("rate", &rate, "QPS", "GetAffordances calls per second in total (0: closed loop)")
-      .Option("seconds", &seconds, "S", "length of the baseline; training jobs run at least this")
-      .Option("jobs", &jobs, "N", "training jobs at least, back to back, during the measurement")
+      .Option("jobs", &jobs, "N", "rounds of (a training job, as long without)")
       .Option("dir", &dir, "DIR", "where the embedded cluster lives (wiped first)")
       .Flag("json", &json, "print the results as JSON");
   auto parsed = args.Parse(argc, argv);
@@ -155,9 +156,9 @@ int main(int argc, char** argv) {
     std::cout << args.Help();
     return 0;
   }
-  if (observations < 1 || batch < 1 || threads < 1 || jobs < 1 || rate < 0 || seconds <= 0) {
+  if (observations < 1 || batch < 1 || threads < 1 || jobs < 1 || rate < 0) {
     std::cerr << "roar-bench-learning: --observations, --batch, --threads and --jobs must be >= "
-                 "1, --rate >= 0, --seconds > 0\n";
+                 "1, --rate >= 0\n";
     return 2;
   }
   std::error_code ec;
@@ -235,46 +236,47 @@ int main(int argc, char** argv) {
   const double copy_s = CopySecondsOf(first_job);
   const uint64_t predictions = first_model.prediction_count();
 
-  // 2. Baseline: queries without training.
-  std::cerr << "baseline: " << seconds << " s of GetAffordances without training...\n";
-  uint64_t base_errors = 0;
-  auto base_start = Clock::now();
-  auto base = QueryLoad(address, threads, rate, objects,
-                        [&] { return Seconds(base_start) >= seconds; }, &base_errors);
-  const double base_s = Seconds(base_start);
-
-  // 3. The same load while training jobs run back to back (each promoted:
-  // the read model also swaps in its predictions).
-  std::cerr << "during training: at least " << jobs << " " << learner << " jobs and " << seconds
-            << " s...\n";
-  uint64_t train_errors = 0;
-  int jobs_done = 0;
-  std::string job_id;
-  auto during_start = Clock::now();
-  auto next_job = [&] {
+  // 2. The query load while a training job runs (promoted: the read model
+  // also swaps in its predictions), then the same load for as long without
+  // training: `jobs` rounds, interleaved so that both see the same
+  // background load of the machine.
+  std::cerr << jobs << " rounds: one " << learner
+            << " training job under the query load, then as long without\n";
+  uint64_t base_errors = 0, train_errors = 0;
+  std::vector<double> base, during;
+  double base_s = 0, during_s = 0;
+  for (int round = 0; round < jobs; ++round) {
     v1::StartTrainingRequest req;
     req.set_learner(learner);
     auto started = client.StartTraining(req);
     if (!started.ok()) Die("StartTraining", started.status());
-    job_id = started->job_id();
-  };
-  next_job();
-  auto during = QueryLoad(
-      address, threads, rate, objects,
-      [&] {
-        auto j = client.GetJob(job_id);
-        if (!j.ok()) Die("GetJob", j.status());
-        if (j->state() == v1::JOB_STATE_QUEUED || j->state() == v1::JOB_STATE_RUNNING) {
-          return false;
-        }
-        if (j->state() != v1::JOB_STATE_SUCCEEDED) Die("training", absl::InternalError(j->error()));
-        ++jobs_done;
-        if (jobs_done >= jobs && Seconds(during_start) >= seconds) return true;
-        next_job();
-        return false;
-      },
-      &train_errors);
-  const double during_s = Seconds(during_start);
+    const auto t0 = Clock::now();
+    uint64_t errors = 0;
+    auto lat = QueryLoad(
+        address, threads, rate, objects,
+        [&] {
+          auto j = client.GetJob(started->job_id());
+          if (!j.ok()) Die("GetJob", j.status());
+          if (j->state() == v1::JOB_STATE_QUEUED || j->state() == v1::JOB_STATE_RUNNING) {
+            return false;
+          }
+          if (j->state() != v1::JOB_STATE_SUCCEEDED) {
+            Die("training", absl::InternalError(j->error()));
+          }
+          return true;
+        },
+        &errors);
+    const double d = Seconds(t0);
+    during_s += d;
+    train_errors += errors;
+    during.insert(during.end(), lat.begin(), lat.end());
+    const auto t1 = Clock::now();
+    lat = QueryLoad(address, threads, rate, objects, [&] { return Seconds(t1) >= d; }, &errors);
+    base_s += Seconds(t1);
+    base_errors += errors;
+    base.insert(base.end(), lat.begin(), lat.end());
+  }
+  const int jobs_done = jobs;
 
   // 4. The ceiling of predictions per second: the same number of rows COPY'd
   // into a scratch table without keys or indexes, in one transaction.
@@ -323,7 +325,7 @@ int main(int argc, char** argv) {
   } else {
     std::printf("| measurement | calls | p50 ms | p99 ms | max ms | errors |\n");
     std::printf("|---|---:|---:|---:|---:|---:|\n");
-    std::printf("| GetAffordances, no training (%.1f s) | %zu | %.3f | %.3f | %.3f | %llu |\n",
+    std::printf("| GetAffordances, no training (%.1f s, interleaved) | %zu | %.3f | %.3f | %.3f | %llu |\n",
                 base_s, base.size(), p50_base, p99_base, Percentile(base, 1.0),
                 static_cast<unsigned long long>(base_errors));
     std::printf(

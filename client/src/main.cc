@@ -1056,7 +1056,6 @@ constexpr const char* kCommands =
     "  list objects|actions|roles          entity names\n"
     "  watch [--from REVISION]             stream changes\n"
     "  sites list | add NAME --dsn URI | remove NAME   peer sites (logical replication)\n"
-    "  sites list | add NAME --dsn URI | remove NAME   peer sites (replication)\n"
     "  learn train|jobs|cancel|models|activate|rollback  background learning and models\n"
     "\n"
     "Global options (--server, --json, --timeout-ms) may also follow the command.\n"

@@ -2,6 +2,7 @@
 // (read, validate, fit, predict, store and promote) and administration.
 #include "learning.h"
 
+#include <sched.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -155,11 +156,27 @@ std::string SnapshotJson(const TrainingData& data, const learners::RelationTenso
 
 }  // namespace
 
+absl::Status LowerPriority(pid_t task, int nice) {
+  // The niceness first: SCHED_IDLE ignores it, but it is what stays if a
+  // policy change does not take.
+  if (setpriority(PRIO_PROCESS, static_cast<id_t>(task), nice) != 0) {
+    return absl::PermissionDeniedError(
+        absl::StrCat("setpriority(", task, ", ", nice, "): ", std::strerror(errno)));
+  }
+  sched_param param{};
+  param.sched_priority = 0;
+  if (sched_setscheduler(task, SCHED_IDLE, &param) != 0) {
+    return absl::PermissionDeniedError(
+        absl::StrCat("sched_setscheduler(", task, ", SCHED_IDLE): ", std::strerror(errno)));
+  }
+  return absl::OkStatus();
+}
+
 struct Learning::Impl {
   Impl(std::string conninfo, LearningOptions o, std::string inst)
       : options(std::move(o)),
         instance(std::move(inst)),
-        store(std::move(conninfo), instance),
+        store(std::move(conninfo), instance, options.training_nice),
         work(asio::make_work_guard(io)),
         timer(io) {}
 
@@ -193,10 +210,10 @@ struct Learning::Impl {
   bool enabled() const { return !options.learners.empty(); }
 
   void Run() {
-    // Niceness is per thread on Linux; serving threads keep theirs.
-    if (setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)),
-                    options.training_nice) != 0) {
-      log::Warning("training_priority").Kv("error", std::strerror(errno));
+    if (absl::Status s = LowerPriority(static_cast<pid_t>(::syscall(SYS_gettid)),
+                                       options.training_nice);
+        !s.ok()) {
+      log::Warning("training_priority").Kv("error", s.ToString());
     }
     io.run();
   }

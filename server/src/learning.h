@@ -4,6 +4,8 @@
 // promotion of new models, and model administration.
 #pragma once
 
+#include <sys/types.h>
+
 #include <chrono>
 #include <memory>
 #include <string>
@@ -13,6 +15,12 @@
 #include "roar/v1/learner.pb.h"
 
 namespace roar::server {
+
+// Gives a thread or process (Linux: both are tasks; serving threads keep
+// theirs) the scheduling policy SCHED_IDLE — it runs only on a processor
+// nothing else wants, and any waking serving thread preempts it at once —
+// and, should a later policy change lift that, the niceness `nice`.
+absl::Status LowerPriority(pid_t task, int nice);
 
 // Thread-safe. Every model it stores is a row of roar.models with its
 // predictions; a job that fails or is cancelled changes no model.

@@ -1,13 +1,20 @@
 // Training jobs, training data, models and predictions in PostgreSQL.
 #include "learning_store.h"
 
+#include <sys/resource.h>
+
+#include <atomic>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <pqxx/pqxx>
 
 #include "absl/strings/str_cat.h"
+#include "learning.h"
 #include "pg_status.h"
+#include "roar/common/log.h"
 #include "roar/common/status.h"
 
 namespace roar::server {
@@ -137,8 +144,12 @@ std::string LearningApplicationName(const std::string& instance) {
 // One connection, used by one caller at a time, reopened after it broke.
 class LearningSession {
  public:
-  LearningSession(const std::string* conninfo, const std::string* application_name)
-      : conninfo_(conninfo), application_name_(application_name) {}
+  // `on_connect` runs on every new connection (may be empty).
+  LearningSession(const std::string* conninfo, const std::string* application_name,
+                  std::function<void(pqxx::connection&)> on_connect = {})
+      : conninfo_(conninfo),
+        application_name_(application_name),
+        on_connect_(std::move(on_connect)) {}
 
   // Runs `body(tx)` in one transaction of type Tx (with the deadline as
   // statement timeout, when given); maps errors by SQLSTATE.
@@ -152,6 +163,7 @@ class LearningSession {
         pqxx::nontransaction n(*c);
         n.exec("SET application_name = " + n.quote(*application_name_));
         n.commit();
+        if (on_connect_) on_connect_(*c);
         conn_ = std::move(c);
       }
       Tx tx(*conn_);
@@ -172,21 +184,47 @@ class LearningSession {
  private:
   const std::string* conninfo_;
   const std::string* application_name_;
+  std::function<void(pqxx::connection&)> on_connect_;
   std::mutex mu_;
   std::unique_ptr<pqxx::connection> conn_;
 };
 
+// Gives the backend of a training connection the training thread's
+// priority (SCHED_IDLE), so that the database work of a job (reading the facts, COPY)
+// yields the processor to serving as the fit does. Only possible when the
+// backend is a process of this machine we may renice (the embedded cluster
+// runs as our user, or as postgres under root); a remote or foreign backend
+// keeps its priority.
+void LowerBackendPriority(pqxx::connection& c, int nice) {
+  static std::atomic<bool> warned{false};
+  pqxx::nontransaction n(c);
+  const bool local = n.exec1("SELECT inet_server_addr() IS NULL OR inet_server_addr() = "
+                             "inet_client_addr()")[0]
+                         .as<bool>();
+  const int pid = n.exec1("SELECT pg_backend_pid()")[0].as<int>();
+  n.commit();
+  absl::Status lowered =
+      local ? LowerPriority(static_cast<pid_t>(pid), nice)
+            : absl::FailedPreconditionError("the database is on another host");
+  if (!lowered.ok() && !warned.exchange(true)) {
+    log::Info("training_backend_priority_kept").Kv("pid", pid).Kv("error", lowered.ToString());
+  }
+}
+
 struct LearningStore::Impl {
+  explicit Impl(int nice) : training_nice(nice) {}
   std::string conninfo;
   std::string instance;
   std::string application_name;
+  int training_nice;
   // Administration (RPC threads, one call at a time) and the training thread.
   LearningSession admin{&conninfo, &application_name};
-  LearningSession training{&conninfo, &application_name};
+  LearningSession training{&conninfo, &application_name,
+                           [nice = training_nice](pqxx::connection& c) { LowerBackendPriority(c, nice); }};
 };
 
-LearningStore::LearningStore(std::string conninfo, std::string instance)
-    : impl_(std::make_unique<Impl>()) {
+LearningStore::LearningStore(std::string conninfo, std::string instance, int training_nice)
+    : impl_(std::make_unique<Impl>(training_nice)) {
   impl_->conninfo = std::move(conninfo);
   impl_->instance = std::move(instance);
   impl_->application_name = LearningApplicationName(impl_->instance);

@@ -95,8 +95,11 @@ class LearningStore {
  public:
   using Deadline = std::chrono::system_clock::time_point;
 
-  // `instance` is this server's instance id (it tags its jobs).
-  LearningStore(std::string conninfo, std::string instance);
+  // `instance` is this server's instance id (it tags its jobs). The database
+  // backend of the training connection gets the training thread's priority
+  // (LowerPriority) when it runs on this machine under a user this process
+  // may change (the embedded cluster); otherwise it keeps its own (logged).
+  LearningStore(std::string conninfo, std::string instance, int training_nice = 19);
   ~LearningStore();
 
   // Opens the training connection (this server's jobs are then live) and

@@ -41,7 +41,9 @@ struct LearningOptions {
   size_t model_retention = 5;
   // Share of the known cells withheld to validate a new model (promotion).
   double validation_fraction = 0.1;
-  // Niceness (0-19) of the training thread, so that serving keeps the CPU.
+  // The training thread (and its database backend, when local) runs under
+  // SCHED_IDLE, so that serving keeps the CPU; this niceness (0-19) is set
+  // too, and is what applies where SCHED_IDLE cannot be set.
   int training_nice = 19;
 };
 
