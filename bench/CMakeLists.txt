@@ -33,3 +33,7 @@ target_link_libraries(roar-bench-substitution PRIVATE roar::options roar::robot 
 add_executable(roar-bench-learning learning_bench.cc)
 target_link_libraries(roar-bench-learning PRIVATE roar::options roar::server roar::client
                       roar::common PkgConfig::PQXX Threads::Threads)
+# roar-bench-soak: a minute of mixed reads and writes; errors and RSS over time.
+add_executable(roar-bench-soak soak_bench.cc)
+target_link_libraries(roar-bench-soak PRIVATE roar::options roar::server roar::client
+                      roar::common Threads::Threads)

@@ -4,7 +4,8 @@
 set(ROAR_MIGRATION_FILES
   "${PROJECT_SOURCE_DIR}/sql/migrations/001_core.sql"
   "${PROJECT_SOURCE_DIR}/sql/migrations/002_sites.sql"
-  "${PROJECT_SOURCE_DIR}/sql/migrations/003_learning.sql"
+  "${PROJECT_SOURCE_DIR}/sql/migrations/003_tokens.sql"
+  "${PROJECT_SOURCE_DIR}/sql/migrations/004_learning.sql"
 )
 roar_embed_files(migrations_cc NAME embedded_migrations NAMESPACE roar::sql
                  FILES ${ROAR_MIGRATION_FILES})
@@ -12,6 +13,7 @@ roar_embed_files(migrations_cc NAME embedded_migrations NAMESPACE roar::sql
 add_library(roar_server STATIC
   src/affordance_queries.cc
   src/affordance_service.cc
+  src/auth.cc
   src/belief.cc
   src/change_feed.cc
   src/change_log.cc
@@ -20,6 +22,7 @@ add_library(roar_server STATIC
   src/learner_service.cc
   src/learning.cc
   src/learning_store.cc
+  src/metrics.cc
   src/migrations.cc
   src/pg_status.cc
   src/read_model.cc
@@ -27,6 +30,7 @@ add_library(roar_server STATIC
   src/sites.cc
   src/sites_service.cc
   src/store.cc
+  src/token_service.cc
   src/validation.cc
   ${migrations_cc}
 )
@@ -40,7 +44,7 @@ target_link_libraries(roar_server
           gRPC::grpc++ gRPC::grpc++_reflection
           PkgConfig::PQXX PkgConfig::LIBPQ
           absl::strings absl::str_format nlohmann_json::nlohmann_json Boost::headers
-          Threads::Threads)
+          Threads::Threads OpenSSL::Crypto prometheus-cpp::pull prometheus-cpp::core)
 
 add_executable(roar-server src/main.cc)
 target_link_libraries(roar-server PRIVATE roar::options roar::server roar::common)

@@ -5,12 +5,14 @@
 
 namespace roar::server {
 
-LearnerServiceImpl::LearnerServiceImpl(Learning* learning, boost::asio::thread_pool* pool)
-    : learning_(learning), pool_(pool) {}
+LearnerServiceImpl::LearnerServiceImpl(Learning* learning, boost::asio::thread_pool* pool,
+                                       const Authorizer* auth)
+    : learning_(learning), pool_(pool), auth_(auth) {}
 
 grpc::ServerUnaryReactor* LearnerServiceImpl::StartTraining(grpc::CallbackServerContext* context,
                                                             const v1::StartTrainingRequest* request,
                                                             v1::StartTrainingResponse* response) {
+  if (auto* denied = Deny(auth_, context, Access::kAdmin)) return denied;
   return OnPool(pool_, context, response, [this, request](auto deadline) {
     return learning_->StartTraining(*request, deadline);
   });
@@ -19,6 +21,7 @@ grpc::ServerUnaryReactor* LearnerServiceImpl::StartTraining(grpc::CallbackServer
 grpc::ServerUnaryReactor* LearnerServiceImpl::GetJob(grpc::CallbackServerContext* context,
                                                      const v1::GetJobRequest* request,
                                                      v1::Job* response) {
+  if (auto* denied = Deny(auth_, context, Access::kRead)) return denied;
   return OnPool(pool_, context, response,
                 [this, request](auto deadline) { return learning_->GetJob(*request, deadline); });
 }
@@ -26,6 +29,7 @@ grpc::ServerUnaryReactor* LearnerServiceImpl::GetJob(grpc::CallbackServerContext
 grpc::ServerUnaryReactor* LearnerServiceImpl::ListJobs(grpc::CallbackServerContext* context,
                                                        const v1::ListJobsRequest* request,
                                                        v1::ListJobsResponse* response) {
+  if (auto* denied = Deny(auth_, context, Access::kRead)) return denied;
   return OnPool(pool_, context, response,
                 [this, request](auto deadline) { return learning_->ListJobs(*request, deadline); });
 }
@@ -33,6 +37,7 @@ grpc::ServerUnaryReactor* LearnerServiceImpl::ListJobs(grpc::CallbackServerConte
 grpc::ServerUnaryReactor* LearnerServiceImpl::CancelJob(grpc::CallbackServerContext* context,
                                                         const v1::CancelJobRequest* request,
                                                         v1::Job* response) {
+  if (auto* denied = Deny(auth_, context, Access::kAdmin)) return denied;
   return OnPool(pool_, context, response,
                 [this, request](auto deadline) { return learning_->CancelJob(*request, deadline); });
 }
@@ -40,6 +45,7 @@ grpc::ServerUnaryReactor* LearnerServiceImpl::CancelJob(grpc::CallbackServerCont
 grpc::ServerUnaryReactor* LearnerServiceImpl::ListModels(grpc::CallbackServerContext* context,
                                                          const v1::ListModelsRequest* request,
                                                          v1::ListModelsResponse* response) {
+  if (auto* denied = Deny(auth_, context, Access::kRead)) return denied;
   return OnPool(pool_, context, response, [this, request](auto deadline) {
     return learning_->ListModels(*request, deadline);
   });
@@ -48,6 +54,7 @@ grpc::ServerUnaryReactor* LearnerServiceImpl::ListModels(grpc::CallbackServerCon
 grpc::ServerUnaryReactor* LearnerServiceImpl::ActivateModel(grpc::CallbackServerContext* context,
                                                             const v1::ActivateModelRequest* request,
                                                             v1::Model* response) {
+  if (auto* denied = Deny(auth_, context, Access::kAdmin)) return denied;
   return OnPool(pool_, context, response, [this, request](auto deadline) {
     return learning_->ActivateModel(*request, deadline);
   });
@@ -56,6 +63,7 @@ grpc::ServerUnaryReactor* LearnerServiceImpl::ActivateModel(grpc::CallbackServer
 grpc::ServerUnaryReactor* LearnerServiceImpl::RollbackModel(grpc::CallbackServerContext* context,
                                                             const v1::RollbackModelRequest* request,
                                                             v1::Model* response) {
+  if (auto* denied = Deny(auth_, context, Access::kAdmin)) return denied;
   return OnPool(pool_, context, response, [this, request](auto deadline) {
     return learning_->RollbackModel(*request, deadline);
   });

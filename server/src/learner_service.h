@@ -3,6 +3,7 @@
 // runs on the learning thread.
 #pragma once
 
+#include "auth.h"
 #include "learning.h"
 #include "roar/v1/learner.grpc.pb.h"
 
@@ -14,7 +15,8 @@ namespace roar::server {
 
 class LearnerServiceImpl final : public v1::LearnerService::CallbackService {
  public:
-  LearnerServiceImpl(Learning* learning, boost::asio::thread_pool* pool);
+  // `auth` decides who may call (reads: reader; training and models: admin).
+  LearnerServiceImpl(Learning* learning, boost::asio::thread_pool* pool, const Authorizer* auth);
 
   grpc::ServerUnaryReactor* StartTraining(grpc::CallbackServerContext* context,
                                           const v1::StartTrainingRequest* request,
@@ -40,6 +42,7 @@ class LearnerServiceImpl final : public v1::LearnerService::CallbackService {
  private:
   Learning* learning_;
   boost::asio::thread_pool* pool_;
+  const Authorizer* auth_;
 };
 
 }  // namespace roar::server

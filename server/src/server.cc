@@ -9,17 +9,26 @@
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/thread_pool.hpp>
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "absl/synchronization/mutex.h"
 #include "affordance_service.h"
+#include "auth.h"
 #include "change_feed.h"
 #include "change_log.h"
 #include "knowledge_service.h"
 #include "learner_service.h"
 #include "learning.h"
+#include "metrics.h"
 #include "read_model.h"
 #include "roar/common/log.h"
 #include "roar/common/status.h"
@@ -28,6 +37,7 @@
 #include "sites.h"
 #include "sites_service.h"
 #include "store.h"
+#include "token_service.h"
 
 namespace roar::server {
 namespace asio = boost::asio;
@@ -70,13 +80,20 @@ struct Server::Impl {
   std::unique_ptr<SiteAdmin> site_admin;
   std::unique_ptr<SiteServiceImpl> sites;
   std::unique_ptr<LearnerServiceImpl> learner_service;
+  std::unique_ptr<Authorizer> auth;
+  std::unique_ptr<TokenAdmin> token_admin;
+  std::unique_ptr<TokenRefresher> token_refresher;
+  std::unique_ptr<TokenServiceImpl> tokens;
   std::unique_ptr<grpc::Server> grpc_server;
+  // After grpc_server: destroyed first (its state callback reads the above).
+  std::unique_ptr<Metrics> metrics;
   int port = 0;
   bool stopped = false;
 
   ~Impl() {
     // Also on a failed start: stop the executors before what they use.
     if (learning) learning->Stop();
+    if (token_refresher) token_refresher->Stop();
     if (feed) feed->Stop();
     work.reset();
     io.stop();
@@ -86,6 +103,74 @@ struct Server::Impl {
 };
 
 const char* Version() { return "0.2.0"; }
+
+namespace {
+
+absl::StatusOr<std::string> ReadPem(const std::filesystem::path& path, const char* flag) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(flag, ": cannot read '", path.string(), "': ", std::strerror(errno)));
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (text.str().find("-----BEGIN ") == std::string::npos) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(flag, ": '", path.string(), "' is not a PEM file"));
+  }
+  return text.str();
+}
+
+// The listening credentials: TLS (optionally mutual) or plaintext.
+absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> ListenCredentials(
+    const ServerOptions& opt) {
+  if (opt.tls_cert.empty() != opt.tls_key.empty()) {
+    return absl::InvalidArgumentError("--tls-cert and --tls-key go together");
+  }
+  if (opt.tls_cert.empty()) {
+    if (!opt.tls_client_ca.empty()) {
+      return absl::InvalidArgumentError("--tls-client-ca needs --tls-cert and --tls-key");
+    }
+    return grpc::InsecureServerCredentials();
+  }
+  grpc::SslServerCredentialsOptions ssl;
+  grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
+  ROAR_ASSIGN_OR_RETURN(pair.private_key, ReadPem(opt.tls_key, "--tls-key"));
+  ROAR_ASSIGN_OR_RETURN(pair.cert_chain, ReadPem(opt.tls_cert, "--tls-cert"));
+  ssl.pem_key_cert_pairs.push_back(std::move(pair));
+  if (!opt.tls_client_ca.empty()) {
+    ROAR_ASSIGN_OR_RETURN(ssl.pem_root_certs, ReadPem(opt.tls_client_ca, "--tls-client-ca"));
+    ssl.client_certificate_request = GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY;
+  }
+  return grpc::SslServerCredentials(ssl);
+}
+
+// With tokens checked and no admin token file yet: a new admin token whose
+// secret goes to the file (0600). Any earlier bootstrap token is revoked.
+absl::Status BootstrapAdminToken(TokenAdmin& admin, const std::filesystem::path& file) {
+  std::error_code ec;
+  if (file.empty() || std::filesystem::exists(file, ec)) return absl::OkStatus();
+  v1::RevokeTokenRequest revoke;
+  revoke.set_name("bootstrap-admin");
+  (void)admin.Revoke(revoke);  // NOT_FOUND when there was none
+  v1::CreateTokenRequest create;
+  create.set_role(v1::TOKEN_ROLE_ADMIN);
+  create.set_name("bootstrap-admin");
+  ROAR_ASSIGN_OR_RETURN(v1::CreateTokenResponse made, admin.Create(create));
+  int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
+  if (fd < 0) {
+    return absl::InvalidArgumentError(absl::StrCat("--admin-token-file: cannot create '",
+                                                   file.string(), "': ", std::strerror(errno)));
+  }
+  std::string line = made.secret() + "\n";
+  bool written = ::write(fd, line.data(), line.size()) == static_cast<ssize_t>(line.size());
+  ::close(fd);
+  if (!written) return absl::InternalError(absl::StrCat("cannot write '", file.string(), "'"));
+  log::Info("admin_token_created").Kv("file", file.string()).Kv("name", "bootstrap-admin");
+  return absl::OkStatus();
+}
+
+}  // namespace
 
 absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   // Abseil's mutex deadlock detection (gRPC's mutexes are Abseil's) records a
@@ -140,26 +225,73 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   ROAR_RETURN_IF_ERROR(impl->feed->Start());
   impl->io_threads.emplace_back([io = &impl->io] { io->run(); });
 
+  ROAR_ASSIGN_OR_RETURN(auto credentials, ListenCredentials(opt));
+  impl->auth = std::make_unique<Authorizer>(opt.auth);
+  impl->token_admin = std::make_unique<TokenAdmin>(impl->conninfo);
+  if (opt.auth != AuthMode::kOff) {
+    ROAR_RETURN_IF_ERROR(BootstrapAdminToken(*impl->token_admin, opt.admin_token_file));
+    impl->token_refresher = std::make_unique<TokenRefresher>(
+        impl->token_admin.get(), impl->auth.get(), opt.token_refresh);
+    ROAR_RETURN_IF_ERROR(impl->token_refresher->LoadNow());
+    impl->token_refresher->Start();
+  }
+  const Authorizer* auth = impl->auth.get();
   impl->affordances = std::make_unique<AffordanceServiceImpl>(
-      &impl->holder, impl->log.get(), QueryLimits{.max_batch = opt.max_batch});
-  impl->knowledge = std::make_unique<KnowledgeServiceImpl>(impl->store.get(), impl->db_pool.get());
+      &impl->holder, impl->log.get(), QueryLimits{.max_batch = opt.max_batch}, auth);
+  impl->knowledge =
+      std::make_unique<KnowledgeServiceImpl>(impl->store.get(), impl->db_pool.get(), auth);
   impl->site_admin = std::make_unique<SiteAdmin>(impl->conninfo, opt.site,
                                                  impl->pg ? impl->pg->log_file() : opt.pg_log);
-  impl->sites = std::make_unique<SiteServiceImpl>(impl->site_admin.get(), impl->db_pool.get());
+  impl->sites =
+      std::make_unique<SiteServiceImpl>(impl->site_admin.get(), impl->db_pool.get(), auth);
   impl->learner_service =
-      std::make_unique<LearnerServiceImpl>(impl->learning.get(), impl->db_pool.get());
+      std::make_unique<LearnerServiceImpl>(impl->learning.get(), impl->db_pool.get(), auth);
+  impl->tokens = std::make_unique<TokenServiceImpl>(
+      impl->token_admin.get(), impl->token_refresher.get(), impl->db_pool.get(), auth);
 
+  if (!opt.metrics_listen.empty()) {
+    Impl* self = impl.get();
+    ROAR_ASSIGN_OR_RETURN(impl->metrics, Metrics::Start(opt.metrics_listen, [self] {
+      ServerState state;
+      auto snapshot = self->holder.Get();
+      state.revision = snapshot->revision;
+      state.objects = snapshot->objects.size();
+      state.active_model_version = snapshot->model_version;
+      state.snapshot_age_seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - self->holder.set_at())
+              .count();
+      state.read_model_connected = self->feed && self->feed->connected();
+      auto sites = self->site_admin->List(std::chrono::system_clock::now() +
+                                          std::chrono::seconds(2));
+      if (sites.ok()) {
+        for (const auto& site : sites->sites()) {
+          state.peers.push_back(ServerState::Peer{
+              .name = site.name(),
+              .lag_bytes = static_cast<double>(site.lag_bytes()),
+              .lag_seconds = site.seconds_since_last_message(),
+              .enabled = site.enabled()});
+        }
+      }
+      return state;
+    }));
+  }
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   // gRPC sets SO_REUSEPORT by default: a second server on a taken port would
   // silently share it. One server per address.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
-  builder.AddListeningPort(opt.listen, grpc::InsecureServerCredentials(), &impl->port);
+  builder.AddListeningPort(opt.listen, credentials, &impl->port);
   builder.RegisterService(impl->affordances.get());
   builder.RegisterService(impl->knowledge.get());
   builder.RegisterService(impl->sites.get());
   builder.RegisterService(impl->learner_service.get());
+  builder.RegisterService(impl->tokens.get());
+  if (impl->metrics) {
+    std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> creators;
+    creators.push_back(impl->metrics->InterceptorFactory());
+    builder.experimental().SetInterceptorCreators(std::move(creators));
+  }
   if (opt.configure_builder) opt.configure_builder(builder);
   impl->grpc_server = builder.BuildAndStart();
   if (impl->grpc_server == nullptr || impl->port == 0) {
@@ -177,6 +309,9 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
       .Kv("instance", impl->log->instance())
       .Kv("grpc", grpc::Version())
       .Kv("database", impl->pg ? "embedded" : "external")
+      .Kv("tls", opt.tls_cert.empty() ? "off" : (opt.tls_client_ca.empty() ? "on" : "mutual"))
+      .Kv("auth", AuthModeName(opt.auth))
+      .Kv("metrics_port", impl->metrics ? impl->metrics->port() : 0)
       .Kv("pg_port", impl->pg ? impl->pg->port() : 0);
   return std::unique_ptr<Server>(new Server(std::move(impl)));
 }
@@ -193,6 +328,8 @@ void Server::Shutdown(std::chrono::milliseconds grace) {
   impl_->grpc_server->Shutdown(std::chrono::system_clock::now() + grace);
   impl_->grpc_server->Wait();
   impl_->learning->Stop();
+  impl_->metrics.reset();
+  if (impl_->token_refresher) impl_->token_refresher->Stop();
   impl_->feed->Stop();
   impl_->work.reset();
   impl_->io.stop();
@@ -216,6 +353,7 @@ const std::string& Server::db_conninfo() const { return impl_->conninfo; }
 EmbeddedPostgres* Server::embedded_postgres() { return impl_->pg.get(); }
 const ServerOptions& Server::options() const { return impl_->options; }
 uint64_t Server::revision() const { return impl_->holder.Get()->revision; }
+int Server::metrics_port() const { return impl_->metrics ? impl_->metrics->port() : 0; }
 bool Server::read_model_connected() const { return impl_->feed && impl_->feed->connected(); }
 
 }  // namespace roar::server

@@ -1,4 +1,4 @@
--- 003_learning: background learning — training jobs, what a model stores
+-- 004_learning: background learning — training jobs, what a model stores
 -- about its predictions, and activation that refuses models whose
 -- predictions were pruned.
 --
