@@ -1,6 +1,8 @@
 // The LearnerService contract over gRPC: bad input is INVALID_ARGUMENT naming
 // the field, unknown jobs and models NOT_FOUND, retried requests start one
 // job, jobs list newest first.
+#include <fstream>
+
 #include "learning_helpers.h"
 
 namespace roar::server {
@@ -11,6 +13,7 @@ using roar::testing::ObserveCells;
 using roar::testing::StartServerWith;
 using roar::testing::TestCell;
 using roar::testing::ThorAffordances;
+using roar::testing::TempDir;
 using roar::testing::WaitForJob;
 
 class LearnerService : public ::testing::Test {
@@ -110,6 +113,47 @@ TEST_F(LearnerService, ASucceededJobNamesItsModelAndLogsItsPhases) {
   EXPECT_EQ(models->models(0).version(), done->model_version());
   EXPECT_EQ(models->models(0).learner(), "mmr");
   EXPECT_EQ(models->models(0).parameters().at("loss"), "squared");
+}
+
+// With --auth writes, reading jobs and models needs no token; training,
+// cancelling, activating and rolling back need an admin token (a writer's is
+// too weak).
+TEST(LearnerServiceAuth, TrainingAndModelsNeedAnAdminToken) {
+  TempDir dir;
+  auto options = LearningServerOptions(FreshDatabase(), {"ha"});
+  options.auth = AuthMode::kWrites;
+  options.admin_token_file = dir.path() / "admin.token";
+  auto server = StartServerWith(options);
+  ASSERT_NE(server, nullptr);
+  std::ifstream in(dir.path() / "admin.token");
+  std::string admin;
+  std::getline(in, admin);
+  ASSERT_FALSE(admin.empty());
+  auto client_with = [&](const std::string& token) {
+    return std::make_unique<Client>(
+        ClientOptions{.address = server->address(), .max_attempts = 1, .token = token});
+  };
+  auto anonymous = client_with("");
+  ROAR_EXPECT_OK(anonymous->ListModels());
+  ROAR_EXPECT_OK(anonymous->ListJobs());
+  v1::StartTrainingRequest req;
+  req.set_learner("ha");
+  EXPECT_EQ(anonymous->StartTraining(req).status().code(), absl::StatusCode::kUnauthenticated);
+  EXPECT_EQ(anonymous->RollbackModel().status().code(), absl::StatusCode::kUnauthenticated);
+  EXPECT_EQ(anonymous->ActivateModel(1).status().code(), absl::StatusCode::kUnauthenticated);
+  EXPECT_EQ(anonymous->CancelJob("1").status().code(), absl::StatusCode::kUnauthenticated);
+
+  auto as_admin = client_with(admin);
+  v1::CreateTokenRequest create;
+  create.set_role(v1::TOKEN_ROLE_WRITER);
+  create.set_name("robot");
+  auto writer_token = as_admin->CreateToken(create);
+  ROAR_ASSERT_OK(writer_token);
+  auto writer = client_with(writer_token->secret());
+  EXPECT_EQ(writer->StartTraining(req).status().code(), absl::StatusCode::kPermissionDenied);
+  auto started = as_admin->StartTraining(req);
+  ROAR_ASSERT_OK(started);
+  ROAR_EXPECT_OK(anonymous->GetJob(started->job_id()));
 }
 
 }  // namespace
