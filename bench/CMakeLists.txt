@@ -28,6 +28,11 @@ target_compile_definitions(roar-bench-substitution PRIVATE ROAR_SOURCE_DIR="${PR
 target_link_libraries(roar-bench-substitution PRIVATE roar::options roar::robot roar::client
                       roar::server roar::common Threads::Threads)
 
+# roar-bench-learning: GetAffordances latency during training against without
+# (same run), last observation to promoted model, predictions written per s.
+add_executable(roar-bench-learning learning_bench.cc)
+target_link_libraries(roar-bench-learning PRIVATE roar::options roar::server roar::client
+                      roar::common PkgConfig::PQXX Threads::Threads)
 # roar-bench-soak: a minute of mixed reads and writes; errors and RSS over time.
 add_executable(roar-bench-soak soak_bench.cc)
 target_link_libraries(roar-bench-soak PRIVATE roar::options roar::server roar::client

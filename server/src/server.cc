@@ -26,6 +26,8 @@
 #include "change_feed.h"
 #include "change_log.h"
 #include "knowledge_service.h"
+#include "learner_service.h"
+#include "learning.h"
 #include "metrics.h"
 #include "read_model.h"
 #include "roar/common/log.h"
@@ -67,6 +69,9 @@ struct Server::Impl {
   std::unique_ptr<asio::thread_pool> db_pool;
 
   std::unique_ptr<Store> store;
+  // Training runs on its own low-priority thread (see learning.h); declared
+  // before the feed, which reports evidence to it.
+  std::unique_ptr<Learning> learning;
   SnapshotHolder holder;
   std::unique_ptr<ChangeLog> log;
   std::unique_ptr<ChangeFeed> feed;
@@ -74,6 +79,7 @@ struct Server::Impl {
   std::unique_ptr<KnowledgeServiceImpl> knowledge;
   std::unique_ptr<SiteAdmin> site_admin;
   std::unique_ptr<SiteServiceImpl> sites;
+  std::unique_ptr<LearnerServiceImpl> learner_service;
   std::unique_ptr<Authorizer> auth;
   std::unique_ptr<TokenAdmin> token_admin;
   std::unique_ptr<TokenRefresher> token_refresher;
@@ -85,7 +91,8 @@ struct Server::Impl {
   bool stopped = false;
 
   ~Impl() {
-    // Also on a failed start: stop the executor before what it uses.
+    // Also on a failed start: stop the executors before what they use.
+    if (learning) learning->Stop();
     if (token_refresher) token_refresher->Stop();
     if (feed) feed->Stop();
     work.reset();
@@ -206,8 +213,15 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   impl->log = std::make_unique<ChangeLog>(opt.change_log_capacity, NewInstanceId());
   impl->work = std::make_unique<asio::executor_work_guard<asio::io_context::executor_type>>(
       impl->io.get_executor());
-  impl->feed =
-      std::make_unique<ChangeFeed>(impl->io, impl->conninfo, &impl->holder, impl->log.get());
+  impl->learning =
+      std::make_unique<Learning>(impl->conninfo, opt.learning, impl->log->instance());
+  ROAR_RETURN_IF_ERROR(impl->learning->Start());
+  ChangeFeedOptions feed_options;
+  feed_options.on_evidence = [learning = impl->learning.get()](size_t n) {
+    learning->OnEvidence(n);
+  };
+  impl->feed = std::make_unique<ChangeFeed>(impl->io, impl->conninfo, &impl->holder,
+                                            impl->log.get(), feed_options);
   ROAR_RETURN_IF_ERROR(impl->feed->Start());
   impl->io_threads.emplace_back([io = &impl->io] { io->run(); });
 
@@ -230,6 +244,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
                                                  impl->pg ? impl->pg->log_file() : opt.pg_log);
   impl->sites =
       std::make_unique<SiteServiceImpl>(impl->site_admin.get(), impl->db_pool.get(), auth);
+  impl->learner_service =
+      std::make_unique<LearnerServiceImpl>(impl->learning.get(), impl->db_pool.get(), auth);
   impl->tokens = std::make_unique<TokenServiceImpl>(
       impl->token_admin.get(), impl->token_refresher.get(), impl->db_pool.get(), auth);
 
@@ -269,6 +285,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   builder.RegisterService(impl->affordances.get());
   builder.RegisterService(impl->knowledge.get());
   builder.RegisterService(impl->sites.get());
+  builder.RegisterService(impl->learner_service.get());
   builder.RegisterService(impl->tokens.get());
   if (impl->metrics) {
     std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> creators;
@@ -310,6 +327,7 @@ void Server::Shutdown(std::chrono::milliseconds grace) {
   impl_->affordances->CloseStreams();
   impl_->grpc_server->Shutdown(std::chrono::system_clock::now() + grace);
   impl_->grpc_server->Wait();
+  impl_->learning->Stop();
   impl_->metrics.reset();
   if (impl_->token_refresher) impl_->token_refresher->Stop();
   impl_->feed->Stop();
