@@ -225,6 +225,9 @@ int main(int argc, char** argv) {
   options.listen = "127.0.0.1:0";
   options.data_dir = cfg.data_dir;
   options.db_connections = static_cast<size_t>(cfg.writers);
+  // Serving alone: no background training competes for the cores
+  // (roar-bench-learning measures serving during training).
+  options.learning.learners.clear();
   // The echo service needs the reply size first: start the server with a
   // placeholder, measure a reply, restart with the echo registered.
   std::unique_ptr<roar::server::Server> server;

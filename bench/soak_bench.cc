@@ -48,6 +48,7 @@ int main(int argc, char** argv) {
   int batch = 500;
   std::string data_dir = "/tmp/roar-bench-soak";
   bool json = false;
+  bool learn = false;
   roar::cli::ArgParser args(
       "roar-bench-soak", "[options]",
       "Mixed load for a while: GetAffordances and FindSubstitutes at --read-qps (open loop) and\n"
@@ -60,6 +61,7 @@ int main(int argc, char** argv) {
       .Option("write-batches", &write_batches, "N", "Observe batches per second")
       .Option("batch", &batch, "N", "observations per batch")
       .Option("data-dir", &data_dir, "DIR", "embedded cluster (wiped first)")
+      .Flag("learn", &learn, "with the server's background learning on (default: off)")
       .Flag("json", &json, "print the summary as JSON");
   auto parsed = args.Parse(argc, argv);
   if (!parsed.ok()) {
@@ -74,6 +76,7 @@ int main(int argc, char** argv) {
   roar::server::ServerOptions options;
   options.listen = "127.0.0.1:0";
   options.data_dir = data_dir;
+  if (!learn) options.learning.learners.clear();
   auto server = roar::server::Server::Start(options);
   if (!server.ok()) {
     std::cerr << "roar-bench-soak: " << server.status() << "\n";
