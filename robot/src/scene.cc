@@ -229,6 +229,12 @@ absl::StatusOr<Scene> ParseScene(std::string_view text, const std::string& sourc
     }
     return absl::InvalidArgumentError(
         absl::StrCat(source, ":", lc.line, ":", lc.col, ": invalid JSON: ", what));
+  } catch (const json::exception& e) {
+    // E.g. out_of_range.406, a number too large for a double (found by
+    // tests/fuzz/scene_fuzz; its input is in tests/fuzz/regressions).
+    std::string what = e.what();
+    if (auto bracket = what.find("] "); bracket != std::string::npos) what = what.substr(bracket + 2);
+    return absl::InvalidArgumentError(absl::StrCat(source, ": invalid JSON: ", what));
   }
   size_t pos = 0;
   PathRecorder recorder(&pos);

@@ -3,7 +3,10 @@
 # under test, instrumented; CTest runs each for ROAR_FUZZ_SECONDS from the
 # corpus kept in corpus/NAME (new inputs go to the build tree), and replays
 # corpus/NAME plus regressions/NAME (inputs that once crashed) once each.
-set(ROAR_FUZZ_SECONDS 20 CACHE STRING "Seconds each fuzz target runs in the test suite")
+set(ROAR_FUZZ_SECONDS 60 CACHE STRING "Most seconds each fuzz target runs in the test suite")
+# With a fixed seed, a fixed number of inputs makes the run the same on every
+# machine (a time limit alone would explore further on a faster one).
+set(ROAR_FUZZ_RUNS 50000 CACHE STRING "Inputs each fuzz target tries in the test suite")
 # A fixed seed makes the suite's runs repeatable; 0 lets libFuzzer pick one.
 set(ROAR_FUZZ_SEED 1 CACHE STRING "libFuzzer -seed of the suite's runs (0: random)")
 set(sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined)
@@ -19,7 +22,7 @@ function(roar_fuzzer name)
   set(regressions "${CMAKE_CURRENT_SOURCE_DIR}/regressions/${name}")
   set(work "${CMAKE_CURRENT_BINARY_DIR}/work/${name}")
   add_test(NAME Fuzz.${name}
-           COMMAND sh -c "rm -rf '${work}' && mkdir -p '${work}' && exec \"$0\" -max_total_time=${ROAR_FUZZ_SECONDS} -seed=${ROAR_FUZZ_SEED} -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix='${work}/' '${work}' '${corpus}'"
+           COMMAND sh -c "rm -rf '${work}' && mkdir -p '${work}' && exec \"$0\" -runs=${ROAR_FUZZ_RUNS} -max_total_time=${ROAR_FUZZ_SECONDS} -seed=${ROAR_FUZZ_SEED} -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix='${work}/' '${work}' '${corpus}'"
                    $<TARGET_FILE:${name}>)
   add_test(NAME FuzzReplay.${name}
            COMMAND $<TARGET_FILE:${name}> -runs=0 -timeout=10 "${corpus}" "${regressions}")

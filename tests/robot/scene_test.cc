@@ -60,6 +60,9 @@ TEST(Scene, SyntaxErrorsNameLineAndColumn) {
               "bad.scene.json:3:", "invalid JSON");
   ExpectError("{\"objects\": [", "bad.scene.json:1:", "invalid JSON");
   ExpectError("", "bad.scene.json:1:1", "invalid JSON");
+  // A number too large for a double is an error, not an exception (found by fuzzing).
+  ExpectError("{\"objects\": [{\"name\": \"cup\", \"pose\": {\"position\": [1e999999, 0, 0]}}]}",
+              "bad.scene.json", "invalid JSON: number overflow");
 }
 
 TEST(Scene, InvalidContentNamesTheLineAndTheField) {
