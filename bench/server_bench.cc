@@ -332,13 +332,12 @@ int main(int argc, char** argv) {
     r.set_missing_object(names[rng() % names.size()]);
     for (int k = 0; k < cfg.scene; ++k) r.add_scene_objects(names[rng() % names.size()]);
   }
-  std::string subs_sample, subs_request_bytes;
+  std::string subs_sample;
   {
     grpc::ClientContext ctx;
     v1::FindSubstitutesResponse resp;
     affordances->FindSubstitutes(&ctx, subs_reqs[0], &resp);
     resp.SerializeToString(&subs_sample);
-    subs_reqs[0].SerializeToString(&subs_request_bytes);
   }
   // Restart with echo replies of those sizes (data stays in the cluster).
   server->Shutdown();
@@ -348,6 +347,20 @@ int main(int argc, char** argv) {
   affordances = v1::AffordanceService::NewStub(channel);
   while (!loaded()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   std::string conninfo = server->db_conninfo();
+  // Let the database settle after the load, so that autovacuum and a
+  // checkpoint do not land in the middle of a measurement (the cluster shares
+  // the machine's cores with client and server).
+  {
+    PGconn* c = PQconnectdb(conninfo.c_str());
+    for (const char* sql : {"VACUUM ANALYZE", "CHECKPOINT"}) {
+      PGresult* r = PQexec(c, sql);
+      if (PQresultStatus(r) != PGRES_COMMAND_OK) {
+        std::cerr << "roar-bench-server: " << sql << ": " << PQerrorMessage(c);
+      }
+      PQclear(r);
+    }
+    PQfinish(c);
+  }
 
   // One channel per client thread, as separate robots would have.
   std::vector<std::shared_ptr<grpc::Channel>> channels;
@@ -361,7 +374,9 @@ int main(int argc, char** argv) {
     stubs.push_back(v1::AffordanceService::NewStub(channels.back()));
     generic.push_back(std::make_unique<grpc::GenericStub>(channels.back()));
   }
-  auto echo_call = [&](int t, uint64_t) {
+  // The transport alone: bytes in, bytes out, nothing (de)serialised at
+  // either end.
+  auto raw_echo_call = [&](int t, uint64_t) {
     grpc::ClientContext ctx;
     grpc::Slice s(std::string("x"));
     grpc::ByteBuffer req(&s, 1), resp;
@@ -369,6 +384,30 @@ int main(int argc, char** argv) {
       generic[t]->UnaryCall(&ctx, "/roar.bench.Echo/Get", grpc::StubOptions(), &req, &resp, done);
     });
     return st.ok() && resp.Length() == sample.size();
+  };
+  // The baseline of a call: the echo answers with a real reply's bytes and
+  // the client does exactly what the generated stub does for the real call
+  // (serialise the request message, parse the reply into its message), so
+  // that the two differ only in the server's handler.
+  auto typed_echo = [&](int t, const char* method, const google::protobuf::Message& req_msg,
+                        google::protobuf::Message* resp_msg) {
+    grpc::ClientContext ctx;
+    std::string bytes;
+    req_msg.SerializeToString(&bytes);
+    grpc::Slice s(bytes);
+    grpc::ByteBuffer req(&s, 1), resp;
+    grpc::Status st = CallAndWait([&](auto done) {
+      generic[t]->UnaryCall(&ctx, method, grpc::StubOptions(), &req, &resp, done);
+    });
+    grpc::Slice flat;
+    return st.ok() && resp.DumpToSingleSlice(&flat).ok() &&
+           resp_msg->ParseFromArray(flat.begin(), static_cast<int>(flat.size()));
+  };
+  auto echo_call = [&](int t, uint64_t i) {
+    v1::GetAffordancesRequest req;
+    req.set_object(names[(i * 7919 + t * 104729) % names.size()]);
+    v1::GetAffordancesResponse resp;
+    return typed_echo(t, "/roar.bench.Echo/Get", req, &resp) && resp.affordances_size() > 0;
   };
   auto get_call = [&](int t, uint64_t i) {
     grpc::ClientContext ctx;
@@ -381,14 +420,10 @@ int main(int argc, char** argv) {
   };
   // The same request bytes to an echo that answers with a reply of the
   // FindSubstitutes reply's size: the transport's ceiling for that call.
-  auto echo_subs_call = [&](int t, uint64_t) {
-    grpc::ClientContext ctx;
-    grpc::Slice s(subs_request_bytes);
-    grpc::ByteBuffer req(&s, 1), resp;
-    grpc::Status st = CallAndWait([&](auto done) {
-      generic[t]->UnaryCall(&ctx, "/roar.bench.Echo/Subst", grpc::StubOptions(), &req, &resp, done);
-    });
-    return st.ok() && resp.Length() == subs_sample.size();
+  auto echo_subs_call = [&](int t, uint64_t i) {
+    v1::FindSubstitutesResponse resp;
+    return typed_echo(t, "/roar.bench.Echo/Subst", subs_reqs[(i + t) % subs_reqs.size()], &resp) &&
+           resp.ByteSizeLong() == subs_sample.size();
   };
   auto subs_call = [&](int t, uint64_t i) {
     grpc::ClientContext ctx;
@@ -417,11 +452,11 @@ int main(int argc, char** argv) {
   std::vector<Result> results;
   Load("warm-up", cfg.threads, 1, 0, get_call);
   results.push_back(
-      Load("(a) echo, reply of GetAffordances' size", cfg.threads, cfg.seconds, 0, echo_call));
+      Load("(a) echo of a GetAffordances reply", cfg.threads, cfg.seconds, 0, echo_call));
   auto before = QueryStarts(conninfo);
   results.push_back(Load("GetAffordances", cfg.threads, cfg.seconds, 0, get_call));
   auto after = QueryStarts(conninfo);
-  results.push_back(Load("(a') echo, FindSubstitutes' request and reply sizes", cfg.threads,
+  results.push_back(Load("(a') echo of a FindSubstitutes reply", cfg.threads,
                          cfg.seconds, 0, echo_subs_call));
   results.push_back(Load("FindSubstitutes (" + std::to_string(cfg.scene) + "-object scene)",
                          cfg.threads, cfg.seconds, 0, subs_call));
@@ -429,6 +464,8 @@ int main(int argc, char** argv) {
   results.push_back(Load("GetAffordances at 1,000 QPS", cfg.threads, cfg.seconds, 1000, get_call));
   results.push_back(
       Load("FindSubstitutes at 1,000 QPS", cfg.threads, cfg.seconds, 1000, subs_call));
+  results.push_back(Load("transport alone: (a) without the client's (de)serialisation",
+                         cfg.threads, cfg.seconds, 0, raw_echo_call));
   for (auto* c : pg) PQfinish(c);
   // The server's backends (read model and pool) must not have run a query
   // during the GetAffordances run.

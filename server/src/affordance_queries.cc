@@ -6,6 +6,7 @@
 #include <set>
 
 #include "absl/container/flat_hash_set.h"
+#include "absl/container/inlined_vector.h"
 #include "absl/strings/str_cat.h"
 #include "roar/common/status.h"
 #include "validation.h"
@@ -293,7 +294,7 @@ absl::Status FindObjects(const Snapshot& s, const v1::FindObjectsRequest& req,
     std::set<std::string> seen;
     for (int i = 0; i < req.among().size(); ++i) {
       const std::string& name = req.among(i);
-      ROAR_RETURN_IF_ERROR(CheckName(absl::StrCat("among[", i, "]"), name));
+      ROAR_RETURN_IF_ERROR(CheckName([&] { return absl::StrCat("among[", i, "]"); }, name));
       if (!seen.insert(name).second) continue;
       if (const ObjectEntry* e = s.Find(name); e != nullptr) {
         candidates.push_back(e);
@@ -372,11 +373,30 @@ absl::Status FindSubstitutes(const Snapshot& s, const v1::FindSubstitutesRequest
   for (uint32_t k = 0; k < required.size(); ++k) by_id.emplace_back(required[k], k);
   std::sort(by_id.begin(), by_id.end());
   std::vector<char> has(required.size());
-  for (int i = 0; i < req.scene_objects().size(); ++i) {
+  // The scene's objects lie anywhere in the snapshot: they are looked up in
+  // stages, each prefetching what the next one reads (hash slot, entry, facts),
+  // so that their cache misses overlap instead of queueing one after another.
+  const int n = req.scene_objects().size();
+  for (int i = 0; i < n; ++i) {
     const std::string& name = req.scene_objects(i);
-    ROAR_RETURN_IF_ERROR(CheckName(absl::StrCat("scene_objects[", i, "]"), name));
+    ROAR_RETURN_IF_ERROR(CheckName([&] { return absl::StrCat("scene_objects[", i, "]"); }, name));
+    s.objects.prefetch(name);
+  }
+  absl::InlinedVector<const ObjectEntry*, 64> entries(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    const ObjectEntry* e = s.Find(req.scene_objects(i));
+    entries[static_cast<size_t>(i)] = e;
+    if (e == nullptr) continue;
+    const char* p = reinterpret_cast<const char*>(e);
+    for (size_t line = 0; line < sizeof(ObjectEntry); line += 64) __builtin_prefetch(p + line);
+  }
+  for (const ObjectEntry* e : entries) {
+    if (e != nullptr && !e->facts.empty()) __builtin_prefetch(e->facts.data());
+  }
+  for (int i = 0; i < n; ++i) {
+    const std::string& name = req.scene_objects(i);
     if (name == req.missing_object()) continue;
-    const ObjectEntry* e = s.Find(name);
+    const ObjectEntry* e = entries[static_cast<size_t>(i)];
     if (e == nullptr) {
       if (unknown.insert(name).second) resp->add_unknown_scene_objects(name);
       continue;
@@ -416,10 +436,10 @@ absl::Status ScoreRelations(const Snapshot& s, const v1::ScoreRelationsRequest& 
   resp->set_revision(s.revision);
   for (int i = 0; i < req.cells().size(); ++i) {
     const v1::Cell& cell = req.cells(i);
-    std::string f = absl::StrCat("cells[", i, "]");
-    ROAR_RETURN_IF_ERROR(CheckName(f + ".object", cell.object()));
-    ROAR_RETURN_IF_ERROR(CheckName(f + ".action", cell.action()));
-    ROAR_RETURN_IF_ERROR(CheckName(f + ".role", cell.role()));
+    auto f = [i](const char* part) { return absl::StrCat("cells[", i, "].", part); };
+    ROAR_RETURN_IF_ERROR(CheckName([&] { return f("object"); }, cell.object()));
+    ROAR_RETURN_IF_ERROR(CheckName([&] { return f("action"); }, cell.action()));
+    ROAR_RETURN_IF_ERROR(CheckName([&] { return f("role"); }, cell.role()));
     auto* out = resp->add_scores();
     *out->mutable_cell() = cell;
     out->set_provenance(v1::PROVENANCE_UNKNOWN);

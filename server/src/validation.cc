@@ -7,23 +7,27 @@
 
 namespace roar::server {
 
-absl::Status CheckName(const std::string& field, const std::string& value) {
-  if (value.empty()) return absl::InvalidArgumentError(absl::StrCat(field, ": must not be empty"));
+absl::Status CheckName(absl::FunctionRef<std::string()> field, const std::string& value) {
+  if (value.empty()) return absl::InvalidArgumentError(absl::StrCat(field(), ": must not be empty"));
   if (value.size() > kMaxNameLength) {
     return absl::InvalidArgumentError(
-        absl::StrCat(field, ": longer than ", kMaxNameLength, " characters"));
+        absl::StrCat(field(), ": longer than ", kMaxNameLength, " characters"));
   }
   if (value.front() == ' ' || value.back() == ' ' || value.front() == '\t' ||
       value.back() == '\t') {
     return absl::InvalidArgumentError(
-        absl::StrCat(field, ": '", value, "' has surrounding blanks"));
+        absl::StrCat(field(), ": '", value, "' has surrounding blanks"));
   }
   for (unsigned char c : value) {
     if (c < 0x20 || c == 0x7f) {
-      return absl::InvalidArgumentError(absl::StrCat(field, ": contains a control character"));
+      return absl::InvalidArgumentError(absl::StrCat(field(), ": contains a control character"));
     }
   }
   return absl::OkStatus();
+}
+
+absl::Status CheckName(const std::string& field, const std::string& value) {
+  return CheckName([&] { return field; }, value);
 }
 
 absl::Status CheckUnit(const std::string& field, double value) {

@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "absl/functional/function_ref.h"
 #include "absl/status/status.h"
 
 namespace roar::server {
@@ -13,6 +14,9 @@ inline constexpr size_t kMaxNameLength = 200;
 
 // A name is 1-200 characters, without surrounding blanks or control characters.
 absl::Status CheckName(const std::string& field, const std::string& value);
+// The same, naming the field only when the value is wrong: for the items of a
+// request, whose field names ("scene_objects[7]") cost more than the check.
+absl::Status CheckName(absl::FunctionRef<std::string()> field, const std::string& value);
 // A finite number in [0, 1].
 absl::Status CheckUnit(const std::string& field, double value);
 // A batch of `size` items is at most `limit`.
