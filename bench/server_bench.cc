@@ -461,6 +461,9 @@ int main(int argc, char** argv) {
   results.push_back(Load("FindSubstitutes (" + std::to_string(cfg.scene) + "-object scene)",
                          cfg.threads, cfg.seconds, 0, subs_call));
   results.push_back(Load("(b) libpq, affordance view", cfg.threads, cfg.seconds, 0, pq_call));
+  // The transport's own tail at that rate, for reference: on a shared
+  // machine a p99 is as much the scheduler's as the server's.
+  results.push_back(Load("(a) echo at 1,000 QPS", cfg.threads, cfg.seconds, 1000, echo_call));
   results.push_back(Load("GetAffordances at 1,000 QPS", cfg.threads, cfg.seconds, 1000, get_call));
   results.push_back(
       Load("FindSubstitutes at 1,000 QPS", cfg.threads, cfg.seconds, 1000, subs_call));
