@@ -94,15 +94,7 @@ int main(int argc, char** argv) {
   p.Option("time-limit", &limit, "S", "seconds per run")
       .Option("data", &data, "DIR", "directory of the domain files")
       .Flag("quick", &quick, "small sizes only");
-  auto parsed = p.Parse(argc, argv);
-  if (!parsed.ok()) {
-    std::cerr << parsed.status().message() << "\n";
-    return roar::cli::kExitUsage;
-  }
-  if (parsed->help) {
-    std::cout << p.Help();
-    return 0;
-  }
+  if (auto exit_code = p.ParseMain(argc, argv)) return *exit_code;
   std::vector<int> blocks =
       quick ? std::vector<int>{6, 12} : std::vector<int>{6, 9, 12, 20, 30, 40};
   std::vector<int> balls = quick ? std::vector<int>{4, 8} : std::vector<int>{4, 8, 20, 50, 100};

@@ -99,15 +99,7 @@ int main(int argc, char** argv) {
       .Option("dir", &dir, "DIR", "where the two clusters live (wiped first)")
       .Flag("durable", &durable, "fsync on (--no-durable for tmpfs-like speed)")
       .Flag("json", &json, "print the results as JSON");
-  auto parsed = args.Parse(argc, argv);
-  if (!parsed.ok()) {
-    std::cerr << "roar-bench-replication: " << parsed.status().message() << "\n";
-    return 2;
-  }
-  if (parsed->help) {
-    std::cout << args.Help();
-    return 0;
-  }
+  if (auto exit_code = args.ParseMain(argc, argv)) return *exit_code;
   std::error_code ec;
   std::filesystem::remove_all(dir, ec);
   std::filesystem::create_directories(dir);

@@ -206,15 +206,7 @@ int main(int argc, char** argv) {
       .Option("writers", &cfg.writers, "N", "concurrent Observe clients while loading")
       .Option("data-dir", &cfg.data_dir, "DIR", "embedded cluster directory (wiped first)")
       .Flag("json", &cfg.json, "print the results as JSON");
-  auto parsed = args.Parse(argc, argv);
-  if (!parsed.ok()) {
-    std::cerr << "roar-bench-server: " << parsed.status().message() << "\n";
-    return 2;
-  }
-  if (parsed->help) {
-    std::cout << args.Help();
-    return 0;
-  }
+  if (auto exit_code = args.ParseMain(argc, argv)) return *exit_code;
   std::error_code ec;
   std::filesystem::remove_all(cfg.data_dir, ec);
 

@@ -63,15 +63,7 @@ int main(int argc, char** argv) {
       .Option("data-dir", &data_dir, "DIR", "embedded cluster (wiped first)")
       .Flag("learn", &learn, "with the server's background learning on (default: off)")
       .Flag("json", &json, "print the summary as JSON");
-  auto parsed = args.Parse(argc, argv);
-  if (!parsed.ok()) {
-    std::cerr << "roar-bench-soak: " << parsed.status().message() << "\n";
-    return 2;
-  }
-  if (parsed->help) {
-    std::cout << args.Help();
-    return 0;
-  }
+  if (auto exit_code = args.ParseMain(argc, argv)) return *exit_code;
   std::filesystem::remove_all(data_dir);
   roar::server::ServerOptions options;
   options.listen = "127.0.0.1:0";

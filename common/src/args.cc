@@ -7,6 +7,7 @@
 #include <cstring>
 #include <cmath>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -262,6 +263,19 @@ std::string ArgParser::ConfigText() const {
 absl::StatusOr<ParseResult> ArgParser::Parse(int argc, char** argv) {
   std::vector<std::string> args(argv + (argc > 0 ? 1 : 0), argv + argc);
   return Parse(args);
+}
+
+std::optional<int> ArgParser::ParseMain(int argc, char** argv) {
+  auto parsed = Parse(argc, argv);
+  if (!parsed.ok()) {
+    std::cerr << program_ << ": " << parsed.status().message() << "\n";
+    return kExitUsage;
+  }
+  if (parsed->help) {
+    std::cout << Help();
+    return kExitOk;
+  }
+  return std::nullopt;
 }
 
 absl::StatusOr<ParseResult> ArgParser::Parse(std::span<const std::string> args) {

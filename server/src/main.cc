@@ -171,15 +171,7 @@ int main(int argc, char** argv) {
             "print the effective configuration as a configuration file and exit")
       .Flag("version", &version, "print the version and exit")
       .CommandLineOnly({"check-config", "print-config", "version"});
-  auto parsed = args.Parse(argc, argv);
-  if (!parsed.ok()) {
-    std::cerr << "roar-server: " << parsed.status().message() << "\n";
-    return roar::cli::kExitUsage;
-  }
-  if (parsed->help) {
-    std::cout << args.Help();
-    return roar::cli::kExitOk;
-  }
+  if (auto exit_code = args.ParseMain(argc, argv)) return *exit_code;
   if (version) {
     std::cout << "roar-server " << roar::server::Version() << "\n";
     return roar::cli::kExitOk;

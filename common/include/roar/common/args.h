@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <initializer_list>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -84,6 +85,11 @@ class ArgParser {
   // INVALID_ARGUMENT naming the argument.
   absl::StatusOr<ParseResult> Parse(std::span<const std::string> args);
   absl::StatusOr<ParseResult> Parse(int argc, char** argv);
+  // For a main() without positional-only logic of its own: parses argv; a
+  // wrong command line prints "PROGRAM: error" to stderr and gives
+  // kExitUsage, --help prints Help() to stdout and gives kExitOk; nothing is
+  // returned when the program should go on.
+  std::optional<int> ParseMain(int argc, char** argv);
 
   // The --help text.
   std::string Help() const;
