@@ -116,26 +116,12 @@ class Cholmod {
   cholmod_common common_;
 };
 
-// A column-major dense view that CHOLMOD can read and write.
-cholmod_dense View(double* data, size_t rows, size_t cols) {
-  cholmod_dense d{};
-  d.nrow = rows;
-  d.ncol = cols;
-  d.nzmax = rows * cols;
-  d.d = rows;
-  d.x = data;
-  d.z = nullptr;
-  d.xtype = CHOLMOD_REAL;
-  d.dtype = CHOLMOD_DOUBLE;
-  return d;
-}
-
 // The normalised indicator matrix S = D_r^{-1/2} (G − r cᵀ/N) D_c^{-1/2}
 // with G = E + w·m·aᵀ (E sparse, m the observed rows, a the absent columns).
 class IndicatorOperator {
  public:
-  IndicatorOperator(Cholmod& cm, cholmod_sparse* e, Eigen::VectorXd m, Eigen::VectorXd a, double w)
-      : cm_(cm), e_(e), m_(std::move(m)), a_(std::move(a)), w_(w) {
+  IndicatorOperator(cholmod_sparse* e, Eigen::VectorXd m, Eigen::VectorXd a, double w, int threads)
+      : e_(e), m_(std::move(m)), a_(std::move(a)), w_(w), threads_(std::max(threads, 1)) {
     const auto n = static_cast<Eigen::Index>(e->nrow), p = static_cast<Eigen::Index>(e->ncol);
     Eigen::VectorXd ones_p = Eigen::VectorXd::Ones(p), ones_n = Eigen::VectorXd::Ones(n);
     r_ = Apply(ones_p);
@@ -157,6 +143,13 @@ class IndicatorOperator {
     x += (w_ * m_.dot(y)) * a_;
     return x;
   }
+  // Gᵀ Y for a block Y (n × b), every column in one pass.
+  Eigen::MatrixXd ApplyTBlock(const Eigen::MatrixXd& y) {
+    Eigen::MatrixXd x = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(e_->ncol), y.cols());
+    Product(true, y.data(), x.data(), y.cols());
+    x += a_ * ((w_ * m_.transpose()) * y);
+    return x;
+  }
   // S x and Sᵀ y.
   Eigen::VectorXd S(const Eigen::VectorXd& x) {
     const Eigen::VectorXd u = cs_.cwiseProduct(x);
@@ -173,17 +166,75 @@ class IndicatorOperator {
 
  private:
   void Mult(int transpose, const Eigen::VectorXd& in, Eigen::VectorXd* out) {
-    Eigen::VectorXd copy = in;
-    cholmod_dense x = View(copy.data(), static_cast<size_t>(copy.size()), 1);
-    cholmod_dense y = View(out->data(), static_cast<size_t>(out->size()), 1);
-    double one[2] = {1, 0}, zero[2] = {0, 0};
-    cholmod_sdmult(e_, transpose, one, zero, &x, &y, cm_.get());
+    Product(transpose != 0, in.data(), out->data(), 1);
   }
 
-  Cholmod& cm_;
+  // out += E in (or Eᵀ in) for `cols` column-major vectors, straight on the
+  // CHOLMOD arrays. Large block products are split by ranges of E's columns
+  // with about the same number of entries: Eᵀ writes disjoint outputs, E
+  // sums one partial output per thread.
+  void Product(bool transpose, const double* in, double* out, Eigen::Index cols) const {
+    const auto* ep = static_cast<const int*>(e_->p);
+    const auto* ei = static_cast<const int*>(e_->i);
+    const auto* ex = static_cast<const double*>(e_->x);
+    const auto n = static_cast<Eigen::Index>(e_->nrow), p = static_cast<Eigen::Index>(e_->ncol);
+    const Eigen::Index in_rows = transpose ? n : p, out_rows = transpose ? p : n;
+    auto run = [&](Eigen::Index j0, Eigen::Index j1, double* target) {
+      for (Eigen::Index c = 0; c < cols; ++c) {
+        const double* x = in + c * in_rows;
+        double* y = target + c * out_rows;
+        for (Eigen::Index j = j0; j < j1; ++j) {
+          if (transpose) {
+            double sum = 0;
+            for (int k = ep[j]; k < ep[j + 1]; ++k) sum += ex[k] * x[ei[k]];
+            y[j] += sum;
+          } else {
+            const double xj = x[j];
+            if (xj == 0) continue;
+            for (int k = ep[j]; k < ep[j + 1]; ++k) y[ei[k]] += ex[k] * xj;
+          }
+        }
+      }
+    };
+    const int64_t nnz = ep[p];
+    const int threads = cols > 1 && nnz * cols >= kParallelEntries ? threads_ : 1;
+    if (threads <= 1) {
+      run(0, p, out);
+      return;
+    }
+    // Column ranges with equal shares of the entries.
+    std::vector<Eigen::Index> bound(static_cast<size_t>(threads) + 1, p);
+    bound[0] = 0;
+    for (int t = 1; t < threads; ++t) {
+      const int64_t want = nnz * t / threads;
+      bound[static_cast<size_t>(t)] = std::lower_bound(ep, ep + p + 1, want) - ep;
+    }
+    std::vector<Eigen::VectorXd> partial(transpose ? 0 : static_cast<size_t>(threads - 1));
+    internal::ParallelFor(threads, static_cast<size_t>(threads), [&](size_t lo, size_t hi, int) {
+      for (size_t t = lo; t < hi; ++t) {
+        double* target = out;
+        if (!transpose && t > 0) {
+          partial[t - 1] = Eigen::VectorXd::Zero(out_rows * cols);
+          target = partial[t - 1].data();
+        }
+        run(bound[t], bound[t + 1], target);
+      }
+    });
+    for (const auto& part : partial) {
+      Eigen::Map<Eigen::VectorXd>(out, out_rows * cols) += part;
+    }
+  }
+
+  // Only block products this large run on several threads: the single
+  // vectors of the eigen solver are short, latency-bound calls, and
+  // splitting them loses more to starting and waiting for threads (the more
+  // so when other work shares the cores) than it saves.
+  static constexpr int64_t kParallelEntries = 1 << 20;
+
   cholmod_sparse* e_;
   Eigen::VectorXd m_, a_;
   double w_;
+  int threads_;
   Eigen::VectorXd r_, c_, rs_, cs_;
   double total_ = 0;
 };
@@ -314,13 +365,20 @@ class HomogeneityLearner final : public Learner {
     for (int32_t j = 0; j < nvars; ++j) a(2 * j + 1) = 1.0;
     // Sparse part E: fuzzy-coded known cells (minus the implicit absent
     // weight they replace) and feature categories.
-    std::vector<std::tuple<int64_t, int64_t, double>> entries;
+    struct Entry {
+      int32_t row = 0, col = 0;
+      double value = 0.0;
+    };
+    std::vector<Entry> entries;
     entries.reserve(tensor.cells().size() * (layout.graph ? 4 : 2));
     auto code = [&](int64_t row, int64_t col, const Cell& c, double scale) {
       const int32_t j = active[static_cast<size_t>(col)];
       if (j < 0) return;
-      entries.emplace_back(row, 2 * j, scale * c.weight * c.score);
-      entries.emplace_back(row, 2 * j + 1, scale * c.weight * (1.0 - c.score) - w);
+      // Zeros are not stored (a known negative has none in `present`).
+      const double present = scale * c.weight * c.score;
+      const double absent = scale * c.weight * (1.0 - c.score) - w;
+      if (present != 0) entries.push_back({static_cast<int32_t>(row), 2 * j, present});
+      if (absent != 0) entries.push_back({static_cast<int32_t>(row), 2 * j + 1, absent});
     };
     for (const Cell& c : tensor.cells()) {
       code(c.key.object, layout.Out(c.key), c, 1.0);
@@ -335,8 +393,8 @@ class HomogeneityLearner final : public Learner {
              {std::pair(c.key.object, c.key.role), std::pair(c.key.role, c.key.object)}) {
           if (!seen.insert(PackKey({row, 0, other})).second) continue;
           const int32_t j = active[static_cast<size_t>(layout.size() + other)];
-          entries.emplace_back(row, 2 * j, neighbour_weight);
-          entries.emplace_back(row, 2 * j + 1, -w);
+          entries.push_back({row, 2 * j, neighbour_weight});
+          entries.push_back({row, 2 * j + 1, -w});
         }
       }
     }
@@ -344,24 +402,30 @@ class HomogeneityLearner final : public Learner {
       for (auto [f, v] : tensor.FeaturesOf(o)) {
         if (f >= nf) continue;
         const int64_t col = 2 * nvars + 2 * f + (v > median[static_cast<size_t>(f)] ? 0 : 1);
-        entries.emplace_back(o, col, feature_weight);
+        entries.push_back({o, static_cast<int32_t>(col), feature_weight});
       }
     }
     Cholmod cm;
-    cholmod_triplet* t = cholmod_allocate_triplet(static_cast<size_t>(n), static_cast<size_t>(p),
-                                                  entries.size(), 0, CHOLMOD_REAL, cm.get());
-    if (t == nullptr) return absl::ResourceExhaustedError("cannot allocate the indicator matrix");
-    auto* ti = static_cast<int*>(t->i);
-    auto* tj = static_cast<int*>(t->j);
-    auto* tx = static_cast<double*>(t->x);
-    for (size_t e = 0; e < entries.size(); ++e) {
-      ti[e] = static_cast<int>(std::get<0>(entries[e]));
-      tj[e] = static_cast<int>(std::get<1>(entries[e]));
-      tx[e] = std::get<2>(entries[e]);
+    // Compressed columns straight from the entries by a counting sort (each
+    // (row, column) occurs once; CHOLMOD's products do not need sorted rows).
+    cholmod_sparse* e =
+        cholmod_allocate_sparse(static_cast<size_t>(n), static_cast<size_t>(p), entries.size(),
+                                /*sorted=*/0, /*packed=*/1, /*stype=*/0, CHOLMOD_REAL, cm.get());
+    if (e != nullptr) {
+      auto* ep = static_cast<int*>(e->p);
+      auto* ei = static_cast<int*>(e->i);
+      auto* ex = static_cast<double*>(e->x);
+      std::fill(ep, ep + p + 1, 0);
+      for (const Entry& en : entries) ++ep[en.col + 1];
+      for (int64_t j = 0; j < p; ++j) ep[j + 1] += ep[j];
+      std::vector<int> next(ep, ep + p);
+      for (const Entry& en : entries) {
+        const int k = next[static_cast<size_t>(en.col)]++;
+        ei[k] = en.row;
+        ex[k] = en.value;
+      }
     }
-    t->nnz = entries.size();
-    cholmod_sparse* e = cholmod_triplet_to_sparse(t, entries.size(), cm.get());
-    cholmod_free_triplet(&t, cm.get());
+    std::vector<Entry>().swap(entries);
     if (e == nullptr) return absl::ResourceExhaustedError("cannot build the indicator matrix");
     struct Free {
       Cholmod& cm;
@@ -370,7 +434,7 @@ class HomogeneityLearner final : public Learner {
     } free_e{cm, e};
     ROAR_RETURN_IF_ERROR(internal::CheckStop(options.stop));
 
-    IndicatorOperator s(cm, e, m, a, w);
+    IndicatorOperator s(e, m, a, w, options.threads);
     const bool by_rows = n <= p;
     const Eigen::Index size = by_rows ? n : p;
     const Eigen::Index k = std::max<Eigen::Index>(1, std::min<Eigen::Index>(dims, size - 2));
@@ -429,8 +493,7 @@ class HomogeneityLearner final : public Learner {
     // category points as weighted centroids of the objects in them.
     Eigen::MatrixXd x = s.row_scale().asDiagonal() * u * std::sqrt(s.total());
     x = x * sigma.array().pow(principal).matrix().asDiagonal();
-    Eigen::MatrixXd cat(p, x.cols());
-    for (Eigen::Index d = 0; d < x.cols(); ++d) cat.col(d) = s.ApplyT(x.col(d));
+    const Eigen::MatrixXd cat = s.ApplyTBlock(x);
     const Eigen::VectorXd& c = s.col_sums();
     Eigen::MatrixXd delta(x.cols(), nvars);
     Eigen::VectorXd offset(nvars);

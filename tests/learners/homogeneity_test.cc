@@ -1,6 +1,8 @@
 // Tests of homogeneity analysis ("ha") on tensors with a known answer.
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "learner_contract.h"
 #include "roar/learners/evaluation.h"
 
@@ -64,6 +66,54 @@ TEST(HomogeneityAnalysis, LearnsGraphsFromBothSidesOfEachRelation) {
   ROAR_ASSERT_OK(right);
   ROAR_ASSERT_OK(wrong);
   EXPECT_GT(right->score, wrong->score);
+}
+
+TEST(HomogeneityAnalysis, SparseSolverMatchesTheDenseSvdOnAProblemTooLargeForTheGramMatrix) {
+  // 600 objects in five groups of different sizes (distinct singular
+  // values), 320 columns, each group holding its own columns, 5 % of the
+  // labels flipped: both sides of the indicator matrix exceed the size at
+  // which the Gram matrix is formed, so the sparse solver runs Lanczos on
+  // the implicit operator.
+  RelationTensor t;
+  std::mt19937_64 rng(5);
+  std::bernoulli_distribution observed(0.3), flip(0.05);
+  const int sizes[] = {60, 90, 120, 150, 180};
+  int object = 0;
+  for (int g = 0; g < 5; ++g) {
+    for (int i = 0; i < sizes[g]; ++i, ++object) {
+      for (int a = 0; a < 40; ++a) {
+        for (int r = 0; r < 8; ++r) {
+          if (!observed(rng)) continue;
+          const bool holds = (a % 5 == g) != flip(rng);
+          ASSERT_TRUE(t.Add("o" + std::to_string(object), "a" + std::to_string(a),
+                            "r" + std::to_string(r), holds ? 1.0 : 0.0)
+                          .ok());
+        }
+      }
+    }
+  }
+  std::vector<CellKey> cells;
+  for (int32_t o = 0; o < t.objects().size(); o += 7) {
+    for (int32_t a = 0; a < t.actions().size(); ++a) cells.push_back({o, a, 3});
+  }
+  auto decide = [&](const char* solver) {
+    FitOptions options;
+    options.threads = 2;
+    options.params = {{"dims", "5"}, {"solver", solver}, {"calibration", "train"}};
+    auto model = MakeLearner("ha").value()->Fit(t, options);
+    EXPECT_TRUE(model.ok()) << model.status();
+    std::vector<double> d(cells.size());
+    if (model.ok()) (*model)->Decide(cells, d);
+    return d;
+  };
+  const std::vector<double> sparse = decide("sparse"), dense = decide("dense");
+  double scale = 0, diff = 0;
+  for (size_t i = 0; i < cells.size(); ++i) {
+    scale = std::max(scale, std::abs(dense[i]));
+    diff = std::max(diff, std::abs(sparse[i] - dense[i]));
+  }
+  ASSERT_GT(scale, 0);
+  EXPECT_LT(diff, 1e-4 * scale);
 }
 
 }  // namespace
