@@ -107,11 +107,11 @@ int RunOne(int64_t known, const std::string& learner, const std::string& params,
   };
   auto made = roar::learners::MakeLearner(learner);
   if (!made.ok()) return 1;
-  // The fastest of repeated fits while they take under 2 s in all (at most
-  // 5): a short fit measured once is mostly the noise of a shared machine.
+  // The fastest of up to 3 fits, repeated while they take under 6 s in all:
+  // a fit measured once is much of the noise of a shared machine.
   absl::StatusOr<std::unique_ptr<roar::learners::Model>> model;
   double fit = 0, spent = 0;
-  for (int rep = 0; rep < 5 && (rep == 0 || spent < 2.0); ++rep) {
+  for (int rep = 0; rep < 3 && (rep == 0 || spent < 6.0); ++rep) {
     const auto start = std::chrono::steady_clock::now();
     model = (*made)->Fit(s.tensor, options);
     const double t = Seconds(start);

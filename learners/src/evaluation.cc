@@ -377,7 +377,8 @@ ValidMetric ScoreValidation(const Scorer& scorer, const Vocabulary& vocabulary,
 
 absl::StatusOr<Selection> SelectAndFit(const Learner& learner, const RelationTensor& tensor,
                                        std::span<const NamedCell> valid, const FitOptions& options,
-                                       bool group_by_object, int folds) {
+                                       bool group_by_object, int folds,
+                                       const RelationTensor* final_tensor) {
   const std::vector<Params> grid = learner.ParamGrid(tensor);
   Selection sel;
   double best = -1;
@@ -473,8 +474,18 @@ absl::StatusOr<Selection> SelectAndFit(const Learner& learner, const RelationTen
     ++done;
   }
   FitOptions final_options = options_for(sel.params);
-  ROAR_ASSIGN_OR_RETURN(sel.model, learner.Fit(tensor, final_options));
+  ROAR_ASSIGN_OR_RETURN(sel.model,
+                        learner.Fit(final_tensor ? *final_tensor : tensor, final_options));
   return sel;
+}
+
+absl::StatusOr<RelationTensor> WithCells(const RelationTensor& tensor,
+                                         std::span<const NamedCell> more) {
+  RelationTensor t = tensor;
+  for (const NamedCell& c : more) {
+    ROAR_RETURN_IF_ERROR(t.Add(c.object, c.action, c.role, c.score, c.weight));
+  }
+  return t;
 }
 
 absl::StatusOr<ValidationReport> Validate(const Learner& learner, const RelationTensor& tensor,

@@ -57,6 +57,7 @@ std::optional<int> ParseArgs(roar::cli::ArgParser& p, std::span<const std::strin
 // Options every fitting command shares.
 struct Common {
   std::string train, valid, features, learner = "best";
+  std::string final_fit = "train+valid";
   std::vector<std::string> params;
   int threads = 1;
   int64_t seed = 1;
@@ -70,6 +71,9 @@ void AddCommon(roar::cli::ArgParser& p, Common& c) {
       .Option("learner", &c.learner, "NAME", "ha, mmr, or best (the better one on validation)")
       .Option("param", &c.params, "K=V,...",
               "fixed learner parameters (skips the parameter search)")
+      .Option("final-fit", &c.final_fit, "DATA",
+              "what the chosen model is fitted on: train+valid (default: the validation "
+              "labels are training data once they have chosen the parameters) or train")
       .Option("threads", &c.threads, "N", "worker threads")
       .Option("seed", &c.seed, "N", "seed of every random choice")
       .Flag("quiet", &c.quiet, "no progress lines on stderr");
@@ -95,6 +99,10 @@ struct Loaded {
 absl::StatusOr<Loaded> Load(const Common& c) {
   if (c.train.empty()) return absl::InvalidArgumentError("--train is required");
   if (c.threads < 1) return absl::InvalidArgumentError("--threads must be at least 1");
+  if (c.final_fit != "train" && c.final_fit != "train+valid") {
+    return absl::InvalidArgumentError("--final-fit: expected train or train+valid, got '" +
+                                      c.final_fit + "'");
+  }
   Loaded l;
   ROAR_ASSIGN_OR_RETURN(l.train, roar::learners::ReadCellsCsv(c.train));
   if (!c.valid.empty()) {
@@ -131,10 +139,21 @@ struct Fitted {
   std::unique_ptr<roar::learners::Model> model;
 };
 
+// The tensor the chosen models are fitted on: train, plus the validation
+// cells unless --final-fit train.
+absl::StatusOr<roar::learners::RelationTensor> FinalTensor(
+    const Common& c, const roar::learners::RelationTensor& train,
+    const std::vector<NamedCell>& valid) {
+  if (c.final_fit == "train" || valid.empty()) return train;
+  return roar::learners::WithCells(train, valid);
+}
+
 // Fits the named learner (or both for "best"), choosing parameters on valid
-// or by cross-validation unless --param fixes them.
+// or by cross-validation unless --param fixes them; the chosen model is
+// fitted on `final_tensor`.
 absl::StatusOr<std::vector<Fitted>> FitAll(const Common& c, const roar::learners::RelationTensor& t,
                                            const std::vector<NamedCell>& valid,
+                                           const roar::learners::RelationTensor& final_tensor,
                                            bool group_by_object, bool scores_matter) {
   std::vector<std::string> names;
   if (c.learner == "best") {
@@ -158,11 +177,12 @@ absl::StatusOr<std::vector<Fitted>> FitAll(const Common& c, const roar::learners
     Fitted f;
     f.learner = name;
     if (!fixed.empty()) {
-      ROAR_ASSIGN_OR_RETURN(f.model, learner->Fit(t, options));
+      ROAR_ASSIGN_OR_RETURN(f.model, learner->Fit(final_tensor, options));
       f.params = f.model->params();
     } else {
       ROAR_ASSIGN_OR_RETURN(
-          auto sel, roar::learners::SelectAndFit(*learner, t, valid, options, group_by_object));
+          auto sel, roar::learners::SelectAndFit(*learner, t, valid, options, group_by_object,
+                                                 /*folds=*/3, &final_tensor));
       f.params = sel.model->params();
       f.metric_name = sel.metric.name;
       f.metric = sel.metric.value;
@@ -237,7 +257,10 @@ int CmdEval(std::span<const std::string> args) {
   bool novel = true;
   for (const auto& cell : test_table->cells) novel = novel && !train_objects.contains(cell.object);
 
-  auto fitted = FitAll(c, *tensor, loaded->valid.cells, novel, /*scores_matter=*/false);
+  auto final_tensor = FinalTensor(c, *tensor, loaded->valid.cells);
+  if (!final_tensor.ok()) return Fail(final_tensor.status());
+  auto fitted =
+      FitAll(c, *tensor, loaded->valid.cells, *final_tensor, novel, /*scores_matter=*/false);
   if (!fitted.ok()) return Fail(fitted.status());
   const roar::learners::Vocabulary vocab{tensor->kind(), tensor->objects().names(),
                                          tensor->actions().names(), tensor->roles().names()};
@@ -258,12 +281,13 @@ int CmdEval(std::span<const std::string> args) {
   std::vector<std::pair<std::string, roar::learners::Scorer>> scorers;
   for (const auto& f : *fitted) scorers.emplace_back(f.learner, roar::learners::ScorerOf(*f.model));
   if (classify) {
-    scorers.emplace_back("majority", roar::learners::MajorityBaseline(*tensor));
+    // Baselines see the same cells as the final fits.
+    scorers.emplace_back("majority", roar::learners::MajorityBaseline(*final_tensor));
     if (!loaded->features.empty()) {
-      scorers.emplace_back("knn", roar::learners::KnnBaseline(*tensor, 5));
+      scorers.emplace_back("knn", roar::learners::KnnBaseline(*final_tensor, 5));
     }
   } else {
-    scorers.emplace_back("popularity", roar::learners::PopularityBaseline(*tensor));
+    scorers.emplace_back("popularity", roar::learners::PopularityBaseline(*final_tensor));
   }
   std::unordered_set<uint64_t> filter_keys;
   for (const auto* table : {&loaded->train, &loaded->valid, &*test_table, &filter_table}) {
@@ -274,6 +298,7 @@ int CmdEval(std::span<const std::string> args) {
   Json out = Json::object();
   out["task"] = classify ? "classification" : "link_prediction";
   out["train_cells"] = loaded->train.cells.size();
+  out["final_fit_cells"] = final_tensor->cells().size();
   out["test_cells"] = test_table->cells.size();
   Json results = Json::array();
   for (size_t i = 0; i < scorers.size(); ++i) {
@@ -336,7 +361,8 @@ int CmdEval(std::span<const std::string> args) {
                 << (r.contains("params") ? ParamsText(r["params"]) : "") << "\n";
     }
   }
-  std::cout << "total " << Fmt(out["seconds"]) << " s\n";
+  std::cout << "final fits on " << c.final_fit << " (" << final_tensor->cells().size()
+            << " cells); total " << Fmt(out["seconds"]) << " s\n";
   return roar::cli::kExitOk;
 }
 
@@ -354,7 +380,10 @@ int CmdFit(std::span<const std::string> args) {
   auto tensor = roar::learners::BuildTensor(loaded->train.kind, loaded->train.cells,
                                             loaded->features, loaded->valid.cells);
   if (!tensor.ok()) return Fail(tensor.status());
-  auto fitted = FitAll(c, *tensor, loaded->valid.cells, false, /*scores_matter=*/true);
+  auto final_tensor = FinalTensor(c, *tensor, loaded->valid.cells);
+  if (!final_tensor.ok()) return Fail(final_tensor.status());
+  auto fitted =
+      FitAll(c, *tensor, loaded->valid.cells, *final_tensor, false, /*scores_matter=*/true);
   if (!fitted.ok()) return Fail(fitted.status());
   size_t best = 0;
   for (size_t i = 1; i < fitted->size(); ++i) {

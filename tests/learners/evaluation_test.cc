@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "planted.h"
@@ -123,6 +124,31 @@ TEST_P(ThorU, BeatsPerRelationPopularityByAWideMargin) {
   EXPECT_GT(r.both.hits10, 0.75) << GetParam();
   EXPECT_LE(r.mrr.low, r.both.mrr);
   EXPECT_GE(r.mrr.high, r.both.mrr);
+}
+
+TEST_P(ThorU, FinalFitOnTrainAndValidKeepsTheMarginOverPopularityOnTheSameCells) {
+  // Parameters chosen on valid, the chosen model refitted on train + valid;
+  // the baseline counts the same cells.
+  const Thor& thor = LoadThor();
+  auto both = WithCells(thor.tensor, thor.valid.cells);
+  ROAR_ASSERT_OK(both);
+  EXPECT_EQ(both->cells().size(), thor.train.cells.size() + thor.valid.cells.size());
+  const double popularity =
+      EvaluateLinks(PopularityBaseline(*both), thor.vocab, thor.test_keys, thor.filter).both.mrr;
+  FitOptions options;
+  options.threads = 2;
+  auto sel = SelectAndFit(*MakeLearner(GetParam()).value(), thor.tensor, thor.valid.cells, options,
+                          /*group_by_object=*/false, /*folds=*/3, &*both);
+  ROAR_ASSERT_OK(sel);
+  // The final model knows the validation cells as training cells.
+  const auto& known = sel->model->common().known;
+  const std::vector<CellKey> valid_keys = ToKeys(thor.vocab, thor.valid.cells).value();
+  for (const CellKey& k : valid_keys) {
+    ASSERT_TRUE(std::binary_search(known.begin(), known.end(), PackKey(k)));
+  }
+  const LinkReport r =
+      EvaluateLinks(ScorerOf(*sel->model), thor.vocab, thor.test_keys, thor.filter);
+  EXPECT_GE(r.both.mrr, popularity + 0.15) << GetParam();
 }
 
 INSTANTIATE_TEST_SUITE_P(Learners, ThorU, ::testing::Values("ha", "mmr"));

@@ -36,9 +36,8 @@ TEST(RoarLearn, HelpListsTheCommandsAndEachCommandsOptions) {
 TEST(RoarLearn, FitsSavesAndPredictsEveryRequestedCell) {
   ::roar::testing::TempDir dir;
   const std::string model = (dir.path() / "salad.model").string();
-  auto fit =
-      RunCommand({ROAR_LEARN_BINARY, "fit", "--train", testing::Table2Csv(),
-                  "--learner", "mmr", "--param", "loss=squared", "--out", model});
+  auto fit = RunCommand({ROAR_LEARN_BINARY, "fit", "--train", testing::Table2Csv(), "--learner",
+                         "mmr", "--param", "loss=squared", "--out", model});
   ASSERT_EQ(fit.exit_code, 0) << fit.err;
   EXPECT_NE(fit.out.find("learner mmr"), std::string::npos);
   const std::string cells = Write(dir.path() / "cells.csv",
@@ -84,6 +83,23 @@ TEST(RoarLearn, EvaluatesAGraphAsJsonNextToItsBaseline) {
             j["results"][1]["mean"]["mrr"].get<double>());
   EXPECT_TRUE(j["results"][0]["head"].contains("hits10"));
   EXPECT_TRUE(j["results"][0]["mrr"].contains("low"));
+  // By default the chosen model is refitted on train + valid.
+  EXPECT_EQ(j["train_cells"].get<int>(), 1580);
+  EXPECT_EQ(j["final_fit_cells"].get<int>(), 1580 + 192);
+}
+
+TEST(RoarLearn, FinalFitOnTrainOnlyWhenAsked) {
+  const std::string dir = testing::DataDir("robocse-thor-u");
+  auto r = RunCommand({ROAR_LEARN_BINARY, "eval", "--train", dir + "/train.csv", "--valid",
+                       dir + "/valid.csv", "--test", dir + "/test.csv", "--learner", "ha",
+                       "--param", "dims=16", "--final-fit", "train", "--json", "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["final_fit_cells"].get<int>(), 1580);
+  auto bad = RunCommand({ROAR_LEARN_BINARY, "eval", "--train", dir + "/train.csv", "--test",
+                         dir + "/test.csv", "--final-fit", "everything"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--final-fit"), std::string::npos) << bad.err;
 }
 
 TEST(RoarLearn, BadInputExitsWithAClearMessage) {

@@ -101,7 +101,9 @@ ValidMetric ScoreValidation(const Scorer& scorer, const Vocabulary& vocabulary,
 
 // Picks the learner parameters on `valid` (or by k-fold cross-validation on
 // the tensor's cells when `valid` is empty; folds group whole objects when
-// `group_by_object`), then refits on the whole tensor.
+// `group_by_object`), then refits on the whole tensor — or on `final_tensor`
+// when given (e.g. train + valid: the validation labels, once they have
+// chosen the parameters, are training data like any other).
 struct Selection {
   Params params;
   ValidMetric metric;
@@ -110,7 +112,13 @@ struct Selection {
 };
 absl::StatusOr<Selection> SelectAndFit(const Learner& learner, const RelationTensor& tensor,
                                        std::span<const NamedCell> valid, const FitOptions& options,
-                                       bool group_by_object = false, int folds = 3);
+                                       bool group_by_object = false, int folds = 3,
+                                       const RelationTensor* final_tensor = nullptr);
+
+// The tensor with the cells of `more` added (entities they name are added
+// too; a cell already known is merged as RelationTensor::Add does).
+absl::StatusOr<RelationTensor> WithCells(const RelationTensor& tensor,
+                                         std::span<const NamedCell> more);
 
 // Withholds a random `fraction` of the known cells, fits on the rest and
 // scores the withheld ones (the server promotes a model only if this is not
