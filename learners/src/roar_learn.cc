@@ -361,8 +361,8 @@ int CmdEval(std::span<const std::string> args) {
                 << (r.contains("params") ? ParamsText(r["params"]) : "") << "\n";
     }
   }
-  std::cout << "final fits on " << c.final_fit << " (" << final_tensor->cells().size()
-            << " cells); total " << Fmt(out["seconds"]) << " s\n";
+  std::cout << "final fits on " << (loaded->valid.cells.empty() ? "train" : c.final_fit) << " ("
+            << final_tensor->cells().size() << " cells); total " << Fmt(out["seconds"]) << " s\n";
   return roar::cli::kExitOk;
 }
 
