@@ -22,11 +22,18 @@ add_executable(roar-bench-replication replication_bench.cc)
 target_link_libraries(roar-bench-replication PRIVATE roar::options roar::server roar::client
                       roar::common PkgConfig::PQXX Threads::Threads)
 
+# What the benchmarks of a robot scenario share: a server started, the scenario's knowledge
+# imported, its domain and problem loaded.
+add_library(roar_bench_scenario STATIC scenario_util.cc)
+target_link_libraries(roar_bench_scenario
+  PUBLIC roar::robot roar::client roar::server absl::status absl::statusor
+  PRIVATE roar::options roar::common)
+
 # roar-bench-substitution: the salad experiments end to end against a server.
 add_executable(roar-bench-substitution substitution_bench.cc)
 target_compile_definitions(roar-bench-substitution PRIVATE ROAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(roar-bench-substitution PRIVATE roar::options roar::robot roar::client
-                      roar::server roar::common Threads::Threads)
+target_link_libraries(roar-bench-substitution PRIVATE roar::options roar_bench_scenario
+                      roar::common Threads::Threads)
 
 # roar-bench-learning: GetAffordances latency during training against without
 # (same run), last observation to promoted model, predictions written per s.
@@ -41,5 +48,5 @@ target_link_libraries(roar-bench-soak PRIVATE roar::options roar::server roar::c
 # roar-bench-salad: the salad experiments 1-3 executed on the simulated arm against a server.
 add_executable(roar-bench-salad salad_bench.cc)
 target_compile_definitions(roar-bench-salad PRIVATE ROAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(roar-bench-salad PRIVATE roar::options roar::robot roar::client
-                      roar::server roar::common Threads::Threads)
+target_link_libraries(roar-bench-salad PRIVATE roar::options roar_bench_scenario roar::common
+                      Threads::Threads)

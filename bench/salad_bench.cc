@@ -6,8 +6,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <filesystem>
-#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -17,15 +15,13 @@
 #include "roar/common/args.h"
 #include "roar/robot/exec/action_library.h"
 #include "roar/robot/exec/arm.h"
-#include "roar/robot/pddl/parser.h"
 #include "roar/robot/plan_execution.h"
 #include "roar/robot/substitution.h"
-#include "roar/server/server.h"
+#include "scenario_util.h"
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-namespace v1 = roar::v1;
 namespace robot = roar::robot;
 
 double Since(Clock::time_point t) {
@@ -62,21 +58,8 @@ int main(int argc, char** argv) {
       .Option("dir", &dir, "DIR", "the embedded cluster's directory (wiped first)")
       .Option("runs", &runs, "N", "runs of each experiment (the median is reported)")
       .Option("frames", &frames, "N", "frames rendered for the renderer's rate (0: skip)");
-  auto parsed = args.Parse(argc, argv);
-  if (!parsed.ok()) {
-    std::cerr << "roar-bench-salad: " << parsed.status().message() << "\n";
-    return 2;
-  }
-  if (parsed->help) {
-    std::cout << args.Help();
-    return 0;
-  }
-  std::error_code ec;
-  std::filesystem::remove_all(dir, ec);
-  roar::server::ServerOptions so;
-  so.listen = "127.0.0.1:0";
-  so.data_dir = dir;
-  auto server = roar::server::Server::Start(so);
+  if (auto code = roar::bench::ParseOrExit(args, argc, argv, "roar-bench-salad")) return *code;
+  auto server = roar::bench::StartServer(dir);
   if (!server.ok()) {
     std::cerr << server.status() << "\n";
     return 1;
@@ -85,46 +68,12 @@ int main(int argc, char** argv) {
                                           .deadline = std::chrono::milliseconds(10000),
                                           .max_attempts = 4,
                                           .initial_backoff = std::chrono::milliseconds(50)});
-  {
-    std::ifstream in(scenario + "/knowledge.csv");
-    std::string line;
-    std::getline(in, line);
-    v1::ObserveRequest req;
-    req.set_request_id(roar::NewRequestId());
-    while (std::getline(in, line)) {
-      std::vector<std::string> f;
-      size_t start = 0;
-      for (size_t pos; (pos = line.find(',', start)) != std::string::npos; start = pos + 1) {
-        f.push_back(line.substr(start, pos - start));
-      }
-      f.push_back(line.substr(start));
-      if (f.size() < 6) continue;
-      auto* o = req.add_observations();
-      o->set_object(f[0]);
-      o->set_action(f[1]);
-      o->set_role(f[2]);
-      o->set_predicate(f[3]);
-      o->set_score(std::stod(f[4]));
-      o->set_source(f[5] == "domain" ? v1::SOURCE_DOMAIN : v1::SOURCE_IMPORT);
-    }
-    if (auto r = client.Observe(req); !r.ok()) {
-      std::cerr << r.status() << "\n";
-      return 1;
-    }
-    while (!client.GetAffordances("spoon").ok())
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  auto domain = robot::pddl::LoadDomain(scenario + "/domain.pddl");
-  auto problem = domain.ok() ? robot::pddl::LoadProblem(scenario + "/problem.pddl", *domain)
-                             : absl::StatusOr<robot::pddl::Problem>(domain.status());
-  if (!problem.ok()) {
-    std::cerr << problem.status() << "\n";
-    return 1;
-  }
-  auto affordances = robot::DeclaredAffordances(scenario + "/domain.pddl", *domain);
+  auto task = roar::bench::LoadScenarioTask(scenario);
   auto library = robot::exec::ActionLibrary::Load();
-  if (!affordances.ok() || !library.ok()) {
-    std::cerr << (affordances.ok() ? library.status() : affordances.status()) << "\n";
+  absl::Status setup = roar::bench::ImportKnowledge(client, scenario);
+  if (setup.ok()) setup = task.ok() ? library.status() : task.status();
+  if (!setup.ok()) {
+    std::cerr << setup << "\n";
     return 1;
   }
   robot::SubstitutionOptions sub;
@@ -144,8 +93,8 @@ int main(int argc, char** argv) {
     std::string what;
     size_t done = 0, steps = 0;
     for (int i = 0; i < std::max(1, runs); ++i) {
-      auto planned =
-          robot::PlanWithSubstitution(*domain, *affordances, *problem, *scene, client, sub);
+      auto planned = robot::PlanWithSubstitution(task->domain, task->affordances, task->problem,
+                                                 *scene, client, sub);
       if (!planned.ok() || !planned->has_plan) {
         std::cerr << e << ": no plan\n";
         return 1;
@@ -155,7 +104,8 @@ int main(int argc, char** argv) {
                  : planned->substitutions[0].missing + " -> " + planned->substitutions[0].chosen;
       double cpu0 = CpuNow();
       auto t0 = Clock::now();
-      auto r = robot::ExecutePlan(*domain, *affordances, planned->plan, *scene, *library, &client);
+      auto r = robot::ExecutePlan(task->domain, task->affordances, planned->plan, *scene, *library,
+                                  &client);
       double wall = Since(t0), cpu = CpuNow() - cpu0;
       if (!r.ok()) {
         std::cerr << e << ": " << r.status() << "\n";
@@ -176,8 +126,8 @@ int main(int argc, char** argv) {
     std::cout << "| " << e << " | " << what << " | " << done << "/" << steps << " | " << F(sim)
               << " | " << F(wall) << " | " << F(cpu) << " | " << F(sim / wall, 1) << " |\n";
   }
-  std::cout << "| **three together** | | | " << F(total_sim) << " | **" << F(total_wall)
-            << "** | " << F(total_cpu) << " | " << F(total_sim / total_wall, 1) << " |\n";
+  std::cout << "| **three together** | | | " << F(total_sim) << " | **" << F(total_wall) << "** | "
+            << F(total_cpu) << " | " << F(total_sim / total_wall, 1) << " |\n";
   // The three side by side, one thread each (the 2 cores shared): planned first, then executed
   // together, recording into ROAR concurrently.
   double parallel_wall = 0, parallel_cpu = 0;
@@ -186,8 +136,8 @@ int main(int argc, char** argv) {
     std::vector<robot::Scene> scenes;
     for (const char* e : {"experiment1", "experiment2", "experiment3"}) {
       auto scene = robot::LoadScene(scenario + "/" + e + ".scene.json");
-      auto planned =
-          robot::PlanWithSubstitution(*domain, *affordances, *problem, *scene, client, sub);
+      auto planned = robot::PlanWithSubstitution(task->domain, task->affordances, task->problem,
+                                                 *scene, client, sub);
       if (!planned.ok() || !planned->has_plan) return 1;
       plans.push_back(planned->plan);
       scenes.push_back(*scene);
@@ -198,7 +148,8 @@ int main(int argc, char** argv) {
     std::vector<std::thread> threads;
     for (int i = 0; i < 3; ++i) {
       threads.emplace_back([&, i] {
-        auto r = robot::ExecutePlan(*domain, *affordances, plans[i], scenes[i], *library, &client);
+        auto r = robot::ExecutePlan(task->domain, task->affordances, plans[i], scenes[i], *library,
+                                    &client);
         done[i] = r.ok() && r->completed ? 1 : 0;
       });
     }

@@ -4,18 +4,15 @@
 // substitution in a 200-object scene with ROAR holding 10,000 objects.
 #include <algorithm>
 #include <array>
-#include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <random>
 #include <thread>
 
 #include "roar/client/client.h"
 #include "roar/common/args.h"
-#include "roar/robot/pddl/parser.h"
 #include "roar/robot/pddl/planner.h"
 #include "roar/robot/substitution.h"
-#include "roar/server/server.h"
+#include "scenario_util.h"
 
 namespace {
 
@@ -48,64 +45,21 @@ int main(int argc, char** argv) {
       .Option("runs", &runs, "N", "runs of each measurement")
       .Option("objects", &objects, "N", "extra objects ROAR holds for the large-scene case")
       .Option("scene", &scene_size, "N", "objects in the large scene");
-  auto parsed = args.Parse(argc, argv);
-  if (!parsed.ok()) {
-    std::cerr << "roar-bench-substitution: " << parsed.status().message() << "\n";
-    return 2;
-  }
-  if (parsed->help) {
-    std::cout << args.Help();
-    return 0;
-  }
-  std::error_code ec;
-  std::filesystem::remove_all(dir, ec);
-  roar::server::ServerOptions so;
-  so.listen = "127.0.0.1:0";
-  so.data_dir = dir;
-  auto server = roar::server::Server::Start(so);
+  if (auto code = roar::bench::ParseOrExit(args, argc, argv, "roar-bench-substitution"))
+    return *code;
+  auto server = roar::bench::StartServer(dir);
   if (!server.ok()) {
     std::cerr << server.status() << "\n";
     return 1;
   }
   roar::Client client(roar::ClientOptions{.address = (*server)->address()});
-
   // The scenario's knowledge (as `roar import` would store it).
-  {
-    std::ifstream in(scenario + "/knowledge.csv");
-    std::string line;
-    std::getline(in, line);
-    v1::ObserveRequest req;
-    while (std::getline(in, line)) {
-      std::vector<std::string> f;
-      size_t start = 0;
-      for (size_t pos; (pos = line.find(',', start)) != std::string::npos; start = pos + 1) {
-        f.push_back(line.substr(start, pos - start));
-      }
-      f.push_back(line.substr(start));
-      if (f.size() < 6) continue;
-      auto* o = req.add_observations();
-      o->set_object(f[0]);
-      o->set_action(f[1]);
-      o->set_role(f[2]);
-      o->set_predicate(f[3]);
-      o->set_score(std::stod(f[4]));
-      o->set_source(f[5] == "domain" ? v1::SOURCE_DOMAIN : v1::SOURCE_IMPORT);
-    }
-    if (auto r = client.Observe(req); !r.ok()) {
-      std::cerr << r.status() << "\n";
-      return 1;
-    }
-    while (!client.GetAffordances("spoon").ok())
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  auto domain = robot::pddl::LoadDomain(scenario + "/domain.pddl");
-  auto problem = domain.ok() ? robot::pddl::LoadProblem(scenario + "/problem.pddl", *domain)
-                             : absl::StatusOr<robot::pddl::Problem>(domain.status());
-  if (!problem.ok()) {
-    std::cerr << problem.status() << "\n";
+  absl::Status imported = roar::bench::ImportKnowledge(client, scenario);
+  auto task = roar::bench::LoadScenarioTask(scenario);
+  if (!imported.ok() || !task.ok()) {
+    std::cerr << (imported.ok() ? task.status() : imported) << "\n";
     return 1;
   }
-  auto affordances = robot::DeclaredAffordances(scenario + "/domain.pddl", *domain);
 
   struct Row {
     std::string name;
@@ -118,7 +72,8 @@ int main(int argc, char** argv) {
     row.name = name;
     for (int i = 0; i < runs; ++i) {
       auto t0 = Clock::now();
-      auto r = robot::PlanWithSubstitution(*domain, *affordances, *problem, scene, client);
+      auto r = robot::PlanWithSubstitution(task->domain, task->affordances, task->problem, scene,
+                                           client);
       double wall = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
       if (!r.ok()) {
         std::cerr << r.status() << "\n";
@@ -148,10 +103,11 @@ int main(int argc, char** argv) {
   std::vector<double> planner_alone;
   {
     auto scene = robot::LoadScene(scenario + "/experiment1.scene.json");
-    auto r = robot::PlanWithSubstitution(*domain, *affordances, *problem, *scene, client);
+    auto r =
+        robot::PlanWithSubstitution(task->domain, task->affordances, task->problem, *scene, client);
     for (int i = 0; i < runs; ++i) {
       auto t0 = Clock::now();
-      auto solved = robot::pddl::Solve(*domain, r->problem);
+      auto solved = robot::pddl::Solve(task->domain, r->problem);
       planner_alone.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
       if (!solved.ok()) return 1;
     }
@@ -187,8 +143,11 @@ int main(int argc, char** argv) {
                                     [](const robot::SceneObject& o) { return o.name == "banana"; }),
                      big->objects.end());
   while (static_cast<int>(big->objects.size()) < scene_size) {
-    big->objects.push_back(robot::SceneObject{
-        .name = "thing" + std::to_string(big->objects.size() * 37 % objects), .category = "thing", .pose = {}, .attributes = {}});
+    big->objects.push_back(
+        robot::SceneObject{.name = "thing" + std::to_string(big->objects.size() * 37 % objects),
+                           .category = "thing",
+                           .pose = {},
+                           .attributes = {}});
   }
   while (!client.GetAffordances("thing" + std::to_string(objects - 1)).ok()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));

@@ -28,6 +28,7 @@ add_library(roar::robot ALIAS roar_robot_whole)
 
 add_executable(roar-robot
   src/cli/main.cc
+  src/cli/command_util.cc
   src/cli/scene_command.cc
   ${ROAR_ROBOT_PLANNING_CLI_SOURCES}
   ${ROAR_ROBOT_EXECUTION_CLI_SOURCES}

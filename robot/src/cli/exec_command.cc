@@ -12,6 +12,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "command.h"
+#include "command_util.h"
 #include "push_option.h"
 #include "roar/common/args.h"
 #include "roar/robot/exec/action_library.h"
@@ -26,9 +27,11 @@ namespace {
 
 using namespace roar::robot::exec;  // NOLINT: a command file, not a header
 
+constexpr const char* kProgram = "roar-robot exec";
+
 int Fail(const absl::Status& s) {
-  std::cerr << "roar-robot exec: " << s.message() << "\n";
-  return absl::IsNotFound(s) ? roar::cli::kExitNotFound : roar::cli::kExitFailure;
+  return FailWith(kProgram, s,
+                  absl::IsNotFound(s) ? roar::cli::kExitNotFound : roar::cli::kExitFailure);
 }
 
 bool WriteFile(const std::string& path, const std::string& text) {
@@ -43,7 +46,7 @@ int RunExec(std::span<const std::string> args) {
   std::string trajectory_file = "trajectory.csv", events_file = "events.json";
   std::string push, snapshots, demo_out, demo_name;
   if (const char* m = std::getenv("ROAR_MODEL_DIR")) models_dir = m;
-  roar::cli::ArgParser p("roar-robot exec", "--scene FILE --action 'NAME(ARGS)' [options]",
+  roar::cli::ArgParser p(kProgram, "--scene FILE --action 'NAME(ARGS)' [options]",
                          "Runs one planning action on the (simulated) arm through the SEC "
                          "executor; prints each SEC column expected and observed.");
   p.Option("scene", &scene_file, "FILE", "the scene file (*.scene.json) the world is built from")
@@ -65,32 +68,18 @@ int RunExec(std::span<const std::string> args) {
               "record the execution as a demonstration for `roar-robot learn-action`")
       .Option("demo-name", &demo_name, "NAME",
               "with --demo-out: the name of the action to learn (default: the action's)");
-  auto parsed = p.Parse(args);
-  if (!parsed.ok()) {
-    std::cerr << "roar-robot exec: " << parsed.status().message() << "\n";
-    return roar::cli::kExitUsage;
-  }
-  if (parsed->help) {
-    std::cout << p.Help();
-    return roar::cli::kExitOk;
-  }
+  if (auto code = ParseOrExit(p, args, kProgram)) return *code;
   if (scene_file.empty() || action_text.empty()) {
     std::cerr << "roar-robot exec: --scene and --action are required\n";
     return roar::cli::kExitUsage;
   }
   auto call = ParseActionCall(action_text);
-  if (!call.ok()) {
-    std::cerr << "roar-robot exec: " << call.status().message() << "\n";
-    return roar::cli::kExitUsage;
-  }
+  if (!call.ok()) return FailWith(kProgram, call.status(), roar::cli::kExitUsage);
   ArmOptions options;
   options.model_dir = models_dir;
   if (!push.empty()) {
     auto d = ParsePush(push);
-    if (!d.ok()) {
-      std::cerr << "roar-robot exec: " << d.status().message() << "\n";
-      return roar::cli::kExitUsage;
-    }
+    if (!d.ok()) return FailWith(kProgram, d.status(), roar::cli::kExitUsage);
     options.disturbances.push_back(*d);
   }
   auto library = ActionLibrary::Load(actions_dir);
@@ -137,7 +126,7 @@ int RunExec(std::span<const std::string> args) {
     if (def == nullptr || !report.status.ok()) {
       std::cerr << "roar-robot exec: no demonstration written (the execution failed)\n";
     } else if (!WriteFile(demo_out, DemonstrationJson(report, *def, start_origins,
-                                                       demo_name.empty() ? def->name : demo_name))) {
+                                                      demo_name.empty() ? def->name : demo_name))) {
       std::cerr << "roar-robot exec: cannot write " << demo_out << "\n";
       return roar::cli::kExitFailure;
     }

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "command.h"
+#include "command_util.h"
 #include "roar/common/args.h"
 #include "roar/robot/exec/action_library.h"
 #include "roar/robot/exec/arm.h"
@@ -45,15 +46,7 @@ int RunLearn(std::span<const std::string> args) {
       .Option("call", &call_text, "ACTION", "... as this call, e.g. 'stack(cup,hand,table,box)'")
       .Option("actions", &actions_dir, "DIR", "the library the action joins (default built in)")
       .Option("models", &models_dir, "DIR", "simulation model directory (default built in)");
-  auto parsed = p.Parse(args);
-  if (!parsed.ok()) {
-    std::cerr << kProgram << ": " << parsed.status().message() << "\n";
-    return roar::cli::kExitUsage;
-  }
-  if (parsed->help) {
-    std::cout << p.Help();
-    return roar::cli::kExitOk;
-  }
+  if (auto code = ParseOrExit(p, args, kProgram)) return *code;
   if (demo_file.empty()) {
     std::cerr << kProgram << ": --demo is required\n";
     return roar::cli::kExitUsage;

@@ -3,10 +3,10 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
-#include <optional>
 #include <sstream>
 
 #include "command.h"
+#include "command_util.h"
 #include "roar/client/client.h"
 #include "roar/common/args.h"
 #include "roar/robot/pddl/heuristic.h"
@@ -57,26 +57,9 @@ int ExitFor(const absl::Status& s) {
              : roar::cli::kExitUsage;
 }
 
-// Parses the arguments; returns an exit code when the command should end
-// now (usage error, or --help printed).
-std::optional<int> ParseOrExit(roar::cli::ArgParser& p, std::span<const std::string> args,
-                               const std::string& program) {
-  auto parsed = p.Parse(args);
-  if (!parsed.ok()) {
-    std::cerr << program << ": " << parsed.status().message() << "\n";
-    return roar::cli::kExitUsage;
-  }
-  if (parsed->help) {
-    std::cout << p.Help();
-    return roar::cli::kExitOk;
-  }
-  return std::nullopt;
-}
-
 // Prints a failed load and returns its exit code.
 int Fail(const std::string& program, const absl::Status& s) {
-  std::cerr << program << ": " << s.message() << "\n";
-  return ExitFor(s);
+  return FailWith(program, s, ExitFor(s));
 }
 
 std::string Seconds(double s) {
@@ -113,34 +96,19 @@ int PlanWithScene(const std::string& domain_path, const std::string& problem_pat
                   const std::string& scene_path, const std::string& server, int64_t timeout_ms,
                   const SubstitutionOptions& options, const std::string& plan_out, bool json) {
   const std::string program = "roar-robot plan";
-  auto domain = LoadDomain(domain_path);
-  if (!domain.ok()) return Fail(program, domain.status());
-  auto problem = LoadProblem(problem_path, *domain);
-  if (!problem.ok()) return Fail(program, problem.status());
-  auto affordances = DeclaredAffordances(domain_path, *domain);
-  if (!affordances.ok()) return Fail(program, affordances.status());
+  auto task = LoadPlanningTask(domain_path, problem_path);
+  if (!task.ok()) return Fail(program, task.status());
   auto scene = LoadScene(scene_path);
-  if (!scene.ok()) {
-    std::cerr << program << ": " << scene.status().message() << "\n";
-    return scene.status().code() == absl::StatusCode::kNotFound ? roar::cli::kExitNotFound
-                                                                : roar::cli::kExitUsage;
-  }
-  for (const auto& atom : AffordanceAtomsIn(*domain, *problem, *affordances)) {
+  if (!scene.ok()) return FailWith(program, scene.status(), LoadExitCode(scene.status()));
+  for (const auto& atom : AffordanceAtomsIn(task->domain, task->problem, task->affordances)) {
     std::cerr << program << ": warning: the problem lists the affordance atom " << atom
               << " (affordance facts come from ROAR)\n";
   }
   roar::Client client(
       roar::ClientOptions{.address = server, .deadline = std::chrono::milliseconds(timeout_ms)});
-  auto r = PlanWithSubstitution(*domain, *affordances, *problem, *scene, client, options);
-  if (!r.ok()) {
-    std::cerr << program << ": " << r.status().message() << "\n";
-    auto code = r.status().code();
-    if (code == absl::StatusCode::kUnavailable || code == absl::StatusCode::kDeadlineExceeded) {
-      return roar::cli::kExitServer;
-    }
-    return code == absl::StatusCode::kFailedPrecondition ? roar::cli::kExitFailure
-                                                         : roar::cli::kExitUsage;
-  }
+  auto r =
+      PlanWithSubstitution(task->domain, task->affordances, task->problem, *scene, client, options);
+  if (!r.ok()) return FailWith(program, r.status(), ServerExitCode(r.status()));
   if (r->has_plan && !plan_out.empty()) {
     std::ofstream out(plan_out);
     out << FormatPlan(r->plan, static_cast<int64_t>(r->plan.size()), true);
@@ -291,11 +259,7 @@ int RunPlan(std::span<const std::string> args) {
   options.limits.max_expansions = max_expansions;
   if (memory_mb > 0) options.limits.max_memory_bytes = static_cast<int64_t>(memory_mb * 1048576.0);
   if (!scene_path.empty()) {
-    if (substitution.min_score < 0 || substitution.min_score > 1 ||
-        substitution.min_confidence < 0 || substitution.min_confidence > 1) {
-      std::cerr << "roar-robot plan: --min-score and --min-confidence are in [0, 1]\n";
-      return roar::cli::kExitUsage;
-    }
+    if (auto code = CheckThresholds(substitution, "roar-robot plan")) return *code;
     substitution.planner = options;
     return PlanWithScene(domain_path, problem_path, scene_path, server, timeout_ms, substitution,
                          plan_out, json);

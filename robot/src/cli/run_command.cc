@@ -13,13 +13,13 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "command.h"
+#include "command_util.h"
 #include "push_option.h"
 #include "roar/client/client.h"
 #include "roar/common/args.h"
 #include "roar/robot/exec/action_library.h"
 #include "roar/robot/exec/effects.h"
 #include "roar/robot/exec/png.h"
-#include "roar/robot/pddl/parser.h"
 #include "roar/robot/plan_execution.h"
 #include "roar/robot/substitution.h"
 
@@ -30,25 +30,10 @@ using json = nlohmann::json;
 
 constexpr const char* kProgram = "roar-robot run";
 
-int FailWith(const absl::Status& s, int code) {
-  std::cerr << kProgram << ": " << s.message() << "\n";
-  return code;
-}
-
 // Exit code of a failed load: a missing file is "not found", anything else bad input.
-int LoadFailure(const absl::Status& s) {
-  return FailWith(s, s.code() == absl::StatusCode::kNotFound ? roar::cli::kExitNotFound
-                                                             : roar::cli::kExitUsage);
-}
+int LoadFailure(const absl::Status& s) { return FailWith(kProgram, s, LoadExitCode(s)); }
 
-int ServerFailure(const absl::Status& s) {
-  auto code = s.code();
-  if (code == absl::StatusCode::kUnavailable || code == absl::StatusCode::kDeadlineExceeded) {
-    return FailWith(s, roar::cli::kExitServer);
-  }
-  return FailWith(s, code == absl::StatusCode::kFailedPrecondition ? roar::cli::kExitFailure
-                                                                   : roar::cli::kExitUsage);
-}
+int ServerFailure(const absl::Status& s) { return FailWith(kProgram, s, ServerExitCode(s)); }
 
 std::string Fixed(double v, int decimals = 2) {
   std::ostringstream o;
@@ -120,7 +105,8 @@ void PrintStep(size_t index, size_t count, const StepOutcome& s) {
 
 int RunRun(std::span<const std::string> args) {
   std::string domain_path, problem_path, scene_path, server = "127.0.0.1:50051";
-  std::string snapshots, snapshot_size, push, actions_dir = exec::ActionLibraryDirFromEnv(), models_dir;
+  std::string snapshots, snapshot_size, push, models_dir;
+  std::string actions_dir = exec::ActionLibraryDirFromEnv();
   if (const char* m = std::getenv("ROAR_MODEL_DIR")) models_dir = m;
   int64_t timeout_ms = 5000;
   bool json_out = false, no_record = false;
@@ -155,24 +141,12 @@ int RunRun(std::span<const std::string> args) {
               "action library directory (default $ROAR_ACTION_LIBRARY_DIR, else built in)")
       .Option("models", &models_dir, "DIR",
               "simulation model directory (default $ROAR_MODEL_DIR, else built in)");
-  auto parsed = p.Parse(args);
-  if (!parsed.ok()) {
-    std::cerr << kProgram << ": " << parsed.status().message() << "\n";
-    return roar::cli::kExitUsage;
-  }
-  if (parsed->help) {
-    std::cout << p.Help();
-    return roar::cli::kExitOk;
-  }
+  if (auto code = ParseOrExit(p, args, kProgram)) return *code;
   if (domain_path.empty() || problem_path.empty() || scene_path.empty()) {
     std::cerr << kProgram << ": --domain, --problem and --scene are required\n";
     return roar::cli::kExitUsage;
   }
-  if (substitution.min_score < 0 || substitution.min_score > 1 ||
-      substitution.min_confidence < 0 || substitution.min_confidence > 1) {
-    std::cerr << kProgram << ": --min-score and --min-confidence are in [0, 1]\n";
-    return roar::cli::kExitUsage;
-  }
+  if (auto code = CheckThresholds(substitution, kProgram)) return *code;
   exec::CameraView view;
   if (!snapshot_size.empty()) {
     size_t x = snapshot_size.find('x');
@@ -189,15 +163,11 @@ int RunRun(std::span<const std::string> args) {
   options.record = !no_record;
   if (!push.empty()) {
     auto d = ParsePush(push);
-    if (!d.ok()) return FailWith(d.status(), roar::cli::kExitUsage);
+    if (!d.ok()) return FailWith(kProgram, d.status(), roar::cli::kExitUsage);
     options.arm.disturbances.push_back(*d);
   }
-  auto domain = pddl::LoadDomain(domain_path);
-  if (!domain.ok()) return LoadFailure(domain.status());
-  auto problem = pddl::LoadProblem(problem_path, *domain);
-  if (!problem.ok()) return LoadFailure(problem.status());
-  auto affordances = DeclaredAffordances(domain_path, *domain);
-  if (!affordances.ok()) return LoadFailure(affordances.status());
+  auto task = LoadPlanningTask(domain_path, problem_path);
+  if (!task.ok()) return LoadFailure(task.status());
   auto scene = LoadScene(scene_path);
   if (!scene.ok()) return LoadFailure(scene.status());
   auto library = exec::ActionLibrary::Load(actions_dir);
@@ -207,7 +177,8 @@ int RunRun(std::span<const std::string> args) {
                                           .deadline = std::chrono::milliseconds(timeout_ms),
                                           .max_attempts = 4,
                                           .initial_backoff = std::chrono::milliseconds(50)});
-  auto planned = PlanWithSubstitution(*domain, *affordances, *problem, *scene, client, substitution);
+  auto planned = PlanWithSubstitution(task->domain, task->affordances, task->problem, *scene,
+                                      client, substitution);
   if (!planned.ok()) return ServerFailure(planned.status());
   json out;
   out["scene"] = scene->name;
@@ -222,8 +193,8 @@ int RunRun(std::span<const std::string> args) {
   out["plan"] = plan_json;
   if (!json_out) {
     for (const auto& s : planned->substitutions) {
-      std::cout << "substitution: " << s.missing << " -> "
-                << (s.chosen.empty() ? "none" : s.chosen) << "\n";
+      std::cout << "substitution: " << s.missing << " -> " << (s.chosen.empty() ? "none" : s.chosen)
+                << "\n";
     }
   }
   if (!planned->has_plan) {
@@ -256,9 +227,9 @@ int RunRun(std::span<const std::string> args) {
     options.executor.on_column = [&](const exec::ColumnObservation& c) {
       if (arm == nullptr) return;
       auto image = arm->Snapshot(view);
-      std::string file = absl::StrCat(snapshots, "/step", step_index + 1, "-",
-                                      planned->plan[step_index].action, "-column-",
-                                      absl::Dec(c.column, absl::kZeroPad2), ".png");
+      std::string file =
+          absl::StrCat(snapshots, "/step", step_index + 1, "-", planned->plan[step_index].action,
+                       "-column-", absl::Dec(c.column, absl::kZeroPad2), ".png");
       absl::Status s = image.ok() ? exec::WritePng(*image, file) : image.status();
       if (snapshot_status.ok()) snapshot_status = s;
     };
@@ -267,15 +238,15 @@ int RunRun(std::span<const std::string> args) {
     if (!snapshots.empty() && !s.report.status.ok()) {
       auto image = a.Snapshot(view);
       if (image.ok()) {
-        snapshot_status.Update(exec::WritePng(
-            *image, absl::StrCat(snapshots, "/step", step_index + 1, "-error.png")));
+        snapshot_status.Update(
+            exec::WritePng(*image, absl::StrCat(snapshots, "/step", step_index + 1, "-error.png")));
       }
     }
     if (!json_out) PrintStep(step_index, planned->plan.size(), s);
     ++step_index;
   };
-  auto executed =
-      ExecutePlan(*domain, *affordances, planned->plan, *scene, *library, &client, options);
+  auto executed = ExecutePlan(task->domain, task->affordances, planned->plan, *scene, *library,
+                              &client, options);
   if (!executed.ok()) return ServerFailure(executed.status());
   std::string world = exec::DescribeWorld(executed->world);
   if (json_out) {
@@ -317,9 +288,8 @@ int RunRun(std::span<const std::string> args) {
   } else {
     if (!world.empty()) std::cout << "world: " << world << "\n";
     std::cout << (executed->completed ? "done" : "failed") << ": " << executed->steps.size() << "/"
-              << planned->plan.size() << " steps executed in "
-              << Fixed(executed->simulated_seconds) << " s simulated ("
-              << Fixed(executed->wall_seconds) << " s wall)\n";
+              << planned->plan.size() << " steps executed in " << Fixed(executed->simulated_seconds)
+              << " s simulated (" << Fixed(executed->wall_seconds) << " s wall)\n";
   }
   if (!snapshot_status.ok()) {
     std::cerr << kProgram << ": snapshots: " << snapshot_status.message() << "\n";

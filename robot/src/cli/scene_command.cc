@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "command.h"
+#include "command_util.h"
 #include "roar/common/args.h"
 #include "roar/robot/scene.h"
 
@@ -16,15 +17,7 @@ int RunScene(std::span<const std::string> args) {
                          "Checks a scene file (*.scene.json) and lists its objects.");
   p.Positional("FILE", &file, "the scene file")
       .Flag("json", &json, "print the parsed scene as JSON");
-  auto parsed = p.Parse(args);
-  if (!parsed.ok()) {
-    std::cerr << "roar-robot scene: " << parsed.status().message() << "\n";
-    return roar::cli::kExitUsage;
-  }
-  if (parsed->help) {
-    std::cout << p.Help();
-    return roar::cli::kExitOk;
-  }
+  if (auto code = ParseOrExit(p, args, "roar-robot scene")) return *code;
   auto scene = LoadScene(file);
   if (!scene.ok()) {
     std::cerr << "roar-robot scene: " << scene.status().message() << "\n";
