@@ -28,11 +28,18 @@ double Since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
-double CpuNow() {
+double CpuNow(clockid_t clock = CLOCK_PROCESS_CPUTIME_ID) {
   timespec ts;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  clock_gettime(clock, &ts);
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
+
+// What the steps of one action cost over the experiments run one after another.
+struct ActionCost {
+  int steps = 0;
+  double sim = 0, cpu = 0, physics = 0;
+  long control_steps = 0;
+};
 
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -51,13 +58,15 @@ int main(int argc, char** argv) {
   std::string scenario = ROAR_SOURCE_DIR "/robot/scenarios/salad";
   std::string dir = "/tmp/roar-bench-salad";
   int runs = 1, frames = 30;
+  bool side_by_side = true;
   roar::cli::ArgParser args("roar-bench-salad", "[options]",
                             "Executes the salad experiments 1-3 on the simulated arm against a "
                             "real server and times them; times the offscreen renderer.");
   args.Option("scenario", &scenario, "DIR", "the salad scenario (domain, problem, scenes)")
       .Option("dir", &dir, "DIR", "the embedded cluster's directory (wiped first)")
       .Option("runs", &runs, "N", "runs of each experiment (the median is reported)")
-      .Option("frames", &frames, "N", "frames rendered for the renderer's rate (0: skip)");
+      .Option("frames", &frames, "N", "frames rendered for the renderer's rate (0: skip)")
+      .Flag("side-by-side", &side_by_side, "also run the three at once, one thread each");
   if (auto code = roar::bench::ParseOrExit(args, argc, argv, "roar-bench-salad")) return *code;
   auto server = roar::bench::StartServer(dir);
   if (!server.ok()) {
@@ -69,7 +78,7 @@ int main(int argc, char** argv) {
                                           .max_attempts = 4,
                                           .initial_backoff = std::chrono::milliseconds(50)});
   auto task = roar::bench::LoadScenarioTask(scenario);
-  auto library = robot::exec::ActionLibrary::Load();
+  auto library = robot::exec::ActionLibrary::Load(robot::exec::ActionLibraryDirFromEnv());
   absl::Status setup = roar::bench::ImportKnowledge(client, scenario);
   if (setup.ok()) setup = task.ok() ? library.status() : task.status();
   if (!setup.ok()) {
@@ -83,6 +92,32 @@ int main(int argc, char** argv) {
                "real-time factor (sim/wall) |\n|---|---|---|---|---|---|---|\n";
   double total_wall = 0, total_sim = 0, total_cpu = 0;
   bool all_done = true;
+  // Per action, from the first run of each experiment: each step's simulated time, the CPU time
+  // of the executing thread since the step before (the first step's includes building the
+  // world) and the arm's physics time.
+  std::vector<std::pair<std::string, ActionCost>> actions;
+  robot::PlanExecutionOptions options;
+  double step_cpu0 = 0;
+  robot::exec::ArmTimings step_t0;
+  bool first_run = true;
+  options.on_start = [&](robot::exec::ArmBackend&) { step_t0 = {}; };
+  options.on_step = [&](const robot::StepOutcome& o, robot::exec::ArmBackend& arm) {
+    double cpu = CpuNow(CLOCK_THREAD_CPUTIME_ID);
+    robot::exec::ArmTimings t = arm.timings();
+    if (first_run) {
+      auto it = std::find_if(actions.begin(), actions.end(),
+                             [&](const auto& a) { return a.first == o.step.action; });
+      if (it == actions.end()) it = actions.insert(actions.end(), {o.step.action, {}});
+      ActionCost& c = it->second;
+      ++c.steps;
+      c.sim += o.simulated_seconds;
+      c.cpu += cpu - step_cpu0;
+      c.physics += t.physics - step_t0.physics;
+      c.control_steps += t.control_steps - step_t0.control_steps;
+    }
+    step_cpu0 = cpu;
+    step_t0 = t;
+  };
   for (const char* e : {"experiment1", "experiment2", "experiment3"}) {
     auto scene = robot::LoadScene(scenario + "/" + e + ".scene.json");
     if (!scene.ok()) {
@@ -102,10 +137,12 @@ int main(int argc, char** argv) {
       what = planned->missing.empty()
                  ? "as planned"
                  : planned->substitutions[0].missing + " -> " + planned->substitutions[0].chosen;
+      first_run = i == 0;
       double cpu0 = CpuNow();
+      step_cpu0 = CpuNow(CLOCK_THREAD_CPUTIME_ID);
       auto t0 = Clock::now();
       auto r = robot::ExecutePlan(task->domain, task->affordances, planned->plan, *scene, *library,
-                                  &client);
+                                  &client, options);
       double wall = Since(t0), cpu = CpuNow() - cpu0;
       if (!r.ok()) {
         std::cerr << e << ": " << r.status() << "\n";
@@ -113,7 +150,10 @@ int main(int argc, char** argv) {
       }
       all_done = all_done && r->completed;
       done = 0;
-      for (const auto& s : r->steps) done += s.report.status.ok() ? 1 : 0;
+      for (const auto& s : r->steps) {
+        done += s.report.status.ok() ? 1 : 0;
+        if (!s.report.status.ok()) std::cerr << e << ": " << s.report.status << "\n";
+      }
       steps = planned->plan.size();
       walls.push_back(wall);
       sims.push_back(r->simulated_seconds);
@@ -131,7 +171,7 @@ int main(int argc, char** argv) {
   // The three side by side, one thread each (the 2 cores shared): planned first, then executed
   // together, recording into ROAR concurrently.
   double parallel_wall = 0, parallel_cpu = 0;
-  {
+  if (side_by_side) {
     std::vector<std::vector<robot::pddl::PlanStep>> plans;
     std::vector<robot::Scene> scenes;
     for (const char* e : {"experiment1", "experiment2", "experiment3"}) {
@@ -161,9 +201,17 @@ int main(int argc, char** argv) {
               << "/3 experiments | " << F(total_sim) << " | **" << F(parallel_wall) << "** | "
               << F(parallel_cpu) << " | " << F(total_sim / parallel_wall, 1) << " |\n";
   }
-  double best = std::min(total_wall, parallel_wall);
+  double best = side_by_side ? std::min(total_wall, parallel_wall) : total_wall;
   std::cout << "\ntarget: three experiments < 20 s wall: " << (best < 20 ? "met" : "NOT met")
             << " (" << F(best) << " s" << (all_done ? "" : "; a step failed") << ")\n";
+
+  std::cout << "\n| action (experiments 1-3) | steps | simulated s | CPU s | control steps | "
+               "physics us per control step (wall) |\n|---|---|---|---|---|---|\n";
+  for (const auto& [name, c] : actions) {
+    std::cout << "| " << name << " | " << c.steps << " | " << F(c.sim) << " | " << F(c.cpu) << " | "
+              << c.control_steps << " | "
+              << F(c.control_steps > 0 ? 1e6 * c.physics / c.control_steps : 0, 1) << " |\n";
+  }
 
   if (frames > 0) {
     auto scene = robot::LoadScene(scenario + "/experiment2.scene.json");

@@ -11,26 +11,27 @@
     <global offwidth="640" offheight="480"/>
   </visual>
   <default>
-    <!-- Arm and gripper: collide with objects (conaffinity 1) but not with each other. -->
+    <!-- Arm and gripper: collide with objects (type 1) and fixed ones (type 4: the table, the
+         floor) but not with each other (type 2). See robot/src/exec/mujoco_world.cc. -->
     <default class="arm">
-      <geom contype="2" conaffinity="1" rgba="0.9 0.5 0.1 1" condim="3" friction="1 0.005 0.0001"/>
+      <geom contype="2" conaffinity="5" rgba="0.9 0.5 0.1 1" condim="3" friction="1 0.005 0.0001"/>
       <joint damping="40" armature="0.2" limited="true"/>
     </default>
     <default class="finger">
-      <geom contype="2" conaffinity="1" rgba="0.2 0.2 0.2 1" condim="4" friction="1.5 0.01 0.001"
+      <geom contype="2" conaffinity="5" rgba="0.2 0.2 0.2 1" condim="4" friction="1.5 0.01 0.001"
             solref="0.004 1" solimp="0.95 0.99 0.001"/>
       <joint type="slide" damping="5" armature="0.01" range="0 0.045"/>
     </default>
     <!-- Objects: collide with everything; contacts are reported 2 mm before they touch. -->
     <default class="object">
-      <geom contype="1" conaffinity="3" condim="4" friction="1 0.01 0.001" margin="0.002"
+      <geom contype="1" conaffinity="7" condim="4" friction="1 0.01 0.001" margin="0.002"
             gap="0.002" solref="0.004 1" solimp="0.95 0.99 0.001"/>
     </default>
   </default>
   <worldbody>
     <light pos="0.4 -0.6 2.0" dir="0 0.3 -1" diffuse="0.8 0.8 0.8"/>
-    <geom name="floor" type="plane" size="3 3 0.1" rgba="0.6 0.6 0.6 1" contype="1"
-          conaffinity="3"/>
+    <geom name="floor" type="plane" size="3 3 0.1" rgba="0.6 0.6 0.6 1" contype="4"
+          conaffinity="0"/>
     <body name="base" pos="0 0 0" childclass="arm">
       <geom type="cylinder" size="0.07 0.055" pos="0 0 0.055" mass="4"/>
       <body name="link1" pos="0 0 0.11">

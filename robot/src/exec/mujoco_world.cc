@@ -102,10 +102,20 @@ void AppendContactAttributes(const json& g, std::string* xml) {
   if (g.contains("solref")) absl::StrAppend(xml, " solref=\"", Nums(g["solref"]), "\"");
 }
 
+// Collision filtering (contype/conaffinity; a pair collides when one's type meets the other's
+// affinity): objects are of type 1, the arm of type 2 (arm7.xml), fixed objects and the floor of
+// type 4 with no affinity of their own. Objects meet all three, the arm meets objects and fixed
+// ones, fixed ones meet what moves. A geom with "meets_fixed": false (a container's wall or an
+// extra square of its bottom, which another geom of the same body holds above the table) does
+// not meet fixed ones: resting boxes make four contacts each, most of them redundant.
+constexpr char kFixedCollision[] = " contype=\"4\" conaffinity=\"0\"";
+constexpr char kAboveFixedCollision[] = " conaffinity=\"3\"";
+
 // The geoms of a list as MJCF, each named `prefix_gN`; `mass` is shared among them. A "ring"
 // expands into `count` boxes around the z axis, leaving out the indices in `skip` (an opening).
+// The geoms of a `fixed` object collide as fixed ones.
 absl::StatusOr<std::vector<GeomText>> Geoms(const json& list, const std::string& prefix,
-                                            double mass) {
+                                            double mass, bool fixed) {
   std::vector<json> expanded;
   for (const auto& g : list) {
     if (g.value("type", "") != "ring") {
@@ -141,6 +151,11 @@ absl::StatusOr<std::vector<GeomText>> Geoms(const json& list, const std::string&
     if (g.contains("euler")) absl::StrAppend(&t.xml, " euler=\"", Nums(g["euler"]), "\"");
     if (g.contains("rgba")) absl::StrAppend(&t.xml, " rgba=\"", Nums(g["rgba"]), "\"");
     AppendContactAttributes(g, &t.xml);
+    if (fixed) {
+      t.xml += kFixedCollision;
+    } else if (!g.value("meets_fixed", true)) {
+      t.xml += kAboveFixedCollision;
+    }
     if (each > 0) absl::StrAppend(&t.xml, " mass=\"", Num(each), "\"");
     t.xml += "/>";
     out.push_back(std::move(t));
@@ -173,7 +188,7 @@ Vec3 Rotate(const std::array<double, 4>& q, const Vec3& v) {
 //   the pose, one body each: the drops of a dressing;
 // - otherwise one body with the entry's "geoms".
 absl::StatusOr<std::vector<BodyText>> Bodies(const json& c, const std::string& root,
-                                             const Pose& pose, double mass) {
+                                             const Pose& pose, double mass, bool fixed) {
   std::vector<BodyText> out;
   auto body_at = [&](const std::string& name, const Vec3& offset) {
     BodyText b;
@@ -199,7 +214,7 @@ absl::StatusOr<std::vector<BodyText>> Bodies(const json& c, const std::string& r
       BodyText b = body_at(name, i == 0 ? Vec3{0, 0, 0} : Vec3{x, 0, 0});
       json gi = g;
       if (i == 0) gi["pos"] = {x, 0, 0};
-      ROAR_ASSIGN_OR_RETURN(b.geoms, Geoms(json::array({gi}), name, mass / count));
+      ROAR_ASSIGN_OR_RETURN(b.geoms, Geoms(json::array({gi}), name, mass / count, fixed));
       out.push_back(std::move(b));
     }
     return out;
@@ -227,13 +242,13 @@ absl::StatusOr<std::vector<BodyText>> Bodies(const json& c, const std::string& r
       } else {
         g.erase("pos");
       }
-      ROAR_ASSIGN_OR_RETURN(b.geoms, Geoms(json::array({g}), name, mass / count));
+      ROAR_ASSIGN_OR_RETURN(b.geoms, Geoms(json::array({g}), name, mass / count, fixed));
       out.push_back(std::move(b));
     }
     return out;
   }
   BodyText b = body_at(root, {0, 0, 0});
-  ROAR_ASSIGN_OR_RETURN(b.geoms, Geoms(c.at("geoms"), root, mass));
+  ROAR_ASSIGN_OR_RETURN(b.geoms, Geoms(c.at("geoms"), root, mass, fixed));
   out.push_back(std::move(b));
   return out;
 }
@@ -314,7 +329,7 @@ absl::StatusOr<World> BuildWorld(const Scene& scene, const ModelFiles& files) {
       w.axis_yaw = c.value("axis_yaw", 0.0) * M_PI / 180;
       w.tool_axis = ReadVec3(c, "tool_axis", {0, 0, -1});
       ROAR_ASSIGN_OR_RETURN(std::vector<BodyText> parts,
-                            Bodies(c, root, o.pose, w.fixed ? 0.0 : c.value("mass", 0.2)));
+                            Bodies(c, root, o.pose, w.fixed ? 0.0 : c.value("mass", 0.2), w.fixed));
       for (const BodyText& b : parts) {
         const auto& p = b.pos;
         const auto& q = b.quat;

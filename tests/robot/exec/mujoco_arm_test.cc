@@ -59,6 +59,42 @@ TEST(MujocoArm, BuildsTheWorldOfTheSceneAndLetsItSettle) {
   EXPECT_NEAR(arm->GripperOpening(), 0.09, 0.002);
 }
 
+// Containers rest on the table on their first bottom square (their walls and other squares do
+// not meet fixed objects): they stand still, and the dressing stays in the bottle.
+TEST(MujocoArm, ContainersRestOnTheTableOnTheirFirstSquare) {
+  auto scene = ParseScene(R"({"objects": [
+    {"name": "hand", "category": "manipulator", "pose": {"position": [0, 0, 0.4]}},
+    {"name": "table", "category": "table", "pose": {"position": [0.55, 0, 0]}},
+    {"name": "bowl", "category": "bowl", "pose": {"position": [0.56, -0.14, 0.43]}},
+    {"name": "bottle", "category": "bottle",
+     "pose": {"position": [0.46, -0.32, 0.46], "orientation": [0.7071, 0, 0, 0.7071]}},
+    {"name": "dressing", "category": "dressing", "pose": {"position": [0.46, -0.32, 0.416]}},
+    {"name": "board", "category": "board",
+     "pose": {"position": [0.5, 0.2, 0.41], "orientation": [0.7071, 0, 0, -0.7071]}}
+  ]})",
+                          "rest.scene.json");
+  ROAR_ASSERT_OK(scene);
+  auto arm = CreateArm("mujoco", *scene);
+  ROAR_ASSERT_OK(arm);
+  ROAR_ASSERT_OK((*arm)->Wait(1.0, nullptr, {}));
+  for (auto [name, z] : {std::pair{"bowl", 0.43}, {"bottle", 0.46}, {"board", 0.41}}) {
+    auto o = (*arm)->Object(name);
+    ROAR_ASSERT_OK(o);
+    EXPECT_NEAR(o->pose.position[2], z, 0.001) << name;
+    EXPECT_NEAR(o->min[2], 0.40, 0.001) << name;
+    EXPECT_TRUE((*arm)->Touching(name, "table")) << name;
+  }
+  auto bottle = (*arm)->Object("bottle");
+  auto dressing = (*arm)->Object("dressing");
+  ROAR_ASSERT_OK(bottle);
+  ROAR_ASSERT_OK(dressing);
+  for (const Vec3& drop : dressing->parts) {
+    EXPECT_GT(drop[2], 0.40) << "a drop fell through the bottle's bottom";
+    EXPECT_LT(std::hypot(drop[0] - bottle->pose.position[0], drop[1] - bottle->pose.position[1]),
+              0.03);
+  }
+}
+
 TEST(MujocoArm, FollowsPosesGraspsLiftsAndReleases) {
   auto arm = MakeArm("pick_place.scene.json");
   ASSERT_NE(arm, nullptr);

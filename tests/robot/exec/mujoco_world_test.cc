@@ -49,6 +49,32 @@ TEST(MujocoWorld, BuildsOneBodyPerObjectByCategory) {
             std::string::npos);
 }
 
+// Fixed objects collide as fixed ones (type 4); a container's extra bottom squares and walls
+// do not meet them (the bowl rests on its first square), everything else meets everything.
+TEST(MujocoWorld, FiltersCollisionsWithFixedObjects) {
+  auto files = LoadModelFiles("");
+  ROAR_ASSERT_OK(files);
+  auto world = BuildWorld(Parse(R"({"objects": [
+    {"name": "hand", "category": "manipulator", "pose": {"position": [0, 0, 0.4]}},
+    {"name": "table", "category": "table", "pose": {"position": [0.55, 0, 0]}},
+    {"name": "bowl", "category": "bowl", "pose": {"position": [0.5, 0, 0.43]}}
+  ]})"),
+                          *files);
+  ROAR_ASSERT_OK(world);
+  const std::string& xml = world->xml;
+  auto geom = [&](const std::string& name) {
+    size_t at = xml.find("<geom name=\"" + name + "\"");
+    return at == std::string::npos ? std::string() : xml.substr(at, xml.find("/>", at) - at);
+  };
+  EXPECT_NE(geom("o_table_g0").find(" contype=\"4\" conaffinity=\"0\""), std::string::npos)
+      << geom("o_table_g0");
+  EXPECT_EQ(geom("o_bowl_g0").find("conaffinity"), std::string::npos) << geom("o_bowl_g0");
+  for (const char* g : {"o_bowl_g1", "o_bowl_g2", "o_bowl_g3"}) {
+    EXPECT_NE(geom(g).find(" conaffinity=\"3\""), std::string::npos) << geom(g);
+  }
+  EXPECT_EQ(geom("o_bowl_g4").find("conaffinity"), std::string::npos) << geom("o_bowl_g4");
+}
+
 TEST(MujocoWorld, TheSourceModelsMatchTheBuiltInCopies) {
   auto built_in = LoadModelFiles("");
   auto from_dir = LoadModelFiles(ROAR_MODELS_SOURCE_DIR);
