@@ -9,7 +9,9 @@
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <map>
 #include <pqxx/pqxx>
 #include <random>
 #include <thread>
@@ -70,18 +72,67 @@ std::vector<v1::ObserveRequest> PlantedBatches(int observations, int batch, int*
   return out;
 }
 
-// GetAffordances latencies (ms) from `threads` threads at `rate` calls/s in
-// total (0: closed loop) until `done()`; counts the failed calls.
+// One GetAffordances call: when it was sent (wall clock, seconds since the
+// epoch, comparable with the job's timestamps) and how long it took (ms).
+struct Call {
+  double sent = 0;
+  double ms = 0;
+};
+
+double EpochSeconds(std::chrono::system_clock::time_point t) {
+  return std::chrono::duration<double>(t.time_since_epoch()).count();
+}
+
+double EpochSeconds(const google::protobuf::Timestamp& t) { return t.seconds() + t.nanos() * 1e-9; }
+
+// The nanoseconds a task of this process spent runnable but waiting for a
+// processor (/proc schedstat), or -1 when it is gone; `idle`: whether it runs
+// under SCHED_IDLE (the training thread).
+int64_t RunQueueWaitNs(const std::string& task_dir, bool* idle = nullptr) {
+  std::ifstream stat(task_dir + "/schedstat");
+  uint64_t exec = 0, wait = 0;
+  if (!(stat >> exec >> wait)) return -1;
+  if (idle != nullptr) {
+    std::ifstream sched(task_dir + "/sched");
+    std::string line;
+    *idle = false;
+    while (std::getline(sched, line)) {
+      if (line.rfind("policy", 0) == 0) *idle = line.substr(line.find(':') + 1).find('5') != std::string::npos;
+    }
+  }
+  return static_cast<int64_t>(wait);
+}
+
+// Run-queue wait of every task of this process by id.
+std::map<std::string, int64_t> RunQueueWaits() {
+  std::map<std::string, int64_t> out;
+  for (const auto& e : std::filesystem::directory_iterator("/proc/self/task")) {
+    out[e.path().filename().string()] = RunQueueWaitNs(e.path().string());
+  }
+  return out;
+}
+
+// Run-queue waits over a window: of the server's threads (the tasks alive at
+// both ends but for SCHED_IDLE ones) and of the client threads.
+struct Waits {
+  double server_ms = 0, client_ms = 0;
+};
+
+// GetAffordances calls from `threads` threads at `rate` calls/s in total (0:
+// closed loop) until `done()`; counts the failed calls.
 template <typename Done>
-std::vector<double> QueryLoad(const std::string& address, int threads, double rate, int objects,
-                              Done done, uint64_t* errors) {
-  std::vector<std::vector<double>> lat(threads);
+std::vector<Call> QueryLoad(const std::string& address, int threads, double rate, int objects,
+                            Done done, uint64_t* errors, Waits* waits) {
+  std::vector<std::vector<Call>> lat(threads);
+  std::vector<int64_t> client_wait(threads, 0);
+  const auto server_before = RunQueueWaits();
   std::atomic<uint64_t> failed{0};
   std::atomic<bool> stop{false};
   std::vector<std::thread> pool;
   const auto start = Clock::now();
   for (int t = 0; t < threads; ++t) {
     pool.emplace_back([&, t] {
+      const int64_t wait_before = RunQueueWaitNs("/proc/thread-self");
       roar::Client client(roar::ClientOptions{.address = address});
       std::mt19937 rng(static_cast<uint32_t>(t + 1));
       auto next = start + std::chrono::duration<double>(rate > 0 ? t / rate : 0);
@@ -90,11 +141,14 @@ std::vector<double> QueryLoad(const std::string& address, int threads, double ra
           std::this_thread::sleep_until(next);
           next += std::chrono::duration<double>(threads / rate);
         }
+        const double sent = EpochSeconds(std::chrono::system_clock::now());
         auto t0 = Clock::now();
         auto r = client.GetAffordances("thing" + std::to_string(rng() % objects));
-        lat[t].push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+        lat[t].push_back(
+            Call{sent, std::chrono::duration<double, std::milli>(Clock::now() - t0).count()});
         if (!r.ok()) ++failed;
       }
+      client_wait[t] = RunQueueWaitNs("/proc/thread-self") - wait_before;
     });
   }
   // Polled 4 times a second: the poll itself (GetJob reads the job's row)
@@ -102,10 +156,50 @@ std::vector<double> QueryLoad(const std::string& address, int threads, double ra
   while (!done()) std::this_thread::sleep_for(std::chrono::milliseconds(250));
   stop = true;
   for (auto& th : pool) th.join();
-  std::vector<double> all;
+  for (const auto& e : std::filesystem::directory_iterator("/proc/self/task")) {
+    bool idle = false;
+    const int64_t now = RunQueueWaitNs(e.path().string(), &idle);
+    auto before = server_before.find(e.path().filename().string());
+    if (idle || now < 0 || before == server_before.end() || before->second < 0) continue;
+    waits->server_ms += (now - before->second) * 1e-6;
+  }
+  for (int64_t w : client_wait) waits->client_ms += w * 1e-6;
+  std::vector<Call> all;
   for (auto& v : lat) all.insert(all.end(), v.begin(), v.end());
   *errors = failed;
   return all;
+}
+
+// The phases of a finished job, as its log names them: [begin, end) wall
+// clock seconds each. Log lines start with "S s: " (seconds since the job
+// began); after the job, the read model swaps in the promoted model.
+struct Phase {
+  std::string name;
+  double begin = 0, end = 0;
+};
+
+std::vector<Phase> PhasesOf(const v1::Job& job, double window_end) {
+  const double started = EpochSeconds(job.started_at());
+  const double finished = EpochSeconds(job.finished_at());
+  const std::pair<const char*, const char*> names[] = {
+      {"reading the training data", "read the training data (PostgreSQL) and build the tensor"},
+      {"validating", "validation fit and scoring"},
+      {"; fitting", "fit"},
+      {"predicting", "predict the unknown cells"},
+      {"storing the model", "store: COPY of the predictions, promotion, commit"},
+  };
+  std::vector<Phase> out;
+  for (const auto& line : job.log()) {
+    for (const auto& [key, name] : names) {
+      if (line.find(key) == std::string::npos) continue;
+      const double at = started + std::atof(line.c_str());
+      if (!out.empty()) out.back().end = at;
+      out.push_back(Phase{name, at, at});
+    }
+  }
+  if (!out.empty()) out.back().end = finished;
+  out.push_back(Phase{"after the job: read model reloads the promoted model", finished, window_end});
+  return out;
 }
 
 // The model of `version`, polled from ListModels.
@@ -245,6 +339,9 @@ int main(int argc, char** argv) {
   uint64_t base_errors = 0, train_errors = 0;
   std::vector<double> base, during;
   double base_s = 0, during_s = 0;
+  Waits base_waits, train_waits;
+  // Per round: the calls during training and the job's phases.
+  std::vector<std::pair<std::vector<Call>, std::vector<Phase>>> rounds;
   for (int round = 0; round < jobs; ++round) {
     v1::StartTrainingRequest req;
     req.set_learner(learner);
@@ -265,16 +362,21 @@ int main(int argc, char** argv) {
           }
           return true;
         },
-        &errors);
+        &errors, &train_waits);
     const double d = Seconds(t0);
     during_s += d;
     train_errors += errors;
-    during.insert(during.end(), lat.begin(), lat.end());
+    for (const auto& c : lat) during.push_back(c.ms);
+    auto job = client.GetJob(started->job_id());
+    if (!job.ok()) Die("GetJob", job.status());
+    rounds.emplace_back(std::move(lat),
+                        PhasesOf(*job, EpochSeconds(std::chrono::system_clock::now())));
     const auto t1 = Clock::now();
-    lat = QueryLoad(address, threads, rate, objects, [&] { return Seconds(t1) >= d; }, &errors);
+    lat = QueryLoad(address, threads, rate, objects, [&] { return Seconds(t1) >= d; }, &errors,
+                    &base_waits);
     base_s += Seconds(t1);
     base_errors += errors;
-    base.insert(base.end(), lat.begin(), lat.end());
+    for (const auto& c : lat) base.push_back(c.ms);
   }
   const int jobs_done = jobs;
 
@@ -338,12 +440,46 @@ int main(int argc, char** argv) {
                 import_s);
     std::printf("| last observation -> promoted model served | %.2f s |\n", to_promoted_s);
     std::printf("| of which the training job (started -> succeeded) | %.2f s |\n", train_s);
+    std::printf(
+        "| run-queue wait per call, server threads (but the training thread): no training / "
+        "during | %.1f / %.1f us |\n",
+        base.empty() ? 0 : 1e3 * base_waits.server_ms / base.size(),
+        during.empty() ? 0 : 1e3 * train_waits.server_ms / during.size());
+    std::printf("| run-queue wait per call, client threads: no training / during | %.1f / %.1f us |\n",
+                base.empty() ? 0 : 1e3 * base_waits.client_ms / base.size(),
+                during.empty() ? 0 : 1e3 * train_waits.client_ms / during.size());
     std::printf("| predictions stored by the model | %llu |\n",
                 static_cast<unsigned long long>(predictions));
     std::printf("| predictions written (COPY into roar.predictions, keyed) | %.0f /s |\n",
                 copy_s > 0 ? predictions / copy_s : 0);
     std::printf("| baseline: plain COPY of as many rows into a scratch table | %.0f /s |\n",
                 raw_copy_s > 0 ? predictions / raw_copy_s : 0);
+    // Where the slow calls were: each call during training by the phase of
+    // its job it was sent in; "slow" is above the p99 without training.
+    std::vector<std::string> order = {"queued (before the job began)"};
+    std::map<std::string, std::pair<double, std::vector<double>>> by_phase;
+    for (const auto& [calls, phases] : rounds) {
+      for (const auto& p : phases) {
+        if (!by_phase.count(p.name)) order.push_back(p.name);
+        by_phase[p.name].first += p.end - p.begin;
+      }
+      for (const auto& c : calls) {
+        std::string name = order.front();
+        for (const auto& p : phases) {
+          if (c.sent >= p.begin) name = p.name;
+        }
+        by_phase[name].second.push_back(c.ms);
+      }
+    }
+    std::printf("\n| phase of the job (%d jobs) | s | calls | p50 ms | p99 ms | calls > p99 without |\n",
+                jobs_done);
+    std::printf("|---|---:|---:|---:|---:|---:|\n");
+    for (const auto& name : order) {
+      const auto& [secs, lat] = by_phase[name];
+      const auto slow = std::count_if(lat.begin(), lat.end(), [&](double ms) { return ms > p99_base; });
+      std::printf("| %s | %.2f | %zu | %.3f | %.3f | %td |\n", name.c_str(), secs, lat.size(),
+                  Percentile(lat, 0.5), Percentile(lat, 0.99), slow);
+    }
   }
   (*server)->Shutdown();
   return base_errors == 0 && train_errors == 0 ? 0 : 1;
