@@ -5,8 +5,8 @@ FROM debian:12 AS build
 WORKDIR /src
 COPY . .
 RUN scripts/install-deps \
- && ROAR_BUILD_DIR=/build scripts/build roar-server roar \
- && for b in /build/server/roar-server /build/client/roar; do \
+ && ROAR_BUILD_DIR=/build scripts/build roar-server roar-train-worker roar \
+ && for b in /build/server/roar-server /build/server/roar-train-worker /build/client/roar; do \
       ldd "$b" | awk '/=> \//{print $3}'; done \
     | xargs -n1 readlink -f | xargs -n1 dpkg -S 2>/dev/null | cut -d: -f1 \
     | sort -u > /build/runtime-packages.txt
@@ -17,6 +17,8 @@ RUN apt-get update \
  && apt-get install -y --no-install-recommends $(cat /tmp/runtime-packages.txt) \
       postgresql-15 postgresql-client-15 ca-certificates \
  && rm -rf /var/lib/apt/lists/* /tmp/runtime-packages.txt
-COPY --from=build /build/server/roar-server /build/client/roar /usr/local/bin/
+# roar-train-worker runs the training jobs; roar-server finds it next to itself.
+COPY --from=build /build/server/roar-server /build/server/roar-train-worker /build/client/roar \
+     /usr/local/bin/
 EXPOSE 50051
 ENTRYPOINT ["/usr/local/bin/roar-server", "--listen", "0.0.0.0:50051"]

@@ -10,6 +10,23 @@ set(ROAR_MIGRATION_FILES
 roar_embed_files(migrations_cc NAME embedded_migrations NAMESPACE roar::sql
                  FILES ${ROAR_MIGRATION_FILES})
 
+# The training worker: a job's learning in a process of its own
+# (training_worker.h); the server spawns roar-train-worker.
+add_library(roar_training_worker STATIC src/training_worker.cc)
+target_include_directories(roar_training_worker
+  PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
+  PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
+target_link_libraries(roar_training_worker
+  PUBLIC roar::common absl::status absl::statusor
+  PRIVATE roar::options roar::learners absl::strings absl::str_format absl::flat_hash_map)
+# Where the build tree's worker is, for programs run from the build tree
+# (tests, benchmarks); an installed roar-server finds the one next to it.
+target_compile_definitions(roar_training_worker PRIVATE
+  ROAR_TRAIN_WORKER_BUILD_PATH="$<TARGET_FILE:roar-train-worker>")
+
+add_executable(roar-train-worker src/train_worker_main.cc)
+target_link_libraries(roar-train-worker PRIVATE roar::options roar_training_worker)
+
 add_library(roar_server STATIC
   src/affordance_queries.cc
   src/affordance_service.cc
@@ -40,7 +57,8 @@ target_include_directories(roar_server
   PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 target_link_libraries(roar_server
   PUBLIC roar::common absl::status absl::statusor
-  PRIVATE roar::options roar::proto roar::learners absl::flat_hash_map absl::synchronization
+  PRIVATE roar::options roar::proto roar::learners roar_training_worker absl::flat_hash_map
+          absl::synchronization
           gRPC::grpc++ gRPC::grpc++_reflection
           PkgConfig::PQXX PkgConfig::LIBPQ
           absl::strings absl::str_format nlohmann_json::nlohmann_json Boost::headers
@@ -48,3 +66,5 @@ target_link_libraries(roar_server
 
 add_executable(roar-server src/main.cc)
 target_link_libraries(roar-server PRIVATE roar::options roar::server roar::common)
+# Whatever runs a server runs jobs in the worker: it is built with the library.
+add_dependencies(roar_server roar-train-worker)

@@ -15,6 +15,7 @@
 #include <charconv>
 #include <cmath>
 #include <condition_variable>
+#include <filesystem>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -25,9 +26,9 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "learning_store.h"
+#include "training_worker.h"
 #include "roar/common/log.h"
 #include "roar/common/status.h"
-#include "roar/learners/evaluation.h"
 #include "roar/learners/learner.h"
 
 namespace roar::server {
@@ -35,9 +36,6 @@ namespace asio = boost::asio;
 namespace {
 
 using SteadyClock = std::chrono::steady_clock;
-
-// The metric a candidate is compared on, and the fallback every model has.
-constexpr const char* kHeldOutAuc = "held_out_auc";
 
 absl::StatusOr<int64_t> ParseJobId(const std::string& text) {
   int64_t id = 0;
@@ -67,61 +65,6 @@ absl::Status CheckLearner(const std::string& name, const std::map<std::string, s
   return absl::OkStatus();
 }
 
-// The tensor of the facts and features (known cells with their belief as
-// score and their total evidence weight as weight).
-absl::StatusOr<learners::RelationTensor> TensorOf(const TrainingData& data) {
-  learners::RelationTensor t(learners::TensorKind::kAffordance);
-  for (const auto& f : data.facts) {
-    ROAR_RETURN_IF_ERROR(t.Add(f.object, f.action, f.role, f.score, f.weight));
-  }
-  for (const auto& f : data.features) ROAR_RETURN_IF_ERROR(t.SetFeature(f.object, f.feature, f.value));
-  return t;
-}
-
-// The predictions worth storing: for every object, the cells of the
-// (action, role) columns that hold a known cell somewhere, unknown for the
-// object, predicted to hold (score >= 0.5) with confidence >= `floor`; at
-// most `per_object` of them, best first.
-absl::StatusOr<std::vector<CellPrediction>> PredictMissing(const learners::Model& model,
-                                                           const learners::RelationTensor& t,
-                                                           double floor, size_t per_object,
-                                                           const std::stop_token& stop) {
-  std::set<std::pair<int32_t, int32_t>> column_set;
-  for (const auto& c : t.cells()) column_set.emplace(c.key.action, c.key.role);
-  const std::vector<std::pair<int32_t, int32_t>> columns(column_set.begin(), column_set.end());
-  std::vector<CellPrediction> out;
-  std::vector<learners::CellKey> keys;
-  std::vector<learners::Prediction> preds;
-  std::vector<size_t> order;
-  for (int32_t o = 0; o < t.objects().size(); ++o) {
-    if (o % 256 == 0 && stop.stop_requested()) return absl::CancelledError("cancelled");
-    keys.clear();
-    for (const auto& [a, r] : columns) {
-      learners::CellKey k{o, a, r};
-      if (t.Find(k) == nullptr) keys.push_back(k);
-    }
-    preds.resize(keys.size());
-    model.Predict(keys, preds);
-    order.clear();
-    for (size_t i = 0; i < keys.size(); ++i) {
-      if (preds[i].score >= 0.5 && preds[i].confidence >= floor) order.push_back(i);
-    }
-    const size_t n = std::min(order.size(), per_object);
-    std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(n), order.end(),
-                      [&](size_t a, size_t b) {
-                        if (preds[a].score != preds[b].score) return preds[a].score > preds[b].score;
-                        return a < b;
-                      });
-    for (size_t i = 0; i < n; ++i) {
-      const auto& k = keys[order[i]];
-      out.push_back(CellPrediction{t.objects().Name(k.object), t.actions().Name(k.action),
-                                   t.roles().Name(k.role), preds[order[i]].score,
-                                   preds[order[i]].confidence});
-    }
-  }
-  return out;
-}
-
 // Promotion: a candidate replaces the active model if its validation metric
 // is not worse than the one stored with the active model; compared on the
 // same metric (AUC on labelled cells or MRR on positive ones, whichever the
@@ -144,14 +87,20 @@ Promotion Decide(const std::map<std::string, double>& candidate, const std::stri
   return {false, absl::StrCat("no metric comparable with the active model ", active.version)};
 }
 
-std::string SnapshotJson(const TrainingData& data, const learners::RelationTensor& t) {
+std::string SnapshotJson(const TrainingData& data, size_t features, const TrainingResult& r) {
   nlohmann::json j;
   j["observations"] = data.observations;
   j["newest_observation_ids"] = data.newest_ids;
-  j["cells"] = t.cells().size();
-  j["objects"] = t.objects().size();
-  j["features"] = data.features.size();
+  j["cells"] = r.cells;
+  j["objects"] = r.objects;
+  j["features"] = features;
   return j.dump();
+}
+
+// "3600 s" or "0.25 s".
+std::string SecondsText(std::chrono::milliseconds d) {
+  return d.count() % 1000 == 0 ? absl::StrCat(d.count() / 1000, " s")
+                               : absl::StrFormat("%.3g s", d.count() / 1e3);
 }
 
 }  // namespace
@@ -344,80 +293,73 @@ struct Learning::Impl {
   absl::Status Train(int64_t id, const JobSpec& spec, const std::stop_token& stop) {
     const auto t0 = SteadyClock::now();
     auto at = [&] { return std::chrono::duration<double>(SteadyClock::now() - t0).count(); };
+    // The time limit: the worker is killed when it comes; the database
+    // phases check it between steps.
+    const auto deadline = options.time_limit.count() > 0 ? t0 + options.time_limit
+                                                         : SteadyClock::time_point::max();
+    const std::string limit =
+        absl::StrCat("--training-time-limit ", SecondsText(options.time_limit));
+    auto within_limit = [&]() -> absl::Status {
+      if (stop.stop_requested()) return absl::CancelledError("cancelled");
+      if (SteadyClock::now() < deadline) return absl::OkStatus();
+      return absl::DeadlineExceededError(absl::StrCat("exceeded its time limit (", limit, ")"));
+    };
     auto phase = [&](const std::string& text, double progress_at) {
       Log(absl::StrFormat("%.2f s: %s", at(), text), progress_at);
       if (absl::Status s = store.UpdateJob(id, progress_at, LogCopy()); !s.ok()) {
         log::Warning("training_progress_not_recorded").Kv("job", id).Kv("error", s.ToString());
       }
-      // Between phases, give the serving threads the processor first.
-      std::this_thread::yield();
-    };
-    auto cancelled = [&]() -> absl::Status {
-      return stop.stop_requested() ? absl::CancelledError("cancelled") : absl::OkStatus();
     };
 
     phase("reading the training data", 0.01);
+    ROAR_ASSIGN_OR_RETURN(std::filesystem::path worker, TrainingWorkerPath(options.worker));
     ROAR_ASSIGN_OR_RETURN(TrainingData data, store.LoadTrainingData());
-    ROAR_ASSIGN_OR_RETURN(learners::RelationTensor tensor, TensorOf(data));
-    if (tensor.cells().empty()) return absl::FailedPreconditionError("no facts to learn from");
-    ROAR_ASSIGN_OR_RETURN(auto learner, learners::MakeLearner(spec.learner));
-    ROAR_RETURN_IF_ERROR(cancelled());
+    if (data.facts.empty()) return absl::FailedPreconditionError("no facts to learn from");
+    ROAR_RETURN_IF_ERROR(within_limit());
 
-    // Fit progress goes to memory (GetJob shows it) and, at most once a
-    // second, to the job's row.
+    // Validation, fit and prediction run in the worker process. Its progress
+    // goes to memory (GetJob shows it) and, at most once a second, to the
+    // job's row.
+    TrainingRequest request;
+    request.learner = spec.learner;
+    request.parameters = spec.parameters;
+    request.validation_fraction = options.validation_fraction;
+    request.prediction_floor = options.prediction_floor;
+    request.predictions_per_object = options.predictions_per_object;
+    request.fault = options.fault;
+    request.session_nice = options.training_nice;
+    request.facts = std::move(data.facts);
+    const size_t features = data.features.size();
+    request.features = std::move(data.features);
     auto last_write = SteadyClock::now();
-    auto fit_options = [&](double from, double to) {
-      learners::FitOptions o;
-      o.stop = stop;
-      o.threads = 1;
-      o.params = learners::Params(spec.parameters.begin(), spec.parameters.end());
-      o.progress = [this, id, from, to, &last_write](double f, std::string_view) {
-        double p = from + (to - from) * std::clamp(f, 0.0, 1.0);
-        {
-          std::lock_guard lock(mu);
-          progress = p;
-        }
-        if (SteadyClock::now() - last_write > std::chrono::seconds(1)) {
-          last_write = SteadyClock::now();
-          (void)store.UpdateJob(id, p, LogCopy());
-        }
-      };
-      return o;
+    WorkerEvents events;
+    events.phase = phase;
+    events.progress = [&](double p) {
+      {
+        std::lock_guard lock(mu);
+        progress = p;
+      }
+      if (SteadyClock::now() - last_write > std::chrono::seconds(1)) {
+        last_write = SteadyClock::now();
+        (void)store.UpdateJob(id, p, LogCopy());
+      }
     };
+    ROAR_ASSIGN_OR_RETURN(TrainingResult trained,
+                          TrainInWorker(request, worker, deadline, limit, stop, events));
+    request = TrainingRequest();
+    ROAR_RETURN_IF_ERROR(within_limit());
 
-    phase(absl::StrFormat("validating %s on %d cells of %d objects (%.0f%% withheld)",
-                          spec.learner, tensor.cells().size(), tensor.objects().size(),
-                          100 * options.validation_fraction),
-          0.05);
-    ROAR_ASSIGN_OR_RETURN(
-        learners::ValidationReport report,
-        learners::Validate(*learner, tensor, fit_options(0.05, 0.45), options.validation_fraction));
-    std::map<std::string, double> metrics = {{kHeldOutAuc, report.auc},
-                                             {"withheld", static_cast<double>(report.withheld)}};
-    if (std::isfinite(report.metric.value)) metrics[report.metric.name] = report.metric.value;
-    ROAR_RETURN_IF_ERROR(cancelled());
-
-    phase(absl::StrFormat("validation: %s %.4f, held-out AUC %.4f on %d withheld cells; fitting",
-                          report.metric.name, report.metric.value, report.auc, report.withheld),
-          0.45);
-    ROAR_ASSIGN_OR_RETURN(auto model, learner->Fit(tensor, fit_options(0.45, 0.85)));
-    ROAR_RETURN_IF_ERROR(cancelled());
-
-    phase("predicting the unknown cells", 0.85);
-    ROAR_ASSIGN_OR_RETURN(auto predictions,
-                          PredictMissing(*model, tensor, options.prediction_floor,
-                                         options.predictions_per_object, stop));
-
+    const auto& predictions = trained.predictions;
     phase(absl::StrFormat("storing the model and %d predictions", predictions.size()), 0.9);
     ModelRecord record;
     record.learner = spec.learner;
-    auto params = model->params();
-    record.parameters.insert(params.begin(), params.end());
-    record.training_size = tensor.cells().size();
-    record.data_snapshot = SnapshotJson(data, tensor);
-    record.metrics = metrics;
-    const std::string metric = report.metric.name;
-    auto rule = [&](const ActiveModel& active) { return Decide(metrics, metric, active); };
+    record.parameters = trained.parameters;
+    record.training_size = trained.cells;
+    record.data_snapshot = SnapshotJson(data, features, trained);
+    record.metrics = trained.metrics;
+    auto rule = [&](const ActiveModel& active) {
+      return Decide(trained.metrics, trained.metric, active);
+    };
     auto write_started = SteadyClock::now();
     std::string outcome;
     auto describe = [&](const StoredModel& s) {

@@ -15,22 +15,10 @@
 
 #include "absl/status/statusor.h"
 #include "read_model.h"
+#include "training_worker.h"
 #include "roar/v1/learner.pb.h"
 
 namespace roar::server {
-
-// One known cell as training data: the belief of the facts view.
-struct TrainingFact {
-  std::string object, action, role;
-  double score = 0;
-  double weight = 0;  // the cell's total evidence weight
-};
-
-// One object feature as training data.
-struct TrainingFeature {
-  std::string object, feature;
-  double value = 0;
-};
 
 // Everything one training job learns from, read in one repeatable-read
 // transaction, with the evidence it covers.

@@ -106,6 +106,8 @@ int main(int argc, char** argv) {
   int64_t retrain_after_s = options.learning.retrain_after.count();
   int64_t predictions_per_object = static_cast<int64_t>(options.learning.predictions_per_object);
   int64_t model_retention = static_cast<int64_t>(options.learning.model_retention);
+  int64_t training_time_limit_s =
+      std::chrono::duration_cast<std::chrono::seconds>(options.learning.time_limit).count();
   std::string config_file;
   int drain_seconds = 10;
   bool check_config = false;
@@ -151,6 +153,8 @@ int main(int argc, char** argv) {
               "store at most N predictions per object, best first")
       .Option("model-retention", &model_retention, "N",
               "keep the predictions of the N newest models (and of the active one)")
+      .Option("training-time-limit", &training_time_limit_s, "SECONDS",
+              "stop a training job that runs longer and mark it failed (0: no limit)")
       .Option("auth", &auth, "off|writes|all",
               "which calls need a bearer token: none, writes and administration, or all")
       .Option("admin-token-file", &admin_token_file, "FILE",
@@ -213,12 +217,14 @@ int main(int argc, char** argv) {
   }
   if (retrain_after_observations < 0 || retrain_after_s < 0 || predictions_per_object < 1 ||
       model_retention < 1 || !(options.learning.prediction_floor >= 0) ||
-      options.learning.prediction_floor > 1) {
+      options.learning.prediction_floor > 1 || training_time_limit_s < 0 ||
+      training_time_limit_s > 100LL * 365 * 24 * 3600) {
     std::cerr << "roar-server: --retrain-after-observations and --retrain-after must be >= 0, "
                  "--predictions-per-object and --model-retention >= 1, --prediction-floor in "
-                 "[0, 1]\n";
+                 "[0, 1], --training-time-limit in [0, 100 years]\n";
     return roar::cli::kExitUsage;
   }
+  options.learning.time_limit = std::chrono::seconds(training_time_limit_s);
   options.learning.retrain_after_observations = static_cast<uint64_t>(retrain_after_observations);
   options.learning.retrain_after = std::chrono::seconds(retrain_after_s);
   options.learning.predictions_per_object = static_cast<size_t>(predictions_per_object);

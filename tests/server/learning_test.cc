@@ -1,7 +1,8 @@
 // Background learning on a real server and embedded PostgreSQL: observations
 // in, a training job, a promoted model served as inferred affordances while
 // robots keep querying; rejection of worse models, rollback, cancellation,
-// the schedule, learners off, and restarts in the middle of a training.
+// the schedule, learners off, restarts in the middle of a training, and
+// training workers that crash, hang past the time limit or are cancelled.
 #include <signal.h>
 
 #include <atomic>
@@ -466,6 +467,135 @@ TEST(Learning, AnIdleServerWithLearnersOnSendsPostgresNoQueries) {
   auto before = starts();
   std::this_thread::sleep_for(std::chrono::seconds(5));
   EXPECT_EQ(before, starts()) << "query_start of the server's backends advanced while idle";
+}
+
+// Every default GetAffordances answer (without its revision) of `objects`.
+std::map<std::string, std::string> AnswersOf(Client& client, const std::set<std::string>& objects) {
+  std::map<std::string, std::string> out;
+  for (const auto& o : objects) {
+    auto r = client.GetAffordances(o);
+    if (!r.ok()) {
+      out[o] = r.status().ToString();
+      continue;
+    }
+    r->clear_revision();
+    out[o] = r->SerializeAsString();
+  }
+  return out;
+}
+
+// The versions of the stored models, the active one marked.
+std::vector<std::string> ModelsOf(Client& client) {
+  std::vector<std::string> out;
+  auto models = client.ListModels();
+  if (!models.ok()) return {models.status().ToString()};
+  for (const auto& m : models->models()) {
+    out.push_back(std::to_string(m.version()) + (m.active() ? " active " : " ") + m.status() +
+                  " " + std::to_string(m.prediction_count()));
+  }
+  return out;
+}
+
+// A database with a promoted ha model of planted relations; then a server on
+// it whose training worker has `fault` and whose jobs have `limit` runs a
+// job under a query loop: the job must fail with `reason`, the query loop
+// see no error, and the models and every answer stay as they were.
+void ExpectAFailingJobChangesNothing(TrainingFault fault, std::chrono::milliseconds limit,
+                                     const std::string& reason) {
+  std::string db = FreshDatabase();
+  std::vector<TestCell> observed;
+  std::set<TestCell> hidden;
+  PlantedAffordances(300, 0.7, &observed, &hidden);
+  const auto objects = ObjectsOf(observed);
+  {
+    auto trainer = StartServerWith(LearningServerOptions(db, {"ha"}));
+    ASSERT_NE(trainer, nullptr);
+    Client client(ClientOptions{.address = trainer->address()});
+    ROAR_ASSERT_OK(ObserveCells(client, observed));
+    auto first = Train(client, "ha");
+    ROAR_ASSERT_OK(first);
+    ASSERT_EQ(first->state(), v1::JOB_STATE_SUCCEEDED) << first->error();
+  }
+  auto options = LearningServerOptions(db, {"ha"});
+  options.learning.fault = fault;
+  options.learning.time_limit = limit;
+  auto server = StartServerWith(options);
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  const int64_t active = ActiveVersion(client);
+  ASSERT_GT(active, 0);
+  ASSERT_TRUE(WaitFor([&] { return Serves(client, objects, active); }));
+  const auto models = ModelsOf(client);
+  const auto answers = AnswersOf(client, objects);
+
+  // A robot's query loop for the whole job.
+  std::atomic<bool> stop{false};
+  std::atomic<int> calls{0}, errors{0};
+  std::thread robot([&] {
+    Client reader(ClientOptions{.address = server->address(), .max_attempts = 1});
+    for (uint64_t i = 0; !stop; ++i) {
+      auto r = reader.GetAffordances("thing" + std::to_string((i * 7919) % 300));
+      ++calls;
+      if (!r.ok()) ++errors;
+    }
+  });
+  v1::StartTrainingRequest req;
+  req.set_learner("ha");
+  auto started = client.StartTraining(req);
+  ROAR_ASSERT_OK(started);
+  auto job = WaitForJob(client, started->job_id());
+  stop = true;
+  robot.join();
+  ROAR_ASSERT_OK(job);
+  EXPECT_EQ(job->state(), v1::JOB_STATE_FAILED);
+  EXPECT_NE(job->error().find(reason), std::string::npos) << job->error();
+  EXPECT_EQ(job->model_version(), 0);
+  EXPECT_GT(calls, 0);
+  EXPECT_EQ(errors, 0) << "of " << calls << " queries during the job";
+
+  EXPECT_EQ(ActiveVersion(client), active);
+  EXPECT_EQ(ModelsOf(client), models);
+  EXPECT_EQ(AnswersOf(client, objects), answers);
+  // The training thread is free again (and runs into the same fault).
+  auto next = client.StartTraining(req);
+  ROAR_ASSERT_OK(next);
+  auto again = WaitForJob(client, next->job_id());
+  ROAR_ASSERT_OK(again);
+  EXPECT_EQ(again->state(), v1::JOB_STATE_FAILED) << again->error();
+  EXPECT_EQ(AnswersOf(client, objects), answers);
+}
+
+TEST(Learning, AJobOverItsTimeLimitIsStoppedAndLeavesServingAndTheActiveModelUntouched) {
+  // The worker never ends by itself: only the limit ends the job.
+  ExpectAFailingJobChangesNothing(TrainingFault::kHang, std::chrono::milliseconds(300),
+                                  "exceeded its time limit (--training-time-limit 0.3 s)");
+}
+
+TEST(Learning, ACrashingTrainingWorkerFailsItsJobAndTheServerKeepsServing) {
+  ExpectAFailingJobChangesNothing(TrainingFault::kCrash, std::chrono::hours(1),
+                                  "killed by signal 11 (SIGSEGV)");
+}
+
+TEST(Learning, CancellingAJobKillsItsWorker) {
+  std::string db = FreshDatabase();
+  auto options = LearningServerOptions(db, {"ha"});
+  options.learning.fault = TrainingFault::kHang;
+  auto server = StartServerWith(options);
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  std::vector<TestCell> observed;
+  std::set<TestCell> hidden;
+  PlantedAffordances(50, 0.7, &observed, &hidden);
+  ROAR_ASSERT_OK(ObserveCells(client, observed));
+  v1::StartTrainingRequest req;
+  req.set_learner("ha");
+  auto started = client.StartTraining(req);
+  ROAR_ASSERT_OK(started);
+  ASSERT_TRUE(Running(client, started->job_id()));
+  auto cancelled = client.CancelJob(started->job_id());
+  ROAR_ASSERT_OK(cancelled);
+  EXPECT_EQ(cancelled->state(), v1::JOB_STATE_CANCELLED) << cancelled->error();
+  EXPECT_EQ(cancelled->error(), "cancelled by request");
 }
 
 }  // namespace

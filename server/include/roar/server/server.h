@@ -20,6 +20,15 @@ namespace roar::server {
 
 class EmbeddedPostgres;
 
+// Fault injection for tests: what every training worker does once it has
+// read its data. No flag, configuration line or environment variable sets
+// it; only a program that links the server library (a test) can.
+enum class TrainingFault {
+  kNone,
+  kCrash,  // dies of SIGSEGV
+  kHang,   // never ends (until the time limit or a cancel kills it)
+};
+
 // Background learning: which learners retrain when, and what they store.
 struct LearningOptions {
   // Learners the schedule trains, one job each, in order ("ha", "mmr"); empty:
@@ -43,8 +52,19 @@ struct LearningOptions {
   double validation_fraction = 0.1;
   // The training thread (and its database backend, when local) runs under
   // SCHED_IDLE, so that serving keeps the CPU; this niceness (0-19) is set
-  // too, and is what applies where SCHED_IDLE cannot be set.
+  // too, and is what applies where SCHED_IDLE cannot be set. The training
+  // worker process runs in a session of its own whose scheduling group
+  // (autogroup) gets this niceness.
   int training_nice = 19;
+  // A job running longer than this is stopped and fails (0: no limit). The
+  // worker process is killed at once; the database phases check it between
+  // steps.
+  std::chrono::milliseconds time_limit = std::chrono::hours(1);
+  // The training worker executable (see training_worker.h; empty:
+  // roar-train-worker next to the running program, or the build tree's).
+  std::filesystem::path worker;
+  // Tests only (see TrainingFault).
+  TrainingFault fault = TrainingFault::kNone;
 };
 
 // Everything roar-server can be configured with.

@@ -1,0 +1,99 @@
+// The training worker: the learning of a job (tensor, validation, fit,
+// prediction) runs in a process of its own (roar-train-worker), so that a
+// crash or a runaway fit cannot take the server down, its CPU time is charged
+// to a session of its own (not to the server's) and its memory traffic (page
+// faults, mmap, allocator) stays out of the server's address space. The
+// server sends the training data over a socket and reads back phases,
+// progress and the predictions.
+#pragma once
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <stop_token>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "read_model.h"
+#include "roar/server/server.h"
+
+namespace roar::server {
+
+// One known cell as training data: the belief of the facts view.
+struct TrainingFact {
+  std::string object, action, role;
+  double score = 0;
+  double weight = 0;  // the cell's total evidence weight
+};
+
+// One object feature as training data.
+struct TrainingFeature {
+  std::string object, feature;
+  double value = 0;
+};
+
+// The metric every model has: AUC of withheld known cells against unobserved
+// ones (the promotion's fallback).
+inline constexpr const char* kHeldOutAuc = "held_out_auc";
+
+// What a worker learns from and how.
+struct TrainingRequest {
+  std::string learner;
+  std::map<std::string, std::string> parameters;
+  double validation_fraction = 0.1;
+  double prediction_floor = 0.2;
+  uint64_t predictions_per_object = 50;
+  TrainingFault fault = TrainingFault::kNone;
+  // The niceness of the worker's session (its scheduling group, autogroup):
+  // 19 makes the whole worker yield to every other session.
+  int session_nice = 19;
+  std::vector<TrainingFact> facts;
+  std::vector<TrainingFeature> features;
+};
+
+// What a worker learnt.
+struct TrainingResult {
+  std::map<std::string, double> metrics;
+  // The validation metric the promotion compares first ("auc" or "mrr").
+  std::string metric;
+  // The fitted model's parameters (defaults filled in).
+  std::map<std::string, std::string> parameters;
+  uint64_t cells = 0;
+  uint64_t objects = 0;
+  std::vector<CellPrediction> predictions;
+};
+
+// What the worker reports while it runs: a phase (a line of the job's log)
+// with the job progress it begins at, and progress within a phase.
+struct WorkerEvents {
+  std::function<void(const std::string& phase, double progress)> phase;
+  std::function<void(double progress)> progress;
+};
+
+// The worker executable: `configured` if set, else roar-train-worker in the
+// directory of the running program, else the one of the build tree;
+// NOT_FOUND names where it was looked for.
+absl::StatusOr<std::filesystem::path> TrainingWorkerPath(const std::filesystem::path& configured);
+
+// Runs `request` in a new worker process (its own session, the calling
+// thread's scheduling policy and niceness) and waits for its result. The
+// worker is killed when `stop` is requested (CANCELLED) or at `deadline`
+// (DEADLINE_EXCEEDED naming `limit`, e.g. "--training-time-limit 3600 s");
+// a worker that dies is an INTERNAL error naming the signal or exit status;
+// an error the learner returned keeps its code and message.
+absl::StatusOr<TrainingResult> TrainInWorker(const TrainingRequest& request,
+                                             const std::filesystem::path& worker,
+                                             std::chrono::steady_clock::time_point deadline,
+                                             const std::string& limit, std::stop_token stop,
+                                             const WorkerEvents& events);
+
+// The worker's side: reads one request from `in`, trains, writes the events
+// and the result (or the error) to `out`. Returns the process exit code.
+int TrainingWorkerMain(int in, int out);
+
+}  // namespace roar::server
