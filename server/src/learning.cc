@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/post.hpp>
@@ -155,6 +156,8 @@ struct Learning::Impl {
   std::vector<std::string> log;
   bool stopping = false;
   bool started = false;
+  // Jobs posted to the training thread that have not begun (metrics).
+  std::atomic<int> queued{0};
 
   bool enabled() const { return !options.learners.empty(); }
 
@@ -222,6 +225,7 @@ struct Learning::Impl {
   }
 
   void Enqueue(int64_t id, JobSpec spec) {
+    ++queued;
     asio::post(io, [this, id, spec = std::move(spec)] { RunJob(id, spec); });
   }
 
@@ -242,6 +246,7 @@ struct Learning::Impl {
     std::stop_token token;
     {
       std::lock_guard lock(mu);
+      --queued;
       if (stopping) return;
       running = id;
       stop = std::stop_source();
@@ -446,6 +451,14 @@ void Learning::Stop() {
   asio::post(impl_->io, [impl = impl_.get()] { impl->timer.cancel(); });
   impl_->work.reset();
   impl_->thread.join();
+}
+
+Learning::JobCounts Learning::Jobs() const {
+  JobCounts counts;
+  counts.queued = std::max(0, impl_->queued.load());
+  std::lock_guard lock(impl_->mu);
+  counts.running = impl_->running != 0 ? 1 : 0;
+  return counts;
 }
 
 void Learning::OnEvidence(size_t count) {

@@ -39,6 +39,13 @@ class Learning {
   // Idempotent.
   void Stop();
 
+  // This server's training jobs: queued here (not begun) and running.
+  struct JobCounts {
+    int queued = 0;
+    int running = 0;
+  };
+  JobCounts Jobs() const;
+
   // New evidence was committed: `count` (transaction, object) notifications.
   // Called by the change feed; never blocks.
   void OnEvidence(size_t count);

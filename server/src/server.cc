@@ -261,6 +261,9 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
           std::chrono::duration<double>(std::chrono::steady_clock::now() - self->holder.set_at())
               .count();
       state.read_model_connected = self->feed && self->feed->connected();
+      const Learning::JobCounts jobs = self->learning->Jobs();
+      state.jobs = {{"queued", static_cast<double>(jobs.queued)},
+                    {"running", static_cast<double>(jobs.running)}};
       auto sites = self->site_admin->List(std::chrono::system_clock::now() +
                                           std::chrono::seconds(2));
       if (sites.ok()) {

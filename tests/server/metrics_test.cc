@@ -61,6 +61,12 @@ std::map<std::string, double> ParseSamples(const std::string& text) {
 TEST(ServerMetrics, CountsRpcsByMethodAndCodeAndReportsState) {
   auto options = ServerOptionsFor(FreshDatabase());
   options.metrics_listen = "127.0.0.1:0";
+  // Learning on, but only jobs asked for; their worker hangs, so that a job
+  // stays running until it is cancelled.
+  options.learning.learners = {"ha"};
+  options.learning.retrain_after_observations = 0;
+  options.learning.retrain_after = std::chrono::seconds(0);
+  options.learning.fault = TrainingFault::kHang;
   auto started = Server::Start(options);
   ROAR_ASSERT_OK(started);
   auto& server = *started;
@@ -112,6 +118,30 @@ TEST(ServerMetrics, CountsRpcsByMethodAndCodeAndReportsState) {
   EXPECT_GE(samples["roar_snapshot_age_seconds"], 0);
   EXPECT_NE(text.find("# TYPE roar_replication_lag_bytes gauge"), std::string::npos) << text;
   EXPECT_NE(text.find("# TYPE roar_rpc_latency_seconds histogram"), std::string::npos) << text;
+
+  // Training jobs by state: one running, one queued behind it, then none.
+  const std::string running = "roar_training_jobs{state=\"running\"}";
+  const std::string queued = "roar_training_jobs{state=\"queued\"}";
+  ASSERT_TRUE(samples.contains(running)) << text;
+  ASSERT_TRUE(samples.contains(queued)) << text;
+  EXPECT_EQ(samples[running], 0);
+  EXPECT_EQ(samples[queued], 0);
+  auto jobs = [&] {
+    auto s = ParseSamples(HttpGet(server->metrics_port(), "/metrics", &status));
+    return std::pair{s[running], s[queued]};
+  };
+  v1::StartTrainingRequest train;
+  train.set_learner("ha");
+  auto first = client.StartTraining(train);
+  ROAR_ASSERT_OK(first);
+  auto second = client.StartTraining(train);
+  ROAR_ASSERT_OK(second);
+  EXPECT_TRUE(roar::testing::WaitFor([&] { return jobs() == std::pair{1.0, 1.0}; }))
+      << "running, queued: " << jobs().first << ", " << jobs().second;
+  ROAR_ASSERT_OK(client.CancelJob(second->job_id()));
+  ROAR_ASSERT_OK(client.CancelJob(first->job_id()));
+  EXPECT_TRUE(roar::testing::WaitFor([&] { return jobs() == std::pair{0.0, 0.0}; }))
+      << "running, queued: " << jobs().first << ", " << jobs().second;
 }
 
 TEST(ServerMetrics, ATakenMetricsPortIsAClearError) {
