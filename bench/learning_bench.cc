@@ -172,7 +172,8 @@ std::vector<Call> QueryLoad(const std::string& address, int threads, double rate
 
 // The phases of a finished job, as its log names them: [begin, end) wall
 // clock seconds each. Log lines start with "S s: " (seconds since the job
-// began); after the job, the read model swaps in the promoted model.
+// began); the last one ("model N promoted ...") is written just before the
+// commit; after it, the read model swaps in the promoted model.
 struct Phase {
   std::string name;
   double begin = 0, end = 0;
@@ -189,16 +190,19 @@ std::vector<Phase> PhasesOf(const v1::Job& job, double window_end) {
       {"storing the model", "store: COPY of the predictions, promotion, commit"},
   };
   std::vector<Phase> out;
+  double stored = finished;
   for (const auto& line : job.log()) {
+    const double at = started + std::atof(line.c_str());
+    if (line.find("predictions written in") != std::string::npos) stored = std::max(stored, at);
     for (const auto& [key, name] : names) {
       if (line.find(key) == std::string::npos) continue;
-      const double at = started + std::atof(line.c_str());
       if (!out.empty()) out.back().end = at;
       out.push_back(Phase{name, at, at});
     }
   }
-  if (!out.empty()) out.back().end = finished;
-  out.push_back(Phase{"after the job: read model reloads the promoted model", finished, window_end});
+  if (!out.empty()) out.back().end = stored;
+  out.push_back(Phase{"after the job: commit, the read model reloads the promoted model", stored,
+                      window_end});
   return out;
 }
 
