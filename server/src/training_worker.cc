@@ -272,7 +272,8 @@ std::vector<CellPrediction> PredictMissing(const learners::Model& model,
     const size_t n = std::min(order.size(), per_object);
     std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(n), order.end(),
                       [&](size_t a, size_t b) {
-                        if (preds[a].score != preds[b].score) return preds[a].score > preds[b].score;
+                        if (preds[a].score != preds[b].score)
+                          return preds[a].score > preds[b].score;
                         return a < b;
                       });
     for (size_t i = 0; i < n; ++i) {
@@ -316,9 +317,9 @@ absl::StatusOr<TrainingResult> Train(const TrainingRequest& request, int out) {
                         request.learner, tensor.cells().size(), tensor.objects().size(),
                         100 * request.validation_fraction),
         0.05);
-  ROAR_ASSIGN_OR_RETURN(learners::ValidationReport report,
-                        learners::Validate(*learner, tensor, fit_options(0.05, 0.45),
-                                           request.validation_fraction));
+  ROAR_ASSIGN_OR_RETURN(
+      learners::ValidationReport report,
+      learners::Validate(*learner, tensor, fit_options(0.05, 0.45), request.validation_fraction));
   TrainingResult result;
   result.metrics = {{kHeldOutAuc, report.auc}, {"withheld", static_cast<double>(report.withheld)}};
   if (std::isfinite(report.metric.value)) result.metrics[report.metric.name] = report.metric.value;
@@ -354,9 +355,8 @@ absl::Status Reap(pid_t pid, bool killed) {
   }
   if (killed) return absl::OkStatus();
   if (WIFSIGNALED(status)) {
-    return absl::InternalError(absl::StrCat("the training worker (pid ", pid,
-                                            ") was killed by signal ",
-                                            SignalName(WTERMSIG(status))));
+    return absl::InternalError(absl::StrCat(
+        "the training worker (pid ", pid, ") was killed by signal ", SignalName(WTERMSIG(status))));
   }
   if (WIFEXITED(status) && WEXITSTATUS(status) != 0) {
     return absl::InternalError(absl::StrCat("the training worker (pid ", pid,
@@ -456,7 +456,8 @@ absl::StatusOr<TrainingResult> TrainInWorker(const TrainingRequest& request,
             absl::StrCat("exceeded its time limit (", limit, "); the training worker was stopped"));
         break;
       }
-      auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - SteadyClock::now());
+      auto wait =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - SteadyClock::now());
       pollfd p{ours, static_cast<short>(POLLIN | (sent < out.size() ? POLLOUT : 0)), 0};
       int ready = ::poll(&p, 1, static_cast<int>(std::clamp<int64_t>(wait.count() + 1, 1, 1000)));
       if (ready < 0 && errno != EINTR) {
