@@ -1,5 +1,6 @@
 // Background learning: the training thread, the schedule, a job's phases
-// (read, validate, fit, predict, store and promote) and administration.
+// (read; validate, fit and predict in the worker; store and promote), its
+// time limit, and administration.
 #include "learning.h"
 
 #include <sched.h>

@@ -1,7 +1,8 @@
 // Background learning: training jobs on a dedicated low-priority thread of
-// their own Boost.Asio executor (never a gRPC or database-pool thread), the
-// retraining schedule fed by the change notifications, validation and
-// promotion of new models, and model administration.
+// their own Boost.Asio executor (never a gRPC or database-pool thread), whose
+// learning runs in a worker process (training_worker.h), the retraining
+// schedule fed by the change notifications, validation and promotion of new
+// models, time limits, and model administration.
 #pragma once
 
 #include <sys/types.h>
