@@ -1,7 +1,8 @@
 // Background learning: training jobs on a dedicated low-priority thread of
-// their own Boost.Asio executor (never a gRPC or database-pool thread), the
-// retraining schedule fed by the change notifications, validation and
-// promotion of new models, and model administration.
+// their own Boost.Asio executor (never a gRPC or database-pool thread), whose
+// learning runs in a worker process (training_worker.h), the retraining
+// schedule fed by the change notifications, validation and promotion of new
+// models, time limits, and model administration.
 #pragma once
 
 #include <sys/types.h>
@@ -38,6 +39,13 @@ class Learning {
   // Cancels the running job and the queued ones, and joins the thread.
   // Idempotent.
   void Stop();
+
+  // This server's training jobs: queued here (not begun) and running.
+  struct JobCounts {
+    int queued = 0;
+    int running = 0;
+  };
+  JobCounts Jobs() const;
 
   // New evidence was committed: `count` (transaction, object) notifications.
   // Called by the change feed; never blocks.
