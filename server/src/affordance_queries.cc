@@ -82,11 +82,11 @@ absl::StatusOr<std::vector<ColumnId>> ResolvePredicates(
   std::vector<ColumnId> cols;
   std::set<ColumnId> seen;
   for (int i = 0; i < names.size(); ++i) {
-    std::string f = absl::StrCat(field, "[", i, "]");
+    auto f = [&] { return absl::StrCat(field, "[", i, "]"); };
     ROAR_RETURN_IF_ERROR(CheckName(f, names[i]));
     int64_t c = s.columns->FindPredicate(names[i]);
     if (c < 0) {
-      return absl::InvalidArgumentError(absl::StrCat(f, ": unknown predicate '", names[i],
+      return absl::InvalidArgumentError(absl::StrCat(f(), ": unknown predicate '", names[i],
                                                      "' (roar predicates lists the defined ones)"));
     }
     if (seen.insert(static_cast<ColumnId>(c)).second) cols.push_back(static_cast<ColumnId>(c));

@@ -387,9 +387,9 @@ std::vector<int> Store::backend_pids() {
 namespace {
 
 absl::Status CheckObservation(const v1::Observation& o, const std::string& f) {
-  ROAR_RETURN_IF_ERROR(CheckName(f + ".object", o.object()));
-  ROAR_RETURN_IF_ERROR(CheckName(f + ".action", o.action()));
-  ROAR_RETURN_IF_ERROR(CheckName(f + ".role", o.role()));
+  ROAR_RETURN_IF_ERROR(CheckName([&] { return f + ".object"; }, o.object()));
+  ROAR_RETURN_IF_ERROR(CheckName([&] { return f + ".action"; }, o.action()));
+  ROAR_RETURN_IF_ERROR(CheckName([&] { return f + ".role"; }, o.role()));
   ROAR_RETURN_IF_ERROR(CheckUnit(f + ".score", o.score()));
   if (o.has_weight() && (!std::isfinite(o.weight()) || o.weight() <= 0)) {
     return absl::InvalidArgumentError(
@@ -400,8 +400,8 @@ absl::Status CheckObservation(const v1::Observation& o, const std::string& f) {
     return absl::InvalidArgumentError(
         absl::StrCat(f, ".source: required (manual, domain, text, execution or import)"));
   }
-  if (!o.author().empty()) ROAR_RETURN_IF_ERROR(CheckName(f + ".author", o.author()));
-  if (!o.predicate().empty()) ROAR_RETURN_IF_ERROR(CheckName(f + ".predicate", o.predicate()));
+  if (!o.author().empty()) ROAR_RETURN_IF_ERROR(CheckName([&] { return f + ".author"; }, o.author()));
+  if (!o.predicate().empty()) ROAR_RETURN_IF_ERROR(CheckName([&] { return f + ".predicate"; }, o.predicate()));
   return absl::OkStatus();
 }
 
