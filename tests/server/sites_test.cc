@@ -113,6 +113,10 @@ TEST(Sites, AnObservationAtOneSiteIsServedAtTheOthersOnceEach) {
     auto again = b.client->GetAffordances("whisk");
     return again.ok() && again->affordances(0).predicate() == "stirWith";
   }));
+  // The initial copy's table sync hands over to the streaming worker shortly after the copied
+  // rows are visible; until then the subscription says "copying".
+  EXPECT_TRUE(WaitFor([&] { return b.State("lab-a").state() == "replicating"; },
+                      std::chrono::seconds(10)));
   auto list = b.client->ListSites();
   ROAR_ASSERT_OK(list);
   EXPECT_EQ(list->site(), "lab-b");
@@ -177,7 +181,9 @@ TEST(Sites, APeerRowViolatingALocalConstraintDisablesOnlyThatSubscription) {
   EXPECT_TRUE(WaitFor([&] { return c.Serves("forbidden"); }, std::chrono::seconds(5)));
   c.Observe("from-c");
   EXPECT_TRUE(WaitFor([&] { return b.Serves("from-c"); }, std::chrono::seconds(5)));
-  EXPECT_EQ(b.State("lab-c").state(), "replicating");
+  EXPECT_TRUE(WaitFor([&] { return b.State("lab-c").state() == "replicating"; },
+                      std::chrono::seconds(10)))
+      << b.State("lab-c").state();
   // The CLI reports the stopped subscription and its error.
   auto cli = roar::testing::RunCommand(
       {roar::testing::CliBinary(), "--server", b.server->address(), "sites", "list"});
@@ -204,7 +210,12 @@ TEST(Sites, ARemovedSiteStopsReceivingAndCatchesUpWhenAddedAgain) {
   EXPECT_TRUE(WaitFor([&] { return b.Serves("second"); }, std::chrono::seconds(10)));
   // The copy taken when re-adding skips what was already received.
   EXPECT_EQ(b.Count("SELECT count(*) FROM roar.observations WHERE site = 'lab-a'"), 2);
-  EXPECT_EQ(b.State("lab-a").state(), "replicating");
+  // Re-added, the subscription finishes its copy and streams again.
+  EXPECT_TRUE(WaitFor([&] { return b.State("lab-a").state() == "replicating"; },
+                      std::chrono::seconds(10)))
+      << b.State("lab-a").state();
+  a.Observe("third");
+  EXPECT_TRUE(WaitFor([&] { return b.Serves("third"); }, std::chrono::seconds(10)));
 }
 
 TEST(Sites, AddingAPeerChecksWhatItReaches) {
