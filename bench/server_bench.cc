@@ -10,8 +10,11 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <cmath>
 #include <condition_variable>
+#include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <map>
 #include <mutex>
@@ -39,6 +42,7 @@ struct Config {
   int batch = 500;
   int writers = 4;
   std::string data_dir = "/tmp/roar-bench-server";
+  std::string latencies;
   bool json = false;
 };
 
@@ -49,6 +53,7 @@ struct Result {
   double p50_us = 0;
   double p99_us = 0;
   uint64_t errors = 0;
+  size_t over_2ms = 0;  // calls slower than 2 ms
 };
 
 std::string ObjectName(int i) { return "obj" + std::to_string(i); }
@@ -65,6 +70,7 @@ Result Summarise(const std::string& name, std::vector<std::vector<double>>& per_
   if (!all.empty()) {
     r.p50_us = all[all.size() / 2];
     r.p99_us = all[std::min(all.size() - 1, static_cast<size_t>(all.size() * 0.99))];
+    r.over_2ms = static_cast<size_t>(all.end() - std::upper_bound(all.begin(), all.end(), 2000.0));
   }
   return r;
 }
@@ -76,6 +82,9 @@ double ProcessCpuSeconds() {
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
+
+// Where --latencies writes the paced rows' calls (null: nowhere).
+FILE* latencies = nullptr;
 
 template <typename Call>
 Result Load(const std::string& name, int threads, double seconds, double rate, Call call) {
@@ -104,6 +113,15 @@ Result Load(const std::string& name, int threads, double seconds, double rate, C
     });
   }
   for (auto& th : pool) th.join();
+  if (latencies != nullptr && rate > 0) {
+    // Every paced call: when it was due (ms from the row's start), its latency.
+    for (int t = 0; t < threads; ++t) {
+      for (size_t k = 0; k < lat[t].size(); ++k) {
+        std::fprintf(latencies, "%s\t%d\t%.3f\t%.1f\n", name.c_str(), t,
+                     (t / rate + static_cast<double>(k) * threads / rate) * 1e3, lat[t][k]);
+      }
+    }
+  }
   double cpu = ProcessCpuSeconds() - cpu0;
   Result r = Summarise(name, lat, seconds, errors);
   size_t calls = 0;
@@ -205,8 +223,19 @@ int main(int argc, char** argv) {
       .Option("batch", &cfg.batch, "N", "observations per Observe while loading")
       .Option("writers", &cfg.writers, "N", "concurrent Observe clients while loading")
       .Option("data-dir", &cfg.data_dir, "DIR", "embedded cluster directory (wiped first)")
+      .Option("latencies", &cfg.latencies, "FILE",
+              "write each call of the 1,000 QPS rows (row, thread, ms since the row's start\n"
+              "it was due, latency µs) as tab-separated lines")
       .Flag("json", &cfg.json, "print the results as JSON");
   if (auto exit_code = args.ParseMain(argc, argv)) return *exit_code;
+  if (!cfg.latencies.empty()) {
+    latencies = std::fopen(cfg.latencies.c_str(), "w");
+    if (latencies == nullptr) {
+      std::cerr << "roar-bench-server: --latencies " << cfg.latencies << ": "
+                << std::strerror(errno) << "\n";
+      return 2;
+    }
+  }
   std::error_code ec;
   std::filesystem::remove_all(cfg.data_dir, ec);
 
@@ -461,6 +490,7 @@ int main(int argc, char** argv) {
       Load("FindSubstitutes at 1,000 QPS", cfg.threads, cfg.seconds, 1000, subs_call));
   results.push_back(Load("transport alone: (a) without the client's (de)serialisation",
                          cfg.threads, cfg.seconds, 0, raw_echo_call));
+  if (latencies != nullptr) std::fclose(latencies);
   for (auto* c : pg) PQfinish(c);
   // The server's backends (read model and pool) must not have run a query
   // during the GetAffordances run.
@@ -488,7 +518,7 @@ int main(int argc, char** argv) {
                 << ",\"p50_us\":" << r.p50_us << ",\"p99_us\":" << r.p99_us
                 << ",\"vs_echo\":" << r.qps / baseline(r) << ",\"cpu_us_per_call\":" << r.cpu_us
                 << ",\"echo_cpu_over_cpu\":" << baseline_cpu(r) / r.cpu_us
-                << ",\"errors\":" << r.errors << "}";
+                << ",\"calls_over_2ms\":" << r.over_2ms << ",\"errors\":" << r.errors << "}";
     }
     std::cout << "]}\n";
     return 0;
@@ -498,13 +528,13 @@ int main(int argc, char** argv) {
       "threads\n\n",
       cfg.objects, cfg.relations, cfg.columns, sample.size(), cfg.threads);
   std::printf(
-      "| measurement | QPS | vs its echo | CPU µs/call | echo CPU ÷ CPU | p50 µs | p99 µs | errors "
-      "|\n"
-      "|---|---:|---:|---:|---:|---:|---:|---:|\n");
+      "| measurement | QPS | vs its echo | CPU µs/call | echo CPU ÷ CPU | p50 µs | p99 µs | calls "
+      "> 2 ms | errors |\n"
+      "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const auto& r : results) {
-    std::printf("| %s | %.0f | %.2f | %.0f | %.2f | %.0f | %.0f | %llu |\n", r.name.c_str(), r.qps,
-                r.qps / baseline(r), r.cpu_us, baseline_cpu(r) / r.cpu_us, r.p50_us, r.p99_us,
-                static_cast<unsigned long long>(r.errors));
+    std::printf("| %s | %.0f | %.2f | %.0f | %.2f | %.0f | %.0f | %zu | %llu |\n", r.name.c_str(),
+                r.qps, r.qps / baseline(r), r.cpu_us, baseline_cpu(r) / r.cpu_us, r.p50_us,
+                r.p99_us, r.over_2ms, static_cast<unsigned long long>(r.errors));
   }
   std::printf(
       "\nObserve: %zu observations in batches of %d from %d clients: %.0f observations/s (%llu "

@@ -14,9 +14,11 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/steady_timer.hpp>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <condition_variable>
+#include <cstring>
 #include <filesystem>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -27,6 +29,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
 #include "learning_store.h"
 #include "training_worker.h"
 #include "roar/common/log.h"
@@ -107,7 +110,62 @@ std::string SecondsText(std::chrono::milliseconds d) {
 
 }  // namespace
 
-absl::Status LowerPriority(pid_t task, int nice) {
+absl::StatusOr<std::vector<int>> ResolveTrainingCpus(const std::string& spec) {
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  if (sched_getaffinity(0, sizeof allowed, &allowed) != 0) {
+    return absl::InternalError(absl::StrCat("sched_getaffinity: ", std::strerror(errno)));
+  }
+  std::vector<int> usable;
+  for (int c = 0; c < CPU_SETSIZE; ++c) {
+    if (CPU_ISSET(c, &allowed)) usable.push_back(c);
+  }
+  auto usable_text = [&] {
+    std::vector<std::string> parts;
+    for (int c : usable) parts.push_back(std::to_string(c));
+    return absl::StrJoin(parts, ",");
+  };
+  if (spec == "all") return std::vector<int>{};
+  if (spec == "auto") {
+    if (usable.size() < 2) return std::vector<int>{};
+    return std::vector<int>(usable.begin() + 1, usable.end());
+  }
+  std::set<int> chosen;
+  const std::vector<std::string> parts = absl::StrSplit(spec, ',');
+  for (const std::string& part : parts) {
+    auto bad = [&](const std::string& why) {
+      return absl::InvalidArgumentError(absl::StrCat("--training-cpus '", spec, "': '", part,
+                                                     "' ", why,
+                                                     " (auto, all, or a list such as 1,3-5)"));
+    };
+    auto number = [](const std::string& text, int* out) {
+      auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), *out);
+      return ec == std::errc() && end == text.data() + text.size() && *out >= 0;
+    };
+    int first = 0, last = 0;
+    if (auto dash = part.find('-'); dash != std::string_view::npos) {
+      if (!number(part.substr(0, dash), &first) || !number(part.substr(dash + 1), &last)) {
+        return bad("is not a processor number or range");
+      }
+      if (last < first) return bad("is a range that ends before it begins");
+    } else if (number(part, &first)) {
+      last = first;
+    } else {
+      return bad("is not a processor number or range");
+    }
+    for (int c = first; c <= last; ++c) {
+      if (c >= CPU_SETSIZE || !CPU_ISSET(c, &allowed)) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("--training-cpus '", spec, "': processor ", c,
+                         " is not one this server may run on (", usable_text(), ")"));
+      }
+      chosen.insert(c);
+    }
+  }
+  return std::vector<int>(chosen.begin(), chosen.end());
+}
+
+absl::Status LowerPriority(pid_t task, int nice, const std::vector<int>& cpus) {
   // The niceness first: SCHED_IDLE ignores it, but it is what stays if a
   // policy change does not take.
   if (setpriority(PRIO_PROCESS, static_cast<id_t>(task), nice) != 0) {
@@ -120,6 +178,15 @@ absl::Status LowerPriority(pid_t task, int nice) {
     return absl::PermissionDeniedError(
         absl::StrCat("sched_setscheduler(", task, ", SCHED_IDLE): ", std::strerror(errno)));
   }
+  if (!cpus.empty()) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    for (int c : cpus) CPU_SET(c, &set);
+    if (sched_setaffinity(task, sizeof set, &set) != 0) {
+      return absl::PermissionDeniedError(
+          absl::StrCat("sched_setaffinity(", task, "): ", std::strerror(errno)));
+    }
+  }
   return absl::OkStatus();
 }
 
@@ -127,12 +194,16 @@ struct Learning::Impl {
   Impl(std::string conninfo, LearningOptions o, std::string inst)
       : options(std::move(o)),
         instance(std::move(inst)),
-        store(std::move(conninfo), instance, options.training_nice),
+        cpus(ResolveTrainingCpus(options.training_cpus)),
+        store(std::move(conninfo), instance, options.training_nice,
+              cpus.ok() ? *cpus : std::vector<int>{}),
         work(asio::make_work_guard(io)),
         timer(io) {}
 
   LearningOptions options;
   std::string instance;
+  // The processors of the training work (LearningOptions::training_cpus).
+  absl::StatusOr<std::vector<int>> cpus;
   LearningStore store;
 
   // The training executor: one thread, at low priority.
@@ -164,7 +235,7 @@ struct Learning::Impl {
 
   void Run() {
     if (absl::Status s = LowerPriority(static_cast<pid_t>(::syscall(SYS_gettid)),
-                                       options.training_nice);
+                                       options.training_nice, *cpus);
         !s.ok()) {
       log::Warning("training_priority").Kv("error", s.ToString());
     }
@@ -334,6 +405,7 @@ struct Learning::Impl {
     request.predictions_per_object = options.predictions_per_object;
     request.fault = options.fault;
     request.session_nice = options.training_nice;
+    request.cpus = *cpus;
     request.facts = std::move(data.facts);
     const size_t features = data.features.size();
     request.features = std::move(data.features);
@@ -418,6 +490,7 @@ Learning::Learning(std::string conninfo, LearningOptions options, std::string in
 Learning::~Learning() { Stop(); }
 
 absl::Status Learning::Start() {
+  if (!impl_->cpus.ok()) return impl_->cpus.status();
   ROAR_ASSIGN_OR_RETURN(int64_t interrupted, impl_->store.Open());
   if (interrupted > 0) log::Warning("training_jobs_interrupted").Kv("jobs", interrupted);
   if (impl_->enabled()) {

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "roar/server/server.h"
@@ -21,7 +22,8 @@ namespace roar::server {
 // theirs) the scheduling policy SCHED_IDLE — it runs only on a processor
 // nothing else wants, and any waking serving thread preempts it at once —
 // and, should a later policy change lift that, the niceness `nice`.
-absl::Status LowerPriority(pid_t task, int nice);
+// With `cpus` (not empty) the task is also restricted to those processors.
+absl::Status LowerPriority(pid_t task, int nice, const std::vector<int>& cpus = {});
 
 // Thread-safe. Every model it stores is a row of roar.models with its
 // predictions; a job that fails or is cancelled changes no model.

@@ -195,7 +195,7 @@ class LearningSession {
 // backend is a process of this machine we may renice (the embedded cluster
 // runs as our user, or as postgres under root); a remote or foreign backend
 // keeps its priority.
-void LowerBackendPriority(pqxx::connection& c, int nice) {
+void LowerBackendPriority(pqxx::connection& c, int nice, const std::vector<int>& cpus) {
   static std::atomic<bool> warned{false};
   pqxx::nontransaction n(c);
   const bool local = n.exec1("SELECT inet_server_addr() IS NULL OR inet_server_addr() = "
@@ -204,7 +204,7 @@ void LowerBackendPriority(pqxx::connection& c, int nice) {
   const int pid = n.exec1("SELECT pg_backend_pid()")[0].as<int>();
   n.commit();
   absl::Status lowered =
-      local ? LowerPriority(static_cast<pid_t>(pid), nice)
+      local ? LowerPriority(static_cast<pid_t>(pid), nice, cpus)
             : absl::FailedPreconditionError("the database is on another host");
   if (!lowered.ok() && !warned.exchange(true)) {
     log::Info("training_backend_priority_kept").Kv("pid", pid).Kv("error", lowered.ToString());
@@ -212,19 +212,21 @@ void LowerBackendPriority(pqxx::connection& c, int nice) {
 }
 
 struct LearningStore::Impl {
-  explicit Impl(int nice) : training_nice(nice) {}
+  Impl(int nice, std::vector<int> c) : training_nice(nice), cpus(std::move(c)) {}
   std::string conninfo;
   std::string instance;
   std::string application_name;
   int training_nice;
+  std::vector<int> cpus;
   // Administration (RPC threads, one call at a time) and the training thread.
   LearningSession admin{&conninfo, &application_name};
   LearningSession training{&conninfo, &application_name,
-                           [nice = training_nice](pqxx::connection& c) { LowerBackendPriority(c, nice); }};
+                           [this](pqxx::connection& c) { LowerBackendPriority(c, training_nice, cpus); }};
 };
 
-LearningStore::LearningStore(std::string conninfo, std::string instance, int training_nice)
-    : impl_(std::make_unique<Impl>(training_nice)) {
+LearningStore::LearningStore(std::string conninfo, std::string instance, int training_nice,
+                             std::vector<int> training_cpus)
+    : impl_(std::make_unique<Impl>(training_nice, std::move(training_cpus))) {
   impl_->conninfo = std::move(conninfo);
   impl_->instance = std::move(instance);
   impl_->application_name = LearningApplicationName(impl_->instance);

@@ -87,7 +87,9 @@ class LearningStore {
   // backend of the training connection gets the training thread's priority
   // (LowerPriority) when it runs on this machine under a user this process
   // may change (the embedded cluster); otherwise it keeps its own (logged).
-  LearningStore(std::string conninfo, std::string instance, int training_nice = 19);
+  // With `training_cpus` the backend is also restricted to those processors.
+  LearningStore(std::string conninfo, std::string instance, int training_nice = 19,
+                std::vector<int> training_cpus = {});
   ~LearningStore();
 
   // Opens the training connection (this server's jobs are then live) and

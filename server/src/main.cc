@@ -32,6 +32,9 @@ absl::Status CheckSettings(const roar::server::ServerOptions& options, int db_co
                            int max_batch, int change_log, int drain_seconds,
                            const std::string& replication_password_file) {
   auto invalid = [](auto... parts) { return absl::InvalidArgumentError(absl::StrCat(parts...)); };
+  if (auto cpus = roar::server::ResolveTrainingCpus(options.learning.training_cpus); !cpus.ok()) {
+    return cpus.status();
+  }
   size_t colon = options.listen.rfind(':');
   if (colon == std::string::npos || colon == 0 || !IsPort(options.listen.substr(colon + 1))) {
     return invalid("--listen: expected HOST:PORT (port 0-65535), got '", options.listen, "'");
@@ -155,6 +158,10 @@ int main(int argc, char** argv) {
               "keep the predictions of the N newest models (and of the active one)")
       .Option("training-time-limit", &training_time_limit_s, "SECONDS",
               "stop a training job that runs longer and mark it failed (0: no limit)")
+      .Option("training-cpus", &options.learning.training_cpus, "auto|all|LIST",
+              "processors the training work (worker, thread, database backend) may run on: auto "
+              "= all but the lowest-numbered when there are two or more, so that serving keeps "
+              "one; all; or a list such as 1,3-5")
       .Option("auth", &auth, "off|writes|all",
               "which calls need a bearer token: none, writes and administration, or all")
       .Option("admin-token-file", &admin_token_file, "FILE",

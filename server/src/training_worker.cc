@@ -4,6 +4,7 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/prctl.h>
@@ -118,6 +119,8 @@ std::string EncodeRequest(const TrainingRequest& r) {
   w.U64(r.predictions_per_object);
   w.U64(static_cast<uint64_t>(r.fault));
   w.U64(static_cast<uint64_t>(r.session_nice));
+  w.U64(r.cpus.size());
+  for (int c : r.cpus) w.U64(static_cast<uint64_t>(c));
   w.U64(r.facts.size());
   for (const auto& f : r.facts) {
     w.Str(f.object);
@@ -145,9 +148,17 @@ bool DecodeRequest(std::string_view payload, TrainingRequest* r) {
     r->parameters[k] = v;
   }
   if (!in.F64(&r->validation_fraction) || !in.F64(&r->prediction_floor) ||
-      !in.U64(&r->predictions_per_object) || !in.U64(&fault) || !in.U64(&nice) || !in.U64(&n)) {
+      !in.U64(&r->predictions_per_object) || !in.U64(&fault) || !in.U64(&nice) || !in.U64(&n) ||
+      n > CPU_SETSIZE) {
     return false;
   }
+  r->cpus.resize(n);
+  for (int& c : r->cpus) {
+    uint64_t cpu = 0;
+    if (!in.U64(&cpu) || cpu >= CPU_SETSIZE) return false;
+    c = static_cast<int>(cpu);
+  }
+  if (!in.U64(&n)) return false;
   r->fault = static_cast<TrainingFault>(fault);
   r->session_nice = static_cast<int>(nice);
   r->facts.resize(n);
@@ -557,6 +568,17 @@ int TrainingWorkerMain(int in, int out) {
   // server's (where SCHED_IDLE did not keep it from delaying serving
   // threads); its niceness sets how much it yields to every other session.
   { std::ofstream("/proc/self/autogroup") << std::clamp(request.session_nice, 0, 19); }
+  // Off the processors the server keeps for serving (--training-cpus).
+  if (!request.cpus.empty()) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    for (int c : request.cpus) CPU_SET(c, &set);
+    if (sched_setaffinity(0, sizeof set, &set) != 0) {
+      return fail(absl::InternalError(
+          absl::StrCat("the training worker could not keep to --training-cpus: sched_setaffinity: ",
+                       std::strerror(errno))));
+    }
+  }
   switch (request.fault) {
     case TrainingFault::kCrash: {
       rlimit no_core{0, 0};

@@ -3,12 +3,19 @@
 // robots keep querying; rejection of worse models, rollback, cancellation,
 // the schedule, learners off, restarts in the middle of a training, and
 // training workers that crash, hang past the time limit or are cancelled.
+#include <sched.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <pqxx/pqxx>
 #include <thread>
 
+#include "absl/strings/ascii.h"
+#include "absl/strings/str_cat.h"
 #include "learning_helpers.h"
 
 namespace roar::server {
@@ -596,6 +603,141 @@ TEST(Learning, CancellingAJobKillsItsWorker) {
   ROAR_ASSERT_OK(cancelled);
   EXPECT_EQ(cancelled->state(), v1::JOB_STATE_CANCELLED) << cancelled->error();
   EXPECT_EQ(cancelled->error(), "cancelled by request");
+}
+
+
+// The processors this process may run on, ascending.
+std::vector<int> AllowedCpus() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  EXPECT_EQ(sched_getaffinity(0, sizeof set, &set), 0);
+  std::vector<int> cpus;
+  for (int c = 0; c < CPU_SETSIZE; ++c) {
+    if (CPU_ISSET(c, &set)) cpus.push_back(c);
+  }
+  return cpus;
+}
+
+// The "Cpus_allowed_list" line of /proc/<path>/status ("" when unreadable).
+std::string CpusAllowed(const std::string& path) {
+  std::ifstream in("/proc/" + path + "/status");
+  for (std::string line; std::getline(in, line);) {
+    if (line.starts_with("Cpus_allowed_list:")) {
+      return std::string(absl::StripAsciiWhitespace(line.substr(line.find(':') + 1)));
+    }
+  }
+  return "";
+}
+
+TEST(TrainingCpus, AutoLeavesTheFirstProcessorToServingAndListsAreChecked) {
+  const std::vector<int> allowed = AllowedCpus();
+  ASSERT_FALSE(allowed.empty());
+  auto all = ResolveTrainingCpus("all");
+  ROAR_ASSERT_OK(all);
+  EXPECT_TRUE(all->empty()) << "all: no restriction";
+  auto automatic = ResolveTrainingCpus("auto");
+  ROAR_ASSERT_OK(automatic);
+  if (allowed.size() >= 2) {
+    EXPECT_EQ(*automatic, std::vector<int>(allowed.begin() + 1, allowed.end()));
+  } else {
+    EXPECT_TRUE(automatic->empty()) << "one processor: nothing to keep for serving";
+  }
+  const int last = allowed.back();
+  auto one = ResolveTrainingCpus(std::to_string(last));
+  ROAR_ASSERT_OK(one);
+  EXPECT_EQ(*one, std::vector<int>{last});
+  auto range = ResolveTrainingCpus(absl::StrCat(allowed.front(), "-", last));
+  ROAR_ASSERT_OK(range);
+  EXPECT_EQ(*range, allowed);
+
+  for (const std::string bad : {"", "x", "1,", "-1", "2-1", "1-x", "auto,1"}) {
+    auto r = ResolveTrainingCpus(bad);
+    EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument) << "'" << bad << "'";
+    EXPECT_NE(r.status().message().find("--training-cpus '" + bad + "'"), std::string::npos)
+        << r.status();
+  }
+  auto absent = ResolveTrainingCpus(std::to_string(CPU_SETSIZE + 1));
+  EXPECT_EQ(absent.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(absent.status().message().find("is not one this server may run on"),
+            std::string::npos)
+      << absent.status();
+}
+
+TEST(Learning, TheTrainingWorkKeepsToItsProcessors) {
+  const std::vector<int> allowed = AllowedCpus();
+  const std::string cpu = std::to_string(allowed.back());
+  std::string db = FreshDatabase();
+  auto options = LearningServerOptions(db, {"ha"});
+  options.learning.fault = TrainingFault::kHang;
+  options.learning.training_cpus = cpu;
+  auto server = StartServerWith(options);
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  std::vector<TestCell> observed;
+  std::set<TestCell> hidden;
+  PlantedAffordances(50, 0.7, &observed, &hidden);
+  ROAR_ASSERT_OK(ObserveCells(client, observed));
+  v1::StartTrainingRequest req;
+  req.set_learner("ha");
+  auto started = client.StartTraining(req);
+  ROAR_ASSERT_OK(started);
+  ASSERT_TRUE(Running(client, started->job_id()));
+
+  // The worker: this process's child roar-train-worker.
+  std::vector<std::string> workers;
+  ASSERT_TRUE(WaitFor([&] {
+    workers.clear();
+    for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+      const std::string pid = entry.path().filename().string();
+      if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+      std::ifstream stat(entry.path() / "stat");
+      std::string line;
+      std::getline(stat, line);
+      // pid (comm) state ppid ...
+      auto close = line.rfind(')');
+      if (close == std::string::npos || line.find("(roar-train-work") == std::string::npos) continue;
+      std::istringstream rest(line.substr(close + 1));
+      std::string state;
+      pid_t ppid = 0;
+      rest >> state >> ppid;
+      if (ppid == getpid()) workers.push_back(pid);
+    }
+    return workers.size() == 1;
+  })) << workers.size() << " workers";
+  EXPECT_EQ(CpusAllowed(workers[0]), cpu);
+
+  if (allowed.size() >= 2) {
+    // The training thread, and no other thread of the server.
+    int pinned = 0;
+    for (const auto& task : std::filesystem::directory_iterator("/proc/self/task")) {
+      if (CpusAllowed("self/task/" + task.path().filename().string()) == cpu) ++pinned;
+    }
+    EXPECT_EQ(pinned, 1) << "threads of this process restricted to processor " << cpu;
+    // The training connection's backend (not the administration one).
+    pqxx::connection c(db);
+    pqxx::work w(c);
+    int backends = 0, restricted = 0;
+    for (const auto& row : w.exec("SELECT pid FROM pg_stat_activity WHERE application_name LIKE "
+                                  "'roar-learning %'")) {
+      ++backends;
+      if (CpusAllowed(row[0].as<std::string>()) == cpu) ++restricted;
+    }
+    EXPECT_GE(backends, 1);
+    EXPECT_EQ(restricted, 1) << "of " << backends << " learning backends";
+  }
+  auto cancelled = client.CancelJob(started->job_id());
+  ROAR_ASSERT_OK(cancelled);
+  EXPECT_EQ(cancelled->state(), v1::JOB_STATE_CANCELLED) << cancelled->error();
+}
+
+TEST(Learning, AServerWithTrainingCpusItMayNotUseRefusesToStart) {
+  auto options = LearningServerOptions(FreshDatabase(), {"ha"});
+  options.learning.training_cpus = std::to_string(CPU_SETSIZE + 1);
+  auto server = Server::Start(options);
+  ASSERT_FALSE(server.ok());
+  EXPECT_EQ(server.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(server.status().message().find("--training-cpus"), std::string::npos)
+      << server.status();
 }
 
 }  // namespace

@@ -56,6 +56,12 @@ struct LearningOptions {
   // worker process runs in a session of its own whose scheduling group
   // (autogroup) gets this niceness.
   int training_nice = 19;
+  // The processors the training work may run on: its worker process, its
+  // thread and its database backend (when local). "auto": every processor
+  // this server may run on but the lowest-numbered, when it may run on two
+  // or more, so that serving always has one that no training runs on;
+  // "all": no restriction; or a list such as "1,3-5".
+  std::string training_cpus = "auto";
   // A job running longer than this is stopped and fails (0: no limit). The
   // worker process is killed at once; the database phases check it between
   // steps.
@@ -77,6 +83,11 @@ enum class AuthMode {
 // "off", "writes", "all".
 const char* AuthModeName(AuthMode mode);
 absl::StatusOr<AuthMode> ParseAuthMode(const std::string& name);
+
+// The processors a LearningOptions::training_cpus setting names, each one
+// this process may run on; empty: no restriction. InvalidArgument naming the
+// part of `spec` that is wrong.
+absl::StatusOr<std::vector<int>> ResolveTrainingCpus(const std::string& spec);
 
 struct ServerOptions {
   // gRPC listening address; port 0 picks a free port (see Server::port()).
