@@ -24,6 +24,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "priority.h"
 #include "roar/common/status.h"
 #include "roar/learners/evaluation.h"
 #include "roar/learners/learner.h"
@@ -568,16 +569,14 @@ int TrainingWorkerMain(int in, int out) {
   // server's (where SCHED_IDLE did not keep it from delaying serving
   // threads); its niceness sets how much it yields to every other session.
   { std::ofstream("/proc/self/autogroup") << std::clamp(request.session_nice, 0, 19); }
-  // Off the processors the server keeps for serving (--training-cpus).
-  if (!request.cpus.empty()) {
-    cpu_set_t set;
-    CPU_ZERO(&set);
-    for (int c : request.cpus) CPU_SET(c, &set);
-    if (sched_setaffinity(0, sizeof set, &set) != 0) {
-      return fail(absl::InternalError(
-          absl::StrCat("the training worker could not keep to --training-cpus: sched_setaffinity: ",
-                       std::strerror(errno))));
-    }
+  // Within it, the worker runs only where no other task wants the
+  // processor (SCHED_IDLE: a waking serving thread preempts it at once, and
+  // the scheduler counts its processor as free), and only on the processors
+  // of --training-cpus.
+  if (absl::Status s = LowerPriority(0, std::clamp(request.session_nice, 0, 19), request.cpus);
+      !s.ok()) {
+    return fail(absl::InternalError(
+        absl::StrCat("the training worker could not lower its priority: ", s.message())));
   }
   switch (request.fault) {
     case TrainingFault::kCrash: {
