@@ -583,28 +583,38 @@ TEST(Learning, ACrashingTrainingWorkerFailsItsJobAndTheServerKeepsServing) {
                                   "killed by signal 11 (SIGSEGV)");
 }
 
-TEST(Learning, CancellingAJobKillsItsWorker) {
-  std::string db = FreshDatabase();
-  auto options = LearningServerOptions(db, {"ha"});
+// A server whose training worker never ends by itself, with a job running.
+struct HungJob {
+  std::unique_ptr<Server> server;
+  std::unique_ptr<Client> client;
+  std::string id;
+};
+
+void StartHungJob(ServerOptions options, HungJob* job) {
   options.learning.fault = TrainingFault::kHang;
-  auto server = StartServerWith(options);
-  ASSERT_NE(server, nullptr);
-  Client client(ClientOptions{.address = server->address()});
+  job->server = StartServerWith(options);
+  ASSERT_NE(job->server, nullptr);
+  job->client = std::make_unique<Client>(ClientOptions{.address = job->server->address()});
   std::vector<TestCell> observed;
   std::set<TestCell> hidden;
   PlantedAffordances(50, 0.7, &observed, &hidden);
-  ROAR_ASSERT_OK(ObserveCells(client, observed));
+  ROAR_ASSERT_OK(ObserveCells(*job->client, observed));
   v1::StartTrainingRequest req;
   req.set_learner("ha");
-  auto started = client.StartTraining(req);
+  auto started = job->client->StartTraining(req);
   ROAR_ASSERT_OK(started);
-  ASSERT_TRUE(Running(client, started->job_id()));
-  auto cancelled = client.CancelJob(started->job_id());
+  job->id = started->job_id();
+  ASSERT_TRUE(Running(*job->client, job->id));
+}
+
+TEST(Learning, CancellingAJobKillsItsWorker) {
+  HungJob job;
+  ASSERT_NO_FATAL_FAILURE(StartHungJob(LearningServerOptions(FreshDatabase(), {"ha"}), &job));
+  auto cancelled = job.client->CancelJob(job.id);
   ROAR_ASSERT_OK(cancelled);
   EXPECT_EQ(cancelled->state(), v1::JOB_STATE_CANCELLED) << cancelled->error();
   EXPECT_EQ(cancelled->error(), "cancelled by request");
 }
-
 
 // The processors this process may run on, ascending.
 std::vector<int> AllowedCpus() {
@@ -668,20 +678,9 @@ TEST(Learning, TheTrainingWorkKeepsToItsProcessors) {
   const std::string cpu = std::to_string(allowed.back());
   std::string db = FreshDatabase();
   auto options = LearningServerOptions(db, {"ha"});
-  options.learning.fault = TrainingFault::kHang;
   options.learning.training_cpus = cpu;
-  auto server = StartServerWith(options);
-  ASSERT_NE(server, nullptr);
-  Client client(ClientOptions{.address = server->address()});
-  std::vector<TestCell> observed;
-  std::set<TestCell> hidden;
-  PlantedAffordances(50, 0.7, &observed, &hidden);
-  ROAR_ASSERT_OK(ObserveCells(client, observed));
-  v1::StartTrainingRequest req;
-  req.set_learner("ha");
-  auto started = client.StartTraining(req);
-  ROAR_ASSERT_OK(started);
-  ASSERT_TRUE(Running(client, started->job_id()));
+  HungJob job;
+  ASSERT_NO_FATAL_FAILURE(StartHungJob(options, &job));
 
   // The worker: this process's child roar-train-worker.
   std::vector<std::string> workers;
@@ -725,7 +724,7 @@ TEST(Learning, TheTrainingWorkKeepsToItsProcessors) {
     EXPECT_GE(backends, 1);
     EXPECT_EQ(restricted, 1) << "of " << backends << " learning backends";
   }
-  auto cancelled = client.CancelJob(started->job_id());
+  auto cancelled = job.client->CancelJob(job.id);
   ROAR_ASSERT_OK(cancelled);
   EXPECT_EQ(cancelled->state(), v1::JOB_STATE_CANCELLED) << cancelled->error();
 }
