@@ -12,7 +12,7 @@ roar_embed_files(migrations_cc NAME embedded_migrations NAMESPACE roar::sql
 
 # The training worker: a job's learning in a process of its own
 # (training_worker.h); the server spawns roar-train-worker.
-add_library(roar_training_worker STATIC src/training_worker.cc src/priority.cc)
+add_library(roar_training_worker STATIC src/training_worker.cc)
 target_include_directories(roar_training_worker
   PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
   PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")

@@ -165,6 +165,31 @@ absl::StatusOr<std::vector<int>> ResolveTrainingCpus(const std::string& spec) {
   return std::vector<int>(chosen.begin(), chosen.end());
 }
 
+absl::Status LowerPriority(pid_t task, int nice, const std::vector<int>& cpus) {
+  // The niceness first: SCHED_IDLE ignores it, but it is what stays if a
+  // policy change does not take.
+  if (setpriority(PRIO_PROCESS, static_cast<id_t>(task), nice) != 0) {
+    return absl::PermissionDeniedError(
+        absl::StrCat("setpriority(", task, ", ", nice, "): ", std::strerror(errno)));
+  }
+  sched_param param{};
+  param.sched_priority = 0;
+  if (sched_setscheduler(task, SCHED_IDLE, &param) != 0) {
+    return absl::PermissionDeniedError(
+        absl::StrCat("sched_setscheduler(", task, ", SCHED_IDLE): ", std::strerror(errno)));
+  }
+  if (!cpus.empty()) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    for (int c : cpus) CPU_SET(c, &set);
+    if (sched_setaffinity(task, sizeof set, &set) != 0) {
+      return absl::PermissionDeniedError(
+          absl::StrCat("sched_setaffinity(", task, "): ", std::strerror(errno)));
+    }
+  }
+  return absl::OkStatus();
+}
+
 struct Learning::Impl {
   Impl(std::string conninfo, LearningOptions o, std::string inst)
       : options(std::move(o)),
@@ -380,7 +405,6 @@ struct Learning::Impl {
     request.predictions_per_object = options.predictions_per_object;
     request.fault = options.fault;
     request.session_nice = options.training_nice;
-    request.cpus = *cpus;
     request.facts = std::move(data.facts);
     const size_t features = data.features.size();
     request.features = std::move(data.features);

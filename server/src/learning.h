@@ -13,11 +13,17 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "priority.h"
 #include "roar/server/server.h"
 #include "roar/v1/learner.pb.h"
 
 namespace roar::server {
+
+// Gives a thread or process (Linux: both are tasks; serving threads keep
+// theirs) the scheduling policy SCHED_IDLE — it runs only on a processor
+// nothing else wants, and any waking serving thread preempts it at once —
+// and, should a later policy change lift that, the niceness `nice`.
+// With `cpus` (not empty) the task is also restricted to those processors.
+absl::Status LowerPriority(pid_t task, int nice, const std::vector<int>& cpus = {});
 
 // Thread-safe. Every model it stores is a row of roar.models with its
 // predictions; a job that fails or is cancelled changes no model.

@@ -4,7 +4,6 @@
 
 #include <fcntl.h>
 #include <poll.h>
-#include <sched.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/prctl.h>
@@ -24,7 +23,6 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "priority.h"
 #include "roar/common/status.h"
 #include "roar/learners/evaluation.h"
 #include "roar/learners/learner.h"
@@ -120,8 +118,6 @@ std::string EncodeRequest(const TrainingRequest& r) {
   w.U64(r.predictions_per_object);
   w.U64(static_cast<uint64_t>(r.fault));
   w.U64(static_cast<uint64_t>(r.session_nice));
-  w.U64(r.cpus.size());
-  for (int c : r.cpus) w.U64(static_cast<uint64_t>(c));
   w.U64(r.facts.size());
   for (const auto& f : r.facts) {
     w.Str(f.object);
@@ -149,17 +145,9 @@ bool DecodeRequest(std::string_view payload, TrainingRequest* r) {
     r->parameters[k] = v;
   }
   if (!in.F64(&r->validation_fraction) || !in.F64(&r->prediction_floor) ||
-      !in.U64(&r->predictions_per_object) || !in.U64(&fault) || !in.U64(&nice) || !in.U64(&n) ||
-      n > CPU_SETSIZE) {
+      !in.U64(&r->predictions_per_object) || !in.U64(&fault) || !in.U64(&nice) || !in.U64(&n)) {
     return false;
   }
-  r->cpus.resize(n);
-  for (int& c : r->cpus) {
-    uint64_t cpu = 0;
-    if (!in.U64(&cpu) || cpu >= CPU_SETSIZE) return false;
-    c = static_cast<int>(cpu);
-  }
-  if (!in.U64(&n)) return false;
   r->fault = static_cast<TrainingFault>(fault);
   r->session_nice = static_cast<int>(nice);
   r->facts.resize(n);
@@ -569,15 +557,11 @@ int TrainingWorkerMain(int in, int out) {
   // server's (where SCHED_IDLE did not keep it from delaying serving
   // threads); its niceness sets how much it yields to every other session.
   { std::ofstream("/proc/self/autogroup") << std::clamp(request.session_nice, 0, 19); }
-  // Within it, the worker runs only where no other task wants the
-  // processor (SCHED_IDLE: a waking serving thread preempts it at once, and
-  // the scheduler counts its processor as free), and only on the processors
-  // of --training-cpus.
-  if (absl::Status s = LowerPriority(0, std::clamp(request.session_nice, 0, 19), request.cpus);
-      !s.ok()) {
-    return fail(absl::InternalError(
-        absl::StrCat("the training worker could not lower its priority: ", s.message())));
-  }
+  // Within it, the worker keeps the scheduling of the training thread that
+  // spawned it (posix_spawn without POSIX_SPAWN_SETSCHEDULER keeps the
+  // caller's policy, niceness and processors): SCHED_IDLE, so that a waking
+  // serving thread preempts it at once and the scheduler counts its
+  // processor as free, on the processors of --training-cpus.
   switch (request.fault) {
     case TrainingFault::kCrash: {
       rlimit no_core{0, 0};

@@ -52,8 +52,6 @@ struct TrainingRequest {
   // The niceness of the worker's session (its scheduling group, autogroup):
   // 19 makes the whole worker yield to every other session.
   int session_nice = 19;
-  // The processors the worker may run on (empty: those it inherits).
-  std::vector<int> cpus;
   std::vector<TrainingFact> facts;
   std::vector<TrainingFeature> features;
 };

@@ -704,6 +704,8 @@ TEST(Learning, TheTrainingWorkKeepsToItsProcessors) {
     return workers.size() == 1;
   })) << workers.size() << " workers";
   EXPECT_EQ(CpusAllowed(workers[0]), cpu);
+  EXPECT_EQ(sched_getscheduler(static_cast<pid_t>(std::stoi(workers[0]))), SCHED_IDLE)
+      << "the worker keeps the training thread's policy";
 
   if (allowed.size() >= 2) {
     // The training thread, and no other thread of the server.

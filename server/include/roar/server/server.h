@@ -54,7 +54,8 @@ struct LearningOptions {
   // SCHED_IDLE, so that serving keeps the CPU; this niceness (0-19) is set
   // too, and is what applies where SCHED_IDLE cannot be set. The training
   // worker process runs in a session of its own whose scheduling group
-  // (autogroup) gets this niceness, and under SCHED_IDLE within it.
+  // (autogroup) gets this niceness, and keeps the training thread's
+  // SCHED_IDLE within it.
   int training_nice = 19;
   // The processors the training work may run on: its worker process, its
   // thread and its database backend (when local). "auto": every processor
