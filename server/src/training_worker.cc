@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <set>
 
@@ -54,6 +55,24 @@ class Writer {
     U64(s.size());
     out_.append(s);
   }
+  // A map: its size, then each key and value.
+  template <typename Value>
+  void Map(const std::map<std::string, Value>& m) {
+    U64(m.size());
+    for (const auto& [k, v] : m) {
+      Str(k);
+      Put(v);
+    }
+  }
+  // A cell: its object, action and role, then two numbers.
+  void Cell(const std::string& object, const std::string& action, const std::string& role,
+            double x, double y) {
+    Str(object);
+    Str(action);
+    Str(role);
+    F64(x);
+    F64(y);
+  }
   // The framed message.
   std::string Frame(MessageType type) const {
     std::string m(1, type);
@@ -64,6 +83,8 @@ class Writer {
   }
 
  private:
+  void Put(const std::string& s) { Str(s); }
+  void Put(double v) { F64(v); }
   void Raw(const void* p, size_t n) { out_.append(static_cast<const char*>(p), n); }
   std::string out_;
 };
@@ -80,9 +101,26 @@ class Reader {
     in_.remove_prefix(n);
     return true;
   }
+  template <typename Value>
+  bool Map(std::map<std::string, Value>* m) {
+    uint64_t n = 0;
+    if (!U64(&n)) return false;
+    for (uint64_t i = 0; i < n; ++i) {
+      std::string k;
+      Value v{};
+      if (!Str(&k) || !Get(&v)) return false;
+      (*m)[k] = std::move(v);
+    }
+    return true;
+  }
+  bool Cell(std::string* object, std::string* action, std::string* role, double* x, double* y) {
+    return Str(object) && Str(action) && Str(role) && F64(x) && F64(y);
+  }
   bool done() const { return in_.empty(); }
 
  private:
+  bool Get(std::string* s) { return Str(s); }
+  bool Get(double* v) { return F64(v); }
   bool Raw(void* p, size_t n) {
     if (in_.size() < n) return false;
     std::memcpy(p, in_.data(), n);
@@ -108,24 +146,14 @@ bool TakeMessage(std::string* buffer, char* type, std::string* payload) {
 std::string EncodeRequest(const TrainingRequest& r) {
   Writer w;
   w.Str(r.learner);
-  w.U64(r.parameters.size());
-  for (const auto& [k, v] : r.parameters) {
-    w.Str(k);
-    w.Str(v);
-  }
+  w.Map(r.parameters);
   w.F64(r.validation_fraction);
   w.F64(r.prediction_floor);
   w.U64(r.predictions_per_object);
   w.U64(static_cast<uint64_t>(r.fault));
   w.U64(static_cast<uint64_t>(r.session_nice));
   w.U64(r.facts.size());
-  for (const auto& f : r.facts) {
-    w.Str(f.object);
-    w.Str(f.action);
-    w.Str(f.role);
-    w.F64(f.score);
-    w.F64(f.weight);
-  }
+  for (const auto& f : r.facts) w.Cell(f.object, f.action, f.role, f.score, f.weight);
   w.U64(r.features.size());
   for (const auto& f : r.features) {
     w.Str(f.object);
@@ -138,24 +166,16 @@ std::string EncodeRequest(const TrainingRequest& r) {
 bool DecodeRequest(std::string_view payload, TrainingRequest* r) {
   Reader in(payload);
   uint64_t n = 0, fault = 0, nice = 0;
-  if (!in.Str(&r->learner) || !in.U64(&n)) return false;
-  for (uint64_t i = 0; i < n; ++i) {
-    std::string k, v;
-    if (!in.Str(&k) || !in.Str(&v)) return false;
-    r->parameters[k] = v;
-  }
-  if (!in.F64(&r->validation_fraction) || !in.F64(&r->prediction_floor) ||
-      !in.U64(&r->predictions_per_object) || !in.U64(&fault) || !in.U64(&nice) || !in.U64(&n)) {
+  if (!in.Str(&r->learner) || !in.Map(&r->parameters) || !in.F64(&r->validation_fraction) ||
+      !in.F64(&r->prediction_floor) || !in.U64(&r->predictions_per_object) || !in.U64(&fault) ||
+      !in.U64(&nice) || !in.U64(&n)) {
     return false;
   }
   r->fault = static_cast<TrainingFault>(fault);
   r->session_nice = static_cast<int>(nice);
   r->facts.resize(n);
   for (auto& f : r->facts) {
-    if (!in.Str(&f.object) || !in.Str(&f.action) || !in.Str(&f.role) || !in.F64(&f.score) ||
-        !in.F64(&f.weight)) {
-      return false;
-    }
+    if (!in.Cell(&f.object, &f.action, &f.role, &f.score, &f.weight)) return false;
   }
   if (!in.U64(&n)) return false;
   r->features.resize(n);
@@ -167,53 +187,26 @@ bool DecodeRequest(std::string_view payload, TrainingRequest* r) {
 
 std::string EncodeResult(const TrainingResult& r) {
   Writer w;
-  w.U64(r.metrics.size());
-  for (const auto& [k, v] : r.metrics) {
-    w.Str(k);
-    w.F64(v);
-  }
+  w.Map(r.metrics);
   w.Str(r.metric);
-  w.U64(r.parameters.size());
-  for (const auto& [k, v] : r.parameters) {
-    w.Str(k);
-    w.Str(v);
-  }
+  w.Map(r.parameters);
   w.U64(r.cells);
   w.U64(r.objects);
   w.U64(r.predictions.size());
-  for (const auto& p : r.predictions) {
-    w.Str(p.object);
-    w.Str(p.action);
-    w.Str(p.role);
-    w.F64(p.score);
-    w.F64(p.confidence);
-  }
+  for (const auto& p : r.predictions) w.Cell(p.object, p.action, p.role, p.score, p.confidence);
   return w.Frame(kResult);
 }
 
 bool DecodeResult(std::string_view payload, TrainingResult* r) {
   Reader in(payload);
   uint64_t n = 0;
-  if (!in.U64(&n)) return false;
-  for (uint64_t i = 0; i < n; ++i) {
-    std::string k;
-    double v = 0;
-    if (!in.Str(&k) || !in.F64(&v)) return false;
-    r->metrics[k] = v;
+  if (!in.Map(&r->metrics) || !in.Str(&r->metric) || !in.Map(&r->parameters) ||
+      !in.U64(&r->cells) || !in.U64(&r->objects) || !in.U64(&n)) {
+    return false;
   }
-  if (!in.Str(&r->metric) || !in.U64(&n)) return false;
-  for (uint64_t i = 0; i < n; ++i) {
-    std::string k, v;
-    if (!in.Str(&k) || !in.Str(&v)) return false;
-    r->parameters[k] = v;
-  }
-  if (!in.U64(&r->cells) || !in.U64(&r->objects) || !in.U64(&n)) return false;
   r->predictions.resize(n);
   for (auto& p : r->predictions) {
-    if (!in.Str(&p.object) || !in.Str(&p.action) || !in.Str(&p.role) || !in.F64(&p.score) ||
-        !in.F64(&p.confidence)) {
-      return false;
-    }
+    if (!in.Cell(&p.object, &p.action, &p.role, &p.score, &p.confidence)) return false;
   }
   return in.done();
 }
