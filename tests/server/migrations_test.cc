@@ -228,6 +228,56 @@ TEST_F(Schema, AffordancesShowFactsThenTheActiveModelsPredictions) {
   EXPECT_EQ(StateOf("SELECT roar.activate_model(99)"), "P0002");
 }
 
+TEST_F(Schema, PredictionsNameAnExistingModelAndGoWithIt) {
+  Exec("INSERT INTO roar.models(version, learner) VALUES (1, 'ha'), (2, 'mmr')");
+  EXPECT_EQ(StateOf("INSERT INTO roar.predictions VALUES (7, 'knife', 'stir', 'with', 0.5, 0.5)"),
+            "23503")
+      << "model 7 does not exist";
+  EXPECT_EQ(StateOf("INSERT INTO roar.predictions VALUES (1, 'knife', 'stir', 'with', 0.5, 0.5), "
+                    "(7, 'spoon', 'stir', 'with', 0.5, 0.5)"),
+            "23503")
+      << "one row of the statement names a missing model: nothing is written";
+  // COPY is checked the same way.
+  EXPECT_EQ(SqlStateOf([&] {
+              pqxx::work w(*conn_);
+              pqxx::stream_to copy(w, "roar.predictions");
+              copy << std::make_tuple(int64_t{9}, "knife", "cut", "with", 0.5, 0.5);
+              copy.complete();
+              w.commit();
+            }),
+            "23503");
+  Exec("INSERT INTO roar.predictions VALUES (1, 'knife', 'stir', 'with', 0.8, 0.7), "
+       "(1, 'spoon', 'cut', 'with', 0.4, 0.6), (2, 'knife', 'stir', 'with', 0.3, 0.6)");
+  EXPECT_EQ(StateOf("UPDATE roar.predictions SET model_version = 8 WHERE model_version = 2"),
+            "23503");
+  EXPECT_EQ(StateOf("UPDATE roar.models SET version = 5 WHERE version = 1"), "23503")
+      << "a model with predictions keeps its version";
+  auto count = [&](int64_t version) {
+    pqxx::work w(*conn_);
+    return w.exec_params1("SELECT count(*) FROM roar.predictions WHERE model_version = $1", version)[0]
+        .as<int>();
+  };
+  EXPECT_EQ(count(1), 2);
+  Exec("DELETE FROM roar.models WHERE version = 1");
+  EXPECT_EQ(count(1), 0) << "deleting a model deletes its predictions";
+  EXPECT_EQ(count(2), 1) << "and only its own";
+}
+
+TEST_F(Schema, AModelBeingWrittenToCannotBeDeletedUnderneath) {
+  Exec("INSERT INTO roar.models(version, learner) VALUES (1, 'ha')");
+  pqxx::connection writer(info_);
+  pqxx::work w(writer);
+  w.exec("INSERT INTO roar.predictions VALUES (1, 'knife', 'stir', 'with', 0.8, 0.7)");
+  // The writer holds the model FOR KEY SHARE: a DELETE from another session
+  // waits for it (lock_timeout turns the wait into an error here).
+  EXPECT_EQ(StateOf("SET LOCAL lock_timeout = '200ms'; DELETE FROM roar.models WHERE version = 1"),
+            "55P03");
+  w.commit();
+  Exec("DELETE FROM roar.models WHERE version = 1");
+  pqxx::work r(*conn_);
+  EXPECT_EQ(r.exec1("SELECT count(*) FROM roar.predictions")[0].as<int>(), 0);
+}
+
 TEST_F(Schema, EveryChangeNotifiesIncludingReplicatedRows) {
   pqxx::connection listener(info_);
   struct Receiver : pqxx::notification_receiver {
