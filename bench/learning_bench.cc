@@ -5,8 +5,11 @@
 // schedule's evidence trigger, training, COPY, promotion, read-model reload);
 // and predictions written per second, next to a plain COPY of the same rows
 // into an unindexed scratch table (the database's ceiling).
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -86,19 +89,17 @@ double EpochSeconds(std::chrono::system_clock::time_point t) {
 double EpochSeconds(const google::protobuf::Timestamp& t) { return t.seconds() + t.nanos() * 1e-9; }
 
 // The nanoseconds a task of this process spent runnable but waiting for a
-// processor (/proc schedstat), or -1 when it is gone; `idle`: whether it runs
-// under SCHED_IDLE (the training thread).
-int64_t RunQueueWaitNs(const std::string& task_dir, bool* idle = nullptr) {
+// processor (/proc schedstat), or -1 when it is gone; `training`: whether it
+// runs at a niceness above the process's (the training thread).
+int64_t RunQueueWaitNs(const std::string& task_dir, bool* training = nullptr) {
   std::ifstream stat(task_dir + "/schedstat");
   uint64_t exec = 0, wait = 0;
   if (!(stat >> exec >> wait)) return -1;
-  if (idle != nullptr) {
-    std::ifstream sched(task_dir + "/sched");
-    std::string line;
-    *idle = false;
-    while (std::getline(sched, line)) {
-      if (line.rfind("policy", 0) == 0) *idle = line.substr(line.find(':') + 1).find('5') != std::string::npos;
-    }
+  if (training != nullptr) {
+    const std::string tid = std::filesystem::path(task_dir).filename().string();
+    errno = 0;
+    const int nice = getpriority(PRIO_PROCESS, static_cast<id_t>(std::stoi(tid)));
+    *training = errno == 0 && nice > getpriority(PRIO_PROCESS, 0);
   }
   return static_cast<int64_t>(wait);
 }
@@ -113,7 +114,7 @@ std::map<std::string, int64_t> RunQueueWaits() {
 }
 
 // Run-queue waits over a window: of the server's threads (the tasks alive at
-// both ends but for SCHED_IDLE ones) and of the client threads.
+// both ends but for the training thread) and of the client threads.
 struct Waits {
   double server_ms = 0, client_ms = 0;
 };
@@ -157,10 +158,10 @@ std::vector<Call> QueryLoad(const std::string& address, int threads, double rate
   stop = true;
   for (auto& th : pool) th.join();
   for (const auto& e : std::filesystem::directory_iterator("/proc/self/task")) {
-    bool idle = false;
-    const int64_t now = RunQueueWaitNs(e.path().string(), &idle);
+    bool training = false;
+    const int64_t now = RunQueueWaitNs(e.path().string(), &training);
     auto before = server_before.find(e.path().filename().string());
-    if (idle || now < 0 || before == server_before.end() || before->second < 0) continue;
+    if (training || now < 0 || before == server_before.end() || before->second < 0) continue;
     waits->server_ms += (now - before->second) * 1e-6;
   }
   for (int64_t w : client_wait) waits->client_ms += w * 1e-6;

@@ -166,17 +166,9 @@ absl::StatusOr<std::vector<int>> ResolveTrainingCpus(const std::string& spec) {
 }
 
 absl::Status LowerPriority(pid_t task, int nice, const std::vector<int>& cpus) {
-  // The niceness first: SCHED_IDLE ignores it, but it is what stays if a
-  // policy change does not take.
   if (setpriority(PRIO_PROCESS, static_cast<id_t>(task), nice) != 0) {
     return absl::PermissionDeniedError(
         absl::StrCat("setpriority(", task, ", ", nice, "): ", std::strerror(errno)));
-  }
-  sched_param param{};
-  param.sched_priority = 0;
-  if (sched_setscheduler(task, SCHED_IDLE, &param) != 0) {
-    return absl::PermissionDeniedError(
-        absl::StrCat("sched_setscheduler(", task, ", SCHED_IDLE): ", std::strerror(errno)));
   }
   if (!cpus.empty()) {
     cpu_set_t set;

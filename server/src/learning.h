@@ -19,10 +19,13 @@
 namespace roar::server {
 
 // Gives a thread or process (Linux: both are tasks; serving threads keep
-// theirs) the scheduling policy SCHED_IDLE — it runs only on a processor
-// nothing else wants, and any waking serving thread preempts it at once —
-// and, should a later policy change lift that, the niceness `nice`.
-// With `cpus` (not empty) the task is also restricted to those processors.
+// theirs) the niceness `nice` and, with `cpus` (not empty), restricts it to
+// those processors. The policy stays the normal one: under SCHED_IDLE the
+// scheduler counts a processor running only the training as free and sends
+// waking serving threads there, where they wait while the training is inside
+// a system call (the kernel is not preemptible); at niceness 19 the processor
+// counts as busy and they go to an idle one (bench/RESULTS.md, Background
+// learning: p99 ratio 0.78-0.79 against 1.00-1.03 under SCHED_IDLE).
 absl::Status LowerPriority(pid_t task, int nice, const std::vector<int>& cpus = {});
 
 // Thread-safe. Every model it stores is a row of roar.models with its

@@ -190,8 +190,8 @@ class LearningSession {
 };
 
 // Gives the backend of a training connection the training thread's
-// priority (SCHED_IDLE), so that the database work of a job (reading the facts, COPY)
-// yields the processor to serving as the fit does. Only possible when the
+// niceness and processors, so that the database work of a job (reading the
+// facts, COPY) yields the processor to serving as the fit does. Only possible when the
 // backend is a process of this machine we may renice (the embedded cluster
 // runs as our user, or as postgres under root); a remote or foreign backend
 // keeps its priority.

@@ -547,14 +547,13 @@ int TrainingWorkerMain(int in, int out) {
   }
   // The session's scheduling group (Linux autogroup): with the scheduler's
   // group fairness, the fit's time is charged to this session, not to the
-  // server's (where SCHED_IDLE did not keep it from delaying serving
+  // server's (where a low priority did not keep it from delaying serving
   // threads); its niceness sets how much it yields to every other session.
   { std::ofstream("/proc/self/autogroup") << std::clamp(request.session_nice, 0, 19); }
   // Within it, the worker keeps the scheduling of the training thread that
   // spawned it (posix_spawn without POSIX_SPAWN_SETSCHEDULER keeps the
-  // caller's policy, niceness and processors): SCHED_IDLE, so that a waking
-  // serving thread preempts it at once and the scheduler counts its
-  // processor as free, on the processors of --training-cpus.
+  // caller's policy, niceness and processors): the training niceness, on
+  // the processors of --training-cpus.
   switch (request.fault) {
     case TrainingFault::kCrash: {
       rlimit no_core{0, 0};

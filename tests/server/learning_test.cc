@@ -5,9 +5,12 @@
 // training workers that crash, hang past the time limit or are cancelled.
 #include <sched.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -673,7 +676,7 @@ TEST(TrainingCpus, AutoLeavesTheFirstProcessorToServingAndListsAreChecked) {
       << absent.status();
 }
 
-TEST(Learning, TheTrainingWorkKeepsToItsProcessors) {
+TEST(Learning, TheTrainingWorkKeepsToItsProcessorsAtItsNiceness) {
   const std::vector<int> allowed = AllowedCpus();
   const std::string cpu = std::to_string(allowed.back());
   std::string db = FreshDatabase();
@@ -704,14 +707,22 @@ TEST(Learning, TheTrainingWorkKeepsToItsProcessors) {
     return workers.size() == 1;
   })) << workers.size() << " workers";
   EXPECT_EQ(CpusAllowed(workers[0]), cpu);
-  EXPECT_EQ(sched_getscheduler(static_cast<pid_t>(std::stoi(workers[0]))), SCHED_IDLE)
-      << "the worker keeps the training thread's policy";
+  const pid_t worker = static_cast<pid_t>(std::stoi(workers[0]));
+  const int nice = options.learning.training_nice;
+  errno = 0;
+  EXPECT_EQ(getpriority(PRIO_PROCESS, static_cast<id_t>(worker)), nice) << std::strerror(errno);
+  EXPECT_EQ(sched_getscheduler(worker), sched_getscheduler(0))
+      << "the worker keeps the normal policy: under SCHED_IDLE its processor would count as free";
 
   if (allowed.size() >= 2) {
     // The training thread, and no other thread of the server.
     int pinned = 0;
     for (const auto& task : std::filesystem::directory_iterator("/proc/self/task")) {
-      if (CpusAllowed("self/task/" + task.path().filename().string()) == cpu) ++pinned;
+      const std::string tid = task.path().filename().string();
+      if (CpusAllowed("self/task/" + tid) != cpu) continue;
+      ++pinned;
+      EXPECT_EQ(getpriority(PRIO_PROCESS, static_cast<id_t>(std::stoi(tid))), nice)
+          << "the training thread";
     }
     EXPECT_EQ(pinned, 1) << "threads of this process restricted to processor " << cpu;
     // The training connection's backend (not the administration one).
@@ -721,7 +732,9 @@ TEST(Learning, TheTrainingWorkKeepsToItsProcessors) {
     for (const auto& row : w.exec("SELECT pid FROM pg_stat_activity WHERE application_name LIKE "
                                   "'roar-learning %'")) {
       ++backends;
-      if (CpusAllowed(row[0].as<std::string>()) == cpu) ++restricted;
+      if (CpusAllowed(row[0].as<std::string>()) != cpu) continue;
+      ++restricted;
+      EXPECT_EQ(getpriority(PRIO_PROCESS, row[0].as<id_t>()), nice) << "the training backend";
     }
     EXPECT_GE(backends, 1);
     EXPECT_EQ(restricted, 1) << "of " << backends << " learning backends";

@@ -50,12 +50,10 @@ struct LearningOptions {
   size_t model_retention = 5;
   // Share of the known cells withheld to validate a new model (promotion).
   double validation_fraction = 0.1;
-  // The training thread (and its database backend, when local) runs under
-  // SCHED_IDLE, so that serving keeps the CPU; this niceness (0-19) is set
-  // too, and is what applies where SCHED_IDLE cannot be set. The training
-  // worker process runs in a session of its own whose scheduling group
-  // (autogroup) gets this niceness, and keeps the training thread's
-  // SCHED_IDLE within it.
+  // The niceness (0-19) of the training thread and of its database backend
+  // (when local), so that serving keeps the CPU. The training worker process
+  // has it too (it inherits the thread's), in a session of its own whose
+  // scheduling group (autogroup) gets this niceness as well.
   int training_nice = 19;
   // The processors the training work may run on: its worker process, its
   // thread and its database backend (when local). "auto": every processor
