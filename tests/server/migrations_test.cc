@@ -3,7 +3,9 @@
 #include "roar/server/migrations.h"
 
 #include <pqxx/pqxx>
+#include <chrono>
 #include <thread>
+#include <tuple>
 
 #include "roar_testing.h"
 
@@ -263,17 +265,99 @@ TEST_F(Schema, PredictionsNameAnExistingModelAndGoWithIt) {
   EXPECT_EQ(count(2), 1) << "and only its own";
 }
 
-TEST_F(Schema, AModelBeingWrittenToCannotBeDeletedUnderneath) {
+TEST_F(Schema, AModelBeingWrittenToIsDeletedOnlyWithWhatWasWritten) {
   Exec("INSERT INTO roar.models(version, learner) VALUES (1, 'ha')");
+  auto count = [&] {
+    pqxx::work r(*conn_);
+    return r.exec1("SELECT count(*) FROM roar.predictions")[0].as<int>();
+  };
   pqxx::connection writer(info_);
-  pqxx::work w(writer);
-  w.exec("INSERT INTO roar.predictions VALUES (1, 'knife', 'stir', 'with', 0.8, 0.7)");
-  // The writer holds the model FOR KEY SHARE: a DELETE from another session
-  // waits for it (lock_timeout turns the wait into an error here).
-  EXPECT_EQ(StateOf("SET LOCAL lock_timeout = '200ms'; DELETE FROM roar.models WHERE version = 1"),
-            "55P03");
-  w.commit();
-  Exec("DELETE FROM roar.models WHERE version = 1");
+  {
+    pqxx::work w(writer);
+    w.exec("INSERT INTO roar.predictions VALUES (1, 'knife', 'stir', 'with', 0.8, 0.7)");
+    // The writer holds the model FOR KEY SHARE: a DELETE from another session
+    // waits for it (lock_timeout turns the wait into an error here).
+    EXPECT_EQ(StateOf("SET LOCAL lock_timeout = '200ms'; DELETE FROM roar.models WHERE version = 1"),
+              "55P03");
+    // A DELETE that waits goes on when the writer commits, and deletes what it wrote.
+    std::string deleted;
+    std::thread deleter([&] {
+      deleted = SqlStateOf([&] {
+        pqxx::connection c(info_);
+        pqxx::work d(c);
+        d.exec("DELETE FROM roar.models WHERE version = 1");
+        d.commit();
+      });
+    });
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    w.commit();
+    deleter.join();
+    EXPECT_EQ(deleted, "");
+  }
+  EXPECT_EQ(count(), 0) << "the committed prediction went with its model";
+
+  // The other order: a writer that waits for an uncommitted DELETE of its
+  // model fails once the DELETE commits.
+  Exec("INSERT INTO roar.models(version, learner) VALUES (2, 'ha')");
+  pqxx::connection admin(info_);
+  pqxx::work d(admin);
+  d.exec("DELETE FROM roar.models WHERE version = 2");
+  std::string wrote;
+  std::thread late([&] {
+    wrote = SqlStateOf([&] {
+      pqxx::work w(writer);
+      w.exec("INSERT INTO roar.predictions VALUES (2, 'knife', 'stir', 'with', 0.8, 0.7)");
+      w.commit();
+    });
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  d.commit();
+  late.join();
+  EXPECT_EQ(wrote, "23503");
+  EXPECT_EQ(count(), 0);
+}
+
+TEST_F(Schema, ModelsAreDeletedOrRenumberedAtReadCommittedOnly) {
+  Exec("INSERT INTO roar.models(version, learner) VALUES (1, 'ha'), (2, 'ha')");
+  Exec("INSERT INTO roar.predictions VALUES (1, 'knife', 'stir', 'with', 0.8, 0.7)");
+  for (const std::string level : {"REPEATABLE READ", "SERIALIZABLE"}) {
+    EXPECT_EQ(StateOf("SET TRANSACTION ISOLATION LEVEL " + level +
+                      "; DELETE FROM roar.models WHERE version = 1"),
+              "0A000")
+        << level;
+    EXPECT_EQ(StateOf("SET TRANSACTION ISOLATION LEVEL " + level +
+                      "; UPDATE roar.models SET version = 9 WHERE version = 2"),
+              "0A000")
+        << level;
+  }
+  // TRUNCATE ... CASCADE empties the predictions as the key's cascade did.
+  Exec("TRUNCATE roar.models CASCADE");
+  pqxx::work r(*conn_);
+  EXPECT_EQ(r.exec1("SELECT count(*) FROM roar.predictions")[0].as<int>(), 0);
+}
+
+TEST_F(Schema, TheAdministratorRoleWritesAndDeletesPredictions) {
+  Exec("INSERT INTO roar.models(version, learner) VALUES (1, 'ha')");
+  EXPECT_EQ(StateOf("SET LOCAL ROLE roar_admin; "
+                    "INSERT INTO roar.predictions VALUES (1, 'knife', 'stir', 'with', 0.8, 0.7)"),
+            "");
+  EXPECT_EQ(SqlStateOf([&] {
+              pqxx::work w(*conn_);
+              w.exec("SET LOCAL ROLE roar_admin");
+              pqxx::stream_to copy(w, "roar.predictions");
+              copy << std::make_tuple(int64_t{1}, "spoon", "stir", "with", 0.5, 0.5);
+              copy.complete();
+              w.commit();
+            }),
+            "");
+  EXPECT_EQ(StateOf("SET LOCAL ROLE roar_admin; "
+                    "INSERT INTO roar.predictions VALUES (5, 'knife', 'cut', 'with', 0.8, 0.7)"),
+            "23503");
+  EXPECT_EQ(StateOf("SET LOCAL ROLE roar_admin; DELETE FROM roar.models WHERE version = 1"), "");
+  EXPECT_EQ(StateOf("SET LOCAL ROLE roar_writer; "
+                    "INSERT INTO roar.predictions VALUES (1, 'knife', 'cut', 'with', 0.8, 0.7)"),
+            "42501")
+      << "writing predictions stays an administrator's";
   pqxx::work r(*conn_);
   EXPECT_EQ(r.exec1("SELECT count(*) FROM roar.predictions")[0].as<int>(), 0);
 }
