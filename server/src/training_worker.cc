@@ -94,6 +94,10 @@ class Reader {
   explicit Reader(std::string_view in) : in_(in) {}
   bool U64(uint64_t* v) { return Raw(v, sizeof *v); }
   bool F64(double* v) { return Raw(v, sizeof *v); }
+  // The count of a list whose items take at least `min_bytes` each: no more
+  // than what is left can hold (a bad count fails here, before anything is
+  // allocated for it).
+  bool Count(uint64_t* n, size_t min_bytes) { return U64(n) && *n <= in_.size() / min_bytes; }
   bool Str(std::string* s) {
     uint64_t n = 0;
     if (!U64(&n) || n > in_.size()) return false;
@@ -129,6 +133,11 @@ class Reader {
   }
   std::string_view in_;
 };
+
+// The fewest bytes a cell (three strings, two numbers) and a feature (two
+// strings, a number) take.
+constexpr size_t kMinCellBytes = 5 * sizeof(uint64_t);
+constexpr size_t kMinFeatureBytes = 3 * sizeof(uint64_t);
 
 // Takes one complete message off the front of `buffer`, if there is one.
 bool TakeMessage(std::string* buffer, char* type, std::string* payload) {
@@ -168,7 +177,7 @@ bool DecodeRequest(std::string_view payload, TrainingRequest* r) {
   uint64_t n = 0, fault = 0, nice = 0;
   if (!in.Str(&r->learner) || !in.Map(&r->parameters) || !in.F64(&r->validation_fraction) ||
       !in.F64(&r->prediction_floor) || !in.U64(&r->predictions_per_object) || !in.U64(&fault) ||
-      !in.U64(&nice) || !in.U64(&n)) {
+      !in.U64(&nice) || !in.Count(&n, kMinCellBytes)) {
     return false;
   }
   r->fault = static_cast<TrainingFault>(fault);
@@ -177,7 +186,7 @@ bool DecodeRequest(std::string_view payload, TrainingRequest* r) {
   for (auto& f : r->facts) {
     if (!in.Cell(&f.object, &f.action, &f.role, &f.score, &f.weight)) return false;
   }
-  if (!in.U64(&n)) return false;
+  if (!in.Count(&n, kMinFeatureBytes)) return false;
   r->features.resize(n);
   for (auto& f : r->features) {
     if (!in.Str(&f.object) || !in.Str(&f.feature) || !in.F64(&f.value)) return false;
@@ -201,7 +210,7 @@ bool DecodeResult(std::string_view payload, TrainingResult* r) {
   Reader in(payload);
   uint64_t n = 0;
   if (!in.Map(&r->metrics) || !in.Str(&r->metric) || !in.Map(&r->parameters) ||
-      !in.U64(&r->cells) || !in.U64(&r->objects) || !in.U64(&n)) {
+      !in.U64(&r->cells) || !in.U64(&r->objects) || !in.Count(&n, kMinCellBytes)) {
     return false;
   }
   r->predictions.resize(n);

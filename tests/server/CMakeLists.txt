@@ -18,6 +18,8 @@ roar_test(server_sites_test SOURCES sites_test.cc
           DEPENDS roar::server roar::client PkgConfig::PQXX TIMEOUT 600)
 roar_test(server_learning_test SOURCES learning_test.cc
           DEPENDS roar::server roar::client PkgConfig::PQXX)
+roar_test(server_training_worker_test SOURCES training_worker_test.cc
+          DEPENDS roar::server INCLUDES "${PROJECT_SOURCE_DIR}/server/src")
 roar_test(server_learning_store_test SOURCES learning_store_test.cc
           DEPENDS roar::server roar::client PkgConfig::PQXX)
 roar_test(server_learner_service_test SOURCES learner_service_test.cc
