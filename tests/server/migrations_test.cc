@@ -4,6 +4,7 @@
 
 #include <pqxx/pqxx>
 #include <chrono>
+#include <optional>
 #include <thread>
 #include <tuple>
 
@@ -32,6 +33,26 @@ class Schema : public ::testing::Test {
   }
   std::string StateOf(const std::string& sql) {
     return SqlStateOf([&] { Exec(sql); });
+  }
+  // Writes one prediction of `model` with COPY, as `role` when one is given;
+  // the SQLSTATE it ends with ("" for success).
+  std::string StateOfCopy(int64_t model, const std::string& object, const std::string& role = "") {
+    return SqlStateOf([&] {
+      pqxx::work w(*conn_);
+      if (!role.empty()) w.exec("SET LOCAL ROLE " + w.quote_name(role));
+      pqxx::stream_to copy(w, "roar.predictions");
+      copy << std::make_tuple(model, object, "stir", "with", 0.5, 0.5);
+      copy.complete();
+      w.commit();
+    });
+  }
+  // The predictions stored: of one model, or of all.
+  int Predictions(std::optional<int64_t> model = std::nullopt) {
+    pqxx::work w(*conn_);
+    return (model ? w.exec_params1("SELECT count(*) FROM roar.predictions WHERE model_version = $1",
+                                   *model)
+                  : w.exec1("SELECT count(*) FROM roar.predictions"))[0]
+        .as<int>();
   }
   std::string info_ = roar::testing::FreshDatabase();
   std::unique_ptr<pqxx::connection> conn_;
@@ -240,37 +261,21 @@ TEST_F(Schema, PredictionsNameAnExistingModelAndGoWithIt) {
             "23503")
       << "one row of the statement names a missing model: nothing is written";
   // COPY is checked the same way.
-  EXPECT_EQ(SqlStateOf([&] {
-              pqxx::work w(*conn_);
-              pqxx::stream_to copy(w, "roar.predictions");
-              copy << std::make_tuple(int64_t{9}, "knife", "cut", "with", 0.5, 0.5);
-              copy.complete();
-              w.commit();
-            }),
-            "23503");
+  EXPECT_EQ(StateOfCopy(9, "knife"), "23503");
   Exec("INSERT INTO roar.predictions VALUES (1, 'knife', 'stir', 'with', 0.8, 0.7), "
        "(1, 'spoon', 'cut', 'with', 0.4, 0.6), (2, 'knife', 'stir', 'with', 0.3, 0.6)");
   EXPECT_EQ(StateOf("UPDATE roar.predictions SET model_version = 8 WHERE model_version = 2"),
             "23503");
   EXPECT_EQ(StateOf("UPDATE roar.models SET version = 5 WHERE version = 1"), "23503")
       << "a model with predictions keeps its version";
-  auto count = [&](int64_t version) {
-    pqxx::work w(*conn_);
-    return w.exec_params1("SELECT count(*) FROM roar.predictions WHERE model_version = $1", version)[0]
-        .as<int>();
-  };
-  EXPECT_EQ(count(1), 2);
+  EXPECT_EQ(Predictions(1), 2);
   Exec("DELETE FROM roar.models WHERE version = 1");
-  EXPECT_EQ(count(1), 0) << "deleting a model deletes its predictions";
-  EXPECT_EQ(count(2), 1) << "and only its own";
+  EXPECT_EQ(Predictions(1), 0) << "deleting a model deletes its predictions";
+  EXPECT_EQ(Predictions(2), 1) << "and only its own";
 }
 
 TEST_F(Schema, AModelBeingWrittenToIsDeletedOnlyWithWhatWasWritten) {
   Exec("INSERT INTO roar.models(version, learner) VALUES (1, 'ha')");
-  auto count = [&] {
-    pqxx::work r(*conn_);
-    return r.exec1("SELECT count(*) FROM roar.predictions")[0].as<int>();
-  };
   pqxx::connection writer(info_);
   {
     pqxx::work w(writer);
@@ -294,7 +299,7 @@ TEST_F(Schema, AModelBeingWrittenToIsDeletedOnlyWithWhatWasWritten) {
     deleter.join();
     EXPECT_EQ(deleted, "");
   }
-  EXPECT_EQ(count(), 0) << "the committed prediction went with its model";
+  EXPECT_EQ(Predictions(), 0) << "the committed prediction went with its model";
 
   // The other order: a writer that waits for an uncommitted DELETE of its
   // model fails once the DELETE commits.
@@ -314,7 +319,7 @@ TEST_F(Schema, AModelBeingWrittenToIsDeletedOnlyWithWhatWasWritten) {
   d.commit();
   late.join();
   EXPECT_EQ(wrote, "23503");
-  EXPECT_EQ(count(), 0);
+  EXPECT_EQ(Predictions(), 0);
 }
 
 TEST_F(Schema, ModelsAreDeletedOrRenumberedAtReadCommittedOnly) {
@@ -332,8 +337,7 @@ TEST_F(Schema, ModelsAreDeletedOrRenumberedAtReadCommittedOnly) {
   }
   // TRUNCATE ... CASCADE empties the predictions as the key's cascade did.
   Exec("TRUNCATE roar.models CASCADE");
-  pqxx::work r(*conn_);
-  EXPECT_EQ(r.exec1("SELECT count(*) FROM roar.predictions")[0].as<int>(), 0);
+  EXPECT_EQ(Predictions(), 0);
 }
 
 TEST_F(Schema, TheAdministratorRoleWritesAndDeletesPredictions) {
@@ -341,15 +345,7 @@ TEST_F(Schema, TheAdministratorRoleWritesAndDeletesPredictions) {
   EXPECT_EQ(StateOf("SET LOCAL ROLE roar_admin; "
                     "INSERT INTO roar.predictions VALUES (1, 'knife', 'stir', 'with', 0.8, 0.7)"),
             "");
-  EXPECT_EQ(SqlStateOf([&] {
-              pqxx::work w(*conn_);
-              w.exec("SET LOCAL ROLE roar_admin");
-              pqxx::stream_to copy(w, "roar.predictions");
-              copy << std::make_tuple(int64_t{1}, "spoon", "stir", "with", 0.5, 0.5);
-              copy.complete();
-              w.commit();
-            }),
-            "");
+  EXPECT_EQ(StateOfCopy(1, "spoon", "roar_admin"), "");
   EXPECT_EQ(StateOf("SET LOCAL ROLE roar_admin; "
                     "INSERT INTO roar.predictions VALUES (5, 'knife', 'cut', 'with', 0.8, 0.7)"),
             "23503");
@@ -358,8 +354,7 @@ TEST_F(Schema, TheAdministratorRoleWritesAndDeletesPredictions) {
                     "INSERT INTO roar.predictions VALUES (1, 'knife', 'cut', 'with', 0.8, 0.7)"),
             "42501")
       << "writing predictions stays an administrator's";
-  pqxx::work r(*conn_);
-  EXPECT_EQ(r.exec1("SELECT count(*) FROM roar.predictions")[0].as<int>(), 0);
+  EXPECT_EQ(Predictions(), 0);
 }
 
 TEST_F(Schema, EveryChangeNotifiesIncludingReplicatedRows) {
