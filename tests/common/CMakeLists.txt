@@ -1,1 +1,2 @@
 roar_test(common_args_test SOURCES args_test.cc DEPENDS roar::common)
+roar_test(common_reliability_plot_test SOURCES reliability_plot_test.cc DEPENDS roar::common PNG::PNG)
