@@ -4,6 +4,7 @@
 # linked whole into every consumer (through the roar::learners interface
 # target) and no registrar is dropped by the linker.
 add_library(roar_learners_archive STATIC
+  src/calibration.cc
   src/csv.cc
   src/datasets.cc
   src/evaluation.cc

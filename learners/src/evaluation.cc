@@ -513,27 +513,21 @@ absl::StatusOr<ValidationReport> Validate(const Learner& learner, const Relation
   report.withheld = count;
   report.metric =
       ScoreValidation(ScorerOf(*model), model->vocabulary(), keys, labels, KeysOf(tensor));
-  // Withheld positives against as many random unobserved cells.
-  std::vector<CellKey> auc_keys;
-  std::vector<double> auc_labels;
-  for (size_t i = 0; i < keys.size(); ++i) {
-    if (labels[i] < 0.5) continue;
-    auc_keys.push_back(keys[i]);
-    auc_labels.push_back(1.0);
+  HeldOutCells h = SampleHeldOut(tensor, held, 20000, options.seed ^ 0xa11dULL);
+  report.positives = h.known_positive;
+  report.known_negatives = h.known_negative;
+  report.unobserved_sampled = h.unobserved_sampled;
+  std::vector<double> d(h.keys.size()), p(h.keys.size()), base(h.keys.size());
+  model->Decide(h.keys, d);
+  const auto rate = BaseRate(train);
+  for (size_t i = 0; i < h.keys.size(); ++i) {
+    p[i] = model->Calibrate(h.keys[i], d[i]).score;
+    base[i] = rate(h.keys[i]);
   }
-  std::uniform_int_distribution<int32_t> po(0, tensor.objects().size() - 1),
-      pa(0, tensor.actions().size() - 1), pr(0, tensor.roles().size() - 1);
-  const size_t want = auc_keys.size();
-  for (size_t n = 0, tries = 0; n < want && tries < 20 * want; ++tries) {
-    CellKey k{po(rng), pa(rng), pr(rng)};
-    if (tensor.Find(k)) continue;
-    auc_keys.push_back(k);
-    auc_labels.push_back(0.0);
-    ++n;
-  }
-  std::vector<double> d(auc_keys.size());
-  model->Decide(auc_keys, d);
-  report.auc = RocAuc(auc_labels, d);
+  report.auc = RocAuc(h.labels, d);
+  report.base_auc = RocAuc(h.labels, base);
+  report.calibration = MeasureCalibration(p, h.labels, h.weights);
+  report.base_calibration = MeasureCalibration(base, h.labels, h.weights);
   return report;
 }
 

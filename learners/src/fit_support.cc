@@ -4,11 +4,13 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <numeric>
 #include <random>
 #include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "roar/learners/calibration.h"
 
 namespace roar::learners::internal {
 
@@ -127,9 +129,24 @@ std::pair<double, double> FitCalibration(std::span<const double> decisions,
     var += weights[i] * (decisions[i] - mean) * (decisions[i] - mean);
   }
   const double sd = std::sqrt(var / sw) > 1e-12 ? std::sqrt(var / sw) : 1.0;
-  double a = 1.0, b = 0.0;  // on the standardised decision
-  for (int iter = 0; iter < 50; ++iter) {
-    double ga = 0, gb = 0, haa = 1e-6, hab = 0, hbb = 1e-6;
+  // Weighted cross-entropy against the labels (soft targets allowed) with a
+  // small ridge on the slope, on the standardised decision; Newton's method
+  // with a backtracking line search, so that it never diverges.
+  const double ridge = 1e-3 * sw;
+  auto objective = [&](double a, double b) {
+    double f = 0.5 * ridge * a * a;
+    for (size_t i = 0; i < decisions.size(); ++i) {
+      const double t = a * (decisions[i] - mean) / sd + b;
+      // log(1 + e^t) − y t, computed stably.
+      const double softplus = t > 0 ? t + std::log1p(std::exp(-t)) : std::log1p(std::exp(t));
+      f += weights[i] * (softplus - labels[i] * t);
+    }
+    return f;
+  };
+  double a = 1.0, b = 0.0;
+  double f = objective(a, b);
+  for (int iter = 0; iter < 100; ++iter) {
+    double ga = ridge * a, gb = 0, haa = ridge + 1e-9 * sw, hab = 0, hbb = 1e-9 * sw;
     for (size_t i = 0; i < decisions.size(); ++i) {
       const double z = (decisions[i] - mean) / sd;
       const double p = 1.0 / (1.0 + std::exp(-(a * z + b)));
@@ -141,16 +158,21 @@ std::pair<double, double> FitCalibration(std::span<const double> decisions,
       hab += h * z;
       hbb += h;
     }
-    // A small ridge on the slope keeps separable data finite.
-    ga += 1e-3 * a;
-    haa += 1e-3;
     const double det = haa * hbb - hab * hab;
-    if (det <= 0) break;
+    if (!(det > 0)) break;
     const double da = (hbb * ga - hab * gb) / det;
     const double db = (haa * gb - hab * ga) / det;
-    a -= da;
-    b -= db;
-    if (std::abs(da) + std::abs(db) < 1e-9) break;
+    double step = 1.0, next = f;
+    for (int k = 0; k < 30; ++k, step *= 0.5) {
+      next = objective(a - step * da, b - step * db);
+      if (next <= f) break;
+    }
+    if (!(next <= f)) break;
+    a -= step * da;
+    b -= step * db;
+    const bool done = std::abs(step * da) + std::abs(step * db) < 1e-10 || f - next < 1e-12 * sw;
+    f = next;
+    if (done) break;
   }
   if (!std::isfinite(a) || !std::isfinite(b)) return {1.0 / sd, -mean / sd};
   return {a / sd, b - a * mean / sd};
@@ -163,61 +185,29 @@ Model::Common MakeCommon(const RelationTensor& tensor) {
   c.vocabulary.actions = tensor.actions().names();
   c.vocabulary.roles = tensor.roles().names();
   c.known.reserve(tensor.cells().size());
-  for (const Cell& cell : tensor.cells()) c.known.push_back(PackKey(cell.key));
+  const size_t roles = c.vocabulary.roles.size();
+  c.object_evidence.assign(c.vocabulary.objects.size(), 0.0);
+  c.column_evidence.assign(c.vocabulary.actions.size() * roles, 0.0);
+  for (const Cell& cell : tensor.cells()) {
+    c.known.push_back(PackKey(cell.key));
+    c.object_evidence[static_cast<size_t>(cell.key.object)] += cell.weight;
+    c.column_evidence[static_cast<size_t>(cell.key.action) * roles +
+                      static_cast<size_t>(cell.key.role)] += cell.weight;
+  }
   std::sort(c.known.begin(), c.known.end());
   return c;
 }
 
-namespace {
-
-// Fits the score mapping of `model` on the decisions of `scorer` for the
-// cells of `positives` against as many unobserved cells of `tensor` (half of
-// them those cells with the role or the object replaced); both classes weigh
-// the same, so that 0.5 separates cells like the positives from unobserved ones.
-void FitMapping(const RelationTensor& tensor, const std::vector<Cell>& positives,
-                const Model& scorer, uint64_t seed, Model& model) {
-  std::mt19937_64 rng(seed ^ 0x5eedULL);
-  std::vector<CellKey> keys;
-  std::vector<double> labels, weights;
-  double positive_weight = 0;
-  for (const Cell& c : positives) {
-    keys.push_back(c.key);
-    labels.push_back(c.score);
-    weights.push_back(c.weight);
-    positive_weight += c.weight;
-  }
-  std::uniform_int_distribution<int32_t> po(0, tensor.objects().size() - 1),
-      pa(0, tensor.actions().size() - 1), pr(0, tensor.roles().size() - 1);
-  std::uniform_int_distribution<size_t> pick(0, positives.size() - 1);
-  const size_t want = positives.size();
-  size_t negatives = 0;
-  for (size_t tries = 0; negatives < want && tries < 20 * want; ++tries) {
-    CellKey k = positives[pick(rng)].key;
-    switch (tries % 4) {
-      case 0:
-        k.role = pr(rng);
-        break;
-      case 1:
-        k.object = po(rng);
-        break;
-      default:
-        k = CellKey{po(rng), pa(rng), pr(rng)};
-    }
-    if (tensor.Find(k)) continue;
-    keys.push_back(k);
-    labels.push_back(0.0);
-    ++negatives;
-  }
-  weights.resize(keys.size(),
-                 negatives > 0 ? positive_weight / static_cast<double>(negatives) : 1.0);
-  std::vector<double> d(keys.size());
-  scorer.Decide(keys, d);
-  auto [scale, offset] = FitCalibration(d, labels, weights);
-  model.common().calib_scale = scale;
-  model.common().calib_offset = offset;
+double KnotLogit(const Model::Common& c, double d) {
+  const auto& x = c.knot_decisions;
+  const auto& y = c.knot_logits;
+  if (x.empty()) return d;
+  if (x.size() == 1 || d <= x.front()) return y.front();
+  if (d >= x.back()) return y.back();
+  const size_t k = static_cast<size_t>(std::upper_bound(x.begin(), x.end(), d) - x.begin());
+  const double t = (d - x[k - 1]) / (x[k] - x[k - 1]);
+  return y[k - 1] + t * (y[k] - y[k - 1]);
 }
-
-}  // namespace
 
 RelationTensor Subset(const RelationTensor& tensor, const std::function<bool(size_t)>& keep) {
   RelationTensor out(tensor.kind());
@@ -237,42 +227,137 @@ RelationTensor Subset(const RelationTensor& tensor, const std::function<bool(siz
   return out;
 }
 
+namespace {
+
+// Knots of the decision -> logit(weighted share of cells at or below it)
+// map: on a logistic scale of the share, so that the few cells at the top,
+// where holding cells are, get as many knots as the many below.
+void FitKnots(std::span<const double> decisions, std::span<const double> weights,
+              Model::Common& c) {
+  std::vector<size_t> order(decisions.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(),
+            [&](size_t a, size_t b) { return decisions[a] < decisions[b]; });
+  double total = 0;
+  for (double w : weights) total += w;
+  c.knot_decisions.clear();
+  c.knot_logits.clear();
+  if (order.empty() || total <= 0) return;
+  // Distinct decisions with the share at their middle (ties share a place).
+  std::vector<std::pair<double, double>> points;
+  double below = 0;
+  for (size_t i = 0; i < order.size();) {
+    size_t j = i;
+    double w = 0;
+    while (j < order.size() && decisions[order[j]] == decisions[order[i]]) w += weights[order[j++]];
+    const double share = (below + 0.5 * w) / total;
+    points.emplace_back(decisions[order[i]], share);
+    below += w;
+    i = j;
+  }
+  const double eps = 0.5 / std::max(total, 1.0);
+  auto logit = [&](double q) {
+    q = std::clamp(q, eps, 1 - eps);
+    return std::log(q / (1 - q));
+  };
+  // At most ~200 knots, evenly spaced in logit(share).
+  const double z0 = logit(points.front().second), z1 = logit(points.back().second);
+  const double step = std::max((z1 - z0) / 200.0, 1e-9);
+  double next = z0;
+  for (size_t k = 0; k < points.size(); ++k) {
+    const double z = logit(points[k].second);
+    if (z + 1e-12 < next && k + 1 != points.size()) continue;
+    if (!c.knot_decisions.empty() && points[k].first <= c.knot_decisions.back()) continue;
+    c.knot_decisions.push_back(points[k].first);
+    c.knot_logits.push_back(z);
+    next = z + step;
+  }
+}
+
+// Fits the model's score mapping to out-of-sample decisions and their labels.
+void FitMapping(std::span<const double> decisions, std::span<const double> labels,
+                std::span<const double> weights, Model& model) {
+  Model::Common& c = model.common();
+  FitKnots(decisions, weights, c);
+  std::vector<double> z(decisions.size());
+  for (size_t i = 0; i < z.size(); ++i) z[i] = KnotLogit(c, decisions[i]);
+  // Platt's targets: a label y becomes y (N+ + 1) / (N+ + 2) + (1 − y) / (N− + 2),
+  // N± the weight of each class, so that a few held-out cells give modest
+  // probabilities and separable ones no infinite slope (Platt, 1999).
+  double pos = 0, neg = 0;
+  for (size_t i = 0; i < labels.size(); ++i) {
+    pos += weights[i] * labels[i];
+    neg += weights[i] * (1 - labels[i]);
+  }
+  const double hi = (pos + 1) / (pos + 2), lo = 1 / (neg + 2);
+  std::vector<double> targets(labels.size());
+  for (size_t i = 0; i < labels.size(); ++i) targets[i] = labels[i] * hi + (1 - labels[i]) * lo;
+  auto [scale, offset] = FitCalibration(z, targets, weights);
+  c.calib_scale = scale;
+  c.calib_offset = offset;
+  if (!decisions.empty()) {
+    auto [mn, mx] = std::minmax_element(decisions.begin(), decisions.end());
+    c.calib_low = *mn;
+    c.calib_high = *mx;
+  }
+}
+
+}  // namespace
+
 absl::Status Calibrate(const Learner& learner, const RelationTensor& tensor,
                        const FitOptions& options, const std::string& how, Model& model) {
   const auto& cells = tensor.cells();
-  if (how == "holdout" && cells.size() >= 20) {
-    // Withhold a tenth of the cells (at most 5000), fit the same learner on
-    // the rest and map its decisions on what it did not see.
+  std::vector<double> decisions, labels, weights;
+  if (how == "holdout" && cells.size() >= 5) {
+    // Out-of-fold decisions: one withheld tenth (at most 5000 cells) for
+    // large tensors; five folds covering every cell for small ones, where a
+    // tenth would be a handful of cells.
     std::mt19937_64 rng(options.seed ^ 0xca11ULL);
-    std::vector<size_t> order(cells.size());
-    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-    std::shuffle(order.begin(), order.end(), rng);
-    order.resize(std::min<size_t>(5000, std::max<size_t>(2, cells.size() / 10)));
-    std::vector<char> held(cells.size(), 0);
-    std::vector<Cell> positives;
-    for (size_t i : order) {
-      held[i] = 1;
-      positives.push_back(cells[i]);
+    const int folds = cells.size() >= 200 ? 1 : 5;
+    std::vector<int> fold(cells.size());
+    for (size_t i = 0; i < fold.size(); ++i) fold[i] = static_cast<int>(i % 5);
+    std::shuffle(fold.begin(), fold.end(), rng);
+    if (folds == 1) {
+      const size_t held = std::min<size_t>(5000, std::max<size_t>(2, cells.size() / 10));
+      std::vector<size_t> order(cells.size());
+      std::iota(order.begin(), order.end(), 0);
+      std::shuffle(order.begin(), order.end(), rng);
+      std::fill(fold.begin(), fold.end(), 1);
+      for (size_t i = 0; i < held; ++i) fold[order[i]] = 0;
     }
-    RelationTensor rest = Subset(tensor, [&](size_t i) { return !held[i]; });
-    if (CheckTrainable(rest).ok()) {
+    for (int f = 0; f < folds; ++f) {
+      std::vector<char> held(cells.size());
+      for (size_t i = 0; i < cells.size(); ++i) held[i] = fold[i] == f;
+      RelationTensor rest = Subset(tensor, [&](size_t i) { return !held[i]; });
+      if (!CheckTrainable(rest).ok()) continue;
       FitOptions aux;
       aux.stop = options.stop;
       aux.threads = options.threads;
-      aux.seed = options.seed;
+      aux.seed = options.seed + static_cast<uint64_t>(f);
       aux.params = options.params;
       aux.params["calibration"] = "train";
       auto scorer = learner.Fit(rest, aux);
       if (!scorer.ok()) return scorer.status();
-      FitMapping(tensor, positives, **scorer, options.seed, model);
-      return absl::OkStatus();
+      HeldOutCells h = SampleHeldOut(tensor, held, 20000 / static_cast<size_t>(folds),
+                                     options.seed + static_cast<uint64_t>(f));
+      std::vector<double> d(h.keys.size());
+      (*scorer)->Decide(h.keys, d);
+      decisions.insert(decisions.end(), d.begin(), d.end());
+      labels.insert(labels.end(), h.labels.begin(), h.labels.end());
+      weights.insert(weights.end(), h.weights.begin(), h.weights.end());
     }
   }
-  std::vector<Cell> sample = cells;
-  std::mt19937_64 rng(options.seed ^ 0x5a3bULL);
-  std::shuffle(sample.begin(), sample.end(), rng);
-  sample.resize(std::min<size_t>(sample.size(), 20000));
-  FitMapping(tensor, sample, model, options.seed, model);
+  if (decisions.empty()) {
+    // The training cells themselves (in-sample decisions, so higher than
+    // unseen cells would get) against the unobserved ones.
+    std::vector<char> all(cells.size(), 1);
+    HeldOutCells h = SampleHeldOut(tensor, all, 20000, options.seed);
+    decisions.resize(h.keys.size());
+    model.Decide(h.keys, decisions);
+    labels = std::move(h.labels);
+    weights = std::move(h.weights);
+  }
+  FitMapping(decisions, labels, weights, model);
   return absl::OkStatus();
 }
 

@@ -49,13 +49,19 @@ std::pair<double, double> FitCalibration(std::span<const double> decisions,
                                          std::span<const double> labels,
                                          std::span<const double> weights);
 
-// Fits the model's score mapping (decision → score in [0, 1]) on known cells
-// against as many unobserved ones. `how` = "holdout": on cells the same
-// learner did not see (a tenth withheld and refitted), so that unobserved
-// cells that hold get the scores they deserve; "train": on the training
-// cells themselves (cheaper, but unseen cells score lower).
+// Fits the model's score mapping (decision → calibrated probability) on
+// labelled cells the same learner did not see: `how` = "holdout" refits it
+// without a withheld tenth of the cells (five folds covering every cell below
+// 200 cells) and maps its decisions on those cells and on a weighted sample
+// of unobserved ones (HeldOutCells); "train" maps the model's own decisions
+// on its training cells (cheaper; unseen cells then score lower). Platt's
+// smoothed targets keep probabilities from few cells modest.
 absl::Status Calibrate(const Learner& learner, const RelationTensor& tensor,
                        const FitOptions& options, const std::string& how, Model& model);
+
+// The logit of a decision's place among the calibration cells (the model's
+// knots, interpolated linearly; the decision itself without knots).
+double KnotLogit(const Model::Common& common, double decision);
 
 // A copy of `tensor` with the same dictionaries and features and only the
 // cells for which keep(i) is true.

@@ -15,7 +15,10 @@
 namespace roar::learners {
 namespace {
 
-constexpr std::string_view kMagic = "ROARMDL1";
+// Version 2 adds the calibrated range and the evidence per object and column;
+// version 1 files still load (no range, no evidence bound).
+constexpr std::string_view kMagic = "ROARMDL2";
+constexpr std::string_view kMagicV1 = "ROARMDL1";
 
 std::map<std::string, LearnerFactory>& Registry() {
   static auto* registry = new std::map<std::string, LearnerFactory>();
@@ -64,16 +67,28 @@ std::vector<std::string> LearnerNames() {
   return names;
 }
 
-Prediction Model::Calibrate(double decision) const {
-  const double z = common_.calib_scale * decision + common_.calib_offset;
+double Model::EvidenceBound(const CellKey& key) const {
+  const auto& ow = common_.object_evidence;
+  const auto& cw = common_.column_evidence;
+  if (ow.empty() || cw.empty()) return 1.0;  // a version-1 model file
+  const auto o = static_cast<size_t>(key.object);
+  const auto c = static_cast<size_t>(key.action) * vocabulary().roles.size() +
+                 static_cast<size_t>(key.role);
+  const double w = std::min(o < ow.size() ? ow[o] : 0.0, c < cw.size() ? cw[c] : 0.0);
+  return 1.0 - std::pow(2.0, -w);
+}
+
+Prediction Model::Calibrate(const CellKey& key, double decision) const {
+  const double d = std::clamp(decision, common_.calib_low, common_.calib_high);
+  const double z = common_.calib_scale * internal::KnotLogit(common_, d) + common_.calib_offset;
   const double score = 1.0 / (1.0 + std::exp(-std::clamp(z, -50.0, 50.0)));
-  return Prediction{score, std::abs(2.0 * score - 1.0)};
+  return Prediction{score, std::abs(2.0 * score - 1.0) * EvidenceBound(key)};
 }
 
 void Model::Predict(std::span<const CellKey> cells, std::span<Prediction> out) const {
   std::vector<double> d(cells.size());
   Decide(cells, d);
-  for (size_t i = 0; i < cells.size(); ++i) out[i] = Calibrate(d[i]);
+  for (size_t i = 0; i < cells.size(); ++i) out[i] = Calibrate(cells[i], d[i]);
 }
 
 absl::StatusOr<Prediction> Model::Predict(std::string_view object, std::string_view action,
@@ -153,6 +168,12 @@ std::string Model::Serialize() const {
              common_.known.size() * sizeof(uint64_t));
   w.Pod(common_.calib_scale);
   w.Pod(common_.calib_offset);
+  w.Pod(common_.calib_low);
+  w.Pod(common_.calib_high);
+  w.Doubles(common_.knot_decisions);
+  w.Doubles(common_.knot_logits);
+  w.Doubles(common_.object_evidence);
+  w.Doubles(common_.column_evidence);
   std::string payload;
   SerializePayload(&payload);
   w.Str(payload);
@@ -170,7 +191,8 @@ absl::Status Model::Save(const std::string& path) const {
 }
 
 absl::StatusOr<std::unique_ptr<Model>> LoadModel(std::string_view bytes) {
-  if (bytes.substr(0, kMagic.size()) != kMagic) {
+  const bool v1 = bytes.substr(0, kMagicV1.size()) == kMagicV1;
+  if (!v1 && bytes.substr(0, kMagic.size()) != kMagic) {
     return absl::InvalidArgumentError("not a ROAR model (bad magic)");
   }
   internal::ByteReader r(bytes.substr(kMagic.size()));
@@ -193,6 +215,23 @@ absl::StatusOr<std::unique_ptr<Model>> LoadModel(std::string_view bytes) {
   for (auto& k : common.known) k = r.Pod<uint64_t>();
   common.calib_scale = r.Pod<double>();
   common.calib_offset = r.Pod<double>();
+  if (!v1) {
+    common.calib_low = r.Pod<double>();
+    common.calib_high = r.Pod<double>();
+    common.knot_decisions = r.Doubles();
+    common.knot_logits = r.Doubles();
+    common.object_evidence = r.Doubles();
+    common.column_evidence = r.Doubles();
+    if (common.object_evidence.size() != common.vocabulary.objects.size() ||
+        common.column_evidence.size() !=
+            common.vocabulary.actions.size() * common.vocabulary.roles.size()) {
+      return absl::InvalidArgumentError("corrupt model: evidence sizes do not match");
+    }
+    if (common.knot_decisions.size() != common.knot_logits.size() ||
+        !std::is_sorted(common.knot_decisions.begin(), common.knot_decisions.end())) {
+      return absl::InvalidArgumentError("corrupt model: bad calibration knots");
+    }
+  }
   const std::string payload = r.Str();
   if (!r.ok() || !r.done()) return absl::InvalidArgumentError("corrupt or truncated model");
   auto learner = MakeLearner(name);

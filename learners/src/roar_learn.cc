@@ -16,7 +16,9 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "roar/common/args.h"
+#include "roar/common/reliability_plot.h"
 #include "roar/common/status.h"
+#include "roar/learners/calibration.h"
 #include "roar/learners/datasets.h"
 #include "roar/learners/evaluation.h"
 #include "roar/learners/learner.h"
@@ -215,19 +217,82 @@ std::string Fmt(double v) {
   return s.str();
 }
 
+// The held-out cells a fitted model's probabilities are judged on: the
+// labelled test cells for classification; for link prediction, every
+// candidate cell of the filtered rankings ((o, a, ?) and (?, a, r) of each
+// test cell) that the final fit did not see, holding if it is a test,
+// validation or filter cell.
+struct JudgedCells {
+  std::vector<CellKey> keys;
+  std::vector<double> labels;
+};
+JudgedCells CellsToJudge(const roar::learners::RelationTensor& fitted,
+                         const roar::learners::Vocabulary& vocab, std::span<const CellKey> test,
+                         std::span<const double> test_labels,
+                         const std::unordered_set<uint64_t>& truth, bool classify) {
+  JudgedCells j;
+  if (classify) {
+    j.keys.assign(test.begin(), test.end());
+    j.labels.assign(test_labels.begin(), test_labels.end());
+    return j;
+  }
+  std::unordered_set<uint64_t> seen;
+  auto add = [&](const CellKey& k) {
+    if (fitted.Find(k) != nullptr || !seen.insert(roar::learners::PackKey(k)).second) return;
+    j.keys.push_back(k);
+    j.labels.push_back(truth.contains(roar::learners::PackKey(k)) ? 1.0 : 0.0);
+  };
+  for (const CellKey& t : test) {
+    for (int32_t r = 0; r < static_cast<int32_t>(vocab.roles.size()); ++r) add({t.object, t.action, r});
+    for (int32_t o = 0; o < static_cast<int32_t>(vocab.objects.size()); ++o) add({o, t.action, t.role});
+  }
+  return j;
+}
+
+Json CalibrationJson(const roar::learners::CalibrationReport& r) {
+  Json bins = Json::array();
+  for (const auto& b : r.bins) {
+    bins.push_back(Json{{"lower", b.lower},
+                        {"upper", b.upper},
+                        {"mean_predicted", b.mean_predicted},
+                        {"observed_rate", b.observed_rate},
+                        {"weight", b.weight},
+                        {"count", b.count}});
+  }
+  return Json{{"log_loss", r.log_loss}, {"brier", r.brier}, {"ece", r.ece},
+              {"cells", r.cells},       {"positives", r.positive_weight}, {"bins", bins}};
+}
+
+roar::common::ReliabilitySeries SeriesOf(const std::string& label,
+                                         const roar::learners::CalibrationReport& r) {
+  roar::common::ReliabilitySeries s;
+  s.label = label;
+  s.ece = r.ece;
+  for (const auto& b : r.bins) {
+    s.bins.push_back(roar::common::ReliabilityBin{b.lower, b.upper, b.mean_predicted,
+                                                  b.observed_rate, b.weight, b.count});
+  }
+  return s;
+}
+
 int CmdEval(std::span<const std::string> args) {
   Common c;
-  std::string test, filter;
+  std::string test, filter, plot;
   bool json = false;
   roar::cli::ArgParser p("roar-learn eval",
                          "--train F [--valid F] --test F [--filter GT] [--features F] "
-                         "[--learner ha|mmr|best] [--json]",
+                         "[--learner ha|mmr|best] [--plot FILE.png] [--json]",
                          "Fits on train (parameters chosen on valid, or by cross-validation on "
                          "train) and evaluates on test: filtered MRR/Hits@k for positive-only "
-                         "test cells, ROC AUC for labelled ones, next to baselines.");
+                         "test cells, ROC AUC for labelled ones, next to baselines; and the "
+                         "calibration of each model's probabilities (log-loss, Brier score, "
+                         "ECE, next to the per-column base rate's) on the held-out cells: the "
+                         "labelled test cells, or every candidate cell of the filtered rankings "
+                         "the final fit did not see (holding if in test, valid or filter).");
   AddCommon(p, c);
   p.Option("test", &test, "F", "test cells (CSV)")
       .Option("filter", &filter, "F", "further true cells to filter from rankings (CSV)")
+      .Option("plot", &plot, "FILE.png", "draw the reliability diagram of the held-out cells")
       .Flag("json", &json, "print JSON instead of a table");
   if (auto done = ParseArgs(p, args)) return *done;
   if (test.empty()) return Fail(absl::InvalidArgumentError("--test is required"));
@@ -260,7 +325,7 @@ int CmdEval(std::span<const std::string> args) {
   auto final_tensor = FinalTensor(c, *tensor, loaded->valid.cells);
   if (!final_tensor.ok()) return Fail(final_tensor.status());
   auto fitted =
-      FitAll(c, *tensor, loaded->valid.cells, *final_tensor, novel, /*scores_matter=*/false);
+      FitAll(c, *tensor, loaded->valid.cells, *final_tensor, novel, /*scores_matter=*/true);
   if (!fitted.ok()) return Fail(fitted.status());
   const roar::learners::Vocabulary vocab{tensor->kind(), tensor->objects().names(),
                                          tensor->actions().names(), tensor->roles().names()};
@@ -295,6 +360,33 @@ int CmdEval(std::span<const std::string> args) {
     if (!k.ok()) return Fail(k.status());
     for (const CellKey& key : *k) filter_keys.insert(roar::learners::PackKey(key));
   }
+  // Calibration on the held-out cells: each model, then the base rate.
+  const JudgedCells judged =
+      CellsToJudge(*final_tensor, vocab, *keys, labels, filter_keys, classify);
+  const std::vector<double> ones(judged.keys.size(), 1.0);
+  std::vector<roar::learners::CalibrationReport> calibration;
+  for (const auto& f : *fitted) {
+    std::vector<roar::learners::Prediction> preds(judged.keys.size());
+    f.model->Predict(judged.keys, preds);
+    std::vector<double> prob(preds.size());
+    for (size_t i = 0; i < preds.size(); ++i) prob[i] = preds[i].score;
+    calibration.push_back(roar::learners::MeasureCalibration(prob, judged.labels, ones));
+  }
+  {
+    const auto rate = roar::learners::BaseRate(*final_tensor);
+    std::vector<double> prob(judged.keys.size());
+    for (size_t i = 0; i < prob.size(); ++i) prob[i] = rate(judged.keys[i]);
+    calibration.push_back(roar::learners::MeasureCalibration(prob, judged.labels, ones));
+  }
+  if (!plot.empty()) {
+    roar::common::ReliabilityPlot diagram;
+    diagram.title = absl::StrCat("held-out cells of ", test, " (", judged.keys.size(), ")");
+    for (size_t i = 0; i < fitted->size(); ++i) {
+      diagram.series.push_back(SeriesOf((*fitted)[i].learner, calibration[i]));
+    }
+    diagram.series.push_back(SeriesOf("base rate", calibration.back()));
+    if (absl::Status s = roar::common::WriteReliabilityPng(diagram, plot); !s.ok()) return Fail(s);
+  }
   Json out = Json::object();
   out["task"] = classify ? "classification" : "link_prediction";
   out["train_cells"] = loaded->train.cells.size();
@@ -308,6 +400,7 @@ int CmdEval(std::span<const std::string> args) {
       r["params"] = f.params;
       if (!f.metric_name.empty()) r["valid_" + f.metric_name] = f.metric;
       r["fit_seconds"] = f.seconds;
+      r["calibration"] = CalibrationJson(calibration[i]);
     }
     if (classify) {
       auto report = roar::learners::EvaluateClassification(scorers[i].second, *keys, labels);
@@ -335,6 +428,8 @@ int CmdEval(std::span<const std::string> args) {
     results.push_back(r);
   }
   out["results"] = results;
+  out["base_rate_calibration"] = CalibrationJson(calibration.back());
+  out["calibration_cells"] = judged.keys.size();
   out["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (json) {
     std::cout << out.dump(2) << "\n";
@@ -361,6 +456,16 @@ int CmdEval(std::span<const std::string> args) {
                 << (r.contains("params") ? ParamsText(r["params"]) : "") << "\n";
     }
   }
+  std::cout << "calibration on " << judged.keys.size() << " held-out cells ("
+            << Fmt(calibration.back().positive_weight) << " holding):\n"
+            << "name        log-loss  Brier   ECE\n";
+  auto calibration_row = [&](const std::string& name, const roar::learners::CalibrationReport& r) {
+    std::cout << std::left << std::setw(12) << name << Fmt(r.log_loss) << "     " << Fmt(r.brier)
+              << "   " << Fmt(r.ece) << "\n";
+  };
+  for (size_t i = 0; i < fitted->size(); ++i) calibration_row((*fitted)[i].learner, calibration[i]);
+  calibration_row("base rate", calibration.back());
+  if (!plot.empty()) std::cout << "reliability diagram: " << plot << "\n";
   std::cout << "final fits on " << (loaded->valid.cells.empty() ? "train" : c.final_fit) << " ("
             << final_tensor->cells().size() << " cells); total " << Fmt(out["seconds"]) << " s\n";
   return roar::cli::kExitOk;

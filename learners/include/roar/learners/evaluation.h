@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "roar/learners/calibration.h"
 #include "roar/learners/learner.h"
 #include "roar/learners/metrics.h"
 #include "roar/learners/tensor.h"
@@ -121,12 +122,18 @@ absl::StatusOr<RelationTensor> WithCells(const RelationTensor& tensor,
                                          std::span<const NamedCell> more);
 
 // Withholds a random `fraction` of the known cells, fits on the rest and
-// scores the withheld ones (the server promotes a model only if this is not
-// worse than the active model's).
+// judges the fit on the held-out cells (the withheld ones and a weighted
+// sample of unobserved ones, HeldOutCells): its ranking (AUC) and its
+// calibrated probabilities (log-loss, Brier, ECE), next to the same figures
+// of the per-column base rate of the cells it was fitted on. The server's
+// promotion gate decides on these.
 struct ValidationReport {
   ValidMetric metric;
-  double auc = 0.0;  // withheld positives against unobserved cells
-  size_t withheld = 0;
+  double auc = 0.0;       // the fit's decisions, held-out cells holding against not
+  double base_auc = 0.0;  // the base rate's on the same cells
+  CalibrationReport calibration, base_calibration;
+  size_t withheld = 0;    // known cells withheld
+  size_t positives = 0, known_negatives = 0, unobserved_sampled = 0;
 };
 absl::StatusOr<ValidationReport> Validate(const Learner& learner, const RelationTensor& tensor,
                                           const FitOptions& options, double fraction = 0.1);

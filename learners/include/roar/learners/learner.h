@@ -40,8 +40,11 @@ struct FitOptions {
   uint64_t seed = 1;
 };
 
-// A predicted cell value: score in [0, 1] (the relation holds at 1) and
-// confidence in [0, 1] (0: no idea, 1: certain), from the decision margin.
+// A predicted cell value: score = the calibrated probability that the cell
+// holds, and confidence in [0, 1] on the scale of facts (README "Confidence"):
+// how far the probability is from a coin toss, |2p − 1|, bounded by the
+// evidence the model had about the cell's object and column, 1 − 2^(−W) for
+// the smaller of their total known weights.
 struct Prediction {
   double score = 0.0;
   double confidence = 0.0;
@@ -91,8 +94,12 @@ class Model {
   // Writes Serialize() to `path`.
   absl::Status Save(const std::string& path) const;
 
-  // Maps a decision value to score and confidence (fitted on the training cells).
-  Prediction Calibrate(double decision) const;
+  // Maps a cell's decision value to score and confidence (the mapping is
+  // fitted on held-out cells; decisions beyond the range it was fitted on are
+  // held at its ends, so that no probability is extrapolated).
+  Prediction Calibrate(const CellKey& key, double decision) const;
+  // The evidence bound of a cell's confidence: 1 − 2^(−min(W_object, W_column)).
+  double EvidenceBound(const CellKey& key) const;
 
  protected:
   Model() = default;
@@ -105,6 +112,14 @@ class Model {
     Vocabulary vocabulary;
     std::vector<uint64_t> known;  // sorted PackKey of training cells
     double calib_scale = 1.0, calib_offset = 0.0;
+    // The decision range the mapping was fitted on.
+    double calib_low = -1e300, calib_high = 1e300;
+    // The decision's place among the calibration cells, as knots (decision,
+    // logit of the weighted share of cells at or below it) interpolated
+    // linearly; the logistic maps that logit (empty: the raw decision).
+    std::vector<double> knot_decisions, knot_logits;
+    // Total known weight per object id, and per column (action * roles + role).
+    std::vector<double> object_evidence, column_evidence;
   };
   Common& common() { return common_; }
   const Common& common() const { return common_; }
