@@ -7,6 +7,7 @@ set(ROAR_MIGRATION_FILES
   "${PROJECT_SOURCE_DIR}/sql/migrations/003_tokens.sql"
   "${PROJECT_SOURCE_DIR}/sql/migrations/004_learning.sql"
   "${PROJECT_SOURCE_DIR}/sql/migrations/005_prediction_writes.sql"
+  "${PROJECT_SOURCE_DIR}/sql/migrations/006_calibrated_knowledge.sql"
 )
 roar_embed_files(migrations_cc NAME embedded_migrations NAMESPACE roar::sql
                  FILES ${ROAR_MIGRATION_FILES})

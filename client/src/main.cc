@@ -10,9 +10,11 @@
 #include <iostream>
 #include <sstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "absl/strings/numbers.h"
@@ -21,6 +23,7 @@
 #include "cli_util.h"
 #include "roar/client/client.h"
 #include "roar/common/args.h"
+#include "roar/common/reliability_plot.h"
 
 namespace {
 
@@ -986,6 +989,8 @@ const char* JobStateName(v1::JobState s) {
       return "failed";
     case v1::JOB_STATE_CANCELLED:
       return "cancelled";
+    case v1::JOB_STATE_SKIPPED:
+      return "skipped";
     default:
       return "?";
   }
@@ -993,7 +998,7 @@ const char* JobStateName(v1::JobState s) {
 
 bool Finished(v1::JobState s) {
   return s == v1::JOB_STATE_SUCCEEDED || s == v1::JOB_STATE_FAILED ||
-         s == v1::JOB_STATE_CANCELLED;
+         s == v1::JOB_STATE_CANCELLED || s == v1::JOB_STATE_SKIPPED;
 }
 
 // "k=v, ..." sorted by key.
@@ -1010,6 +1015,47 @@ std::string Pairs(const Map& map, int decimals = -1) {
   std::vector<std::string> parts;
   for (const auto& [k, v] : sorted) parts.push_back(absl::StrCat(k, "=", v));
   return parts.empty() ? "-" : absl::StrJoin(parts, ", ");
+}
+
+// A model's held-out figures next to the base rate's: "AUC 0.91 (base 0.74),
+// log-loss 0.052 (base 0.081), Brier 0.013 (base 0.016), ECE 0.004 (base 0.006)".
+std::string HeldOutText(const v1::Model& m) {
+  const auto& metrics = m.metrics();
+  auto get = [&](const char* name) -> std::optional<double> {
+    auto it = metrics.find(name);
+    if (it == metrics.end()) return std::nullopt;
+    return it->second;
+  };
+  std::vector<std::string> parts;
+  for (auto [label, name, base] : {std::tuple{"AUC", "held_out_auc", "base_auc"},
+                                   std::tuple{"log-loss", "log_loss", "base_log_loss"},
+                                   std::tuple{"Brier", "brier", "base_brier"},
+                                   std::tuple{"ECE", "ece", "base_ece"}}) {
+    auto v = get(name);
+    if (!v) continue;
+    auto b = get(base);
+    parts.push_back(absl::StrCat(label, " ", Fixed(*v, 4), b ? absl::StrCat(" (base ", Fixed(*b, 4), ")") : ""));
+  }
+  if (auto n = get("held_out_positives")) {
+    parts.push_back(absl::StrCat("on ", Fixed(*n, 0), " holding + ",
+                                 Fixed(get("held_out_known_negatives").value_or(0), 0), " negative + ",
+                                 Fixed(get("held_out_unobserved").value_or(0), 0), " unobserved cells"));
+  }
+  return parts.empty() ? Pairs(metrics, 4) : absl::StrJoin(parts, ", ");
+}
+
+// The reliability bins of a model as a plot series.
+roar::common::ReliabilitySeries SeriesOf(
+    const std::string& label,
+    const google::protobuf::RepeatedPtrField<v1::ReliabilityBin>& bins, double ece) {
+  roar::common::ReliabilitySeries s;
+  s.label = label;
+  s.ece = ece;
+  for (const auto& b : bins) {
+    s.bins.push_back(roar::common::ReliabilityBin{b.lower(), b.upper(), b.mean_predicted(),
+                                                  b.observed_rate(), b.weight(), b.count()});
+  }
+  return s;
 }
 
 void PrintJob(const v1::Job& j) {
@@ -1031,17 +1077,26 @@ int CmdLearn(Global& g, Args args) {
   int limit = 0;
   ArgParser p("roar learn",
               "train [--learner ha|mmr] [--param K=V,...] [--wait] | jobs [JOB] | cancel JOB |\n"
-              "       models | activate VERSION | rollback",
+              "       models | reliability VERSION [--plot FILE.png] | activate VERSION | rollback",
               "Background learning. `train` starts a training job (its id is printed; --wait\n"
               "follows it to the end); `jobs` lists jobs with state and progress (one JOB: its\n"
               "log); `models` lists the models, the active one marked, with parameters,\n"
-              "training size and held-out metrics; `activate` makes a model active; `rollback`\n"
-              "re-activates the model active before the current one.");
+              "training size and held-out calibration (AUC, log-loss, Brier score, ECE, each\n"
+              "next to the per-column base rate's); `reliability` shows a model's reliability\n"
+              "diagram (--plot draws it as a PNG); `activate` makes a model active; `rollback`\n"
+              "re-activates the model active before the current one. A job with too little\n"
+              "evidence to judge a model ends `skipped`, with the reason.");
   AddGlobal(p, g);
-  p.Rest("ARGS", &rest, "train, jobs [JOB], cancel JOB, models, activate VERSION or rollback")
+  std::string plot;
+  p.Rest("ARGS", &rest,
+         "train, jobs [JOB], cancel JOB, models, reliability VERSION, activate VERSION or "
+         "rollback")
       .Option("learner", &learner, "NAME", "train: ha or mmr (default: the server's first)")
       .Option("param", &params, "K=V,...", "train: learner parameters")
-      .Flag("wait", &wait, "train: wait for the job to end; exit 1 unless it succeeded")
+      .Flag("wait", &wait,
+            "train: wait for the job to end; exit 1 if it failed or was cancelled (a skipped "
+            "job, too little evidence, exits 0)")
+      .Option("plot", &plot, "FILE.png", "reliability: draw the diagram into FILE.png")
       .Option("limit", &limit, "N", "jobs, models: at most N (0: the server's default)");
   if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
   if (limit < 0) return Usage(absl::InvalidArgumentError("--limit must be >= 0"));
@@ -1090,8 +1145,9 @@ int CmdLearn(Global& g, Args args) {
       if (!job->error().empty()) std::cout << ": " << job->error();
       std::cout << "\n";
     }
-    return job->state() == v1::JOB_STATE_SUCCEEDED ? roar::cli::kExitOk
-                                                   : roar::cli::kExitFailure;
+    return job->state() == v1::JOB_STATE_SUCCEEDED || job->state() == v1::JOB_STATE_SKIPPED
+               ? roar::cli::kExitOk
+               : roar::cli::kExitFailure;
   }
   if (verb == "jobs" && rest.size() == 2) {
     auto job = client.GetJob(rest[1]);
@@ -1142,16 +1198,66 @@ int CmdLearn(Global& g, Args args) {
       return roar::cli::kExitOk;
     }
     Table t({"version", "learner", "active", "status", "trained", "cells", "predictions",
-             "metrics", "parameters", "reason"});
+             "held-out", "parameters", "reason"});
     for (const auto& m : models->models()) {
       t.Add({std::to_string(m.version()), m.learner(), m.active() ? "active" : "", m.status(),
              TimeText(m.trained_at()), std::to_string(m.training_size()),
              m.predictions_pruned() ? "pruned" : std::to_string(m.prediction_count()),
-             Pairs(m.metrics(), 4), Pairs(m.parameters()), m.reason()});
+             HeldOutText(m), Pairs(m.parameters()), m.reason()});
     }
     std::cout << models->models_size() << " model" << (models->models_size() == 1 ? "" : "s")
               << "\n";
     if (!t.empty()) std::cout << t.Render();
+    return roar::cli::kExitOk;
+  }
+  if (verb == "reliability") {
+    int64_t version = 0;
+    if (rest.size() != 2 || !absl::SimpleAtoi(rest[1], &version) || version <= 0) {
+      return usage("usage: roar learn reliability VERSION [--plot FILE.png]");
+    }
+    auto models = client.ListModels(0);
+    if (!models.ok()) return Fail(models.status());
+    const v1::Model* model = nullptr;
+    for (const auto& m : models->models()) {
+      if (m.version() == version) model = &m;
+    }
+    if (model == nullptr) {
+      return Fail(absl::NotFoundError(absl::StrCat("model ", version, " does not exist")));
+    }
+    if (model->reliability().empty()) {
+      return Fail(absl::FailedPreconditionError(absl::StrCat(
+          "model ", version, " has no reliability diagram (it was trained before calibration)")));
+    }
+    auto metric = [&](const char* name) {
+      auto it = model->metrics().find(name);
+      return it == model->metrics().end() ? 0.0 : it->second;
+    };
+    if (!plot.empty()) {
+      roar::common::ReliabilityPlot diagram;
+      diagram.title = absl::StrCat("model ", version, " (", model->learner(), "), held-out cells");
+      diagram.series.push_back(SeriesOf(absl::StrCat("model ", version), model->reliability(),
+                                        metric("ece")));
+      diagram.series.push_back(
+          SeriesOf("base rate", model->base_rate_reliability(), metric("base_ece")));
+      if (absl::Status s = roar::common::WriteReliabilityPng(diagram, plot); !s.ok()) {
+        return Fail(s);
+      }
+    }
+    if (g.json) {
+      std::cout << roar::cli::ToJson(*model) << "\n";
+      return roar::cli::kExitOk;
+    }
+    std::cout << "model " << version << " (" << model->learner() << "): " << HeldOutText(*model)
+              << "\n";
+    Table t({"bin", "cells", "weight", "mean predicted", "observed"});
+    for (const auto& b : model->reliability()) {
+      t.Add({absl::StrCat("[", Fixed(b.lower(), 1), ", ", Fixed(b.upper(), 1), ")"),
+             std::to_string(b.count()), Fixed(b.weight(), 1),
+             b.weight() > 0 ? Fixed(b.mean_predicted(), 4) : "-",
+             b.weight() > 0 ? Fixed(b.observed_rate(), 4) : "-"});
+    }
+    std::cout << t.Render();
+    if (!plot.empty()) std::cout << "wrote " << plot << "\n";
     return roar::cli::kExitOk;
   }
   if (verb == "activate" || verb == "rollback") {
@@ -1176,7 +1282,7 @@ int CmdLearn(Global& g, Args args) {
   }
   return usage(
       "usage: roar learn train [--learner NAME] [--wait] | jobs [JOB] | cancel JOB | models | "
-      "activate VERSION | rollback");
+      "reliability VERSION [--plot FILE.png] | activate VERSION | rollback");
 }
 
 constexpr const char* kCommands =
@@ -1195,7 +1301,7 @@ constexpr const char* kCommands =
     "  watch [--from REVISION]             stream changes\n"
     "  sites list | add NAME --dsn URI | remove NAME   peer sites (logical replication)\n"
     "  token create --role ROLE NAME | revoke NAME | list   bearer tokens\n"
-    "  learn train|jobs|cancel|models|activate|rollback  background learning and models\n"
+    "  learn train|jobs|cancel|models|reliability|activate|rollback  learning and models\n"
     "\n"
     "Global options (--server, --json, --timeout-ms, --token-file, --tls-*) may also follow\n"
     "the command.\n"

@@ -147,12 +147,30 @@ void HeldColumns(const Snapshot& s, const ObjectEntry& e,
   }
 }
 
+// How many of a match's required affordances are inferred, not known.
+int InferredCount(const v1::ObjectMatch& m) {
+  int n = 0;
+  for (const auto& e : m.evidence()) n += e.provenance() == v1::PROVENANCE_INFERRED;
+  return n;
+}
+
+// The ranking rule (README "Confidence"): candidates that hold every
+// required affordance as a fact come first, then those that need fewer
+// inferred ones; within each, the greater rank (the geometric mean of score
+// × confidence), then the name. A robot acts on evidence before guesses.
 void SortMatches(google::protobuf::RepeatedPtrField<v1::ObjectMatch>* matches, uint32_t limit) {
-  std::sort(matches->begin(), matches->end(),
-            [](const v1::ObjectMatch& a, const v1::ObjectMatch& b) {
-              if (a.rank() != b.rank()) return a.rank() > b.rank();
-              return a.object() < b.object();
-            });
+  std::vector<std::pair<int, v1::ObjectMatch*>> keyed;
+  keyed.reserve(static_cast<size_t>(matches->size()));
+  for (auto& m : *matches) keyed.emplace_back(InferredCount(m), &m);
+  std::sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) {
+    if (a.first != b.first) return a.first < b.first;
+    if (a.second->rank() != b.second->rank()) return a.second->rank() > b.second->rank();
+    return a.second->object() < b.second->object();
+  });
+  google::protobuf::RepeatedPtrField<v1::ObjectMatch> sorted;
+  sorted.Reserve(matches->size());
+  for (auto& [n, m] : keyed) *sorted.Add() = std::move(*m);
+  matches->Swap(&sorted);
   if (limit > 0 && static_cast<uint32_t>(matches->size()) > limit) {
     matches->DeleteSubrange(static_cast<int>(limit), matches->size() - static_cast<int>(limit));
   }

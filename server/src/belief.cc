@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <map>
 
 namespace roar::server {
@@ -36,24 +37,32 @@ bool ParseSource(const std::string& name, Source* out) {
 
 Belief BeliefOfCurrent(const std::vector<Evidence>& current) {
   Belief b;
-  double weighted = 0;
+  double weighted = 0, squares = 0;
   for (const Evidence& e : current) {
     weighted += e.score * e.weight;
+    squares += e.score * e.score * e.weight;
     b.total_weight += e.weight;
     ++b.observation_count;
-    ++b.per_source[static_cast<int>(e.source)];
+    auto& n = b.per_source[static_cast<int>(e.source)];
+    if (n < UINT16_MAX) ++n;
     b.last_observed_us = std::max(b.last_observed_us, e.observed_at_us);
   }
   if (b.total_weight > 0) {
     b.score = weighted / b.total_weight;
-    b.confidence = 1.0 - std::pow(2.0, -b.total_weight);
+    const double var = std::max(0.0, squares / b.total_weight - b.score * b.score);
+    b.confidence = (1.0 - std::pow(2.0, -b.total_weight)) * std::max(0.0, 1.0 - 4.0 * var);
   }
   return b;
 }
 
 Belief ComputeBelief(const std::vector<Evidence>& evidence) {
   std::map<std::pair<std::string, Source>, const Evidence*> newest;
+  std::vector<Evidence> current;
   for (const Evidence& e : evidence) {
+    if (e.source == Source::kExecution) {
+      current.push_back(e);  // every execution is a trial of its own
+      continue;
+    }
     auto [it, inserted] = newest.try_emplace({e.site, e.source}, &e);
     const Evidence* cur = it->second;
     if (!inserted && (e.observed_at_us > cur->observed_at_us ||
@@ -61,8 +70,6 @@ Belief ComputeBelief(const std::vector<Evidence>& evidence) {
       it->second = &e;
     }
   }
-  std::vector<Evidence> current;
-  current.reserve(newest.size());
   for (const auto& [key, e] : newest) current.push_back(*e);
   return BeliefOfCurrent(current);
 }

@@ -32,27 +32,30 @@ struct Evidence {
 struct Belief {
   // Weighted mean of the current observations' scores.
   double score = 0;
-  // 1 - 2^(-total weight).
+  // (1 - 2^(-total weight)) * (1 - 4 * weighted variance of the scores).
   double confidence = 0;
   // Sum of the current observations' weights.
   double total_weight = 0;
   // Number of current observations.
   uint32_t observation_count = 0;
-  // Current observations per source (indexed by Source).
+  // Current observations per source (indexed by Source; saturates at 65535).
   std::array<uint16_t, kSourceCount> per_source{};
   // Newest observation time (microseconds since the epoch).
   int64_t last_observed_us = 0;
 };
 
-// The rule. The current observations of a cell are, for each (site, source),
-// its newest one (greatest observed_at, then greatest id). Then
+// The rule (sql/migrations/006_calibrated_knowledge.sql). The current
+// observations of a cell are, for each (site, source) of a statement (every
+// source but execution), its newest one (greatest observed_at, then greatest
+// id), and every execution outcome. Then
 //   score      = sum(w_i * s_i) / sum(w_i)
-//   confidence = 1 - 2^(-sum(w_i))
-// `evidence` may hold superseded observations; they are ignored.
+//   confidence = (1 - 2^(-sum(w_i))) * (1 - 4 * var),
+//   var        = sum(w_i * s_i^2) / sum(w_i) - score^2
+// `evidence` may hold superseded statements; they are ignored.
 Belief ComputeBelief(const std::vector<Evidence>& evidence);
 
-// The same rule for evidence that is already current (one per site and
-// source), as roar.current_observations returns it.
+// The same rule for evidence that is already current (as
+// roar.current_observations returns it).
 Belief BeliefOfCurrent(const std::vector<Evidence>& current);
 
 }  // namespace roar::server

@@ -70,28 +70,6 @@ absl::Status CheckLearner(const std::string& name, const std::map<std::string, s
   return absl::OkStatus();
 }
 
-// Promotion: a candidate replaces the active model if its validation metric
-// is not worse than the one stored with the active model; compared on the
-// same metric (AUC on labelled cells or MRR on positive ones, whichever the
-// validation slice allowed), else on the held-out AUC every model has.
-Promotion Decide(const std::map<std::string, double>& candidate, const std::string& metric,
-                 const ActiveModel& active) {
-  if (active.version == 0) return {true, "no model was active"};
-  for (const std::string& name : {metric, std::string(kHeldOutAuc)}) {
-    auto c = candidate.find(name);
-    auto a = active.metrics.find(name);
-    if (c == candidate.end() || a == active.metrics.end() || !std::isfinite(a->second)) continue;
-    if (!std::isfinite(c->second)) continue;
-    if (c->second >= a->second) {
-      return {true, absl::StrFormat("%s %.4f >= %.4f of model %d", name, c->second, a->second,
-                                    active.version)};
-    }
-    return {false, absl::StrFormat("%s %.4f < %.4f of the active model %d", name, c->second,
-                                   a->second, active.version)};
-  }
-  return {false, absl::StrCat("no metric comparable with the active model ", active.version)};
-}
-
 std::string SnapshotJson(const TrainingData& data, size_t features, const TrainingResult& r) {
   nlohmann::json j;
   j["observations"] = data.observations;
@@ -109,6 +87,48 @@ std::string SecondsText(std::chrono::milliseconds d) {
 }
 
 }  // namespace
+
+// The promotion gate: a candidate is promoted only if, on its held-out
+// cells, it beats the no-model baseline (the per-column base rate) in both
+// log-loss and AUC, and is worse than the active model (as stored with it) in
+// neither: a tie promotes, the same quality with the newer evidence (an
+// active model that has no log-loss, from before calibration, is compared on
+// AUC).
+// The worker has already refused too little evidence (the job is skipped).
+Promotion DecidePromotion(const std::map<std::string, double>& candidate,
+                          const ActiveModel& active) {
+  auto get = [](const std::map<std::string, double>& m, const char* name) {
+    auto it = m.find(name);
+    return it == m.end() ? std::nan("") : it->second;
+  };
+  const double ll = get(candidate, kLogLoss), auc = get(candidate, kHeldOutAuc);
+  const double base_ll = get(candidate, kBaseLogLoss), base_auc = get(candidate, kBaseAuc);
+  if (!std::isfinite(ll) || !std::isfinite(auc) || !std::isfinite(base_ll) ||
+      !std::isfinite(base_auc)) {
+    return {false, "its held-out log-loss and AUC could not be measured"};
+  }
+  if (!(ll < base_ll) || !(auc > base_auc)) {
+    return {false, absl::StrFormat("not better than the base rate per column: log-loss %.4f "
+                                   "(base rate %.4f), AUC %.4f (base rate %.4f)",
+                                   ll, base_ll, auc, base_auc)};
+  }
+  std::string versus_base = absl::StrFormat("log-loss %.4f < %.4f and AUC %.4f > %.4f of the base rate",
+                                            ll, base_ll, auc, base_auc);
+  if (active.version == 0) return {true, absl::StrCat(versus_base, "; no model was active")};
+  const double active_ll = get(active.metrics, kLogLoss);
+  const double active_auc = get(active.metrics, kHeldOutAuc);
+  if (std::isfinite(active_auc) && auc < active_auc) {
+    return {false, absl::StrFormat("AUC %.4f below %.4f of the active model %d", auc, active_auc,
+                                   active.version)};
+  }
+  if (std::isfinite(active_ll) && ll > active_ll) {
+    return {false, absl::StrFormat("log-loss %.4f above %.4f of the active model %d", ll,
+                                   active_ll, active.version)};
+  }
+  return {true, absl::StrFormat("%s; at least as good as the active model %d (log-loss %.4f, "
+                                "AUC %.4f)",
+                                versus_base, active.version, active_ll, active_auc)};
+}
 
 absl::StatusOr<std::vector<int>> ResolveTrainingCpus(const std::string& spec) {
   cpu_set_t allowed;
@@ -329,7 +349,15 @@ struct Learning::Impl {
     last_training = SteadyClock::now();
     log::Info("training_started").Kv("job", id).Kv("learner", spec.learner).Kv("trigger", spec.trigger);
     absl::Status s = Train(id, spec, token);
-    if (!s.ok()) {
+    if (!s.ok() && s.code() == absl::StatusCode::kFailedPrecondition && !token.stop_requested()) {
+      // Too little evidence to judge a model: skipped, nothing changed.
+      Log(std::string(s.message()), 1.0);
+      log::Info("training_ended").Kv("job", id).Kv("state", "skipped").Kv("reason", s.message());
+      if (absl::Status e = store.EndJob(id, "skipped", std::string(s.message()), LogCopy());
+          !e.ok()) {
+        log::Warning("training_end_not_recorded").Kv("job", id).Kv("error", e.ToString());
+      }
+    } else if (!s.ok()) {
       bool cancelled = s.code() == absl::StatusCode::kCancelled || token.stop_requested();
       std::string error;
       {
@@ -426,8 +454,9 @@ struct Learning::Impl {
     record.training_size = trained.cells;
     record.data_snapshot = SnapshotJson(data, features, trained);
     record.metrics = trained.metrics;
+    record.reliability_json = trained.reliability_json;
     auto rule = [&](const ActiveModel& active) {
-      return Decide(trained.metrics, trained.metric, active);
+      return DecidePromotion(trained.metrics, active);
     };
     auto write_started = SteadyClock::now();
     std::string outcome;
@@ -599,9 +628,12 @@ absl::StatusOr<v1::Job> Learning::CancelJob(const v1::CancelJobRequest& request,
   switch (job.state()) {
     case v1::JOB_STATE_SUCCEEDED:
     case v1::JOB_STATE_FAILED:
-      return absl::FailedPreconditionError(
-          absl::StrCat("job ", id, " already ",
-                       job.state() == v1::JOB_STATE_SUCCEEDED ? "succeeded" : "failed"));
+    case v1::JOB_STATE_SKIPPED:
+      return absl::FailedPreconditionError(absl::StrCat(
+          "job ", id, " already ",
+          job.state() == v1::JOB_STATE_SUCCEEDED
+              ? "succeeded"
+              : (job.state() == v1::JOB_STATE_SKIPPED ? "ended skipped" : "failed")));
     case v1::JOB_STATE_RUNNING:
       if (!here) {
         return absl::FailedPreconditionError(

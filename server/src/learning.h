@@ -8,11 +8,13 @@
 #include <sys/types.h>
 
 #include <chrono>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "learning_store.h"
 #include "roar/server/server.h"
 #include "roar/v1/learner.pb.h"
 
@@ -27,6 +29,13 @@ namespace roar::server {
 // counts as busy and they go to an idle one (bench/RESULTS.md, Background
 // learning: p99 ratio 0.78-0.79 against 1.00-1.03 under SCHED_IDLE).
 absl::Status LowerPriority(pid_t task, int nice, const std::vector<int>& cpus = {});
+
+// The promotion gate (README "Promotion"): a candidate with these held-out
+// metrics is promoted only if it beats the per-column base rate in both
+// log-loss and AUC and is worse than the active model (its stored metrics)
+// in neither; the reason says which comparison decided.
+Promotion DecidePromotion(const std::map<std::string, double>& candidate,
+                          const ActiveModel& active);
 
 // Thread-safe. Every model it stores is a row of roar.models with its
 // predictions; a job that fails or is cancelled changes no model.

@@ -72,6 +72,7 @@ v1::JobState JobStateOf(const std::string& s) {
   if (s == "succeeded") return v1::JOB_STATE_SUCCEEDED;
   if (s == "failed") return v1::JOB_STATE_FAILED;
   if (s == "cancelled") return v1::JOB_STATE_CANCELLED;
+  if (s == "skipped") return v1::JOB_STATE_SKIPPED;
   return v1::JOB_STATE_UNSPECIFIED;
 }
 
@@ -100,7 +101,22 @@ v1::Job JobOf(const pqxx::row& r) {
 constexpr const char* kModelColumns =
     "SELECT version, learner, parameters::text, training_size, data_snapshot::text, "
     "metrics::text, extract(epoch FROM trained_at), active, status, coalesce(reason, ''), "
-    "prediction_count, predictions_pruned_at IS NOT NULL FROM roar.models ";
+    "prediction_count, predictions_pruned_at IS NOT NULL, calibration::text FROM roar.models ";
+
+// Reliability bins from the JSON array of a model's calibration column.
+void ParseBins(const Json& bins, google::protobuf::RepeatedPtrField<v1::ReliabilityBin>* out) {
+  if (!bins.is_array()) return;
+  for (const Json& b : bins) {
+    if (!b.is_object()) continue;
+    auto* bin = out->Add();
+    bin->set_lower(b.value("lower", 0.0));
+    bin->set_upper(b.value("upper", 0.0));
+    bin->set_mean_predicted(b.value("mean_predicted", 0.0));
+    bin->set_observed_rate(b.value("observed_rate", 0.0));
+    bin->set_weight(b.value("weight", 0.0));
+    bin->set_count(b.value("count", uint64_t{0}));
+  }
+}
 
 v1::Model ModelOf(const pqxx::row& r) {
   v1::Model m;
@@ -116,6 +132,11 @@ v1::Model ModelOf(const pqxx::row& r) {
   m.set_reason(r[9].as<std::string>());
   m.set_prediction_count(r[10].as<uint64_t>());
   m.set_predictions_pruned(r[11].as<bool>());
+  Json calibration = Json::parse(r[12].as<std::string>(), nullptr, /*allow_exceptions=*/false);
+  if (calibration.is_object()) {
+    ParseBins(calibration.value("model", Json()), m.mutable_reliability());
+    ParseBins(calibration.value("base_rate", Json()), m.mutable_base_rate_reliability());
+  }
   return m;
 }
 
@@ -423,12 +444,14 @@ absl::StatusOr<StoredModel> LearningStore::StoreModel(
         stored.version =
             tx.exec_params1(
                   "INSERT INTO roar.models (learner, parameters, training_size, data_snapshot, "
-                  "metrics, status, reason, prediction_count) "
-                  "VALUES ($1, $2::jsonb, $3, $4::jsonb, $5::jsonb, $6, $7, $8) RETURNING version",
+                  "metrics, status, reason, prediction_count, calibration) "
+                  "VALUES ($1, $2::jsonb, $3, $4::jsonb, $5::jsonb, $6, $7, $8, "
+                  "coalesce(nullif($9, '')::jsonb, '{}')) RETURNING version",
                   model.learner, Json(model.parameters).dump(),
                   static_cast<int64_t>(model.training_size), model.data_snapshot,
                   Json(model.metrics).dump(), stored.promotion.promote ? "promoted" : "rejected",
-                  stored.promotion.reason, static_cast<int64_t>(predictions.size()))[0]
+                  stored.promotion.reason, static_cast<int64_t>(predictions.size()),
+                  model.reliability_json)[0]
                 .as<int64_t>();
         {
           pqxx::stream_to copy(tx, "roar.predictions",

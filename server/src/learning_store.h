@@ -47,6 +47,7 @@ struct ModelRecord {
   uint64_t training_size = 0;
   std::string data_snapshot;  // JSON text
   std::map<std::string, double> metrics;
+  std::string reliability_json;  // TrainingResult::reliability_json
 };
 
 // The active model's version (0: none) and its held-out metrics.

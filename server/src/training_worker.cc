@@ -19,6 +19,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 
@@ -203,6 +204,7 @@ std::string EncodeResult(const TrainingResult& r) {
   w.U64(r.objects);
   w.U64(r.predictions.size());
   for (const auto& p : r.predictions) w.Cell(p.object, p.action, p.role, p.score, p.confidence);
+  w.Str(r.reliability_json);
   return w.Frame(kResult);
 }
 
@@ -217,7 +219,7 @@ bool DecodeResult(std::string_view payload, TrainingResult* r) {
   for (auto& p : r->predictions) {
     if (!in.Cell(&p.object, &p.action, &p.role, &p.score, &p.confidence)) return false;
   }
-  return in.done();
+  return in.Str(&r->reliability_json) && in.done();
 }
 
 // ------------------------------------------------------------ the worker
@@ -288,6 +290,25 @@ std::vector<CellPrediction> PredictMissing(const learners::Model& model,
   return out;
 }
 
+nlohmann::json BinsJson(const std::vector<learners::CalibrationBin>& bins) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& b : bins) {
+    out.push_back({{"lower", b.lower},
+                   {"upper", b.upper},
+                   {"mean_predicted", b.mean_predicted},
+                   {"observed_rate", b.observed_rate},
+                   {"weight", b.weight},
+                   {"count", b.count}});
+  }
+  return out;
+}
+
+std::string ReliabilityJson(const learners::ValidationReport& report) {
+  return nlohmann::json{{"model", BinsJson(report.calibration.bins)},
+                        {"base_rate", BinsJson(report.base_calibration.bins)}}
+      .dump();
+}
+
 absl::StatusOr<TrainingResult> Train(const TrainingRequest& request, int out) {
   auto phase = [&](const std::string& text, double progress) {
     Writer w;
@@ -315,20 +336,58 @@ absl::StatusOr<TrainingResult> Train(const TrainingRequest& request, int out) {
   if (tensor.cells().empty()) return absl::FailedPreconditionError("no facts to learn from");
   ROAR_ASSIGN_OR_RETURN(auto learner, learners::MakeLearner(request.learner));
 
+  size_t holding = 0;
+  for (const auto& c : tensor.cells()) holding += c.score >= 0.5;
+  const size_t not_holding = tensor.cells().size() - holding;
+  const double fraction = ValidationFraction(request.validation_fraction, holding);
+  // The gate needs enough held-out cells that hold; see it before fitting.
+  if (static_cast<double>(holding) * fraction < static_cast<double>(kGateMinPositives)) {
+    return absl::FailedPreconditionError(absl::StrFormat(
+        "not enough evidence: %d known cells (%d holding, %d negatives); a model is judged on "
+        "at least %d withheld cells that hold (%.0f%% of them are withheld: at least %d holding "
+        "cells are needed); nothing was promoted",
+        tensor.cells().size(), holding, not_holding, kGateMinPositives, 100 * fraction,
+        static_cast<size_t>(std::ceil(static_cast<double>(kGateMinPositives) / fraction))));
+  }
   phase(absl::StrFormat("validating %s on %d cells of %d objects (%.0f%% withheld)",
                         request.learner, tensor.cells().size(), tensor.objects().size(),
-                        100 * request.validation_fraction),
+                        100 * fraction),
         0.05);
-  ROAR_ASSIGN_OR_RETURN(
-      learners::ValidationReport report,
-      learners::Validate(*learner, tensor, fit_options(0.05, 0.45), request.validation_fraction));
+  ROAR_ASSIGN_OR_RETURN(learners::ValidationReport report,
+                        learners::Validate(*learner, tensor, fit_options(0.05, 0.45), fraction));
+  const size_t negatives = report.known_negatives + report.unobserved_sampled;
+  if (report.positives < kGateMinPositives || negatives < kGateMinNegatives) {
+    return absl::FailedPreconditionError(absl::StrFormat(
+        "not enough evidence: %d known cells (%d holding, %d negatives); the validation withheld "
+        "%d holding and %d not holding cells (%d known negatives, %d unobserved), the gate needs "
+        "at least %d and %d; nothing was promoted",
+        tensor.cells().size(), holding, not_holding, report.positives, negatives,
+        report.known_negatives, report.unobserved_sampled, kGateMinPositives,
+        kGateMinNegatives));
+  }
   TrainingResult result;
-  result.metrics = {{kHeldOutAuc, report.auc}, {"withheld", static_cast<double>(report.withheld)}};
+  const auto& cal = report.calibration;
+  const auto& base = report.base_calibration;
+  result.metrics = {{kHeldOutAuc, report.auc},
+                    {kBaseAuc, report.base_auc},
+                    {kLogLoss, cal.log_loss},
+                    {kBrier, cal.brier},
+                    {kEce, cal.ece},
+                    {kBaseLogLoss, base.log_loss},
+                    {kBaseBrier, base.brier},
+                    {kBaseEce, base.ece},
+                    {"withheld", static_cast<double>(report.withheld)},
+                    {kHeldOutPositives, static_cast<double>(report.positives)},
+                    {kHeldOutKnownNegatives, static_cast<double>(report.known_negatives)},
+                    {kHeldOutUnobserved, static_cast<double>(report.unobserved_sampled)}};
   if (std::isfinite(report.metric.value)) result.metrics[report.metric.name] = report.metric.value;
   result.metric = report.metric.name;
+  result.reliability_json = ReliabilityJson(report);
 
-  phase(absl::StrFormat("validation: %s %.4f, held-out AUC %.4f on %d withheld cells; fitting",
-                        report.metric.name, report.metric.value, report.auc, report.withheld),
+  phase(absl::StrFormat("validation: held-out AUC %.4f (base rate %.4f), log-loss %.4f (base rate "
+                        "%.4f), ECE %.4f on %d withheld cells and %d unobserved; fitting",
+                        report.auc, report.base_auc, cal.log_loss, base.log_loss, cal.ece,
+                        report.withheld, report.unobserved_sampled),
         0.45);
   ROAR_ASSIGN_OR_RETURN(auto model, learner->Fit(tensor, fit_options(0.45, 0.85)));
   auto params = model->params();
@@ -343,6 +402,7 @@ absl::StatusOr<TrainingResult> Train(const TrainingRequest& request, int out) {
 }
 
 // ------------------------------------------------------------ the server's side
+
 
 std::string SignalName(int sig) {
   const char* abbrev = sigabbrev_np(sig);
@@ -578,6 +638,12 @@ int TrainingWorkerMain(int in, int out) {
   absl::StatusOr<TrainingResult> result = Train(request, out);
   if (!result.ok()) return fail(result.status());
   return WriteAll(out, EncodeResult(*result)) ? 0 : 1;
+}
+
+double ValidationFraction(double configured, size_t holding_cells) {
+  const double wanted = static_cast<double>(kGateMinPositives + 5) /
+                        static_cast<double>(std::max<size_t>(1, holding_cells));
+  return std::clamp(std::max(configured, wanted), configured, std::max(configured, 0.3));
 }
 
 }  // namespace roar::server

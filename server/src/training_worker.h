@@ -37,9 +37,31 @@ struct TrainingFeature {
   double value = 0;
 };
 
-// The metric every model has: AUC of withheld known cells against unobserved
-// ones (the promotion's fallback).
+// The held-out figures every model stores (metrics by these names): on the
+// validation fit's held-out cells (withheld known cells and a weighted sample
+// of unobserved ones), its AUC and calibration, and the same of the
+// per-column base rate; how many held-out cells of each kind there were.
 inline constexpr const char* kHeldOutAuc = "held_out_auc";
+inline constexpr const char* kLogLoss = "log_loss";
+inline constexpr const char* kBrier = "brier";
+inline constexpr const char* kEce = "ece";
+inline constexpr const char* kBaseAuc = "base_auc";
+inline constexpr const char* kBaseLogLoss = "base_log_loss";
+inline constexpr const char* kBaseBrier = "base_brier";
+inline constexpr const char* kBaseEce = "base_ece";
+inline constexpr const char* kHeldOutPositives = "held_out_positives";
+inline constexpr const char* kHeldOutKnownNegatives = "held_out_known_negatives";
+inline constexpr const char* kHeldOutUnobserved = "held_out_unobserved";
+
+// The promotion gate's minimum evidence: a model is judged only on at least
+// this many held-out cells that hold and as many that do not.
+inline constexpr size_t kGateMinPositives = 20;
+inline constexpr size_t kGateMinNegatives = 20;
+
+// The share of the known cells withheld to validate a fit: `configured`
+// (0.1 by default), raised up to 0.3 when fewer would leave fewer than
+// kGateMinPositives + 5 holding cells to judge it on.
+double ValidationFraction(double configured, size_t holding_cells);
 
 // What a worker learns from and how.
 struct TrainingRequest {
@@ -66,6 +88,10 @@ struct TrainingResult {
   uint64_t cells = 0;
   uint64_t objects = 0;
   std::vector<CellPrediction> predictions;
+  // The reliability diagram of the held-out cells, as JSON: {"model": [bins],
+  // "base_rate": [bins]}, each bin {lower, upper, mean_predicted,
+  // observed_rate, weight, count}.
+  std::string reliability_json;
 };
 
 // What the worker reports while it runs: a phase (a line of the job's log)

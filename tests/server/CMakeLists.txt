@@ -17,7 +17,8 @@ roar_test(server_change_feed_test SOURCES change_feed_test.cc
 roar_test(server_sites_test SOURCES sites_test.cc
           DEPENDS roar::server roar::client PkgConfig::PQXX TIMEOUT 600)
 roar_test(server_learning_test SOURCES learning_test.cc
-          DEPENDS roar::server roar::client PkgConfig::PQXX)
+          DEPENDS roar::server roar::client PkgConfig::PQXX
+          INCLUDES "${PROJECT_SOURCE_DIR}/server/src")
 roar_test(server_training_worker_test SOURCES training_worker_test.cc
           DEPENDS roar::server INCLUDES "${PROJECT_SOURCE_DIR}/server/src")
 roar_test(server_learning_store_test SOURCES learning_store_test.cc

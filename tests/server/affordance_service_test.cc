@@ -135,6 +135,61 @@ TEST_F(Table2, BananaAndCarrotBothReplaceTheCucumberRankedByEvidence) {
   EXPECT_EQ(with_knife.rejected(0).missing_size(), 3);
 }
 
+// The README's confidence formula is what the server serves: repeated
+// executions raise a fact's confidence, a failure lowers it.
+TEST_F(Table2, RepeatedExecutionsRaiseAFactsConfidenceAndAFailureLowersIt) {
+  auto confidence_of_cut = [&](double* score) {
+    auto r = client_->GetAffordances("banana");
+    EXPECT_TRUE(r.ok()) << r.status();
+    for (const auto& a : r->affordances()) {
+      if (a.predicate() == "cutObj") {
+        if (score != nullptr) *score = a.score();
+        return a.confidence();
+      }
+    }
+    return -1.0;
+  };
+  EXPECT_DOUBLE_EQ(confidence_of_cut(nullptr), 0.5) << "one import";
+  Observe("banana", "cut", "null", 1.0, 1.0, v1::SOURCE_EXECUTION);
+  ASSERT_TRUE(WaitFor([&] { return confidence_of_cut(nullptr) > 0.5; }));
+  EXPECT_NEAR(confidence_of_cut(nullptr), 0.75, 1e-12);
+  Observe("banana", "cut", "null", 1.0, 1.0, v1::SOURCE_EXECUTION);
+  ASSERT_TRUE(WaitFor([&] { return confidence_of_cut(nullptr) > 0.75; }));
+  EXPECT_NEAR(confidence_of_cut(nullptr), 0.875, 1e-12) << "each execution counts";
+  Observe("banana", "cut", "null", 0.0, 1.0, v1::SOURCE_EXECUTION);
+  ASSERT_TRUE(WaitFor([&] { return confidence_of_cut(nullptr) < 0.875; }));
+  double score = 0;
+  EXPECT_NEAR(confidence_of_cut(&score), 0.9375 * 0.25, 1e-12) << "(1 - 2^-4)(1 - 4 var)";
+  EXPECT_NEAR(score, 0.75, 1e-12);
+  // The SQL view says the same.
+  auto q = Psql(db_,
+                "SELECT round(confidence::numeric, 9) FROM roar.facts WHERE object = 'banana' "
+                "AND action = 'cut' AND role = 'null'");
+  ASSERT_EQ(q.exit_code, 0) << q.err;
+  EXPECT_EQ(q.out, "0.234375000\n");
+}
+
+// Candidates holding every required predicate as a fact rank before those
+// that rely on an inferred one, however sure the model is.
+TEST_F(Table2, FactsOutrankPredictionsInTheRanking) {
+  auto psql = Psql(db_,
+                   "INSERT INTO roar.objects(name) VALUES ('ladle');"
+                   "INSERT INTO roar.models(version, learner) VALUES (8, 'ha');"
+                   "INSERT INTO roar.predictions VALUES (8, 'ladle', 'stir', 'with', 0.99, 0.99);"
+                   "SELECT roar.activate_model(8);");
+  ASSERT_EQ(psql.exit_code, 0) << psql.err;
+  ASSERT_TRUE(WaitFor([&] {
+    auto a = client_->GetAffordances("ladle");
+    return a.ok() && a->affordances_size() == 1;
+  }));
+  auto r = Substitutes("spoon", {"ladle", "knife"});
+  ASSERT_EQ(r.substitutes_size(), 2) << r.DebugString();
+  EXPECT_EQ(r.substitutes(0).object(), "knife") << "a fact of confidence 0.5 first";
+  EXPECT_EQ(r.substitutes(1).object(), "ladle");
+  EXPECT_GT(r.substitutes(1).rank(), r.substitutes(0).rank()) << "though its rank is higher";
+  EXPECT_EQ(r.substitutes(1).evidence(0).provenance(), v1::PROVENANCE_INFERRED);
+}
+
 TEST_F(Table2, WhenNothingQualifiesTheAnswerNamesTheUnmetPredicate) {
   // The knife cuts and stirs; the spoon in the scene only stirs.
   auto r = Substitutes("knife", {"spoon", "board", "banana"});

@@ -1,7 +1,10 @@
 // The belief rule: the C++ implementation agrees with the SQL view roar.facts
-// on random evidence, and follows the documented formula.
+// on random evidence, and follows the documented formula (README
+// "Confidence"): statements count once per site and source, every execution
+// counts, repeated successes raise the confidence and a failure lowers it.
 #include "belief.h"
 
+#include <cmath>
 #include <pqxx/pqxx>
 #include <random>
 
@@ -11,20 +14,64 @@
 namespace roar::server {
 namespace {
 
-TEST(Belief, WeightedMeanOfEachSitesAndSourcesNewest) {
+// The README's formula: (1 - 2^(-W)) * (1 - 4 var).
+double Documented(const std::vector<std::pair<double, double>>& score_weight) {
+  double w = 0, ws = 0, wss = 0;
+  for (auto [score, weight] : score_weight) {
+    w += weight;
+    ws += weight * score;
+    wss += weight * score * score;
+  }
+  const double mean = ws / w, var = wss / w - mean * mean;
+  return (1 - std::pow(2.0, -w)) * (1 - 4 * var);
+}
+
+TEST(Belief, StatementsCountOncePerSiteAndSourceExecutionsEveryTime) {
   std::vector<Evidence> ev = {
       {"a", Source::kImport, 1.0, 1.0, 100, 1},
       {"a", Source::kImport, 0.0, 1.0, 200, 2},  // supersedes id 1
       {"a", Source::kExecution, 0.5, 2.0, 150, 3},
-      {"b", Source::kImport, 1.0, 1.0, 50, 1},  // another site: counts
+      {"a", Source::kExecution, 1.0, 1.0, 160, 4},  // another trial: counts too
+      {"b", Source::kImport, 1.0, 1.0, 50, 1},      // another site: counts
   };
   Belief b = ComputeBelief(ev);
-  EXPECT_NEAR(b.score, (0.0 * 1 + 0.5 * 2 + 1.0 * 1) / 4, 1e-12);
-  EXPECT_NEAR(b.confidence, 1 - std::pow(2.0, -4.0), 1e-12);
-  EXPECT_EQ(b.observation_count, 3u);
+  EXPECT_NEAR(b.score, (0.0 * 1 + 0.5 * 2 + 1.0 * 1 + 1.0 * 1) / 5, 1e-12);
+  EXPECT_NEAR(b.confidence, Documented({{0, 1}, {0.5, 2}, {1, 1}, {1, 1}}), 1e-12);
+  EXPECT_EQ(b.observation_count, 4u);
   EXPECT_EQ(b.per_source[static_cast<int>(Source::kImport)], 2);
-  EXPECT_EQ(b.per_source[static_cast<int>(Source::kExecution)], 1);
+  EXPECT_EQ(b.per_source[static_cast<int>(Source::kExecution)], 2);
   EXPECT_EQ(b.last_observed_us, 200);
+}
+
+TEST(Belief, RepeatedExecutionsRaiseTheConfidenceAndAFailureLowersIt) {
+  std::vector<Evidence> ev = {{"a", Source::kImport, 1.0, 1.0, 100, 1}};
+  double last = ComputeBelief(ev).confidence;
+  EXPECT_DOUBLE_EQ(last, 0.5);
+  for (int i = 0; i < 5; ++i) {
+    ev.push_back({"a", Source::kExecution, 1.0, 1.0, 200 + i, 2 + i});
+    const double now = ComputeBelief(ev).confidence;
+    EXPECT_GT(now, last) << "execution " << i + 1;
+    last = now;
+  }
+  EXPECT_NEAR(last, 1 - std::pow(2.0, -6), 1e-12) << "the README's 0.98";
+  ev.push_back({"a", Source::kExecution, 0.0, 1.0, 300, 9});
+  Belief failed = ComputeBelief(ev);
+  EXPECT_LT(failed.confidence, last);
+  EXPECT_LT(failed.score, 1.0);
+  // The README's example: one import, two successes (0.875), then one failure.
+  std::vector<Evidence> example = {{"a", Source::kImport, 1.0, 1.0, 1, 1},
+                                   {"a", Source::kExecution, 1.0, 1.0, 2, 2},
+                                   {"a", Source::kExecution, 1.0, 1.0, 3, 3}};
+  EXPECT_NEAR(ComputeBelief(example).confidence, 0.875, 1e-12);
+  example.push_back({"a", Source::kExecution, 0.0, 1.0, 4, 4});
+  Belief b = ComputeBelief(example);
+  EXPECT_NEAR(b.score, 0.75, 1e-12);
+  EXPECT_NEAR(b.confidence, 0.9375 * 0.25, 1e-12);
+  // Evidence split half and half: no confidence at all.
+  EXPECT_NEAR(ComputeBelief({{"a", Source::kImport, 1.0, 1.0, 1, 1},
+                             {"a", Source::kManual, 0.0, 1.0, 2, 2}})
+                  .confidence,
+              0.0, 1e-12);
 }
 
 TEST(Belief, TiesInTimeAreBrokenByTheGreaterId) {

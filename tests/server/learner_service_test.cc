@@ -79,12 +79,12 @@ TEST_F(LearnerService, ARetriedRequestStartsOneJob) {
   EXPECT_EQ(client_->ListJobs(1)->jobs_size(), 1);
 }
 
-TEST_F(LearnerService, AJobWithoutFactsFailsAndSaysWhy) {
+TEST_F(LearnerService, AJobWithoutFactsIsSkippedAndSaysWhy) {
   auto job = Start("ha");
   ROAR_ASSERT_OK(job);
   auto done = WaitForJob(*client_, job->job_id());
   ROAR_ASSERT_OK(done);
-  EXPECT_EQ(done->state(), v1::JOB_STATE_FAILED);
+  EXPECT_EQ(done->state(), v1::JOB_STATE_SKIPPED);
   EXPECT_EQ(done->error(), "no facts to learn from");
   EXPECT_EQ(done->model_version(), 0);
   EXPECT_TRUE(done->has_finished_at());
@@ -104,7 +104,8 @@ TEST_F(LearnerService, ASucceededJobNamesItsModelAndLogsItsPhases) {
   std::string log;
   for (const auto& line : done->log()) log += line + "\n";
   for (const char* phase : {"reading the training data", "validating mmr", "fitting",
-                            "predicting", "storing the model", "promoted: no model was active"}) {
+                            "predicting", "storing the model", "promoted: log-loss",
+                            "of the base rate; no model was active"}) {
     EXPECT_NE(log.find(phase), std::string::npos) << phase << "\n" << log;
   }
   auto models = client_->ListModels();

@@ -103,7 +103,7 @@ inline absl::Status ObserveCells(Client& client, const std::vector<TestCell>& ce
   return absl::OkStatus();
 }
 
-// Waits for a job to end (succeeded, failed or cancelled) and returns it.
+// Waits for a job to end (succeeded, failed, cancelled or skipped) and returns it.
 inline absl::StatusOr<v1::Job> WaitForJob(Client& client, const std::string& id,
                                           std::chrono::seconds timeout = std::chrono::seconds(60)) {
   absl::StatusOr<v1::Job> job;
@@ -111,7 +111,8 @@ inline absl::StatusOr<v1::Job> WaitForJob(Client& client, const std::string& id,
       [&] {
         job = client.GetJob(id);
         return !job.ok() || job->state() == v1::JOB_STATE_SUCCEEDED ||
-               job->state() == v1::JOB_STATE_FAILED || job->state() == v1::JOB_STATE_CANCELLED;
+               job->state() == v1::JOB_STATE_FAILED || job->state() == v1::JOB_STATE_CANCELLED ||
+               job->state() == v1::JOB_STATE_SKIPPED;
       },
       timeout);
   return job;

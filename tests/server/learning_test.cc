@@ -15,10 +15,12 @@
 #include <fstream>
 #include <sstream>
 #include <pqxx/pqxx>
+#include <random>
 #include <thread>
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
+#include "learning.h"
 #include "learning_helpers.h"
 
 namespace roar::server {
@@ -202,11 +204,12 @@ TEST(Learning, AWorseModelIsNotPromotedAndRollbackRestoresTheEarlierAnswers) {
   ROAR_ASSERT_OK(first);
   ASSERT_EQ(first->state(), v1::JOB_STATE_SUCCEEDED) << first->error();
   const int64_t v1 = first->model_version();
-  EXPECT_EQ(ModelOf(client, v1).reason(), "no model was active");
+  const std::string reason = ModelOf(client, v1).reason();
+  EXPECT_NE(reason.find("of the base rate; no model was active"), std::string::npos) << reason;
   ASSERT_TRUE(WaitFor([&] { return Serves(client, objects, v1); }));
   const auto answers = InferredOf(client, objects);
 
-  // One dimension cannot tell THOR's objects apart: worse on validation.
+  // One dimension cannot tell THOR's objects apart: worse than the base rate.
   auto worse = Train(client, "ha", {{"dims", "1"}});
   ROAR_ASSERT_OK(worse);
   ASSERT_EQ(worse->state(), v1::JOB_STATE_SUCCEEDED) << worse->error();
@@ -214,18 +217,15 @@ TEST(Learning, AWorseModelIsNotPromotedAndRollbackRestoresTheEarlierAnswers) {
   v1::Model rejected = ModelOf(client, v2);
   EXPECT_EQ(rejected.status(), "rejected");
   EXPECT_FALSE(rejected.active());
-  EXPECT_NE(rejected.reason().find("of the active model " + std::to_string(v1)),
-            std::string::npos)
-      << rejected.reason();
+  EXPECT_NE(rejected.reason().find("base rate"), std::string::npos) << rejected.reason();
   EXPECT_EQ(ActiveVersion(client), v1);
   EXPECT_EQ(InferredOf(client, objects), answers);
 
-  // An administrator activates it anyway, then rolls back.
+  // An administrator activates it anyway (it predicts less), then rolls back.
   auto activated = client.ActivateModel(v2);
   ROAR_ASSERT_OK(activated);
   EXPECT_TRUE(activated->active());
-  ASSERT_TRUE(WaitFor([&] { return Serves(client, objects, v2); }));
-  EXPECT_NE(InferredOf(client, objects), answers);
+  ASSERT_TRUE(WaitFor([&] { return InferredOf(client, objects) != answers; }));
   auto rolled = client.RollbackModel();
   ROAR_ASSERT_OK(rolled);
   EXPECT_EQ(rolled->version(), v1);
@@ -235,6 +235,112 @@ TEST(Learning, AWorseModelIsNotPromotedAndRollbackRestoresTheEarlierAnswers) {
   // Nothing earlier than model 1.
   EXPECT_EQ(client.RollbackModel().status().code(), absl::StatusCode::kNotFound);
   EXPECT_EQ(client.ActivateModel(999).status().code(), absl::StatusCode::kNotFound);
+}
+
+// The gate on metrics alone: each comparison can refuse.
+TEST(Promotion, AModelMustBeatTheBaseRateAndNotLoseToTheActiveModelInLogLossAndAuc) {
+  std::map<std::string, double> good = {{"log_loss", 0.05}, {"held_out_auc", 0.90},
+                                        {"base_log_loss", 0.08}, {"base_auc", 0.70}};
+  Promotion first = DecidePromotion(good, ActiveModel{});
+  EXPECT_TRUE(first.promote) << first.reason;
+  EXPECT_NE(first.reason.find("no model was active"), std::string::npos) << first.reason;
+  auto worse_ll = good;
+  worse_ll["log_loss"] = 0.09;
+  Promotion p = DecidePromotion(worse_ll, ActiveModel{});
+  EXPECT_FALSE(p.promote) << "no active model does not excuse losing to the base rate";
+  EXPECT_NE(p.reason.find("not better than the base rate"), std::string::npos) << p.reason;
+  auto worse_auc = good;
+  worse_auc["held_out_auc"] = 0.70;
+  EXPECT_FALSE(DecidePromotion(worse_auc, ActiveModel{}).promote) << "a tie is not a win";
+  ActiveModel active{.version = 4, .metrics = {{"log_loss", 0.04}, {"held_out_auc", 0.85}}};
+  Promotion vs_active = DecidePromotion(good, active);
+  EXPECT_FALSE(vs_active.promote);
+  EXPECT_NE(vs_active.reason.find("log-loss 0.0500 above 0.0400 of the active model 4"),
+            std::string::npos)
+      << vs_active.reason;
+  active.metrics = {{"log_loss", 0.06}, {"held_out_auc", 0.95}};
+  EXPECT_NE(DecidePromotion(good, active).reason.find("AUC 0.9000 below 0.9500"),
+            std::string::npos);
+  active.metrics = {{"log_loss", 0.05}, {"held_out_auc", 0.90}};
+  EXPECT_TRUE(DecidePromotion(good, active).promote) << "a tie: the newer evidence wins";
+  active.metrics = {{"log_loss", 0.06}, {"held_out_auc", 0.85}};
+  EXPECT_TRUE(DecidePromotion(good, active).promote);
+  // A model stored before calibration (no log-loss) is compared on AUC.
+  active.metrics = {{"held_out_auc", 0.85}};
+  EXPECT_TRUE(DecidePromotion(good, active).promote);
+  EXPECT_FALSE(DecidePromotion(std::map<std::string, double>{{"held_out_auc", 0.9}}, ActiveModel{})
+                   .promote)
+      << "without calibration figures nothing is promoted";
+}
+
+// Too little evidence: the job ends skipped with the reason, stores no model
+// and leaves what is served as it was.
+TEST(Learning, TooLittleEvidenceSkipsTheJobAndChangesNothing) {
+  std::string db = FreshDatabase();
+  auto server = StartServerWith(LearningServerOptions(db, {"ha"}));
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  std::vector<TestCell> cells;
+  for (int o = 0; o < 10; ++o) {
+    cells.push_back({"fruit" + std::to_string(o), "cut", "null"});
+    cells.push_back({"fruit" + std::to_string(o), "drop", "null"});
+  }
+  ROAR_ASSERT_OK(ObserveCells(client, cells));
+  // A model activated by hand serves one prediction.
+  auto psql = Psql(db,
+                   "INSERT INTO roar.models(version, learner) VALUES (5, 'ha');"
+                   "INSERT INTO roar.predictions VALUES (5, 'fruit0', 'pick place', 'null', 0.8, 0.6);"
+                   "SELECT roar.activate_model(5);");
+  ASSERT_EQ(psql.exit_code, 0) << psql.err;
+  ASSERT_TRUE(WaitFor([&] { return Serves(client, {"fruit0"}, 5); }));
+  const auto before = InferredOf(client, ObjectsOf(cells));
+  for (const char* learner : {"ha", "mmr"}) {
+    auto job = Train(client, learner);
+    ROAR_ASSERT_OK(job);
+    EXPECT_EQ(job->state(), v1::JOB_STATE_SKIPPED) << job->DebugString();
+    EXPECT_EQ(job->model_version(), 0);
+    EXPECT_NE(job->error().find("not enough evidence: 20 known cells (20 holding, 0 negatives)"),
+              std::string::npos)
+        << job->error();
+    EXPECT_NE(job->error().find("at least 20 withheld cells that hold"), std::string::npos)
+        << job->error();
+  }
+  auto models = client.ListModels();
+  ROAR_ASSERT_OK(models);
+  EXPECT_EQ(models->models_size(), 1) << "no model stored";
+  EXPECT_EQ(ActiveVersion(client), 5);
+  EXPECT_EQ(InferredOf(client, ObjectsOf(cells)), before);
+  auto rows = Psql(db, "SELECT state FROM roar.training_jobs ORDER BY id");
+  EXPECT_EQ(rows.out, "skipped\nskipped\n");
+}
+
+// A model no better than the base rate of its column is rejected even with
+// no model active, and nothing is served: one dimension cannot tell THOR's
+// objects apart, and ranks held-out cells worse than the column rates do.
+TEST(Learning, AModelNoBetterThanTheBaseRateIsRejected) {
+  std::string db = FreshDatabase();
+  auto server = StartServerWith(LearningServerOptions(db, {"ha"}));
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  std::vector<TestCell> cells, held_out;
+  ThorAffordances(&cells, &held_out);
+  ROAR_ASSERT_OK(ObserveCells(client, cells));
+  auto job = Train(client, "ha", {{"dims", "1"}});
+  ROAR_ASSERT_OK(job);
+  ASSERT_EQ(job->state(), v1::JOB_STATE_SUCCEEDED) << job->DebugString();
+  v1::Model model = ModelOf(client, job->model_version());
+  EXPECT_EQ(model.status(), "rejected") << model.reason();
+  EXPECT_FALSE(model.active());
+  EXPECT_NE(model.reason().find("not better than the base rate per column"), std::string::npos)
+      << model.reason();
+  EXPECT_EQ(ActiveVersion(client), 0);
+  EXPECT_TRUE(InferredOf(client, ObjectsOf(cells)).empty());
+  // Its calibration is stored and reported all the same.
+  for (const char* m : {"log_loss", "brier", "ece", "base_log_loss", "base_auc", "held_out_auc"}) {
+    EXPECT_TRUE(model.metrics().contains(m)) << m;
+  }
+  EXPECT_EQ(model.reliability_size(), 10);
+  EXPECT_EQ(model.base_rate_reliability_size(), 10);
 }
 
 TEST(Learning, ACancelledJobChangesNothing) {
@@ -336,11 +442,16 @@ TEST(Learning, WithLearnersOnAnObjectLackingARelationGetsItInferred) {
   ROAR_ASSERT_OK(jobs);
   ASSERT_GE(jobs->jobs_size(), 1);
   EXPECT_EQ(jobs->jobs(jobs->jobs_size() - 1).trigger(), "evidence");
-  // The held-out relations: at least a third of them come back as inferred,
-  // with a confidence and the model version.
+  // Some held-out relations come back as inferred, with a confidence and the
+  // model version; calibrated, the model serves few cells, and most of what
+  // it serves for these objects is true.
   ASSERT_TRUE(WaitFor([&] { return InferredHeldOut(client, held_out, version) > 0; }));
   size_t found = InferredHeldOut(client, held_out, version);
-  EXPECT_GE(found * 3, held_out.size()) << found << " of " << held_out.size();
+  EXPECT_GE(found, 3u) << found << " of " << held_out.size();
+  std::set<std::string> objects;
+  for (const auto& c : held_out) objects.insert(c.object);
+  const size_t served = InferredOf(client, objects).size();
+  EXPECT_GE(found * 2, served) << found << " true of " << served << " inferred";
   std::cout << "held-out THOR_U relations inferred: " << found << " of " << held_out.size()
             << "\n";
 }

@@ -191,7 +191,8 @@ TEST_F(Schema, TheMainRoleIsARealRoleNamedNull) {
 }
 
 TEST_F(Schema, FactsFollowTheBeliefRule) {
-  // Two sources for one cell: the weighted mean of each source's newest.
+  // Two sources for one cell: the weighted mean of the manual source's newest
+  // and the execution; confidence = amount x consistency (006).
   Exec(
       "INSERT INTO roar.observations(object, action, role, score, weight, source, observed_at) "
       "VALUES ('knife', 'stir', 'with', 0.0, 1, 'manual', now() - interval '1 hour'),"
@@ -202,7 +203,8 @@ TEST_F(Schema, FactsFollowTheBeliefRule) {
       "SELECT score, confidence, total_weight, observation_count, sources FROM roar.facts "
       "WHERE object = 'knife' AND action = 'stir' AND role = 'with'");
   EXPECT_NEAR(f[0].as<double>(), (1.0 * 1 + 0.5 * 2) / 3, 1e-12);
-  EXPECT_NEAR(f[1].as<double>(), 1 - std::pow(2.0, -3.0), 1e-12);
+  const double mean = 2.0 / 3, var = (1.0 * 1 + 0.25 * 2) / 3 - mean * mean;
+  EXPECT_NEAR(f[1].as<double>(), (1 - std::pow(2.0, -3.0)) * (1 - 4 * var), 1e-12);
   EXPECT_DOUBLE_EQ(f[2].as<double>(), 3.0);
   EXPECT_EQ(f[3].as<int>(), 2);
   EXPECT_EQ(f[4].as<std::string>(), "{execution,manual}");
