@@ -4,6 +4,9 @@
 
 #include <set>
 
+#include "absl/strings/ascii.h"
+#include "absl/strings/str_cat.h"
+
 #include "roar/client/client.h"
 #include "roar/robot/pddl/parser.h"
 #include "roar/robot/pddl/problem_edit.h"
@@ -260,6 +263,268 @@ TEST_F(Salad, TheCommandPrintsSubstitutionsAndExitsByOutcome) {
   auto missing = run("nonexistent.scene.json");
   EXPECT_EQ(missing.exit_code, 3);
 }
+
+// ------------------------------------------------ after a real training job
+
+// How the knowledge was learnt from: which learners trained (one job each, in
+// order), whether the wider kitchen's knowledge was imported too (enough
+// evidence for a model to be judged; the salad's own 22 cells are not), and
+// whether the executions of experiments 1-3 were recorded as roar-robot run
+// records them.
+struct Learnt {
+  std::vector<std::string> learners;
+  bool kitchen = false;
+  bool executions = false;
+};
+
+// Readable test parameters in CTest's output.
+void PrintTo(const Learnt& l, std::ostream* os) {
+  for (const auto& name : l.learners) *os << name << " ";
+  *os << (l.kitchen ? "kitchen" : "salad only") << (l.executions ? " + executions" : "");
+}
+
+std::string LearntName(const ::testing::TestParamInfo<Learnt>& info) {
+  std::string name;
+  for (const auto& l : info.param.learners) name += l + "_";
+  name += info.param.kitchen ? "Kitchen" : "SaladOnly";
+  if (info.param.executions) name += "WithExecutions";
+  return name;
+}
+
+class SaladAfterTraining : public ::testing::TestWithParam<Learnt> {
+ protected:
+  void SetUp() override {
+    server::ServerOptions options = roar::testing::ServerOptionsFor(roar::testing::FreshDatabase());
+    options.learning.learners = GetParam().learners;
+    options.learning.retrain_after_observations = 0;
+    options.learning.retrain_after = std::chrono::seconds(0);
+    auto started = server::Server::Start(std::move(options));
+    ROAR_ASSERT_OK(started);
+    server_ = std::move(*started);
+    client_ = std::make_unique<Client>(ClientOptions{.address = server_->address()});
+    ROAR_ASSERT_OK(roar::testing::ImportKnowledge(*client_, SaladFile("knowledge.csv")));
+    if (GetParam().kitchen) {
+      ROAR_ASSERT_OK(roar::testing::ImportKnowledge(*client_, SaladFile("kitchen.csv")));
+    }
+    if (GetParam().executions) RecordExecutions();
+    auto d = pddl::LoadDomain(SaladFile("domain.pddl"));
+    ROAR_ASSERT_OK(d);
+    domain_ = std::move(*d);
+    auto p = pddl::LoadProblem(SaladFile("problem.pddl"), domain_);
+    ROAR_ASSERT_OK(p);
+    problem_ = std::move(*p);
+    auto a = DeclaredAffordances(SaladFile("domain.pddl"), domain_);
+    ROAR_ASSERT_OK(a);
+    affordances_ = std::move(*a);
+  }
+
+  // The affordances the executed steps of experiments 1-3 relied on, each a
+  // success (score 1, source execution), once per experiment.
+  void RecordExecutions() {
+    v1::ObserveRequest req;
+    auto add = [&](const std::string& o, const std::string& a, const std::string& r) {
+      auto* ob = req.add_observations();
+      ob->set_object(o);
+      ob->set_action(a);
+      ob->set_role(r);
+      ob->set_score(1);
+      ob->set_source(v1::SOURCE_EXECUTION);
+    };
+    for (const char* food : {"cucumber", "banana", "cucumber"}) {
+      add(food, "pick place", "null");
+      add("table", "pick place", "from");
+      add("board", "pick place", "to");
+      add(food, "cut", "null");
+      add("knife", "cut", "with");
+      add("board", "cut", "on");
+      add("dressing", "pour", "null");
+      add("bottle", "pour", "from");
+      add("bowl", "pour", "to");
+      add(food, "drop", "null");
+      add("board", "drop", "from");
+      add("bowl", "drop", "to");
+      add("bowl", "stir", "null");
+    }
+    add("spoon", "stir", "with");
+    add("spoon", "stir", "with");
+    add("knife", "stir", "with");
+    ROAR_ASSERT_OK(client_->Observe(req));
+  }
+
+  // One real training job; waits for its end.
+  v1::Job Train(const std::string& learner) {
+    v1::StartTrainingRequest req;
+    req.set_learner(learner);
+    auto started = client_->StartTraining(req);
+    EXPECT_TRUE(started.ok()) << started.status();
+    if (!started.ok()) return {};
+    absl::StatusOr<v1::Job> job;
+    EXPECT_TRUE(roar::testing::WaitFor(
+        [&] {
+          job = client_->GetJob(started->job_id());
+          return job.ok() && (job->state() == v1::JOB_STATE_SUCCEEDED ||
+                              job->state() == v1::JOB_STATE_FAILED ||
+                              job->state() == v1::JOB_STATE_SKIPPED ||
+                              job->state() == v1::JOB_STATE_CANCELLED);
+        },
+        std::chrono::seconds(300)));
+    return job.ok() ? *job : v1::Job();
+  }
+
+  // Waits until the read model serves model `version` (one of its predictions).
+  void WaitForServed(int64_t version) {
+    if (version == 0) return;
+    auto q = roar::testing::Psql(
+        server_->db_conninfo(),
+        absl::StrCat("SELECT object FROM roar.predictions WHERE model_version = ", version,
+                     " ORDER BY object LIMIT 1"));
+    ASSERT_EQ(q.exit_code, 0) << q.err;
+    const std::string object(absl::StripAsciiWhitespace(q.out));
+    if (object.empty()) return;  // a model that predicts nothing serves nothing new
+    EXPECT_TRUE(roar::testing::WaitFor([&] {
+      auto r = client_->GetAffordances(object);
+      if (!r.ok()) return false;
+      for (const auto& a : r->affordances()) {
+        if (a.model_version() == version) return true;
+      }
+      return false;
+    })) << "model " << version << " is not served";
+  }
+
+  SubstitutionResult Run(const std::string& scene_file) {
+    auto scene = LoadScene(SaladFile(scene_file));
+    EXPECT_TRUE(scene.ok()) << scene.status();
+    SubstitutionOptions options;  // inferred affordances count
+    auto r = PlanWithSubstitution(domain_, affordances_, problem_, *scene, *client_, options);
+    EXPECT_TRUE(r.ok()) << r.status();
+    return r.ok() ? *r : SubstitutionResult{};
+  }
+
+  // The paper's answers, and no table, hand or bowl as a cutting or stirring tool.
+  void ExpectThePapersAnswers() {
+    SubstitutionResult one = Run("experiment1.scene.json");
+    ASSERT_TRUE(one.has_plan) << one.explanation;
+    EXPECT_EQ(Steps(one.plan),
+              (std::set<std::string>{"(pick_place cucumber hand table board)",
+                                     "(cut cucumber knife board)",
+                                     "(pour dressing hand bottle bowl)",
+                                     "(drop cucumber hand board bowl)", "(stir bowl spoon)"}));
+    SubstitutionResult two = Run("experiment2.scene.json");
+    ASSERT_TRUE(two.has_plan) << two.explanation;
+    ASSERT_EQ(two.substitutions.size(), 1u);
+    EXPECT_EQ(two.substitutions[0].chosen, "banana");
+    EXPECT_EQ(Steps(two.plan).count("(cut banana knife board)"), 1u);
+    SubstitutionResult three = Run("experiment3.scene.json");
+    ASSERT_TRUE(three.has_plan) << three.explanation;
+    ASSERT_EQ(three.substitutions.size(), 1u);
+    EXPECT_EQ(three.substitutions[0].chosen, "knife");
+    EXPECT_EQ(Steps(three.plan).count("(stir bowl knife)"), 1u);
+    SubstitutionResult four = Run("experiment4.scene.json");
+    EXPECT_FALSE(four.has_plan) << "no knife: no plan";
+    EXPECT_NE(four.explanation.find("no scene object holds cutWith"), std::string::npos)
+        << four.explanation;
+    // Whatever ROAR offers to cut or stir with, never the table, the hand or the bowl.
+    for (const char* tool : {"cutWith", "stirWith"}) {
+      v1::FindSubstitutesRequest req;
+      req.set_missing_object("tool");
+      req.add_required_predicates(tool);
+      for (const char* o : {"hand", "table", "board", "bowl", "bottle", "dressing", "cucumber",
+                            "banana", "carrot", "plate", "pot", "cup"}) {
+        req.add_scene_objects(o);
+      }
+      auto found = client_->FindSubstitutes(req);
+      ROAR_ASSERT_OK(found);
+      EXPECT_EQ(found->substitutes_size(), 0) << tool << ": " << found->DebugString();
+    }
+  }
+
+  std::unique_ptr<server::Server> server_;
+  std::unique_ptr<Client> client_;
+  pddl::Domain domain_;
+  pddl::Problem problem_;
+  std::vector<std::string> affordances_;
+};
+
+TEST_P(SaladAfterTraining, TheExperimentsKeepThePapersAnswers) {
+  int64_t served = 0;
+  for (const std::string& learner : GetParam().learners) {
+    v1::Job job = Train(learner);
+    if (!GetParam().kitchen) {
+      // The salad's own knowledge is too little evidence to judge a model.
+      EXPECT_EQ(job.state(), v1::JOB_STATE_SKIPPED) << job.DebugString();
+      EXPECT_NE(job.error().find("not enough evidence"), std::string::npos) << job.error();
+      EXPECT_EQ(job.model_version(), 0);
+    } else {
+      EXPECT_EQ(job.state(), v1::JOB_STATE_SUCCEEDED) << job.DebugString();
+      auto models = client_->ListModels();
+      ROAR_ASSERT_OK(models);
+      for (const auto& m : models->models()) {
+        if (m.active()) served = m.version();
+      }
+    }
+    WaitForServed(served);
+    ExpectThePapersAnswers();
+  }
+  if (GetParam().kitchen) {
+    EXPECT_GT(served, 0) << "the kitchen's knowledge promotes a model";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Learners, SaladAfterTraining,
+    ::testing::Values(Learnt{{"ha"}, false, false}, Learnt{{"mmr"}, false, true},
+                      Learnt{{"ha", "mmr"}, false, false}, Learnt{{"ha"}, true, false},
+                      Learnt{{"ha"}, true, true}, Learnt{{"mmr"}, true, false},
+                      Learnt{{"mmr"}, true, true}, Learnt{{"ha", "mmr"}, true, true}),
+    LearntName);
+
+// Bootstrapping where it should: the apple is known to be cut and picked,
+// never dropped; like every other fruit it is inferred droppable and offered
+// for the missing cucumber, after the banana, which holds all three as facts.
+class AppleBootstrap : public SaladAfterTraining {};
+
+TEST_P(AppleBootstrap, TheAppleIsOfferedThroughItsInferredAffordanceAfterTheBanana) {
+  v1::Job job = Train(GetParam().learners[0]);
+  ASSERT_EQ(job.state(), v1::JOB_STATE_SUCCEEDED) << job.DebugString();
+  ASSERT_GT(job.model_version(), 0);
+  WaitForServed(job.model_version());
+  auto scene = LoadScene(SaladFile("experiment2.scene.json"));
+  ROAR_ASSERT_OK(scene);
+  scene->objects.push_back(
+      SceneObject{.name = "apple", .category = "apple", .pose = {}, .attributes = {}});
+  SubstitutionOptions options;
+  auto r = PlanWithSubstitution(domain_, affordances_, problem_, *scene, *client_, options);
+  ROAR_ASSERT_OK(r);
+  ASSERT_TRUE(r->has_plan) << r->explanation;
+  ASSERT_EQ(r->substitutions.size(), 1u);
+  const Substitution& s = r->substitutions[0];
+  EXPECT_EQ(s.chosen, "banana") << "facts before inferences";
+  ASSERT_GE(s.candidates.size(), 2u);
+  EXPECT_EQ(s.candidates[0].object, "banana");
+  EXPECT_EQ(s.candidates[1].object, "apple");
+  bool inferred_drop = false;
+  for (const auto& e : s.candidates[1].evidence) {
+    if (e.predicate == "dropObj") {
+      inferred_drop = e.inferred && e.model_version == job.model_version() && e.score >= 0.5;
+    } else {
+      EXPECT_FALSE(e.inferred) << e.predicate << " is a fact of the apple";
+    }
+  }
+  EXPECT_TRUE(inferred_drop) << "the apple's dropObj is inferred by model " << job.model_version();
+  // Without the banana the apple is chosen, and the command shows the inference.
+  scene->objects.erase(std::remove_if(scene->objects.begin(), scene->objects.end(),
+                                      [](const SceneObject& o) { return o.name == "banana"; }),
+                       scene->objects.end());
+  auto apple = PlanWithSubstitution(domain_, affordances_, problem_, *scene, *client_, options);
+  ROAR_ASSERT_OK(apple);
+  ASSERT_TRUE(apple->has_plan) << apple->explanation;
+  EXPECT_EQ(apple->substitutions[0].chosen, "apple");
+  EXPECT_EQ(Steps(apple->plan).count("(drop apple hand board bowl)"), 1u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Learners, AppleBootstrap,
+                         ::testing::Values(Learnt{{"ha"}, true, false}, Learnt{{"mmr"}, true, false}),
+                         LearntName);
 
 }  // namespace
 }  // namespace roar::robot
