@@ -50,3 +50,13 @@ add_executable(roar-bench-salad salad_bench.cc)
 target_compile_definitions(roar-bench-salad PRIVATE ROAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(roar-bench-salad PRIVATE roar::options roar_bench_scenario roar::common
                       Threads::Threads)
+
+# roar-bench-substitution-quality: precision, recall and false substitutions of FindSubstitutes
+# on RoboCSE THOR_U with withheld cells, known-only next to ha and mmr served by one server, and
+# the calibration of the served predictions; the salad cases after training.
+add_executable(roar-bench-substitution-quality substitution_quality_bench.cc)
+target_compile_definitions(roar-bench-substitution-quality
+                           PRIVATE ROAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(roar-bench-substitution-quality PRIVATE roar::options roar::server
+                      roar::client roar::common absl::strings absl::str_format
+                      nlohmann_json::nlohmann_json Threads::Threads)
