@@ -1,4 +1,5 @@
 // Tests of the roar command-line client against a real server.
+#include <filesystem>
 #include <fstream>
 
 #include "roar/client/client.h"
@@ -167,30 +168,53 @@ TEST(CliLearn, TrainsListsActivatesAndRollsBackModels) {
   EXPECT_EQ(models.exit_code, 0) << models.err;
   EXPECT_EQ(models.out, "0 models\n");
 
+  // Table II alone is too little evidence to judge a model: skipped, exit 0.
+  auto skipped = roar({"learn", "train", "--learner", "ha", "--wait"});
+  ASSERT_EQ(skipped.exit_code, 0) << skipped.err;
+  EXPECT_NE(skipped.out.find("job 1 skipped: not enough evidence: 16 known cells"),
+            std::string::npos)
+      << skipped.out;
+  EXPECT_EQ(roar({"learn", "models"}).out, "0 models\n");
+  // With the salad's and a wider kitchen's knowledge a model is judged and promoted.
+  ASSERT_EQ(roar({"import", SourcePath("robot/scenarios/salad/knowledge.csv")}).exit_code, 0);
+  ASSERT_EQ(roar({"import", SourcePath("robot/scenarios/salad/kitchen.csv")}).exit_code, 0);
   auto train = roar({"learn", "train", "--learner", "ha", "--wait"});
   ASSERT_EQ(train.exit_code, 0) << train.err;
-  EXPECT_NE(train.out.find("job 1 succeeded: model 1"), std::string::npos) << train.out;
+  EXPECT_NE(train.out.find("job 2 succeeded: model 1"), std::string::npos) << train.out;
   EXPECT_NE(train.err.find("validating ha"), std::string::npos) << "the log, as it goes";
   // The same learner on the same data is not worse: promoted.
   auto queued = roar({"learn", "train", "--param", "dims=16"});
   EXPECT_EQ(queued.exit_code, 0) << queued.err;
-  EXPECT_NE(queued.out.find("job 2 queued"), std::string::npos) << queued.out;
+  EXPECT_NE(queued.out.find("job 3 queued"), std::string::npos) << queued.out;
   ASSERT_TRUE(WaitFor(
-      [&] { return roar({"learn", "jobs", "2"}).out.find("succeeded") != std::string::npos; },
+      [&] { return roar({"learn", "jobs", "3"}).out.find("succeeded") != std::string::npos; },
       std::chrono::seconds(30)));
 
   auto jobs = roar({"learn", "jobs"});
   EXPECT_EQ(jobs.exit_code, 0);
-  EXPECT_NE(jobs.out.find("2 jobs"), std::string::npos) << jobs.out;
+  EXPECT_NE(jobs.out.find("3 jobs"), std::string::npos) << jobs.out;
+  EXPECT_NE(jobs.out.find("skipped"), std::string::npos) << jobs.out;
   EXPECT_NE(jobs.out.find("request"), std::string::npos) << jobs.out;
-  auto one = roar({"learn", "jobs", "1"});
+  auto one = roar({"learn", "jobs", "2"});
   EXPECT_NE(one.out.find("| "), std::string::npos) << "a job's log\n" << one.out;
   models = roar({"learn", "models"});
   EXPECT_NE(models.out.find("2 models"), std::string::npos) << models.out;
   EXPECT_NE(models.out.find("active"), std::string::npos) << models.out;
-  EXPECT_NE(models.out.find("held_out_auc="), std::string::npos) << models.out;
+  for (const char* figure : {"AUC ", "log-loss ", "Brier ", "ECE ", "(base ", "holding + "}) {
+    EXPECT_NE(models.out.find(figure), std::string::npos) << figure << "\n" << models.out;
+  }
   EXPECT_NE(models.out.find("dims=16"), std::string::npos) << models.out;
   EXPECT_EQ(models.out.find("rejected"), std::string::npos) << models.out;
+  // The reliability diagram, as a table and as a PNG.
+  const std::string png = ::testing::TempDir() + "/roar-cli-reliability.png";
+  std::filesystem::remove(png);
+  auto reliability = roar({"learn", "reliability", "1", "--plot", png});
+  EXPECT_EQ(reliability.exit_code, 0) << reliability.err;
+  EXPECT_NE(reliability.out.find("mean predicted"), std::string::npos) << reliability.out;
+  EXPECT_NE(reliability.out.find("[0.9, 1.0)"), std::string::npos) << reliability.out;
+  EXPECT_GT(std::filesystem::file_size(png), 1000u);
+  EXPECT_EQ(roar({"learn", "reliability", "99"}).exit_code, 3);
+  EXPECT_EQ(roar({"learn", "reliability", "0"}).exit_code, 2);
   auto json = roar({"learn", "models", "--json"});
   EXPECT_NE(json.out.find("\"training_size\""), std::string::npos) << json.out;
 

@@ -47,7 +47,7 @@ TEST_P(LearnerContract, RecoversAPlantedLowRankStructure) {
 }
 
 TEST_P(LearnerContract, TopMissingListsAnObjectsWithheldCellsFirst) {
-  const auto p = testing::MakePlanted(3, 12, 9, 0.3);
+  const auto p = testing::MakePlanted(3, 40, 9, 0.15);
   auto model = learner_->Fit(p.tensor, FitOptions{});
   ROAR_ASSERT_OK(model);
   const CellKey target = p.held_true.front();
@@ -57,7 +57,7 @@ TEST_P(LearnerContract, TopMissingListsAnObjectsWithheldCellsFirst) {
   ASSERT_FALSE(top->empty());
   for (const ScoredCell& c : *top) {
     const int32_t a = p.tensor.actions().Find(c.action);
-    EXPECT_EQ(a % 3, target.object / 12) << c.action;  // an action of its own group
+    EXPECT_EQ(a % 3, target.object / 40) << c.action;  // an action of its own group
     EXPECT_FALSE((*model)->IsKnown({target.object, a, p.tensor.roles().Find(c.role)}));
     EXPECT_GE(c.prediction.score, 0.5);
   }

@@ -50,11 +50,18 @@ TEST(MaxMargin, InfersANovelObjectsAffordancesFromItsFeatures) {
     options.params = {{"loss", loss}, {"feature_weight", "10"}};
     auto model = MakeLearner("mmr").value()->Fit(t, options);
     ROAR_ASSERT_OK(model);
-    auto as_object = (*model)->Predict("banana", "cut", "null");
-    auto as_tool = (*model)->Predict("banana", "cut", "with");
-    ROAR_ASSERT_OK(as_object);
-    ROAR_ASSERT_OK(as_tool);
-    EXPECT_GT(as_object->score, as_tool->score) << loss;
+    // Its decisions rank the two roles (with no known cell of the banana
+    // the calibrated probabilities are modest and its confidence is zero).
+    const auto& t2 = t;
+    const CellKey as_object{t2.objects().Find("banana"), t2.actions().Find("cut"),
+                            t2.roles().Find("null")};
+    const CellKey as_tool{as_object.object, as_object.action, t2.roles().Find("with")};
+    std::vector<CellKey> keys = {as_object, as_tool};
+    std::vector<double> d(2);
+    (*model)->Decide(keys, d);
+    EXPECT_GT(d[0], d[1]) << loss;
+    EXPECT_EQ((*model)->Predict("banana", "cut", "null")->confidence, 0.0)
+        << "nothing known about the banana bounds its confidence to 0";
   }
 }
 
