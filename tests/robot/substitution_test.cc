@@ -27,6 +27,20 @@ std::set<std::string> Steps(const std::vector<pddl::PlanStep>& plan) {
   return out;
 }
 
+// The salad scenario's domain, prototypical problem and declared affordances.
+void LoadSaladPlanning(pddl::Domain* domain, pddl::Problem* problem,
+                       std::vector<std::string>* affordances) {
+  auto d = pddl::LoadDomain(SaladFile("domain.pddl"));
+  ROAR_ASSERT_OK(d);
+  *domain = std::move(*d);
+  auto p = pddl::LoadProblem(SaladFile("problem.pddl"), *domain);
+  ROAR_ASSERT_OK(p);
+  *problem = std::move(*p);
+  auto a = DeclaredAffordances(SaladFile("domain.pddl"), *domain);
+  ROAR_ASSERT_OK(a);
+  *affordances = std::move(*a);
+}
+
 class Salad : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {}
@@ -35,15 +49,7 @@ class Salad : public ::testing::Test {
     ASSERT_NE(server_, nullptr);
     client_ = std::make_unique<Client>(ClientOptions{.address = server_->address()});
     ROAR_ASSERT_OK(roar::testing::ImportKnowledge(*client_, SaladFile("knowledge.csv")));
-    auto d = pddl::LoadDomain(SaladFile("domain.pddl"));
-    ROAR_ASSERT_OK(d);
-    domain_ = std::move(*d);
-    auto p = pddl::LoadProblem(SaladFile("problem.pddl"), domain_);
-    ROAR_ASSERT_OK(p);
-    problem_ = std::move(*p);
-    auto a = DeclaredAffordances(SaladFile("domain.pddl"), domain_);
-    ROAR_ASSERT_OK(a);
-    affordances_ = std::move(*a);
+    LoadSaladPlanning(&domain_, &problem_, &affordances_);
   }
 
   SubstitutionResult Run(const std::string& scene_file, const pddl::Problem* problem = nullptr) {
@@ -307,15 +313,7 @@ class SaladAfterTraining : public ::testing::TestWithParam<Learnt> {
       ROAR_ASSERT_OK(roar::testing::ImportKnowledge(*client_, SaladFile("kitchen.csv")));
     }
     if (GetParam().executions) RecordExecutions();
-    auto d = pddl::LoadDomain(SaladFile("domain.pddl"));
-    ROAR_ASSERT_OK(d);
-    domain_ = std::move(*d);
-    auto p = pddl::LoadProblem(SaladFile("problem.pddl"), domain_);
-    ROAR_ASSERT_OK(p);
-    problem_ = std::move(*p);
-    auto a = DeclaredAffordances(SaladFile("domain.pddl"), domain_);
-    ROAR_ASSERT_OK(a);
-    affordances_ = std::move(*a);
+    LoadSaladPlanning(&domain_, &problem_, &affordances_);
   }
 
   // The affordances the executed steps of experiments 1-3 relied on, each a
