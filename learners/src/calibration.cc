@@ -36,7 +36,7 @@ CalibrationReport MeasureCalibration(std::span<const double> probabilities,
   double w_sum = 0, ll = 0, brier = 0;
   std::vector<double> p_sum(static_cast<size_t>(n_bins), 0), y_sum(static_cast<size_t>(n_bins), 0);
   for (size_t i = 0; i < probabilities.size(); ++i) {
-    const double p = std::clamp(probabilities[i], 0.0, 1.0);
+    const double p = std::isfinite(probabilities[i]) ? std::clamp(probabilities[i], 0.0, 1.0) : 0.0;
     const double y = std::clamp(labels[i], 0.0, 1.0);
     const double w = weights[i];
     const double pc = std::clamp(p, 1e-6, 1 - 1e-6);
@@ -84,7 +84,7 @@ HeldOutCells SampleHeldOut(const RelationTensor& full, std::span<const char> hel
   const double unobserved = grid - static_cast<double>(full.cells().size());
   if (unobserved < 1 || columns.empty()) return out;
   out.unobserved_total = unobserved;
-  const size_t want = std::min(static_cast<size_t>(unobserved), std::max(max_unobserved, out.known));
+  const size_t want = std::min(static_cast<size_t>(unobserved), std::max<size_t>(max_unobserved, 1));
   std::vector<CellKey> sample;
   if (static_cast<double>(want) >= unobserved) {
     for (int32_t o = 0; o < full.objects().size(); ++o) {
@@ -106,7 +106,10 @@ HeldOutCells SampleHeldOut(const RelationTensor& full, std::span<const char> hel
     }
   }
   if (sample.empty()) return out;
-  const double w = kUnobservedWeight * unobserved / static_cast<double>(sample.size());
+  const double share =
+      static_cast<double>(out.known) / static_cast<double>(std::max<size_t>(1, full.cells().size()));
+  const double w = kUnobservedWeight * (share / kReferenceShare) * unobserved /
+                   static_cast<double>(sample.size());
   for (const CellKey& k : sample) {
     out.keys.push_back(k);
     out.labels.push_back(0.0);
@@ -130,7 +133,8 @@ std::function<double(const CellKey&)> BaseRate(const RelationTensor& train) {
   std::map<Column, double> rate;
   for (const auto& [col, w] : weight) {
     const double unobserved = std::max(0.0, objects - static_cast<double>(known[col]));
-    rate[col] = (w.first + 1) / (w.second + kUnobservedWeight * unobserved + 2);
+    rate[col] = (kReferenceShare * w.first + 1) /
+                (kReferenceShare * w.second + kUnobservedWeight * unobserved + 2);
   }
   // A column without any known cell: one pseudo-cell of each label over all objects.
   const double empty = 1.0 / (kUnobservedWeight * objects + 2);

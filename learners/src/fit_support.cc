@@ -202,6 +202,7 @@ double KnotLogit(const Model::Common& c, double d) {
   const auto& x = c.knot_decisions;
   const auto& y = c.knot_logits;
   if (x.empty()) return d;
+  if (!std::isfinite(d)) return std::isnan(d) || d < 0 ? y.front() : y.back();
   if (x.size() == 1 || d <= x.front()) return y.front();
   if (d >= x.back()) return y.back();
   const size_t k = static_cast<size_t>(std::upper_bound(x.begin(), x.end(), d) - x.begin());
@@ -278,6 +279,17 @@ void FitKnots(std::span<const double> decisions, std::span<const double> weights
 void FitMapping(std::span<const double> decisions, std::span<const double> labels,
                 std::span<const double> weights, Model& model) {
   Model::Common& c = model.common();
+  // A decision that is not a number (a degenerate fit) counts as the lowest.
+  std::vector<double> finite(decisions.begin(), decisions.end());
+  double lowest = 0;
+  bool any = false;
+  for (double d : finite) {
+    if (std::isfinite(d)) lowest = any ? std::min(lowest, d) : d, any = true;
+  }
+  for (double& d : finite) {
+    if (!std::isfinite(d)) d = lowest;
+  }
+  decisions = finite;
   FitKnots(decisions, weights, c);
   std::vector<double> z(decisions.size());
   for (size_t i = 0; i < z.size(); ++i) z[i] = KnotLogit(c, decisions[i]);
@@ -349,9 +361,14 @@ absl::Status Calibrate(const Learner& learner, const RelationTensor& tensor,
   }
   if (decisions.empty()) {
     // The training cells themselves (in-sample decisions, so higher than
-    // unseen cells would get) against the unobserved ones.
-    std::vector<char> all(cells.size(), 1);
-    HeldOutCells h = SampleHeldOut(tensor, all, 20000, options.seed);
+    // unseen cells would get; at most 20,000 of them) against the unobserved ones.
+    std::vector<char> some(cells.size(), 1);
+    if (cells.size() > 20000) {
+      std::mt19937_64 rng(options.seed ^ 0x5a3bULL);
+      std::bernoulli_distribution keep(20000.0 / static_cast<double>(cells.size()));
+      for (auto& k : some) k = keep(rng);
+    }
+    HeldOutCells h = SampleHeldOut(tensor, some, 20000, options.seed);
     decisions.resize(h.keys.size());
     model.Decide(h.keys, decisions);
     labels = std::move(h.labels);

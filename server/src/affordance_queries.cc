@@ -5,6 +5,7 @@
 #include <cmath>
 #include <set>
 
+#include "absl/container/flat_hash_map.h"
 #include "absl/container/flat_hash_set.h"
 #include "absl/container/inlined_vector.h"
 #include "absl/strings/str_cat.h"
@@ -159,18 +160,16 @@ int InferredCount(const v1::ObjectMatch& m) {
 // inferred ones; within each, the greater rank (the geometric mean of score
 // × confidence), then the name. A robot acts on evidence before guesses.
 void SortMatches(google::protobuf::RepeatedPtrField<v1::ObjectMatch>* matches, uint32_t limit) {
-  std::vector<std::pair<int, v1::ObjectMatch*>> keyed;
-  keyed.reserve(static_cast<size_t>(matches->size()));
-  for (auto& m : *matches) keyed.emplace_back(InferredCount(m), &m);
-  std::sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) {
-    if (a.first != b.first) return a.first < b.first;
-    if (a.second->rank() != b.second->rank()) return a.second->rank() > b.second->rank();
-    return a.second->object() < b.second->object();
-  });
-  google::protobuf::RepeatedPtrField<v1::ObjectMatch> sorted;
-  sorted.Reserve(matches->size());
-  for (auto& [n, m] : keyed) *sorted.Add() = std::move(*m);
-  matches->Swap(&sorted);
+  // Sorts the element pointers in place (no message is copied).
+  absl::flat_hash_map<const v1::ObjectMatch*, int> inferred;
+  for (const auto& m : *matches) inferred[&m] = InferredCount(m);
+  std::sort(matches->pointer_begin(), matches->pointer_end(),
+            [&](const v1::ObjectMatch* a, const v1::ObjectMatch* b) {
+              const int ia = inferred[a], ib = inferred[b];
+              if (ia != ib) return ia < ib;
+              if (a->rank() != b->rank()) return a->rank() > b->rank();
+              return a->object() < b->object();
+            });
   if (limit > 0 && static_cast<uint32_t>(matches->size()) > limit) {
     matches->DeleteSubrange(static_cast<int>(limit), matches->size() - static_cast<int>(limit));
   }

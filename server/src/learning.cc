@@ -26,6 +26,7 @@
 #include <stop_token>
 #include <thread>
 
+#include "absl/strings/cord.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
@@ -80,6 +81,15 @@ std::string SnapshotJson(const TrainingData& data, size_t features, const Traini
   return j.dump();
 }
 
+// A status that ends a job `skipped` (too little evidence), marked so that
+// no other FAILED_PRECONDITION (e.g. from the database) is taken for one.
+constexpr const char* kSkipPayload = "type.roar.dev/training-skipped";
+absl::Status Skip(absl::Status status) {
+  status.SetPayload(kSkipPayload, absl::Cord("skipped"));
+  return status;
+}
+bool IsSkip(const absl::Status& status) { return status.GetPayload(kSkipPayload).has_value(); }
+
 // "3600 s" or "0.25 s".
 std::string SecondsText(std::chrono::milliseconds d) {
   return d.count() % 1000 == 0 ? absl::StrCat(d.count() / 1000, " s")
@@ -90,11 +100,13 @@ std::string SecondsText(std::chrono::milliseconds d) {
 
 // The promotion gate: a candidate is promoted only if, on its held-out
 // cells, it beats the no-model baseline (the per-column base rate) in both
-// log-loss and AUC, and is worse than the active model (as stored with it) in
-// neither: a tie promotes, the same quality with the newer evidence (an
-// active model that has no log-loss, from before calibration, is compared on
-// AUC).
-// The worker has already refused too little evidence (the job is skipped).
+// log-loss and AUC, and its skill over that baseline is below the active
+// model's in neither — skill, not the raw figures, because each model is
+// judged on its own held-out cells and the share of them that hold changes
+// as evidence grows: log-loss skill = 1 − log-loss / base log-loss, AUC skill
+// = AUC − base AUC. A tie promotes (the same skill with the newer evidence);
+// an active model without these figures (from before calibration) is not
+// compared.
 Promotion DecidePromotion(const std::map<std::string, double>& candidate,
                           const ActiveModel& active) {
   auto get = [](const std::map<std::string, double>& m, const char* name) {
@@ -104,7 +116,7 @@ Promotion DecidePromotion(const std::map<std::string, double>& candidate,
   const double ll = get(candidate, kLogLoss), auc = get(candidate, kHeldOutAuc);
   const double base_ll = get(candidate, kBaseLogLoss), base_auc = get(candidate, kBaseAuc);
   if (!std::isfinite(ll) || !std::isfinite(auc) || !std::isfinite(base_ll) ||
-      !std::isfinite(base_auc)) {
+      !std::isfinite(base_auc) || !(base_ll > 0)) {
     return {false, "its held-out log-loss and AUC could not be measured"};
   }
   if (!(ll < base_ll) || !(auc > base_auc)) {
@@ -112,22 +124,29 @@ Promotion DecidePromotion(const std::map<std::string, double>& candidate,
                                    "(base rate %.4f), AUC %.4f (base rate %.4f)",
                                    ll, base_ll, auc, base_auc)};
   }
-  std::string versus_base = absl::StrFormat("log-loss %.4f < %.4f and AUC %.4f > %.4f of the base rate",
-                                            ll, base_ll, auc, base_auc);
+  const double ll_skill = 1 - ll / base_ll, auc_skill = auc - base_auc;
+  std::string versus_base = absl::StrFormat(
+      "log-loss %.4f < %.4f and AUC %.4f > %.4f of the base rate (skill %.3f, %+.3f)", ll,
+      base_ll, auc, base_auc, ll_skill, auc_skill);
   if (active.version == 0) return {true, absl::StrCat(versus_base, "; no model was active")};
-  const double active_ll = get(active.metrics, kLogLoss);
-  const double active_auc = get(active.metrics, kHeldOutAuc);
-  if (std::isfinite(active_auc) && auc < active_auc) {
-    return {false, absl::StrFormat("AUC %.4f below %.4f of the active model %d", auc, active_auc,
-                                   active.version)};
+  const double a_ll = get(active.metrics, kLogLoss), a_base_ll = get(active.metrics, kBaseLogLoss);
+  const double a_auc = get(active.metrics, kHeldOutAuc), a_base_auc = get(active.metrics, kBaseAuc);
+  if (!std::isfinite(a_ll) || !std::isfinite(a_base_ll) || !(a_base_ll > 0) ||
+      !std::isfinite(a_auc) || !std::isfinite(a_base_auc)) {
+    return {true, absl::StrFormat("%s; the active model %d has no calibration figures to compare",
+                                  versus_base, active.version)};
   }
-  if (std::isfinite(active_ll) && ll > active_ll) {
-    return {false, absl::StrFormat("log-loss %.4f above %.4f of the active model %d", ll,
-                                   active_ll, active.version)};
+  const double a_ll_skill = 1 - a_ll / a_base_ll, a_auc_skill = a_auc - a_base_auc;
+  if (auc_skill < a_auc_skill) {
+    return {false, absl::StrFormat("AUC skill %+.3f below %+.3f of the active model %d", auc_skill,
+                                   a_auc_skill, active.version)};
   }
-  return {true, absl::StrFormat("%s; at least as good as the active model %d (log-loss %.4f, "
-                                "AUC %.4f)",
-                                versus_base, active.version, active_ll, active_auc)};
+  if (ll_skill < a_ll_skill) {
+    return {false, absl::StrFormat("log-loss skill %.3f below %.3f of the active model %d",
+                                   ll_skill, a_ll_skill, active.version)};
+  }
+  return {true, absl::StrFormat("%s; at least the skill of the active model %d (%.3f, %+.3f)",
+                                versus_base, active.version, a_ll_skill, a_auc_skill)};
 }
 
 absl::StatusOr<std::vector<int>> ResolveTrainingCpus(const std::string& spec) {
@@ -349,7 +368,7 @@ struct Learning::Impl {
     last_training = SteadyClock::now();
     log::Info("training_started").Kv("job", id).Kv("learner", spec.learner).Kv("trigger", spec.trigger);
     absl::Status s = Train(id, spec, token);
-    if (!s.ok() && s.code() == absl::StatusCode::kFailedPrecondition && !token.stop_requested()) {
+    if (!s.ok() && IsSkip(s) && !token.stop_requested()) {
       // Too little evidence to judge a model: skipped, nothing changed.
       Log(std::string(s.message()), 1.0);
       log::Info("training_ended").Kv("job", id).Kv("state", "skipped").Kv("reason", s.message());
@@ -411,7 +430,7 @@ struct Learning::Impl {
     phase("reading the training data", 0.01);
     ROAR_ASSIGN_OR_RETURN(std::filesystem::path worker, TrainingWorkerPath(options.worker));
     ROAR_ASSIGN_OR_RETURN(TrainingData data, store.LoadTrainingData());
-    if (data.facts.empty()) return absl::FailedPreconditionError("no facts to learn from");
+    if (data.facts.empty()) return Skip(absl::FailedPreconditionError("no facts to learn from"));
     ROAR_RETURN_IF_ERROR(within_limit());
 
     // Validation, fit and prediction run in the worker process. Its progress
@@ -441,8 +460,13 @@ struct Learning::Impl {
         (void)store.UpdateJob(id, p, LogCopy());
       }
     };
-    ROAR_ASSIGN_OR_RETURN(TrainingResult trained,
-                          TrainInWorker(request, worker, deadline, limit, stop, events));
+    absl::StatusOr<TrainingResult> worked =
+        TrainInWorker(request, worker, deadline, limit, stop, events);
+    // The worker refuses too little evidence with FAILED_PRECONDITION: the job is skipped.
+    if (worked.status().code() == absl::StatusCode::kFailedPrecondition) {
+      return Skip(worked.status());
+    }
+    ROAR_ASSIGN_OR_RETURN(TrainingResult trained, std::move(worked));
     request = TrainingRequest();
     ROAR_RETURN_IF_ERROR(within_limit());
 

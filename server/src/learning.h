@@ -32,8 +32,8 @@ absl::Status LowerPriority(pid_t task, int nice, const std::vector<int>& cpus = 
 
 // The promotion gate (README "Promotion"): a candidate with these held-out
 // metrics is promoted only if it beats the per-column base rate in both
-// log-loss and AUC and is worse than the active model (its stored metrics)
-// in neither; the reason says which comparison decided.
+// log-loss and AUC and its skill over that base rate is below the active
+// model's (as stored) in neither; the reason says which comparison decided.
 Promotion DecidePromotion(const std::map<std::string, double>& candidate,
                           const ActiveModel& active);
 

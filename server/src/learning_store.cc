@@ -392,6 +392,7 @@ absl::Status LearningStore::EndJob(int64_t id, const std::string& state, const s
   return impl_->training.Run("finishing a training job", std::nullopt, [&](pqxx::work& tx) {
     tx.exec_params(
         "UPDATE roar.training_jobs SET state = $2, error = nullif($3, ''), finished_at = now(), "
+        "progress = CASE WHEN $2 = 'skipped' THEN 1 ELSE progress END, "
         "log = ARRAY(SELECT jsonb_array_elements_text($4::jsonb)) WHERE id = $1",
         id, state, error, LogJson(log));
     return absl::OkStatus();
@@ -404,7 +405,7 @@ absl::StatusOr<TrainingData> LearningStore::LoadTrainingData() {
   ROAR_RETURN_IF_ERROR(impl_->training.Run<Snapshot>(
       "reading the training data", std::nullopt, [&](Snapshot& tx) {
         pqxx::result facts =
-            tx.exec("SELECT object, action, role, score, total_weight FROM roar.facts");
+            tx.exec("SELECT object, action, role, score, least(total_weight, 4) FROM roar.facts");
         data.facts.reserve(facts.size());
         for (const auto& r : facts) {
           data.facts.push_back(TrainingFact{r[0].as<std::string>(), r[1].as<std::string>(),

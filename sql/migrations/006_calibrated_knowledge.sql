@@ -36,7 +36,7 @@ SELECT object, action, role,
                                                 AS confidence,
        sum(weight)                              AS total_weight,
        count(*)                                 AS observation_count,
-       array_agg(source ORDER BY source)        AS sources,
+       array_agg(DISTINCT source ORDER BY source) AS sources,  -- which sources, once each
        max(observed_at)                         AS last_observed
   FROM roar.current_observations
  GROUP BY object, action, role;

@@ -73,7 +73,8 @@ TEST(Calibration, TheUnobservedSampleStandsForEveryUnobservedCell) {
     EXPECT_EQ(t.Find(h.keys[i]), nullptr) << "only unobserved cells are sampled";
     unobserved_weight += h.weights[i];
   }
-  EXPECT_NEAR(unobserved_weight, kUnobservedWeight * 4.0, 1e-12);
+  // Half the known cells withheld: five times the reference share.
+  EXPECT_NEAR(unobserved_weight, kUnobservedWeight * (0.5 / kReferenceShare) * 4.0, 1e-12);
   EXPECT_DOUBLE_EQ(h.weights[1], 2.0) << "a known cell keeps its weight";
   // Asking for more than there are takes every one of them once.
   HeldOutCells all = SampleHeldOut(t, held, 100, 7);
@@ -85,9 +86,12 @@ TEST(Calibration, TheBaseRateIsTheColumnsShareOfHoldingCells) {
   auto rate = BaseRate(t);
   const CellKey cut{t.objects().Find("d"), t.actions().Find("cut"), t.roles().Find("null")};
   // cut/null: positive weight 2, known weight 4, one unobserved object (d).
-  EXPECT_NEAR(rate(cut), (2.0 + 1) / (4.0 + kUnobservedWeight * 1 + 2), 1e-12);
+  EXPECT_NEAR(rate(cut), (kReferenceShare * 2.0 + 1) / (kReferenceShare * 4.0 + kUnobservedWeight * 1 + 2),
+              1e-12);
   const CellKey stir{t.objects().Find("d"), t.actions().Find("stir"), t.roles().Find("with")};
-  EXPECT_NEAR(rate(stir), (1.0 + 1) / (1.0 + kUnobservedWeight * 3 + 2), 1e-12);
+  EXPECT_NEAR(rate(stir),
+              (kReferenceShare * 1.0 + 1) / (kReferenceShare * 1.0 + kUnobservedWeight * 3 + 2),
+              1e-12);
 }
 
 // 20 positive-only rows in the shape of a kitchen: no learner may make an

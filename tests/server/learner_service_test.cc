@@ -105,7 +105,7 @@ TEST_F(LearnerService, ASucceededJobNamesItsModelAndLogsItsPhases) {
   for (const auto& line : done->log()) log += line + "\n";
   for (const char* phase : {"reading the training data", "validating mmr", "fitting",
                             "predicting", "storing the model", "promoted: log-loss",
-                            "of the base rate; no model was active"}) {
+                            "of the base rate (skill ", "; no model was active"}) {
     EXPECT_NE(log.find(phase), std::string::npos) << phase << "\n" << log;
   }
   auto models = client_->ListModels();

@@ -205,7 +205,8 @@ TEST(Learning, AWorseModelIsNotPromotedAndRollbackRestoresTheEarlierAnswers) {
   ASSERT_EQ(first->state(), v1::JOB_STATE_SUCCEEDED) << first->error();
   const int64_t v1 = first->model_version();
   const std::string reason = ModelOf(client, v1).reason();
-  EXPECT_NE(reason.find("of the base rate; no model was active"), std::string::npos) << reason;
+  EXPECT_NE(reason.find("of the base rate (skill "), std::string::npos) << reason;
+  EXPECT_NE(reason.find("; no model was active"), std::string::npos) << reason;
   ASSERT_TRUE(WaitFor([&] { return Serves(client, objects, v1); }));
   const auto answers = InferredOf(client, objects);
 
@@ -238,7 +239,7 @@ TEST(Learning, AWorseModelIsNotPromotedAndRollbackRestoresTheEarlierAnswers) {
 }
 
 // The gate on metrics alone: each comparison can refuse.
-TEST(Promotion, AModelMustBeatTheBaseRateAndNotLoseToTheActiveModelInLogLossAndAuc) {
+TEST(Promotion, AModelMustBeatTheBaseRateAndNotHaveLessSkillThanTheActiveModel) {
   std::map<std::string, double> good = {{"log_loss", 0.05}, {"held_out_auc", 0.90},
                                         {"base_log_loss", 0.08}, {"base_auc", 0.70}};
   Promotion first = DecidePromotion(good, ActiveModel{});
@@ -252,21 +253,30 @@ TEST(Promotion, AModelMustBeatTheBaseRateAndNotLoseToTheActiveModelInLogLossAndA
   auto worse_auc = good;
   worse_auc["held_out_auc"] = 0.70;
   EXPECT_FALSE(DecidePromotion(worse_auc, ActiveModel{}).promote) << "a tie is not a win";
-  ActiveModel active{.version = 4, .metrics = {{"log_loss", 0.04}, {"held_out_auc", 0.85}}};
+  // Against the active model: skill over each one's own base rate (good:
+  // log-loss skill 1 - 0.05/0.08 = 0.375, AUC skill +0.20).
+  ActiveModel active{.version = 4,
+                     .metrics = {{"log_loss", 0.04}, {"base_log_loss", 0.08},
+                                 {"held_out_auc", 0.85}, {"base_auc", 0.70}}};
   Promotion vs_active = DecidePromotion(good, active);
   EXPECT_FALSE(vs_active.promote);
-  EXPECT_NE(vs_active.reason.find("log-loss 0.0500 above 0.0400 of the active model 4"),
+  EXPECT_NE(vs_active.reason.find("log-loss skill 0.375 below 0.500 of the active model 4"),
             std::string::npos)
       << vs_active.reason;
-  active.metrics = {{"log_loss", 0.06}, {"held_out_auc", 0.95}};
-  EXPECT_NE(DecidePromotion(good, active).reason.find("AUC 0.9000 below 0.9500"),
-            std::string::npos);
-  active.metrics = {{"log_loss", 0.05}, {"held_out_auc", 0.90}};
-  EXPECT_TRUE(DecidePromotion(good, active).promote) << "a tie: the newer evidence wins";
-  active.metrics = {{"log_loss", 0.06}, {"held_out_auc", 0.85}};
+  active.metrics = {{"log_loss", 0.06}, {"base_log_loss", 0.08}, {"held_out_auc", 0.95},
+                    {"base_auc", 0.70}};
+  EXPECT_NE(DecidePromotion(good, active).reason.find("AUC skill +0.200 below +0.250"),
+            std::string::npos)
+      << DecidePromotion(good, active).reason;
+  // The same skill on other held-out cells (more evidence, a lower base rate): a tie promotes.
+  active.metrics = {{"log_loss", 0.025}, {"base_log_loss", 0.04}, {"held_out_auc", 0.80},
+                    {"base_auc", 0.60}};
+  EXPECT_TRUE(DecidePromotion(good, active).promote) << DecidePromotion(good, active).reason;
+  active.metrics = {{"log_loss", 0.06}, {"base_log_loss", 0.08}, {"held_out_auc", 0.85},
+                    {"base_auc", 0.70}};
   EXPECT_TRUE(DecidePromotion(good, active).promote);
-  // A model stored before calibration (no log-loss) is compared on AUC.
-  active.metrics = {{"held_out_auc", 0.85}};
+  // A model stored before calibration has no figures to compare with.
+  active.metrics = {{"held_out_auc", 0.99}};
   EXPECT_TRUE(DecidePromotion(good, active).promote);
   EXPECT_FALSE(DecidePromotion(std::map<std::string, double>{{"held_out_auc", 0.9}}, ActiveModel{})
                    .promote)

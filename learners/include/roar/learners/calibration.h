@@ -38,15 +38,22 @@ CalibrationReport MeasureCalibration(std::span<const double> probabilities,
 
 // The weight each unobserved cell gets when calibrating and judging
 // probabilities: under the closed world an unobserved cell is a negative,
-// counted as half a cell: some of them hold (chosen on THOR_U's validation
-// split among 1, 0.5 and 0.25 for the lowest ECE; see README "Calibration").
+// counted as half a withheld known cell — some of them hold — when a tenth of
+// the known cells is withheld (chosen on THOR_U's validation split among 1,
+// 0.5 and 0.25 for the lowest ECE; see README "Calibration").
 inline constexpr double kUnobservedWeight = 0.5;
+// The withheld share the probabilities refer to: whatever share a fit
+// withholds (a tenth, a fifth per fold, 5,000 cells of a large tensor), the
+// unobserved cells are weighted by share / kReferenceShare, so that every
+// path gives the same probabilities (and the base rate means the same).
+inline constexpr double kReferenceShare = 0.1;
 
 // Labelled cells a fit did not see. Known cells the fit withheld keep their
 // score as label and their weight; unobserved cells — in the columns that
 // hold a known cell, of every object — are sampled uniformly as negatives,
-// each weighted kUnobservedWeight × (unobserved cells) / (sampled ones), so
-// that together they stand for all of them.
+// each weighted kUnobservedWeight × (withheld share / kReferenceShare) ×
+// (unobserved cells) / (sampled ones), so that together they stand for all of
+// them at the weight the reference share gives them.
 struct HeldOutCells {
   std::vector<CellKey> keys;
   std::vector<double> labels, weights;
@@ -54,15 +61,16 @@ struct HeldOutCells {
   size_t unobserved_sampled = 0;
   double unobserved_total = 0;  // unobserved cells the sample stands for
 };
-// `held[i]` marks the withheld cells of `full`; at most `max_unobserved`
-// unobserved cells are sampled (and at least as many as there are withheld ones).
+// `held[i]` marks the withheld cells of `full` (their share of its cells is
+// the withheld share); at most `max_unobserved` unobserved cells are sampled.
 HeldOutCells SampleHeldOut(const RelationTensor& full, std::span<const char> held,
                            size_t max_unobserved, uint64_t seed);
 
 // The no-model baseline: the probability that a cell of column (action, role)
-// holds, estimated on `train` as (known positive weight + 1) / (known weight
-// + unobserved cells × kUnobservedWeight + 2) — the column's rate of holding
-// cells with one pseudo-cell of each label.
+// holds, on the scale of the held-out cells (kReferenceShare of the known
+// cells against every unobserved one), estimated on `train` as
+// (s·positive weight + 1) / (s·known weight + kUnobservedWeight·unobserved + 2)
+// with s = kReferenceShare — one pseudo-cell of each label.
 std::function<double(const CellKey&)> BaseRate(const RelationTensor& train);
 
 }  // namespace roar::learners
