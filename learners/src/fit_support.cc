@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <thread>
@@ -203,7 +204,7 @@ double KnotLogit(const Model::Common& c, double d) {
   const auto& y = c.knot_logits;
   if (x.empty()) return d;
   if (!std::isfinite(d)) return std::isnan(d) || d < 0 ? y.front() : y.back();
-  if (x.size() == 1 || d <= x.front()) return y.front();
+  if (d <= x.front()) return y.front();
   if (d >= x.back()) return y.back();
   const size_t k = static_cast<size_t>(std::upper_bound(x.begin(), x.end(), d) - x.begin());
   const double t = (d - x[k - 1]) / (x[k] - x[k - 1]);
@@ -280,14 +281,13 @@ void FitMapping(std::span<const double> decisions, std::span<const double> label
                 std::span<const double> weights, Model& model) {
   Model::Common& c = model.common();
   // A decision that is not a number (a degenerate fit) counts as the lowest.
-  std::vector<double> finite(decisions.begin(), decisions.end());
-  double lowest = 0;
-  bool any = false;
-  for (double d : finite) {
-    if (std::isfinite(d)) lowest = any ? std::min(lowest, d) : d, any = true;
+  double lowest = std::numeric_limits<double>::infinity();
+  for (double d : decisions) {
+    if (std::isfinite(d)) lowest = std::min(lowest, d);
   }
+  std::vector<double> finite(decisions.begin(), decisions.end());
   for (double& d : finite) {
-    if (!std::isfinite(d)) d = lowest;
+    if (!std::isfinite(d)) d = std::isfinite(lowest) ? lowest : 0.0;
   }
   decisions = finite;
   FitKnots(decisions, weights, c);

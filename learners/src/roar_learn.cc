@@ -265,14 +265,7 @@ Json CalibrationJson(const roar::learners::CalibrationReport& r) {
 
 roar::common::ReliabilitySeries SeriesOf(const std::string& label,
                                          const roar::learners::CalibrationReport& r) {
-  roar::common::ReliabilitySeries s;
-  s.label = label;
-  s.ece = r.ece;
-  for (const auto& b : r.bins) {
-    s.bins.push_back(roar::common::ReliabilityBin{b.lower, b.upper, b.mean_predicted,
-                                                  b.observed_rate, b.weight, b.count});
-  }
-  return s;
+  return roar::common::ReliabilitySeries{label, r.bins, r.ece};
 }
 
 int CmdEval(std::span<const std::string> args) {

@@ -368,28 +368,19 @@ struct Learning::Impl {
     last_training = SteadyClock::now();
     log::Info("training_started").Kv("job", id).Kv("learner", spec.learner).Kv("trigger", spec.trigger);
     absl::Status s = Train(id, spec, token);
-    if (!s.ok() && IsSkip(s) && !token.stop_requested()) {
-      // Too little evidence to judge a model: skipped, nothing changed.
-      Log(std::string(s.message()), 1.0);
-      log::Info("training_ended").Kv("job", id).Kv("state", "skipped").Kv("reason", s.message());
-      if (absl::Status e = store.EndJob(id, "skipped", std::string(s.message()), LogCopy());
-          !e.ok()) {
-        log::Warning("training_end_not_recorded").Kv("job", id).Kv("error", e.ToString());
-      }
-    } else if (!s.ok()) {
-      bool cancelled = s.code() == absl::StatusCode::kCancelled || token.stop_requested();
+    if (!s.ok()) {
+      // Too little evidence to judge a model ends the job skipped; like a
+      // failed or cancelled one, it changed nothing.
+      const bool cancelled = s.code() == absl::StatusCode::kCancelled || token.stop_requested();
+      const char* state = cancelled ? "cancelled" : IsSkip(s) ? "skipped" : "failed";
       std::string error;
       {
         std::lock_guard lock(mu);
         error = cancelled ? cancel_reason : std::string(s.message());
         log.push_back(error);
       }
-      log::Info("training_ended")
-          .Kv("job", id)
-          .Kv("state", cancelled ? "cancelled" : "failed")
-          .Kv("error", error);
-      if (absl::Status e = store.EndJob(id, cancelled ? "cancelled" : "failed", error, LogCopy());
-          !e.ok()) {
+      log::Info("training_ended").Kv("job", id).Kv("state", state).Kv("error", error);
+      if (absl::Status e = store.EndJob(id, state, error, LogCopy()); !e.ok()) {
         log::Warning("training_end_not_recorded").Kv("job", id).Kv("error", e.ToString());
       }
     }

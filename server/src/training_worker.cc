@@ -198,7 +198,6 @@ bool DecodeRequest(std::string_view payload, TrainingRequest* r) {
 std::string EncodeResult(const TrainingResult& r) {
   Writer w;
   w.Map(r.metrics);
-  w.Str(r.metric);
   w.Map(r.parameters);
   w.U64(r.cells);
   w.U64(r.objects);
@@ -211,7 +210,7 @@ std::string EncodeResult(const TrainingResult& r) {
 bool DecodeResult(std::string_view payload, TrainingResult* r) {
   Reader in(payload);
   uint64_t n = 0;
-  if (!in.Map(&r->metrics) || !in.Str(&r->metric) || !in.Map(&r->parameters) ||
+  if (!in.Map(&r->metrics) || !in.Map(&r->parameters) ||
       !in.U64(&r->cells) || !in.U64(&r->objects) || !in.Count(&n, kMinCellBytes)) {
     return false;
   }
@@ -381,7 +380,6 @@ absl::StatusOr<TrainingResult> Train(const TrainingRequest& request, int out) {
                     {kHeldOutKnownNegatives, static_cast<double>(report.known_negatives)},
                     {kHeldOutUnobserved, static_cast<double>(report.unobserved_sampled)}};
   if (std::isfinite(report.metric.value)) result.metrics[report.metric.name] = report.metric.value;
-  result.metric = report.metric.name;
   result.reliability_json = ReliabilityJson(report);
 
   phase(absl::StrFormat("validation: held-out AUC %.4f (base rate %.4f), log-loss %.4f (base rate "

@@ -81,8 +81,6 @@ struct TrainingRequest {
 // What a worker learnt.
 struct TrainingResult {
   std::map<std::string, double> metrics;
-  // The validation metric the promotion compares first ("auc" or "mrr").
-  std::string metric;
   // The fitted model's parameters (defaults filled in).
   std::map<std::string, std::string> parameters;
   uint64_t cells = 0;

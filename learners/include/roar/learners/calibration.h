@@ -9,18 +9,14 @@
 #include <span>
 #include <vector>
 
+#include "roar/common/reliability_plot.h"
 #include "roar/learners/tensor.h"
 
 namespace roar::learners {
 
-// One reliability bin: the cells whose probability fell in [lower, upper).
-struct CalibrationBin {
-  double lower = 0, upper = 0;
-  double mean_predicted = 0;  // weighted mean probability of the bin's cells
-  double observed_rate = 0;   // weighted share of them that hold
-  double weight = 0;          // their total weight (0: an empty bin)
-  uint64_t count = 0;         // how many cells
-};
+// One reliability bin (the cells whose probability fell in [lower, upper)),
+// the type the reliability diagram draws.
+using CalibrationBin = common::ReliabilityBin;
 
 // How well probabilities fit labels, weighted: log-loss (natural log, each
 // probability kept within [1e-6, 1 - 1e-6]), Brier score and expected
