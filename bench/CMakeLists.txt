@@ -43,7 +43,7 @@ target_link_libraries(roar-bench-learning PRIVATE roar::options roar::server roa
 # roar-bench-soak: a minute of mixed reads and writes; errors and RSS over time.
 add_executable(roar-bench-soak soak_bench.cc)
 target_link_libraries(roar-bench-soak PRIVATE roar::options roar::server roar::client
-                      roar::common Threads::Threads)
+                      roar::common PkgConfig::PQXX gRPC::grpc++ Threads::Threads)
 
 # roar-bench-salad: the salad experiments 1-3 executed on the simulated arm against a server.
 add_executable(roar-bench-salad salad_bench.cc)

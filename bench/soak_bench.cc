@@ -1,8 +1,20 @@
 // roar-bench-soak: mixed reads and writes at a fixed rate for a minute,
 // against a server on its embedded PostgreSQL; counts errors and samples the
 // resident memory of the process (server and clients) to show it stays flat.
+// Optionally also calls to unknown methods and a kill -9 of the postmaster
+// every so often: then it counts acknowledged observations lost and the share
+// of the time writes were available.
+#include <grpcpp/generic/generic_stub.h>
+#include <grpcpp/grpcpp.h>
+#include <signal.h>
 #include <sys/resource.h>
 #include <unistd.h>
+
+#include <future>
+#include <mutex>
+#include <optional>
+#include <pqxx/pqxx>
+#include <set>
 
 #include <algorithm>
 #include <atomic>
@@ -14,6 +26,7 @@
 
 #include "roar/client/client.h"
 #include "roar/common/args.h"
+#include "roar/server/embedded_postgres.h"
 #include "roar/server/server.h"
 
 namespace {
@@ -49,6 +62,8 @@ int main(int argc, char** argv) {
   std::string data_dir = "/tmp/roar-bench-soak";
   bool json = false;
   bool learn = false;
+  double kill_every = 0;
+  int unknown_qps = 0;
   roar::cli::ArgParser args(
       "roar-bench-soak", "[options]",
       "Mixed load for a while: GetAffordances and FindSubstitutes at --read-qps (open loop) and\n"
@@ -61,6 +76,10 @@ int main(int argc, char** argv) {
       .Option("write-batches", &write_batches, "N", "Observe batches per second")
       .Option("batch", &batch, "N", "observations per batch")
       .Option("data-dir", &data_dir, "DIR", "embedded cluster (wiped first)")
+      .Option("kill-postmaster-every", &kill_every, "S",
+              "kill -9 the embedded postmaster every S seconds (0: never); the server restarts it")
+      .Option("unknown-method-qps", &unknown_qps, "N",
+              "calls per second to unknown methods, each with a new name (metrics on)")
       .Flag("learn", &learn, "with the server's background learning on (default: off)")
       .Flag("json", &json, "print the summary as JSON");
   if (auto exit_code = args.ParseMain(argc, argv)) return *exit_code;
@@ -69,6 +88,7 @@ int main(int argc, char** argv) {
   options.listen = "127.0.0.1:0";
   options.data_dir = data_dir;
   if (!learn) options.learning.learners.clear();
+  if (unknown_qps > 0) options.metrics_listen = "127.0.0.1:0";
   auto server = roar::server::Server::Start(options);
   if (!server.ok()) {
     std::cerr << "roar-bench-soak: " << server.status() << "\n";
@@ -99,6 +119,15 @@ int main(int argc, char** argv) {
 
   std::atomic<bool> stop{false};
   std::atomic<uint64_t> reads{0}, read_errors{0}, writes{0}, write_errors{0};
+  std::atomic<uint64_t> unknown_calls{0}, unknown_unexpected{0}, kills{0};
+  // Every batch has its own request id, "soak-<b>", recorded in roar.requests
+  // in the batch's transaction: an acknowledged one missing at the end was
+  // acknowledged and lost.
+  std::mutex ledger_mu;
+  std::set<uint64_t> acked_ledger;
+  // Write availability: the time from a failed write to the next success
+  // counts as down.
+  double down_seconds = 0;
   auto start = Clock::now();
   auto end = start + std::chrono::duration<double>(seconds);
   std::vector<std::thread> threads;
@@ -132,21 +161,79 @@ int main(int argc, char** argv) {
     roar::Client c(roar::ClientOptions{.address = address, .max_attempts = 1});
     auto period = std::chrono::duration<double>(1.0 / write_batches);
     auto next = Clock::now();
+    bool failing = false;
+    Clock::time_point failing_since = Clock::now();
     for (uint64_t b = 0; Clock::now() < end; ++b) {
       std::this_thread::sleep_until(next);
       next += std::chrono::duration_cast<Clock::duration>(period);
+      if (Clock::now() > next + std::chrono::seconds(1)) next = Clock::now();  // after an outage
       v1::ObserveRequest req;
       for (int k = 0; k < batch; ++k) {
         int i = static_cast<int>((b * batch + k) % objects);
         *req.add_observations() = Obs(i, (i * 7 + (k % 20) * 13) % 200, k % 2 ? 1.0 : 0.8);
       }
+      req.set_request_id("soak-" + std::to_string(b));
       writes += batch;
+      const auto sent = Clock::now();
       if (auto r = c.Observe(req); !r.ok()) {
-        if (write_errors == 0) std::cerr << "first write error: " << r.status() << "\n";
+        if (kill_every <= 0 && write_errors == 0) {
+          std::cerr << "first write error: " << r.status() << "\n";
+        }
         write_errors += batch;
+        if (!failing) failing = true, failing_since = sent;
+      } else {
+        std::lock_guard lock(ledger_mu);
+        acked_ledger.insert(b);
+        if (failing) {
+          down_seconds += std::chrono::duration<double>(Clock::now() - failing_since).count();
+          failing = false;
+        }
       }
     }
+    if (failing) {
+      std::lock_guard lock(ledger_mu);
+      down_seconds += std::chrono::duration<double>(Clock::now() - failing_since).count();
+    }
   });
+  if (unknown_qps > 0) {
+    threads.emplace_back([&] {
+      auto channel = grpc::CreateChannel(address, grpc::InsecureChannelCredentials());
+      grpc::GenericStub stub(channel);
+      auto period = std::chrono::duration<double>(1.0 / unknown_qps);
+      auto next = Clock::now();
+      for (uint64_t i = 0; Clock::now() < end; ++i) {
+        std::this_thread::sleep_until(next);
+        next += std::chrono::duration_cast<Clock::duration>(period);
+        grpc::ClientContext context;
+        context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+        grpc::Slice empty("");  // an empty message (a ByteBuffer needs one slice)
+        grpc::ByteBuffer request(&empty, 1), response;
+        std::promise<grpc::Status> done;
+        stub.UnaryCall(&context, "/roar.v1.NoSuchService/Method" + std::to_string(i), {},
+                       &request, &response, [&](grpc::Status st) { done.set_value(st); });
+        ++unknown_calls;
+        if (done.get_future().get().error_code() != grpc::StatusCode::UNIMPLEMENTED) {
+          ++unknown_unexpected;
+        }
+      }
+    });
+  }
+  if (kill_every > 0) {
+    threads.emplace_back([&] {
+      roar::server::EmbeddedPostgres* pg = (*server)->embedded_postgres();
+      for (auto at = start + std::chrono::duration_cast<Clock::duration>(
+                                 std::chrono::duration<double>(kill_every));
+           at < end; at += std::chrono::duration_cast<Clock::duration>(
+                         std::chrono::duration<double>(kill_every))) {
+        std::this_thread::sleep_until(at);
+        const pid_t pid = pg->pid();
+        if (pid > 0 && ::kill(pid, SIGKILL) == 0) {
+          ++kills;
+          std::cerr << "killed the postmaster (pid " << pid << ")\n";
+        }
+      }
+    });
+  }
   std::vector<std::pair<double, double>> rss;  // (seconds, MiB)
   while (Clock::now() < end) {
     double t = std::chrono::duration<double>(Clock::now() - start).count();
@@ -159,6 +246,32 @@ int main(int argc, char** argv) {
   for (auto& t : threads) t.join();
   rss.emplace_back(seconds, RssMiB());
   double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+  // Acknowledged and lost: the request ids of acknowledged batches that the
+  // database does not hold (asked once it answers again).
+  size_t lost = 0;
+  {
+    const std::string conninfo = (*server)->embedded_postgres()->conninfo();
+    for (auto deadline = Clock::now() + std::chrono::seconds(120);;) {
+      try {
+        pqxx::connection c(conninfo);
+        pqxx::nontransaction tx(c);
+        std::set<std::string> stored;
+        for (const auto& r :
+             tx.exec("SELECT request_id FROM roar.requests WHERE request_id LIKE 'soak-%'")) {
+          stored.insert(r[0].as<std::string>());
+        }
+        for (uint64_t b : acked_ledger) lost += !stored.count("soak-" + std::to_string(b));
+        break;
+      } catch (const std::exception& e) {
+        if (Clock::now() > deadline) {
+          std::cerr << "roar-bench-soak: cannot count the ledger: " << e.what() << "\n";
+          return 1;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      }
+    }
+  }
+  const double availability = 1.0 - down_seconds / elapsed;
   // Flatness: after a warm-up of a fifth of the run, the spread of RSS.
   double warm_min = 1e18, warm_max = 0;
   for (const auto& [t, mib] : rss) {
@@ -172,7 +285,12 @@ int main(int argc, char** argv) {
               << ",\"read_errors\":" << read_errors << ",\"observations\":" << writes
               << ",\"write_errors\":" << write_errors << ",\"read_qps\":" << reads / elapsed
               << ",\"observations_per_s\":" << writes / elapsed << ",\"rss_start_mib\":" << warm_min
-              << ",\"rss_max_mib\":" << warm_max << ",\"rss_growth\":" << growth << "}\n";
+              << ",\"rss_max_mib\":" << warm_max << ",\"rss_growth\":" << growth
+              << ",\"postmaster_kills\":" << kills << ",\"acknowledged_batches\":"
+              << acked_ledger.size() << ",\"acknowledged_lost\":" << lost
+              << ",\"write_availability\":" << availability
+              << ",\"unknown_method_calls\":" << unknown_calls
+              << ",\"unknown_method_unexpected\":" << unknown_unexpected << "}\n";
   } else {
     std::cout << "| measurement | value |\n|---|---:|\n"
               << "| duration | " << elapsed << " s |\n"
@@ -183,8 +301,22 @@ int main(int argc, char** argv) {
               << "| write errors | " << write_errors << " |\n"
               << "| RSS after warm-up: min / max | " << warm_min << " / " << warm_max << " MiB |\n"
               << "| RSS spread after warm-up | " << growth * 100 << " % |\n";
+    if (kill_every > 0) {
+      std::cout << "| postmaster kills (kill -9) | " << kills << " |\n"
+                << "| acknowledged batches / of them lost | " << acked_ledger.size() << " / "
+                << lost << " |\n"
+                << "| writes available | " << availability * 100 << " % of the time |\n";
+    }
+    if (unknown_qps > 0) {
+      std::cout << "| unknown-method calls (not UNIMPLEMENTED) | " << unknown_calls << " ("
+                << unknown_unexpected << ") |\n";
+    }
   }
   (*server)->Shutdown();
   std::filesystem::remove_all(data_dir);
-  return read_errors + write_errors == 0 ? 0 : 1;
+  // With kills, writes fail while the cluster restarts: what must hold is
+  // that nothing acknowledged is lost and reads never fail.
+  const bool ok = read_errors == 0 && lost == 0 && unknown_unexpected == 0 &&
+                  (kill_every > 0 || write_errors == 0);
+  return ok ? 0 : 1;
 }

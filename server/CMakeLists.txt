@@ -8,6 +8,7 @@ set(ROAR_MIGRATION_FILES
   "${PROJECT_SOURCE_DIR}/sql/migrations/004_learning.sql"
   "${PROJECT_SOURCE_DIR}/sql/migrations/005_prediction_writes.sql"
   "${PROJECT_SOURCE_DIR}/sql/migrations/006_calibrated_knowledge.sql"
+  "${PROJECT_SOURCE_DIR}/sql/migrations/007_names.sql"
 )
 roar_embed_files(migrations_cc NAME embedded_migrations NAMESPACE roar::sql
                  FILES ${ROAR_MIGRATION_FILES})
@@ -36,7 +37,9 @@ add_library(roar_server STATIC
   src/belief.cc
   src/change_feed.cc
   src/change_log.cc
+  src/duties.cc
   src/embedded_postgres.cc
+  src/health_service.cc
   src/knowledge_service.cc
   src/learner_service.cc
   src/learning.cc
@@ -49,6 +52,7 @@ add_library(roar_server STATIC
   src/sites.cc
   src/sites_service.cc
   src/store.cc
+  src/supervisor.cc
   src/token_service.cc
   src/validation.cc
   ${migrations_cc}

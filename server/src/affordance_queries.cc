@@ -84,7 +84,7 @@ absl::StatusOr<std::vector<ColumnId>> ResolvePredicates(
   std::set<ColumnId> seen;
   for (int i = 0; i < names.size(); ++i) {
     auto f = [&] { return absl::StrCat(field, "[", i, "]"); };
-    ROAR_RETURN_IF_ERROR(CheckName(f, names[i]));
+    ROAR_RETURN_IF_ERROR(CheckLookupName(f, names[i]));
     int64_t c = s.columns->FindPredicate(names[i]);
     if (c < 0) {
       return absl::InvalidArgumentError(absl::StrCat(f(), ": unknown predicate '", names[i],
@@ -281,7 +281,7 @@ void AppendRevision(uint64_t revision, std::string* out) {
 
 absl::Status GetAffordances(const Snapshot& s, const v1::GetAffordancesRequest& req,
                             v1::GetAffordancesResponse* resp) {
-  ROAR_RETURN_IF_ERROR(CheckName("object", req.object()));
+  ROAR_RETURN_IF_ERROR(CheckLookupName("object", req.object()));
   ROAR_RETURN_IF_ERROR(CheckThresholds(true, req.min_score(), req.min_confidence()));
   const ObjectEntry* e = s.Find(req.object());
   if (e == nullptr) {
@@ -311,7 +311,7 @@ absl::Status FindObjects(const Snapshot& s, const v1::FindObjectsRequest& req,
     std::set<std::string> seen;
     for (int i = 0; i < req.among().size(); ++i) {
       const std::string& name = req.among(i);
-      ROAR_RETURN_IF_ERROR(CheckName([&] { return absl::StrCat("among[", i, "]"); }, name));
+      ROAR_RETURN_IF_ERROR(CheckLookupName([&] { return absl::StrCat("among[", i, "]"); }, name));
       if (!seen.insert(name).second) continue;
       if (const ObjectEntry* e = s.Find(name); e != nullptr) {
         candidates.push_back(e);
@@ -341,7 +341,7 @@ absl::Status FindObjects(const Snapshot& s, const v1::FindObjectsRequest& req,
 
 absl::Status FindSubstitutes(const Snapshot& s, const v1::FindSubstitutesRequest& req,
                              const QueryLimits& limits, v1::FindSubstitutesResponse* resp) {
-  ROAR_RETURN_IF_ERROR(CheckName("missing_object", req.missing_object()));
+  ROAR_RETURN_IF_ERROR(CheckLookupName("missing_object", req.missing_object()));
   ROAR_RETURN_IF_ERROR(CheckBatch("scene_objects", req.scene_objects().size(), limits.max_batch));
   ROAR_RETURN_IF_ERROR(
       CheckBatch("required_predicates", req.required_predicates().size(), limits.max_batch));
@@ -396,7 +396,7 @@ absl::Status FindSubstitutes(const Snapshot& s, const v1::FindSubstitutesRequest
   const int n = req.scene_objects().size();
   for (int i = 0; i < n; ++i) {
     const std::string& name = req.scene_objects(i);
-    ROAR_RETURN_IF_ERROR(CheckName([&] { return absl::StrCat("scene_objects[", i, "]"); }, name));
+    ROAR_RETURN_IF_ERROR(CheckLookupName([&] { return absl::StrCat("scene_objects[", i, "]"); }, name));
     s.objects.prefetch(name);
   }
   absl::InlinedVector<const ObjectEntry*, 64> entries(static_cast<size_t>(n));
@@ -454,9 +454,9 @@ absl::Status ScoreRelations(const Snapshot& s, const v1::ScoreRelationsRequest& 
   for (int i = 0; i < req.cells().size(); ++i) {
     const v1::Cell& cell = req.cells(i);
     auto f = [i](const char* part) { return absl::StrCat("cells[", i, "].", part); };
-    ROAR_RETURN_IF_ERROR(CheckName([&] { return f("object"); }, cell.object()));
-    ROAR_RETURN_IF_ERROR(CheckName([&] { return f("action"); }, cell.action()));
-    ROAR_RETURN_IF_ERROR(CheckName([&] { return f("role"); }, cell.role()));
+    ROAR_RETURN_IF_ERROR(CheckLookupName([&] { return f("object"); }, cell.object()));
+    ROAR_RETURN_IF_ERROR(CheckLookupName([&] { return f("action"); }, cell.action()));
+    ROAR_RETURN_IF_ERROR(CheckLookupName([&] { return f("role"); }, cell.role()));
     auto* out = resp->add_scores();
     *out->mutable_cell() = cell;
     out->set_provenance(v1::PROVENANCE_UNKNOWN);

@@ -30,7 +30,7 @@ bool IsPort(const std::string& text) {
 // (also all that --check-config does).
 absl::Status CheckSettings(const roar::server::ServerOptions& options, int db_connections,
                            int max_batch, int change_log, int drain_seconds,
-                           const std::string& replication_password_file) {
+                           int drain_notice_ms, const std::string& replication_password_file) {
   auto invalid = [](auto... parts) { return absl::InvalidArgumentError(absl::StrCat(parts...)); };
   if (auto cpus = roar::server::ResolveTrainingCpus(options.learning.training_cpus); !cpus.ok()) {
     return cpus.status();
@@ -43,6 +43,9 @@ absl::Status CheckSettings(const roar::server::ServerOptions& options, int db_co
   if (max_batch < 1) return invalid("--max-batch must be at least 1");
   if (change_log < 1) return invalid("--change-log must be at least 1");
   if (drain_seconds < 0) return invalid("--drain-seconds must not be negative");
+  if (drain_notice_ms < 0 || drain_notice_ms > 600000) {
+    return invalid("--drain-notice-ms must be in [0, 600000]");
+  }
   if (options.pg_port < 0 || options.pg_port > 65535) {
     return invalid("--pg-port: expected 0-65535, got ", options.pg_port);
   }
@@ -113,6 +116,7 @@ int main(int argc, char** argv) {
       std::chrono::duration_cast<std::chrono::seconds>(options.learning.time_limit).count();
   std::string config_file;
   int drain_seconds = 10;
+  int drain_notice_ms = 1000;
   bool check_config = false;
   bool print_config = false;
   std::string auth = "off";
@@ -126,6 +130,9 @@ int main(int argc, char** argv) {
       .Option("listen", &options.listen, "ADDR", "gRPC listening address (host:port)")
       .Option("db", &options.db, "URI",
               "external PostgreSQL (libpq URI or connection string); absent: embedded cluster")
+      .Flag("db-duty-logins", &options.db_duty_logins,
+            "with --db: the read model, the write pool and administration log in as roar_reader, "
+            "roar_writer and roar_admin (the embedded cluster always does)")
       .Option("data-dir", &data_dir, "DIR", "data directory of the embedded cluster")
       .Option("site", &options.site, "NAME", "this site's name, carried by every local observation")
       .Option("db-connections", &db_connections, "N",
@@ -173,9 +180,12 @@ int main(int argc, char** argv) {
               "mutual TLS: clients must present a certificate signed by this PEM CA")
       .Option("metrics-listen", &options.metrics_listen, "ADDR",
               "HOST:PORT of the Prometheus metrics endpoint (GET /metrics); empty: none")
+      .Option("drain-notice-ms", &drain_notice_ms, "N",
+              "on SIGTERM or SIGINT health says NOT_SERVING for N ms while calls are still "
+              "accepted, so that load balancers stop sending")
       .Option("drain-seconds", &drain_seconds, "N",
-              "on SIGTERM or SIGINT health goes NOT_SERVING and calls in flight get N seconds to "
-              "finish before the server stops")
+              "then streams are told to end, new calls are refused and calls in flight get up "
+              "to N seconds to finish; the server stops as soon as none is left")
       .Flag("check-config", &check_config,
             "check the configuration (file and flags), print it and exit: 0 if valid, 2 if not")
       .Flag("print-config", &print_config,
@@ -229,7 +239,7 @@ int main(int argc, char** argv) {
   options.learning.predictions_per_object = static_cast<size_t>(predictions_per_object);
   options.learning.model_retention = static_cast<size_t>(model_retention);
   if (absl::Status s = CheckSettings(options, db_connections, max_batch, change_log,
-                                     drain_seconds, replication_password_file);
+                                     drain_seconds, drain_notice_ms, replication_password_file);
       !s.ok()) {
     std::cerr << "roar-server: " << (config_file.empty() ? "" : "with " + config_file + ": ")
               << s.message() << "\n";
@@ -265,6 +275,7 @@ int main(int argc, char** argv) {
   int sig = 0;
   sigwait(&stop_signals, &sig);
   roar::log::Info("server_stopping").Kv("signal", sig == SIGINT ? "SIGINT" : "SIGTERM");
-  (*server)->Shutdown(std::chrono::seconds(drain_seconds));
+  (*server)->Shutdown(std::chrono::seconds(drain_seconds),
+                      std::chrono::milliseconds(drain_notice_ms));
   return roar::cli::kExitOk;
 }

@@ -50,6 +50,18 @@ prometheus::MetricFamily Gauge(const std::string& name, const std::string& help,
   return f;
 }
 
+prometheus::MetricFamily CounterOf(const std::string& name, const std::string& help,
+                                   double value) {
+  prometheus::MetricFamily f;
+  f.name = name;
+  f.help = help;
+  f.type = prometheus::MetricType::Counter;
+  prometheus::ClientMetric m;
+  m.counter.value = value;
+  f.metric.push_back(std::move(m));
+  return f;
+}
+
 std::vector<std::pair<prometheus::ClientMetric::Label, double>> One(double value) {
   return {{prometheus::ClientMetric::Label{}, value}};
 }
@@ -70,6 +82,15 @@ class StateCollector : public prometheus::Collectable {
     out.push_back(Gauge("roar_read_model_connected",
                         "1 while the change feed is connected to PostgreSQL.",
                         One(s.read_model_connected ? 1 : 0)));
+    out.push_back(Gauge("roar_database_up",
+                        "1 while the server's database answers (the supervisor's last probe).",
+                        One(s.database_up ? 1 : 0)));
+    out.push_back(CounterOf("roar_database_outages_total",
+                            "Times the database stopped answering after it had answered.",
+                            static_cast<double>(s.database_outages)));
+    out.push_back(CounterOf("roar_embedded_postgres_restarts_total",
+                            "Restarts of the embedded PostgreSQL after its postmaster died.",
+                            static_cast<double>(s.embedded_postgres_restarts)));
     out.push_back(Gauge("roar_active_model_version",
                         "Version of the model whose predictions are served (0: none).",
                         One(static_cast<double>(s.active_model_version))));

@@ -21,6 +21,9 @@ struct ServerState {
   uint64_t objects = 0;
   int64_t active_model_version = 0;
   bool read_model_connected = false;
+  // The database supervisor's view (supervisor.h).
+  bool database_up = true;
+  uint64_t database_outages = 0, embedded_postgres_restarts = 0;
   // Training jobs by state ("running", "queued", ...), when known.
   std::vector<std::pair<std::string, double>> jobs;
   struct Peer {

@@ -12,6 +12,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -37,6 +38,9 @@
 #include "sites.h"
 #include "sites_service.h"
 #include "store.h"
+#include "duties.h"
+#include "health_service.h"
+#include "supervisor.h"
 #include "token_service.h"
 
 namespace roar::server {
@@ -84,14 +88,20 @@ struct Server::Impl {
   std::unique_ptr<TokenAdmin> token_admin;
   std::unique_ptr<TokenRefresher> token_refresher;
   std::unique_ptr<TokenServiceImpl> tokens;
+  std::unique_ptr<HealthServiceImpl> health;
   std::unique_ptr<grpc::Server> grpc_server;
   // After grpc_server: destroyed first (its state callback reads the above).
   std::unique_ptr<Metrics> metrics;
+  // Watches (and with an embedded cluster restarts) the database; stopped
+  // before anything it reports to.
+  std::unique_ptr<DatabaseSupervisor> supervisor;
   int port = 0;
   bool stopped = false;
+  std::atomic<bool> draining{false};
 
   ~Impl() {
     // Also on a failed start: stop the executors before what they use.
+    if (supervisor) supervisor->Stop();
     if (learning) learning->Stop();
     if (token_refresher) token_refresher->Stop();
     if (feed) feed->Stop();
@@ -105,6 +115,32 @@ struct Server::Impl {
 const char* Version() { return "0.2.0"; }
 
 namespace {
+
+// Removes gRPC's server reflection plugin from a builder.
+class WithoutReflection : public grpc::ServerBuilderOption {
+ public:
+  void UpdateArguments(grpc::ChannelArguments*) override {}
+  void UpdatePlugins(std::vector<std::unique_ptr<grpc::ServerBuilderPlugin>>* plugins) override {
+    std::erase_if(*plugins, [](const std::unique_ptr<grpc::ServerBuilderPlugin>& p) {
+      return dynamic_cast<grpc::reflection::ProtoServerReflectionPlugin*>(p.get()) != nullptr;
+    });
+  }
+};
+
+// The services that cannot answer without the database (every write, and
+// the administration); AffordanceService answers from the read model.
+constexpr const char* kDatabaseServices[] = {
+    "roar.v1.KnowledgeService", "roar.v1.LearnerService", "roar.v1.SiteService",
+    "roar.v1.TokenService"};
+constexpr const char* kReadServices[] = {"roar.v1.AffordanceService"};
+
+// Health of the server ("") and of each service: reads serve whenever the
+// server does; the database's services only while the database is up.
+void SetHealth(HealthServiceImpl& health, bool serving, bool database_up) {
+  health.Set("", serving);
+  for (const char* name : kReadServices) health.Set(name, serving);
+  for (const char* name : kDatabaseServices) health.Set(name, serving && database_up);
+}
 
 absl::StatusOr<std::string> ReadPem(const std::filesystem::path& path, const char* flag) {
   std::ifstream in(path, std::ios::binary);
@@ -206,32 +242,40 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   ROAR_ASSIGN_OR_RETURN(MigrationReport report, ApplyMigrations(impl->conninfo));
   ROAR_RETURN_IF_ERROR(ConfigureSite(impl->conninfo, opt.site));
   ROAR_RETURN_IF_ERROR(EnsureReplicationRole(impl->conninfo, opt.replication_password));
+  // Each duty logs in as its own role (duties.h): always on the embedded
+  // cluster, with --db when asked for.
+  const bool per_duty = impl->pg != nullptr || opt.db_duty_logins;
+  ROAR_ASSIGN_OR_RETURN(const DutyConnections duties,
+                        DutyConnectionsFor(impl->conninfo, per_duty));
+  if (per_duty) ROAR_RETURN_IF_ERROR(EnsureDutyLogins(duties));
 
   impl->store = std::make_unique<Store>(
-      impl->conninfo, StoreOptions{.connections = opt.db_connections, .max_batch = opt.max_batch});
+      duties.writer, StoreOptions{.connections = opt.db_connections,
+                                  .max_batch = opt.max_batch,
+                                  .admin_conninfo = duties.admin});
   impl->db_pool = std::make_unique<asio::thread_pool>(opt.db_connections);
   impl->log = std::make_unique<ChangeLog>(opt.change_log_capacity, NewInstanceId());
   impl->work = std::make_unique<asio::executor_work_guard<asio::io_context::executor_type>>(
       impl->io.get_executor());
   impl->learning =
-      std::make_unique<Learning>(impl->conninfo, opt.learning, impl->log->instance());
+      std::make_unique<Learning>(duties.admin, opt.learning, impl->log->instance());
   ROAR_RETURN_IF_ERROR(impl->learning->Start());
   ChangeFeedOptions feed_options;
   feed_options.on_evidence = [learning = impl->learning.get()](size_t n) {
     learning->OnEvidence(n);
   };
-  impl->feed = std::make_unique<ChangeFeed>(impl->io, impl->conninfo, &impl->holder,
+  impl->feed = std::make_unique<ChangeFeed>(impl->io, duties.reader, &impl->holder,
                                             impl->log.get(), feed_options);
   ROAR_RETURN_IF_ERROR(impl->feed->Start());
   impl->io_threads.emplace_back([io = &impl->io] { io->run(); });
 
   ROAR_ASSIGN_OR_RETURN(auto credentials, ListenCredentials(opt));
   impl->auth = std::make_unique<Authorizer>(opt.auth);
-  impl->token_admin = std::make_unique<TokenAdmin>(impl->conninfo);
+  impl->token_admin = std::make_unique<TokenAdmin>(duties.admin);
   if (opt.auth != AuthMode::kOff) {
     ROAR_RETURN_IF_ERROR(BootstrapAdminToken(*impl->token_admin, opt.admin_token_file));
     impl->token_refresher = std::make_unique<TokenRefresher>(
-        impl->conninfo, impl->token_admin.get(), impl->auth.get());
+        duties.admin, impl->token_admin.get(), impl->auth.get());
     ROAR_RETURN_IF_ERROR(impl->token_refresher->LoadNow());
     impl->token_refresher->Start();
   }
@@ -261,6 +305,11 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
           std::chrono::duration<double>(std::chrono::steady_clock::now() - self->holder.set_at())
               .count();
       state.read_model_connected = self->feed && self->feed->connected();
+      if (self->supervisor) {
+        state.database_up = self->supervisor->up();
+        state.database_outages = self->supervisor->outages();
+        state.embedded_postgres_restarts = self->supervisor->restarts();
+      }
       const Learning::JobCounts jobs = self->learning->Jobs();
       state.jobs = {{"queued", static_cast<double>(jobs.queued)},
                     {"running", static_cast<double>(jobs.running)}};
@@ -278,18 +327,25 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
       return state;
     }));
   }
-  grpc::EnableDefaultHealthCheckService(true);
+  // grpc.health.v1 is the server's own (health_service.h), not gRPC's default.
+  grpc::EnableDefaultHealthCheckService(false);
+  impl->health = std::make_unique<HealthServiceImpl>();
+  SetHealth(*impl->health, true, true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   // gRPC sets SO_REUSEPORT by default: a second server on a taken port would
   // silently share it. One server per address.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   builder.AddListeningPort(opt.listen, credentials, &impl->port);
+  // Reflection describes the whole API to anyone who asks: not offered under
+  // --auth all. (gRPC adds its plugin to every builder of the process.)
+  if (opt.auth == AuthMode::kAll) builder.SetOption(std::make_unique<WithoutReflection>());
   builder.RegisterService(impl->affordances.get());
   builder.RegisterService(impl->knowledge.get());
   builder.RegisterService(impl->sites.get());
   builder.RegisterService(impl->learner_service.get());
   builder.RegisterService(impl->tokens.get());
+  builder.RegisterService(impl->health.get());
   if (impl->metrics) {
     std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> creators;
     creators.push_back(impl->metrics->InterceptorFactory());
@@ -301,7 +357,14 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
     return absl::UnavailableError(
         absl::StrCat("cannot listen on '", opt.listen, "' (address in use or invalid)"));
   }
-  impl->grpc_server->GetHealthCheckService()->SetServingStatus(true);
+  {
+    Impl* self = impl.get();
+    impl->supervisor = std::make_unique<DatabaseSupervisor>(
+        impl->conninfo, impl->pg.get(), [self](bool up) {
+          if (!self->draining) SetHealth(*self->health, true, up);
+        });
+    impl->supervisor->Start();
+  }
   log::Info("server_started")
       .Kv("version", Version())
       .Kv("listen", opt.listen)
@@ -323,10 +386,18 @@ Server::Server(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
 Server::~Server() { Shutdown(); }
 
-void Server::Shutdown(std::chrono::milliseconds grace) {
+void Server::Shutdown(std::chrono::milliseconds grace, std::chrono::milliseconds notice) {
   if (impl_->stopped) return;
   impl_->stopped = true;
-  impl_->grpc_server->GetHealthCheckService()->SetServingStatus(false);
+  impl_->draining = true;
+  SetHealth(*impl_->health, false, false);
+  if (notice.count() > 0) {
+    log::Info("server_draining").Kv("notice_ms", notice.count()).Kv("grace_ms", grace.count());
+    std::this_thread::sleep_for(notice);  // calls are still accepted meanwhile
+  }
+  // Streams are told to end, so that the drain lasts as long as the unary
+  // calls in flight, not until the deadline.
+  impl_->health->CloseStreams();
   impl_->affordances->CloseStreams();
   impl_->grpc_server->Shutdown(std::chrono::system_clock::now() + grace);
   impl_->grpc_server->Wait();
@@ -341,6 +412,7 @@ void Server::Shutdown(std::chrono::milliseconds grace) {
   impl_->db_pool->join();
   impl_->feed.reset();
   impl_->store.reset();
+  impl_->supervisor->Stop();
   if (impl_->pg) {
     if (absl::Status s = impl_->pg->Stop(); !s.ok()) {
       log::Warning("embedded_postgres_stop").Kv("error", s.message());

@@ -285,11 +285,13 @@ absl::StatusOr<std::pair<int64_t, std::vector<CellPrediction>>> FeedConnection::
 struct Store::Impl {
   std::string conninfo;
   StoreOptions options;
+  // The role each connection takes on (AssumeRole).
+  std::string role = "roar_writer";
   std::mutex mu;
   std::condition_variable cv;
   std::vector<std::unique_ptr<pqxx::connection>> idle;
   size_t open = 0;  // connections in use or idle
-  // Whether the connections run as roar_writer (and may raise to roar_admin).
+  // Whether the connections took on `role`.
   std::atomic<bool> roles{false};
 
   // A connection borrowed from the pool; returned on destruction unless it broke.
@@ -322,8 +324,8 @@ struct Store::Impl {
     lock.unlock();
     try {
       auto c = std::make_unique<pqxx::connection>(conninfo);
-      // Writes of evidence; administration raises it per transaction.
-      roles = AssumeRole(*c, "roar_writer");
+      // Writes of evidence (or administration, for the administration pool).
+      roles = AssumeRole(*c, role);
       return std::make_unique<Lease>(this, std::move(c));
     } catch (...) {
       Return(nullptr, true);
@@ -370,7 +372,12 @@ struct Store::Impl {
   }
 };
 
-Store::Store(std::string conninfo, StoreOptions options) : impl_(std::make_unique<Impl>()) {
+Store::Store(std::string conninfo, StoreOptions options)
+    : impl_(std::make_unique<Impl>()), admin_(std::make_unique<Impl>()) {
+  admin_->conninfo = options.admin_conninfo.empty() ? conninfo : options.admin_conninfo;
+  admin_->options = options;
+  admin_->options.connections = 1;
+  admin_->role = "roar_admin";
   impl_->conninfo = std::move(conninfo);
   impl_->options = options;
 }
@@ -614,7 +621,7 @@ absl::StatusOr<v1::GetFeaturesResponse> Store::GetFeatures(const v1::GetFeatures
   ROAR_RETURN_IF_ERROR(CheckBatch("objects", req.objects().size(), impl_->options.max_batch));
   std::vector<std::string> names;
   for (int i = 0; i < req.objects().size(); ++i) {
-    ROAR_RETURN_IF_ERROR(CheckName(absl::StrCat("objects[", i, "]"), req.objects(i)));
+    ROAR_RETURN_IF_ERROR(CheckLookupName(absl::StrCat("objects[", i, "]"), req.objects(i)));
     names.push_back(req.objects(i));
   }
   v1::GetFeaturesResponse resp;
@@ -653,9 +660,9 @@ absl::StatusOr<v1::DefinePredicateResponse> Store::DefinePredicate(
   ROAR_RETURN_IF_ERROR(CheckName("predicate.action", p.action()));
   ROAR_RETURN_IF_ERROR(CheckName("predicate.role", p.role()));
   v1::DefinePredicateResponse resp;
+  // Redefining is administration: on the administration connection.
   ROAR_RETURN_IF_ERROR(
-      impl_->Transact("defining a predicate", deadline, [&](pqxx::work& tx) -> absl::Status {
-        if (impl_->roles) tx.exec("SET LOCAL ROLE roar_admin");  // redefining is administration
+      admin_->Transact("defining a predicate", deadline, [&](pqxx::work& tx) -> absl::Status {
         EnsureEntities(tx, "actions", {p.action()});
         EnsureEntities(tx, "roles", {p.role()});
         pqxx::result other = tx.exec_params(

@@ -71,6 +71,9 @@ struct StoreOptions {
   size_t connections = 4;
   // Most observations in one Observe request.
   size_t max_batch = 10000;
+  // Where administration (redefining a predicate) connects; empty: the write
+  // pool's connection string, raising its role to roar_admin per transaction.
+  std::string admin_conninfo;
 };
 
 // Writes and administrative reads, on a pool of connections; thread-safe.
@@ -102,6 +105,7 @@ class Store {
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
+  std::unique_ptr<Impl> admin_;  // one connection, for administration
 };
 
 }  // namespace roar::server

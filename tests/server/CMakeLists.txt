@@ -12,13 +12,18 @@ roar_test(server_affordance_service_test SOURCES affordance_service_test.cc
           DEPENDS roar::server roar::client PkgConfig::PQXX)
 roar_test(server_knowledge_service_test SOURCES knowledge_service_test.cc
           DEPENDS roar::server roar::client roar::proto gRPC::grpc++ PkgConfig::PQXX)
+roar_test(server_duties_test SOURCES duties_test.cc
+          DEPENDS roar::server roar::client PkgConfig::PQXX)
+roar_test(server_names_test SOURCES names_test.cc
+          DEPENDS roar::server roar::client PkgConfig::PQXX
+          INCLUDES "${PROJECT_SOURCE_DIR}/server/src")
 roar_test(server_change_feed_test SOURCES change_feed_test.cc
           DEPENDS roar::server roar::client PkgConfig::PQXX)
 roar_test(server_sites_test SOURCES sites_test.cc
           DEPENDS roar::server roar::client PkgConfig::PQXX TIMEOUT 600)
 roar_test(server_learning_test SOURCES learning_test.cc
           DEPENDS roar::server roar::client PkgConfig::PQXX
-          INCLUDES "${PROJECT_SOURCE_DIR}/server/src")
+          INCLUDES "${PROJECT_SOURCE_DIR}/server/src" TIMEOUT 900)
 roar_test(server_training_worker_test SOURCES training_worker_test.cc
           DEPENDS roar::server INCLUDES "${PROJECT_SOURCE_DIR}/server/src")
 roar_test(server_learning_store_test SOURCES learning_store_test.cc

@@ -1,9 +1,12 @@
 // Tests of TLS and bearer tokens through the real server: certificates made
 // by openssl in the test, tokens of each role against each kind of call,
 // revocation, tokens made in SQL, and the roar CLI with a token file.
+#include <grpcpp/generic/generic_stub.h>
+#include <grpcpp/grpcpp.h>
 #include <sys/stat.h>
 
 #include <fstream>
+#include <future>
 
 #include "roar/client/client.h"
 #include "roar/server/server.h"
@@ -16,6 +19,7 @@ using roar::testing::FreshDatabase;
 using roar::testing::Psql;
 using roar::testing::RunCommand;
 using roar::testing::ServerBinary;
+using roar::testing::ServerProcess;
 using roar::testing::ServerOptionsFor;
 using roar::testing::TempDir;
 using roar::testing::WaitFor;
@@ -205,6 +209,36 @@ TEST(Tokens, AuthAllProtectsReadsButNotHealth) {
   auto allowed = as_reader.Watch(v1::WatchAffordancesRequest{});
   EXPECT_TRUE(allowed->Next(&change));  // the hello
   allowed->Cancel();
+}
+
+// The status of one call to server reflection without a token.
+grpc::StatusCode ReflectionCode(const std::string& address) {
+  auto channel = grpc::CreateChannel(address, grpc::InsecureChannelCredentials());
+  grpc::GenericStub stub(channel);
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+  grpc::Slice empty("");  // an empty message (a ByteBuffer needs one slice)
+  grpc::ByteBuffer request(&empty, 1), response;
+  std::promise<grpc::Status> done;
+  stub.UnaryCall(&context, "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo", {},
+                 &request, &response, [&](grpc::Status s) { done.set_value(std::move(s)); });
+  return done.get_future().get().error_code();
+}
+
+// Reflection describes the whole API: under --auth all it is not offered
+// (the .proto files describe the API), with --auth writes it is.
+TEST(Tokens, ReflectionIsNotOfferedUnderAuthAll) {
+  TempDir dir;
+  {
+    ServerProcess all({"--data-dir", (dir.path() / "all").string(), "--auth", "all",
+                       "--admin-token-file", (dir.path() / "all.token").string()});
+    ASSERT_GT(all.port(), 0);
+    EXPECT_EQ(ReflectionCode(all.address()), grpc::StatusCode::UNIMPLEMENTED);
+  }
+  ServerProcess writes({"--data-dir", (dir.path() / "writes").string(), "--auth", "writes",
+                        "--admin-token-file", (dir.path() / "writes.token").string()});
+  ASSERT_GT(writes.port(), 0);
+  EXPECT_NE(ReflectionCode(writes.address()), grpc::StatusCode::UNIMPLEMENTED);
 }
 
 TEST(Tokens, TheCliCreatesAndUsesTokens) {

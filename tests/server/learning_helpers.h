@@ -103,9 +103,11 @@ inline absl::Status ObserveCells(Client& client, const std::vector<TestCell>& ce
   return absl::OkStatus();
 }
 
-// Waits for a job to end (succeeded, failed, cancelled or skipped) and returns it.
+// Waits for a job to end (succeeded, failed, cancelled or skipped) and returns it;
+// the bound only stops a hung job from hanging the suite (a busy machine can
+// take minutes for what takes seconds on a quiet one).
 inline absl::StatusOr<v1::Job> WaitForJob(Client& client, const std::string& id,
-                                          std::chrono::seconds timeout = std::chrono::seconds(60)) {
+                                          std::chrono::seconds timeout = std::chrono::seconds(600)) {
   absl::StatusOr<v1::Job> job;
   WaitFor(
       [&] {

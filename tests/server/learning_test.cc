@@ -39,6 +39,7 @@ using roar::testing::StartServerWith;
 using roar::testing::TestCell;
 using roar::testing::ThorAffordances;
 using roar::testing::Train;
+using roar::testing::TestThread;
 using roar::testing::WaitFor;
 using roar::testing::WaitForJob;
 using Clock = std::chrono::steady_clock;
@@ -83,27 +84,32 @@ TEST(Learning, APromotedModelIsServedAsInferredWhileQueriesRunWithoutStalls) {
   // WatchAffordances must announce the promotion.
   auto stream = client.Watch(v1::WatchAffordancesRequest());
   std::atomic<int64_t> announced{0};
-  std::thread watcher([&] {
-    v1::AffordanceChange change;
-    while (stream->Next(&change)) {
-      if (change.kind() == v1::CHANGE_KIND_MODEL) announced = change.model_version();
-    }
-  });
+  TestThread watcher(
+      [&] {
+        v1::AffordanceChange change;
+        while (stream->Next(&change)) {
+          if (change.kind() == v1::CHANGE_KIND_MODEL) announced = change.model_version();
+        }
+      },
+      [&] { stream->Cancel(); });
 
   // A robot's query loop for the whole job: every call's latency.
   std::atomic<bool> stop{false};
   std::vector<double> latency_ms;
   int errors = 0;
-  std::thread robot([&] {
-    Client reader(ClientOptions{.address = server->address()});
-    uint64_t i = 0;
-    while (!stop) {
-      auto t0 = Clock::now();
-      auto r = reader.GetAffordances("thing" + std::to_string((i++ * 7919) % 2000));
-      latency_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-      if (!r.ok()) ++errors;
-    }
-  });
+  TestThread robot(
+      [&] {
+        Client reader(ClientOptions{.address = server->address()});
+        uint64_t i = 0;
+        while (!stop) {
+          auto t0 = Clock::now();
+          auto r = reader.GetAffordances("thing" + std::to_string((i++ * 7919) % 2000));
+          latency_ms.push_back(
+              std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+          if (!r.ok()) ++errors;
+        }
+      },
+      [&] { stop = true; });
 
   auto job = Train(client, "ha");
   ROAR_ASSERT_OK(job);
@@ -112,12 +118,10 @@ TEST(Learning, APromotedModelIsServedAsInferredWhileQueriesRunWithoutStalls) {
   const int64_t version = job->model_version();
   std::set<std::string> some;
   for (int o = 0; o < 200; ++o) some.insert("thing" + std::to_string(o));
-  ASSERT_TRUE(WaitFor([&] { return Serves(client, some, version); }, std::chrono::seconds(10)));
-  ASSERT_TRUE(WaitFor([&] { return announced == version; }, std::chrono::seconds(5)));
-  stop = true;
-  robot.join();
-  stream->Cancel();
-  watcher.join();
+  ASSERT_TRUE(WaitFor([&] { return Serves(client, some, version); }, std::chrono::seconds(60)));
+  ASSERT_TRUE(WaitFor([&] { return announced == version; }, std::chrono::seconds(30)));
+  robot.Join();
+  watcher.Join();
 
   v1::Model model = ModelOf(client, version);
   EXPECT_TRUE(model.active());
@@ -662,21 +666,22 @@ void ExpectAFailingJobChangesNothing(TrainingFault fault, std::chrono::milliseco
   // A robot's query loop for the whole job.
   std::atomic<bool> stop{false};
   std::atomic<int> calls{0}, errors{0};
-  std::thread robot([&] {
-    Client reader(ClientOptions{.address = server->address(), .max_attempts = 1});
-    for (uint64_t i = 0; !stop; ++i) {
-      auto r = reader.GetAffordances("thing" + std::to_string((i * 7919) % 300));
-      ++calls;
-      if (!r.ok()) ++errors;
-    }
-  });
+  TestThread robot(
+      [&] {
+        Client reader(ClientOptions{.address = server->address(), .max_attempts = 1});
+        for (uint64_t i = 0; !stop; ++i) {
+          auto r = reader.GetAffordances("thing" + std::to_string((i * 7919) % 300));
+          ++calls;
+          if (!r.ok()) ++errors;
+        }
+      },
+      [&] { stop = true; });
   v1::StartTrainingRequest req;
   req.set_learner("ha");
   auto started = client.StartTraining(req);
   ROAR_ASSERT_OK(started);
   auto job = WaitForJob(client, started->job_id());
-  stop = true;
-  robot.join();
+  robot.Join();
   ROAR_ASSERT_OK(job);
   EXPECT_EQ(job->state(), v1::JOB_STATE_FAILED);
   EXPECT_NE(job->error().find(reason), std::string::npos) << job->error();

@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <mutex>
 #include <regex>
@@ -21,6 +22,7 @@ using roar::testing::ServerBinary;
 using roar::testing::ServerProcess;
 using roar::testing::SourcePath;
 using roar::testing::TempDir;
+using roar::testing::TestThread;
 
 std::set<std::string> ConfigKeys(const std::string& text) {
   std::set<std::string> keys;
@@ -143,8 +145,12 @@ struct Writers {
   }
   void Join() {
     stop = true;
-    for (auto& t : threads) t.join();
+    for (auto& t : threads) {
+      if (t.joinable()) t.join();
+    }
   }
+  // Also when a failed ASSERT leaves the test early.
+  ~Writers() { Join(); }
 };
 
 // For each batch started, how many of its observations the server holds.
@@ -251,6 +257,99 @@ TEST(ServerOperation, KillNineMidBatchLosesNoAcknowledgedObservation) {
   EXPECT_GE(whole, static_cast<int>(acked.size()));
 }
 
+// Whether `pid` is gone or another process (not a zombie left unreaped).
+bool Reaped(pid_t pid) {
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  if (!std::getline(stat, line)) return true;
+  const size_t close = line.rfind(')');
+  return close == std::string::npos || line.substr(close + 2, 1) != "Z";
+}
+
+// kill -9 of the embedded postmaster under a writer: the server reaps and
+// restarts it by itself, health says NOT_SERVING for the knowledge service
+// (reads stay SERVING) and back, writes resume, and every acknowledged
+// observation is there.
+TEST(ServerOperation, AKilledEmbeddedPostmasterIsRestartedAndWritesResume) {
+  constexpr int kPerBatch = 50;
+  TempDir dir;
+  ServerProcess server({"--data-dir", (dir.path() / "data").string()});
+  ASSERT_GT(server.port(), 0);
+  const pid_t pg = PostgresPid(server.process().Stderr());
+  ASSERT_GT(pg, 0);
+  std::atomic<bool> stop{false};
+  std::atomic<bool> knowledge_down{false}, reads_down{false};
+  TestThread health(
+      [&] {
+        Client c(ClientOptions{.address = server.address(), .max_attempts = 1});
+        while (!stop) {
+          auto k = c.Health("roar.v1.KnowledgeService");
+          if (k.ok() && *k == ServingStatus::kNotServing) knowledge_down = true;
+          auto r = c.Health("roar.v1.AffordanceService");
+          if (!r.ok() || *r != ServingStatus::kServing) reads_down = true;
+        }
+      },
+      [&] { stop = true; });
+  Writers writers(server.address(), kPerBatch, /*keep_going=*/true);
+  ASSERT_TRUE(roar::testing::WaitFor([&] { return writers.Acked() >= 5; },
+                                     std::chrono::seconds(60)));
+  const size_t acked_before = writers.Acked();
+  const auto killed = std::chrono::steady_clock::now();
+  ASSERT_EQ(::kill(pg, SIGKILL), 0);
+  ASSERT_TRUE(roar::testing::WaitFor([&] { return knowledge_down.load(); },
+                                     std::chrono::seconds(60)))
+      << "health never said NOT_SERVING for roar.v1.KnowledgeService";
+  ASSERT_TRUE(roar::testing::WaitFor(
+      [&] {
+        return server.process().Stderr().find("event=embedded_postgres_restarted") !=
+               std::string::npos;
+      },
+      std::chrono::seconds(120)))
+      << server.process().Stderr();
+  ASSERT_TRUE(roar::testing::WaitFor([&] { return writers.Acked() > acked_before + 5; },
+                                     std::chrono::seconds(120)))
+      << "writes did not resume by themselves";
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
+  Client client(ClientOptions{.address = server.address()});
+  ASSERT_TRUE(roar::testing::WaitFor(
+      [&] {
+        auto k = client.Health("roar.v1.KnowledgeService");
+        return k.ok() && *k == ServingStatus::kServing;
+      },
+      std::chrono::seconds(60)));
+  writers.Join();
+  health.Join();
+  EXPECT_FALSE(reads_down) << "reads are served from the read model throughout";
+  EXPECT_TRUE(Reaped(pg)) << "the dead postmaster was left a zombie";
+  const std::string log = server.process().Stderr();
+  EXPECT_NE(log.find("event=embedded_postgres_died"), std::string::npos);
+  EXPECT_NE(log.find("event=database_unavailable"), std::string::npos);
+  EXPECT_NE(log.find("event=database_available"), std::string::npos);
+  std::cout << "writes resumed " << seconds << " s after the kill\n";
+
+  const int started = writers.next;
+  std::vector<int> stored;
+  // The read model catches up with what was committed.
+  roar::testing::WaitFor(
+      [&] {
+        stored = StoredPerBatch(server.address(), started, kPerBatch);
+        for (int b : writers.acked) {
+          if (stored[b] != kPerBatch) return false;
+        }
+        return true;
+      },
+      std::chrono::seconds(60));
+  for (int b = 0; b < started; ++b) {
+    if (writers.acked.count(b)) {
+      EXPECT_EQ(stored[b], kPerBatch) << "acknowledged batch " << b << " was lost";
+    } else {
+      EXPECT_TRUE(stored[b] == 0 || stored[b] == kPerBatch)
+          << "batch " << b << " is half-written: " << stored[b];
+    }
+  }
+}
+
 // PostgreSQL killed (immediate shutdown, as a crash) and restarted under a
 // mixed load: reads never fail, writes fail UNAVAILABLE and then resume, and
 // every acknowledged observation is there afterwards.
@@ -268,13 +367,15 @@ TEST(ServerOperation, PostgresKilledAndRestartedUnderLoad) {
   }
   std::atomic<bool> stop{false};
   std::atomic<int> reads{0}, failed_reads{0};
-  std::thread reader([&] {
-    Client c(ClientOptions{.address = server->address(), .max_attempts = 1});
-    while (!stop) {
-      auto r = c.GetAffordances("b-1o0");
-      r.ok() ? ++reads : ++failed_reads;
-    }
-  });
+  TestThread reader(
+      [&] {
+        Client c(ClientOptions{.address = server->address(), .max_attempts = 1});
+        while (!stop) {
+          auto r = c.GetAffordances("b-1o0");
+          r.ok() ? ++reads : ++failed_reads;
+        }
+      },
+      [&] { stop = true; });
   Writers writers(server->address(), kPerBatch, /*keep_going=*/true);
   ASSERT_TRUE(roar::testing::WaitFor([&] { return writers.Acked() >= 5; },
                                      std::chrono::seconds(30)));
@@ -285,17 +386,17 @@ TEST(ServerOperation, PostgresKilledAndRestartedUnderLoad) {
         return writers.failures[absl::StatusCode::kUnavailable] > 0;
       },
       std::chrono::seconds(30)));
-  int reads_while_down = reads;
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  EXPECT_GT(reads.load(), reads_while_down) << "reads are answered while PostgreSQL is down";
+  const int reads_while_down = reads;
+  EXPECT_TRUE(roar::testing::WaitFor([&] { return reads.load() > reads_while_down + 10; },
+                                     std::chrono::seconds(30)))
+      << "reads are answered while PostgreSQL is down";
   ROAR_ASSERT_OK(cluster.pg().Restart());
   size_t acked_at_restart = writers.Acked();
   ASSERT_TRUE(roar::testing::WaitFor([&] { return writers.Acked() > acked_at_restart + 5; },
                                      std::chrono::seconds(30)))
       << "writes resume after the restart";
   writers.Join();
-  stop = true;
-  reader.join();
+  reader.Join();
 
   EXPECT_EQ(failed_reads, 0) << "reads must never fail while PostgreSQL restarts";
   for (const auto& [code, count] : writers.failures) {

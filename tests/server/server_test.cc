@@ -2,10 +2,16 @@
 // its own embedded cluster, clean stop on SIGTERM/SIGINT, flags.
 #include "roar/server/server.h"
 
+#include <grpcpp/grpcpp.h>
 #include <signal.h>
 
+#include <atomic>
+#include <mutex>
 #include <regex>
+#include <thread>
+#include <vector>
 
+#include "grpc/health/v1/health.grpc.pb.h"
 #include "roar/client/client.h"
 #include "roar_testing.h"
 
@@ -15,6 +21,8 @@ using roar::testing::RunCommand;
 using roar::testing::ServerBinary;
 using roar::testing::ServerProcess;
 using roar::testing::TempDir;
+using roar::testing::TestThread;
+using roar::testing::WaitFor;
 
 TEST(Server, AnswersHealthOverGrpc) {
   auto server = roar::testing::StartServer();
@@ -27,6 +35,80 @@ TEST(Server, AnswersHealthOverGrpc) {
   ClientOptions once{
       .address = server->address(), .deadline = std::chrono::milliseconds(500), .max_attempts = 1};
   EXPECT_EQ(Client(once).Health().status().code(), absl::StatusCode::kUnavailable);
+}
+
+TEST(Server, HealthAnswersForTheServerAndEachService) {
+  auto server = roar::testing::StartServer();
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  for (const char* service :
+       {"", "roar.v1.AffordanceService", "roar.v1.KnowledgeService", "roar.v1.LearnerService",
+        "roar.v1.SiteService", "roar.v1.TokenService"}) {
+    auto health = client.Health(service);
+    ASSERT_TRUE(health.ok()) << service << ": " << health.status();
+    EXPECT_EQ(*health, ServingStatus::kServing) << service;
+  }
+  EXPECT_EQ(client.Health("roar.v1.NoSuchService").status().code(), absl::StatusCode::kNotFound);
+}
+
+// On Shutdown, Check says NOT_SERVING while calls are still accepted (the
+// notice); a Watch stream hears it and is ended; the drain is over as soon
+// as no call is in flight, long before its deadline.
+TEST(Server, ADrainSaysNotServingBeforeRefusingAndEndsItsStreams) {
+  auto server = roar::testing::StartServer();
+  ASSERT_NE(server, nullptr);
+  auto channel = grpc::CreateChannel(server->address(), grpc::InsecureChannelCredentials());
+  auto stub = grpc::health::v1::Health::NewStub(channel);
+  grpc::ClientContext watch_context;
+  grpc::health::v1::HealthCheckRequest request;
+  request.set_service("roar.v1.KnowledgeService");
+  auto stream = stub->Watch(&watch_context, request);
+  std::mutex mu;
+  std::vector<int> heard;
+  grpc::Status ended;
+  std::atomic<bool> stream_over{false};
+  TestThread watcher(
+      [&] {
+        grpc::health::v1::HealthCheckResponse r;
+        while (stream->Read(&r)) {
+          std::lock_guard lock(mu);
+          heard.push_back(r.status());
+        }
+        ended = stream->Finish();
+        stream_over = true;
+      },
+      [&] { watch_context.TryCancel(); });
+  // The stream is open once it has said SERVING.
+  ASSERT_TRUE(WaitFor(
+      [&] {
+        std::lock_guard lock(mu);
+        return !heard.empty();
+      },
+      std::chrono::seconds(30)));
+
+  std::atomic<bool> shut{false};
+  TestThread stopper([&] {
+    server->Shutdown(/*grace=*/std::chrono::minutes(10), /*notice=*/std::chrono::seconds(3));
+    shut = true;
+  });
+  Client client(ClientOptions{.address = server->address(), .max_attempts = 1});
+  // During the notice Check still answers, and says NOT_SERVING.
+  bool saw_not_serving = false;
+  for (int i = 0; i < 3000 && !shut && !saw_not_serving; ++i) {
+    auto h = client.Health();
+    if (h.ok() && *h == ServingStatus::kNotServing) saw_not_serving = true;
+    if (!h.ok()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  EXPECT_TRUE(saw_not_serving) << "Check never answered NOT_SERVING before calls were refused";
+  ASSERT_TRUE(WaitFor([&] { return shut.load(); }, std::chrono::seconds(120)))
+      << "the open Watch stream held the drain open";
+  ASSERT_TRUE(WaitFor([&] { return stream_over.load(); }, std::chrono::seconds(30)));
+  watcher.Join();
+  ASSERT_GE(heard.size(), 2u);
+  EXPECT_EQ(heard.front(), grpc::health::v1::HealthCheckResponse::SERVING);
+  EXPECT_EQ(heard.back(), grpc::health::v1::HealthCheckResponse::NOT_SERVING);
+  EXPECT_TRUE(ended.ok()) << ended.error_message();
 }
 
 TEST(Server, AnUnusableListenAddressIsAClearError) {

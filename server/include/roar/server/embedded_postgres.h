@@ -4,6 +4,7 @@
 
 #include <sys/types.h>
 
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <memory>
@@ -44,7 +45,8 @@ struct EmbeddedPostgresOptions {
   std::filesystem::path template_dir;
 };
 
-// One running (or stopped) embedded cluster. Not thread-safe; the destructor
+// One running (or stopped) embedded cluster. Not thread-safe (but pid() may be
+// read from any thread); the destructor
 // stops a running cluster. When the caller is root, initdb and postgres run as
 // the `postgres` system user and every directory on the way to the data
 // directory must be searchable by that user.
@@ -101,7 +103,7 @@ class EmbeddedPostgres {
   std::string bin_dir_;
   std::string socket_dir_;
   int port_ = 5432;
-  pid_t pid_ = 0;
+  std::atomic<pid_t> pid_{0};
 };
 
 // The default data directory of roar-server: /var/lib/roar/data for root,

@@ -94,6 +94,10 @@ struct ServerOptions {
   // libpq connection string or URI of an external PostgreSQL; empty: start
   // an embedded cluster in data_dir.
   std::string db;
+  // With db: the read model, the write pool and administration log in as
+  // roar_reader, roar_writer and roar_admin (duties.h; README "Per-duty
+  // logins"). The embedded cluster always does.
+  bool db_duty_logins = false;
   // Data directory of the embedded cluster (empty: DefaultDataDir()).
   std::filesystem::path data_dir;
   // fsync for the embedded cluster (tests turn it off).
@@ -148,9 +152,13 @@ class Server {
   Server(const Server&) = delete;
   Server& operator=(const Server&) = delete;
 
-  // Health goes NOT_SERVING, in-flight calls get until `deadline` to finish,
-  // then the server stops. Idempotent.
-  void Shutdown(std::chrono::milliseconds grace = std::chrono::seconds(5));
+  // Health goes NOT_SERVING (the server and every service) and calls are
+  // still accepted for `notice`, so that load balancers and clients polling
+  // Check stop sending; then every stream (Health/Watch, WatchAffordances) is
+  // told to end, new calls are refused, and the calls in flight get `grace`
+  // to finish: the server stops as soon as none is left. Idempotent.
+  void Shutdown(std::chrono::milliseconds grace = std::chrono::seconds(5),
+                std::chrono::milliseconds notice = std::chrono::milliseconds(0));
 
   // The TCP port gRPC listens on.
   int port() const;
