@@ -2,6 +2,7 @@
 // interceptor for the RPCs, and a collectable for the state at scrape time.
 #include "metrics.h"
 
+#include <google/protobuf/descriptor.h>
 #include <grpcpp/grpcpp.h>
 #include <prometheus/collectable.h>
 #include <prometheus/counter.h>
@@ -16,6 +17,7 @@
 #include <mutex>
 
 #include "absl/container/flat_hash_map.h"
+#include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
 
 namespace roar::server {
@@ -28,6 +30,15 @@ constexpr std::array<const char*, 17> kCodeNames = {
     "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION", "ABORTED",  "OUT_OF_RANGE",
     "UNIMPLEMENTED", "INTERNAL",        "UNAVAILABLE",      "DATA_LOSS",
     "UNAUTHENTICATED"};
+
+// The method label of every call to a method the server does not serve.
+constexpr char kUnknownMethod[] = "unknown";
+
+// The methods of gRPC's own services that the server registers (the default
+// health service and reflection), which are not in our descriptor pool.
+constexpr std::array<const char*, 3> kGrpcMethods = {
+    "/grpc.health.v1.Health/Check", "/grpc.health.v1.Health/Watch",
+    "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo"};
 
 // Seconds: 50 µs to 10 s.
 const prometheus::Histogram::BucketBoundaries kLatencyBuckets = {
@@ -110,8 +121,16 @@ struct Metrics::Impl {
     prometheus::Histogram* latency;
     std::array<prometheus::Counter*, kCodeNames.size()> by_code{};
   };
+  // The full method names counted by name; set before the server starts and
+  // then only read.
+  absl::flat_hash_set<std::string> known;
   std::mutex mu;
   absl::flat_hash_map<std::string, std::unique_ptr<Method>> methods;
+
+  // The label of a called method: its name if the server serves it.
+  std::string Label(const char* method) const {
+    return method != nullptr && known.contains(method) ? method : kUnknownMethod;
+  }
 
   void Record(const std::string& method, int code, double seconds) {
     if (code < 0 || code >= static_cast<int>(kCodeNames.size())) code = 2;  // UNKNOWN
@@ -134,7 +153,7 @@ namespace {
 class RpcInterceptor : public grpc::experimental::Interceptor {
  public:
   RpcInterceptor(Metrics::Impl* impl, const char* method)
-      : impl_(impl), method_(method), start_(std::chrono::steady_clock::now()) {}
+      : impl_(impl), method_(impl->Label(method)), start_(std::chrono::steady_clock::now()) {}
   void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
     if (methods->QueryInterceptionHookPoint(
             grpc::experimental::InterceptionHookPoints::PRE_SEND_STATUS)) {
@@ -196,8 +215,20 @@ int Metrics::port() const {
   return ports.empty() ? 0 : ports.front();
 }
 
-std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>
-Metrics::InterceptorFactory() {
+absl::StatusOr<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>>
+Metrics::InterceptorFactory(const std::vector<std::string>& services) {
+  const auto* pool = google::protobuf::DescriptorPool::generated_pool();
+  for (const std::string& name : services) {
+    const google::protobuf::ServiceDescriptor* service = pool->FindServiceByName(name);
+    if (service == nullptr) {
+      return absl::InternalError(
+          absl::StrCat("metrics: service '", name, "' is not in the generated descriptor pool"));
+    }
+    for (int i = 0; i < service->method_count(); ++i) {
+      impl_->known.insert(absl::StrCat("/", name, "/", service->method(i)->name()));
+    }
+  }
+  for (const char* method : kGrpcMethods) impl_->known.insert(method);
   return std::make_unique<RpcInterceptorFactory>(impl_.get());
 }
 

@@ -41,7 +41,13 @@ class Metrics {
   ~Metrics();
   int port() const;
   // An interceptor factory for the gRPC builder; every RPC it sees is counted.
-  std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface> InterceptorFactory();
+  // `services` are the full names of the protobuf services the server
+  // registers (gRPC's health and reflection services are known already):
+  // their methods are counted by name, any other called method name under
+  // method="unknown", so that callers cannot grow the label set. INTERNAL
+  // if a service is not in the generated descriptor pool.
+  absl::StatusOr<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>>
+  InterceptorFactory(const std::vector<std::string>& services);
 
   struct Impl;
 

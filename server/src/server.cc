@@ -292,7 +292,13 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   builder.RegisterService(impl->tokens.get());
   if (impl->metrics) {
     std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> creators;
-    creators.push_back(impl->metrics->InterceptorFactory());
+    ROAR_ASSIGN_OR_RETURN(
+        auto factory,
+        impl->metrics->InterceptorFactory(
+            {v1::AffordanceService::service_full_name(), v1::KnowledgeService::service_full_name(),
+             v1::SiteService::service_full_name(), v1::LearnerService::service_full_name(),
+             v1::TokenService::service_full_name()}));
+    creators.push_back(std::move(factory));
     builder.experimental().SetInterceptorCreators(std::move(creators));
   }
   if (opt.configure_builder) opt.configure_builder(builder);

@@ -30,4 +30,4 @@ roar_test(server_operation_test SOURCES operation_test.cc
 roar_test(server_auth_test SOURCES auth_test.cc
           DEPENDS roar::server roar::client)
 roar_test(server_metrics_test SOURCES metrics_test.cc
-          DEPENDS roar::server roar::client)
+          DEPENDS roar::server roar::client gRPC::grpc++)

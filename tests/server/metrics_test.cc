@@ -1,10 +1,13 @@
 // Tests of the Prometheus endpoint: scraped over real HTTP from a real server
 // after real RPCs, and parsed as the text exposition format.
 #include <arpa/inet.h>
+#include <grpcpp/generic/generic_stub.h>
+#include <grpcpp/grpcpp.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <future>
 #include <map>
 #include <regex>
 #include <sstream>
@@ -142,6 +145,63 @@ TEST(ServerMetrics, CountsRpcsByMethodAndCodeAndReportsState) {
   ROAR_ASSERT_OK(client.CancelJob(first->job_id()));
   EXPECT_TRUE(roar::testing::WaitFor([&] { return jobs() == std::pair{0.0, 0.0}; }))
       << "running, queued: " << jobs().first << ", " << jobs().second;
+}
+
+// Calls `method` with an empty request through a generic stub; its status code.
+grpc::StatusCode CallByName(grpc::GenericStub& stub, const std::string& method) {
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  grpc::Slice empty("");  // an empty message (a ByteBuffer without slices is none)
+  grpc::ByteBuffer request(&empty, 1), response;
+  std::promise<grpc::Status> done;
+  stub.UnaryCall(&context, method, grpc::StubOptions(), &request, &response,
+                 [&](grpc::Status s) { done.set_value(std::move(s)); });
+  return done.get_future().get().error_code();
+}
+
+TEST(ServerMetrics, UnknownMethodsShareOneLabelSoCallersCannotGrowTheMetrics) {
+  roar::testing::TempDir dir;
+  auto options = ServerOptionsFor(FreshDatabase());
+  options.metrics_listen = "127.0.0.1:0";
+  options.auth = AuthMode::kAll;  // unknown methods need no token to be refused
+  options.admin_token_file = dir.path() / "admin.token";
+  auto started = Server::Start(options);
+  ROAR_ASSERT_OK(started);
+  auto& server = *started;
+  auto channel = grpc::CreateChannel(server->address(), grpc::InsecureChannelCredentials());
+  grpc::GenericStub stub(channel);
+  // Served methods keep their own labels, whatever the answer.
+  const std::string get = "/roar.v1.AffordanceService/GetAffordances";
+  ASSERT_EQ(CallByName(stub, get), grpc::StatusCode::UNAUTHENTICATED);
+  ASSERT_EQ(CallByName(stub, "/grpc.health.v1.Health/Check"), grpc::StatusCode::OK);
+  // One unknown call first, so that the "unknown" series exist in `before`.
+  ASSERT_EQ(CallByName(stub, "/roar.v1.Nothing/First"), grpc::StatusCode::UNIMPLEMENTED);
+  int status = 0;
+  const std::string before = HttpGet(server->metrics_port(), "/metrics", &status);
+  ASSERT_EQ(status, 200);
+
+  // Distinct names in unknown services and unknown names in a served one.
+  constexpr int kCalls = 5000;
+  for (int i = 0; i < kCalls; ++i) {
+    const std::string method = i % 2 == 0 ? "/roar.v1.Probe" + std::to_string(i) + "/Call"
+                                          : "/roar.v1.AffordanceService/Probe" + std::to_string(i);
+    ASSERT_EQ(CallByName(stub, method), grpc::StatusCode::UNIMPLEMENTED) << method;
+  }
+  const std::string after = HttpGet(server->metrics_port(), "/metrics", &status);
+  ASSERT_EQ(status, 200);
+  auto samples = ParseSamples(after);
+  const std::string unknown = "method=\"unknown\"";
+  EXPECT_EQ(samples["roar_rpc_requests_total{code=\"UNIMPLEMENTED\"," + unknown + "}"], kCalls + 1)
+      << after;
+  EXPECT_EQ(samples["roar_rpc_latency_seconds_count{" + unknown + "}"], kCalls + 1);
+  EXPECT_EQ(samples["roar_rpc_requests_total{code=\"UNAUTHENTICATED\",method=\"" + get + "\"}"], 1)
+      << after;
+  EXPECT_EQ(samples["roar_rpc_requests_total{code=\"OK\",method=\"/grpc.health.v1.Health/Check\"}"],
+            1)
+      << after;
+  EXPECT_EQ(after.find("Probe"), std::string::npos) << "a called name became a label";
+  // Flat: only the counters' digits may grow (and the state gauges change).
+  EXPECT_LE(after.size(), before.size() + 256) << "before:\n" << before << "\nafter:\n" << after;
 }
 
 TEST(ServerMetrics, ATakenMetricsPortIsAClearError) {
