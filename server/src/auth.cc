@@ -8,6 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "pg_status.h"
 #include "roar/common/log.h"
+#include "roar/common/status.h"
 
 namespace roar::server {
 namespace {
@@ -40,9 +41,47 @@ v1::TokenRole Needed(Access access) {
   return v1::TOKEN_ROLE_ADMIN;
 }
 
-// Errors of the database as statuses (a connection failure is UNAVAILABLE).
-absl::Status FromSql(const std::exception& e, const char* what) {
-  return absl::UnavailableError(absl::StrCat(what, ": ", e.what()));
+// The name rule of roar.tokens (CHECK tokens_name_valid), checked before the
+// database so that the error says what a name may be (and so that a NUL byte,
+// which libpq would cut the name at, never reaches it).
+absl::Status CheckTokenName(const std::string& name) {
+  if (name.empty() || name.size() > 100 ||
+      name.find_first_not_of(
+          "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_.@-") !=
+          std::string::npos) {
+    std::string shown = name.substr(0, 120);
+    for (char& c : shown) {
+      if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
+    }
+    return absl::InvalidArgumentError(
+        absl::StrCat("name: expected 1-100 letters, digits and _.@-, got '", shown, "'"));
+  }
+  return absl::OkStatus();
+}
+
+// The status of a failed token administration call (call inside `catch`):
+// the code by SQLSTATE (pg_status.h: a refused value is INVALID_ARGUMENT, a
+// name taken ALREADY_EXISTS, a lost connection UNAVAILABLE) and a message
+// that says what to do. `what` is e.g. "creating token", `name` the token's.
+absl::Status TokenError(const std::string& what, const std::string& name) {
+  const std::string context = name.empty() ? what : absl::StrCat(what, " '", name, "'");
+  try {
+    throw;
+  } catch (const pqxx::sql_error& e) {
+    const std::string state = SqlStateOf(e);
+    const absl::StatusCode code = CodeForSqlState(state);
+    if (code == absl::StatusCode::kAlreadyExists) {
+      return absl::AlreadyExistsError(absl::StrCat(
+          "a live token named '", name, "' exists; revoke it first or choose another name"));
+    }
+    if (code == absl::StatusCode::kInvalidArgument) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          context, ": the database refused it: ", PrimaryMessage(e), " [SQLSTATE ", state, "]"));
+    }
+    return StatusFromCurrentException(context);
+  } catch (...) {
+    return StatusFromCurrentException(context);
+  }
 }
 
 }  // namespace
@@ -132,12 +171,7 @@ absl::StatusOr<v1::CreateTokenResponse> TokenAdmin::Create(const v1::CreateToken
     return absl::InvalidArgumentError("role: expected reader, writer or admin");
   }
   const std::string& name = request.name();
-  if (name.empty() || name.size() > 100 ||
-      name.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_.@-") !=
-          std::string::npos) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "name: expected 1-100 letters, digits and _.@-, got '", name.substr(0, 120), "'"));
-  }
+  ROAR_RETURN_IF_ERROR(CheckTokenName(name));
   try {
     pqxx::connection c(conninfo_);
     pqxx::work tx(c);
@@ -156,18 +190,13 @@ absl::StatusOr<v1::CreateTokenResponse> TokenAdmin::Create(const v1::CreateToken
     t->set_created_at(row[1].as<int64_t>());
     log::Info("token_created").Kv("name", name).Kv("role", role);
     return out;
-  } catch (const pqxx::sql_error& e) {
-    if (SqlStateOf(e) == "23505") {
-      return absl::AlreadyExistsError(absl::StrCat(
-          "a live token named '", name, "' exists; revoke it first or choose another name"));
-    }
-    return FromSql(e, "creating token");
-  } catch (const std::exception& e) {
-    return FromSql(e, "creating token");
+  } catch (...) {
+    return TokenError("creating token", name);
   }
 }
 
 absl::StatusOr<v1::RevokeTokenResponse> TokenAdmin::Revoke(const v1::RevokeTokenRequest& request) {
+  ROAR_RETURN_IF_ERROR(CheckTokenName(request.name()));
   try {
     pqxx::connection c(conninfo_);
     pqxx::work tx(c);
@@ -181,8 +210,8 @@ absl::StatusOr<v1::RevokeTokenResponse> TokenAdmin::Revoke(const v1::RevokeToken
     v1::RevokeTokenResponse out;
     out.set_revoked(true);
     return out;
-  } catch (const std::exception& e) {
-    return FromSql(e, "revoking token");
+  } catch (...) {
+    return TokenError("revoking token", request.name());
   }
 }
 
@@ -202,8 +231,8 @@ absl::StatusOr<v1::ListTokensResponse> TokenAdmin::List() {
       t->set_revoked_at(row[4].as<int64_t>());
     }
     return out;
-  } catch (const std::exception& e) {
-    return FromSql(e, "listing tokens");
+  } catch (...) {
+    return TokenError("listing tokens", "");
   }
 }
 
@@ -218,8 +247,8 @@ absl::StatusOr<absl::flat_hash_map<std::string, TokenInfo>> TokenAdmin::Live() {
       out[hash.str()] = TokenInfo{row[1].as<std::string>(), RoleFromName(row[2].as<std::string>())};
     }
     return out;
-  } catch (const std::exception& e) {
-    return FromSql(e, "loading tokens");
+  } catch (...) {
+    return TokenError("loading tokens", "");
   }
 }
 

@@ -3,6 +3,7 @@
 
 #include <pqxx/pqxx>
 
+#include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/strip.h"
 
@@ -46,6 +47,15 @@ std::string SqlStateOf(const pqxx::sql_error& e) {
   if (dynamic_cast<const pqxx::plpgsql_too_many_rows*>(&e)) return "P0003";
   if (dynamic_cast<const pqxx::plpgsql_raise*>(&e)) return "P0001";
   return "";
+}
+
+std::string PrimaryMessage(const pqxx::sql_error& e) {
+  absl::string_view text = e.what();
+  text = text.substr(0, text.find('\n'));
+  for (absl::string_view severity : {"ERROR:", "FATAL:", "PANIC:"}) {
+    if (absl::ConsumePrefix(&text, severity)) break;
+  }
+  return std::string(absl::StripAsciiWhitespace(text));
 }
 
 absl::Status StatusFromCurrentException(std::string_view context_view) {

@@ -18,6 +18,11 @@ namespace roar::server {
 // the exception's type, which libpqxx chose by SQLSTATE.
 std::string SqlStateOf(const pqxx::sql_error& error);
 
+// The error's primary message: its first line without the severity
+// ("ERROR:  "), e.g. `new row for relation "tokens" violates check constraint
+// "c"` (no DETAIL, which may quote whole rows).
+std::string PrimaryMessage(const pqxx::sql_error& error);
+
 // Canonical code for a SQLSTATE: 23505 -> ALREADY_EXISTS, other class 23 and
 // 22 -> INVALID_ARGUMENT, 40001/40P01 -> ABORTED, 08/57P0x -> UNAVAILABLE,
 // 42501 -> PERMISSION_DENIED, P0002 -> NOT_FOUND, 53 -> RESOURCE_EXHAUSTED,

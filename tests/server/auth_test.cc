@@ -185,6 +185,58 @@ TEST(Tokens, RevokedTokensStopAndSqlMadeTokensWork) {
   EXPECT_TRUE(WaitFor([&] { return ObserveCode(as_sql) == absl::StatusCode::kUnauthenticated; }));
 }
 
+// Token administration says what went wrong in the database by SQLSTATE: a
+// refused value is the caller's to fix, a lost database is worth a retry.
+TEST(Tokens, DatabaseErrorsAreMappedByWhatWentWrong) {
+  AuthServer s(AuthMode::kWrites);
+  ASSERT_NE(s.server, nullptr);
+  std::string writer = s.Create(v1::TOKEN_ROLE_WRITER, "robot-1");
+  Client as_writer = ClientWith(*s.server, writer);
+  Client as_admin = ClientWith(*s.server, s.admin);
+  auto create = [&](const std::string& name) {
+    v1::CreateTokenRequest req;
+    req.set_role(v1::TOKEN_ROLE_READER);
+    req.set_name(name);
+    return as_admin.CreateToken(req).status();
+  };
+
+  // The name is taken (the live-name unique index, 23505).
+  absl::Status taken = create("robot-1");
+  EXPECT_EQ(taken.code(), absl::StatusCode::kAlreadyExists) << taken;
+  EXPECT_NE(taken.message().find("revoke it first or choose another name"), std::string::npos)
+      << taken;
+
+  // A site's own rule on names (a check constraint, 23514): the caller's to fix.
+  auto policy = Psql(s.conninfo,
+                     "ALTER TABLE roar.tokens ADD CONSTRAINT tokens_name_short "
+                     "CHECK (length(name) <= 20)");
+  ASSERT_EQ(policy.exit_code, 0) << policy.err;
+  absl::Status refused = create("a-rather-long-robot-name");
+  EXPECT_EQ(refused.code(), absl::StatusCode::kInvalidArgument) << refused;
+  EXPECT_NE(refused.message().find("tokens_name_short"), std::string::npos) << refused;
+  EXPECT_NE(refused.message().find("a-rather-long-robot-name"), std::string::npos) << refused;
+  EXPECT_EQ(refused.message().find("DETAIL"), std::string::npos) << "no row dump: " << refused;
+
+  // A name libpq would cut at its NUL byte is refused, not taken for "robot-1".
+  v1::RevokeTokenRequest cut;
+  cut.set_name(std::string("robot-1\0-other", 14));
+  absl::Status nul = as_admin.RevokeToken(cut).status();
+  EXPECT_EQ(nul.code(), absl::StatusCode::kInvalidArgument) << nul;
+  EXPECT_EQ(ObserveCode(as_writer), absl::StatusCode::kOk) << "robot-1 was revoked";
+
+  // The database refuses connections: worth a retry.
+  auto name = Psql(s.conninfo, "SELECT current_database()");
+  ASSERT_EQ(name.exit_code, 0) << name.err;
+  const std::string database = name.out.substr(0, name.out.find('\n'));
+  const std::string postgres = roar::testing::SharedCluster().pg().conninfo("postgres");
+  ASSERT_EQ(Psql(postgres, "ALTER DATABASE " + database + " ALLOW_CONNECTIONS false").exit_code, 0);
+  absl::Status down = create("robot-2");
+  ASSERT_EQ(Psql(postgres, "ALTER DATABASE " + database + " ALLOW_CONNECTIONS true").exit_code, 0);
+  EXPECT_EQ(down.code(), absl::StatusCode::kUnavailable) << down;
+  EXPECT_NE(down.message().find("robot-2"), std::string::npos) << down;
+  EXPECT_EQ(create("robot-2").code(), absl::StatusCode::kOk);
+}
+
 TEST(Tokens, AuthAllProtectsReadsButNotHealth) {
   AuthServer s(AuthMode::kAll);
   ASSERT_NE(s.server, nullptr);
