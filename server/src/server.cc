@@ -10,6 +10,9 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/thread_pool.hpp>
 #include <fcntl.h>
+#include <openssl/err.h>
+#include <openssl/pem.h>
+#include <openssl/x509.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -121,6 +124,46 @@ absl::StatusOr<std::string> ReadPem(const std::filesystem::path& path, const cha
   return text.str();
 }
 
+// Whether the key in `key_pem` (--tls-key) belongs to the first certificate of
+// `cert_pem` (--tls-cert): gRPC would only fail to listen, as if the address
+// were taken, so start-up says which files do not go together.
+absl::Status CheckKeyMatchesCertificate(const std::string& key_pem, const std::string& cert_pem,
+                                        const ServerOptions& opt) {
+  struct Free {
+    void operator()(BIO* b) const { BIO_free(b); }
+    void operator()(X509* x) const { X509_free(x); }
+    void operator()(EVP_PKEY* k) const { EVP_PKEY_free(k); }
+  };
+  // An encrypted key is not read (no passphrase prompt on the terminal).
+  auto no_passphrase = [](char*, int, int, void*) { return -1; };
+  std::unique_ptr<BIO, Free> cert_bio(
+      BIO_new_mem_buf(cert_pem.data(), static_cast<int>(cert_pem.size())));
+  std::unique_ptr<BIO, Free> key_bio(
+      BIO_new_mem_buf(key_pem.data(), static_cast<int>(key_pem.size())));
+  std::unique_ptr<X509, Free> cert(
+      cert_bio ? PEM_read_bio_X509(cert_bio.get(), nullptr, no_passphrase, nullptr) : nullptr);
+  std::unique_ptr<EVP_PKEY, Free> key(
+      key_bio ? PEM_read_bio_PrivateKey(key_bio.get(), nullptr, no_passphrase, nullptr) : nullptr);
+  const bool matches = cert && key && X509_check_private_key(cert.get(), key.get()) == 1;
+  ERR_clear_error();  // leave no error of ours for gRPC's TLS on this thread
+  if (!cert) {
+    return absl::InvalidArgumentError(absl::StrCat("--tls-cert: '", opt.tls_cert.string(),
+                                                   "' holds no PEM certificate that can be read"));
+  }
+  if (!key) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--tls-key: '", opt.tls_key.string(),
+                     "' holds no PEM private key that can be read (an encrypted key must be "
+                     "decrypted first, e.g. openssl pkey -in KEY -out PLAIN.key)"));
+  }
+  if (!matches) {
+    return absl::InvalidArgumentError(absl::StrCat("the TLS key does not match the certificate (",
+                                                   opt.tls_key.string(), ", ",
+                                                   opt.tls_cert.string(), ")"));
+  }
+  return absl::OkStatus();
+}
+
 // The listening credentials: TLS (optionally mutual) or plaintext.
 absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> ListenCredentials(
     const ServerOptions& opt) {
@@ -137,6 +180,7 @@ absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> ListenCredentials(
   grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
   ROAR_ASSIGN_OR_RETURN(pair.private_key, ReadPem(opt.tls_key, "--tls-key"));
   ROAR_ASSIGN_OR_RETURN(pair.cert_chain, ReadPem(opt.tls_cert, "--tls-cert"));
+  ROAR_RETURN_IF_ERROR(CheckKeyMatchesCertificate(pair.private_key, pair.cert_chain, opt));
   ssl.pem_key_cert_pairs.push_back(std::move(pair));
   if (!opt.tls_client_ca.empty()) {
     ROAR_ASSIGN_OR_RETURN(ssl.pem_root_certs, ReadPem(opt.tls_client_ca, "--tls-client-ca"));

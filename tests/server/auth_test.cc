@@ -416,6 +416,48 @@ TEST(Tls, MutualTlsNeedsAClientCertificateFromTheCa) {
   EXPECT_NE(cli.out.find("SERVING"), std::string::npos) << cli.out;
 }
 
+TEST(Tls, AKeyThatDoesNotMatchTheCertificateIsNamed) {
+  Pki pki;
+  pki.Ca("ca");
+  pki.Leaf("server", "ca");
+  pki.Leaf("other", "ca");
+  auto options = ServerOptionsFor(FreshDatabase());
+  options.tls_cert = pki.Path("server.pem");
+  options.tls_key = pki.Path("other.key");
+  auto started = Server::Start(options);
+  ASSERT_FALSE(started.ok());
+  EXPECT_EQ(started.status().code(), absl::StatusCode::kInvalidArgument) << started.status();
+  EXPECT_NE(started.status().message().find("the TLS key does not match the certificate (" +
+                                            pki.Path("other.key").string() + ", " +
+                                            pki.Path("server.pem").string() + ")"),
+            std::string::npos)
+      << started.status();
+  EXPECT_EQ(started.status().message().find("address in use"), std::string::npos);
+
+  // A PEM file that holds no key, and one that holds no certificate.
+  options.tls_key = pki.Path("ca.pem");
+  started = Server::Start(options);
+  ASSERT_FALSE(started.ok());
+  EXPECT_NE(started.status().message().find("--tls-key: '" + pki.Path("ca.pem").string() +
+                                            "' holds no PEM private key"),
+            std::string::npos)
+      << started.status();
+  options.tls_key = pki.Path("server.key");
+  options.tls_cert = pki.Path("server.csr");
+  started = Server::Start(options);
+  ASSERT_FALSE(started.ok());
+  EXPECT_NE(started.status().message().find("--tls-cert: '" + pki.Path("server.csr").string() +
+                                            "' holds no PEM certificate"),
+            std::string::npos)
+      << started.status();
+
+  // The pair that belongs together serves.
+  options.tls_cert = pki.Path("server.pem");
+  started = Server::Start(options);
+  ROAR_ASSERT_OK(started);
+  EXPECT_TRUE(Client(TlsClient(**started, pki.Pem("ca.pem"))).Health().ok());
+}
+
 TEST(Tls, BadTlsSettingsAreNamed) {
   TempDir dir;
   std::ofstream(dir.path() / "not.pem") << "hello\n";
