@@ -264,6 +264,30 @@ class GramOp {
   std::stop_token stop_;
 };
 
+// What a fit's parameters say, read by the one rule that Fit and CheckParams
+// share.
+struct HaSettings {
+  int dims = 16;
+  double absent_weight = 0.2, feature_weight = 1.0, principal = 1.0, neighbour_weight = 3.0;
+  std::string calibration, solver;
+  Params used;  // the parameters as used, defaults filled in
+};
+
+absl::StatusOr<HaSettings> ReadSettings(const Params& params) {
+  internal::ParamReader pr(params);
+  HaSettings s;
+  s.dims = pr.Int("dims", 16, 1, 1000);
+  s.absent_weight = pr.Double("absent_weight", 0.2, 0.0, 1.0);
+  s.feature_weight = pr.Double("feature_weight", 1.0, 0.0, 1e6);
+  s.principal = pr.Double("principal", 1.0, 0.0, 4.0);
+  s.neighbour_weight = pr.Double("neighbour_weight", 3.0, 0.0, 1e6);
+  s.calibration = pr.Choice("calibration", "holdout", {"holdout", "train"});
+  s.solver = pr.Choice("solver", "sparse", {"sparse", "dense"});
+  ROAR_RETURN_IF_ERROR(pr.Finish());
+  s.used = pr.used();
+  return s;
+}
+
 class HomogeneityLearner final : public Learner {
  public:
   std::string name() const override { return "ha"; }
@@ -279,6 +303,10 @@ class HomogeneityLearner final : public Learner {
             {"feature_weight", "weight of each object-feature variable; default 1"},
             {"principal", "dimension scaling σ^p: 1 principal coordinates, 0 standard; default 1"},
             {"neighbour_weight", "graphs: weight of the related-to-entity variables; default 3"}};
+  }
+
+  absl::Status CheckParams(const Params& params) const override {
+    return ReadSettings(params).status();
   }
 
   std::vector<Params> ParamGrid(const RelationTensor& tensor) const override {
@@ -306,15 +334,14 @@ class HomogeneityLearner final : public Learner {
   absl::StatusOr<std::unique_ptr<Model>> Fit(const RelationTensor& tensor,
                                              const FitOptions& options) const override {
     ROAR_RETURN_IF_ERROR(internal::CheckTrainable(tensor));
-    internal::ParamReader pr(options.params);
-    const int dims = pr.Int("dims", 16, 1, 1000);
-    const double w = pr.Double("absent_weight", 0.2, 0.0, 1.0);
-    const double feature_weight = pr.Double("feature_weight", 1.0, 0.0, 1e6);
-    const double principal = pr.Double("principal", 1.0, 0.0, 4.0);
-    const double neighbour_weight = pr.Double("neighbour_weight", 3.0, 0.0, 1e6);
-    const std::string calibration = pr.Choice("calibration", "holdout", {"holdout", "train"});
-    const std::string solver = pr.Choice("solver", "sparse", {"sparse", "dense"});
-    ROAR_RETURN_IF_ERROR(pr.Finish());
+    ROAR_ASSIGN_OR_RETURN(const HaSettings settings, ReadSettings(options.params));
+    const int dims = settings.dims;
+    const double w = settings.absent_weight;
+    const double feature_weight = settings.feature_weight;
+    const double principal = settings.principal;
+    const double neighbour_weight = settings.neighbour_weight;
+    const std::string& calibration = settings.calibration;
+    const std::string& solver = settings.solver;
     internal::Report(options, 0.0, "coding variables");
 
     Layout layout;
@@ -516,7 +543,7 @@ class HomogeneityLearner final : public Learner {
     }
     floor -= 1.0;
     auto common = internal::MakeCommon(tensor);
-    auto model = std::make_unique<HomogeneityModel>(std::move(common), pr.used(), std::move(x),
+    auto model = std::make_unique<HomogeneityModel>(std::move(common), settings.used, std::move(x),
                                                     std::move(active), std::move(delta),
                                                     std::move(offset), floor);
     ROAR_RETURN_IF_ERROR(internal::Calibrate(*this, tensor, options, calibration, *model));

@@ -163,6 +163,45 @@ struct MmrConfig {
   int epochs, negatives, cg_iterations;
 };
 
+// What a fit's parameters say, read by the one rule that Fit and CheckParams
+// share: ranges, choices, and solver=dual only with loss=hinge.
+struct MmrSettings {
+  MmrConfig cfg;
+  std::string solver, calibration;
+  double object_offset = 1.0, action_mu = 0.8;
+  Params used;  // the parameters as used, defaults filled in
+};
+
+absl::StatusOr<MmrSettings> ReadSettings(const Params& params, TensorKind kind) {
+  internal::ParamReader pr(params);
+  MmrSettings s;
+  MmrConfig& cfg = s.cfg;
+  cfg.loss = pr.Choice("loss", "hinge", {"hinge", "squared"});
+  cfg.kernel.rank = pr.Int("rank", 256, 1, 4096);
+  cfg.kernel.mu = pr.Double("mu", 0.2, 0.0, 1.0);
+  cfg.kernel.power = pr.Int("power", 2, 1, 8);
+  cfg.kernel.marginal_weight = pr.Double("marginal_weight", 1.0, 0.0, 1e6);
+  cfg.kernel.feature_weight = pr.Double("feature_weight", 1.0, 0.0, 1e6);
+  cfg.kernel.other_side = pr.Double("other_side", 1.0, 0.0, 1e6);
+  cfg.kernel.neighbour_weight = pr.Double("neighbour_weight", 3.0, 0.0, 1e6);
+  cfg.absent_weight = pr.Double("absent_weight", 0.1, 0.0, 1.0);
+  cfg.lambda = pr.Double("lambda", 0.1, 1e-9, 1e9);
+  cfg.c = pr.Double("C", 1.0, 1e-9, 1e9);
+  cfg.epochs = pr.Int("epochs", 5, 1, 10000);
+  cfg.negatives = pr.Int("negatives", 20, 0, 1000);
+  cfg.cg_iterations = pr.Int("cg_iterations", 12, 1, 10000);
+  s.solver = pr.Choice("solver", "lowrank", {"lowrank", "dual"});
+  s.object_offset = pr.Double("object_offset", kind == TensorKind::kGraph ? 0.0 : 1.0, 0.0, 100.0);
+  s.action_mu = pr.Double("action_mu", 0.8, 0.0, 1.0);
+  s.calibration = pr.Choice("calibration", "holdout", {"holdout", "train"});
+  ROAR_RETURN_IF_ERROR(pr.Finish());
+  if (s.solver == "dual" && cfg.loss != "hinge") {
+    return absl::InvalidArgumentError("parameter solver=dual: needs loss=hinge");
+  }
+  s.used = pr.used();
+  return s;
+}
+
 class MaxMarginLearner final : public Learner {
  public:
   std::string name() const override { return "mmr"; }
@@ -191,6 +230,10 @@ class MaxMarginLearner final : public Learner {
         {"epochs", "dual coordinate descent passes (hinge); default 5"},
         {"negatives", "unobserved cells sampled per known cell (hinge); default 20"},
         {"cg_iterations", "conjugate gradient iterations (squared); default 12"}};
+  }
+
+  absl::Status CheckParams(const Params& params) const override {
+    return ReadSettings(params, TensorKind::kAffordance).status();
   }
 
   std::vector<Params> ParamGrid(const RelationTensor& tensor) const override {
@@ -228,28 +271,14 @@ class MaxMarginLearner final : public Learner {
   absl::StatusOr<std::unique_ptr<Model>> Fit(const RelationTensor& tensor,
                                              const FitOptions& options) const override {
     ROAR_RETURN_IF_ERROR(internal::CheckTrainable(tensor));
-    internal::ParamReader pr(options.params);
-    MmrConfig cfg;
-    cfg.loss = pr.Choice("loss", "hinge", {"hinge", "squared"});
-    cfg.kernel.rank = pr.Int("rank", 256, 1, 4096);
-    cfg.kernel.mu = pr.Double("mu", 0.2, 0.0, 1.0);
-    cfg.kernel.power = pr.Int("power", 2, 1, 8);
-    cfg.kernel.marginal_weight = pr.Double("marginal_weight", 1.0, 0.0, 1e6);
-    cfg.kernel.feature_weight = pr.Double("feature_weight", 1.0, 0.0, 1e6);
-    cfg.kernel.other_side = pr.Double("other_side", 1.0, 0.0, 1e6);
-    cfg.kernel.neighbour_weight = pr.Double("neighbour_weight", 3.0, 0.0, 1e6);
+    ROAR_ASSIGN_OR_RETURN(MmrSettings settings, ReadSettings(options.params, tensor.kind()));
+    MmrConfig& cfg = settings.cfg;
+    const std::string& solver = settings.solver;
+    const std::string& calibration = settings.calibration;
     cfg.kernel.seed = options.seed;
-    cfg.absent_weight = pr.Double("absent_weight", 0.1, 0.0, 1.0);
-    cfg.lambda = pr.Double("lambda", 0.1, 1e-9, 1e9);
-    cfg.c = pr.Double("C", 1.0, 1e-9, 1e9);
-    cfg.epochs = pr.Int("epochs", 5, 1, 10000);
-    cfg.negatives = pr.Int("negatives", 20, 0, 1000);
-    cfg.cg_iterations = pr.Int("cg_iterations", 12, 1, 10000);
-    const std::string solver = pr.Choice("solver", "lowrank", {"lowrank", "dual"});
     if (solver == "dual") {
       // Baseline: the exact kernels (full-rank feature maps) and the dual
       // solved over the full kernel matrix of the training cells.
-      if (cfg.loss != "hinge") return absl::InvalidArgumentError("solver=dual needs loss=hinge");
       if (std::max({tensor.objects().size(), tensor.actions().size(), tensor.roles().size()}) >
           5000) {
         return absl::InvalidArgumentError("solver=dual needs at most 5000 entities per mode");
@@ -258,12 +287,9 @@ class MaxMarginLearner final : public Learner {
       cfg.kernel.max_exact = 5000;
     }
     internal::KernelOptions object_kernel = cfg.kernel;
-    object_kernel.offset =
-        pr.Double("object_offset", tensor.kind() == TensorKind::kGraph ? 0.0 : 1.0, 0.0, 100.0);
+    object_kernel.offset = settings.object_offset;
     internal::KernelOptions action_kernel = cfg.kernel;
-    action_kernel.mu = pr.Double("action_mu", 0.8, 0.0, 1.0);
-    const std::string calibration = pr.Choice("calibration", "holdout", {"holdout", "train"});
-    ROAR_RETURN_IF_ERROR(pr.Finish());
+    action_kernel.mu = settings.action_mu;
 
     internal::Report(options, 0.0, "building mode kernels");
     const std::span<const Cell> cells(tensor.cells());
@@ -338,7 +364,7 @@ class MaxMarginLearner final : public Learner {
     }
 
     auto common = internal::MakeCommon(tensor);
-    auto model = std::make_unique<MaxMarginModel>(std::move(common), pr.used(), std::move(fo),
+    auto model = std::make_unique<MaxMarginModel>(std::move(common), settings.used, std::move(fo),
                                                   std::move(fa), std::move(fr), std::move(w));
     ROAR_RETURN_IF_ERROR(internal::Calibrate(*this, tensor, options, calibration, *model));
     internal::Report(options, 1.0, "done");

@@ -52,21 +52,17 @@ absl::StatusOr<int64_t> ParseJobId(const std::string& text) {
   return id;
 }
 
-// Checks a learner name and its parameter names before a job is queued.
+// Checks a learner name and its parameters before a job is queued, by the
+// learner's own rule (Learner::CheckParams: the one Fit applies), so that a
+// bad value is refused at the call and no job is made to fail later.
 absl::Status CheckLearner(const std::string& name, const std::map<std::string, std::string>& params) {
   auto learner = learners::MakeLearner(name);
   if (!learner.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("learner: '", name, "' is not one of ",
                                                    absl::StrJoin(learners::LearnerNames(), ", ")));
   }
-  std::set<std::string> known;
-  for (const auto& [k, help] : (*learner)->ParamHelp()) known.insert(k);
-  for (const auto& [k, v] : params) {
-    if (!known.count(k)) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("parameters: '", k, "' is not a parameter of ", name, " (",
-                       absl::StrJoin(known, ", "), ")"));
-    }
+  if (absl::Status s = (*learner)->CheckParams(params); !s.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("parameters of ", name, ": ", s.message()));
   }
   return absl::OkStatus();
 }

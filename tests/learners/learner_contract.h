@@ -74,4 +74,38 @@ TEST_P(LearnerContract, SavedModelsScoreTheSame) {
 
 TEST_P(LearnerContract, BadInputIsAClearStatus) { testing::ExpectBadInputStatuses(*learner_); }
 
+// CheckParams applies Fit's rule: what one refuses the other refuses with the
+// same message (a range or the choices), and what one takes the other takes.
+TEST_P(LearnerContract, CheckParamsRefusesWhatFitRefuses) {
+  const auto p = testing::MakePlanted(2, 10, 4, 0.1);
+  std::vector<Params> bad = {{{"absent_weight", "nan"}},   {{"absent_weight", "-0.5"}},
+                             {{"absent_weight", "abc"}},   {{"calibration", "magic"}},
+                             {{"no_such_parameter", "1"}}, {{"feature_weight", ""}}};
+  if (std::string(GetParam()) == "ha") {
+    bad.push_back({{"dims", "-5"}});
+    bad.push_back({{"dims", "abc"}});
+    bad.push_back({{"dims", "2.5"}});
+  } else {
+    bad.push_back({{"rank", "-5"}});
+    bad.push_back({{"rank", "abc"}});
+    bad.push_back({{"solver", "dual"}, {"loss", "squared"}});
+  }
+  for (const Params& params : bad) {
+    const std::string shown = params.begin()->first + "=" + params.begin()->second;
+    absl::Status checked = learner_->CheckParams(params);
+    EXPECT_EQ(checked.code(), absl::StatusCode::kInvalidArgument) << shown << ": " << checked;
+    FitOptions options;
+    options.params = params;
+    auto fitted = learner_->Fit(p.tensor, options);
+    ASSERT_FALSE(fitted.ok()) << shown;
+    EXPECT_EQ(checked, fitted.status()) << shown;
+  }
+  EXPECT_NE(learner_->CheckParams({{"absent_weight", "nan"}})
+                .message()
+                .find("parameter absent_weight=nan: expected a number in [0, 1]"),
+            std::string::npos);
+  ROAR_EXPECT_OK(learner_->CheckParams({}));
+  ROAR_EXPECT_OK(learner_->CheckParams({{"absent_weight", "0.3"}, {"calibration", "train"}}));
+}
+
 }  // namespace roar::learners::testing

@@ -44,7 +44,8 @@ TEST_F(LearnerService, BadRequestsNameWhatIsWrong) {
       << unknown.status();
   auto param = Start("ha", {{"depth", "3"}});
   EXPECT_EQ(param.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_NE(param.status().message().find("'depth' is not a parameter of ha"), std::string::npos)
+  EXPECT_NE(param.status().message().find("parameters of ha: unknown parameter 'depth'; known: "),
+            std::string::npos)
       << param.status();
   EXPECT_EQ(Start("ha", {}, std::string(201, 'x')).status().code(),
             absl::StatusCode::kInvalidArgument);
@@ -57,6 +58,28 @@ TEST_F(LearnerService, BadRequestsNameWhatIsWrong) {
   EXPECT_EQ(client_->ActivateModel(5).status().code(), absl::StatusCode::kNotFound);
   EXPECT_EQ(client_->RollbackModel().status().code(), absl::StatusCode::kNotFound);
   EXPECT_EQ(client_->ListJobs(5000).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+// A parameter value the learner would refuse is refused at the call, by the
+// learner's own rule, naming the parameter and what it may be; no job is made.
+TEST_F(LearnerService, BadParameterValuesAreRefusedBeforeAJobIsMade) {
+  const std::vector<std::pair<std::map<std::string, std::string>, std::string>> cases = {
+      {{{"dims", "-5"}}, "parameters of ha: parameter dims=-5: expected an integer in [1, 1000]"},
+      {{{"dims", "abc"}}, "parameters of ha: parameter dims=abc: expected an integer in [1, 1000]"},
+      {{{"absent_weight", "nan"}},
+       "parameters of ha: parameter absent_weight=nan: expected a number in [0, 1]"},
+      {{{"solver", "quantum"}},
+       "parameters of ha: parameter solver=quantum: expected one of sparse, dense"}};
+  for (const auto& [params, message] : cases) {
+    auto started = Start("ha", params);
+    EXPECT_EQ(started.status().code(), absl::StatusCode::kInvalidArgument)
+        << message << ": " << started.status();
+    EXPECT_NE(started.status().message().find(message), std::string::npos) << started.status();
+  }
+  auto jobs = client_->ListJobs();
+  ROAR_ASSERT_OK(jobs);
+  EXPECT_EQ(jobs->jobs_size(), 0) << "a refused call made a job";
+  ROAR_EXPECT_OK(Start("ha", {{"dims", "4"}, {"absent_weight", "0.3"}}));
 }
 
 TEST_F(LearnerService, ARetriedRequestStartsOneJob) {

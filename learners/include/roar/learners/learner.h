@@ -136,6 +136,11 @@ class Learner {
   virtual std::string name() const = 0;
   // Parameter names it takes, with a one-line description and the default.
   virtual std::vector<std::pair<std::string, std::string>> ParamHelp() const = 0;
+  // OK if Fit accepts `params` (by the same rule); otherwise INVALID_ARGUMENT
+  // naming the first bad parameter and what it may be (a range or the
+  // choices), or the unknown name and the known ones. What depends on the
+  // data (e.g. solver=dual's size limit) is Fit's to check.
+  virtual absl::Status CheckParams(const Params& params) const = 0;
   // Candidate parameter sets for selection on validation data.
   virtual std::vector<Params> ParamGrid(const RelationTensor& tensor) const = 0;
   // Fits a model. INVALID_ARGUMENT for data it cannot learn from (no cells,
