@@ -16,7 +16,8 @@ struct CsvRow {
 };
 
 // Splits `text` into records; blank lines are skipped. INVALID_ARGUMENT
-// names `name`, line and column of an unterminated quote.
+// names `name`, line and column of an unterminated quote or of the first byte
+// that is not UTF-8 (names go on to JSON, models and the server, all UTF-8).
 absl::StatusOr<std::vector<CsvRow>> ParseCsv(std::string_view text, const std::string& name);
 
 }  // namespace roar::learners::internal

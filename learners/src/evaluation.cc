@@ -155,26 +155,40 @@ absl::StatusOr<RelationTensor> BuildTensor(TensorKind kind, std::span<const Name
   return t;
 }
 
+namespace {
+std::unordered_map<std::string, int32_t> IndexOf(const std::vector<std::string>& names) {
+  std::unordered_map<std::string, int32_t> m;
+  m.reserve(names.size());
+  for (size_t i = 0; i < names.size(); ++i) m.emplace(names[i], static_cast<int32_t>(i));
+  return m;
+}
+}  // namespace
+
+VocabularyIndex::VocabularyIndex(const Vocabulary& vocabulary)
+    : objects_(IndexOf(vocabulary.objects)),
+      actions_(IndexOf(vocabulary.actions)),
+      roles_(IndexOf(vocabulary.roles)) {}
+
+absl::StatusOr<CellKey> VocabularyIndex::Find(const NamedCell& c) const {
+  auto o = objects_.find(c.object);
+  if (o == objects_.end())
+    return absl::NotFoundError(absl::StrCat("unknown object '", c.object, "'"));
+  auto a = actions_.find(c.action);
+  if (a == actions_.end())
+    return absl::NotFoundError(absl::StrCat("unknown action '", c.action, "'"));
+  auto r = roles_.find(c.role);
+  if (r == roles_.end()) return absl::NotFoundError(absl::StrCat("unknown role '", c.role, "'"));
+  return CellKey{o->second, a->second, r->second};
+}
+
 absl::StatusOr<std::vector<CellKey>> ToKeys(const Vocabulary& vocabulary,
                                             std::span<const NamedCell> cells) {
-  auto index = [](const std::vector<std::string>& names) {
-    std::unordered_map<std::string, int32_t> m;
-    for (size_t i = 0; i < names.size(); ++i) m.emplace(names[i], static_cast<int32_t>(i));
-    return m;
-  };
-  const auto objects = index(vocabulary.objects), actions = index(vocabulary.actions),
-             roles = index(vocabulary.roles);
+  const VocabularyIndex index(vocabulary);
   std::vector<CellKey> keys;
+  keys.reserve(cells.size());
   for (const NamedCell& c : cells) {
-    auto o = objects.find(c.object);
-    auto a = actions.find(c.action);
-    auto r = roles.find(c.role);
-    if (o == objects.end())
-      return absl::NotFoundError(absl::StrCat("unknown object '", c.object, "'"));
-    if (a == actions.end())
-      return absl::NotFoundError(absl::StrCat("unknown action '", c.action, "'"));
-    if (r == roles.end()) return absl::NotFoundError(absl::StrCat("unknown role '", c.role, "'"));
-    keys.push_back(CellKey{o->second, a->second, r->second});
+    ROAR_ASSIGN_OR_RETURN(CellKey key, index.Find(c));
+    keys.push_back(key);
   }
   return keys;
 }

@@ -1,5 +1,6 @@
 // roar-learn: fits, evaluates and applies ROAR's learners on relation CSVs,
 // so that anyone can check the published comparisons with their own tools.
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -425,7 +426,9 @@ int CmdEval(std::span<const std::string> args) {
   out["calibration_cells"] = judged.keys.size();
   out["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (json) {
-    std::cout << out.dump(2) << "\n";
+    // Names are UTF-8 (the CSV reader refuses other bytes); should anything
+    // else slip through, it is replaced (U+FFFD) rather than abort the dump.
+    std::cout << out.dump(2, ' ', false, Json::error_handler_t::replace) << "\n";
     return roar::cli::kExitOk;
   }
   if (classify) {
@@ -511,15 +514,17 @@ int CmdPredict(std::span<const std::string> args) {
   if (!model.ok()) return Fail(model.status());
   auto table = roar::learners::ReadCellsCsv(cells_path);
   if (!table.ok()) return Fail(table.status());
+  // The name maps once (per cell they cost a pass over the vocabulary).
+  const roar::learners::VocabularyIndex index((*model)->vocabulary());
   std::vector<CellKey> keys;
+  keys.reserve(table->cells.size());
   for (size_t i = 0; i < table->cells.size(); ++i) {
-    auto k = roar::learners::ToKeys((*model)->vocabulary(),
-                                    std::span<const NamedCell>(&table->cells[i], 1));
+    auto k = index.Find(table->cells[i]);
     if (!k.ok()) {
       return Fail(absl::NotFoundError(
           absl::StrCat(cells_path, ": cell ", i + 1, ": ", k.status().message())));
     }
-    keys.push_back((*k)[0]);
+    keys.push_back(*k);
   }
   std::vector<roar::learners::Prediction> preds(keys.size());
   (*model)->Predict(keys, preds);
@@ -531,11 +536,17 @@ int CmdPredict(std::span<const std::string> args) {
   std::ostream& out = out_path.empty() ? std::cout : file;
   const bool graph = (*model)->vocabulary().kind == TensorKind::kGraph;
   out << (graph ? "head,relation,tail" : "object,action,role") << ",score,confidence\n";
-  out << std::setprecision(6);
+  // Shortest text that reads back as the same double: no false ties for an
+  // external evaluator.
+  auto exact = [](double v) {
+    char buf[32];
+    auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+    return std::string(buf, ec == std::errc() ? end : buf);
+  };
   for (size_t i = 0; i < keys.size(); ++i) {
     const auto& cell = table->cells[i];
-    out << cell.object << "," << cell.action << "," << cell.role << "," << preds[i].score << ","
-        << preds[i].confidence << "\n";
+    out << cell.object << "," << cell.action << "," << cell.role << "," << exact(preds[i].score)
+        << "," << exact(preds[i].confidence) << "\n";
   }
   return roar::cli::kExitOk;
 }

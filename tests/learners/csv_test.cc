@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "roar_testing.h"
+
 namespace roar::learners::internal {
 namespace {
 
@@ -20,6 +22,23 @@ TEST(Csv, NamesFileLineAndColumnOfAnUnterminatedQuote) {
   ASSERT_FALSE(rows.ok());
   EXPECT_EQ(rows.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_NE(rows.status().message().find("f.csv:2:4"), std::string::npos) << rows.status();
+}
+
+TEST(Csv, RefusesBytesThatAreNotUtf8NamingLineAndColumn) {
+  ROAR_EXPECT_OK(
+      ParseCsv("object,action,role\ncr\xC3\xA8me,\xE2\x9C\x82,\xF0\x9F\x8D\x8C\n", "ok.csv"));
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"a,b\ncaf\xE9,x\n", "f.csv:2:4: byte 0xe9 is not valid UTF-8"},  // Latin-1
+      {"a,b\nx,\xC0\xAF\n", "f.csv:2:3: byte 0xc0"},                    // overlong
+      {"a,b\nx,\xED\xA0\x80\n", "f.csv:2:3: byte 0xed"},                // surrogate
+      {"a,\x80\n", "f.csv:1:3: byte 0x80"},                             // continuation
+      {"a,b\nx,\"y\ny\",\xE2\x9C", "f.csv:3:4: byte 0xe2"}};            // cut short
+  for (const auto& [text, message] : bad) {
+    auto rows = ParseCsv(text, "f.csv");
+    ASSERT_FALSE(rows.ok()) << message;
+    EXPECT_EQ(rows.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_NE(rows.status().message().find(message), std::string::npos) << rows.status();
+  }
 }
 
 }  // namespace

@@ -126,5 +126,71 @@ TEST(RoarLearn, BadInputExitsWithAClearMessage) {
   EXPECT_NE(single.err.find("single object"), std::string::npos) << single.err;
 }
 
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// A name that is not UTF-8 (Latin-1 "café") is refused where it is read,
+// naming file, line and column; --json never aborts on it.
+TEST(RoarLearn, NamesThatAreNotUtf8AreRefusedWithFileAndLine) {
+  ::roar::testing::TempDir dir;
+  const std::string thor = testing::DataDir("robocse-thor-u");
+  const std::string train =
+      Write(dir.path() / "train.csv", ReadAll(thor + "/train.csv") + "mirror.o,ObjIn\xE9,hall.r\n");
+  const std::string test =
+      Write(dir.path() / "test.csv", ReadAll(thor + "/test.csv") + "mirror.o,ObjIn\xE9,hall.r\n");
+  auto r = RunCommand({ROAR_LEARN_BINARY, "eval", "--train", train, "--test", test, "--learner",
+                       "ha", "--param", "dims=8", "--json", "--quiet"});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find(train + ":1582:15: byte 0xe9 is not valid UTF-8"), std::string::npos)
+      << r.err;
+}
+
+// predict writes scores that read back as the very doubles the model gives
+// (shortest round-trip text), for every cell of a large request.
+TEST(RoarLearn, PredictWritesExactScoresForEveryCell) {
+  ::roar::testing::TempDir dir;
+  const std::string thor = testing::DataDir("robocse-thor-u");
+  const std::string model_path = (dir.path() / "thor.model").string();
+  auto fit = RunCommand({ROAR_LEARN_BINARY, "fit", "--train", thor + "/train.csv", "--learner",
+                         "ha", "--param", "dims=16", "--out", model_path, "--quiet"});
+  ASSERT_EQ(fit.exit_code, 0) << fit.err;
+  auto model = LoadModelFile(model_path);
+  ROAR_ASSERT_OK(model);
+  const Vocabulary& v = (*model)->vocabulary();
+  // Every (head, relation, tail) up to 60,000 cells.
+  std::string csv = "head,relation,tail\n";
+  std::vector<CellKey> keys;
+  for (int32_t a = 0; a < static_cast<int32_t>(v.actions.size()) && keys.size() < 60000; ++a) {
+    for (int32_t o = 0; o < static_cast<int32_t>(v.objects.size()) && keys.size() < 60000; ++o) {
+      for (int32_t r = 0; r < static_cast<int32_t>(v.roles.size()) && keys.size() < 60000; ++r) {
+        keys.push_back(CellKey{o, a, r});
+        csv += v.objects[static_cast<size_t>(o)] + "," + v.actions[static_cast<size_t>(a)] + "," +
+               v.roles[static_cast<size_t>(r)] + "\n";
+      }
+    }
+  }
+  ASSERT_GT(keys.size(), 10000u);
+  const std::string cells = Write(dir.path() / "cells.csv", csv);
+  const std::string out = (dir.path() / "scores.csv").string();
+  auto pred = RunCommand(
+      {ROAR_LEARN_BINARY, "predict", "--model", model_path, "--cells", cells, "--out", out});
+  ASSERT_EQ(pred.exit_code, 0) << pred.err;
+  std::vector<Prediction> expected(keys.size());
+  (*model)->Predict(keys, expected);
+  std::vector<std::string> lines = absl::StrSplit(ReadAll(out), '\n', absl::SkipEmpty());
+  ASSERT_EQ(lines.size(), keys.size() + 1);
+  EXPECT_EQ(lines[0], "head,relation,tail,score,confidence");
+  for (size_t i = 0; i < keys.size(); ++i) {
+    std::vector<std::string> f = absl::StrSplit(lines[i + 1], ',');
+    ASSERT_EQ(f.size(), 5u) << lines[i + 1];
+    ASSERT_EQ(f[0], v.objects[static_cast<size_t>(keys[i].object)]) << i;
+    ASSERT_EQ(f[2], v.roles[static_cast<size_t>(keys[i].role)]) << i;
+    ASSERT_EQ(std::stod(f[3]), expected[i].score) << lines[i + 1];
+    ASSERT_EQ(std::stod(f[4]), expected[i].confidence) << lines[i + 1];
+  }
+}
+
 }  // namespace
 }  // namespace roar::learners

@@ -7,6 +7,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <unordered_map>
 #include <unordered_set>
 #include <vector>
 
@@ -51,6 +52,18 @@ absl::StatusOr<std::vector<NamedFeature>> ReadFeaturesCsv(const std::string& pat
 absl::StatusOr<RelationTensor> BuildTensor(TensorKind kind, std::span<const NamedCell> cells,
                                            std::span<const NamedFeature> features = {},
                                            std::span<const NamedCell> extra = {});
+
+// The name → id maps of a vocabulary, built once, so that turning n cells
+// into keys costs O(n), not O(n × entities).
+class VocabularyIndex {
+ public:
+  explicit VocabularyIndex(const Vocabulary& vocabulary);
+  // The key of a named cell; NOT_FOUND names the unknown entity.
+  absl::StatusOr<CellKey> Find(const NamedCell& cell) const;
+
+ private:
+  std::unordered_map<std::string, int32_t> objects_, actions_, roles_;
+};
 
 // Maps named cells to ids of `vocabulary`; NOT_FOUND names an unknown entity.
 absl::StatusOr<std::vector<CellKey>> ToKeys(const Vocabulary& vocabulary,
