@@ -17,6 +17,12 @@ add_executable(roar-bench-learners learners_bench.cc)
 target_link_libraries(roar-bench-learners PRIVATE roar::options roar::learners roar::common
                       absl::strings)
 
+# roar-bench-name-index: named cells to ids (roar-learn predict), the name maps
+# built once next to rebuilt per cell.
+add_executable(roar-bench-name-index name_index_bench.cc)
+target_link_libraries(roar-bench-name-index PRIVATE roar::options roar::learners
+                      benchmark::benchmark)
+
 # roar-bench-replication: lag and catch-up between two sites on loopback.
 add_executable(roar-bench-replication replication_bench.cc)
 target_link_libraries(roar-bench-replication PRIVATE roar::options roar::server roar::client
