@@ -13,6 +13,7 @@
 #include "absl/strings/str_cat.h"
 #include "roar/common/args.h"
 #include "roar/common/log.h"
+#include "roar/common/status.h"
 #include "roar/server/embedded_postgres.h"
 #include "roar/server/server.h"
 
@@ -60,6 +61,8 @@ absl::Status CheckSettings(const roar::server::ServerOptions& options, int db_co
       return invalid(flag, ": cannot read '", file.string(), "'");
     }
   }
+  // PEM contents, and a key that belongs to the certificate.
+  ROAR_RETURN_IF_ERROR(roar::server::CheckTlsFiles(options));
   if (!replication_password_file.empty()) {
     std::ifstream in(replication_password_file);
     std::string password;

@@ -216,6 +216,10 @@ absl::Status BootstrapAdminToken(TokenAdmin& admin, const std::filesystem::path&
 
 }  // namespace
 
+absl::Status CheckTlsFiles(const ServerOptions& options) {
+  return ListenCredentials(options).status();
+}
+
 absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   // Abseil's mutex deadlock detection (gRPC's mutexes are Abseil's) records a
   // graph on every lock; the server's lock order is fixed and tested, so the
@@ -226,6 +230,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   ServerOptions& opt = impl->options;
   if (opt.db_connections == 0)
     return absl::InvalidArgumentError("db_connections must be at least 1");
+  // Before any database work: bad TLS files stop the start at once.
+  ROAR_ASSIGN_OR_RETURN(auto credentials, ListenCredentials(opt));
   if (opt.db.empty()) {
     EmbeddedPostgresOptions pg;
     pg.data_dir = opt.data_dir.empty() ? DefaultDataDir() : opt.data_dir;
@@ -269,7 +275,6 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   ROAR_RETURN_IF_ERROR(impl->feed->Start());
   impl->io_threads.emplace_back([io = &impl->io] { io->run(); });
 
-  ROAR_ASSIGN_OR_RETURN(auto credentials, ListenCredentials(opt));
   impl->auth = std::make_unique<Authorizer>(opt.auth);
   impl->token_admin = std::make_unique<TokenAdmin>(impl->conninfo);
   if (opt.auth != AuthMode::kOff) {

@@ -433,6 +433,12 @@ TEST(Tls, AKeyThatDoesNotMatchTheCertificateIsNamed) {
             std::string::npos)
       << started.status();
   EXPECT_EQ(started.status().message().find("address in use"), std::string::npos);
+  // --check-config says the same, without starting anything.
+  auto checked = RunCommand({ServerBinary(), "--check-config", "--tls-cert", pki.Path("server.pem"),
+                             "--tls-key", pki.Path("other.key")});
+  EXPECT_EQ(checked.exit_code, 2);
+  EXPECT_NE(checked.err.find("the TLS key does not match the certificate"), std::string::npos)
+      << checked.err;
 
   // A PEM file that holds no key, and one that holds no certificate.
   options.tls_key = pki.Path("ca.pem");

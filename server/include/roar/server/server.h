@@ -139,6 +139,11 @@ struct ServerOptions {
   std::function<void(grpc::ServerBuilder&)> configure_builder;
 };
 
+// Reads the TLS files of `options` (none: OK) and checks that the key belongs
+// to the certificate; INVALID_ARGUMENT names the flag and file, or both files
+// of a key that does not match. Start() checks this first; --check-config too.
+absl::Status CheckTlsFiles(const ServerOptions& options);
+
 // A running server. Start() returns once it accepts RPCs; the destructor
 // shuts it down (and stops the embedded cluster it started).
 class Server {
