@@ -40,11 +40,11 @@ Belief BeliefOfCurrent(const std::vector<Evidence>& current) {
   double weighted = 0, squares = 0;
   for (const Evidence& e : current) {
     weighted += e.score * e.weight;
-    squares += e.score * e.score * e.weight;
+    squares += (e.mean_square < 0 ? e.score * e.score : e.mean_square) * e.weight;
     b.total_weight += e.weight;
-    ++b.observation_count;
+    b.observation_count += e.count;
     auto& n = b.per_source[static_cast<int>(e.source)];
-    if (n < UINT16_MAX) ++n;
+    n = static_cast<uint16_t>(std::min<uint32_t>(UINT16_MAX, n + e.count));
     b.last_observed_us = std::max(b.last_observed_us, e.observed_at_us);
   }
   if (b.total_weight > 0) {

@@ -18,7 +18,11 @@ const char* SourceName(Source source);
 // Parses a SQL source name; false if unknown.
 bool ParseSource(const std::string& name, Source* out);
 
-// One observation of a cell, as the rule needs it.
+// One observation of a cell, as the rule needs it — or, as the read model
+// loads executions, all the execution outcomes of a cell in one: their total
+// weight, weighted mean score and weighted mean square score, their number
+// and the newest time (the rule needs only these sums, so that loading a cell
+// costs one row however many times it was executed).
 struct Evidence {
   std::string site;
   Source source = Source::kManual;
@@ -26,6 +30,10 @@ struct Evidence {
   double weight = 1;
   int64_t observed_at_us = 0;  // microseconds since the Unix epoch
   int64_t id = 0;
+  // Weighted mean of the squared scores; < 0: score² (one observation).
+  double mean_square = -1;
+  // Observations this stands for.
+  uint32_t count = 1;
 };
 
 // The belief of one cell.

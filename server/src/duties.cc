@@ -15,16 +15,6 @@
 namespace roar::server {
 namespace {
 
-// A key=value value, quoted as libpq reads it.
-std::string Quoted(const std::string& v) {
-  std::string out = "'";
-  for (char c : v) {
-    if (c == '\'' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "'";
-}
-
 absl::StatusOr<std::string> WithUser(const std::string& conninfo, const std::string& user) {
   char* error = nullptr;
   std::unique_ptr<PQconninfoOption, void (*)(PQconninfoOption*)> options(
@@ -39,9 +29,9 @@ absl::StatusOr<std::string> WithUser(const std::string& conninfo, const std::str
     if (o->val == nullptr || *o->val == 0) continue;
     const std::string key = o->keyword;
     if (key == "user" || key == "password") continue;
-    absl::StrAppend(&out, key, "=", Quoted(o->val), " ");
+    absl::StrAppend(&out, key, "=", QuoteConnValue(o->val), " ");
   }
-  absl::StrAppend(&out, "user=", Quoted(user));
+  absl::StrAppend(&out, "user=", QuoteConnValue(user));
   return out;
 }
 

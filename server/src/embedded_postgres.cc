@@ -22,6 +22,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "pg_status.h"
 #include "roar/common/log.h"
 #include "roar/common/status.h"
 
@@ -375,15 +376,6 @@ absl::Status CheckLockFile(const fs::path& data_dir) {
   return absl::OkStatus();
 }
 
-std::string QuoteConnValue(const std::string& v) {
-  std::string out = "'";
-  for (char c : v) {
-    if (c == '\'' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "'";
-}
-
 }  // namespace
 
 fs::path DefaultDataDir() {
@@ -640,6 +632,10 @@ absl::Status EmbeddedPostgres::Stop(std::chrono::milliseconds timeout) {
   pid_ = 0;
   return absl::DeadlineExceededError(
       absl::StrCat("PostgreSQL did not shut down within ", timeout.count(), " ms; it was killed"));
+}
+
+void EmbeddedPostgres::KillOrphans() {
+  if (pid_ > 0) ::kill(-pid_, SIGKILL);
 }
 
 void EmbeddedPostgres::Kill() {

@@ -83,4 +83,13 @@ absl::Status StatusFromCurrentException(std::string_view context_view) {
   }
 }
 
+std::string QuoteConnValue(const std::string& v) {
+  std::string out = "'";
+  for (char c : v) {
+    if (c == '\'' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "'";
+}
+
 }  // namespace roar::server

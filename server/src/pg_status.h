@@ -33,4 +33,8 @@ absl::StatusCode CodeForSqlState(std::string_view sqlstate);
 // `context` says what was being done. The SQLSTATE is kept in the message.
 absl::Status StatusFromCurrentException(std::string_view context);
 
+// A value of a key=value libpq connection string, quoted as libpq reads it
+// ('...' with \ before ' and \).
+std::string QuoteConnValue(const std::string& v);
+
 }  // namespace roar::server

@@ -90,9 +90,12 @@ absl::Status ApplyDeadline(pqxx::transaction_base& tx, Clock::time_point deadlin
   return absl::OkStatus();
 }
 
+// One row per current statement, and one per cell for all its execution
+// outcomes (roar.current_evidence, sql/migrations/008_execution_evidence.sql).
 constexpr const char* kLoadCurrent =
     "SELECT object, action, role, source, score, weight,"
-    " extract(epoch FROM observed_at) * 1000000 FROM roar.current_observations";
+    " extract(epoch FROM observed_at) * 1000000, mean_square, observations"
+    " FROM roar.current_evidence";
 
 // Groups rows of kLoadCurrent (ordered by object) into objects with facts.
 void AddCurrentRows(const pqxx::result& rows, std::map<std::string, LoadedObject>* objects) {
@@ -118,6 +121,8 @@ void AddCurrentRows(const pqxx::result& rows, std::map<std::string, LoadedObject
     e.score = r[4].as<double>();
     e.weight = r[5].as<double>();
     e.observed_at_us = MicrosFromEpochText(r[6]);
+    e.mean_square = r[7].as<double>();
+    e.count = r[8].as<uint32_t>();
     cells[{r[1].as<std::string>(), r[2].as<std::string>()}].push_back(e);
   }
   flush();

@@ -57,6 +57,7 @@ void DatabaseSupervisor::Tick() {
           .Kv("data_dir", pg_->data_dir().string())
           .Kv("log_tail", pg_->LogTail(5));
       Report(false);  // before the restart, which can take a while
+      pg_->KillOrphans();
     }
     if (postmaster_dead_ && now >= next_attempt_) {
       const absl::Status s = pg_->Restart();

@@ -4,6 +4,7 @@
 // counts, repeated successes raise the confidence and a failure lowers it.
 #include "belief.h"
 
+#include <algorithm>
 #include <cmath>
 #include <pqxx/pqxx>
 #include <random>
@@ -72,6 +73,43 @@ TEST(Belief, RepeatedExecutionsRaiseTheConfidenceAndAFailureLowersIt) {
                              {"a", Source::kManual, 0.0, 1.0, 2, 2}})
                   .confidence,
               0.0, 1e-12);
+}
+
+// The read model loads all execution outcomes of a cell as one Evidence of
+// their sums (roar.current_evidence): the belief is the same as from each.
+TEST(Belief, ExecutionsFoldedIntoOneRowGiveTheSameBelief) {
+  std::vector<Evidence> each;
+  double w = 0, ws = 0, wss = 0;
+  int64_t newest = 0;
+  for (int i = 0; i < 7; ++i) {
+    Evidence e;
+    e.source = Source::kExecution;
+    e.score = i % 3 == 0 ? 0.0 : 1.0;
+    e.weight = 0.5 + i;
+    e.observed_at_us = 1000 + i;
+    each.push_back(e);
+    w += e.weight, ws += e.weight * e.score, wss += e.weight * e.score * e.score;
+    newest = std::max(newest, e.observed_at_us);
+  }
+  Evidence statement;
+  statement.source = Source::kManual;
+  statement.score = 0.8;
+  each.push_back(statement);
+  Evidence folded;
+  folded.source = Source::kExecution;
+  folded.weight = w;
+  folded.score = ws / w;
+  folded.mean_square = wss / w;
+  folded.count = 7;
+  folded.observed_at_us = newest;
+  const Belief a = BeliefOfCurrent(each);
+  const Belief b = BeliefOfCurrent({folded, statement});
+  EXPECT_DOUBLE_EQ(a.score, b.score);
+  EXPECT_DOUBLE_EQ(a.confidence, b.confidence);
+  EXPECT_DOUBLE_EQ(a.total_weight, b.total_weight);
+  EXPECT_EQ(a.observation_count, b.observation_count);
+  EXPECT_EQ(a.per_source, b.per_source);
+  EXPECT_EQ(a.last_observed_us, b.last_observed_us);
 }
 
 TEST(Belief, TiesInTimeAreBrokenByTheGreaterId) {

@@ -53,16 +53,17 @@ TEST_F(Names, AreCountedInCharactersNotBytes) {
       << refused.status();
   EXPECT_NE(refused.status().message().find("201 characters"), std::string::npos)
       << refused.status();
-  // Both stored names are usable in reads.
-  ASSERT_TRUE(WaitFor([&] { return client_->GetAffordances(Repeat(four_byte, 200)).ok(); }));
+  // Both stored names are usable in reads (once the read model has them).
   v1::ScoreRelationsRequest score;
   auto* cell = score.add_cells();
   cell->set_object(Repeat("\xC3\xA9", 150));
   cell->set_action("cut");
   cell->set_role("with");
-  auto scored = client_->ScoreRelations(score);
-  ROAR_ASSERT_OK(scored);
-  EXPECT_EQ(scored->scores(0).provenance(), v1::PROVENANCE_KNOWN);
+  EXPECT_TRUE(WaitFor([&] {
+    auto scored = client_->ScoreRelations(score);
+    return scored.ok() && scored->scores(0).provenance() == v1::PROVENANCE_KNOWN;
+  }));
+  EXPECT_TRUE(client_->GetAffordances(Repeat(four_byte, 200)).ok());
 }
 
 TEST_F(Names, ControlAndInvisibleCharactersAreRefusedWithTheFieldNamed) {

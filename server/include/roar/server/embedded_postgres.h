@@ -70,6 +70,11 @@ class EmbeddedPostgres {
   absl::Status Restart();
   // Kills the server and all its backends with SIGKILL (fault tests).
   void Kill();
+  // After the postmaster died: ends the backends it left (SIGKILL to its
+  // process group, which holds only this cluster's processes), which would
+  // otherwise keep its shared memory, and so a restart, waiting until they
+  // notice.
+  void KillOrphans();
 
   // Whether the postmaster process is alive.
   bool running() const;
