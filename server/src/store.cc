@@ -296,8 +296,6 @@ struct Store::Impl {
   std::condition_variable cv;
   std::vector<std::unique_ptr<pqxx::connection>> idle;
   size_t open = 0;  // connections in use or idle
-  // Whether the connections took on `role`.
-  std::atomic<bool> roles{false};
 
   // A connection borrowed from the pool; returned on destruction unless it broke.
   class Lease {
@@ -330,7 +328,7 @@ struct Store::Impl {
     try {
       auto c = std::make_unique<pqxx::connection>(conninfo);
       // Writes of evidence (or administration, for the administration pool).
-      roles = AssumeRole(*c, role);
+      AssumeRole(*c, role);
       return std::make_unique<Lease>(this, std::move(c));
     } catch (...) {
       Return(nullptr, true);

@@ -16,6 +16,7 @@ namespace roar::server {
 namespace {
 using roar::testing::CliBinary;
 using roar::testing::FreshDatabase;
+using roar::testing::OneObservation;
 using roar::testing::Psql;
 using roar::testing::RunCommand;
 using roar::testing::ServerBinary;
@@ -27,17 +28,6 @@ using roar::testing::WaitFor;
 std::string ReadFile(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
-v1::ObserveRequest OneObservation(const std::string& object) {
-  v1::ObserveRequest req;
-  auto* o = req.add_observations();
-  o->set_object(object);
-  o->set_action("cut");
-  o->set_role("with");
-  o->set_score(1);
-  o->set_source(v1::SOURCE_MANUAL);
-  return req;
 }
 
 Client ClientWith(const Server& server, const std::string& token) {

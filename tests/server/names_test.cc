@@ -12,23 +12,13 @@
 namespace roar::server {
 namespace {
 using roar::testing::FreshDatabase;
+using roar::testing::OneObservation;
 using roar::testing::WaitFor;
 
 std::string Repeat(const std::string& s, int n) {
   std::string out;
   for (int i = 0; i < n; ++i) out += s;
   return out;
-}
-
-v1::ObserveRequest ObserveOf(const std::string& object) {
-  v1::ObserveRequest req;
-  auto* o = req.add_observations();
-  o->set_object(object);
-  o->set_action("cut");
-  o->set_role("with");
-  o->set_score(1);
-  o->set_source(v1::SOURCE_MANUAL);
-  return req;
 }
 
 class Names : public ::testing::Test {
@@ -45,9 +35,9 @@ class Names : public ::testing::Test {
 
 TEST_F(Names, AreCountedInCharactersNotBytes) {
   const std::string four_byte = "\xF0\x9F\x8D\x85";  // U+1F345, a tomato
-  ROAR_ASSERT_OK(client_->Observe(ObserveOf(Repeat(four_byte, 200))));
-  ROAR_ASSERT_OK(client_->Observe(ObserveOf(Repeat("\xC3\xA9", 150))));  // 150 × é
-  auto refused = client_->Observe(ObserveOf(Repeat(four_byte, 201)));
+  ROAR_ASSERT_OK(client_->Observe(OneObservation(Repeat(four_byte, 200))));
+  ROAR_ASSERT_OK(client_->Observe(OneObservation(Repeat("\xC3\xA9", 150))));  // 150 × é
+  auto refused = client_->Observe(OneObservation(Repeat(four_byte, 201)));
   ASSERT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_NE(refused.status().message().find("observations[0].object"), std::string::npos)
       << refused.status();
@@ -78,7 +68,7 @@ TEST_F(Names, ControlAndInvisibleCharactersAreRefusedWithTheFieldNamed) {
       {"kn\tife", "U+0009"},
   };
   for (const Case& c : cases) {
-    v1::ObserveRequest req = ObserveOf("bowl");
+    v1::ObserveRequest req = OneObservation("bowl");
     req.mutable_observations(0)->set_role(c.name);
     auto r = client_->Observe(req);
     ASSERT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument) << c.code;
@@ -146,7 +136,7 @@ END $$;)sql");
   ROAR_ASSERT_OK(scored);
   EXPECT_EQ(scored->scores(0).provenance(), v1::PROVENANCE_KNOWN);
   // New names follow the current rule.
-  EXPECT_EQ(client_->Observe(ObserveOf("new\xE2\x80\x8Bname")).status().code(),
+  EXPECT_EQ(client_->Observe(OneObservation("new\xE2\x80\x8Bname")).status().code(),
             absl::StatusCode::kInvalidArgument);
 }
 
