@@ -75,9 +75,11 @@ void DatabaseSupervisor::Tick() {
     }
   }
   // The connection string may be a URI or key=value pairs: it is expanded as
-  // dbname, with a bound on how long an unreachable host can hold the probe.
-  const char* keys[] = {"dbname", "connect_timeout", nullptr};
-  const char* values[] = {conninfo_.c_str(), "2", nullptr};
+  // dbname, with a bound on how long an unreachable host can hold the probe;
+  // the probe asks the maintenance database, so that it never shows among
+  // the server's own database's backends.
+  const char* keys[] = {"dbname", "connect_timeout", "application_name", "dbname", nullptr};
+  const char* values[] = {conninfo_.c_str(), "2", "roar-supervisor", "postgres", nullptr};
   Report(!postmaster_dead_ && PQpingParams(keys, values, 1) == PQPING_OK);
 }
 
