@@ -4,27 +4,20 @@
 #include <mutex>
 #include <set>
 
-#include "grpc_util.h"
+#include "unary_call.h"
 
 namespace roar::server {
 namespace {
 
-template <typename Query>
-grpc::ServerUnaryReactor* Answer(grpc::CallbackServerContext* context, Query&& query) {
-  auto* reactor = context->DefaultReactor();
-  reactor->Finish(ToGrpc(query()));
-  return reactor;
-}
-
 // A stream refused before it starts; deletes itself when done.
-class DeniedStream : public grpc::ServerWriteReactor<v1::AffordanceChange> {
+class DeniedStream : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
  public:
   explicit DeniedStream(grpc::Status status) { Finish(std::move(status)); }
   void OnDone() override { delete this; }
 };
 
 // One watch stream. Writes one change at a time; woken by the change log.
-class WatchReactor : public grpc::ServerWriteReactor<v1::AffordanceChange>,
+class WatchReactor : public grpc::ServerWriteReactor<grpc::ByteBuffer>,
                      public std::enable_shared_from_this<WatchReactor> {
  public:
   WatchReactor(ChangeLog* log) : log_(log) {}
@@ -49,9 +42,7 @@ class WatchReactor : public grpc::ServerWriteReactor<v1::AffordanceChange>,
     hello->set_revision(cursor_);
     hello->set_server_instance(log_->instance());
     hello->set_kind(v1::CHANGE_KIND_HELLO);
-    current_ = hello;
-    writing_ = true;
-    StartWrite(current_.get());
+    Write(std::move(hello));
   }
 
   // Sends the next change if none is in flight.
@@ -73,7 +64,7 @@ class WatchReactor : public grpc::ServerWriteReactor<v1::AffordanceChange>,
   void OnWriteDone(bool ok) override {
     std::lock_guard<std::recursive_mutex> lock(mu_);
     writing_ = false;
-    current_.reset();
+    current_.Clear();
     if (!ok) {
       FinishLocked(grpc::Status(grpc::StatusCode::CANCELLED, "stream closed by the client"));
       return;
@@ -121,10 +112,14 @@ class WatchReactor : public grpc::ServerWriteReactor<v1::AffordanceChange>,
       return;
     }
     if (next.empty()) return;
-    current_ = next.front();
-    cursor_ = current_->revision();
+    cursor_ = next.front()->revision();
+    Write(std::move(next.front()));
+  }
+
+  void Write(ChangePtr change) {
+    current_ = ToBytes(*change);
     writing_ = true;
-    StartWrite(current_.get());
+    StartWrite(&current_);
   }
 
   void FinishLocked(const grpc::Status& status) {
@@ -137,7 +132,7 @@ class WatchReactor : public grpc::ServerWriteReactor<v1::AffordanceChange>,
   // Recursive: a reaction could run inline from StartWrite/Finish.
   std::recursive_mutex mu_;
   std::shared_ptr<WatchReactor> self_;
-  ChangePtr current_;
+  grpc::ByteBuffer current_;  // the change in flight
   uint64_t cursor_ = 0;
   bool writing_ = false;
   bool finished_ = false;
@@ -157,16 +152,14 @@ struct AffordanceServiceImpl::Watchers {
 };
 
 AffordanceServiceImpl::AffordanceServiceImpl(const SnapshotHolder* holder, ChangeLog* log,
-                                             QueryLimits limits, const Authorizer* auth)
+                                             QueryLimits limits, const Authorizer* auth,
+                                             StreamBudget* streams)
     : holder_(holder),
       log_(log),
       limits_(limits),
       auth_(auth),
-      watchers_(std::make_shared<Watchers>()) {
-  SetMessageAllocatorFor_FindObjects(&find_objects_allocator_);
-  SetMessageAllocatorFor_FindSubstitutes(&substitutes_allocator_);
-  SetMessageAllocatorFor_ScoreRelations(&score_allocator_);
-}
+      streams_(streams),
+      watchers_(std::make_shared<Watchers>()) {}
 
 AffordanceServiceImpl::~AffordanceServiceImpl() { CloseStreams(); }
 
@@ -185,14 +178,14 @@ grpc::Slice Borrow(std::shared_ptr<const std::string> bytes) {
 grpc::ServerUnaryReactor* AffordanceServiceImpl::GetAffordances(
     grpc::CallbackServerContext* context, const grpc::ByteBuffer* request,
     grpc::ByteBuffer* response) {
-  if (auto* denied = Deny(auth_, context, Access::kRead)) return denied;
   auto* reactor = context->DefaultReactor();
-  grpc::Slice flat;
+  if (grpc::Status s = Admit(auth_, *context, Access::kRead); !s.ok()) {
+    reactor->Finish(s);
+    return reactor;
+  }
   v1::GetAffordancesRequest req;
-  if (!request->DumpToSingleSlice(&flat).ok() ||
-      !req.ParseFromArray(flat.begin(), static_cast<int>(flat.size()))) {
-    reactor->Finish(
-        grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "malformed GetAffordancesRequest"));
+  if (!FromBytes(*request, &req)) {
+    reactor->Finish(Malformed<v1::GetAffordancesRequest>());
     return reactor;
   }
   auto snapshot = holder_->Get();
@@ -220,38 +213,47 @@ grpc::ServerUnaryReactor* AffordanceServiceImpl::GetAffordances(
 }
 
 grpc::ServerUnaryReactor* AffordanceServiceImpl::FindObjects(grpc::CallbackServerContext* context,
-                                                             const v1::FindObjectsRequest* request,
-                                                             v1::FindObjectsResponse* response) {
-  if (auto* denied = Deny(auth_, context, Access::kRead)) return denied;
-  return Answer(context,
-                [&] { return server::FindObjects(*holder_->Get(), *request, limits_, response); });
+                                                             const grpc::ByteBuffer* request,
+                                                             grpc::ByteBuffer* response) {
+  return Answer<v1::FindObjectsRequest, v1::FindObjectsResponse>(
+      Admit(auth_, *context, Access::kRead), request, response,
+      [this](const auto& req, auto* resp) {
+        return server::FindObjects(*holder_->Get(), req, limits_, resp);
+      });
 }
 
 grpc::ServerUnaryReactor* AffordanceServiceImpl::FindSubstitutes(
-    grpc::CallbackServerContext* context, const v1::FindSubstitutesRequest* request,
-    v1::FindSubstitutesResponse* response) {
-  if (auto* denied = Deny(auth_, context, Access::kRead)) return denied;
-  return Answer(context, [&] {
-    return server::FindSubstitutes(*holder_->Get(), *request, limits_, response);
-  });
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* request,
+    grpc::ByteBuffer* response) {
+  return Answer<v1::FindSubstitutesRequest, v1::FindSubstitutesResponse>(
+      Admit(auth_, *context, Access::kRead), request, response,
+      [this](const auto& req, auto* resp) {
+        return server::FindSubstitutes(*holder_->Get(), req, limits_, resp);
+      });
 }
 
 grpc::ServerUnaryReactor* AffordanceServiceImpl::ScoreRelations(
-    grpc::CallbackServerContext* context, const v1::ScoreRelationsRequest* request,
-    v1::ScoreRelationsResponse* response) {
-  if (auto* denied = Deny(auth_, context, Access::kRead)) return denied;
-  return Answer(context, [&] {
-    return server::ScoreRelations(*holder_->Get(), *request, limits_, response);
-  });
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* request,
+    grpc::ByteBuffer* response) {
+  return Answer<v1::ScoreRelationsRequest, v1::ScoreRelationsResponse>(
+      Admit(auth_, *context, Access::kRead), request, response,
+      [this](const auto& req, auto* resp) {
+        return server::ScoreRelations(*holder_->Get(), req, limits_, resp);
+      });
 }
 
-grpc::ServerWriteReactor<v1::AffordanceChange>* AffordanceServiceImpl::WatchAffordances(
-    grpc::CallbackServerContext* context, const v1::WatchAffordancesRequest* request) {
-  if (auth_ != nullptr) {
-    if (grpc::Status s = auth_->Check(*context, Access::kRead); !s.ok()) {
-      return new DeniedStream(std::move(s));
-    }
+grpc::ServerWriteReactor<grpc::ByteBuffer>* AffordanceServiceImpl::WatchAffordances(
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* request_bytes) {
+  if (grpc::Status s = Admit(auth_, *context, Access::kRead); !s.ok()) {
+    return new DeniedStream(std::move(s));
   }
+  v1::WatchAffordancesRequest request;
+  if (!FromBytes(*request_bytes, &request)) {
+    return new DeniedStream(Malformed<v1::WatchAffordancesRequest>());
+  }
+  grpc::Status refused;
+  std::shared_ptr<void> slot = streams_->Acquire(&refused);
+  if (slot == nullptr) return new DeniedStream(std::move(refused));
   auto reactor = std::make_shared<WatchReactor>(log_);
   std::weak_ptr<WatchReactor> weak = reactor;
   std::weak_ptr<Watchers> weak_watchers = watchers_;
@@ -259,7 +261,8 @@ grpc::ServerWriteReactor<v1::AffordanceChange>* AffordanceServiceImpl::WatchAffo
     if (auto r = weak.lock()) r->Pump();
   });
   ChangeLog* log = log_;
-  reactor->SetOnDone([weak, weak_watchers, handle, log] {
+  reactor->SetOnDone([weak, weak_watchers, handle, log, slot = std::move(slot)]() mutable {
+    slot.reset();
     log->Unsubscribe(handle);
     if (auto w = weak_watchers.lock()) {
       std::lock_guard lock(w->mu);
@@ -273,7 +276,7 @@ grpc::ServerWriteReactor<v1::AffordanceChange>* AffordanceServiceImpl::WatchAffo
     if (!closed) watchers_->open.insert(reactor);
   }
   WatchReactor* raw = reactor.get();
-  raw->Begin(*request, reactor);
+  raw->Begin(request, reactor);
   if (closed) raw->Close(grpc::Status(grpc::StatusCode::UNAVAILABLE, "server is shutting down"));
   return raw;
 }

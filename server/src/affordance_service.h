@@ -4,39 +4,46 @@
 #include <memory>
 
 #include "affordance_queries.h"
-#include "arena_allocator.h"
 #include "auth.h"
 #include "change_log.h"
 #include "read_model.h"
+#include "stream_budget.h"
 #include "roar/v1/affordance.grpc.pb.h"
 
 namespace roar::server {
 
-// GetAffordances is a raw method: its default reply is served from bytes
-// serialised once per object, so that it adds next to nothing to gRPC's cost.
+// Every method is raw (unary_call.h), so that malformed request bytes get
+// INVALID_ARGUMENT naming the message; GetAffordances' default reply is also
+// served from bytes serialised once per object, so that it adds next to
+// nothing to gRPC's cost.
 using AffordanceServiceBase = v1::AffordanceService::WithRawCallbackMethod_GetAffordances<
-    v1::AffordanceService::CallbackService>;
+    v1::AffordanceService::WithRawCallbackMethod_FindObjects<
+        v1::AffordanceService::WithRawCallbackMethod_FindSubstitutes<
+            v1::AffordanceService::WithRawCallbackMethod_ScoreRelations<
+                v1::AffordanceService::WithRawCallbackMethod_WatchAffordances<
+                    v1::AffordanceService::CallbackService>>>>>;
 
 class AffordanceServiceImpl final : public AffordanceServiceBase {
  public:
+  // `streams` bounds the open watch streams (with the health service's).
   AffordanceServiceImpl(const SnapshotHolder* holder, ChangeLog* log, QueryLimits limits,
-                        const Authorizer* auth);
+                        const Authorizer* auth, StreamBudget* streams);
   ~AffordanceServiceImpl() override;
 
   grpc::ServerUnaryReactor* GetAffordances(grpc::CallbackServerContext* context,
                                            const grpc::ByteBuffer* request,
                                            grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* FindObjects(grpc::CallbackServerContext* context,
-                                        const v1::FindObjectsRequest* request,
-                                        v1::FindObjectsResponse* response) override;
+                                        const grpc::ByteBuffer* request,
+                                        grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* FindSubstitutes(grpc::CallbackServerContext* context,
-                                            const v1::FindSubstitutesRequest* request,
-                                            v1::FindSubstitutesResponse* response) override;
+                                            const grpc::ByteBuffer* request,
+                                            grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* ScoreRelations(grpc::CallbackServerContext* context,
-                                           const v1::ScoreRelationsRequest* request,
-                                           v1::ScoreRelationsResponse* response) override;
-  grpc::ServerWriteReactor<v1::AffordanceChange>* WatchAffordances(
-      grpc::CallbackServerContext* context, const v1::WatchAffordancesRequest* request) override;
+                                           const grpc::ByteBuffer* request,
+                                           grpc::ByteBuffer* response) override;
+  grpc::ServerWriteReactor<grpc::ByteBuffer>* WatchAffordances(
+      grpc::CallbackServerContext* context, const grpc::ByteBuffer* request) override;
 
   // Ends every open watch stream with UNAVAILABLE (before shutdown).
   void CloseStreams();
@@ -45,11 +52,9 @@ class AffordanceServiceImpl final : public AffordanceServiceBase {
   struct Watchers;
   const SnapshotHolder* holder_;
   ChangeLog* log_;
-  ArenaAllocator<v1::FindObjectsRequest, v1::FindObjectsResponse> find_objects_allocator_;
-  ArenaAllocator<v1::FindSubstitutesRequest, v1::FindSubstitutesResponse> substitutes_allocator_;
-  ArenaAllocator<v1::ScoreRelationsRequest, v1::ScoreRelationsResponse> score_allocator_;
   QueryLimits limits_;
   const Authorizer* auth_;
+  StreamBudget* streams_;
   std::shared_ptr<Watchers> watchers_;
 };
 

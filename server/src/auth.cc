@@ -155,14 +155,9 @@ void Authorizer::Replace(absl::flat_hash_map<std::string, TokenInfo> tokens) {
   tokens_ = std::move(next);
 }
 
-grpc::ServerUnaryReactor* Deny(const Authorizer* auth, grpc::CallbackServerContext* context,
-                               Access needed) {
-  if (auth == nullptr) return nullptr;
-  grpc::Status s = auth->Check(*context, needed);
-  if (s.ok()) return nullptr;
-  auto* reactor = context->DefaultReactor();
-  reactor->Finish(s);
-  return reactor;
+grpc::Status Admit(const Authorizer* auth, const grpc::ServerContextBase& context,
+                   Access needed) {
+  return auth == nullptr ? grpc::Status::OK : auth->Check(context, needed);
 }
 
 absl::StatusOr<v1::CreateTokenResponse> TokenAdmin::Create(const v1::CreateTokenRequest& request) {

@@ -54,10 +54,10 @@ class Authorizer {
       std::make_shared<absl::flat_hash_map<std::string, TokenInfo>>();
 };
 
-// If `context`'s call may not do `needed`, a reactor finished with the
-// reason; otherwise nullptr (the handler goes on).
-grpc::ServerUnaryReactor* Deny(const Authorizer* auth, grpc::CallbackServerContext* context,
-                               Access needed);
+// OK when `context`'s call may do `needed` (always, without an authorizer);
+// otherwise the reason it may not.
+grpc::Status Admit(const Authorizer* auth, const grpc::ServerContextBase& context,
+                   Access needed);
 
 // Tokens in the database. Each call uses its own connection; thread-safe.
 class TokenAdmin {

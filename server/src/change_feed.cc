@@ -1,6 +1,7 @@
 // The change feed: LISTEN/NOTIFY -> incremental snapshot updates.
 #include "change_feed.h"
 
+#include <malloc.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -282,6 +283,10 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
       conn.reset();
       return s;
     }
+    // A full reload built a whole snapshot beside the old one, which is freed
+    // now: give its pages back, so that reconnecting after every database
+    // restart does not ratchet the heap up (glibc keeps freed memory).
+    ::malloc_trim(0);
     int fd = ::dup(conn->socket());
     if (fd < 0) {
       conn.reset();

@@ -18,6 +18,7 @@
 #include <deque>
 #include <fstream>
 #include <optional>
+#include <sstream>
 #include <thread>
 
 #include "absl/strings/str_cat.h"
@@ -505,6 +506,11 @@ absl::Status EmbeddedPostgres::Launch() {
   set("max_replication_slots", "16");
   // Restart a subscription's stopped worker after 1 s, not PostgreSQL's 5 s.
   set("wal_retrieve_retry_interval", "1s");
+  // Checkpoints at least every 30 s (PostgreSQL: 5 min, or 1 GB of WAL), so
+  // that crash recovery replays at most about 30 s of writes: the server
+  // restarts a crashed cluster by itself, and writes wait for the replay.
+  set("checkpoint_timeout", "30s");
+  set("max_wal_size", "256MB");
   if (!options_.durable) {
     set("fsync", "off");
     set("synchronous_commit", "off");
@@ -634,8 +640,43 @@ absl::Status EmbeddedPostgres::Stop(std::chrono::milliseconds timeout) {
       absl::StrCat("PostgreSQL did not shut down within ", timeout.count(), " ms; it was killed"));
 }
 
+namespace {
+
+// Whether any live (not zombie) process is in process group `group`.
+bool GroupHasLiveProcess(pid_t group) {
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator("/proc", ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.empty() || !std::all_of(name.begin(), name.end(), ::isdigit)) continue;
+    std::ifstream in(entry.path() / "stat");
+    std::string stat;
+    if (!std::getline(in, stat)) continue;  // gone meanwhile
+    // pid (comm) state ppid pgrp ...; comm may hold spaces and parentheses.
+    const auto close = stat.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream rest(stat.substr(close + 1));
+    char state = 0;
+    long ppid = 0, pgrp = 0;
+    if (!(rest >> state >> ppid >> pgrp)) continue;
+    if (pgrp == group && state != 'Z' && state != 'X') return true;
+  }
+  return false;
+}
+
+}  // namespace
+
 void EmbeddedPostgres::KillOrphans() {
-  if (pid_ > 0) ::kill(-pid_, SIGKILL);
+  const pid_t group = pid_;
+  if (group <= 0) return;
+  ::kill(-group, SIGKILL);
+  // SIGKILL is delivered asynchronously: a restart before the backends are
+  // gone would find the old shared memory still attached and fail. They go
+  // within milliseconds; the bound only keeps a stuck one from holding the
+  // supervisor (the restart then fails and is retried).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+  while (GroupHasLiveProcess(group) && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
 }
 
 void EmbeddedPostgres::Kill() {

@@ -4,6 +4,8 @@
 #include <set>
 #include <utility>
 
+#include "unary_call.h"
+
 namespace roar::server {
 
 using grpc::health::v1::HealthCheckRequest;
@@ -32,10 +34,11 @@ namespace {
 
 // One Watch stream: writes the service's status whenever it differs from the
 // last one written, one write at a time.
-class HealthWatch : public grpc::ServerWriteReactor<HealthCheckResponse> {
+class HealthWatch : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
  public:
-  HealthWatch(std::string service, std::shared_ptr<HealthServiceImpl::State> state)
-      : service_(std::move(service)), state_(std::move(state)) {}
+  HealthWatch(std::string service, std::shared_ptr<HealthServiceImpl::State> state,
+              std::shared_ptr<void> slot)
+      : service_(std::move(service)), state_(std::move(state)), slot_(std::move(slot)) {}
 
   void Begin(std::shared_ptr<HealthWatch> self) {
     std::lock_guard lock(mu_);
@@ -90,11 +93,13 @@ class HealthWatch : public grpc::ServerWriteReactor<HealthCheckResponse> {
     }
     const auto now = state_->Of(service_);
     if (!sent_any_ || now != sent_) {
-      response_.set_status(now);
+      HealthCheckResponse response;
+      response.set_status(now);
+      bytes_ = ToBytes(response);
       sent_ = now;
       sent_any_ = true;
       writing_ = true;
-      StartWrite(&response_);
+      StartWrite(&bytes_);
       return;
     }
     if (closing_) FinishLocked(grpc::Status::OK);
@@ -107,18 +112,19 @@ class HealthWatch : public grpc::ServerWriteReactor<HealthCheckResponse> {
 
   const std::string service_;
   const std::shared_ptr<HealthServiceImpl::State> state_;
+  const std::shared_ptr<void> slot_;  // in the stream budget, while open
   // Recursive: a reaction could run inline from StartWrite/Finish.
   std::recursive_mutex mu_;
   std::shared_ptr<HealthWatch> self_;
-  HealthCheckResponse response_;
+  grpc::ByteBuffer bytes_;  // the status in flight
   HealthCheckResponse::ServingStatus sent_ = HealthCheckResponse::UNKNOWN;
-  bool sent_any_ = false, writing_ = false, finished_ = false, closing_ = false,
-       cancelled_ = false;
+  bool sent_any_ = false, writing_ = false, finished_ = false, closing_ = false, cancelled_ = false;
 };
 
 }  // namespace
 
-HealthServiceImpl::HealthServiceImpl() : state_(std::make_shared<State>()) {}
+HealthServiceImpl::HealthServiceImpl(StreamBudget* streams)
+    : state_(std::make_shared<State>()), streams_(streams) {}
 
 HealthServiceImpl::~HealthServiceImpl() { CloseStreams(); }
 
@@ -126,7 +132,8 @@ void HealthServiceImpl::Set(const std::string& service, bool serving) {
   std::set<std::shared_ptr<HealthWatch>> open;
   {
     std::lock_guard lock(state_->mu);
-    state_->status[service] = serving ? HealthCheckResponse::SERVING : HealthCheckResponse::NOT_SERVING;
+    state_->status[service] =
+        serving ? HealthCheckResponse::SERVING : HealthCheckResponse::NOT_SERVING;
     open = state_->open;
   }
   for (const auto& w : open) w->Pump();
@@ -142,24 +149,41 @@ void HealthServiceImpl::CloseStreams() {
   for (const auto& w : open) w->Close();
 }
 
-grpc::ServerUnaryReactor* HealthServiceImpl::Check(grpc::CallbackServerContext* context,
-                                                   const HealthCheckRequest* request,
-                                                   HealthCheckResponse* response) {
-  auto* reactor = context->DefaultReactor();
-  const auto status = state_->Of(request->service());
-  if (status == HealthCheckResponse::SERVICE_UNKNOWN) {
-    reactor->Finish(grpc::Status(grpc::StatusCode::NOT_FOUND,
-                                 "unknown service '" + request->service() + "'"));
-    return reactor;
-  }
-  response->set_status(status);
-  reactor->Finish(grpc::Status::OK);
-  return reactor;
+grpc::ServerUnaryReactor* HealthServiceImpl::Check(grpc::CallbackServerContext* /*context*/,
+                                                   const grpc::ByteBuffer* request,
+                                                   grpc::ByteBuffer* response) {
+  return Answer<HealthCheckRequest, HealthCheckResponse>(
+      grpc::Status::OK, request, response, [this](const auto& req, auto* resp) {
+        const auto status = state_->Of(req.service());
+        if (status == HealthCheckResponse::SERVICE_UNKNOWN) {
+          return absl::NotFoundError("unknown service '" + req.service() + "'");
+        }
+        resp->set_status(status);
+        return absl::OkStatus();
+      });
 }
 
-grpc::ServerWriteReactor<HealthCheckResponse>* HealthServiceImpl::Watch(
-    grpc::CallbackServerContext* /*context*/, const HealthCheckRequest* request) {
-  auto watch = std::make_shared<HealthWatch>(request->service(), state_);
+namespace {
+
+// A stream refused before it starts; deletes itself when done.
+class RefusedWatch : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
+ public:
+  explicit RefusedWatch(grpc::Status status) { Finish(std::move(status)); }
+  void OnDone() override { delete this; }
+};
+
+}  // namespace
+
+grpc::ServerWriteReactor<grpc::ByteBuffer>* HealthServiceImpl::Watch(
+    grpc::CallbackServerContext* /*context*/, const grpc::ByteBuffer* request_bytes) {
+  HealthCheckRequest request;
+  if (!FromBytes(*request_bytes, &request)) {
+    return new RefusedWatch(Malformed<HealthCheckRequest>());
+  }
+  grpc::Status refused;
+  std::shared_ptr<void> slot = streams_->Acquire(&refused);
+  if (slot == nullptr) return new RefusedWatch(std::move(refused));
+  auto watch = std::make_shared<HealthWatch>(request.service(), state_, std::move(slot));
   bool closed = false;
   {
     std::lock_guard lock(state_->mu);

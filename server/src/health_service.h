@@ -11,12 +11,20 @@
 #include <string>
 
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "stream_budget.h"
 
 namespace roar::server {
 
-class HealthServiceImpl final : public grpc::health::v1::Health::CallbackService {
+// Both methods are raw (unary_call.h), so that malformed request bytes get
+// INVALID_ARGUMENT naming the message.
+using HealthServiceBase = grpc::health::v1::Health::WithRawCallbackMethod_Check<
+    grpc::health::v1::Health::WithRawCallbackMethod_Watch<
+        grpc::health::v1::Health::CallbackService>>;
+
+class HealthServiceImpl final : public HealthServiceBase {
  public:
-  HealthServiceImpl();
+  // `streams` bounds the open Watch streams (with the watch streams').
+  explicit HealthServiceImpl(StreamBudget* streams);
   ~HealthServiceImpl() override;
 
   // Sets the status of `service` ("": the server as a whole); a service never
@@ -27,16 +35,16 @@ class HealthServiceImpl final : public grpc::health::v1::Health::CallbackService
   void CloseStreams();
 
   grpc::ServerUnaryReactor* Check(grpc::CallbackServerContext* context,
-                                  const grpc::health::v1::HealthCheckRequest* request,
-                                  grpc::health::v1::HealthCheckResponse* response) override;
-  grpc::ServerWriteReactor<grpc::health::v1::HealthCheckResponse>* Watch(
-      grpc::CallbackServerContext* context,
-      const grpc::health::v1::HealthCheckRequest* request) override;
+                                  const grpc::ByteBuffer* request,
+                                  grpc::ByteBuffer* response) override;
+  grpc::ServerWriteReactor<grpc::ByteBuffer>* Watch(grpc::CallbackServerContext* context,
+                                                    const grpc::ByteBuffer* request) override;
 
   struct State;
 
  private:
   std::shared_ptr<State> state_;
+  StreamBudget* streams_;
 };
 
 }  // namespace roar::server

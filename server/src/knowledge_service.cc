@@ -1,7 +1,7 @@
 // KnowledgeService: thin handlers that run store calls on the thread pool.
 #include "knowledge_service.h"
 
-#include "grpc_util.h"
+#include "unary_call.h"
 
 namespace roar::server {
 
@@ -10,54 +10,51 @@ KnowledgeServiceImpl::KnowledgeServiceImpl(Store* store, boost::asio::thread_poo
     : store_(store), pool_(pool), auth_(auth) {}
 
 grpc::ServerUnaryReactor* KnowledgeServiceImpl::Observe(grpc::CallbackServerContext* context,
-                                                        const v1::ObserveRequest* request,
-                                                        v1::ObserveResponse* response) {
-  if (auto* denied = Deny(auth_, context, Access::kWrite)) return denied;
-  return OnPool(pool_, context, response,
-                [this, request](auto deadline) { return store_->Observe(*request, deadline); });
+                                                        const grpc::ByteBuffer* request,
+                                                        grpc::ByteBuffer* response) {
+  return OnPool<v1::ObserveRequest, v1::ObserveResponse>(
+      pool_, context, Admit(auth_, *context, Access::kWrite), request, response,
+      [this](const auto& req, auto deadline) { return store_->Observe(req, deadline); });
 }
 
 grpc::ServerUnaryReactor* KnowledgeServiceImpl::SetFeatures(grpc::CallbackServerContext* context,
-                                                            const v1::SetFeaturesRequest* request,
-                                                            v1::SetFeaturesResponse* response) {
-  if (auto* denied = Deny(auth_, context, Access::kWrite)) return denied;
-  return OnPool(pool_, context, response,
-                [this, request](auto deadline) { return store_->SetFeatures(*request, deadline); });
+                                                            const grpc::ByteBuffer* request,
+                                                            grpc::ByteBuffer* response) {
+  return OnPool<v1::SetFeaturesRequest, v1::SetFeaturesResponse>(
+      pool_, context, Admit(auth_, *context, Access::kWrite), request, response,
+      [this](const auto& req, auto deadline) { return store_->SetFeatures(req, deadline); });
 }
 
 grpc::ServerUnaryReactor* KnowledgeServiceImpl::GetFeatures(grpc::CallbackServerContext* context,
-                                                            const v1::GetFeaturesRequest* request,
-                                                            v1::GetFeaturesResponse* response) {
-  if (auto* denied = Deny(auth_, context, Access::kRead)) return denied;
-  return OnPool(pool_, context, response,
-                [this, request](auto deadline) { return store_->GetFeatures(*request, deadline); });
+                                                            const grpc::ByteBuffer* request,
+                                                            grpc::ByteBuffer* response) {
+  return OnPool<v1::GetFeaturesRequest, v1::GetFeaturesResponse>(
+      pool_, context, Admit(auth_, *context, Access::kRead), request, response,
+      [this](const auto& req, auto deadline) { return store_->GetFeatures(req, deadline); });
 }
 
 grpc::ServerUnaryReactor* KnowledgeServiceImpl::DefinePredicate(
-    grpc::CallbackServerContext* context, const v1::DefinePredicateRequest* request,
-    v1::DefinePredicateResponse* response) {
-  if (auto* denied = Deny(auth_, context, Access::kAdmin)) return denied;
-  return OnPool(pool_, context, response, [this, request](auto deadline) {
-    return store_->DefinePredicate(*request, deadline);
-  });
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* request,
+    grpc::ByteBuffer* response) {
+  return OnPool<v1::DefinePredicateRequest, v1::DefinePredicateResponse>(
+      pool_, context, Admit(auth_, *context, Access::kAdmin), request, response,
+      [this](const auto& req, auto deadline) { return store_->DefinePredicate(req, deadline); });
 }
 
-grpc::ServerUnaryReactor* KnowledgeServiceImpl::ListPredicates(
-    grpc::CallbackServerContext* context, const v1::ListPredicatesRequest* request,
-    v1::ListPredicatesResponse* response) {
-  if (auto* denied = Deny(auth_, context, Access::kRead)) return denied;
-  return OnPool(pool_, context, response, [this, request](auto deadline) {
-    return store_->ListPredicates(*request, deadline);
-  });
+grpc::ServerUnaryReactor* KnowledgeServiceImpl::ListPredicates(grpc::CallbackServerContext* context,
+                                                               const grpc::ByteBuffer* request,
+                                                               grpc::ByteBuffer* response) {
+  return OnPool<v1::ListPredicatesRequest, v1::ListPredicatesResponse>(
+      pool_, context, Admit(auth_, *context, Access::kRead), request, response,
+      [this](const auto& req, auto deadline) { return store_->ListPredicates(req, deadline); });
 }
 
 grpc::ServerUnaryReactor* KnowledgeServiceImpl::ListEntities(grpc::CallbackServerContext* context,
-                                                             const v1::ListEntitiesRequest* request,
-                                                             v1::ListEntitiesResponse* response) {
-  if (auto* denied = Deny(auth_, context, Access::kRead)) return denied;
-  return OnPool(pool_, context, response, [this, request](auto deadline) {
-    return store_->ListEntities(*request, deadline);
-  });
+                                                             const grpc::ByteBuffer* request,
+                                                             grpc::ByteBuffer* response) {
+  return OnPool<v1::ListEntitiesRequest, v1::ListEntitiesResponse>(
+      pool_, context, Admit(auth_, *context, Access::kRead), request, response,
+      [this](const auto& req, auto deadline) { return store_->ListEntities(req, deadline); });
 }
 
 }  // namespace roar::server

@@ -2,8 +2,8 @@
 // thread pool so that gRPC threads never wait on the database.
 #pragma once
 
-#include "roar/v1/knowledge.grpc.pb.h"
 #include "auth.h"
+#include "roar/v1/knowledge.grpc.pb.h"
 #include "store.h"
 
 namespace boost::asio {
@@ -12,28 +12,38 @@ class thread_pool;
 
 namespace roar::server {
 
-class KnowledgeServiceImpl final : public v1::KnowledgeService::CallbackService {
+// Every method is raw (unary_call.h), so that malformed request bytes get
+// INVALID_ARGUMENT naming the message.
+using KnowledgeServiceBase = v1::KnowledgeService::WithRawCallbackMethod_Observe<
+    v1::KnowledgeService::WithRawCallbackMethod_SetFeatures<
+        v1::KnowledgeService::WithRawCallbackMethod_GetFeatures<
+            v1::KnowledgeService::WithRawCallbackMethod_DefinePredicate<
+                v1::KnowledgeService::WithRawCallbackMethod_ListPredicates<
+                    v1::KnowledgeService::WithRawCallbackMethod_ListEntities<
+                        v1::KnowledgeService::CallbackService>>>>>>;
+
+class KnowledgeServiceImpl final : public KnowledgeServiceBase {
  public:
   KnowledgeServiceImpl(Store* store, boost::asio::thread_pool* pool, const Authorizer* auth);
 
   grpc::ServerUnaryReactor* Observe(grpc::CallbackServerContext* context,
-                                    const v1::ObserveRequest* request,
-                                    v1::ObserveResponse* response) override;
+                                    const grpc::ByteBuffer* request,
+                                    grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* SetFeatures(grpc::CallbackServerContext* context,
-                                        const v1::SetFeaturesRequest* request,
-                                        v1::SetFeaturesResponse* response) override;
+                                        const grpc::ByteBuffer* request,
+                                        grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* GetFeatures(grpc::CallbackServerContext* context,
-                                        const v1::GetFeaturesRequest* request,
-                                        v1::GetFeaturesResponse* response) override;
+                                        const grpc::ByteBuffer* request,
+                                        grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* DefinePredicate(grpc::CallbackServerContext* context,
-                                            const v1::DefinePredicateRequest* request,
-                                            v1::DefinePredicateResponse* response) override;
+                                            const grpc::ByteBuffer* request,
+                                            grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* ListPredicates(grpc::CallbackServerContext* context,
-                                           const v1::ListPredicatesRequest* request,
-                                           v1::ListPredicatesResponse* response) override;
+                                           const grpc::ByteBuffer* request,
+                                           grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* ListEntities(grpc::CallbackServerContext* context,
-                                         const v1::ListEntitiesRequest* request,
-                                         v1::ListEntitiesResponse* response) override;
+                                         const grpc::ByteBuffer* request,
+                                         grpc::ByteBuffer* response) override;
 
  private:
   Store* store_;

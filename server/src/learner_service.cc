@@ -1,7 +1,7 @@
 // LearnerService: thin handlers that run Learning calls on the thread pool.
 #include "learner_service.h"
 
-#include "grpc_util.h"
+#include "unary_call.h"
 
 namespace roar::server {
 
@@ -10,63 +10,59 @@ LearnerServiceImpl::LearnerServiceImpl(Learning* learning, boost::asio::thread_p
     : learning_(learning), pool_(pool), auth_(auth) {}
 
 grpc::ServerUnaryReactor* LearnerServiceImpl::StartTraining(grpc::CallbackServerContext* context,
-                                                            const v1::StartTrainingRequest* request,
-                                                            v1::StartTrainingResponse* response) {
-  if (auto* denied = Deny(auth_, context, Access::kAdmin)) return denied;
-  return OnPool(pool_, context, response, [this, request](auto deadline) {
-    return learning_->StartTraining(*request, deadline);
-  });
+                                                            const grpc::ByteBuffer* request,
+                                                            grpc::ByteBuffer* response) {
+  return OnPool<v1::StartTrainingRequest, v1::StartTrainingResponse>(
+      pool_, context, Admit(auth_, *context, Access::kAdmin), request, response,
+      [this](const auto& req, auto deadline) { return learning_->StartTraining(req, deadline); });
 }
 
 grpc::ServerUnaryReactor* LearnerServiceImpl::GetJob(grpc::CallbackServerContext* context,
-                                                     const v1::GetJobRequest* request,
-                                                     v1::Job* response) {
-  if (auto* denied = Deny(auth_, context, Access::kRead)) return denied;
-  return OnPool(pool_, context, response,
-                [this, request](auto deadline) { return learning_->GetJob(*request, deadline); });
+                                                     const grpc::ByteBuffer* request,
+                                                     grpc::ByteBuffer* response) {
+  return OnPool<v1::GetJobRequest, v1::Job>(
+      pool_, context, Admit(auth_, *context, Access::kRead), request, response,
+      [this](const auto& req, auto deadline) { return learning_->GetJob(req, deadline); });
 }
 
 grpc::ServerUnaryReactor* LearnerServiceImpl::ListJobs(grpc::CallbackServerContext* context,
-                                                       const v1::ListJobsRequest* request,
-                                                       v1::ListJobsResponse* response) {
-  if (auto* denied = Deny(auth_, context, Access::kRead)) return denied;
-  return OnPool(pool_, context, response,
-                [this, request](auto deadline) { return learning_->ListJobs(*request, deadline); });
+                                                       const grpc::ByteBuffer* request,
+                                                       grpc::ByteBuffer* response) {
+  return OnPool<v1::ListJobsRequest, v1::ListJobsResponse>(
+      pool_, context, Admit(auth_, *context, Access::kRead), request, response,
+      [this](const auto& req, auto deadline) { return learning_->ListJobs(req, deadline); });
 }
 
 grpc::ServerUnaryReactor* LearnerServiceImpl::CancelJob(grpc::CallbackServerContext* context,
-                                                        const v1::CancelJobRequest* request,
-                                                        v1::Job* response) {
-  if (auto* denied = Deny(auth_, context, Access::kAdmin)) return denied;
-  return OnPool(pool_, context, response,
-                [this, request](auto deadline) { return learning_->CancelJob(*request, deadline); });
+                                                        const grpc::ByteBuffer* request,
+                                                        grpc::ByteBuffer* response) {
+  return OnPool<v1::CancelJobRequest, v1::Job>(
+      pool_, context, Admit(auth_, *context, Access::kAdmin), request, response,
+      [this](const auto& req, auto deadline) { return learning_->CancelJob(req, deadline); });
 }
 
 grpc::ServerUnaryReactor* LearnerServiceImpl::ListModels(grpc::CallbackServerContext* context,
-                                                         const v1::ListModelsRequest* request,
-                                                         v1::ListModelsResponse* response) {
-  if (auto* denied = Deny(auth_, context, Access::kRead)) return denied;
-  return OnPool(pool_, context, response, [this, request](auto deadline) {
-    return learning_->ListModels(*request, deadline);
-  });
+                                                         const grpc::ByteBuffer* request,
+                                                         grpc::ByteBuffer* response) {
+  return OnPool<v1::ListModelsRequest, v1::ListModelsResponse>(
+      pool_, context, Admit(auth_, *context, Access::kRead), request, response,
+      [this](const auto& req, auto deadline) { return learning_->ListModels(req, deadline); });
 }
 
 grpc::ServerUnaryReactor* LearnerServiceImpl::ActivateModel(grpc::CallbackServerContext* context,
-                                                            const v1::ActivateModelRequest* request,
-                                                            v1::Model* response) {
-  if (auto* denied = Deny(auth_, context, Access::kAdmin)) return denied;
-  return OnPool(pool_, context, response, [this, request](auto deadline) {
-    return learning_->ActivateModel(*request, deadline);
-  });
+                                                            const grpc::ByteBuffer* request,
+                                                            grpc::ByteBuffer* response) {
+  return OnPool<v1::ActivateModelRequest, v1::Model>(
+      pool_, context, Admit(auth_, *context, Access::kAdmin), request, response,
+      [this](const auto& req, auto deadline) { return learning_->ActivateModel(req, deadline); });
 }
 
 grpc::ServerUnaryReactor* LearnerServiceImpl::RollbackModel(grpc::CallbackServerContext* context,
-                                                            const v1::RollbackModelRequest* request,
-                                                            v1::Model* response) {
-  if (auto* denied = Deny(auth_, context, Access::kAdmin)) return denied;
-  return OnPool(pool_, context, response, [this, request](auto deadline) {
-    return learning_->RollbackModel(*request, deadline);
-  });
+                                                            const grpc::ByteBuffer* request,
+                                                            grpc::ByteBuffer* response) {
+  return OnPool<v1::RollbackModelRequest, v1::Model>(
+      pool_, context, Admit(auth_, *context, Access::kAdmin), request, response,
+      [this](const auto& req, auto deadline) { return learning_->RollbackModel(req, deadline); });
 }
 
 }  // namespace roar::server

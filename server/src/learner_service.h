@@ -13,31 +13,43 @@ class thread_pool;
 
 namespace roar::server {
 
-class LearnerServiceImpl final : public v1::LearnerService::CallbackService {
+// Every method is raw (unary_call.h), so that malformed request bytes get
+// INVALID_ARGUMENT naming the message.
+using LearnerServiceBase = v1::LearnerService::WithRawCallbackMethod_StartTraining<
+    v1::LearnerService::WithRawCallbackMethod_GetJob<
+        v1::LearnerService::WithRawCallbackMethod_ListJobs<
+            v1::LearnerService::WithRawCallbackMethod_CancelJob<
+                v1::LearnerService::WithRawCallbackMethod_ListModels<
+                    v1::LearnerService::WithRawCallbackMethod_ActivateModel<
+                        v1::LearnerService::WithRawCallbackMethod_RollbackModel<
+                            v1::LearnerService::CallbackService>>>>>>>;
+
+class LearnerServiceImpl final : public LearnerServiceBase {
  public:
   // `auth` decides who may call (reads: reader; training and models: admin).
   LearnerServiceImpl(Learning* learning, boost::asio::thread_pool* pool, const Authorizer* auth);
 
   grpc::ServerUnaryReactor* StartTraining(grpc::CallbackServerContext* context,
-                                          const v1::StartTrainingRequest* request,
-                                          v1::StartTrainingResponse* response) override;
+                                          const grpc::ByteBuffer* request,
+                                          grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* GetJob(grpc::CallbackServerContext* context,
-                                   const v1::GetJobRequest* request, v1::Job* response) override;
+                                   const grpc::ByteBuffer* request,
+                                   grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* ListJobs(grpc::CallbackServerContext* context,
-                                     const v1::ListJobsRequest* request,
-                                     v1::ListJobsResponse* response) override;
+                                     const grpc::ByteBuffer* request,
+                                     grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* CancelJob(grpc::CallbackServerContext* context,
-                                      const v1::CancelJobRequest* request,
-                                      v1::Job* response) override;
+                                      const grpc::ByteBuffer* request,
+                                      grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* ListModels(grpc::CallbackServerContext* context,
-                                       const v1::ListModelsRequest* request,
-                                       v1::ListModelsResponse* response) override;
+                                       const grpc::ByteBuffer* request,
+                                       grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* ActivateModel(grpc::CallbackServerContext* context,
-                                          const v1::ActivateModelRequest* request,
-                                          v1::Model* response) override;
+                                          const grpc::ByteBuffer* request,
+                                          grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* RollbackModel(grpc::CallbackServerContext* context,
-                                          const v1::RollbackModelRequest* request,
-                                          v1::Model* response) override;
+                                          const grpc::ByteBuffer* request,
+                                          grpc::ByteBuffer* response) override;
 
  private:
   Learning* learning_;

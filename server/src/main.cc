@@ -30,7 +30,7 @@ bool IsPort(const std::string& text) {
 // What the server would refuse or trip over, checked before anything starts
 // (also all that --check-config does).
 absl::Status CheckSettings(const roar::server::ServerOptions& options, int db_connections,
-                           int max_batch, int change_log, int drain_seconds,
+                           int max_batch, int change_log, int max_streams, int drain_seconds,
                            int drain_notice_ms, const std::string& replication_password_file) {
   auto invalid = [](auto... parts) { return absl::InvalidArgumentError(absl::StrCat(parts...)); };
   if (auto cpus = roar::server::ResolveTrainingCpus(options.learning.training_cpus); !cpus.ok()) {
@@ -43,6 +43,7 @@ absl::Status CheckSettings(const roar::server::ServerOptions& options, int db_co
   if (db_connections < 1) return invalid("--db-connections must be at least 1");
   if (max_batch < 1) return invalid("--max-batch must be at least 1");
   if (change_log < 1) return invalid("--change-log must be at least 1");
+  if (max_streams < 1) return invalid("--max-streams must be at least 1");
   if (drain_seconds < 0) return invalid("--drain-seconds must not be negative");
   if (drain_notice_ms < 0 || drain_notice_ms > 600000) {
     return invalid("--drain-notice-ms must be in [0, 600000]");
@@ -57,9 +58,9 @@ absl::Status CheckSettings(const roar::server::ServerOptions& options, int db_co
   if (!options.tls_client_ca.empty() && options.tls_cert.empty()) {
     return invalid("--tls-client-ca needs --tls-cert and --tls-key");
   }
-  for (const auto& [flag, file] : {std::pair{"--tls-cert", options.tls_cert},
-                                   std::pair{"--tls-key", options.tls_key},
-                                   std::pair{"--tls-client-ca", options.tls_client_ca}}) {
+  for (const auto& [flag, file] :
+       {std::pair{"--tls-cert", options.tls_cert}, std::pair{"--tls-key", options.tls_key},
+        std::pair{"--tls-client-ca", options.tls_client_ca}}) {
     if (!file.empty() && !std::ifstream(file)) {
       return invalid(flag, ": cannot read '", file.string(), "'");
     }
@@ -107,6 +108,7 @@ int main(int argc, char** argv) {
   int db_connections = static_cast<int>(options.db_connections);
   int max_batch = static_cast<int>(options.max_batch);
   int change_log = static_cast<int>(options.change_log_capacity);
+  int max_streams = static_cast<int>(options.max_streams);
   std::string replication_password_file;
   std::string pg_log;
   std::string learners = "ha";
@@ -144,6 +146,8 @@ int main(int argc, char** argv) {
               "most observations per Observe, cells per ScoreRelations, scene objects per "
               "FindSubstitutes")
       .Option("change-log", &change_log, "N", "changes kept for resuming WatchAffordances")
+      .Option("max-streams", &max_streams, "N",
+              "most open streams (WatchAffordances and Health/Watch together)")
       .Option("replication-password-file", &replication_password_file, "FILE",
               "password of the role roar_replication that peer sites connect as (first line of "
               "FILE; or $ROAR_REPLICATION_PASSWORD)")
@@ -241,7 +245,7 @@ int main(int argc, char** argv) {
   options.learning.retrain_after = std::chrono::seconds(retrain_after_s);
   options.learning.predictions_per_object = static_cast<size_t>(predictions_per_object);
   options.learning.model_retention = static_cast<size_t>(model_retention);
-  if (absl::Status s = CheckSettings(options, db_connections, max_batch, change_log,
+  if (absl::Status s = CheckSettings(options, db_connections, max_batch, change_log, max_streams,
                                      drain_seconds, drain_notice_ms, replication_password_file);
       !s.ok()) {
     std::cerr << "roar-server: " << (config_file.empty() ? "" : "with " + config_file + ": ")
@@ -257,6 +261,7 @@ int main(int argc, char** argv) {
   options.db_connections = static_cast<size_t>(db_connections);
   options.max_batch = static_cast<size_t>(max_batch);
   options.change_log_capacity = static_cast<size_t>(change_log);
+  options.max_streams = static_cast<size_t>(max_streams);
   if (!replication_password_file.empty()) {
     std::ifstream in(replication_password_file);
     if (!in || !std::getline(in, options.replication_password) ||

@@ -81,6 +81,8 @@ struct Server::Impl {
   SnapshotHolder holder;
   std::unique_ptr<ChangeLog> log;
   std::unique_ptr<ChangeFeed> feed;
+  // Bounds the open streams of both services below, which it outlives.
+  std::unique_ptr<StreamBudget> streams;
   std::unique_ptr<AffordanceServiceImpl> affordances;
   std::unique_ptr<KnowledgeServiceImpl> knowledge;
   std::unique_ptr<SiteAdmin> site_admin;
@@ -135,6 +137,10 @@ constexpr const char* kDatabaseServices[] = {
     "roar.v1.KnowledgeService", "roar.v1.LearnerService", "roar.v1.SiteService",
     "roar.v1.TokenService"};
 constexpr const char* kReadServices[] = {"roar.v1.AffordanceService"};
+// Per-connection bounds (README, "Limits").
+constexpr int kMaxCallsPerConnection = 256;
+constexpr int kHandshakeTimeoutMs = 20000;
+constexpr int kMaxConnectionIdleMs = 15 * 60 * 1000;
 
 // Health of the server ("") and of each service: reads serve whenever the
 // server does; the database's services only while the database is up.
@@ -328,8 +334,10 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
     impl->token_refresher->Start();
   }
   const Authorizer* auth = impl->auth.get();
+  impl->streams = std::make_unique<StreamBudget>(opt.max_streams);
   impl->affordances = std::make_unique<AffordanceServiceImpl>(
-      &impl->holder, impl->log.get(), QueryLimits{.max_batch = opt.max_batch}, auth);
+      &impl->holder, impl->log.get(), QueryLimits{.max_batch = opt.max_batch}, auth,
+      impl->streams.get());
   impl->knowledge =
       std::make_unique<KnowledgeServiceImpl>(impl->store.get(), impl->db_pool.get(), auth);
   impl->site_admin = std::make_unique<SiteAdmin>(impl->conninfo, opt.site,
@@ -377,13 +385,19 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   }
   // grpc.health.v1 is the server's own (health_service.h), not gRPC's default.
   grpc::EnableDefaultHealthCheckService(false);
-  impl->health = std::make_unique<HealthServiceImpl>();
+  impl->health = std::make_unique<HealthServiceImpl>(impl->streams.get());
   SetHealth(*impl->health, true, true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   // gRPC sets SO_REUSEPORT by default: a second server on a taken port would
   // silently share it. One server per address.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
+  // What one caller can hold (README, "Limits"): calls in flight on one
+  // connection (more wait at the client), how long a connection may take to
+  // finish its handshake, and how long an idle one is kept.
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONCURRENT_STREAMS, kMaxCallsPerConnection);
+  builder.AddChannelArgument(GRPC_ARG_SERVER_HANDSHAKE_TIMEOUT_MS, kHandshakeTimeoutMs);
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_IDLE_MS, kMaxConnectionIdleMs);
   builder.AddListeningPort(opt.listen, credentials, &impl->port);
   // Reflection describes the whole API to anyone who asks: not offered under
   // --auth all. (gRPC adds its plugin to every builder of the process.)

@@ -1,7 +1,7 @@
 // SiteService: thin handlers over SiteAdmin, on the database thread pool.
 #include "sites_service.h"
 
-#include "grpc_util.h"
+#include "unary_call.h"
 
 namespace roar::server {
 
@@ -10,26 +10,27 @@ SiteServiceImpl::SiteServiceImpl(SiteAdmin* admin, boost::asio::thread_pool* poo
     : admin_(admin), pool_(pool), auth_(auth) {}
 
 grpc::ServerUnaryReactor* SiteServiceImpl::AddSite(grpc::CallbackServerContext* context,
-                                                   const v1::AddSiteRequest* request,
-                                                   v1::Site* response) {
-  if (auto* denied = Deny(auth_, context, Access::kAdmin)) return denied;
-  return OnPool(pool_, context, response,
-                [this, request](auto deadline) { return admin_->Add(*request, deadline); });
+                                                   const grpc::ByteBuffer* request,
+                                                   grpc::ByteBuffer* response) {
+  return OnPool<v1::AddSiteRequest, v1::Site>(
+      pool_, context, Admit(auth_, *context, Access::kAdmin), request, response,
+      [this](const auto& req, auto deadline) { return admin_->Add(req, deadline); });
 }
 
 grpc::ServerUnaryReactor* SiteServiceImpl::RemoveSite(grpc::CallbackServerContext* context,
-                                                      const v1::RemoveSiteRequest* request,
-                                                      v1::RemoveSiteResponse* response) {
-  if (auto* denied = Deny(auth_, context, Access::kAdmin)) return denied;
-  return OnPool(pool_, context, response,
-                [this, request](auto deadline) { return admin_->Remove(*request, deadline); });
+                                                      const grpc::ByteBuffer* request,
+                                                      grpc::ByteBuffer* response) {
+  return OnPool<v1::RemoveSiteRequest, v1::RemoveSiteResponse>(
+      pool_, context, Admit(auth_, *context, Access::kAdmin), request, response,
+      [this](const auto& req, auto deadline) { return admin_->Remove(req, deadline); });
 }
 
 grpc::ServerUnaryReactor* SiteServiceImpl::ListSites(grpc::CallbackServerContext* context,
-                                                     const v1::ListSitesRequest*,
-                                                     v1::ListSitesResponse* response) {
-  if (auto* denied = Deny(auth_, context, Access::kRead)) return denied;
-  return OnPool(pool_, context, response, [this](auto deadline) { return admin_->List(deadline); });
+                                                     const grpc::ByteBuffer* request,
+                                                     grpc::ByteBuffer* response) {
+  return OnPool<v1::ListSitesRequest, v1::ListSitesResponse>(
+      pool_, context, Admit(auth_, *context, Access::kRead), request, response,
+      [this](const auto&, auto deadline) { return admin_->List(deadline); });
 }
 
 }  // namespace roar::server

@@ -2,8 +2,8 @@
 // database thread pool.
 #pragma once
 
-#include "roar/v1/sites.grpc.pb.h"
 #include "auth.h"
+#include "roar/v1/sites.grpc.pb.h"
 #include "sites.h"
 
 namespace boost::asio {
@@ -12,18 +12,25 @@ class thread_pool;
 
 namespace roar::server {
 
-class SiteServiceImpl final : public v1::SiteService::CallbackService {
+// Every method is raw (unary_call.h), so that malformed request bytes get
+// INVALID_ARGUMENT naming the message.
+using SiteServiceBase = v1::SiteService::WithRawCallbackMethod_AddSite<
+    v1::SiteService::WithRawCallbackMethod_RemoveSite<
+        v1::SiteService::WithRawCallbackMethod_ListSites<v1::SiteService::CallbackService>>>;
+
+class SiteServiceImpl final : public SiteServiceBase {
  public:
   SiteServiceImpl(SiteAdmin* admin, boost::asio::thread_pool* pool, const Authorizer* auth);
 
   grpc::ServerUnaryReactor* AddSite(grpc::CallbackServerContext* context,
-                                    const v1::AddSiteRequest* request, v1::Site* response) override;
+                                    const grpc::ByteBuffer* request,
+                                    grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* RemoveSite(grpc::CallbackServerContext* context,
-                                       const v1::RemoveSiteRequest* request,
-                                       v1::RemoveSiteResponse* response) override;
+                                       const grpc::ByteBuffer* request,
+                                       grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* ListSites(grpc::CallbackServerContext* context,
-                                      const v1::ListSitesRequest* request,
-                                      v1::ListSitesResponse* response) override;
+                                      const grpc::ByteBuffer* request,
+                                      grpc::ByteBuffer* response) override;
 
  private:
   SiteAdmin* admin_;

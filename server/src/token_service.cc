@@ -1,7 +1,7 @@
 // TokenService: thin handlers over TokenAdmin.
 #include "token_service.h"
 
-#include "grpc_util.h"
+#include "unary_call.h"
 
 namespace roar::server {
 
@@ -10,34 +10,37 @@ TokenServiceImpl::TokenServiceImpl(TokenAdmin* admin, TokenRefresher* refresher,
     : admin_(admin), refresher_(refresher), pool_(pool), auth_(auth) {}
 
 grpc::ServerUnaryReactor* TokenServiceImpl::CreateToken(grpc::CallbackServerContext* context,
-                                                        const v1::CreateTokenRequest* request,
-                                                        v1::CreateTokenResponse* response) {
-  if (auto* denied = Deny(auth_, context, Access::kAdmin)) return denied;
-  return OnPool(pool_, context, response, [this, request](auto) {
-    auto r = admin_->Create(*request);
-    // In force on this server before the reply; others pick it up within a period.
-    if (r.ok() && refresher_ != nullptr && !refresher_->LoadNow().ok()) refresher_->Poke();
-    return r;
-  });
+                                                        const grpc::ByteBuffer* request,
+                                                        grpc::ByteBuffer* response) {
+  return OnPool<v1::CreateTokenRequest, v1::CreateTokenResponse>(
+      pool_, context, Admit(auth_, *context, Access::kAdmin), request, response,
+      [this](const auto& req, auto) {
+        auto r = admin_->Create(req);
+        // In force on this server before the reply; others pick it up within a period.
+        if (r.ok() && refresher_ != nullptr && !refresher_->LoadNow().ok()) refresher_->Poke();
+        return r;
+      });
 }
 
 grpc::ServerUnaryReactor* TokenServiceImpl::RevokeToken(grpc::CallbackServerContext* context,
-                                                        const v1::RevokeTokenRequest* request,
-                                                        v1::RevokeTokenResponse* response) {
-  if (auto* denied = Deny(auth_, context, Access::kAdmin)) return denied;
-  return OnPool(pool_, context, response, [this, request](auto) {
-    auto r = admin_->Revoke(*request);
-    // In force on this server before the reply; others pick it up within a period.
-    if (r.ok() && refresher_ != nullptr && !refresher_->LoadNow().ok()) refresher_->Poke();
-    return r;
-  });
+                                                        const grpc::ByteBuffer* request,
+                                                        grpc::ByteBuffer* response) {
+  return OnPool<v1::RevokeTokenRequest, v1::RevokeTokenResponse>(
+      pool_, context, Admit(auth_, *context, Access::kAdmin), request, response,
+      [this](const auto& req, auto) {
+        auto r = admin_->Revoke(req);
+        // In force on this server before the reply; others pick it up within a period.
+        if (r.ok() && refresher_ != nullptr && !refresher_->LoadNow().ok()) refresher_->Poke();
+        return r;
+      });
 }
 
 grpc::ServerUnaryReactor* TokenServiceImpl::ListTokens(grpc::CallbackServerContext* context,
-                                                       const v1::ListTokensRequest*,
-                                                       v1::ListTokensResponse* response) {
-  if (auto* denied = Deny(auth_, context, Access::kAdmin)) return denied;
-  return OnPool(pool_, context, response, [this](auto) { return admin_->List(); });
+                                                       const grpc::ByteBuffer* request,
+                                                       grpc::ByteBuffer* response) {
+  return OnPool<v1::ListTokensRequest, v1::ListTokensResponse>(
+      pool_, context, Admit(auth_, *context, Access::kAdmin), request, response,
+      [this](const auto&, auto) { return admin_->List(); });
 }
 
 }  // namespace roar::server

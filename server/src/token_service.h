@@ -11,7 +11,13 @@ class thread_pool;
 
 namespace roar::server {
 
-class TokenServiceImpl final : public v1::TokenService::CallbackService {
+// Every method is raw (unary_call.h), so that malformed request bytes get
+// INVALID_ARGUMENT naming the message.
+using TokenServiceBase = v1::TokenService::WithRawCallbackMethod_CreateToken<
+    v1::TokenService::WithRawCallbackMethod_RevokeToken<
+        v1::TokenService::WithRawCallbackMethod_ListTokens<v1::TokenService::CallbackService>>>;
+
+class TokenServiceImpl final : public TokenServiceBase {
  public:
   // `refresher` (may be null) reloads the tokens after every change, before
   // the reply.
@@ -19,14 +25,14 @@ class TokenServiceImpl final : public v1::TokenService::CallbackService {
                    const Authorizer* auth);
 
   grpc::ServerUnaryReactor* CreateToken(grpc::CallbackServerContext* context,
-                                        const v1::CreateTokenRequest* request,
-                                        v1::CreateTokenResponse* response) override;
+                                        const grpc::ByteBuffer* request,
+                                        grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* RevokeToken(grpc::CallbackServerContext* context,
-                                        const v1::RevokeTokenRequest* request,
-                                        v1::RevokeTokenResponse* response) override;
+                                        const grpc::ByteBuffer* request,
+                                        grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* ListTokens(grpc::CallbackServerContext* context,
-                                       const v1::ListTokensRequest* request,
-                                       v1::ListTokensResponse* response) override;
+                                       const grpc::ByteBuffer* request,
+                                       grpc::ByteBuffer* response) override;
 
  private:
   TokenAdmin* admin_;

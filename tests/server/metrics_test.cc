@@ -7,6 +7,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <fstream>
 #include <future>
 #include <map>
 #include <regex>
@@ -40,7 +41,8 @@ std::string HttpGet(int port, const std::string& path, int* status) {
   while ((n = ::recv(fd, buf, sizeof buf, 0)) > 0) response.append(buf, n);
   ::close(fd);
   std::smatch m;
-  if (std::regex_search(response, m, std::regex("^HTTP/1\\.[01] ([0-9]+)"))) *status = std::stoi(m[1]);
+  if (std::regex_search(response, m, std::regex("^HTTP/1\\.[01] ([0-9]+)")))
+    *status = std::stoi(m[1]);
   size_t body = response.find("\r\n\r\n");
   return body == std::string::npos ? "" : response.substr(body + 4);
 }
@@ -89,8 +91,9 @@ TEST(ServerMetrics, CountsRpcsByMethodAndCodeAndReportsState) {
   const std::string observe = "method=\"/roar.v1.KnowledgeService/Observe\"";
   int status = 0;
   // (Waiting for the read model may have met NOT_FOUND already.)
-  double not_found_before = ParseSamples(HttpGet(server->metrics_port(), "/metrics", &status))
-      ["roar_rpc_requests_total{code=\"NOT_FOUND\"," + get + "}"];
+  double not_found_before =
+      ParseSamples(HttpGet(server->metrics_port(), "/metrics",
+                           &status))["roar_rpc_requests_total{code=\"NOT_FOUND\"," + get + "}"];
   for (int i = 0; i < 3; ++i) {
     EXPECT_EQ(client.GetAffordances("unicorn").status().code(), absl::StatusCode::kNotFound);
   }
@@ -139,12 +142,26 @@ TEST(ServerMetrics, CountsRpcsByMethodAndCodeAndReportsState) {
   ROAR_ASSERT_OK(first);
   auto second = client.StartTraining(train);
   ROAR_ASSERT_OK(second);
-  EXPECT_TRUE(roar::testing::WaitFor([&] { return jobs() == std::pair{1.0, 1.0}; }))
-      << "running, queued: " << jobs().first << ", " << jobs().second;
+  EXPECT_TRUE(roar::testing::WaitFor([&] {
+    return jobs() == std::pair{1.0, 1.0};
+  })) << "running, queued: "
+      << jobs().first << ", " << jobs().second;
   ROAR_ASSERT_OK(client.CancelJob(second->job_id()));
   ROAR_ASSERT_OK(client.CancelJob(first->job_id()));
-  EXPECT_TRUE(roar::testing::WaitFor([&] { return jobs() == std::pair{0.0, 0.0}; }))
-      << "running, queued: " << jobs().first << ", " << jobs().second;
+  EXPECT_TRUE(roar::testing::WaitFor([&] {
+    return jobs() == std::pair{0.0, 0.0};
+  })) << "running, queued: "
+      << jobs().first << ", " << jobs().second;
+}
+
+// The resident set of this process, in MiB (/proc/self/status VmRSS).
+double ResidentMiB() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+  }
+  return 0;
 }
 
 // Calls `method` with an empty request through a generic stub; its status code.
@@ -159,7 +176,7 @@ grpc::StatusCode CallByName(grpc::GenericStub& stub, const std::string& method) 
   return done.get_future().get().error_code();
 }
 
-TEST(ServerMetrics, UnknownMethodsShareOneLabelSoCallersCannotGrowTheMetrics) {
+TEST(ServerMetrics, UnknownMethodsShareOneLabelSoCallersCannotGrowTheMetricsOrTheMemory) {
   roar::testing::TempDir dir;
   auto options = ServerOptionsFor(FreshDatabase());
   options.metrics_listen = "127.0.0.1:0";
@@ -174,26 +191,37 @@ TEST(ServerMetrics, UnknownMethodsShareOneLabelSoCallersCannotGrowTheMetrics) {
   const std::string get = "/roar.v1.AffordanceService/GetAffordances";
   ASSERT_EQ(CallByName(stub, get), grpc::StatusCode::UNAUTHENTICATED);
   ASSERT_EQ(CallByName(stub, "/grpc.health.v1.Health/Check"), grpc::StatusCode::OK);
-  // One unknown call first, so that the "unknown" series exist in `before`.
-  ASSERT_EQ(CallByName(stub, "/roar.v1.Nothing/First"), grpc::StatusCode::UNIMPLEMENTED);
+  // Unknown calls first (the "unknown" series then exist in `before`, and
+  // gRPC's and the allocator's pools have grown to their working size).
+  constexpr int kWarmUp = 2000;
+  auto call_unknown = [&](int i) {
+    const std::string method = i % 2 == 0 ? "/roar.v1.Probe" + std::to_string(i) + "/Call"
+                                          : "/roar.v1.AffordanceService/Probe" + std::to_string(i);
+    return CallByName(stub, method);
+  };
+  for (int i = 0; i < kWarmUp; ++i) ASSERT_EQ(call_unknown(i), grpc::StatusCode::UNIMPLEMENTED);
   int status = 0;
   const std::string before = HttpGet(server->metrics_port(), "/metrics", &status);
   ASSERT_EQ(status, 200);
+  const double rss_before = ResidentMiB();
 
   // Distinct names in unknown services and unknown names in a served one.
-  constexpr int kCalls = 5000;
-  for (int i = 0; i < kCalls; ++i) {
-    const std::string method = i % 2 == 0 ? "/roar.v1.Probe" + std::to_string(i) + "/Call"
-                                          : "/roar.v1.AffordanceService/Probe" + std::to_string(i);
-    ASSERT_EQ(CallByName(stub, method), grpc::StatusCode::UNIMPLEMENTED) << method;
+  constexpr int kCalls = 20000;
+  for (int i = kWarmUp; i < kWarmUp + kCalls; ++i) {
+    ASSERT_EQ(call_unknown(i), grpc::StatusCode::UNIMPLEMENTED) << i;
   }
+  const double rss_after = ResidentMiB();
+  // The bound: 8 MiB for 20,000 calls (400 bytes a call; the process holds
+  // the client too). Labels keyed on the called name took 171 MiB.
+  EXPECT_LT(rss_after - rss_before, 8.0) << "RSS " << rss_before << " -> " << rss_after << " MiB";
   const std::string after = HttpGet(server->metrics_port(), "/metrics", &status);
   ASSERT_EQ(status, 200);
   auto samples = ParseSamples(after);
   const std::string unknown = "method=\"unknown\"";
-  EXPECT_EQ(samples["roar_rpc_requests_total{code=\"UNIMPLEMENTED\"," + unknown + "}"], kCalls + 1)
+  EXPECT_EQ(samples["roar_rpc_requests_total{code=\"UNIMPLEMENTED\"," + unknown + "}"],
+            kWarmUp + kCalls)
       << after;
-  EXPECT_EQ(samples["roar_rpc_latency_seconds_count{" + unknown + "}"], kCalls + 1);
+  EXPECT_EQ(samples["roar_rpc_latency_seconds_count{" + unknown + "}"], kWarmUp + kCalls);
   EXPECT_EQ(samples["roar_rpc_requests_total{code=\"UNAUTHENTICATED\",method=\"" + get + "\"}"], 1)
       << after;
   EXPECT_EQ(samples["roar_rpc_requests_total{code=\"OK\",method=\"/grpc.health.v1.Health/Check\"}"],

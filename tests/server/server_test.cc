@@ -2,10 +2,13 @@
 // its own embedded cluster, clean stop on SIGTERM/SIGINT, flags.
 #include "roar/server/server.h"
 
+#include <google/protobuf/descriptor.h>
+#include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 #include <signal.h>
 
 #include <atomic>
+#include <future>
 #include <mutex>
 #include <regex>
 #include <thread>
@@ -49,6 +52,139 @@ TEST(Server, HealthAnswersForTheServerAndEachService) {
     EXPECT_EQ(*health, ServingStatus::kServing) << service;
   }
   EXPECT_EQ(client.Health("roar.v1.NoSuchService").status().code(), absl::StatusCode::kNotFound);
+}
+
+// Sends `bytes` to `method` (full path) through a generic stub and returns the
+// call's status; a server-streaming method is read to its end.
+grpc::Status CallWithBytes(const std::shared_ptr<grpc::Channel>& channel, const std::string& method,
+                           bool server_streaming, const std::string& bytes) {
+  grpc::GenericStub stub(channel);
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+  grpc::Slice slice(bytes);
+  grpc::ByteBuffer request(&slice, 1), response;
+  if (!server_streaming) {
+    std::promise<grpc::Status> done;
+    stub.UnaryCall(&context, method, grpc::StubOptions(), &request, &response,
+                   [&](grpc::Status s) { done.set_value(std::move(s)); });
+    return done.get_future().get();
+  }
+  grpc::CompletionQueue cq;
+  auto call = stub.PrepareCall(&context, method, &cq);
+  void* tag = nullptr;
+  bool ok = false;
+  auto step = [&](int want) {
+    EXPECT_TRUE(cq.Next(&tag, &ok));
+    EXPECT_EQ(tag, reinterpret_cast<void*>(want));
+  };
+  call->StartCall(reinterpret_cast<void*>(1));
+  step(1);
+  call->WriteLast(request, grpc::WriteOptions(), reinterpret_cast<void*>(2));
+  step(2);
+  while (true) {  // the stream ends at once; read whatever comes first
+    call->Read(&response, reinterpret_cast<void*>(3));
+    step(3);
+    if (!ok) break;
+  }
+  grpc::Status status;
+  call->Finish(&status, reinterpret_cast<void*>(4));
+  step(4);
+  cq.Shutdown();
+  while (cq.Next(&tag, &ok)) {
+  }
+  return status;
+}
+
+// gRPC's typed handlers answer bytes that do not parse with UNIMPLEMENTED and
+// no message; every method of every service is raw, so they get
+// INVALID_ARGUMENT naming the message, and the server goes on serving.
+TEST(Server, MalformedRequestBytesAreInvalidArgumentNamingTheMessage) {
+  auto server = roar::testing::StartServer();
+  ASSERT_NE(server, nullptr);
+  auto channel = grpc::CreateChannel(server->address(), grpc::InsecureChannelCredentials());
+  // Field 1, length-delimited, says 5 bytes and has 2: no message parses it.
+  const std::string truncated(
+      "\x0a\x05"
+      "ab",
+      4);
+  int methods = 0;
+  for (const char* name :
+       {"roar.v1.AffordanceService", "roar.v1.KnowledgeService", "roar.v1.LearnerService",
+        "roar.v1.SiteService", "roar.v1.TokenService", "grpc.health.v1.Health"}) {
+    const auto* service =
+        google::protobuf::DescriptorPool::generated_pool()->FindServiceByName(name);
+    ASSERT_NE(service, nullptr) << name;
+    for (int i = 0; i < service->method_count(); ++i) {
+      const auto* method = service->method(i);
+      const std::string path = "/" + service->full_name() + "/" + method->name();
+      grpc::Status s = CallWithBytes(channel, path, method->server_streaming(), truncated);
+      EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT)
+          << path << ": " << s.error_message();
+      EXPECT_NE(s.error_message().find(method->input_type()->full_name()), std::string::npos)
+          << path << ": " << s.error_message();
+      ++methods;
+    }
+  }
+  EXPECT_GE(methods, 26);  // every method of the six services
+  // Well-formed bytes still get their answers.
+  Client client(ClientOptions{.address = server->address()});
+  auto health = client.Health("roar.v1.KnowledgeService");
+  ROAR_ASSERT_OK(health);
+  EXPECT_EQ(*health, ServingStatus::kServing);
+  ROAR_EXPECT_OK(client.ListPredicates(v1::ListPredicatesRequest{}));
+}
+
+// --max-streams bounds WatchAffordances and Health/Watch together: one more
+// is RESOURCE_EXHAUSTED naming the flag, and a slot comes back when a stream
+// ends.
+TEST(Server, OpenStreamsAreBoundedAndASlotComesBackWhenOneEnds) {
+  auto options = roar::testing::ServerOptionsFor(roar::testing::FreshDatabase());
+  options.max_streams = 3;
+  auto started = Server::Start(options);
+  ROAR_ASSERT_OK(started);
+  auto& server = *started;
+  Client client(ClientOptions{.address = server->address()});
+  v1::AffordanceChange hello;
+  auto first = client.Watch(v1::WatchAffordancesRequest{});
+  ASSERT_TRUE(first->Next(&hello));
+  auto second = client.Watch(v1::WatchAffordancesRequest{});
+  ASSERT_TRUE(second->Next(&hello));
+  auto channel = grpc::CreateChannel(server->address(), grpc::InsecureChannelCredentials());
+  auto health = grpc::health::v1::Health::NewStub(channel);
+  grpc::ClientContext health_context;
+  auto health_stream = health->Watch(&health_context, grpc::health::v1::HealthCheckRequest{});
+  grpc::health::v1::HealthCheckResponse status;
+  ASSERT_TRUE(health_stream->Read(&status));  // three open
+
+  auto refused = client.Watch(v1::WatchAffordancesRequest{});
+  EXPECT_FALSE(refused->Next(&hello));
+  absl::Status why = refused->Finish();
+  EXPECT_EQ(why.code(), absl::StatusCode::kResourceExhausted) << why;
+  EXPECT_NE(why.message().find("--max-streams"), std::string::npos) << why;
+  {
+    grpc::ClientContext context;
+    auto stream = health->Watch(&context, grpc::health::v1::HealthCheckRequest{});
+    EXPECT_FALSE(stream->Read(&status));
+    EXPECT_EQ(stream->Finish().error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  }
+  // Unary calls are not streams: still answered.
+  ROAR_EXPECT_OK(client.Health());
+
+  first->Cancel();
+  EXPECT_FALSE(first->Next(&hello));
+  std::unique_ptr<ChangeStream> again;
+  EXPECT_TRUE(WaitFor([&] {  // the slot is released once gRPC is done with the stream
+    again = client.Watch(v1::WatchAffordancesRequest{});
+    if (again->Next(&hello)) return true;
+    (void)again->Finish();
+    return false;
+  }));
+  if (again) again->Cancel();
+  second->Cancel();
+  health_context.TryCancel();
+  while (health_stream->Read(&status)) {
+  }
+  health_stream->Finish();
 }
 
 // On Shutdown, Check says NOT_SERVING while calls are still accepted (the

@@ -123,6 +123,9 @@ struct ServerOptions {
   size_t max_batch = 10000;
   // Changes kept for resuming WatchAffordances streams.
   size_t change_log_capacity = 10000;
+  // Most open server streams (WatchAffordances and Health/Watch together);
+  // one more is refused RESOURCE_EXHAUSTED.
+  size_t max_streams = 1024;
   // Background learning.
   LearningOptions learning;
   // Which calls need a token.
