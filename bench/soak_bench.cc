@@ -62,6 +62,7 @@ int main(int argc, char** argv) {
   std::string data_dir = "/tmp/roar-bench-soak";
   bool json = false;
   bool learn = false;
+  bool keep_data = false;
   double kill_every = 0;
   int unknown_qps = 0;
   roar::cli::ArgParser args(
@@ -81,6 +82,7 @@ int main(int argc, char** argv) {
       .Option("unknown-method-qps", &unknown_qps, "N",
               "calls per second to unknown methods, each with a new name (metrics on)")
       .Flag("learn", &learn, "with the server's background learning on (default: off)")
+      .Flag("keep-data", &keep_data, "keep the data directory (and its postgres.log) at the end")
       .Flag("json", &json, "print the summary as JSON");
   if (auto exit_code = args.ParseMain(argc, argv)) return *exit_code;
   std::filesystem::remove_all(data_dir);
@@ -313,7 +315,7 @@ int main(int argc, char** argv) {
     }
   }
   (*server)->Shutdown();
-  std::filesystem::remove_all(data_dir);
+  if (!keep_data) std::filesystem::remove_all(data_dir);
   // With kills, writes fail while the cluster restarts: what must hold is
   // that nothing acknowledged is lost and reads never fail.
   const bool ok = read_errors == 0 && lost == 0 && unknown_unexpected == 0 &&

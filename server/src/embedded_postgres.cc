@@ -7,6 +7,7 @@
 #include <pwd.h>
 #include <signal.h>
 #include <sys/prctl.h>
+#include <sys/shm.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -506,11 +507,15 @@ absl::Status EmbeddedPostgres::Launch() {
   set("max_replication_slots", "16");
   // Restart a subscription's stopped worker after 1 s, not PostgreSQL's 5 s.
   set("wal_retrieve_retry_interval", "1s");
-  // Checkpoints at least every 30 s (PostgreSQL: 5 min, or 1 GB of WAL), so
-  // that crash recovery replays at most about 30 s of writes: the server
-  // restarts a crashed cluster by itself, and writes wait for the replay.
+  // The server restarts a crashed cluster by itself, and writes wait for the
+  // crash recovery: checkpoints at least every 30 s (PostgreSQL's least;
+  // default 5 min, or 1 GB of WAL), so that it replays at most about 30 s of
+  // writes, and one
+  // syncfs() of the file system instead of an fsync of every file of the
+  // data directory before the replay (seconds on a busy disk).
   set("checkpoint_timeout", "30s");
   set("max_wal_size", "256MB");
+  set("recovery_init_sync_method", "syncfs");
   if (!options_.durable) {
     set("fsync", "off");
     set("synchronous_commit", "off");
@@ -642,25 +647,25 @@ absl::Status EmbeddedPostgres::Stop(std::chrono::milliseconds timeout) {
 
 namespace {
 
-// Whether any live (not zombie) process is in process group `group`.
-bool GroupHasLiveProcess(pid_t group) {
-  std::error_code ec;
-  for (const auto& entry : fs::directory_iterator("/proc", ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name.empty() || !std::all_of(name.begin(), name.end(), ::isdigit)) continue;
-    std::ifstream in(entry.path() / "stat");
-    std::string stat;
-    if (!std::getline(in, stat)) continue;  // gone meanwhile
-    // pid (comm) state ppid pgrp ...; comm may hold spaces and parentheses.
-    const auto close = stat.rfind(')');
-    if (close == std::string::npos) continue;
-    std::istringstream rest(stat.substr(close + 1));
-    char state = 0;
-    long ppid = 0, pgrp = 0;
-    if (!(rest >> state >> ppid >> pgrp)) continue;
-    if (pgrp == group && state != 'Z' && state != 'X') return true;
+// The SysV segment id the cluster's postmaster.pid names (line 7: "KEY ID"),
+// or -1.
+int SharedMemoryId(const fs::path& data_dir) {
+  std::istringstream in(ReadFile(data_dir / "postmaster.pid"));
+  std::string line;
+  for (int i = 1; i <= 7 && std::getline(in, line); ++i) {
+    if (i < 7) continue;
+    std::istringstream fields(line);
+    long key = 0, id = -1;
+    if (fields >> key >> id) return static_cast<int>(id);
   }
-  return false;
+  return -1;
+}
+
+// How many processes have segment `id` attached (0: none, or no segment).
+long Attached(int id) {
+  shmid_ds ds{};
+  if (id < 0 || ::shmctl(id, IPC_STAT, &ds) != 0) return 0;
+  return static_cast<long>(ds.shm_nattch);
 }
 
 }  // namespace
@@ -669,14 +674,24 @@ void EmbeddedPostgres::KillOrphans() {
   const pid_t group = pid_;
   if (group <= 0) return;
   ::kill(-group, SIGKILL);
-  // SIGKILL is delivered asynchronously: a restart before the backends are
-  // gone would find the old shared memory still attached and fail. They go
-  // within milliseconds; the bound only keeps a stuck one from holding the
-  // supervisor (the restart then fails and is retried).
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-  while (GroupHasLiveProcess(group) && std::chrono::steady_clock::now() < deadline) {
+  // SIGKILL is delivered asynchronously, and a process in uninterruptible
+  // I/O (a checkpoint's fsync) dies only when it returns: a restart while
+  // any process still has the old shared memory attached fails ("pre-existing
+  // shared memory block is still in use"). Wait for PostgreSQL's own
+  // criterion, bounded so that a stuck process cannot hold the supervisor
+  // (the restart then fails and is retried with back-off).
+  const int id = SharedMemoryId(options_.data_dir);
+  const auto started = std::chrono::steady_clock::now();
+  const auto deadline = started + std::chrono::seconds(5);
+  while (Attached(id) > 0 && std::chrono::steady_clock::now() < deadline) {
+    ::kill(-group, SIGKILL);  // also any the dead postmaster forked meanwhile
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
+  log::Info("embedded_postgres_orphans_gone")
+      .Kv("attached", Attached(id))
+      .Kv("ms", std::chrono::duration_cast<std::chrono::milliseconds>(
+                    std::chrono::steady_clock::now() - started)
+                    .count());
 }
 
 void EmbeddedPostgres::Kill() {
