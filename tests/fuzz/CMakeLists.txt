@@ -42,6 +42,10 @@ roar_fuzzer(csv_fuzz
   SOURCES csv_fuzz.cc "${src}/client/src/cli_util.cc"
   INCLUDES "${src}/client/src"
   DEPENDS roar::common absl::statusor absl::strings protobuf::libprotobuf)
+roar_fuzzer(learn_csv_fuzz
+  SOURCES learn_csv_fuzz.cc "${src}/learners/src/csv.cc"
+  INCLUDES "${src}/learners/src"
+  DEPENDS roar::common absl::statusor absl::strings nlohmann_json::nlohmann_json)
 roar_fuzzer(queries_fuzz
   SOURCES queries_fuzz.cc "${src}/server/src/affordance_queries.cc"
           "${src}/server/src/read_model.cc" "${src}/server/src/belief.cc"
