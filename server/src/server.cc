@@ -3,6 +3,7 @@
 #include "roar/server/server.h"
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/generic/async_generic_service.h>
 #include <grpcpp/grpcpp.h>
 
 #include <boost/asio/executor_work_guard.hpp>
@@ -93,6 +94,7 @@ struct Server::Impl {
   std::unique_ptr<TokenRefresher> token_refresher;
   std::unique_ptr<TokenServiceImpl> tokens;
   std::unique_ptr<HealthServiceImpl> health;
+  std::unique_ptr<grpc::CallbackGenericService> unknown_methods;
   std::unique_ptr<grpc::Server> grpc_server;
   // After grpc_server: destroyed first (its state callback reads the above).
   std::unique_ptr<Metrics> metrics;
@@ -137,6 +139,27 @@ constexpr const char* kDatabaseServices[] = {
     "roar.v1.KnowledgeService", "roar.v1.LearnerService", "roar.v1.SiteService",
     "roar.v1.TokenService"};
 constexpr const char* kReadServices[] = {"roar.v1.AffordanceService"};
+// Every call to a method the server does not serve: UNIMPLEMENTED naming the
+// method (gRPC's own answer has no message). Its reactor lives on the heap
+// for the call alone.
+class UnknownMethods final : public grpc::CallbackGenericService {
+ public:
+  grpc::ServerGenericBidiReactor* CreateReactor(grpc::GenericCallbackServerContext* ctx) override {
+    class Refusal final : public grpc::ServerGenericBidiReactor {
+     public:
+      explicit Refusal(const std::string& method) {
+        Finish(grpc::Status(grpc::StatusCode::UNIMPLEMENTED,
+                            "unknown method '" + method.substr(0, 200) +
+                                "': this server serves roar.v1 (AffordanceService, "
+                                "KnowledgeService, LearnerService, SiteService, TokenService) "
+                                "and grpc.health.v1.Health"));
+      }
+      void OnDone() override { delete this; }
+    };
+    return new Refusal(ctx->method());
+  }
+};
+
 // Per-connection bounds (README, "Limits").
 constexpr int kMaxCallsPerConnection = 256;
 constexpr int kHandshakeTimeoutMs = 20000;
@@ -408,6 +431,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   builder.RegisterService(impl->learner_service.get());
   builder.RegisterService(impl->tokens.get());
   builder.RegisterService(impl->health.get());
+  impl->unknown_methods = std::make_unique<UnknownMethods>();
+  builder.RegisterCallbackGenericService(impl->unknown_methods.get());
   if (impl->metrics) {
     std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> creators;
     ROAR_ASSIGN_OR_RETURN(

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <fstream>
+#include <iostream>
 #include <future>
 #include <map>
 #include <regex>
@@ -214,6 +215,8 @@ TEST(ServerMetrics, UnknownMethodsShareOneLabelSoCallersCannotGrowTheMetricsOrTh
   // The bound: 8 MiB for 20,000 calls (400 bytes a call; the process holds
   // the client too). Labels keyed on the called name took 171 MiB.
   EXPECT_LT(rss_after - rss_before, 8.0) << "RSS " << rss_before << " -> " << rss_after << " MiB";
+  std::cout << "RSS over " << kCalls << " unknown-method calls: " << rss_before << " -> "
+            << rss_after << " MiB\n";
   const std::string after = HttpGet(server->metrics_port(), "/metrics", &status);
   ASSERT_EQ(status, 200);
   auto samples = ParseSamples(after);

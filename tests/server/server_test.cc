@@ -126,6 +126,11 @@ TEST(Server, MalformedRequestBytesAreInvalidArgumentNamingTheMessage) {
     }
   }
   EXPECT_GE(methods, 26);  // every method of the six services
+  // A method the server does not serve is named in the answer.
+  grpc::Status unknown = CallWithBytes(channel, "/roar.v1.NoSuchService/Call", false, "");
+  EXPECT_EQ(unknown.error_code(), grpc::StatusCode::UNIMPLEMENTED);
+  EXPECT_NE(unknown.error_message().find("/roar.v1.NoSuchService/Call"), std::string::npos)
+      << unknown.error_message();
   // Well-formed bytes still get their answers.
   Client client(ClientOptions{.address = server->address()});
   auto health = client.Health("roar.v1.KnowledgeService");
