@@ -10,6 +10,7 @@ set(ROAR_MIGRATION_FILES
   "${PROJECT_SOURCE_DIR}/sql/migrations/006_calibrated_knowledge.sql"
   "${PROJECT_SOURCE_DIR}/sql/migrations/007_names.sql"
   "${PROJECT_SOURCE_DIR}/sql/migrations/008_execution_evidence.sql"
+  "${PROJECT_SOURCE_DIR}/sql/migrations/009_site_resilience.sql"
 )
 roar_embed_files(migrations_cc NAME embedded_migrations NAMESPACE roar::sql
                  FILES ${ROAR_MIGRATION_FILES})

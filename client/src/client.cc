@@ -3,6 +3,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <algorithm>
 #include <random>
 #include <thread>
 
@@ -28,13 +29,16 @@ struct Client::Impl {
   std::unique_ptr<v1::TokenService::Stub> tokens;
 
   // Runs `call(context)` with the deadline, retrying UNAVAILABLE with back-off.
+  // `deadline` (when longer) replaces options.deadline.
   template <typename Call>
-  absl::Status Retry(const char* method, Call&& call) {
+  absl::Status Retry(const char* method, Call&& call,
+                     std::chrono::milliseconds deadline = std::chrono::milliseconds(0)) {
     auto backoff = options.initial_backoff;
     absl::Status status;
+    const auto each = std::max(deadline, options.deadline);
     for (int attempt = 1;; ++attempt) {
       grpc::ClientContext context;
-      context.set_deadline(std::chrono::system_clock::now() + options.deadline);
+      context.set_deadline(std::chrono::system_clock::now() + each);
       if (!options.token.empty()) context.AddMetadata("authorization", "Bearer " + options.token);
       status = internal::FromGrpc(call(&context), method, options.address);
       if (status.code() != absl::StatusCode::kUnavailable || attempt >= options.max_attempts) {
@@ -46,13 +50,17 @@ struct Client::Impl {
   }
 
   template <typename Response, typename Stub, typename Request, typename Method>
-  absl::StatusOr<Response> Unary(const char* name, Stub& stub, const Request& request,
-                                 Method method) {
+  absl::StatusOr<Response> Unary(
+      const char* name, Stub& stub, const Request& request, Method method,
+      std::chrono::milliseconds deadline = std::chrono::milliseconds(0)) {
     Response response;
-    absl::Status s = Retry(name, [&](grpc::ClientContext* ctx) {
-      response.Clear();
-      return ((*stub).*method)(ctx, request, &response);
-    });
+    absl::Status s = Retry(
+        name,
+        [&](grpc::ClientContext* ctx) {
+          response.Clear();
+          return ((*stub).*method)(ctx, request, &response);
+        },
+        deadline);
     if (!s.ok()) return s;
     return response;
   }
@@ -240,12 +248,19 @@ absl::StatusOr<v1::ListEntitiesResponse> Client::ListEntities(
 }
 
 absl::StatusOr<v1::Site> Client::AddSite(const v1::AddSiteRequest& request) {
-  return impl_->Unary<v1::Site>("AddSite", impl_->sites, request, &v1::SiteService::Stub::AddSite);
+  return impl_->Unary<v1::Site>("AddSite", impl_->sites, request, &v1::SiteService::Stub::AddSite,
+                                impl_->options.admin_deadline);
 }
 
 absl::StatusOr<v1::RemoveSiteResponse> Client::RemoveSite(const v1::RemoveSiteRequest& request) {
   return impl_->Unary<v1::RemoveSiteResponse>("RemoveSite", impl_->sites, request,
-                                              &v1::SiteService::Stub::RemoveSite);
+                                              &v1::SiteService::Stub::RemoveSite,
+                                              impl_->options.admin_deadline);
+}
+
+absl::StatusOr<v1::Site> Client::ResumeSite(const v1::ResumeSiteRequest& request) {
+  return impl_->Unary<v1::Site>("ResumeSite", impl_->sites, request,
+                                &v1::SiteService::Stub::ResumeSite, impl_->options.admin_deadline);
 }
 
 absl::StatusOr<v1::ListSitesResponse> Client::ListSites() {

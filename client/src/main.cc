@@ -35,7 +35,9 @@ namespace v1 = roar::v1;
 struct Global {
   std::string server = "127.0.0.1:50051";
   bool json = false;
-  int64_t timeout_ms = 5000;
+  // 0: each command's default (kDefaultTimeoutMs; longer for those that wait
+  // on peers or write large batches).
+  int64_t timeout_ms = 0;
   std::string token_file;
   bool tls = false;
   std::string tls_ca, tls_cert, tls_key, tls_server_name;
@@ -47,6 +49,8 @@ const std::set<std::string> kGlobalValueOptions = {
     "--tls-server-name"};
 
 using Args = std::span<const std::string>;
+
+constexpr int64_t kDefaultTimeoutMs = 5000;
 
 int Fail(const absl::Status& status) {
   std::cerr << "roar: " << status.message() << "\n";
@@ -61,7 +65,9 @@ int Usage(const absl::Status& status) {
 void AddGlobal(ArgParser& p, Global& g) {
   p.Option("server", &g.server, "ADDR", "ROAR server address (host:port)")
       .Flag("json", &g.json, "print JSON for scripts instead of tables")
-      .Option("timeout-ms", &g.timeout_ms, "MS", "deadline of each call")
+      .Option("timeout-ms", &g.timeout_ms, "MS",
+              "deadline of each call (default 5000; sites add/remove/resume 60000; import 5000 "
+              "+ 2 per observation of a batch)")
       .Option("token-file", &g.token_file, "FILE",
               "bearer token to send (first line of FILE; or $ROAR_TOKEN)")
       .Flag("tls", &g.tls, "connect with TLS (implied by the --tls-* files)")
@@ -95,10 +101,14 @@ int ParseOrExit(ArgParser& p, Args args) {
   return -1;
 }
 
-roar::Client MakeClient(const Global& g) {
+// A client of the server; its calls' deadline is --timeout-ms, or
+// `default_ms` without it.
+roar::Client MakeClient(const Global& g, int64_t default_ms = kDefaultTimeoutMs) {
   roar::ClientOptions options;
   options.address = g.server;
-  options.deadline = std::chrono::milliseconds(g.timeout_ms);
+  options.deadline = std::chrono::milliseconds(g.timeout_ms > 0 ? g.timeout_ms : default_ms);
+  // An explicit --timeout-ms is every call's deadline.
+  if (g.timeout_ms > 0) options.admin_deadline = options.deadline;
   if (!g.token_file.empty()) {
     std::string text = ReadFlagFile("--token-file", g.token_file);
     options.token = text.substr(0, text.find_first_of("\r\n"));
@@ -547,7 +557,9 @@ int CmdImport(Global& g, Args args) {
     obs.push_back(std::move(o));
     lines.push_back(rec.line);
   }
-  auto client = MakeClient(g);
+  // A batch is one transaction; a large one under load needs more than the
+  // default 5 s.
+  auto client = MakeClient(g, kDefaultTimeoutMs + 2 * static_cast<int64_t>(batch));
   uint64_t hash = roar::cli::Fnv1a(contents + "\n" + source);
   size_t stored = 0, replayed = 0;
   size_t batches = (obs.size() + batch - 1) / batch;
@@ -559,6 +571,14 @@ int CmdImport(Global& g, Args args) {
     size_t begin = b * batch, end = std::min(obs.size(), begin + batch);
     for (size_t i = begin; i < end; ++i) *req.add_observations() = obs[i];
     auto r = client.Observe(req);
+    // The server may have stored a batch it answered too late: sending it
+    // again with its request id stores it at most once.
+    for (int again = 0; again < 2 && r.status().code() == absl::StatusCode::kDeadlineExceeded;
+         ++again) {
+      std::cerr << "roar: batch " << b + 1 << " of " << batches
+                << " timed out (the server may still store it); sending it again\n";
+      r = client.Observe(req);
+    }
     if (!r.ok()) {
       std::string msg(r.status().message());
       // Name the file line of an observation the server rejected.
@@ -802,16 +822,30 @@ int CmdWatch(Global& g, Args args) {
   return s.ok() ? roar::cli::kExitOk : Fail(s);
 }
 
+// The failure of a site administration call; a deadline passed says that
+// the server may still finish it.
+int FailAdmin(const absl::Status& status, const std::string& what) {
+  if (status.code() == absl::StatusCode::kDeadlineExceeded) {
+    std::cerr << "roar: gave up waiting for the server to " << what
+              << "; it may still finish: see `roar sites list` (running the same command again "
+                 "is safe)\n";
+  }
+  return Fail(status);
+}
+
 int CmdSites(Global& g, Args args) {
   std::vector<std::string> rest;
   std::string dsn;
-  ArgParser p("roar sites", "list | add NAME --dsn URI | remove NAME",
+  const char* usage = "list | add NAME --dsn URI | remove NAME | resume NAME";
+  ArgParser p("roar sites", usage,
               "This site's peers: the sites whose evidence it receives by PostgreSQL logical\n"
               "replication. `add` checks the peer, creates its replication slot and subscribes\n"
-              "(copying its evidence); `list` shows each subscription's state, lag and last\n"
-              "error; `remove` unsubscribes (what was received stays).");
+              "(copying its evidence; adding it again with the same DSN changes nothing);\n"
+              "`list` shows each subscription's state, lag and current error, and warnings;\n"
+              "`resume` restarts a subscription stopped on a row it could not apply, once the\n"
+              "cause is fixed; `remove` unsubscribes (what was received stays).");
   AddGlobal(p, g);
-  p.Rest("ARGS", &rest, "list, add NAME or remove NAME")
+  p.Rest("ARGS", &rest, "list, add NAME, remove NAME or resume NAME")
       .Option("dsn", &dsn, "URI",
               "add: the peer's database, as user roar_replication with its password");
   if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
@@ -825,7 +859,7 @@ int CmdSites(Global& g, Args args) {
     req.set_name(rest[1]);
     req.set_dsn(dsn);
     auto r = client.AddSite(req);
-    if (!r.ok()) return Fail(r.status());
+    if (!r.ok()) return FailAdmin(r.status(), "subscribe to site " + rest[1]);
     if (g.json) {
       std::cout << roar::cli::ToJson(*r) << "\n";
     } else {
@@ -834,12 +868,25 @@ int CmdSites(Global& g, Args args) {
     }
     return roar::cli::kExitOk;
   }
+  if (verb == "resume") {
+    if (rest.size() != 2) return Usage(absl::InvalidArgumentError("usage: roar sites resume NAME"));
+    v1::ResumeSiteRequest req;
+    req.set_name(rest[1]);
+    auto r = client.ResumeSite(req);
+    if (!r.ok()) return FailAdmin(r.status(), "resume site " + rest[1]);
+    if (g.json) {
+      std::cout << roar::cli::ToJson(*r) << "\n";
+    } else {
+      std::cout << "resumed site " << r->name() << " (" << r->state() << ")\n";
+    }
+    return roar::cli::kExitOk;
+  }
   if (verb == "remove") {
     if (rest.size() != 2) return Usage(absl::InvalidArgumentError("usage: roar sites remove NAME"));
     v1::RemoveSiteRequest req;
     req.set_name(rest[1]);
     auto r = client.RemoveSite(req);
-    if (!r.ok()) return Fail(r.status());
+    if (!r.ok()) return FailAdmin(r.status(), "remove site " + rest[1]);
     if (g.json) {
       std::cout << roar::cli::ToJson(*r) << "\n";
     } else {
@@ -855,8 +902,7 @@ int CmdSites(Global& g, Args args) {
     return roar::cli::kExitOk;
   }
   if (verb != "list" || rest.size() > 1) {
-    return Usage(
-        absl::InvalidArgumentError("usage: roar sites list | add NAME --dsn URI | remove NAME"));
+    return Usage(absl::InvalidArgumentError(absl::StrCat("usage: roar sites ", usage)));
   }
   auto r = client.ListSites();
   if (!r.ok()) return Fail(r.status());
@@ -866,13 +912,20 @@ int CmdSites(Global& g, Args args) {
   }
   std::cout << "site " << r->site() << ": " << r->sites_size() << " peer"
             << (r->sites_size() == 1 ? "" : "s") << "\n";
-  Table t({"peer", "state", "lag bytes", "last message s", "errors", "last error"});
+  Table t({"peer", "state", "lag bytes", "last message s", "errors", "error"});
   for (const auto& s : r->sites()) {
     t.Add({s.name(), s.state(), s.lag_bytes() < 0 ? "?" : std::to_string(s.lag_bytes()),
            s.seconds_since_last_message() < 0 ? "-" : Fixed(s.seconds_since_last_message(), 1),
            std::to_string(s.apply_errors() + s.sync_errors()), s.last_error()});
   }
   if (!t.empty()) std::cout << t.Render();
+  for (const auto& s : r->sites()) {
+    if (s.resume_command().empty()) continue;
+    std::cout << s.name() << " is " << s.state()
+              << "; once the cause is fixed: " << s.resume_command() << "  (SQL: " << s.resume_sql()
+              << ")\n";
+  }
+  for (const auto& w : r->warnings()) std::cout << "warning: " << w << "\n";
   return roar::cli::kExitOk;
 }
 
@@ -1299,7 +1352,7 @@ constexpr const char* kCommands =
     "  predicates [define ACTION ROLE NAME]        list or define planning predicates\n"
     "  list objects|actions|roles          entity names\n"
     "  watch [--from REVISION]             stream changes\n"
-    "  sites list | add NAME --dsn URI | remove NAME   peer sites (logical replication)\n"
+    "  sites list|add|remove|resume NAME   peer sites (logical replication)\n"
     "  token create --role ROLE NAME | revoke NAME | list   bearer tokens\n"
     "  learn train|jobs|cancel|models|reliability|activate|rollback  learning and models\n"
     "\n"

@@ -454,13 +454,34 @@ absl::Status EmbeddedPostgres::Restart() {
   return EnsureDatabase();
 }
 
+std::vector<std::string> ReplicationRoleHbaLines(const std::string& database,
+                                                 const std::vector<std::string>& allow) {
+  const std::string db = database.empty() ? "roar" : database;
+  std::vector<std::string> lines = {
+      // No physical replication (pg_basebackup) for the peers' role.
+      "host    replication  roar_replication  all           reject",
+      "local   replication  roar_replication                reject",
+      // Logical replication connections match by database: only ROAR's.
+      "host    " + db + "  roar_replication  127.0.0.1/32  scram-sha-256",
+      "host    " + db + "  roar_replication  ::1/128       scram-sha-256",
+  };
+  lines.insert(lines.end(), allow.begin(), allow.end());
+  // Every other database, and the unix socket, refuse it.
+  lines.push_back("host    all          roar_replication  all           reject");
+  lines.push_back("local   all          roar_replication                reject");
+  return lines;
+}
+
 fs::path EmbeddedPostgres::log_file() const { return options_.data_dir / "postgres.log"; }
 
 std::string EmbeddedPostgres::LogTail(int lines) const { return Tail(ReadFile(log_file()), lines); }
 
 namespace {
 
-// Rewrites the block of pg_hba.conf that roar manages (between markers).
+// Rewrites the block of pg_hba.conf that roar manages (between markers), at
+// the top of the file: PostgreSQL takes the first line that matches, so the
+// replication role's restrictions come before initdb's `host replication all`
+// and `host all all` lines.
 absl::Status WriteHbaLines(const fs::path& data_dir, const std::vector<std::string>& lines) {
   static const std::string kBegin = "# --- roar: managed by roar-server, rewritten at start ---";
   static const std::string kEnd = "# --- roar: end ---";
@@ -470,11 +491,13 @@ absl::Status WriteHbaLines(const fs::path& data_dir, const std::vector<std::stri
     auto e = text.find(kEnd, b);
     text.erase(b, e == std::string::npos ? std::string::npos : e + kEnd.size() + 1 - b);
   }
+  std::string block;
   if (!lines.empty()) {
-    text += kBegin + "\n";
-    for (const auto& l : lines) text += l + "\n";
-    text += kEnd + "\n";
+    block += kBegin + "\n";
+    for (const auto& l : lines) block += l + "\n";
+    block += kEnd + "\n";
   }
+  text = block + text;
   // Rewriting in place keeps the file's owner (the cluster user).
   std::ofstream out(hba, std::ios::trunc);
   out << text;
@@ -487,7 +510,8 @@ absl::Status WriteHbaLines(const fs::path& data_dir, const std::vector<std::stri
 absl::Status EmbeddedPostgres::Launch() {
   ROAR_ASSIGN_OR_RETURN(RunAs who, ClusterUser());
   ROAR_RETURN_IF_ERROR(CheckLockFile(options_.data_dir));
-  ROAR_RETURN_IF_ERROR(WriteHbaLines(options_.data_dir, options_.hba_lines));
+  std::vector<std::string> hba = ReplicationRoleHbaLines(options_.database, options_.hba_lines);
+  ROAR_RETURN_IF_ERROR(WriteHbaLines(options_.data_dir, hba));
   std::vector<std::string> args = {
       bin_dir_ + "/postgres", "-D", options_.data_dir.string(), "-k", socket_dir_, "-p",
       std::to_string(port_)};
@@ -498,7 +522,9 @@ absl::Status EmbeddedPostgres::Launch() {
   set("listen_addresses", options_.tcp_port > 0 ? options_.listen_addresses : "");
   set("unix_socket_permissions", "0700");
   set("logging_collector", "off");
-  set("log_line_prefix", "%m [%p] ");
+  // The SQLSTATE (%e) lets roar-server tell a peer's row that cannot be
+  // applied from a dropped connection (sites.h).
+  set("log_line_prefix", "%m [%p] %e ");
   set("max_connections", "200");
   set("wal_level", "logical");
   set("max_wal_senders", "16");

@@ -108,11 +108,13 @@ class StateCollector : public prometheus::Collectable {
     std::vector<std::pair<prometheus::ClientMetric::Label, double>> jobs;
     for (const auto& [state, n] : s.jobs) jobs.push_back({{"state", state}, n});
     out.push_back(Gauge("roar_training_jobs", "Training jobs by state.", std::move(jobs)));
-    std::vector<std::pair<prometheus::ClientMetric::Label, double>> bytes, seconds, enabled;
+    std::vector<std::pair<prometheus::ClientMetric::Label, double>> bytes, seconds, enabled,
+        stopped;
     for (const auto& p : s.peers) {
       bytes.push_back({{"peer", p.name}, p.lag_bytes});
       seconds.push_back({{"peer", p.name}, p.lag_seconds});
       enabled.push_back({{"peer", p.name}, p.enabled ? 1.0 : 0.0});
+      stopped.push_back({{"peer", p.name}, p.stopped ? 1.0 : 0.0});
     }
     out.push_back(Gauge("roar_replication_lag_bytes",
                         "WAL not yet received from each peer site (-1: unknown).", std::move(bytes)));
@@ -121,6 +123,13 @@ class StateCollector : public prometheus::Collectable {
                         std::move(seconds)));
     out.push_back(Gauge("roar_replication_enabled",
                         "1 while the subscription to a peer site is enabled.", std::move(enabled)));
+    out.push_back(Gauge("roar_replication_stopped",
+                        "1 while the subscription to a peer site is stopped on a row it could not "
+                        "apply (roar sites resume NAME).",
+                        std::move(stopped)));
+    out.push_back(Gauge("roar_predicate_conflicts",
+                        "Peers' predicate definitions not taken because this site holds another.",
+                        One(s.predicate_conflicts)));
     return out;
   }
 

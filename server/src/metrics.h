@@ -31,8 +31,12 @@ struct ServerState {
     double lag_bytes = -1;    // -1: unknown
     double lag_seconds = -1;  // since its last message; -1: unknown
     bool enabled = false;
+    // Stopped on a row it could not apply (sites.h).
+    bool stopped = false;
   };
   std::vector<Peer> peers;
+  // Peers' predicate definitions not taken for another held here.
+  double predicate_conflicts = 0;
 };
 
 class Metrics {

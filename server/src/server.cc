@@ -276,8 +276,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
     pg.listen_addresses = opt.pg_listen;
     if (opt.pg_port > 0 && opt.pg_listen != "127.0.0.1" && opt.pg_listen != "localhost") {
       // Peers on other hosts connect as the replication role, by password.
-      pg.hba_lines = {"host all roar_replication 0.0.0.0/0 scram-sha-256",
-                      "host all roar_replication ::/0 scram-sha-256"};
+      pg.hba_lines = {"host roar roar_replication 0.0.0.0/0 scram-sha-256",
+                      "host roar roar_replication ::/0 scram-sha-256"};
     }
     ROAR_ASSIGN_OR_RETURN(impl->pg, EmbeddedPostgres::Start(std::move(pg)));
     impl->conninfo = impl->pg->conninfo();
@@ -334,6 +334,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
       std::make_unique<KnowledgeServiceImpl>(impl->store.get(), impl->db_pool.get(), auth);
   impl->site_admin = std::make_unique<SiteAdmin>(impl->conninfo, opt.site,
                                                  impl->pg ? impl->pg->log_file() : opt.pg_log);
+  impl->site_admin->StartWatcher();
   impl->sites =
       std::make_unique<SiteServiceImpl>(impl->site_admin.get(), impl->db_pool.get(), auth);
   impl->learner_service =
@@ -369,8 +370,10 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
               .name = site.name(),
               .lag_bytes = static_cast<double>(site.lag_bytes()),
               .lag_seconds = site.seconds_since_last_message(),
-              .enabled = site.enabled()});
+              .enabled = site.enabled(),
+              .stopped = site.state() == "stopped"});
         }
+        state.predicate_conflicts = sites->conflicts_size();
       }
       return state;
     }));
@@ -466,6 +469,7 @@ void Server::Shutdown(std::chrono::milliseconds grace, std::chrono::milliseconds
   impl_->db_pool->join();
   impl_->feed.reset();
   impl_->store.reset();
+  impl_->site_admin->StopWatcher();
   impl_->supervisor->Stop();
   if (impl_->pg) {
     if (absl::Status s = impl_->pg->Stop(); !s.ok()) {

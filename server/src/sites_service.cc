@@ -32,4 +32,12 @@ grpc::ServerUnaryReactor* SiteServiceImpl::ListSites(grpc::CallbackServerContext
   return OnPool(pool_, context, response, [this](auto deadline) { return admin_->List(deadline); });
 }
 
+grpc::ServerUnaryReactor* SiteServiceImpl::ResumeSite(grpc::CallbackServerContext* context,
+                                                      const v1::ResumeSiteRequest* request,
+                                                      v1::Site* response) {
+  if (auto* denied = Deny(auth_, context, Access::kAdmin)) return denied;
+  return OnPool(pool_, context, response,
+                [this, request](auto deadline) { return admin_->Resume(*request, deadline); });
+}
+
 }  // namespace roar::server

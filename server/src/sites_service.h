@@ -24,6 +24,9 @@ class SiteServiceImpl final : public v1::SiteService::CallbackService {
   grpc::ServerUnaryReactor* ListSites(grpc::CallbackServerContext* context,
                                       const v1::ListSitesRequest* request,
                                       v1::ListSitesResponse* response) override;
+  grpc::ServerUnaryReactor* ResumeSite(grpc::CallbackServerContext* context,
+                                       const v1::ResumeSiteRequest* request,
+                                       v1::Site* response) override;
 
  private:
   SiteAdmin* admin_;

@@ -20,7 +20,8 @@ roar_test(server_names_test SOURCES names_test.cc
 roar_test(server_change_feed_test SOURCES change_feed_test.cc
           DEPENDS roar::server roar::client PkgConfig::PQXX)
 roar_test(server_sites_test SOURCES sites_test.cc
-          DEPENDS roar::server roar::client PkgConfig::PQXX TIMEOUT 600)
+          DEPENDS roar::server roar::client PkgConfig::PQXX
+          INCLUDES "${PROJECT_SOURCE_DIR}/server/src" TIMEOUT 900)
 roar_test(server_learning_test SOURCES learning_test.cc
           DEPENDS roar::server roar::client PkgConfig::PQXX
           INCLUDES "${PROJECT_SOURCE_DIR}/server/src" TIMEOUT 900)

@@ -1,7 +1,16 @@
 // Knowledge sharing between sites on PostgreSQL logical replication: three
 // embedded clusters and three servers on one machine; and two servers over
 // one database.
+#include "sites.h"
+
+#include <signal.h>
+
+#include <atomic>
+#include <fstream>
+#include <iostream>
+#include <mutex>
 #include <pqxx/pqxx>
+#include <set>
 #include <thread>
 
 #include "roar/client/client.h"
@@ -9,7 +18,10 @@
 
 namespace roar::server {
 namespace {
+using roar::testing::RunCommand;
+using roar::testing::TempDir;
 using roar::testing::TestCluster;
+using roar::testing::TestThread;
 using roar::testing::WaitFor;
 
 // One site: its own cluster (TCP for its peers), server and client.
@@ -89,6 +101,55 @@ void Mesh(std::vector<Site*> sites) {
   }
 }
 
+TEST(SubscriptionLog, TellsEachSubscriptionsLastErrorAndForgetsItAtAMark) {
+  TempDir dir;
+  const auto path = dir.path() / "postgres.log";
+  auto append = [&](const std::string& text) { std::ofstream(path, std::ios::app) << text; };
+  append(
+      "2026-12-20 03:00:00.000 UTC [100] 00000 LOG:  logical replication apply worker for "
+      "subscription \"roar_peer_a\" has started\n"
+      "2026-12-20 03:00:00.100 UTC [100] 08006 ERROR:  could not receive data from WAL stream: "
+      "server closed the connection unexpectedly\n"
+      "2026-12-20 03:00:01.000 UTC [101] 00000 LOG:  logical replication table synchronization "
+      "worker for subscription \"roar_peer_b\", table \"observations\" has started\n"
+      "2026-12-20 03:00:01.100 UTC [101] 23514 ERROR:  new row violates check constraint \"c\"\n"
+      "2026-12-20 03:00:01.200 UTC [101] 23514 CONTEXT:  COPY observations, line 1\n"
+      "2026-12-20 03:00:01.300 UTC [999] 42P01 ERROR:  relation \"x\" does not exist\n"
+      "2026-12-20 03:00:01.400 UTC [102] LOG:  logical replication apply worker for "
+      "subscription \"roar_peer_c\" has started\n"
+      "2026-12-20 03:00:01.500 UTC [102] ERROR:  a log without %e\n");
+  SubscriptionLog log(path);
+  auto errors = log.Errors();
+  ASSERT_EQ(errors.size(), 3u);
+  EXPECT_EQ(errors["roar_peer_a"].sqlstate, "08006");
+  EXPECT_EQ(errors["roar_peer_a"].pid, "100");
+  EXPECT_EQ(errors["roar_peer_b"].sqlstate, "23514");
+  EXPECT_EQ(errors["roar_peer_b"].message, "new row violates check constraint \"c\"");
+  EXPECT_EQ(errors["roar_peer_c"].sqlstate, "");
+  EXPECT_EQ(errors["roar_peer_c"].message, "a log without %e");
+  // A mark (roar.log_site_event) forgets what came before; a line being written is read once
+  // it is whole.
+  append(
+      "2026-12-20 03:00:02.000 UTC [555] 00000 LOG:  roar: subscription \"roar_peer_b\" "
+      "resumed\n2026-12-20 03:00:03.000 UTC [100] 53200 ERR");
+  errors = log.Errors();
+  EXPECT_EQ(errors.count("roar_peer_b"), 0u);
+  EXPECT_EQ(errors["roar_peer_a"].sqlstate, "08006");
+  append("OR:  out of memory\n");
+  EXPECT_EQ(log.Errors()["roar_peer_a"].sqlstate, "53200");
+}
+
+TEST(SubscriptionLog, OnlyDataErrorsAreRowsThatCannotBeApplied) {
+  for (const char* row : {"23505", "23514", "22P02", "42703", "P0001", "0A000"}) {
+    EXPECT_TRUE(IsRowError(row)) << row;
+  }
+  // Connection, resources, object in use (a slot still held), shutdown, internal, unknown.
+  for (const char* transient :
+       {"08006", "08P01", "53100", "55006", "57P01", "58030", "XX000", "40001", ""}) {
+    EXPECT_FALSE(IsRowError(transient)) << transient;
+  }
+}
+
 TEST(Sites, AnObservationAtOneSiteIsServedAtTheOthersOnceEach) {
   Site a("lab-a"), b("lab-b"), c("lab-c");
   Mesh({&a, &b, &c});
@@ -115,8 +176,8 @@ TEST(Sites, AnObservationAtOneSiteIsServedAtTheOthersOnceEach) {
   }));
   // The initial copy's table sync hands over to the streaming worker shortly after the copied
   // rows are visible; until then the subscription says "copying".
-  EXPECT_TRUE(WaitFor([&] { return b.State("lab-a").state() == "replicating"; },
-                      std::chrono::seconds(10)));
+  EXPECT_TRUE(
+      WaitFor([&] { return b.State("lab-a").state() == "replicating"; }, std::chrono::seconds(10)));
   auto list = b.client->ListSites();
   ROAR_ASSERT_OK(list);
   EXPECT_EQ(list->site(), "lab-b");
@@ -158,7 +219,7 @@ TEST(Sites, AStoppedSiteCatchesUpWithoutLossOrDuplicates) {
   EXPECT_TRUE(WaitFor([&] { return b.Serves("o9999"); }));
 }
 
-TEST(Sites, APeerRowViolatingALocalConstraintDisablesOnlyThatSubscription) {
+TEST(Sites, APeerRowThatCannotBeAppliedStopsOnlyItsSubscriptionVisiblyUntilResumed) {
   Site a("lab-a"), b("lab-b"), c("lab-c");
   Mesh({&a, &b, &c});
   // Site B is stricter than its peers.
@@ -172,24 +233,80 @@ TEST(Sites, APeerRowViolatingALocalConstraintDisablesOnlyThatSubscription) {
   }
   a.Observe("forbidden");
   EXPECT_TRUE(
-      WaitFor([&] { return b.State("lab-a").state() == "disabled"; }, std::chrono::seconds(20)));
+      WaitFor([&] { return b.State("lab-a").state() == "stopped"; }, std::chrono::seconds(60)))
+      << b.State("lab-a").state() << " " << b.State("lab-a").last_error();
   v1::Site from_a = b.State("lab-a");
   EXPECT_FALSE(from_a.enabled());
   EXPECT_GE(from_a.apply_errors(), 1u);
-  EXPECT_NE(from_a.last_error().find("no_forbidden"), std::string::npos) << from_a.last_error();
+  EXPECT_NE(from_a.stop_error().find("23514"), std::string::npos) << from_a.stop_error();
+  EXPECT_NE(from_a.stop_error().find("no_forbidden"), std::string::npos) << from_a.stop_error();
+  EXPECT_EQ(from_a.resume_command(), "roar sites resume lab-a");
+  EXPECT_EQ(from_a.resume_sql(), "ALTER SUBSCRIPTION \"roar_peer_lab-a\" ENABLE;");
+  // Plain SQL says the same.
+  EXPECT_EQ(b.Count("SELECT count(*) FROM roar.sites WHERE site = 'lab-a' AND NOT enabled AND "
+                    "stop_sqlstate = '23514'"),
+            1);
   // C took the row; B keeps receiving from C.
   EXPECT_TRUE(WaitFor([&] { return c.Serves("forbidden"); }, std::chrono::seconds(5)));
   c.Observe("from-c");
-  EXPECT_TRUE(WaitFor([&] { return b.Serves("from-c"); }, std::chrono::seconds(5)));
-  EXPECT_TRUE(WaitFor([&] { return b.State("lab-c").state() == "replicating"; },
-                      std::chrono::seconds(10)))
+  EXPECT_TRUE(WaitFor([&] { return b.Serves("from-c"); }, std::chrono::seconds(10)));
+  EXPECT_TRUE(
+      WaitFor([&] { return b.State("lab-c").state() == "replicating"; }, std::chrono::seconds(10)))
       << b.State("lab-c").state();
-  // The CLI reports the stopped subscription and its error.
-  auto cli = roar::testing::RunCommand(
-      {roar::testing::CliBinary(), "--server", b.server->address(), "sites", "list"});
+  // The CLI reports the stopped subscription, its error and how to resume it.
+  auto cli =
+      RunCommand({roar::testing::CliBinary(), "--server", b.server->address(), "sites", "list"});
   EXPECT_EQ(cli.exit_code, 0) << cli.err;
-  EXPECT_NE(cli.out.find("lab-a  disabled"), std::string::npos) << cli.out;
+  EXPECT_NE(cli.out.find("lab-a  stopped"), std::string::npos) << cli.out;
   EXPECT_NE(cli.out.find("no_forbidden"), std::string::npos) << cli.out;
+  EXPECT_NE(cli.out.find("roar sites resume lab-a"), std::string::npos) << cli.out;
+  // Stopped, it stays stopped: nothing re-enables it behind the operator's back.
+  std::this_thread::sleep_for(std::chrono::seconds(3));
+  EXPECT_EQ(b.State("lab-a").state(), "stopped");
+  // The cause fixed, the subscription resumes and delivers the row; its error is gone.
+  {
+    pqxx::work w(conn);
+    w.exec("ALTER TABLE roar.observations DROP CONSTRAINT no_forbidden");
+    w.commit();
+  }
+  auto resumed = RunCommand(
+      {roar::testing::CliBinary(), "--server", b.server->address(), "sites", "resume", "lab-a"});
+  EXPECT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_TRUE(WaitFor([&] { return b.Serves("forbidden"); }, std::chrono::seconds(20)));
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        v1::Site s = b.State("lab-a");
+        return s.state() == "replicating" && s.last_error().empty() && s.stop_error().empty();
+      },
+      std::chrono::seconds(20)))
+      << b.State("lab-a").DebugString();
+  EXPECT_EQ(b.Count("SELECT count(*) FROM roar.site_stops"), 0);
+}
+
+TEST(Sites, APeerStoppedOnARowIsResumedInPlainSql) {
+  Site a("lab-a"), b("lab-b");
+  b.Peer(a);
+  pqxx::connection conn(b.cluster->conninfo());
+  {
+    pqxx::work w(conn);
+    w.exec("ALTER TABLE roar.observations ADD CONSTRAINT no_bad CHECK (object <> 'bad') NOT VALID");
+    w.commit();
+  }
+  a.Observe("bad");
+  ASSERT_TRUE(
+      WaitFor([&] { return b.State("lab-a").state() == "stopped"; }, std::chrono::seconds(60)));
+  const std::string resume = b.State("lab-a").resume_sql();
+  {
+    pqxx::work w(conn);
+    w.exec("ALTER TABLE roar.observations DROP CONSTRAINT no_bad");
+    w.exec(resume);
+    w.commit();
+  }
+  EXPECT_TRUE(WaitFor([&] { return b.Serves("bad"); }, std::chrono::seconds(20)));
+  EXPECT_TRUE(WaitFor([&] { return b.Count("SELECT count(*) FROM roar.site_stops") == 0; },
+                      std::chrono::seconds(10)));
+  EXPECT_TRUE(
+      WaitFor([&] { return b.State("lab-a").state() == "replicating"; }, std::chrono::seconds(20)));
 }
 
 TEST(Sites, ARemovedSiteStopsReceivingAndCatchesUpWhenAddedAgain) {
@@ -211,8 +328,8 @@ TEST(Sites, ARemovedSiteStopsReceivingAndCatchesUpWhenAddedAgain) {
   // The copy taken when re-adding skips what was already received.
   EXPECT_EQ(b.Count("SELECT count(*) FROM roar.observations WHERE site = 'lab-a'"), 2);
   // Re-added, the subscription finishes its copy and streams again.
-  EXPECT_TRUE(WaitFor([&] { return b.State("lab-a").state() == "replicating"; },
-                      std::chrono::seconds(10)))
+  EXPECT_TRUE(
+      WaitFor([&] { return b.State("lab-a").state() == "replicating"; }, std::chrono::seconds(10)))
       << b.State("lab-a").state();
   a.Observe("third");
   EXPECT_TRUE(WaitFor([&] { return b.Serves("third"); }, std::chrono::seconds(10)));
@@ -242,7 +359,14 @@ TEST(Sites, AddingAPeerChecksWhatItReaches) {
       << denied.status();
   EXPECT_EQ(denied.status().message().find("password=wrong"), std::string::npos) << "masked";
   b.Peer(a);
+  // A retry (the same name and DSN) finds the peer added; another DSN is refused.
   req.set_dsn(a.dsn());
+  auto again = b.client->AddSite(req);
+  ROAR_EXPECT_OK(again);
+  if (again.ok()) {
+    EXPECT_EQ(again->name(), "lab-a");
+  }
+  req.set_dsn(a.dsn() + " connect_timeout=3");
   EXPECT_EQ(b.client->AddSite(req).status().code(), absl::StatusCode::kAlreadyExists);
   // The replication role can read the publication and nothing it should not.
   pqxx::connection repl(a.dsn());
@@ -250,6 +374,413 @@ TEST(Sites, AddingAPeerChecksWhatItReaches) {
   EXPECT_EQ(
       roar::testing::SqlStateOf([&] { w.exec("INSERT INTO roar.objects(name) VALUES ('x')"); }),
       "42501");
+}
+
+TEST(Sites, TheReplicationRoleReplicatesTheRoarDatabaseAndNothingElse) {
+  Site a("lab-a");
+  const std::string port = std::to_string(a.cluster->port());
+  const std::string login =
+      "host=127.0.0.1 port=" + port + " user=roar_replication password=secret-lab-a";
+  // Logical replication of the roar database: what peers need.
+  EXPECT_NO_THROW(pqxx::connection(login + " dbname=roar replication=database"));
+  // No physical replication, so no base backup of the cluster.
+  TempDir backup;
+  auto basebackup = RunCommand({a.cluster->pg().bin_dir() + "/pg_basebackup", "-d", login, "-D",
+                                (backup.path() / "copy").string(), "-w", "--no-sync"});
+  EXPECT_NE(basebackup.exit_code, 0) << basebackup.out;
+  EXPECT_NE(basebackup.err.find("pg_hba.conf rejects replication connection"), std::string::npos)
+      << basebackup.err;
+  EXPECT_FALSE(std::filesystem::exists(backup.path() / "copy" / "PG_VERSION"));
+  // No other database.
+  for (const char* db : {"postgres", "template1"}) {
+    EXPECT_THROW(pqxx::connection(login + " dbname=" + db), pqxx::broken_connection) << db;
+  }
+  // In the roar database: the published tables, not the tokens (nor any write).
+  pqxx::connection repl(login + " dbname=roar");
+  {
+    pqxx::work w(repl);
+    EXPECT_NO_THROW(w.exec("SELECT count(*) FROM roar.observations, roar.predicates"));
+  }
+  EXPECT_EQ(roar::testing::SqlStateOf([&] {
+              pqxx::work w(repl);
+              w.exec("SELECT hash FROM roar.tokens");
+            }),
+            "42501");
+  EXPECT_EQ(roar::testing::SqlStateOf([&] {
+              pqxx::work w(repl);
+              w.exec("SELECT * FROM roar.site_stops");
+            }),
+            "42501");
+}
+
+TEST(Sites, AWrongPasswordIsNamedAsAnAuthenticationFailure) {
+  Site a("lab-a"), b("lab-b");
+  b.Peer(a);
+  ASSERT_TRUE(
+      WaitFor([&] { return b.State("lab-a").state() == "replicating"; }, std::chrono::seconds(20)));
+  // The peer's password changes under the subscription.
+  {
+    pqxx::connection c(a.cluster->conninfo());
+    pqxx::work w(c);
+    w.exec("ALTER ROLE roar_replication PASSWORD 'changed'");
+    w.exec(
+        "SELECT pg_terminate_backend(pid) FROM pg_stat_activity WHERE usename = "
+        "'roar_replication'");
+    w.commit();
+  }
+  EXPECT_TRUE(WaitFor([&] { return b.State("lab-a").state() == "authentication-failed"; },
+                      std::chrono::seconds(30)))
+      << b.State("lab-a").DebugString();
+  EXPECT_NE(b.State("lab-a").last_error().find("password authentication failed"), std::string::npos)
+      << b.State("lab-a").last_error();
+  // Fixed, it replicates again by itself and the error is gone.
+  {
+    pqxx::connection c(a.cluster->conninfo());
+    pqxx::work w(c);
+    w.exec("ALTER ROLE roar_replication PASSWORD 'secret-lab-a'");
+    w.commit();
+  }
+  a.Observe("after-fix");
+  EXPECT_TRUE(WaitFor([&] { return b.Serves("after-fix"); }, std::chrono::seconds(30)));
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        v1::Site s = b.State("lab-a");
+        return s.state() == "replicating" && s.last_error().empty();
+      },
+      std::chrono::seconds(20)))
+      << b.State("lab-a").DebugString();
+}
+
+TEST(Sites, ASiteHeldByAPeerButNotSubscribedIsAWarning) {
+  Site a("lab-a"), b("lab-b"), c("lab-c");
+  // A chain, not a mesh: B receives from C, A only from B.
+  b.Peer(c);
+  a.Peer(b);
+  c.Observe("from-c");
+  ASSERT_TRUE(WaitFor([&] { return b.Serves("from-c"); }, std::chrono::seconds(10)));
+  auto list = a.client->ListSites();
+  ROAR_ASSERT_OK(list);
+  ASSERT_EQ(list->warnings_size(), 1);
+  EXPECT_NE(list->warnings(0).find("site lab-c"), std::string::npos) << list->warnings(0);
+  EXPECT_NE(list->warnings(0).find("not transitive"), std::string::npos) << list->warnings(0);
+  a.Peer(c);
+  list = a.client->ListSites();
+  ROAR_ASSERT_OK(list);
+  EXPECT_EQ(list->warnings_size(), 0);
+}
+
+TEST(Sites, ConcurrentDefinitionsOfAPredicateKeepReplicatingAndAreReported) {
+  Site a("lab-a"), b("lab-b");
+  Mesh({&a, &b});
+  // B defines pour-into in a transaction that stays open while A's definition arrives.
+  pqxx::connection bconn(b.cluster->conninfo());
+  auto local = std::make_unique<pqxx::work>(bconn);
+  local->exec("INSERT INTO roar.actions (name) VALUES ('pour') ON CONFLICT DO NOTHING");
+  local->exec("INSERT INTO roar.roles (name) VALUES ('into') ON CONFLICT DO NOTHING");
+  local->exec("INSERT INTO roar.predicates (action, role, name) VALUES ('pour', 'into', 'pourIn')");
+  v1::DefinePredicateRequest define;
+  define.mutable_predicate()->set_action("pour");
+  define.mutable_predicate()->set_role("into");
+  define.mutable_predicate()->set_name("pourInto");
+  ROAR_ASSERT_OK(a.client->DefinePredicate(define));
+  // B's apply worker waits for the open transaction.
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        return b.Count(
+                   "SELECT count(*) FROM pg_stat_activity WHERE backend_type = 'logical "
+                   "replication worker' AND wait_event_type = 'Lock'") > 0;
+      },
+      std::chrono::seconds(20)));
+  local->commit();
+  local.reset();
+  // Replication goes on both ways.
+  a.Observe("jug");
+  b.Observe("kettle");
+  EXPECT_TRUE(
+      WaitFor([&] { return b.Serves("jug") && a.Serves("kettle"); }, std::chrono::seconds(20)));
+  for (Site* s : {&a, &b}) {
+    v1::Site peer = s->State(s == &a ? "lab-b" : "lab-a");
+    EXPECT_EQ(peer.state(), "replicating") << s->name << ": " << peer.DebugString();
+    EXPECT_EQ(peer.apply_errors(), 0u) << s->name;
+  }
+  // Each site keeps the definition it held first and reports the other one.
+  EXPECT_TRUE(WaitFor([&] {
+    auto l = b.client->ListSites();
+    return l.ok() && l->conflicts_size() == 1;
+  }));
+  auto at_b = b.client->ListSites();
+  ROAR_ASSERT_OK(at_b);
+  ASSERT_EQ(at_b->conflicts_size(), 1);
+  EXPECT_EQ(at_b->conflicts(0).held(), "pourIn (pour, into) of site lab-b");
+  EXPECT_EQ(at_b->conflicts(0).offered(), "pourInto (pour, into) of site lab-a");
+  bool warned = false;
+  for (const auto& w : at_b->warnings())
+    warned |= w.find("predicate conflict") != std::string::npos;
+  EXPECT_TRUE(warned);
+  EXPECT_TRUE(WaitFor([&] {
+    auto l = a.client->ListSites();
+    return l.ok() && l->conflicts_size() == 1 &&
+           l->conflicts(0).offered() == "pourIn (pour, into) of site lab-b";
+  }));
+  // Resolved by one definition at both sites: B takes A's, and neither reports it any more.
+  ROAR_ASSERT_OK(b.client->DefinePredicate(define));
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        auto la = a.client->ListSites();
+        auto lb = b.client->ListSites();
+        return la.ok() && lb.ok() && la->conflicts_size() == 0 && lb->conflicts_size() == 0;
+      },
+      std::chrono::seconds(10)));
+}
+
+// One site as an operator runs it: a roar-server process with its embedded
+// cluster in a data directory, on a fixed PostgreSQL port for its peers.
+struct SiteProcess {
+  explicit SiteProcess(const std::string& n)
+      : name(n), pg_port(roar::testing::FreePort()), dir(std::make_unique<TempDir>("roar-site")) {
+    Prepare();
+    Start();
+  }
+  // A data directory copied from the tests' initialised cluster (no initdb).
+  void Prepare() {
+    auto copied =
+        RunCommand({"/bin/cp", "-a", roar::testing::ClusterTemplate().string(), data().string()});
+    ASSERT_EQ(copied.exit_code, 0) << copied.err;
+    std::ofstream(dir->path() / "replication-password") << "secret-" << name << "\n";
+  }
+  std::filesystem::path data() const { return dir->path() / "data"; }
+  void Start() {
+    proc = std::make_unique<roar::testing::ServerProcess>(std::vector<std::string>{
+        "--site", name, "--data-dir", data().string(), "--pg-port", std::to_string(pg_port),
+        "--replication-password-file", (dir->path() / "replication-password").string(),
+        "--learners", "off"});
+    std::lock_guard lock(mu);
+    address = proc->address();
+  }
+  // SIGTERM (a clean stop) or SIGKILL (the embedded cluster then stops by
+  // itself, as when roar-server crashes).
+  void Stop(int signal) {
+    std::ifstream lock(data() / "postmaster.pid");
+    pid_t postmaster = 0;
+    lock >> postmaster;
+    proc->process().Signal(signal);
+    auto code = proc->process().Wait(std::chrono::seconds(120));
+    ASSERT_TRUE(code.has_value()) << name << " did not exit";
+    proc.reset();
+    // Its cluster stops by itself when roar-server is killed; as a service
+    // manager would, wait for that before starting again.
+    auto gone = [postmaster] {
+      if (postmaster <= 0 || ::kill(postmaster, 0) != 0) return true;
+      std::ifstream stat("/proc/" + std::to_string(postmaster) + "/stat");
+      std::string pid, comm, state;
+      stat >> pid >> comm >> state;
+      return state == "Z";
+    };
+    ASSERT_TRUE(WaitFor(gone, std::chrono::seconds(120))) << name << "'s postmaster";
+  }
+  std::string Address() {
+    std::lock_guard lock(mu);
+    return address;
+  }
+  // The end of roar-server's log, for failure messages.
+  std::string LogTail() {
+    if (!proc) return "";
+    std::string err = proc->process().Stderr();
+    return err.size() > 6000 ? err.substr(err.size() - 6000) : err;
+  }
+  std::unique_ptr<Client> NewClient(std::chrono::milliseconds deadline = std::chrono::seconds(5)) {
+    return std::make_unique<Client>(
+        ClientOptions{.address = Address(), .deadline = deadline, .max_attempts = 1});
+  }
+  std::string dsn() const {
+    return "host=127.0.0.1 port=" + std::to_string(pg_port) +
+           " dbname=roar user=roar_replication password=secret-" + name;
+  }
+  // Rows of `origin` held here: their count and their distinct ids.
+  std::pair<int64_t, int64_t> Rows(const std::string& origin) {
+    pqxx::connection c(dsn());
+    pqxx::work w(c);
+    pqxx::row r = w.exec_params1(
+        "SELECT count(*), count(DISTINCT id) FROM roar.observations WHERE site = $1", origin);
+    return {r[0].as<int64_t>(), r[1].as<int64_t>()};
+  }
+  // Subscribes to `peer`.
+  void Peer(SiteProcess& peer) {
+    v1::AddSiteRequest req;
+    req.set_name(peer.name);
+    req.set_dsn(peer.dsn());
+    auto added = NewClient(std::chrono::seconds(60))->AddSite(req);
+    ASSERT_TRUE(added.ok()) << name << " <- " << peer.name << ": " << added.status();
+  }
+  // Observes objects PREFIX0..PREFIX(n-1).
+  void Observe(const std::string& prefix, int n) {
+    v1::ObserveRequest req;
+    for (int i = 0; i < n; ++i) {
+      auto* o = req.add_observations();
+      o->set_object(prefix + std::to_string(i));
+      o->set_action("lift");
+      o->set_role("null");
+      o->set_score(1);
+      o->set_source(v1::SOURCE_EXECUTION);
+    }
+    ROAR_ASSERT_OK(NewClient(std::chrono::seconds(30))->Observe(req));
+  }
+  // The state of every subscription ("" if the server does not answer).
+  std::map<std::string, std::string> States() {
+    std::map<std::string, std::string> out;
+    auto r = NewClient(std::chrono::seconds(20))->ListSites();
+    if (!r.ok()) return out;
+    for (const auto& s : r->sites()) out[s.name()] = s.state();
+    return out;
+  }
+
+  std::string name;
+  int pg_port;
+  std::unique_ptr<TempDir> dir;
+  std::unique_ptr<roar::testing::ServerProcess> proc;
+  std::mutex mu;
+  std::string address;
+};
+
+TEST(Sites, EverySubscriptionResumesByItselfAfterEachSiteRestartsOrCrashesWhileAllWrite) {
+  std::vector<std::unique_ptr<SiteProcess>> sites;
+  for (const char* n : {"lab-a", "lab-b", "lab-c"}) {
+    sites.push_back(std::make_unique<SiteProcess>(n));
+    ASSERT_NE(sites.back()->proc->port(), 0);
+  }
+  for (auto& s : sites) {
+    for (auto& peer : sites) {
+      if (s != peer) {
+        ASSERT_NO_FATAL_FAILURE(s->Peer(*peer));
+      }
+    }
+  }
+  auto all_replicating = [&] {
+    for (auto& s : sites) {
+      auto states = s->States();
+      if (states.size() != 2) return false;
+      for (const auto& [peer, state] : states) {
+        if (state != "replicating") return false;
+      }
+    }
+    return true;
+  };
+  ASSERT_TRUE(WaitFor(all_replicating, std::chrono::seconds(60)));
+
+  // Every site writes all along; a write that fails while its site is down is
+  // sent again (same request id) until it is acknowledged.
+  std::atomic<bool> stop{false};
+  std::vector<std::unique_ptr<TestThread>> writers;
+  std::vector<int64_t> acknowledged(sites.size(), 0);
+  for (size_t i = 0; i < sites.size(); ++i) {
+    writers.push_back(std::make_unique<TestThread>(
+        [&, i] {
+          SiteProcess& site = *sites[i];
+          for (int n = 0; !stop; ++n) {
+            v1::ObserveRequest req;
+            req.set_request_id(site.name + "-" + std::to_string(n));
+            auto* o = req.add_observations();
+            o->set_object("w-" + site.name + "-" + std::to_string(n));
+            o->set_action("lift");
+            o->set_role("null");
+            o->set_score(1);
+            o->set_source(v1::SOURCE_EXECUTION);
+            while (!stop) {
+              if (site.NewClient()->Observe(req).ok()) {
+                ++acknowledged[i];
+                break;
+              }
+              std::this_thread::sleep_for(std::chrono::milliseconds(100));
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+          }
+        },
+        [&] { stop = true; }));
+  }
+  for (auto& s : sites) {
+    for (int signal : {SIGTERM, SIGKILL}) {
+      std::this_thread::sleep_for(std::chrono::seconds(2));
+      ASSERT_NO_FATAL_FAILURE(s->Stop(signal));
+      std::this_thread::sleep_for(std::chrono::seconds(2));  // peers notice it is gone
+      s->Start();
+      ASSERT_NE(s->proc->port(), 0);
+      const auto restarted = std::chrono::steady_clock::now();
+      EXPECT_TRUE(WaitFor(all_replicating, std::chrono::seconds(120)))
+          << s->name << " after signal " << signal;
+      // Reported, not asserted (tests never assert timings).
+      std::cout
+          << "[ measure  ] every subscription replicating "
+          << std::chrono::duration<double>(std::chrono::steady_clock::now() - restarted).count()
+          << " s after " << s->name << " restarted (signal " << signal << ")\n";
+    }
+  }
+  for (auto& w : writers) w->Join();
+  for (size_t i = 0; i < sites.size(); ++i) EXPECT_GT(acknowledged[i], 0) << sites[i]->name;
+  // Every site holds every row of every site exactly once.
+  for (auto& origin : sites) {
+    const auto [own, own_distinct] = origin->Rows(origin->name);
+    EXPECT_EQ(own, own_distinct) << origin->name;
+    EXPECT_GE(own, acknowledged[&origin - &sites[0]]) << origin->name;
+    for (auto& s : sites) {
+      if (s == origin) continue;
+      EXPECT_TRUE(WaitFor(
+          [&] {
+            return s->Rows(origin->name) == std::pair{own, own};
+          },
+          std::chrono::seconds(120)))
+          << s->name << " holds " << s->Rows(origin->name).first << " rows of " << origin->name
+          << " (" << s->Rows(origin->name).second << " distinct), which holds " << own;
+    }
+  }
+  EXPECT_TRUE(all_replicating());
+}
+
+TEST(Sites, ASiteRebuiltUnderItsNameIsTakenUpByItsPeersWithNothingDropped) {
+  SiteProcess a("lab-a"), b("lab-b");
+  ASSERT_NO_FATAL_FAILURE(a.Peer(b));
+  ASSERT_NO_FATAL_FAILURE(b.Peer(a));
+  ASSERT_NO_FATAL_FAILURE(a.Observe("old-", 20));
+  ASSERT_TRUE(WaitFor(
+      [&] {
+        return b.Rows("lab-a") == std::pair<int64_t, int64_t>{20, 20};
+      },
+      std::chrono::seconds(30)));
+  // Site A loses its data directory and starts again under its name.
+  ASSERT_NO_FATAL_FAILURE(a.Stop(SIGTERM));
+  std::filesystem::remove_all(a.data());
+  ASSERT_NO_FATAL_FAILURE(a.Prepare());
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));  // a later incarnation second
+  a.Start();
+  ASSERT_NE(a.proc->port(), 0);
+  EXPECT_EQ(a.Rows("lab-a").first, 0);
+  // It writes at once, before it subscribes to anyone again.
+  ASSERT_NO_FATAL_FAILURE(a.Observe("new-", 20));
+  // B subscribes to the new incarnation by itself and takes every new row: no id of the new
+  // incarnation is one B already held.
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        return b.Rows("lab-a") == std::pair<int64_t, int64_t>{40, 40};
+      },
+      std::chrono::seconds(120)))
+      << b.Rows("lab-a").first << " rows of lab-a at lab-b; lab-b's log:\n"
+      << b.LogTail();
+  EXPECT_TRUE(
+      WaitFor([&] { return b.States()["lab-a"] == "replicating"; }, std::chrono::seconds(60)))
+      << b.States()["lab-a"];
+  // A subscribes to B again and replication runs both ways.
+  ASSERT_NO_FATAL_FAILURE(a.Peer(b));
+  ASSERT_NO_FATAL_FAILURE(b.Observe("from-b-", 5));
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        return a.Rows("lab-b") == std::pair<int64_t, int64_t>{5, 5};
+      },
+      std::chrono::seconds(60)));
+  ASSERT_NO_FATAL_FAILURE(a.Observe("newer-", 5));
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        return b.Rows("lab-a") == std::pair<int64_t, int64_t>{45, 45};
+      },
+      std::chrono::seconds(60)));
 }
 
 TEST(Sites, TwoServersOverOneDatabaseSeeEachOthersWritesWithinASecond) {

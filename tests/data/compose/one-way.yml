@@ -8,7 +8,7 @@
 # Passwords here are examples: replace them (or use Docker secrets) in earnest.
 x-postgres: &postgres
   image: postgres:15
-  command: ["postgres", "-c", "wal_level=logical", "-c", "max_wal_senders=10",
+  command: ["postgres", "-c", "wal_level=logical", "-c", "max_wal_senders=10", "-c", "log_line_prefix=%m [%p] %e ",
             "-c", "max_replication_slots=10"]
   healthcheck:
     test: ["CMD-SHELL", "pg_isready -U roar -d roar"]
@@ -47,7 +47,10 @@ services:
   roar-a:
     <<: *roar
     build: .
-    command: ["--db", "postgresql://roar:admin-a@pg-a:5432/roar", "--site", "site-a"]
+    command: ["--db", "postgresql://roar:admin-a@pg-a:5432/roar", "--site", "site-a",
+              "--pg-log", "/pg-a/log/postgresql.log"]
+    volumes:
+      - pgdata-a:/pg-a:ro
     environment:
       ROAR_REPLICATION_PASSWORD: replicate-a
     depends_on:
@@ -58,7 +61,10 @@ services:
 
   roar-b:
     <<: *roar
-    command: ["--db", "postgresql://roar:admin-b@pg-b:5432/roar", "--site", "site-b"]
+    command: ["--db", "postgresql://roar:admin-b@pg-b:5432/roar", "--site", "site-b",
+              "--pg-log", "/pg-b/log/postgresql.log"]
+    volumes:
+      - pgdata-b:/pg-b:ro
     environment:
       ROAR_REPLICATION_PASSWORD: replicate-b
     depends_on:

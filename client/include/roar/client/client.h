@@ -22,6 +22,10 @@ struct ClientOptions {
   std::string address = "127.0.0.1:50051";
   // Deadline of each call (each attempt).
   std::chrono::milliseconds deadline{5000};
+  // Deadline of the site administration calls (AddSite, RemoveSite,
+  // ResumeSite), which wait for peers (a slot waits for the peer's open
+  // transactions); the longer of this and `deadline` applies.
+  std::chrono::milliseconds admin_deadline{60000};
   // Attempts for calls that fail UNAVAILABLE (1: no retry). Every call of
   // this client is idempotent (Observe through its request id).
   int max_attempts = 4;
@@ -101,6 +105,7 @@ class Client {
   absl::StatusOr<v1::Site> AddSite(const v1::AddSiteRequest& request);
   absl::StatusOr<v1::RemoveSiteResponse> RemoveSite(const v1::RemoveSiteRequest& request);
   absl::StatusOr<v1::ListSitesResponse> ListSites();
+  absl::StatusOr<v1::Site> ResumeSite(const v1::ResumeSiteRequest& request);
 
   // LearnerService (see proto/roar/v1/learner.proto): training jobs and
   // models. A StartTraining request without a request id gets a new one, so

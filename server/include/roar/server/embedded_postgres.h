@@ -33,8 +33,9 @@ struct EmbeddedPostgresOptions {
   std::string listen_addresses = "127.0.0.1";
   // fsync and synchronous commit; tests turn them off for speed.
   bool durable = true;
-  // Extra pg_hba.conf lines (e.g. to let peers' replication connections in
-  // over TCP); written at every start, after the initdb defaults.
+  // Extra pg_hba.conf lines for the replication role roar_replication (e.g.
+  // to let peers in from other hosts, to `database` only); written at every
+  // start, before the initdb defaults, within ReplicationRoleHbaLines.
   std::vector<std::string> hba_lines;
   // Extra server settings passed as `-c name=value`.
   std::vector<std::pair<std::string, std::string>> settings;
@@ -44,6 +45,13 @@ struct EmbeddedPostgresOptions {
   // directory instead of running initdb (tests use it to skip initdb).
   std::filesystem::path template_dir;
 };
+
+// The pg_hba.conf lines of the peers' role roar_replication: logical
+// replication into `database` only, by password (from loopback, and from
+// where the `allow` lines say); no physical replication (pg_basebackup), no
+// other database, no unix socket.
+std::vector<std::string> ReplicationRoleHbaLines(const std::string& database,
+                                                 const std::vector<std::string>& allow);
 
 // One running (or stopped) embedded cluster. Not thread-safe (but pid() may be
 // read from any thread); the destructor
