@@ -7,8 +7,11 @@
 # Passwords here are examples: replace them (or use Docker secrets) in earnest.
 x-postgres: &postgres
   image: postgres:15
+  # The server log, with each error's SQLSTATE (%e), in the data volume's log/
+  # directory: roar-server reads it (--pg-log) for the subscriptions' errors.
   command: ["postgres", "-c", "wal_level=logical", "-c", "max_wal_senders=10",
-            "-c", "max_replication_slots=10"]
+            "-c", "max_replication_slots=10", "-c", "logging_collector=on",
+            "-c", "log_filename=postgresql.log", "-c", "log_line_prefix=%m [%p] %e "]
   healthcheck:
     test: ["CMD-SHELL", "pg_isready -U roar -d roar"]
     interval: 2s
@@ -46,7 +49,10 @@ services:
   roar-a:
     <<: *roar
     build: .
-    command: ["--db", "postgresql://roar:admin-a@pg-a:5432/roar", "--site", "site-a"]
+    command: ["--db", "postgresql://roar:admin-a@pg-a:5432/roar", "--site", "site-a",
+              "--pg-log", "/pg-a/log/postgresql.log"]
+    volumes:
+      - pgdata-a:/pg-a:ro
     environment:
       ROAR_REPLICATION_PASSWORD: replicate-a
     depends_on:
@@ -57,7 +63,10 @@ services:
 
   roar-b:
     <<: *roar
-    command: ["--db", "postgresql://roar:admin-b@pg-b:5432/roar", "--site", "site-b"]
+    command: ["--db", "postgresql://roar:admin-b@pg-b:5432/roar", "--site", "site-b",
+              "--pg-log", "/pg-b/log/postgresql.log"]
+    volumes:
+      - pgdata-b:/pg-b:ro
     environment:
       ROAR_REPLICATION_PASSWORD: replicate-b
     depends_on:
