@@ -47,7 +47,8 @@ struct Site {
   }
 };
 
-Site StartSite(const std::string& name, const std::filesystem::path& dir, bool durable) {
+Site StartSite(const std::string& name, const std::filesystem::path& dir, bool durable,
+               bool learning) {
   Site s;
   s.name = name;
   s.port = FreePort();
@@ -58,6 +59,7 @@ Site StartSite(const std::string& name, const std::filesystem::path& dir, bool d
   o.site = name;
   o.pg_port = s.port;
   o.replication_password = "bench-" + name;
+  if (!learning) o.learning.learners.clear();
   auto server = roar::server::Server::Start(o);
   if (!server.ok()) {
     std::cerr << "roar-bench-replication: " << server.status() << "\n";
@@ -89,7 +91,7 @@ double Percentile(std::vector<double> v, double p) {
 int main(int argc, char** argv) {
   int singles = 200, backlog = 10000, batch = 500;
   std::string dir = "/tmp/roar-bench-replication";
-  bool durable = true, json = false;
+  bool durable = true, json = false, learning = true;
   roar::cli::ArgParser args("roar-bench-replication", "[options]",
                             "Measures replication lag between two sites (commit at A -> served "
                             "through gRPC at B) and the catch-up rate of a backlog.");
@@ -98,6 +100,9 @@ int main(int argc, char** argv) {
       .Option("batch", &batch, "N", "observations per Observe for the backlog")
       .Option("dir", &dir, "DIR", "where the two clusters live (wiped first)")
       .Flag("durable", &durable, "fsync on (--no-durable for tmpfs-like speed)")
+      .Flag("learning", &learning,
+            "background training at both sites, as roar-server runs by default (--no-learning: "
+            "off, to see what retraining on the arriving evidence costs the catch-up)")
       .Flag("json", &json, "print the results as JSON");
   if (auto exit_code = args.ParseMain(argc, argv)) return *exit_code;
   std::error_code ec;
@@ -106,8 +111,8 @@ int main(int argc, char** argv) {
   std::filesystem::permissions(dir, std::filesystem::perms(0755));
 
   std::cerr << "starting two sites...\n";
-  Site a = StartSite("site-a", dir, durable);
-  Site b = StartSite("site-b", dir, durable);
+  Site a = StartSite("site-a", dir, durable, learning);
+  Site b = StartSite("site-b", dir, durable, learning);
   v1::AddSiteRequest add;
   add.set_name(a.name);
   add.set_dsn(a.dsn());
@@ -171,6 +176,7 @@ int main(int argc, char** argv) {
     o.site = b.name;
     o.pg_port = b_port;
     o.replication_password = "bench-" + b.name;
+    if (!learning) o.learning.learners.clear();
     auto server = roar::server::Server::Start(o);
     if (!server.ok()) {
       std::cerr << "roar-bench-replication: " << server.status() << "\n";
