@@ -1,11 +1,7 @@
 // Tests of the Prometheus endpoint: scraped over real HTTP from a real server
 // after real RPCs, and parsed as the text exposition format.
-#include <arpa/inet.h>
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
 
 #include <future>
 #include <map>
@@ -19,31 +15,8 @@
 namespace roar::server {
 namespace {
 using roar::testing::FreshDatabase;
+using roar::testing::HttpGet;
 using roar::testing::ServerOptionsFor;
-
-// GET http://127.0.0.1:PORT/PATH; the body ("" on failure).
-std::string HttpGet(int port, const std::string& path, int* status) {
-  int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_port = htons(static_cast<uint16_t>(port));
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-    ::close(fd);
-    return "";
-  }
-  std::string request = "GET " + path + " HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n";
-  ::send(fd, request.data(), request.size(), 0);
-  std::string response;
-  char buf[8192];
-  ssize_t n;
-  while ((n = ::recv(fd, buf, sizeof buf, 0)) > 0) response.append(buf, n);
-  ::close(fd);
-  std::smatch m;
-  if (std::regex_search(response, m, std::regex("^HTTP/1\\.[01] ([0-9]+)"))) *status = std::stoi(m[1]);
-  size_t body = response.find("\r\n\r\n");
-  return body == std::string::npos ? "" : response.substr(body + 4);
-}
 
 // Samples of the text format: "name{labels}" -> value. Every line must be a
 // comment or a sample.

@@ -35,6 +35,7 @@ struct Site {
     options.site = name;
     options.replication_password = "secret-" + name;
     options.pg_log = cluster->pg().log_file();
+    options.metrics_listen = "127.0.0.1:0";
     auto s = Server::Start(options);
     ASSERT_TRUE(s.ok()) << s.status();
     server = std::move(*s);
@@ -76,6 +77,11 @@ struct Site {
     return r.ok() ? r->keys(0).id() : -1;
   }
   bool Serves(const std::string& object) { return client->GetAffordances(object).ok(); }
+  // Whether the server's /metrics has the sample `line` ("name{labels} value").
+  bool Metric(const std::string& line) {
+    return ("\n" + roar::testing::HttpGet(server->metrics_port(), "/metrics"))
+               .find("\n" + line + "\n") != std::string::npos;
+  }
   v1::Site State(const std::string& peer) {
     auto r = client->ListSites();
     EXPECT_TRUE(r.ok()) << r.status();
@@ -242,6 +248,8 @@ TEST(Sites, APeerRowThatCannotBeAppliedStopsOnlyItsSubscriptionVisiblyUntilResum
   EXPECT_NE(from_a.stop_error().find("no_forbidden"), std::string::npos) << from_a.stop_error();
   EXPECT_EQ(from_a.resume_command(), "roar sites resume lab-a");
   EXPECT_EQ(from_a.resume_sql(), "ALTER SUBSCRIPTION \"roar_peer_lab-a\" ENABLE;");
+  EXPECT_TRUE(b.Metric("roar_replication_stopped{peer=\"lab-a\"} 1"));
+  EXPECT_TRUE(b.Metric("roar_replication_stopped{peer=\"lab-c\"} 0"));
   // Plain SQL says the same.
   EXPECT_EQ(b.Count("SELECT count(*) FROM roar.sites WHERE site = 'lab-a' AND NOT enabled AND "
                     "stop_sqlstate = '23514'"),
@@ -513,6 +521,7 @@ TEST(Sites, ConcurrentDefinitionsOfAPredicateKeepReplicatingAndAreReported) {
   ASSERT_EQ(at_b->conflicts_size(), 1);
   EXPECT_EQ(at_b->conflicts(0).held(), "pourIn (pour, into) of site lab-b");
   EXPECT_EQ(at_b->conflicts(0).offered(), "pourInto (pour, into) of site lab-a");
+  EXPECT_TRUE(b.Metric("roar_predicate_conflicts 1"));
   bool warned = false;
   for (const auto& w : at_b->warnings())
     warned |= w.find("predicate conflict") != std::string::npos;
@@ -531,6 +540,7 @@ TEST(Sites, ConcurrentDefinitionsOfAPredicateKeepReplicatingAndAreReported) {
         return la.ok() && lb.ok() && la->conflicts_size() == 0 && lb->conflicts_size() == 0;
       },
       std::chrono::seconds(10)));
+  EXPECT_TRUE(b.Metric("roar_predicate_conflicts 0"));
 }
 
 // One site as an operator runs it: a roar-server process with its embedded
