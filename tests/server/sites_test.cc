@@ -551,6 +551,11 @@ struct SiteProcess {
     Prepare();
     Start();
   }
+  // Stops roar-server and waits for its cluster, which would otherwise still
+  // write into the directory being removed.
+  ~SiteProcess() {
+    if (proc) Stop(SIGTERM);
+  }
   // A data directory copied from the tests' initialised cluster (no initdb).
   void Prepare() {
     auto copied =
