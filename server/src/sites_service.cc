@@ -33,4 +33,12 @@ grpc::ServerUnaryReactor* SiteServiceImpl::ListSites(grpc::CallbackServerContext
       [this](const auto&, auto deadline) { return admin_->List(deadline); });
 }
 
+grpc::ServerUnaryReactor* SiteServiceImpl::ResumeSite(grpc::CallbackServerContext* context,
+                                                      const grpc::ByteBuffer* request,
+                                                      grpc::ByteBuffer* response) {
+  return OnPool<v1::ResumeSiteRequest, v1::Site>(
+      pool_, context, Admit(auth_, *context, Access::kAdmin), request, response,
+      [this](const auto& req, auto deadline) { return admin_->Resume(req, deadline); });
+}
+
 }  // namespace roar::server

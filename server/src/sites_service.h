@@ -16,7 +16,8 @@ namespace roar::server {
 // INVALID_ARGUMENT naming the message.
 using SiteServiceBase = v1::SiteService::WithRawCallbackMethod_AddSite<
     v1::SiteService::WithRawCallbackMethod_RemoveSite<
-        v1::SiteService::WithRawCallbackMethod_ListSites<v1::SiteService::CallbackService>>>;
+        v1::SiteService::WithRawCallbackMethod_ListSites<
+            v1::SiteService::WithRawCallbackMethod_ResumeSite<v1::SiteService::CallbackService>>>>;
 
 class SiteServiceImpl final : public SiteServiceBase {
  public:
@@ -31,6 +32,9 @@ class SiteServiceImpl final : public SiteServiceBase {
   grpc::ServerUnaryReactor* ListSites(grpc::CallbackServerContext* context,
                                       const grpc::ByteBuffer* request,
                                       grpc::ByteBuffer* response) override;
+  grpc::ServerUnaryReactor* ResumeSite(grpc::CallbackServerContext* context,
+                                       const grpc::ByteBuffer* request,
+                                       grpc::ByteBuffer* response) override;
 
  private:
   SiteAdmin* admin_;
