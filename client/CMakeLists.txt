@@ -15,3 +15,4 @@ add_executable(roar src/main.cc src/cli_util.cc)
 target_include_directories(roar PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
 target_link_libraries(roar PRIVATE roar::options roar::client roar::common absl::strings
                       protobuf::libprotobuf Threads::Threads)
+add_subdirectory(python)
