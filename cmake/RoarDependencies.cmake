@@ -17,6 +17,8 @@ find_package(prometheus-cpp CONFIG REQUIRED)
 pkg_check_modules(PQXX REQUIRED IMPORTED_TARGET libpqxx)
 pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+# Videos of executions (FFmpeg: encoding, containers, pixel formats).
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libswscale libavutil)
 
 if(ROAR_BUILD_TESTS)
   find_package(GTest CONFIG REQUIRED)

@@ -31,6 +31,9 @@ set(ROAR_ROBOT_EXECUTION_SOURCES
   src/exec/mujoco_arm.cc
   src/exec/mujoco_render.cc
   src/exec/png.cc
+  src/exec/video.cc
+  src/exec/bitmap_font.cc
+  src/exec/execution_video.cc
   src/exec/action_library.cc
   src/exec/executor.cc
   src/exec/effects.cc
@@ -41,7 +44,9 @@ set(ROAR_ROBOT_EXECUTION_CLI_SOURCES
   src/cli/exec_command.cc
   src/cli/run_command.cc
   src/cli/learn_command.cc
+  src/cli/video_option.cc
 )
-# Extra libraries of roar_robot (private: MuJoCo, Eigen, OSMesa and libpng types
+# Extra libraries of roar_robot (private: MuJoCo, Eigen, OSMesa, libpng and FFmpeg types
 # stay out of the public headers).
-set(ROAR_ROBOT_EXECUTION_LIBS mujoco::mujoco Eigen3::Eigen PkgConfig::OSMESA PNG::PNG)
+set(ROAR_ROBOT_EXECUTION_LIBS mujoco::mujoco Eigen3::Eigen PkgConfig::OSMESA PNG::PNG
+    PkgConfig::FFMPEG Threads::Threads)

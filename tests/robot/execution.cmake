@@ -30,3 +30,9 @@ target_compile_definitions(robot_exec_learn_test PRIVATE
   ROAR_EXEC_TEST_DATA="${ROAR_EXEC_TEST_DATA}"
   ROAR_ROBOT_BINARY="$<TARGET_FILE:roar-robot>")
 add_dependencies(robot_exec_learn_test roar-robot)
+# Videos: the encoder and the font, read back with FFmpeg; and `roar-robot exec --video`.
+roar_test(robot_exec_video_test SOURCES exec/video_test.cc DEPENDS roar::robot PkgConfig::FFMPEG)
+target_compile_definitions(robot_exec_video_test PRIVATE
+  ROAR_EXEC_TEST_DATA="${ROAR_EXEC_TEST_DATA}"
+  ROAR_ROBOT_BINARY="$<TARGET_FILE:roar-robot>")
+add_dependencies(robot_exec_video_test roar-robot)

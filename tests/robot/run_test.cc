@@ -4,6 +4,8 @@
 // and is recorded as failed; `roar-robot run` and `roar affordances --json` on top.
 #include "roar/robot/plan_execution.h"
 
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "roar/client/client.h"
@@ -270,6 +272,48 @@ TEST_F(SaladRun, TheRunCommandExecutesExperiment3AndReportsEveryColumn) {
        server_->address()});
   EXPECT_EQ(missing.exit_code, 3) << missing.err;
   EXPECT_NE(missing.err.find("/nonexistent/x.scene.json"), std::string::npos) << missing.err;
+}
+
+// `roar-robot run --video` films every step into one file; a path that cannot be written stops
+// the run before anything is planned, executed or recorded.
+TEST_F(SaladRun, TheRunCommandFilmsTheRunIntoOneVideo) {
+  roar::testing::TempDir dir;
+  std::string video = (dir.path() / "experiment3.mp4").string();
+  auto r = roar::testing::RunCommand(
+      {ROAR_ROBOT_BINARY, "run", "--domain", SaladFile("domain.pddl"), "--problem",
+       SaladFile("problem.pddl"), "--scene", SaladFile("experiment3.scene.json"), "--server",
+       server_->address(), "--known-only", "--no-record", "--json", "--video", video, "--video-fps",
+       "10", "--video-size", "320x240"},
+      std::chrono::seconds(300));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "done");
+  std::string summary = j["video"]["summary"];
+  EXPECT_NE(summary.find("at 10 fps (320x240, libx264)"), std::string::npos) << summary;
+  // One frame per 0.1 s of the simulated run (all five steps), plus the one-second ending.
+  int frames = std::stoi(summary.substr(summary.find(": ") + 2));
+  double simulated = j["simulated_seconds"];
+  EXPECT_NEAR(frames, 10 * simulated + 10, 0.05 * 10 * simulated) << summary;
+  std::ifstream in(video, std::ios::binary);
+  std::string head(12, '\0');
+  in.read(head.data(), 12);
+  EXPECT_EQ(head.substr(4, 4), "ftyp") << "an MP4 file";
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()),
+                          std::filesystem::directory_iterator()),
+            1)
+      << "no temporary file left";
+
+  std::string unwritable = (dir.path() / "no" / "such" / "dir" / "run.mp4").string();
+  auto bad = roar::testing::RunCommand(
+      {ROAR_ROBOT_BINARY, "run", "--domain", SaladFile("domain.pddl"), "--problem",
+       SaladFile("problem.pddl"), "--scene", SaladFile("experiment3.scene.json"), "--server",
+       server_->address(), "--video", unwritable});
+  EXPECT_EQ(bad.exit_code, 2) << bad.out << bad.err;
+  EXPECT_NE(bad.err.find("roar-robot run: cannot write video '" + unwritable + "'"),
+            std::string::npos)
+      << bad.err;
+  EXPECT_EQ(bad.out, "") << "nothing planned or executed";
+  EXPECT_EQ(FactOf(*client_, "knife", "stir", "with").execution, 0) << "nothing recorded";
 }
 
 }  // namespace

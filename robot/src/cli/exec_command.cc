@@ -21,6 +21,7 @@
 #include "roar/robot/exec/executor.h"
 #include "roar/robot/exec/learn.h"
 #include "roar/robot/exec/png.h"
+#include "video_option.h"
 
 namespace roar::robot::cli {
 namespace {
@@ -45,6 +46,7 @@ int RunExec(std::span<const std::string> args) {
   std::string models_dir, backend = "mujoco";
   std::string trajectory_file = "trajectory.csv", events_file = "events.json";
   std::string push, snapshots, demo_out, demo_name;
+  VideoFlags video_flags;
   if (const char* m = std::getenv("ROAR_MODEL_DIR")) models_dir = m;
   roar::cli::ArgParser p(kProgram, "--scene FILE --action 'NAME(ARGS)' [options]",
                          "Runs one planning action on the (simulated) arm through the SEC "
@@ -68,6 +70,7 @@ int RunExec(std::span<const std::string> args) {
               "record the execution as a demonstration for `roar-robot learn-action`")
       .Option("demo-name", &demo_name, "NAME",
               "with --demo-out: the name of the action to learn (default: the action's)");
+  AddVideoOptions(p, &video_flags);
   if (auto code = ParseOrExit(p, args, kProgram)) return *code;
   if (scene_file.empty() || action_text.empty()) {
     std::cerr << "roar-robot exec: --scene and --action are required\n";
@@ -75,6 +78,13 @@ int RunExec(std::span<const std::string> args) {
   }
   auto call = ParseActionCall(action_text);
   if (!call.ok()) return FailWith(kProgram, call.status(), roar::cli::kExitUsage);
+  // A video path that cannot be written stops before anything runs.
+  std::unique_ptr<ExecutionVideo> video;
+  if (!video_flags.path.empty()) {
+    auto opened = OpenVideo(video_flags);
+    if (!opened.ok()) return FailWith(kProgram, opened.status(), roar::cli::kExitUsage);
+    video = std::move(*opened);
+  }
   ArmOptions options;
   options.model_dir = models_dir;
   if (!push.empty()) {
@@ -91,6 +101,13 @@ int RunExec(std::span<const std::string> args) {
   if (!arm.ok()) return Fail(arm.status());
   ExecutorOptions exec_options;
   absl::Status snapshot_status;
+  if (video) {
+    video->Attach(arm->get());
+    video->SetTitle(call->ToString());
+    exec_options.on_control_step = [&](const StepProgress& progress) {
+      video->OnControlStep(progress);
+    };
+  }
   if (!snapshots.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(snapshots, ec);
@@ -136,6 +153,11 @@ int RunExec(std::span<const std::string> args) {
     auto image = (*arm)->Snapshot(CameraView{});
     if (image.ok()) snapshot_status.Update(WritePng(*image, snapshots + "/error.png"));
   }
+  absl::Status video_status;
+  if (video) {
+    video->End(report.status.ok() ? "ActionDone" : "Error");
+    video_status = video->Finish();
+  }
   double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall).count();
 
   std::cout << report.call.ToString() << ":";
@@ -161,6 +183,8 @@ int RunExec(std::span<const std::string> args) {
   if (std::string world = DescribeWorld(WorldState(**arm)); !world.empty()) {
     std::cout << "world: " << world << "\n";
   }
+  if (video && video_status.ok()) std::cout << video->Summary() << "\n";
+  if (!video_status.ok()) return FailWith(kProgram, video_status, roar::cli::kExitFailure);
   if (!WriteFile(trajectory_file, TrajectoryCsv(report)) ||
       !WriteFile(events_file, EventLogJson(report))) {
     std::cerr << "roar-robot exec: cannot write " << trajectory_file << " or " << events_file

@@ -22,6 +22,7 @@
 #include "roar/robot/exec/png.h"
 #include "roar/robot/plan_execution.h"
 #include "roar/robot/substitution.h"
+#include "video_option.h"
 
 namespace roar::robot::cli {
 namespace {
@@ -111,6 +112,7 @@ int RunRun(std::span<const std::string> args) {
   int64_t timeout_ms = 5000;
   bool json_out = false, no_record = false;
   SubstitutionOptions substitution;
+  VideoFlags video_flags;
   roar::cli::ArgParser p(
       kProgram, "--domain D --problem P --scene S [--server ADDR] [options]",
       "Plans with object substitution against the ROAR server (like `roar-robot plan --scene`),\n"
@@ -119,6 +121,8 @@ int RunRun(std::span<const std::string> args) {
       "step the affordances it relied on are recorded in ROAR as `execution` observations\n"
       "(score 1 when the step held, 0 when it failed); execution stops at the first failed\n"
       "step.\n"
+      "With --video the simulation is filmed offscreen into a video file (written whole or\n"
+      "not at all: a bad path is an input error, before anything runs).\n"
       "Exit codes: 0 every step executed, 1 no plan or a step failed, 2 usage or input error,\n"
       "3 a file was not found, 4 the server could not be reached.");
   p.Option("domain", &domain_path, "D", "the PDDL domain file (declares its affordances)")
@@ -141,6 +145,7 @@ int RunRun(std::span<const std::string> args) {
               "action library directory (default $ROAR_ACTION_LIBRARY_DIR, else built in)")
       .Option("models", &models_dir, "DIR",
               "simulation model directory (default $ROAR_MODEL_DIR, else built in)");
+  AddVideoOptions(p, &video_flags);
   if (auto code = ParseOrExit(p, args, kProgram)) return *code;
   if (domain_path.empty() || problem_path.empty() || scene_path.empty()) {
     std::cerr << kProgram << ": --domain, --problem and --scene are required\n";
@@ -157,6 +162,13 @@ int RunRun(std::span<const std::string> args) {
                 << "': expected WIDTHxHEIGHT, e.g. 320x240\n";
       return roar::cli::kExitUsage;
     }
+  }
+  // The video file is opened first: a path that cannot be written stops before anything runs.
+  std::unique_ptr<exec::ExecutionVideo> video;
+  if (!video_flags.path.empty()) {
+    auto opened = OpenVideo(video_flags);
+    if (!opened.ok()) return FailWith(kProgram, opened.status(), roar::cli::kExitUsage);
+    video = std::move(*opened);
   }
   PlanExecutionOptions options;
   options.arm.model_dir = models_dir;
@@ -216,6 +228,22 @@ int RunRun(std::span<const std::string> args) {
   exec::ArmBackend* arm = nullptr;
   size_t step_index = 0;
   absl::Status snapshot_status;
+  auto step_title = [&](size_t i) {
+    return absl::StrCat("step ", i + 1, "/", planned->plan.size(), " ",
+                        CallOf(planned->plan[i]).ToString());
+  };
+  options.on_start = [&](exec::ArmBackend& a) {
+    arm = &a;
+    if (video) {
+      video->Attach(&a);
+      video->SetTitle(step_title(0));
+    }
+  };
+  if (video) {
+    options.executor.on_control_step = [&](const exec::StepProgress& progress) {
+      video->OnControlStep(progress);
+    };
+  }
   if (!snapshots.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(snapshots, ec);
@@ -223,7 +251,6 @@ int RunRun(std::span<const std::string> args) {
       std::cerr << kProgram << ": cannot create " << snapshots << ": " << ec.message() << "\n";
       return roar::cli::kExitFailure;
     }
-    options.on_start = [&](exec::ArmBackend& a) { arm = &a; };
     options.executor.on_column = [&](const exec::ColumnObservation& c) {
       if (arm == nullptr) return;
       auto image = arm->Snapshot(view);
@@ -244,10 +271,27 @@ int RunRun(std::span<const std::string> args) {
     }
     if (!json_out) PrintStep(step_index, planned->plan.size(), s);
     ++step_index;
+    // Execution stops at the first failed step; the video ends while the arm still exists.
+    if (video && !s.report.status.ok()) {
+      video->End(absl::StrCat("failed at step ", step_index));
+    } else if (video && step_index == planned->plan.size()) {
+      video->End("done");
+    } else if (video) {
+      video->SetTitle(step_title(step_index));
+    }
   };
   auto executed = ExecutePlan(task->domain, task->affordances, planned->plan, *scene, *library,
                               &client, options);
   if (!executed.ok()) return ServerFailure(executed.status());
+  absl::Status video_status;
+  if (video) {
+    video_status = video->Finish();
+    if (video_status.ok())
+      out["video"] = {{"file", video_flags.path},
+                      {"summary", video->Summary()},
+                      {"render_seconds", video->render_seconds()},
+                      {"encode_seconds", video->encode_seconds()}};
+  }
   std::string world = exec::DescribeWorld(executed->world);
   if (json_out) {
     json steps = json::array();
@@ -290,9 +334,13 @@ int RunRun(std::span<const std::string> args) {
     std::cout << (executed->completed ? "done" : "failed") << ": " << executed->steps.size() << "/"
               << planned->plan.size() << " steps executed in " << Fixed(executed->simulated_seconds)
               << " s simulated (" << Fixed(executed->wall_seconds) << " s wall)\n";
+    if (video && video_status.ok()) std::cout << video->Summary() << "\n";
   }
   if (!snapshot_status.ok()) {
     std::cerr << kProgram << ": snapshots: " << snapshot_status.message() << "\n";
+  }
+  if (!video_status.ok()) {
+    return FailWith(kProgram, video_status, roar::cli::kExitFailure);
   }
   return executed->completed ? roar::cli::kExitOk : roar::cli::kExitFailure;
 }

@@ -255,6 +255,11 @@ class Execution {
     }
     report_.trajectory.push_back(
         {t, col_ + 1, prim_ ? prim_->name : "", hand, cmd_.position, arm_.GripperOpening(), tool});
+    if (options_.on_control_step) {
+      options_.on_control_step(
+          {t, col_ + 1, action_ != nullptr ? action_->sec.columns() : 0,
+           prim_ != nullptr ? std::string_view(prim_->name) : std::string_view()});
+    }
     if (raw == candidate_) {
       ++candidate_steps_;
     } else {

@@ -147,7 +147,7 @@ class MujocoArm final : public ArmBackend {
   std::vector<Blade> blades_;
   std::vector<char> is_blade_;     // geom id -> a blade
   std::vector<char> blade_touch_;  // body id -> a blade touched it at the last control step
-  std::unique_ptr<OffscreenRenderer> renderer_;
+  std::unique_ptr<OffscreenRenderer> renderer_, draft_renderer_;
   std::vector<char> touching_;                     // objects x objects, at the last control step
   std::array<std::vector<char>, 2> finger_touch_;  // per finger: objects it touches
   int tcp_ = -1, hand_body_ = -1;
@@ -608,10 +608,11 @@ absl::Status MujocoArm::Close(const StepMonitor& monitor, std::stop_token stop) 
 }
 
 absl::StatusOr<Image> MujocoArm::Snapshot(const CameraView& view) {
-  if (renderer_ == nullptr) {
-    ROAR_ASSIGN_OR_RETURN(renderer_, OffscreenRenderer::Create(m_));
+  std::unique_ptr<OffscreenRenderer>& renderer = view.draft ? draft_renderer_ : renderer_;
+  if (renderer == nullptr) {
+    ROAR_ASSIGN_OR_RETURN(renderer, OffscreenRenderer::Create(m_, view.draft));
   }
-  return renderer_->Render(m_, d_, view);
+  return renderer->Render(m_, d_, view);
 }
 
 const ArmRegistrar kMujocoArm("mujoco", &MujocoArm::Create);

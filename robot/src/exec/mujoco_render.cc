@@ -31,7 +31,8 @@ struct OffscreenRenderer::Gl {
   }
 };
 
-absl::StatusOr<std::unique_ptr<OffscreenRenderer>> OffscreenRenderer::Create(const mjModel* model) {
+absl::StatusOr<std::unique_ptr<OffscreenRenderer>> OffscreenRenderer::Create(const mjModel* model,
+                                                                           bool draft) {
   std::unique_ptr<OffscreenRenderer> r(new OffscreenRenderer());
   r->gl_ = std::make_unique<Gl>();
   Gl& gl = *r->gl_;
@@ -47,7 +48,18 @@ absl::StatusOr<std::unique_ptr<OffscreenRenderer>> OffscreenRenderer::Create(con
   mjv_defaultOption(&gl.option);
   mjr_defaultContext(&gl.render);
   mjv_makeScene(model, &gl.scene, 2000);
-  mjr_makeContext(model, &gl.render, mjFONTSCALE_100);
+  if (draft) {
+    // The context reads its buffers' sizes from the model: a shallow copy (the same arrays)
+    // with no multisampling and no shadow map.
+    mjModel quick = *model;
+    quick.vis.quality.offsamples = 0;
+    quick.vis.quality.shadowsize = 0;
+    mjr_makeContext(&quick, &gl.render, mjFONTSCALE_100);
+    gl.scene.flags[mjRND_SHADOW] = 0;
+    gl.scene.flags[mjRND_REFLECTION] = 0;
+  } else {
+    mjr_makeContext(model, &gl.render, mjFONTSCALE_100);
+  }
   gl.made = true;
   mjr_setBuffer(mjFB_OFFSCREEN, &gl.render);
   if (gl.render.currentBuffer != mjFB_OFFSCREEN) {

@@ -14,8 +14,10 @@ namespace roar::robot::exec {
 // sets the largest size). Owns an OSMesa context; use it from one thread at a time.
 class OffscreenRenderer {
  public:
-  // A renderer for `model`; INTERNAL when no OpenGL context can be made.
-  static absl::StatusOr<std::unique_ptr<OffscreenRenderer>> Create(const mjModel* model);
+  // A renderer for `model`; INTERNAL when no OpenGL context can be made. A draft renderer
+  // draws without shadows, reflections and multisampling (CameraView::draft).
+  static absl::StatusOr<std::unique_ptr<OffscreenRenderer>> Create(const mjModel* model,
+                                                                   bool draft = false);
   ~OffscreenRenderer();
   OffscreenRenderer(const OffscreenRenderer&) = delete;
   OffscreenRenderer& operator=(const OffscreenRenderer&) = delete;

@@ -52,13 +52,15 @@ struct Image {
 
 // Where a snapshot is taken from: a camera orbiting `lookat` (world frame) at `distance`
 // metres, `azimuth` degrees about the vertical (0: looking along +x) and `elevation` degrees
-// (negative: from above). A size of 0 takes the backend's default.
+// (negative: from above). A size of 0 takes the backend's default. A draft view leaves out
+// shadows, reflections and antialiasing: with software rendering several times faster (videos).
 struct CameraView {
   Vec3 lookat{0.55, -0.05, 0.45};
   double distance = 1.25;
   double azimuth = 205;
   double elevation = -38;
   int width = 0, height = 0;
+  bool draft = false;
 };
 
 // A force pushed on an object's centre of mass during [start, start + duration) seconds of

@@ -95,6 +95,17 @@ struct ExecutionReport {
   bool AllColumnsObserved() const;
 };
 
+// Where an execution is after a control step: what a video caption shows.
+struct StepProgress {
+  // Simulated seconds.
+  double time = 0;
+  // The SEC column being left (1-based) and the number of columns of the action's SEC.
+  int column = 0;
+  int columns = 0;
+  // The primitive running ("" between primitives).
+  std::string_view primitive;
+};
+
 // Tuning of the executor.
 struct ExecutorOptions {
   // Control steps a change of relations must persist before it counts (contact chatter).
@@ -104,6 +115,8 @@ struct ExecutorOptions {
   // Called whenever a SEC column is reached (or failed on), with the arm as it is then: where
   // snapshots are taken.
   std::function<void(const ColumnObservation&)> on_column;
+  // Called after every control step, with the arm as it is then: where videos take frames.
+  std::function<void(const StepProgress&)> on_control_step;
 };
 
 // Executes planning actions with an action library on an arm; reusable for every step of a
