@@ -3,11 +3,16 @@
 // resident memory of the process (server and clients) to show it stays flat.
 // Optionally also calls to unknown methods and a kill -9 of the postmaster
 // every so often: then it counts acknowledged observations lost and the share
-// of the time writes were available.
+// of the time writes were available. The unknown-method caller is a process
+// of its own (this program again, with --unknown-client): a gRPC client keeps
+// per-method state for every name it calls, which would otherwise show in the
+// resident memory sampled here as if it were the server's.
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 #include <signal.h>
+#include <spawn.h>
 #include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <future>
@@ -15,6 +20,7 @@
 #include <optional>
 #include <pqxx/pqxx>
 #include <set>
+#include <sstream>
 
 #include <algorithm>
 #include <atomic>
@@ -51,6 +57,33 @@ v1::Observation Obs(int object, int column, double score) {
   return o;
 }
 
+// Calls `qps` unknown methods a second, each with a new name, for `seconds`;
+// prints "CALLS UNEXPECTED" (answers other than UNIMPLEMENTED).
+int UnknownClient(const std::string& address, int qps, double seconds) {
+  auto channel = grpc::CreateChannel(address, grpc::InsecureChannelCredentials());
+  grpc::GenericStub stub(channel);
+  auto period = std::chrono::duration<double>(1.0 / qps);
+  auto next = Clock::now();
+  const auto end = next + std::chrono::duration_cast<Clock::duration>(
+                              std::chrono::duration<double>(seconds));
+  uint64_t calls = 0, unexpected = 0;
+  for (uint64_t i = 0; Clock::now() < end; ++i) {
+    std::this_thread::sleep_until(next);
+    next += std::chrono::duration_cast<Clock::duration>(period);
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    grpc::Slice empty("");  // an empty message (a ByteBuffer needs one slice)
+    grpc::ByteBuffer request(&empty, 1), response;
+    std::promise<grpc::Status> done;
+    stub.UnaryCall(&context, "/roar.v1.NoSuchService/Method" + std::to_string(i), {}, &request,
+                   &response, [&](grpc::Status st) { done.set_value(st); });
+    ++calls;
+    if (done.get_future().get().error_code() != grpc::StatusCode::UNIMPLEMENTED) ++unexpected;
+  }
+  std::cout << calls << " " << unexpected << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -65,6 +98,7 @@ int main(int argc, char** argv) {
   bool keep_data = false;
   double kill_every = 0;
   int unknown_qps = 0;
+  std::string unknown_client;
   roar::cli::ArgParser args(
       "roar-bench-soak", "[options]",
       "Mixed load for a while: GetAffordances and FindSubstitutes at --read-qps (open loop) and\n"
@@ -80,11 +114,15 @@ int main(int argc, char** argv) {
       .Option("kill-postmaster-every", &kill_every, "S",
               "kill -9 the embedded postmaster every S seconds (0: never); the server restarts it")
       .Option("unknown-method-qps", &unknown_qps, "N",
-              "calls per second to unknown methods, each with a new name (metrics on)")
+              "calls per second to unknown methods, each with a new name (metrics on), from a "
+              "process of their own")
+      .Option("unknown-client", &unknown_client, "ADDR",
+              "only call unknown methods of the server at ADDR (the soak runs itself so)")
       .Flag("learn", &learn, "with the server's background learning on (default: off)")
       .Flag("keep-data", &keep_data, "keep the data directory (and its postgres.log) at the end")
       .Flag("json", &json, "print the summary as JSON");
   if (auto exit_code = args.ParseMain(argc, argv)) return *exit_code;
+  if (!unknown_client.empty()) return UnknownClient(unknown_client, std::max(1, unknown_qps), seconds);
   std::filesystem::remove_all(data_dir);
   roar::server::ServerOptions options;
   options.listen = "127.0.0.1:0";
@@ -199,25 +237,42 @@ int main(int argc, char** argv) {
   });
   if (unknown_qps > 0) {
     threads.emplace_back([&] {
-      auto channel = grpc::CreateChannel(address, grpc::InsecureChannelCredentials());
-      grpc::GenericStub stub(channel);
-      auto period = std::chrono::duration<double>(1.0 / unknown_qps);
-      auto next = Clock::now();
-      for (uint64_t i = 0; Clock::now() < end; ++i) {
-        std::this_thread::sleep_until(next);
-        next += std::chrono::duration_cast<Clock::duration>(period);
-        grpc::ClientContext context;
-        context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
-        grpc::Slice empty("");  // an empty message (a ByteBuffer needs one slice)
-        grpc::ByteBuffer request(&empty, 1), response;
-        std::promise<grpc::Status> done;
-        stub.UnaryCall(&context, "/roar.v1.NoSuchService/Method" + std::to_string(i), {},
-                       &request, &response, [&](grpc::Status st) { done.set_value(st); });
-        ++unknown_calls;
-        if (done.get_future().get().error_code() != grpc::StatusCode::UNIMPLEMENTED) {
-          ++unknown_unexpected;
-        }
+      int out[2];
+      if (::pipe(out) != 0) {
+        ++unknown_unexpected;
+        return;
       }
+      posix_spawn_file_actions_t actions;
+      posix_spawn_file_actions_init(&actions);
+      posix_spawn_file_actions_adddup2(&actions, out[1], STDOUT_FILENO);
+      posix_spawn_file_actions_addclose(&actions, out[0]);
+      const std::string qps = std::to_string(unknown_qps), secs = std::to_string(seconds);
+      std::vector<std::string> words = {"roar-bench-soak",      "--unknown-client", address,
+                                        "--unknown-method-qps", qps,                "--seconds",
+                                        secs};
+      std::vector<char*> argv_child;
+      for (auto& w : words) argv_child.push_back(w.data());
+      argv_child.push_back(nullptr);
+      pid_t child = 0;
+      const int spawned =
+          ::posix_spawn(&child, "/proc/self/exe", &actions, nullptr, argv_child.data(), environ);
+      posix_spawn_file_actions_destroy(&actions);
+      ::close(out[1]);
+      std::string text;
+      char buf[256];
+      for (ssize_t n; (n = ::read(out[0], buf, sizeof buf)) > 0;) text.append(buf, n);
+      ::close(out[0]);
+      int status = 0;
+      if (spawned == 0) ::waitpid(child, &status, 0);
+      uint64_t calls = 0, unexpected = 0;
+      std::istringstream in(text);
+      if (spawned != 0 || !(in >> calls >> unexpected)) {
+        std::cerr << "the unknown-method client failed\n";
+        ++unknown_unexpected;
+        return;
+      }
+      unknown_calls = calls;
+      unknown_unexpected += unexpected;
     });
   }
   if (kill_every > 0) {

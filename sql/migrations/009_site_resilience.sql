@@ -96,18 +96,22 @@ SELECT c.offered_site, c.name AS offered_name, c.action AS offered_action,
  WHERE (p.action, p.role, p.name) IS DISTINCT FROM (c.action, c.role, c.name);
 
 -- Subscriptions of sites made before this migration: off with
--- disable_on_error, and on again if it stopped them (a row that really
--- cannot be applied is stopped again by roar-server, with its error).
+-- disable_on_error, and on again if it stopped them: a disabled one that has
+-- met errors (one disabled by hand without any stays disabled; a row that
+-- really cannot be applied is stopped again by roar-server, with its error).
 DO $subs$
 DECLARE
   s record;
 BEGIN
-  FOR s IN SELECT subname, subenabled FROM pg_subscription
-            WHERE subname LIKE 'roar_peer_%' AND subdisableonerr
-              AND subdbid = (SELECT oid FROM pg_database WHERE datname = current_database())
+  FOR s IN SELECT p.subname, p.subenabled,
+                  coalesce(st.apply_error_count + st.sync_error_count, 0) > 0 AS errors
+             FROM pg_subscription p
+             LEFT JOIN pg_stat_subscription_stats st ON st.subid = p.oid
+            WHERE p.subname LIKE 'roar_peer_%' AND p.subdisableonerr
+              AND p.subdbid = (SELECT oid FROM pg_database WHERE datname = current_database())
   LOOP
     EXECUTE format('ALTER SUBSCRIPTION %I SET (disable_on_error = false)', s.subname);
-    IF NOT s.subenabled THEN
+    IF NOT s.subenabled AND s.errors THEN
       EXECUTE format('ALTER SUBSCRIPTION %I ENABLE', s.subname);
     END IF;
   END LOOP;

@@ -17,7 +17,8 @@ from roar.client import Client, Watch
 from roar.types import (Affordance, Affordances, Cell, CellScore, Change, ChangeKind,
                         CreatedToken, Evidence, Features, ImportResult, Job, JobState, Model,
                         ObjectMatch, Objects, Observation, ObservationKey, ObserveResult,
-                        Predicate, PredicateDefinition, PredicateEvidence, Provenance,
+                        Predicate, PredicateConflict, PredicateDefinition, PredicateEvidence,
+                        Provenance,
                         Rejection, ReliabilityBin, Site, SiteRemoval, Sites, Source,
                         Substitutes, Token, TokenRole)
 
@@ -31,7 +32,8 @@ __all__ = [
     "Unknown",
     "Affordance", "Affordances", "Cell", "CellScore", "Change", "ChangeKind", "CreatedToken",
     "Evidence", "Features", "ImportResult", "Job", "JobState", "Model", "ObjectMatch", "Objects",
-    "Observation", "ObservationKey", "ObserveResult", "Predicate", "PredicateDefinition",
+    "Observation", "ObservationKey", "ObserveResult", "Predicate", "PredicateConflict",
+    "PredicateDefinition",
     "PredicateEvidence", "Provenance", "Rejection", "ReliabilityBin", "Site", "SiteRemoval",
     "Sites", "Source", "Substitutes", "Token", "TokenRole",
 ]

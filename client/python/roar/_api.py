@@ -150,8 +150,14 @@ class Sites:
         return self._api._drive(_ops.remove_site(name))
 
     def list(self) -> t.Sites:
-        """This site's name and every peer with the state of its subscription."""
+        """This site's name, every peer with the state of its subscription, warnings (sites
+        held but not subscribed to) and predicate conflicts."""
         return self._api._drive(_ops.list_sites())
+
+    def resume(self, name: str) -> t.Site:
+        """Restarts a subscription that stopped on a row it could not apply (or was disabled
+        by hand), once the cause is fixed."""
+        return self._api._drive(_ops.resume_site(name))
 
 
 class Tokens:

@@ -197,11 +197,15 @@ def site(msg: sites_pb2.Site) -> t.Site:
                   lag_bytes=msg.lag_bytes,
                   seconds_since_last_message=msg.seconds_since_last_message,
                   apply_errors=msg.apply_errors, sync_errors=msg.sync_errors,
-                  last_error=msg.last_error, slot=msg.slot)
+                  last_error=msg.last_error, slot=msg.slot, stop_error=msg.stop_error,
+                  resume_command=msg.resume_command, resume_sql=msg.resume_sql)
 
 
 def sites(msg: sites_pb2.ListSitesResponse) -> t.Sites:
-    return t.Sites(site=msg.site, sites=[site(s) for s in msg.sites])
+    return t.Sites(site=msg.site, sites=[site(s) for s in msg.sites],
+                   warnings=list(msg.warnings),
+                   conflicts=[t.PredicateConflict(held=c.held, offered=c.offered,
+                                                  seen_at=c.seen_at) for c in msg.conflicts])
 
 
 def token(msg: tokens_pb2.Token) -> t.Token:

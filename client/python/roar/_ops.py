@@ -31,6 +31,8 @@ class Call:
     method: str
     request: Any
     retry: bool = True
+    # Seconds for each attempt when the call needs more than the client's timeout.
+    timeout: Optional[float] = None
 
 
 @dataclasses.dataclass
@@ -374,17 +376,29 @@ def rollback() -> Op:
     return conv.model((yield Call("learner", "RollbackModel", learner_pb2.RollbackModelRequest())))
 
 
+# Site administration waits on the peer (a replication slot waits for the peer's open
+# transactions): 60 s, as the C++ client and the CLI give it.
+ADMIN_TIMEOUT = 60.0
+
+
 def add_site(name: str, dsn: str) -> Op:
-    return conv.site((yield Call("sites", "AddSite", sites_pb2.AddSiteRequest(name=name, dsn=dsn))))
+    return conv.site((yield Call("sites", "AddSite", sites_pb2.AddSiteRequest(name=name, dsn=dsn),
+                                 timeout=ADMIN_TIMEOUT)))
 
 
 def remove_site(name: str) -> Op:
-    resp = yield Call("sites", "RemoveSite", sites_pb2.RemoveSiteRequest(name=name))
+    resp = yield Call("sites", "RemoveSite", sites_pb2.RemoveSiteRequest(name=name),
+                      timeout=ADMIN_TIMEOUT)
     return t.SiteRemoval(resp.slot_dropped, resp.slot)
 
 
 def list_sites() -> Op:
     return conv.sites((yield Call("sites", "ListSites", sites_pb2.ListSitesRequest())))
+
+
+def resume_site(name: str) -> Op:
+    return conv.site((yield Call("sites", "ResumeSite", sites_pb2.ResumeSiteRequest(name=name),
+                                 timeout=ADMIN_TIMEOUT)))
 
 
 def create_token(name: str, role: Any) -> Op:

@@ -100,7 +100,8 @@ class Client(Api):
         backoff = s.initial_backoff
         for attempt in range(1, attempts + 1):
             try:
-                return await method(call.request, timeout=s.timeout, metadata=s.metadata)
+                return await method(call.request, timeout=max(s.timeout, call.timeout or 0),
+                                    metadata=s.metadata)
             except grpc.RpcError as e:
                 if e.code() != grpc.StatusCode.UNAVAILABLE or attempt >= attempts:
                     raise from_rpc_error(e, call.method, s.address) from None

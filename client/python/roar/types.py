@@ -316,13 +316,27 @@ class Site(Record):
     sync_errors: int
     last_error: str
     slot: str
+    # State "stopped": the error of the row that could not be applied, and how to resume.
+    stop_error: str = ""
+    resume_command: str = ""
+    resume_sql: str = ""
+
+
+@dataclasses.dataclass(frozen=True)
+class PredicateConflict(Record):
+    """A peer's definition of a predicate this site did not take (it serves ``held``)."""
+    held: str
+    offered: str
+    seen_at: str
 
 
 @dataclasses.dataclass(frozen=True)
 class Sites(Record):
-    """This site's name and its peers."""
+    """This site's name, its peers, warnings and predicate conflicts."""
     site: str
     sites: List[Site]
+    warnings: List[str] = dataclasses.field(default_factory=list)
+    conflicts: List[PredicateConflict] = dataclasses.field(default_factory=list)
 
 
 @dataclasses.dataclass(frozen=True)

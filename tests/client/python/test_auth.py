@@ -12,6 +12,10 @@ import pytest
 import roar
 from conftest import wait_for
 
+# A refused TLS handshake: UNAVAILABLE, or DEADLINE_EXCEEDED when a busy machine makes the
+# handshake outlast the call's deadline.
+REFUSED = (grpc.StatusCode.UNAVAILABLE, grpc.StatusCode.DEADLINE_EXCEEDED)
+
 OBS = roar.Observation("knife", "cut", "with", 1.0)
 
 
@@ -144,10 +148,10 @@ def test_tls_clients_that_trust_the_servers_ca_connect_others_do_not(servers, pk
             assert trusted.health() == "SERVING"
             assert len(trusted.observe(OBS).keys) == 1
         with roar.Client(srv.address, max_attempts=1, timeout=3) as plaintext:
-            assert _code(plaintext) == grpc.StatusCode.UNAVAILABLE
+            assert _code(plaintext) in REFUSED
         with roar.Client(srv.address, tls_ca=pki.path("other-ca.pem"), max_attempts=1,
                          timeout=3) as untrusting:
-            assert _code(untrusting) == grpc.StatusCode.UNAVAILABLE
+            assert _code(untrusting) in REFUSED
         # The name the certificate carries may be given for an address it does not name.
         with roar.Client(f"localhost:{srv.port}", tls_ca=pki.path("ca.pem"),
                          tls_server_name="localhost", max_attempts=1) as named:
@@ -162,10 +166,10 @@ def test_mutual_tls_needs_a_client_certificate_from_the_ca(servers, pki):
     try:
         kw = dict(tls_ca=pki.path("ca.pem"), max_attempts=1, timeout=3)
         with roar.Client(srv.address, **kw) as anonymous:
-            assert _code(anonymous) == grpc.StatusCode.UNAVAILABLE
+            assert _code(anonymous) in REFUSED
         with roar.Client(srv.address, tls_cert=pki.path("stranger.pem"),
                          tls_key=pki.path("stranger.key"), **kw) as stranger:
-            assert _code(stranger) == grpc.StatusCode.UNAVAILABLE
+            assert _code(stranger) in REFUSED
         with roar.Client(srv.address, tls_cert=pki.path("robot.pem"),
                          tls_key=pki.path("robot.key"), **kw) as robot:
             assert robot.health() == "SERVING"

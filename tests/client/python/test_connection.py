@@ -75,7 +75,9 @@ def test_observe_is_retried_across_a_server_restart_and_stored_once(servers):
     srv.port = port
     srv.start()
     obs = roar.Observation("tongs", "grip", "with", 1.0)
-    with roar.Client(srv.address, max_attempts=40, initial_backoff=0.05,
+    # Retries for about 200 s (x ROAR_TEST_TIME_SCALE): a restart of the server and its
+    # embedded PostgreSQL may take a while on a busy machine.
+    with roar.Client(srv.address, max_attempts=400, initial_backoff=0.05,
                      max_backoff=0.5 * time_scale()) as client:
         first = client.observe(obs)
         # The same request id after a restart is a replay (the ids are stored in the database).

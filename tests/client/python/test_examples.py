@@ -4,6 +4,7 @@ training and promoting a model."""
 from __future__ import annotations
 
 import os
+import select
 import subprocess
 import sys
 
@@ -50,6 +51,9 @@ def test_follow_changes_prints_new_evidence_as_it_arrives(server):
                                  "1"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                 text=True)
     try:
+        # Bounded: an example that never prints fails here, not at CTest's timeout.
+        readable, _, _ = select.select([follower.stdout], [], [], 60 * time_scale())
+        assert readable, "follow_changes.py printed nothing"
         hello = follower.stdout.readline()
         assert "watching from revision" in hello, follower.stderr.read()
         with roar.Client(server.address) as c:

@@ -68,8 +68,11 @@ def test_sites_of_a_server_without_peers(learning):
     with roar.Client(learning.address) as c:
         sites = c.sites.list()
         assert sites.site and sites.sites == []
+        assert sites.warnings == [] and sites.conflicts == []
         with pytest.raises(roar.NotFound):
             c.sites.remove("nowhere")
+        with pytest.raises(roar.NotFound):
+            c.sites.resume("nowhere")
         with pytest.raises(roar.RoarError) as e:
             c.sites.add("peer", "not a connection string")
         assert e.value.code.name in ("INVALID_ARGUMENT", "UNAVAILABLE", "FAILED_PRECONDITION")

@@ -141,10 +141,10 @@ def test_watch_follows_changes_live_and_resumes_from_a_revision(client):
                     return
         reader = threading.Thread(target=follow)
         reader.start()
-        assert ready.wait(30), "the HELLO message"
+        assert ready.wait(30 * time_scale()), "the HELLO message"
         assert seen[0].kind is roar.ChangeKind.HELLO and seen[0].revision > 0
         client.observe(roar.Observation("sieve", "strain", "with", 1.0, predicate="strainWith"))
-        reader.join(30)
+        reader.join(30 * time_scale())
         assert not reader.is_alive()
     facts = seen[-1]
     assert facts.object == "sieve"
