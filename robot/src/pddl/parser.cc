@@ -6,8 +6,10 @@
 #include <cctype>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <sstream>
+#include <string_view>
 
 #include "absl/strings/str_cat.h"
 #include "roar/common/status.h"
@@ -142,6 +144,71 @@ class Interpreter {
   absl::Status Unsupported(const SExpr& at, const std::string& what) const {
     return absl::UnimplementedError(
         absl::StrCat(file_, ":", at.line, ":", at.column, ": ", what, " is not supported"));
+  }
+  // Checks the entries of a `(:requirements ...)` section: each must be a
+  // requirement the planner implements. Ones PDDL defines that it does not
+  // implement are UNIMPLEMENTED, names PDDL does not know INVALID_ARGUMENT;
+  // both name the requirement, the file and its line and column.
+  absl::Status CheckRequirements(const SExpr& s, std::vector<std::string>* out) const {
+    static constexpr std::string_view kSupported[] = {
+        ":strips",
+        ":typing",
+        ":negative-preconditions",
+        ":disjunctive-preconditions",
+        ":equality",
+        ":existential-preconditions",
+        ":universal-preconditions",
+        ":quantified-preconditions",
+        ":conditional-effects",
+        ":adl",
+        ":action-costs",
+    };
+    // Defined by PDDL 1.2-3.1 (or by the probabilistic and multi-agent
+    // variants), but not implemented here.
+    static constexpr std::string_view kUnsupported[] = {
+        ":numeric-fluents",
+        ":fluents",
+        ":object-fluents",
+        ":durative-actions",
+        ":duration-inequalities",
+        ":continuous-effects",
+        ":derived-predicates",
+        ":timed-initial-literals",
+        ":preferences",
+        ":constraints",
+        ":domain-axioms",
+        ":safety-constraints",
+        ":expression-evaluation",
+        ":open-world",
+        ":true-negation",
+        ":ucpop",
+        ":time",
+        ":non-deterministic",
+        ":probabilistic-effects",
+        ":rewards",
+        ":multi-agent",
+        ":unfactored-privacy",
+        ":factored-privacy",
+    };
+    auto listed = [](const auto& names, const std::string& r) {
+      return std::find(std::begin(names), std::end(names), r) != std::end(names);
+    };
+    for (size_t k = 1; k < s.items.size(); ++k) {
+      const SExpr& e = s.items[k];
+      if (e.is_list || e.text.size() < 2 || e.text[0] != ':') {
+        return Expected(e, "a requirement ':name'");
+      }
+      if (listed(kUnsupported, e.text)) {
+        return Unsupported(e, absl::StrCat("the requirement '", e.text, "'"));
+      }
+      if (!listed(kSupported, e.text)) {
+        std::string known;
+        for (std::string_view r : kSupported) (known += known.empty() ? "" : " ") += r;
+        return Err(e, absl::StrCat("unknown requirement '", e.text, "' (supported: ", known, ")"));
+      }
+      if (out) out->push_back(e.text);
+    }
+    return absl::OkStatus();
   }
   static bool IsKeyword(const SExpr& e, std::string_view kw) { return !e.is_list && e.text == kw; }
   static bool IsName(const SExpr& e) {
@@ -369,12 +436,7 @@ class DomainInterpreter : public Interpreter {
       }
       const std::string& kw = s.items[0].text;
       if (kw == ":requirements") {
-        for (size_t k = 1; k < s.items.size(); ++k) {
-          if (s.items[k].is_list || s.items[k].text.empty() || s.items[k].text[0] != ':') {
-            return Expected(s.items[k], "a requirement ':name'");
-          }
-          d_.requirements.push_back(s.items[k].text);
-        }
+        ROAR_RETURN_IF_ERROR(CheckRequirements(s, &d_.requirements));
       } else if (kw == ":types") {
         ROAR_RETURN_IF_ERROR(Types(s));
       } else if (kw == ":constants") {
@@ -678,7 +740,9 @@ class ProblemInterpreter : public Interpreter {
         if (s.items.size() != 2 || !IsName(s.items[1])) return Expected(s, "'(:domain NAME)'");
         p_.domain_name = s.items[1].text;
       } else if (kw == ":requirements") {
-        // Problems may repeat requirements; the domain's count.
+        // Problems may repeat requirements; the domain's count, but the
+        // problem's must be ones the planner implements too.
+        ROAR_RETURN_IF_ERROR(CheckRequirements(s, nullptr));
       } else if (kw == ":objects") {
         ROAR_ASSIGN_OR_RETURN(auto entries, TypedList(s, 1, IsName, "an object name"));
         for (auto& [e, t] : entries) {

@@ -76,6 +76,24 @@ TEST(PlanCommand, ExitCodesForNoPlanBadInputAndMissingFiles) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find(bad.string() + ":3:18: undefined object 'c9'"), std::string::npos) << r.err;
 
+  auto fluents = dir.path() / "fluents-domain.pddl";
+  Write(fluents,
+        "(define (domain fuel)\n  (:requirements :strips :fluents)\n  (:predicates (p)))\n");
+  r = RunCommand(
+      {ROAR_ROBOT_BINARY, "plan", "--domain", fluents.string(), "--problem", bad.string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(fluents.string() + ":2:26: the requirement ':fluents' is not supported"),
+            std::string::npos)
+      << r.err;
+  auto made_up = dir.path() / "made-up-domain.pddl";
+  Write(made_up, "(define (domain m)\n  (:requirements :foo-bar)\n  (:predicates (p)))\n");
+  r = RunCommand(
+      {ROAR_ROBOT_BINARY, "plan", "--domain", made_up.string(), "--problem", bad.string()});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(made_up.string() + ":2:18: unknown requirement ':foo-bar'"),
+            std::string::npos)
+      << r.err;
+
   r = RunCommand(
       {ROAR_ROBOT_BINARY, "plan", "--domain", "/nonexistent/d.pddl", "--problem", bad.string()});
   EXPECT_EQ(r.exit_code, 3) << r.err;

@@ -2,6 +2,7 @@
 // errors that name file, line and column.
 #include "roar/robot/pddl/parser.h"
 
+#include "absl/strings/str_cat.h"
 #include "test_util.h"
 
 namespace roar::robot::pddl {
@@ -147,6 +148,16 @@ INSTANTIATE_TEST_SUITE_P(
                  nullptr, "bad.pddl:4:15:", "undefined constant 'k'"},
         BadInput{"bad section", "(define (domain d)\n (:predicate (p)))", nullptr,
                  "bad.pddl:2:3:", "expected ':requirements', ':types'"},
+        BadInput{"unknown requirement",
+                 "(define (domain d)\n (:requirements :strips\n   :foo-bar)\n (:predicates (p)))",
+                 nullptr, "bad.pddl:3:4:", "unknown requirement ':foo-bar' (supported: :strips"},
+        BadInput{"requirement not a keyword",
+                 "(define (domain d)\n (:requirements strips)\n (:predicates (p)))", nullptr,
+                 "bad.pddl:2:17:", "expected a requirement ':name', found 'strips'"},
+        BadInput{"unknown requirement in problem", nullptr,
+                 "(define (problem p) (:domain d)\n (:requirements :typing :Made-Up)\n"
+                 " (:objects b1 - block)\n (:init (clear b1))\n (:goal (clear b1)))",
+                 "bad-p.pddl:2:25:", "unknown requirement ':made-up'"},
         BadInput{"missing type after dash", "(define (domain d)\n (:types a -))", nullptr,
                  "bad.pddl:2:13:", "expected a type after '-'"},
         BadInput{"effect in precondition",
@@ -193,6 +204,47 @@ TEST(PddlParser, UnsupportedConstructsAreUnimplementedErrorsWithALocation) {
            "t.pddl")
            .status();
   EXPECT_EQ(st.code(), absl::StatusCode::kUnimplemented) << st;
+}
+
+TEST(PddlParser, UnsupportedRequirementsAreUnimplementedErrorsNamingThemAndTheirLine) {
+  for (const char* req :
+       {":fluents", ":numeric-fluents", ":durative-actions", ":derived-predicates",
+        ":timed-initial-literals", ":preferences", ":constraints", ":object-fluents"}) {
+    SCOPED_TRACE(req);
+    std::string domain = absl::StrCat("(define (domain d)\n (:requirements :strips :typing\n  ",
+                                      req, ")\n (:predicates (p)))");
+    auto st = ParseDomain(domain, "t.pddl").status();
+    EXPECT_EQ(st.code(), absl::StatusCode::kUnimplemented) << st;
+    EXPECT_EQ(std::string(st.message()),
+              absl::StrCat("t.pddl:3:3: the requirement '", req, "' is not supported"));
+  }
+  auto d = ParseDomain(kGoodDomain, "good.pddl");
+  ROAR_ASSERT_OK(d);
+  auto st = ParseProblem(
+                "(define (problem p) (:domain d)\n (:requirements :strips :NUMERIC-FLUENTS)\n"
+                " (:objects b1 - block)\n (:init (clear b1))\n (:goal (clear b1)))",
+                "p.pddl", *d)
+                .status();
+  EXPECT_EQ(st.code(), absl::StatusCode::kUnimplemented) << st;
+  EXPECT_EQ(std::string(st.message()),
+            "p.pddl:2:25: the requirement ':numeric-fluents' is not supported");
+}
+
+TEST(PddlParser, EverySupportedRequirementIsAcceptedAndRecorded) {
+  auto d = ParseDomain(
+      "(define (domain d)\n (:requirements :strips :typing :negative-preconditions\n"
+      "  :disjunctive-preconditions :equality :existential-preconditions\n"
+      "  :universal-preconditions :quantified-preconditions :conditional-effects :ADL\n"
+      "  :action-costs)\n (:predicates (p)))",
+      "t.pddl");
+  ROAR_ASSERT_OK(d);
+  EXPECT_EQ(d->requirements.size(), 11u);
+  EXPECT_TRUE(d->HasRequirement(":adl"));
+  EXPECT_TRUE(d->HasRequirement(":action-costs"));
+  ROAR_ASSERT_OK(
+      ParseProblem("(define (problem p) (:domain d)\n (:requirements :strips :adl)\n"
+                   " (:init (p))\n (:goal (p)))",
+                   "p.pddl", *d));
 }
 
 TEST(PddlParser, MissingFilesAreNotFound) {
