@@ -103,4 +103,48 @@ std::string LogisticsProblem(int cities, int locations, int airplanes, int packa
   return s + ")))\n";
 }
 
+std::string ChildsnackProblem(int children, int trays, uint32_t seed) {
+  std::mt19937 rng(seed);
+  const int sandwiches = (children * 13 + 9) / 10;
+  const int allergic = children * 4 / 10;
+  auto name = [](const char* kind, int i) { return kind + std::to_string(i + 1); };
+  auto list = [&](const char* kind, int n, const char* type) {
+    std::string out = "\n   ";
+    for (int i = 0; i < n; ++i) out += " " + name(kind, i);
+    return out + " - " + type;
+  };
+  // Which portions are gluten-free and which children are allergic.
+  auto pick = [&](int n, int k) {
+    std::vector<int> order(n);
+    for (int i = 0; i < n; ++i) order[i] = i;
+    std::shuffle(order.begin(), order.end(), rng);
+    order.resize(k);
+    return order;
+  };
+  std::string s = "(define (problem childsnack-" + std::to_string(children) + "-" +
+                  std::to_string(seed) + ")\n  (:domain child-snack)\n  (:objects" +
+                  list("child", children, "child") + list("bread", children, "bread-portion") +
+                  list("content", children, "content-portion") + list("tray", trays, "tray") +
+                  list("table", 3, "place") + list("sandw", sandwiches, "sandwich") + ")\n  (:init";
+  for (int t = 0; t < trays; ++t) s += " (at " + name("tray", t) + " kitchen)";
+  for (int i = 0; i < children; ++i) {
+    s += " (at_kitchen_bread " + name("bread", i) + ") (at_kitchen_content " + name("content", i) +
+         ")";
+  }
+  for (int b : pick(children, allergic)) s += " (no_gluten_bread " + name("bread", b) + ")";
+  for (int c : pick(children, allergic)) s += " (no_gluten_content " + name("content", c) + ")";
+  std::vector<bool> is_allergic(children, false);
+  for (int c : pick(children, allergic)) is_allergic[c] = true;
+  std::uniform_int_distribution<int> table(0, 2);
+  for (int c = 0; c < children; ++c) {
+    s += std::string(is_allergic[c] ? " (allergic_gluten " : " (not_allergic_gluten ") +
+         name("child", c) + ") (waiting " + name("child", c) + " " + name("table", table(rng)) +
+         ")";
+  }
+  for (int i = 0; i < sandwiches; ++i) s += " (notexist " + name("sandw", i) + ")";
+  s += ")\n  (:goal (and";
+  for (int c = 0; c < children; ++c) s += " (served " + name("child", c) + ")";
+  return s + ")))\n";
+}
+
 }  // namespace roar::robot::pddl::testing

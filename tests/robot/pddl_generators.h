@@ -1,5 +1,5 @@
 // Generators of PDDL problems of growing size (blocksworld, gripper,
-// logistics) for the planner's tests and benchmarks; the domains are the
+// logistics, childsnack) for the planner's tests and benchmarks; the domains are the
 // files in tests/data/pddl/.
 #pragma once
 
@@ -19,5 +19,11 @@ std::string GripperProblem(int balls);
 // truck per city, `airplanes` airplanes, `packages` packages with random
 // start and goal places (logistics-domain.pddl).
 std::string LogisticsProblem(int cities, int locations, int airplanes, int packages, uint32_t seed);
+
+// `children` children waiting at 3 tables, 40 % of them allergic to gluten,
+// one bread and one content portion per child (gluten-free ones for the
+// allergic), 1.3 sandwiches per child and `trays` trays in the kitchen, as
+// the IPC 2014 generator makes them (ipc/childsnack-domain.pddl).
+std::string ChildsnackProblem(int children, int trays, uint32_t seed);
 
 }  // namespace roar::robot::pddl::testing
