@@ -8,6 +8,8 @@ set(ROAR_ROBOT_PLANNING_SOURCES
   src/pddl/gbfs_search.cc
   src/pddl/grounding.cc
   src/pddl/hmax_heuristic.cc
+  src/pddl/lama_search.cc
+  src/pddl/landmarks.cc
   src/pddl/limits.cc
   src/pddl/lmcut_heuristic.cc
   src/pddl/normalize.cc

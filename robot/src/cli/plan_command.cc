@@ -207,7 +207,7 @@ int RunPlan(std::span<const std::string> args) {
   std::string scene_path, server = "127.0.0.1:50051";
   int64_t timeout_ms = 5000;
   SubstitutionOptions substitution;
-  double time_limit = 0, memory_mb = 0;
+  double time_limit = 0, memory_mb = 0, anytime = 10;
   int64_t max_expansions = -1;
   bool json = false;
   std::string searches, heuristics;
@@ -228,9 +228,12 @@ int RunPlan(std::span<const std::string> args) {
   p.Option("domain", &domain_path, "D", "the PDDL domain file")
       .Option("problem", &problem_path, "P", "the PDDL problem file")
       .Option("plan-out", &plan_out, "FILE", "write the plan here (default: print it)")
-      .Option("search", &search, "NAME", "the search algorithm (gbfs-ff, astar, ...)")
+      .Option("search", &search, "NAME", "the search algorithm (gbfs-ff, lama, astar, ...)")
       .Option("heuristic", &heuristic, "NAME", "the heuristic (default: the search's own)")
       .Option("time-limit", &time_limit, "S", "seconds for parse, ground and search (0: none)")
+      .Option("anytime", &anytime, "S",
+              "with --search lama: seconds to improve the first plan (default 10; it stops "
+              "earlier when the plan is proven optimal, and at the time limit)")
       .Option("max-expansions", &max_expansions, "N", "expansion budget (-1: none)")
       .Option("memory-limit", &memory_mb, "MB", "search memory limit in MiB (0: none)")
       .Flag("json", &json, "print the result as one JSON object")
@@ -248,13 +251,14 @@ int RunPlan(std::span<const std::string> args) {
     std::cerr << "roar-robot plan: --domain and --problem are required\n";
     return roar::cli::kExitUsage;
   }
-  if (time_limit < 0 || memory_mb < 0) {
+  if (time_limit < 0 || memory_mb < 0 || anytime < 0) {
     std::cerr << "roar-robot plan: limits must not be negative\n";
     return roar::cli::kExitUsage;
   }
   PlannerOptions options;
   options.search = search;
   options.heuristic = heuristic;
+  options.anytime_seconds = anytime;
   if (time_limit > 0) options.limits.time_seconds = time_limit;
   options.limits.max_expansions = max_expansions;
   if (memory_mb > 0) options.limits.max_memory_bytes = static_cast<int64_t>(memory_mb * 1048576.0);
@@ -289,7 +293,13 @@ int RunPlan(std::span<const std::string> args) {
       << ",\"bytes_per_state\":" << s.bytes_per_state << ",\"initial_h\":" << s.initial_h
       << ",\"parse_seconds\":" << r.parse_seconds << ",\"ground_seconds\":" << r.ground_seconds
       << ",\"search_seconds\":" << r.search_seconds << ",\"total_seconds\":" << r.total_seconds
-      << ",\"plan\":[";
+      << ",\"proved_optimal\":" << (s.proved_optimal ? "true" : "false");
+    if (s.first_cost >= 0) {
+      o << ",\"first_cost\":" << s.first_cost << ",\"first_length\":" << s.first_length
+        << ",\"first_seconds\":" << s.first_seconds << ",\"first_expanded\":" << s.first_expanded
+        << ",\"improvements\":" << s.improvements;
+    }
+    o << ",\"plan\":[";
     for (size_t i = 0; i < r.plan.size(); ++i)
       o << (i ? "," : "") << JsonString(r.plan[i].ToString());
     o << "]}\n";
@@ -301,6 +311,12 @@ int RunPlan(std::span<const std::string> args) {
                 << (r.unit_cost ? " (unit cost)" : " (general cost)") << "\n";
     } else {
       std::cout << "no plan: " << SearchStatusName(r.status) << "\n";
+    }
+    if (s.first_cost >= 0) {
+      std::cout << "first plan: length " << s.first_length << ", cost " << s.first_cost << " after "
+                << s.first_expanded << " expansions, " << Seconds(s.first_seconds) << " s; "
+                << s.improvements << " cheaper plan" << (s.improvements == 1 ? "" : "s") << " since"
+                << (s.proved_optimal ? "; proven optimal" : "") << "\n";
     }
     std::cout << "task: " << r.num_facts << " facts, " << r.num_operators << " operators\n"
               << "search: " << s.expanded << " expanded, " << s.generated << " generated, "

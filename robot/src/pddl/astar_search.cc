@@ -70,6 +70,7 @@ class AstarSearch final : public SearchEngine {
       registry.Unpack(e.id, state.data());
       if (IsGoal(task, state.data())) {
         result.plan = ExtractPlan(task, registry, successors, e.id, &result.cost);
+        result.stats.proved_optimal = true;
         return finish(SearchStatus::kSolved);
       }
       ++result.stats.expanded;

@@ -12,7 +12,7 @@ absl::StatusOr<PlannerResult> SolveWithin(const Domain& domain, const Problem& p
                                           const TerminationCondition& stop) {
   PlannerResult result;
   ROAR_ASSIGN_OR_RETURN(std::unique_ptr<SearchEngine> engine,
-                        MakeSearch(options.search, {options.heuristic}));
+                        MakeSearch(options.search, {options.heuristic, options.anytime_seconds}));
   absl::StatusOr<Task> task = Ground(domain, problem, stop);
   if (!task.ok()) {
     if (task.status().code() != absl::StatusCode::kDeadlineExceeded) return task.status();

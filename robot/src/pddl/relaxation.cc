@@ -268,7 +268,9 @@ class RelaxationHeuristicImpl final : public Heuristic {
   // cost), which is cheaper and usually guides better; h_max keeps the real
   // costs to stay admissible.
   RelaxationHeuristicImpl(const Task& task, RelaxationHeuristic kind)
-      : kind_(kind), relaxed_(task, /*unit_cost=*/kind != RelaxationHeuristic::kMax) {}
+      : kind_(kind),
+        relaxed_(task, /*unit_cost=*/kind != RelaxationHeuristic::kMax &&
+                           kind != RelaxationHeuristic::kFfCost) {}
 
   int64_t Evaluate(StateBits state, std::vector<int>* preferred) override {
     if (preferred) preferred->clear();
@@ -277,7 +279,9 @@ class RelaxationHeuristicImpl final : public Heuristic {
     }
     int64_t h = relaxed_.Explore(state, RelaxedTask::Combine::kSum);
     if (h == kDeadEnd) return h;
-    if (kind_ == RelaxationHeuristic::kFf) return relaxed_.RelaxedPlan(preferred);
+    if (kind_ == RelaxationHeuristic::kFf || kind_ == RelaxationHeuristic::kFfCost) {
+      return relaxed_.RelaxedPlan(preferred);
+    }
     if (preferred) relaxed_.RelaxedPlan(preferred);
     return h;
   }

@@ -115,9 +115,10 @@ class RelaxedTask {
 
 // The heuristics read off the relaxation.
 enum class RelaxationHeuristic {
-  kFf,   // relaxed plan length (unit costs), helpful actions
-  kAdd,  // h_add (unit costs), helpful actions from the relaxed plan
-  kMax,  // h_max with the real costs (admissible), no helpful actions
+  kFf,      // relaxed plan length (unit costs), helpful actions
+  kAdd,     // h_add (unit costs), helpful actions from the relaxed plan
+  kMax,     // h_max with the real costs (admissible), no helpful actions
+  kFfCost,  // relaxed plan cost with the real costs, helpful actions
 };
 
 // Creates one of them for `task` (which outlives it).

@@ -3,6 +3,8 @@
 // "no plan" for unsolvable tasks, and every limit.
 #include "roar/robot/pddl/search.h"
 
+#include <limits>
+
 #include "pddl_generators.h"
 #include "roar/robot/pddl/planner.h"
 #include "roar/robot/pddl/validator.h"
@@ -91,6 +93,65 @@ Instance Blocks(int n, uint32_t seed) {
   EXPECT_TRUE(p.ok()) << p.status();
   in.problem = std::move(*p);
   return in;
+}
+
+TEST(PddlSearch, LamaPlansPassTheValidatorAndItsAnytimePhaseReachesTheOptimum) {
+  for (const Known& k : KnownInstances()) {
+    SCOPED_TRACE(k.family + "-" + k.name);
+    Instance in = LoadInstance(k.family, k.name);
+    PlannerOptions o;
+    o.search = "lama";
+    o.anytime_seconds = std::numeric_limits<double>::infinity();  // until proven optimal
+    o.limits.time_seconds = 60;
+    auto r = Solve(in.domain, in.problem, o);
+    ROAR_ASSERT_OK(r);
+    ASSERT_EQ(r->status, SearchStatus::kSolved);
+    ValidationResult v = ValidatePlan(in.domain, in.problem, r->plan);
+    EXPECT_TRUE(v.valid) << v.message;
+    EXPECT_EQ(v.cost, r->cost);
+    EXPECT_EQ(r->cost, k.optimal_cost);
+    EXPECT_TRUE(r->search.proved_optimal);
+    EXPECT_GE(r->search.first_cost, r->cost);
+    EXPECT_EQ(r->search.first_cost > r->cost, r->search.improvements > 0);
+  }
+}
+
+TEST(PddlSearch, LamaWithoutAnytimeBudgetReturnsItsFirstPlan) {
+  Instance in = Blocks(12, 2);
+  PlannerOptions o;
+  o.search = "lama";
+  o.anytime_seconds = 0;
+  auto r = Solve(in.domain, in.problem, o);
+  ROAR_ASSERT_OK(r);
+  ASSERT_EQ(r->status, SearchStatus::kSolved);
+  EXPECT_EQ(r->search.improvements, 0);
+  EXPECT_EQ(r->search.first_cost, r->cost);
+  EXPECT_TRUE(ValidatePlan(in.domain, in.problem, r->plan).valid);
+  // lama brings its own heuristics.
+  o.heuristic = "ff";
+  EXPECT_EQ(Solve(in.domain, in.problem, o).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(PddlSearch, LamaPlansGeneratedChildsnackTasksWithPackedStates) {
+  auto d = LoadDomain(DataFile("ipc/childsnack-domain.pddl"));
+  ROAR_ASSERT_OK(d);
+  for (int children : {6, 10}) {
+    SCOPED_TRACE(children);
+    auto p = ParseProblem(testing::ChildsnackProblem(children, 3, 1), "c.pddl", *d);
+    ROAR_ASSERT_OK(p);
+    PlannerOptions o;
+    o.search = "lama";
+    o.anytime_seconds = 0;
+    o.limits.max_expansions = 20000;
+    auto r = Solve(*d, *p, o);
+    ROAR_ASSERT_OK(r);
+    ASSERT_EQ(r->status, SearchStatus::kSolved);
+    EXPECT_TRUE(ValidatePlan(*d, *p, r->plan).valid);
+    // Every child is served: at least make, put on a tray and serve each.
+    EXPECT_GE(r->plan.size(), static_cast<size_t>(3 * children));
+    // The anytime search stores g, but no per-state landmark record.
+    EXPECT_LE(r->search.bytes_per_state, (r->num_facts + 7) / 8 + 16);
+  }
 }
 
 TEST(PddlSearch, TheFfHeuristicSolvesTwelveBlocksWithinABudgetBlindSearchCannotMeet) {

@@ -33,6 +33,8 @@ struct PlannerOptions {
   std::string search = "gbfs-ff";
   // A registered heuristic; empty means the algorithm's default.
   std::string heuristic;
+  // Anytime searches ("lama"): seconds spent improving the first plan.
+  double anytime_seconds = 10;
   // Time (for grounding and search together), expansions, memory.
   Limits limits;
   // Asks a running planner to stop (status kStopped).

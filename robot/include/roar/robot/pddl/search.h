@@ -34,6 +34,16 @@ struct SearchStatistics {
   int64_t packed_state_bytes = 0;
   int64_t initial_h = -1;
   double seconds = 0;
+  // Anytime searches ("lama"): the first plan's cost, length, and the
+  // seconds and expansions it took; how many cheaper plans followed.
+  int64_t first_cost = -1;
+  int64_t first_length = -1;
+  double first_seconds = 0;
+  int64_t first_expanded = 0;
+  int improvements = 0;
+  // Whether the search proved its plan optimal (A*, or an anytime search
+  // that exhausted every state cheaper than its plan).
+  bool proved_optimal = false;
 };
 
 // The outcome of a search: a status, and the plan when solved.
@@ -49,6 +59,9 @@ struct SearchResult {
 struct SearchOptions {
   // The heuristic by registered name; empty means the algorithm's default.
   std::string heuristic;
+  // Anytime searches: seconds spent improving the first plan (the
+  // termination condition still applies); infinity: until proven optimal.
+  double anytime_seconds = 10;
 };
 
 // A search algorithm. Search() never runs past the termination condition;
