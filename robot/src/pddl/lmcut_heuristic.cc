@@ -2,6 +2,10 @@
 // of operators that every relaxed plan must use (a disjunctive action
 // landmark) through the h_max supporters, adds its cheapest cost and
 // discounts it from the cut. Admissible; dominates h_max.
+//
+// After each cut only the h_max values that the discount lowers are
+// recomputed (incrementally, from the cut's effects), as Fast Downward does;
+// a full exploration runs once per state.
 #include <algorithm>
 #include <memory>
 
@@ -18,6 +22,7 @@ class LmCutHeuristic final : public Heuristic {
     goal_ = p + 1;
     num_props_ = p + 2;
     const auto& rops = relaxed_.ops();
+    int64_t max_cost = 0;
     for (const auto& r : rops) {
       Op op;
       op.pre_begin = static_cast<int>(pre_.size());
@@ -29,7 +34,8 @@ class LmCutHeuristic final : public Heuristic {
       eff_.insert(eff_.end(), relaxed_.eff().begin() + r.eff_begin,
                   relaxed_.eff().begin() + r.eff_end);
       op.eff_end = static_cast<int>(eff_.size());
-      op.base_cost = r.cost;
+      base_cost_.push_back(r.cost);
+      max_cost = std::max(max_cost, r.cost);
       ops_.push_back(op);
     }
     // The goal operator: all goal propositions give the goal proposition.
@@ -42,41 +48,34 @@ class LmCutHeuristic final : public Heuristic {
     eff_.push_back(goal_);
     g.eff_end = static_cast<int>(eff_.size());
     ops_.push_back(g);
+    base_cost_.push_back(0);
+    for (const Op& o : ops_) num_pre_.push_back(o.pre_end - o.pre_begin);
     pre_of_ = BuildRows(true);
     eff_of_ = BuildRows(false);
     hmax_.resize(num_props_);
     status_.resize(num_props_);
     cost_.resize(ops_.size());
     supporter_.resize(ops_.size());
+    supporter_cost_.resize(ops_.size());
+    first_supported_.resize(num_props_);
+    next_supported_.resize(ops_.size());
+    prev_supported_.resize(ops_.size());
     unsatisfied_.resize(ops_.size());
+    crosses_.assign(ops_.size(), 0);
+    // h_max values stay below (number of operators) * (largest cost): with
+    // small costs a bucket queue, otherwise a radix heap.
+    small_costs_ = max_cost <= 64;
   }
 
   int64_t Evaluate(StateBits state, std::vector<int>* preferred) override {
-    if (preferred) preferred->clear();
-    for (size_t o = 0; o < ops_.size(); ++o) cost_[o] = ops_[o].base_cost;
-    relaxed_.TrueProps(state, &true_props_);
-    int64_t h = 0;
-    for (;;) {
-      HMax();
-      if (hmax_[goal_] == kDeadEnd) return kDeadEnd;
-      if (hmax_[goal_] == 0) return h;
-      MarkGoalZone();
-      FindCut();
-      int64_t m = kDeadEnd;
-      for (int o : cut_) m = std::min(m, cost_[o]);
-      // Cannot happen for a finite h_max > 0 (the supporters lead into the
-      // goal zone through an operator of positive cost); never loop on it.
-      if (cut_.empty() || m <= 0) return h;
-      h += m;
-      for (int o : cut_) cost_[o] -= m;
-    }
+    return small_costs_ ? EvaluateWith(buckets_, state, preferred)
+                        : EvaluateWith(heap_, state, preferred);
   }
   bool admissible() const override { return true; }
 
  private:
   struct Op {
     int pre_begin = 0, pre_end = 0, eff_begin = 0, eff_end = 0;
-    int64_t base_cost = 0;
   };
   // Status of a proposition in the cut computation.
   enum : uint8_t { kUnreached, kReached, kGoalZone, kBeforeGoalZone };
@@ -106,45 +105,151 @@ class LmCutHeuristic final : public Heuristic {
     return r;
   }
 
-  // h_max under the current costs; each fired operator's supporter is its
+  template <typename Queue>
+  int64_t EvaluateWith(Queue& queue, StateBits state, std::vector<int>* preferred) {
+    if (preferred) preferred->clear();
+    std::copy(base_cost_.begin(), base_cost_.end(), cost_.begin());
+    relaxed_.TrueProps(state, &true_props_);
+    FirstExploration(queue);
+    if (hmax_[goal_] == kDeadEnd) return kDeadEnd;
+    for (int p = 0; p < num_props_; ++p) status_[p] = hmax_[p] == kDeadEnd ? kUnreached : kReached;
+    int64_t h = 0;
+    while (hmax_[goal_] != 0) {
+      if (++round_ == 0) {  // the stamps wrapped around: start afresh
+        std::fill(crosses_.begin(), crosses_.end(), 0);
+        round_ = 1;
+      }
+      MarkGoalZone(goal_);
+      FindCut();
+      int64_t m = kDeadEnd;
+      for (int o : cut_) m = std::min(m, cost_[o]);
+      // Cannot happen for a finite h_max > 0 (the supporters lead into the
+      // goal zone through an operator of positive cost); never loop on it.
+      if (cut_.empty() || m <= 0) return h;
+      h += m;
+      for (int o : cut_) cost_[o] -= m;
+      IncrementalExploration(queue);
+      for (int p : touched_) {
+        if (status_[p] != kUnreached) status_[p] = kReached;
+      }
+      touched_.clear();
+    }
+    return h;
+  }
+
+  // h_max under the current costs; each operator's supporter is its
   // precondition with the highest h_max (the last one reached).
-  void HMax() {
+  template <typename Queue>
+  void FirstExploration(Queue& queue) {
     std::fill(hmax_.begin(), hmax_.end(), kDeadEnd);
     std::fill(supporter_.begin(), supporter_.end(), -1);
-    for (size_t o = 0; o < ops_.size(); ++o) unsatisfied_[o] = ops_[o].pre_end - ops_[o].pre_begin;
-    heap_.clear();
+    std::fill(first_supported_.begin(), first_supported_.end(), -1);
+    std::copy(num_pre_.begin(), num_pre_.end(), unsatisfied_.begin());
+    queue.clear();
     auto reach = [&](int p, int64_t v) {
       if (v < hmax_[p]) {
         hmax_[p] = v;
-        heap_.push(static_cast<uint64_t>(v), p);
+        queue.push(static_cast<uint64_t>(v), p);
       }
     };
     for (int p : true_props_) reach(p, 0);
     reach(init_, 0);
-    while (!heap_.empty()) {
-      auto [c, p] = heap_.pop();
-      if (static_cast<int64_t>(c) > hmax_[p]) continue;
-      for (int i = pre_of_.begin[p]; i < pre_of_.begin[p + 1]; ++i) {
+    while (!queue.empty()) {
+      auto [c, p] = queue.pop();
+      const auto cost = static_cast<int64_t>(c);
+      if (cost > hmax_[p]) continue;
+      for (int i = pre_of_.begin[p], end = pre_of_.begin[p + 1]; i < end; ++i) {
         int o = pre_of_.items[i];
         if (--unsatisfied_[o] != 0) continue;
         supporter_[o] = p;
-        int64_t v = static_cast<int64_t>(c) + cost_[o];
+        Link(o, p);
+        supporter_cost_[o] = cost;
+        int64_t v = cost + cost_[o];
         for (int k = ops_[o].eff_begin; k < ops_[o].eff_end; ++k) reach(eff_[k], v);
       }
     }
   }
 
+  // After the cut's costs went down: lowers the h_max values that depend on
+  // them, re-choosing the supporters of operators whose supporter got cheaper.
+  template <typename Queue>
+  void IncrementalExploration(Queue& queue) {
+    queue.clear();
+    auto reach = [&](int p, int64_t v) {
+      if (v < hmax_[p]) {
+        hmax_[p] = v;
+        queue.push(static_cast<uint64_t>(v), p);
+      }
+    };
+    for (int o : cut_) {
+      int64_t v = supporter_cost_[o] + cost_[o];
+      for (int k = ops_[o].eff_begin; k < ops_[o].eff_end; ++k) reach(eff_[k], v);
+    }
+    while (!queue.empty()) {
+      auto [c, p] = queue.pop();
+      const auto cost = static_cast<int64_t>(c);
+      if (cost > hmax_[p]) continue;
+      for (int i = pre_of_.begin[p], end = pre_of_.begin[p + 1]; i < end; ++i) {
+        int o = pre_of_.items[i];
+        if (supporter_[o] != p || supporter_cost_[o] <= cost) continue;
+        int64_t old = supporter_cost_[o];
+        // The supporter is the precondition with the highest h_max. Values
+        // only go down, so none exceeds `old`: one that still has it is the
+        // maximum.
+        int best = -1;
+        int64_t best_cost = -1;
+        for (int k = ops_[o].pre_begin; k < ops_[o].pre_end; ++k) {
+          if (hmax_[pre_[k]] > best_cost) {
+            best_cost = hmax_[pre_[k]];
+            best = pre_[k];
+            if (best_cost == old) break;
+          }
+        }
+        if (best != p) {
+          Unlink(o);
+          Link(o, best);
+        }
+        supporter_[o] = best;
+        supporter_cost_[o] = best_cost;
+        if (best_cost == old) continue;
+        int64_t v = best_cost + cost_[o];
+        for (int k = ops_[o].eff_begin; k < ops_[o].eff_end; ++k) reach(eff_[k], v);
+      }
+    }
+  }
+
+  // The operators whose supporter is p form a doubly linked list, so that
+  // the cut search follows supporters without scanning every operator
+  // that merely needs p.
+  void Link(int o, int p) {
+    prev_supported_[o] = -1;
+    next_supported_[o] = first_supported_[p];
+    if (first_supported_[p] >= 0) prev_supported_[first_supported_[p]] = o;
+    first_supported_[p] = o;
+  }
+  void Unlink(int o) {
+    int p = supporter_[o];
+    if (prev_supported_[o] >= 0) {
+      next_supported_[prev_supported_[o]] = next_supported_[o];
+    } else {
+      first_supported_[p] = next_supported_[o];
+    }
+    if (next_supported_[o] >= 0) prev_supported_[next_supported_[o]] = prev_supported_[o];
+  }
+
   // The goal zone: the goal and what reaches it through zero-cost operators' supporters.
-  void MarkGoalZone() {
-    for (int p = 0; p < num_props_; ++p) status_[p] = hmax_[p] == kDeadEnd ? kUnreached : kReached;
-    stack_.assign(1, goal_);
+  void MarkGoalZone(int goal) {
+    stack_.assign(1, goal);
     while (!stack_.empty()) {
       int p = stack_.back();
       stack_.pop_back();
       if (p < 0 || status_[p] == kGoalZone) continue;
       status_[p] = kGoalZone;
+      touched_.push_back(p);
       for (int i = eff_of_.begin[p]; i < eff_of_.begin[p + 1]; ++i) {
         int o = eff_of_.items[i];
+        // Every operator with an effect in the goal zone crosses into it.
+        crosses_[o] = round_;
         if (cost_[o] == 0) stack_.push_back(supporter_[o]);
       }
     }
@@ -158,6 +263,7 @@ class LmCutHeuristic final : public Heuristic {
     auto start = [&](int p) {
       if (status_[p] == kBeforeGoalZone || status_[p] == kGoalZone) return;
       status_[p] = kBeforeGoalZone;
+      touched_.push_back(p);
       stack_.push_back(p);
     };
     start(init_);
@@ -165,14 +271,8 @@ class LmCutHeuristic final : public Heuristic {
     while (!stack_.empty()) {
       int p = stack_.back();
       stack_.pop_back();
-      for (int i = pre_of_.begin[p]; i < pre_of_.begin[p + 1]; ++i) {
-        int o = pre_of_.items[i];
-        if (supporter_[o] != p) continue;
-        bool crosses = false;
-        for (int k = ops_[o].eff_begin; k < ops_[o].eff_end && !crosses; ++k) {
-          crosses = status_[eff_[k]] == kGoalZone;
-        }
-        if (crosses) {
+      for (int o = first_supported_[p]; o >= 0; o = next_supported_[o]) {
+        if (crosses_[o] == round_) {
           cut_.push_back(o);
           continue;
         }
@@ -180,6 +280,7 @@ class LmCutHeuristic final : public Heuristic {
           int e = eff_[k];
           if (status_[e] == kReached) {
             status_[e] = kBeforeGoalZone;
+            touched_.push_back(e);
             stack_.push_back(e);
           }
         }
@@ -190,18 +291,27 @@ class LmCutHeuristic final : public Heuristic {
   RelaxedTask relaxed_;
   int init_ = 0, goal_ = 0, num_props_ = 0;
   std::vector<Op> ops_;
+  std::vector<int64_t> base_cost_;
+  std::vector<int> num_pre_;
   std::vector<int> pre_, eff_;
   Rows pre_of_, eff_of_;
+  bool small_costs_ = true;
   // Per evaluation.
   std::vector<int> true_props_;
   std::vector<int64_t> hmax_;
   std::vector<uint8_t> status_;
+  std::vector<int> touched_;  // propositions whose status changed this round
   std::vector<int64_t> cost_;
   std::vector<int> supporter_;
+  std::vector<int64_t> supporter_cost_;
+  std::vector<int> first_supported_, next_supported_, prev_supported_;
   std::vector<int> unsatisfied_;
   std::vector<int> cut_;
   std::vector<int> stack_;
+  std::vector<uint32_t> crosses_;  // == round_: an effect is in the goal zone
+  uint32_t round_ = 0;
   RadixHeap heap_;
+  BucketQueue buckets_;
 };
 
 std::unique_ptr<Heuristic> MakeLmCut(const Task& task) {

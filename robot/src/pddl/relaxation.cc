@@ -38,13 +38,18 @@ std::pair<uint64_t, int> RadixHeap::pop() {
 }
 
 void BucketQueue::clear() {
-  for (size_t k = current_; k < buckets_.size(); ++k) buckets_[k].clear();
+  // A queue popped empty has nothing left to clear.
+  if (size_ != 0) {
+    for (size_t k = current_; k < buckets_.size(); ++k) buckets_[k].clear();
+  }
   current_ = 0;
   size_ = 0;
 }
 
 void BucketQueue::push(uint64_t key, int value) {
   if (key >= buckets_.size()) buckets_.resize(key + 1);
+  // The first key of a run need not be 0 (incremental explorations).
+  if (size_ == 0 || key < current_) current_ = key;
   buckets_[key].push_back(value);
   ++size_;
 }
