@@ -189,9 +189,11 @@ class LmCutHeuristic final : public Heuristic {
       auto [c, p] = queue.pop();
       const auto cost = static_cast<int64_t>(c);
       if (cost > hmax_[p]) continue;
-      for (int i = pre_of_.begin[p], end = pre_of_.begin[p + 1]; i < end; ++i) {
-        int o = pre_of_.items[i];
-        if (supporter_[o] != p || supporter_cost_[o] <= cost) continue;
+      // Only operators that p supports can change; one that moves to
+      // another supporter leaves p's list, so its successor is read first.
+      for (int o = first_supported_[p], next; o >= 0; o = next) {
+        next = next_supported_[o];
+        if (supporter_cost_[o] <= cost) continue;
         int64_t old = supporter_cost_[o];
         // The supporter is the precondition with the highest h_max. Values
         // only go down, so none exceeds `old`: one that still has it is the
