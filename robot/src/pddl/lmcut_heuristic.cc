@@ -3,9 +3,10 @@
 // landmark) through the h_max supporters, adds its cheapest cost and
 // discounts it from the cut. Admissible; dominates h_max.
 //
-// After each cut only the h_max values that the discount lowers are
-// recomputed (incrementally, from the cut's effects), as Fast Downward does;
-// a full exploration runs once per state.
+// Each cut comes from a fresh h_max exploration under the discounted costs;
+// the cut search follows per-proposition lists of the operators each one
+// supports, and the operators crossing into the goal zone are marked while
+// it is built.
 #include <algorithm>
 #include <memory>
 
@@ -56,7 +57,6 @@ class LmCutHeuristic final : public Heuristic {
     status_.resize(num_props_);
     cost_.resize(ops_.size());
     supporter_.resize(ops_.size());
-    supporter_cost_.resize(ops_.size());
     first_supported_.resize(num_props_);
     next_supported_.resize(ops_.size());
     prev_supported_.resize(ops_.size());
@@ -112,7 +112,7 @@ class LmCutHeuristic final : public Heuristic {
     relaxed_.TrueProps(state, &true_props_);
     FirstExploration(queue);
     if (hmax_[goal_] == kDeadEnd) return kDeadEnd;
-    for (int p = 0; p < num_props_; ++p) status_[p] = hmax_[p] == kDeadEnd ? kUnreached : kReached;
+    ResetStatus();
     int64_t h = 0;
     while (hmax_[goal_] != 0) {
       if (++round_ == 0) {  // the stamps wrapped around: start afresh
@@ -128,11 +128,11 @@ class LmCutHeuristic final : public Heuristic {
       if (cut_.empty() || m <= 0) return h;
       h += m;
       for (int o : cut_) cost_[o] -= m;
-      IncrementalExploration(queue);
-      for (int p : touched_) {
-        if (status_[p] != kUnreached) status_[p] = kReached;
-      }
-      touched_.clear();
+      // A full exploration per cut: an incremental update (Fast Downward's)
+      // keeps supporters whose ties a fresh exploration breaks otherwise, and
+      // that made the heuristic much weaker on visit-all.
+      FirstExploration(queue);
+      ResetStatus();
     }
     return h;
   }
@@ -163,61 +163,14 @@ class LmCutHeuristic final : public Heuristic {
         if (--unsatisfied_[o] != 0) continue;
         supporter_[o] = p;
         Link(o, p);
-        supporter_cost_[o] = cost;
         int64_t v = cost + cost_[o];
         for (int k = ops_[o].eff_begin; k < ops_[o].eff_end; ++k) reach(eff_[k], v);
       }
     }
   }
 
-  // After the cut's costs went down: lowers the h_max values that depend on
-  // them, re-choosing the supporters of operators whose supporter got cheaper.
-  template <typename Queue>
-  void IncrementalExploration(Queue& queue) {
-    queue.clear();
-    auto reach = [&](int p, int64_t v) {
-      if (v < hmax_[p]) {
-        hmax_[p] = v;
-        queue.push(static_cast<uint64_t>(v), p);
-      }
-    };
-    for (int o : cut_) {
-      int64_t v = supporter_cost_[o] + cost_[o];
-      for (int k = ops_[o].eff_begin; k < ops_[o].eff_end; ++k) reach(eff_[k], v);
-    }
-    while (!queue.empty()) {
-      auto [c, p] = queue.pop();
-      const auto cost = static_cast<int64_t>(c);
-      if (cost > hmax_[p]) continue;
-      // Only operators that p supports can change; one that moves to
-      // another supporter leaves p's list, so its successor is read first.
-      for (int o = first_supported_[p], next; o >= 0; o = next) {
-        next = next_supported_[o];
-        if (supporter_cost_[o] <= cost) continue;
-        int64_t old = supporter_cost_[o];
-        // The supporter is the precondition with the highest h_max. Values
-        // only go down, so none exceeds `old`: one that still has it is the
-        // maximum.
-        int best = -1;
-        int64_t best_cost = -1;
-        for (int k = ops_[o].pre_begin; k < ops_[o].pre_end; ++k) {
-          if (hmax_[pre_[k]] > best_cost) {
-            best_cost = hmax_[pre_[k]];
-            best = pre_[k];
-            if (best_cost == old) break;
-          }
-        }
-        if (best != p) {
-          Unlink(o);
-          Link(o, best);
-        }
-        supporter_[o] = best;
-        supporter_cost_[o] = best_cost;
-        if (best_cost == old) continue;
-        int64_t v = best_cost + cost_[o];
-        for (int k = ops_[o].eff_begin; k < ops_[o].eff_end; ++k) reach(eff_[k], v);
-      }
-    }
+  void ResetStatus() {
+    for (int p = 0; p < num_props_; ++p) status_[p] = hmax_[p] == kDeadEnd ? kUnreached : kReached;
   }
 
   // The operators whose supporter is p form a doubly linked list, so that
@@ -229,15 +182,6 @@ class LmCutHeuristic final : public Heuristic {
     if (first_supported_[p] >= 0) prev_supported_[first_supported_[p]] = o;
     first_supported_[p] = o;
   }
-  void Unlink(int o) {
-    int p = supporter_[o];
-    if (prev_supported_[o] >= 0) {
-      next_supported_[prev_supported_[o]] = next_supported_[o];
-    } else {
-      first_supported_[p] = next_supported_[o];
-    }
-    if (next_supported_[o] >= 0) prev_supported_[next_supported_[o]] = prev_supported_[o];
-  }
 
   // The goal zone: the goal and what reaches it through zero-cost operators' supporters.
   void MarkGoalZone(int goal) {
@@ -247,7 +191,6 @@ class LmCutHeuristic final : public Heuristic {
       stack_.pop_back();
       if (p < 0 || status_[p] == kGoalZone) continue;
       status_[p] = kGoalZone;
-      touched_.push_back(p);
       for (int i = eff_of_.begin[p]; i < eff_of_.begin[p + 1]; ++i) {
         int o = eff_of_.items[i];
         // Every operator with an effect in the goal zone crosses into it.
@@ -265,7 +208,6 @@ class LmCutHeuristic final : public Heuristic {
     auto start = [&](int p) {
       if (status_[p] == kBeforeGoalZone || status_[p] == kGoalZone) return;
       status_[p] = kBeforeGoalZone;
-      touched_.push_back(p);
       stack_.push_back(p);
     };
     start(init_);
@@ -282,7 +224,6 @@ class LmCutHeuristic final : public Heuristic {
           int e = eff_[k];
           if (status_[e] == kReached) {
             status_[e] = kBeforeGoalZone;
-            touched_.push_back(e);
             stack_.push_back(e);
           }
         }
@@ -302,10 +243,8 @@ class LmCutHeuristic final : public Heuristic {
   std::vector<int> true_props_;
   std::vector<int64_t> hmax_;
   std::vector<uint8_t> status_;
-  std::vector<int> touched_;  // propositions whose status changed this round
   std::vector<int64_t> cost_;
   std::vector<int> supporter_;
-  std::vector<int64_t> supporter_cost_;
   std::vector<int> first_supported_, next_supported_, prev_supported_;
   std::vector<int> unsatisfied_;
   std::vector<int> cut_;
