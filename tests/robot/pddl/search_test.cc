@@ -95,6 +95,22 @@ Instance Blocks(int n, uint32_t seed) {
   return in;
 }
 
+TEST(PddlSearch, LmCutGuidesAstarThroughVisitAllAlmostStraight) {
+  // LM-cut's value at the start is the optimum (47); with supporters kept
+  // across cuts (an incremental h_max update) it fell far below it on the
+  // states after, and A* needed hundreds of thousands of expansions.
+  Instance in = LoadInstance("ipc/visitall", "p02");
+  PlannerOptions o;
+  o.search = "astar";
+  o.limits.max_expansions = 1000;
+  auto r = Solve(in.domain, in.problem, o);
+  ROAR_ASSERT_OK(r);
+  ASSERT_EQ(r->status, SearchStatus::kSolved);
+  EXPECT_EQ(r->cost, 47);
+  EXPECT_EQ(r->search.initial_h, 47);
+  EXPECT_LE(r->search.expanded, 200);
+}
+
 TEST(PddlSearch, LamaPlansPassTheValidatorAndItsAnytimePhaseReachesTheOptimum) {
   for (const Known& k : KnownInstances()) {
     SCOPED_TRACE(k.family + "-" + k.name);
