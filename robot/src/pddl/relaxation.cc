@@ -38,13 +38,18 @@ std::pair<uint64_t, int> RadixHeap::pop() {
 }
 
 void BucketQueue::clear() {
-  for (size_t k = current_; k < buckets_.size(); ++k) buckets_[k].clear();
+  // A queue popped empty has nothing left to clear.
+  if (size_ != 0) {
+    for (size_t k = current_; k < buckets_.size(); ++k) buckets_[k].clear();
+  }
   current_ = 0;
   size_ = 0;
 }
 
 void BucketQueue::push(uint64_t key, int value) {
   if (key >= buckets_.size()) buckets_.resize(key + 1);
+  // The first key of a run need not be 0 (incremental explorations).
+  if (size_ == 0 || key < current_) current_ = key;
   buckets_[key].push_back(value);
   ++size_;
 }
@@ -268,7 +273,9 @@ class RelaxationHeuristicImpl final : public Heuristic {
   // cost), which is cheaper and usually guides better; h_max keeps the real
   // costs to stay admissible.
   RelaxationHeuristicImpl(const Task& task, RelaxationHeuristic kind)
-      : kind_(kind), relaxed_(task, /*unit_cost=*/kind != RelaxationHeuristic::kMax) {}
+      : kind_(kind),
+        relaxed_(task, /*unit_cost=*/kind != RelaxationHeuristic::kMax &&
+                           kind != RelaxationHeuristic::kFfCost) {}
 
   int64_t Evaluate(StateBits state, std::vector<int>* preferred) override {
     if (preferred) preferred->clear();
@@ -277,7 +284,9 @@ class RelaxationHeuristicImpl final : public Heuristic {
     }
     int64_t h = relaxed_.Explore(state, RelaxedTask::Combine::kSum);
     if (h == kDeadEnd) return h;
-    if (kind_ == RelaxationHeuristic::kFf) return relaxed_.RelaxedPlan(preferred);
+    if (kind_ == RelaxationHeuristic::kFf || kind_ == RelaxationHeuristic::kFfCost) {
+      return relaxed_.RelaxedPlan(preferred);
+    }
     if (preferred) relaxed_.RelaxedPlan(preferred);
     return h;
   }
