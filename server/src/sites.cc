@@ -672,7 +672,7 @@ void SiteAdmin::StartWatcher(std::chrono::milliseconds period, int strikes) {
     std::unique_lock lock(watch_mu_);
     while (!watch_stop_) {
       lock.unlock();
-      WatchOnce();
+      if (AnySubscription()) WatchOnce();
       lock.lock();
       watch_cv_.wait_for(lock, period, [this] { return watch_stop_; });
     }
@@ -686,6 +686,35 @@ void SiteAdmin::StopWatcher() {
   }
   watch_cv_.notify_all();
   if (watcher_.joinable()) watcher_.join();
+  if (probe_ != nullptr) {
+    PQfinish(probe_);
+    probe_ = nullptr;
+  }
+}
+
+bool SiteAdmin::AnySubscription() {
+  if (probe_ != nullptr && PQstatus(probe_) != CONNECTION_OK) {
+    PQfinish(probe_);  // the database restarted: connect again
+    probe_ = nullptr;
+  }
+  if (probe_ == nullptr) {
+    // conninfo_ may be a URI or key=value pairs: expanded as dbname, then
+    // the database is overridden.
+    const char* keys[] = {"dbname", "dbname", "application_name", "connect_timeout", nullptr};
+    const char* values[] = {conninfo_.c_str(), "postgres", "roar-site-watcher", "5", nullptr};
+    probe_ = PQconnectdbParams(keys, values, 1);
+    if (PQstatus(probe_) != CONNECTION_OK) {
+      PQfinish(probe_);
+      probe_ = nullptr;
+      return true;  // cannot tell: the full pass reports what is wrong
+    }
+  }
+  PGresult* res =
+      PQexec(probe_, "SELECT EXISTS (SELECT 1 FROM pg_subscription WHERE subname LIKE 'roar_peer_%')");
+  const bool known = PQresultStatus(res) == PGRES_TUPLES_OK && PQntuples(res) == 1;
+  const bool any = !known || std::string_view(PQgetvalue(res, 0, 0)) == "t";
+  PQclear(res);
+  return any;
 }
 
 bool SiteAdmin::MaybeResubscribe(const std::string& site, const std::string& dsn,

@@ -3,6 +3,8 @@
 // subscription stuck on a row it cannot apply; the replication role's login.
 #pragma once
 
+#include <libpq-fe.h>
+
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -102,6 +104,12 @@ class SiteAdmin {
   std::condition_variable watch_cv_;
   bool watch_stop_ = false;
   std::thread watcher_;
+  // Watcher thread only: whether any peer subscription exists, asked over a
+  // connection of its own to the `postgres` maintenance database (true when
+  // it cannot tell). pg_subscription is a cluster-wide catalog, so an idle
+  // server with no peers sends its own database no query.
+  bool AnySubscription();
+  PGconn* probe_ = nullptr;
   int strikes_needed_ = 3;
   // Watcher thread only: per subscription, the error count last seen and
   // the row errors in a row since.

@@ -798,7 +798,7 @@ TEST(Sites, ASiteRebuiltUnderItsNameIsTakenUpByItsPeersWithNothingDropped) {
       std::chrono::seconds(60)));
 }
 
-TEST(Sites, TwoServersOverOneDatabaseSeeEachOthersWritesWithinASecond) {
+TEST(Sites, TwoServersOverOneDatabaseSeeEachOthersWrites) {
   std::string db = roar::testing::FreshDatabase();
   auto one = roar::testing::StartServer(db);
   auto two = roar::testing::StartServer(db);

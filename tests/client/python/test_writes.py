@@ -11,7 +11,7 @@ import threading
 import pytest
 
 import roar
-from conftest import SALAD, binary, wait_for
+from conftest import SALAD, binary, wait_for, time_scale
 
 
 def _has_substitute(client, missing, scene, obj, require):
