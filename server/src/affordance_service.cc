@@ -9,13 +9,6 @@
 namespace roar::server {
 namespace {
 
-// A stream refused before it starts; deletes itself when done.
-class DeniedStream : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
- public:
-  explicit DeniedStream(grpc::Status status) { Finish(std::move(status)); }
-  void OnDone() override { delete this; }
-};
-
 // One watch stream. Writes one change at a time; woken by the change log.
 class WatchReactor : public grpc::ServerWriteReactor<grpc::ByteBuffer>,
                      public std::enable_shared_from_this<WatchReactor> {
@@ -245,15 +238,15 @@ grpc::ServerUnaryReactor* AffordanceServiceImpl::ScoreRelations(
 grpc::ServerWriteReactor<grpc::ByteBuffer>* AffordanceServiceImpl::WatchAffordances(
     grpc::CallbackServerContext* context, const grpc::ByteBuffer* request_bytes) {
   if (grpc::Status s = Admit(auth_, *context, Access::kRead); !s.ok()) {
-    return new DeniedStream(std::move(s));
+    return new RefusedStream(std::move(s));
   }
   v1::WatchAffordancesRequest request;
   if (!FromBytes(*request_bytes, &request)) {
-    return new DeniedStream(Malformed<v1::WatchAffordancesRequest>());
+    return new RefusedStream(Malformed<v1::WatchAffordancesRequest>());
   }
   grpc::Status refused;
   std::shared_ptr<void> slot = streams_->Acquire(&refused);
-  if (slot == nullptr) return new DeniedStream(std::move(refused));
+  if (slot == nullptr) return new RefusedStream(std::move(refused));
   auto reactor = std::make_shared<WatchReactor>(log_);
   std::weak_ptr<WatchReactor> weak = reactor;
   std::weak_ptr<Watchers> weak_watchers = watchers_;

@@ -536,9 +536,8 @@ absl::Status EmbeddedPostgres::Launch() {
   // The server restarts a crashed cluster by itself, and writes wait for the
   // crash recovery: checkpoints at least every 30 s (PostgreSQL's least;
   // default 5 min, or 1 GB of WAL), so that it replays at most about 30 s of
-  // writes, and one
-  // syncfs() of the file system instead of an fsync of every file of the
-  // data directory before the replay (seconds on a busy disk).
+  // writes, and one syncfs() of the file system instead of an fsync of every
+  // file of the data directory before the replay (seconds on a busy disk).
   set("checkpoint_timeout", "30s");
   set("max_wal_size", "256MB");
   set("recovery_init_sync_method", "syncfs");

@@ -163,26 +163,15 @@ grpc::ServerUnaryReactor* HealthServiceImpl::Check(grpc::CallbackServerContext* 
       });
 }
 
-namespace {
-
-// A stream refused before it starts; deletes itself when done.
-class RefusedWatch : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
- public:
-  explicit RefusedWatch(grpc::Status status) { Finish(std::move(status)); }
-  void OnDone() override { delete this; }
-};
-
-}  // namespace
-
 grpc::ServerWriteReactor<grpc::ByteBuffer>* HealthServiceImpl::Watch(
     grpc::CallbackServerContext* /*context*/, const grpc::ByteBuffer* request_bytes) {
   HealthCheckRequest request;
   if (!FromBytes(*request_bytes, &request)) {
-    return new RefusedWatch(Malformed<HealthCheckRequest>());
+    return new RefusedStream(Malformed<HealthCheckRequest>());
   }
   grpc::Status refused;
   std::shared_ptr<void> slot = streams_->Acquire(&refused);
-  if (slot == nullptr) return new RefusedWatch(std::move(refused));
+  if (slot == nullptr) return new RefusedStream(std::move(refused));
   auto watch = std::make_shared<HealthWatch>(request.service(), state_, std::move(slot));
   bool closed = false;
   {

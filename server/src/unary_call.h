@@ -41,6 +41,14 @@ grpc::Status Malformed() {
       "malformed request: the bytes are not a valid " + T::descriptor()->full_name() + " message");
 }
 
+// A raw server stream refused before it starts (token, malformed request,
+// stream budget); deletes itself when done.
+class RefusedStream final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
+ public:
+  explicit RefusedStream(grpc::Status status) { Finish(std::move(status)); }
+  void OnDone() override { delete this; }
+};
+
 // One call: its messages, and the reactor that answers it. Deletes itself
 // when gRPC is done with the call.
 template <typename Request, typename Response>
