@@ -97,15 +97,7 @@ int main(int argc, char** argv) {
       .Option("steps", &steps, "A;B;...", "the actions executed one after another")
       .Option("scene", &scene_file, "FILE", "their scene (default the salad's experiment 1)")
       .Option("out", &out_dir, "DIR", "where the videos are written (and removed)");
-  auto parsed = p.Parse(argc, argv);
-  if (!parsed.ok()) {
-    std::cerr << parsed.status().message() << "\n";
-    return 2;
-  }
-  if (parsed->help) {
-    std::cout << p.Help();
-    return 0;
-  }
+  if (auto exit_code = p.ParseMain(argc, argv)) return *exit_code;
   auto library = ActionLibrary::Load();
   auto scene = LoadScene(scene_file);
   std::vector<std::string> actions = absl::StrSplit(steps, ';');
