@@ -189,10 +189,12 @@ std::string AnswerText(const Task& t, const v1::FindSubstitutesResponse& r) {
   return t.missing + " -> " + (names.empty() ? "none" : absl::StrJoin(names, ", "));
 }
 
-// Asks the server every task, with or without inferred knowledge; with `answers`, keeps
+// Asks the server every task, with or without inferred knowledge (inferred predicates held
+// from `min_inferred_score` when given, else from the default 0.5); with `answers`, keeps
 // the text of each answer there.
 absl::StatusOr<Quality> RunTasks(roar::Client& client, const std::vector<Task>& tasks,
-                                 bool include_inferred, std::vector<std::string>* answers) {
+                                 bool include_inferred, std::optional<double> min_inferred_score,
+                                 std::vector<std::string>* answers) {
   Quality q;
   for (const Task& t : tasks) {
     v1::FindSubstitutesRequest req;
@@ -200,6 +202,7 @@ absl::StatusOr<Quality> RunTasks(roar::Client& client, const std::vector<Task>& 
     for (const auto& p : t.required) req.add_required_predicates(p);
     for (const auto& s : t.scene) req.add_scene_objects(s);
     req.set_include_inferred(include_inferred);
+    if (min_inferred_score) req.set_min_inferred_score(*min_inferred_score);
     ROAR_ASSIGN_OR_RETURN(v1::FindSubstitutesResponse r, client.FindSubstitutes(req));
     ++q.tasks;
     if (answers != nullptr) answers->push_back(AnswerText(t, r));
@@ -226,14 +229,17 @@ struct ServedCell {
 };
 
 // Every inferred affordance the server serves for `objects` (GetAffordances, inferred
-// included; objects it does not know have none).
+// included; objects it does not know have none): by default those likely to hold (>= 0.5),
+// with `min_score` the candidates from there on too.
 absl::StatusOr<std::vector<ServedCell>> CollectServed(roar::Client& client,
-                                                      const std::vector<std::string>& objects) {
+                                                      const std::vector<std::string>& objects,
+                                                      std::optional<double> min_score = {}) {
   std::vector<ServedCell> out;
   for (const auto& o : objects) {
     v1::GetAffordancesRequest req;
     req.set_object(o);
     req.set_include_inferred(true);
+    if (min_score) req.set_min_score(*min_score);
     auto r = client.GetAffordances(req);
     if (absl::IsNotFound(r.status())) continue;
     if (!r.ok()) return r.status();
@@ -411,26 +417,33 @@ struct Campaign {
 };
 
 absl::StatusOr<Row> Measure(roar::Client& client, const Knowledge& k, const std::string& name,
-                            bool include_inferred) {
+                            bool include_inferred,
+                            std::optional<double> min_inferred_score = {}) {
   Row row;
   row.name = name;
-  ROAR_ASSIGN_OR_RETURN(row.quality, RunTasks(client, k.tasks, include_inferred,
-                                              k.keep_answers ? &row.answers : nullptr));
+  ROAR_ASSIGN_OR_RETURN(row.quality,
+                        RunTasks(client, k.tasks, include_inferred, min_inferred_score,
+                                 k.keep_answers ? &row.answers : nullptr));
   v1::Model model, active;
   ROAR_RETURN_IF_ERROR(FindModels(client, 0, &model, &active));
   row.served = include_inferred ? ModelName(active) : "- (known only)";
   if (include_inferred) {
-    ROAR_ASSIGN_OR_RETURN(std::vector<ServedCell> served, CollectServed(client, k.objects));
+    ROAR_ASSIGN_OR_RETURN(std::vector<ServedCell> served,
+                          CollectServed(client, k.objects, min_inferred_score));
     row.served_cells = served.size();
     if (k.truth != nullptr) row.calibration = Calibrate(served, *k.truth, k.withheld);
   }
   return row;
 }
 
-// Known-only, then one ha job and its row, then one mmr job and its row: each row measures
-// what the server serves after its job. If mmr is not promoted, a further row activates it
-// by hand (ActivateModel, as `SELECT roar.activate_model(N)`), labelled so.
-absl::StatusOr<Campaign> RunCampaign(roar::Client& client, const Knowledge& k) {
+// Known-only, then one ha job and its rows, then one mmr job and its rows: each measures
+// what the server serves after its job, once as a default request (inferred predicates held
+// from 0.5) and once admitting the candidates (`min_inferred_score = candidates`). If mmr is
+// not promoted, a further row activates it by hand (ActivateModel, as
+// `SELECT roar.activate_model(N)`), labelled so.
+absl::StatusOr<Campaign> RunCampaign(roar::Client& client, const Knowledge& k,
+                                     double candidates) {
+  const std::string with_candidates = absl::StrFormat(", candidates >= %g", candidates);
   Campaign c;
   std::cerr << k.what << ": " << k.tasks.size() << " tasks, known-only\n";
   ROAR_ASSIGN_OR_RETURN(Row known, Measure(client, k, "known-only", false));
@@ -439,6 +452,8 @@ absl::StatusOr<Campaign> RunCampaign(roar::Client& client, const Knowledge& k) {
     ROAR_ASSIGN_OR_RETURN(Training t, Train(client, learner, k.what, k.objects));
     ROAR_ASSIGN_OR_RETURN(Row row, Measure(client, k, learner, true));
     c.rows.push_back(std::move(row));
+    ROAR_ASSIGN_OR_RETURN(Row wide, Measure(client, k, std::string(learner) + with_candidates, true, candidates));
+    c.rows.push_back(std::move(wide));
     const bool stored = t.model.version() != 0;
     const bool serves_it = stored && t.served.version() == t.model.version();
     c.trainings.push_back(t);
@@ -449,6 +464,9 @@ absl::StatusOr<Campaign> RunCampaign(roar::Client& client, const Knowledge& k) {
           WaitServed(client, k.objects, activated.version(), activated.prediction_count()));
       ROAR_ASSIGN_OR_RETURN(Row hand, Measure(client, k, "mmr, activated by hand", true));
       c.rows.push_back(std::move(hand));
+      ROAR_ASSIGN_OR_RETURN(Row hand_wide, Measure(client, k, "mmr, activated by hand" + with_candidates,
+                                                   true, candidates));
+      c.rows.push_back(std::move(hand_wide));
     }
   }
   return c;
@@ -458,7 +476,8 @@ absl::StatusOr<Campaign> RunCampaign(roar::Client& client, const Knowledge& k) {
 // first) that trains only when asked: `--learners off` would refuse StartTraining too, so
 // learning is on (`--learners both`) with both schedules off (`--retrain-after-observations 0
 // --retrain-after 0`).
-absl::StatusOr<std::unique_ptr<roar::server::Server>> StartServer(const std::string& dir) {
+absl::StatusOr<std::unique_ptr<roar::server::Server>> StartServer(const std::string& dir,
+                                                                   double candidates) {
   std::error_code ec;
   std::filesystem::remove_all(dir, ec);
   std::filesystem::create_directories(dir, ec);
@@ -467,6 +486,7 @@ absl::StatusOr<std::unique_ptr<roar::server::Server>> StartServer(const std::str
   o.data_dir = dir;
   o.durable = false;
   o.learning.learners = {"ha", "mmr"};
+  o.learning.prediction_min_score = std::min(o.learning.prediction_min_score, candidates);
   o.learning.retrain_after_observations = 0;
   o.learning.retrain_after = std::chrono::seconds(0);
   return roar::server::Server::Start(std::move(o));
@@ -700,6 +720,7 @@ int main(int argc, char** argv) {
   std::string dir = "/tmp/roar-bench-substitution-quality";
   int tasks = 300, seed = 1;
   double withheld_share = 0.3;
+  double candidates = roar::server::ServerOptions{}.learning.prediction_min_score;
   bool json = false;
   roar::cli::ArgParser args(
       "roar-bench-substitution-quality", "[options]",
@@ -716,10 +737,15 @@ int main(int argc, char** argv) {
       .Option("tasks", &tasks, "N", "substitution tasks on THOR_U")
       .Option("withheld", &withheld_share, "X", "share of the THOR_U cells withheld from ROAR")
       .Option("seed", &seed, "N", "seed of the withheld cells and the tasks")
+      .Option("candidates", &candidates, "P",
+              "the min_inferred_score of the rows with candidates (default: the server's "
+              "--prediction-min-score)")
       .Flag("json", &json, "print the results as JSON");
   if (auto code = args.ParseMain(argc, argv)) return *code;
-  if (tasks < 1 || !(withheld_share >= 0 && withheld_share < 1)) {
-    std::cerr << "roar-bench-substitution-quality: --tasks must be >= 1 and --withheld in [0, 1)\n";
+  if (tasks < 1 || !(withheld_share >= 0 && withheld_share < 1) ||
+      !(candidates >= 0 && candidates <= 1)) {
+    std::cerr << "roar-bench-substitution-quality: --tasks must be >= 1, --withheld in [0, 1) "
+                 "and --candidates in [0, 1]\n";
     return roar::cli::kExitUsage;
   }
   auto fail = [](const std::string& what, const absl::Status& s) {
@@ -753,11 +779,11 @@ int main(int argc, char** argv) {
             << gt->predicates.size() << " predicates\n";
   Campaign thor_result;
   {
-    auto server = StartServer(dir + "/thor_u");
+    auto server = StartServer(dir + "/thor_u", candidates);
     if (!server.ok()) return fail("starting the server", server.status());
     roar::Client client(roar::ClientOptions{.address = (*server)->address()});
     if (auto s = ImportThor(client, *gt, withheld); !s.ok()) return fail("importing THOR_U", s);
-    auto c = RunCampaign(client, thor);
+    auto c = RunCampaign(client, thor, candidates);
     if (!c.ok()) return fail("THOR_U", c.status());
     thor_result = std::move(*c);
     (*server)->Shutdown();
@@ -767,7 +793,7 @@ int main(int argc, char** argv) {
   std::cerr << "salad: starting a server, importing " << scenario << "/knowledge.csv\n";
   Campaign salad_result;
   {
-    auto server = StartServer(dir + "/salad");
+    auto server = StartServer(dir + "/salad", candidates);
     if (!server.ok()) return fail("starting the salad server", server.status());
     roar::Client client(roar::ClientOptions{.address = (*server)->address()});
     auto objects = ImportScenario(client, scenario + "/knowledge.csv");
@@ -777,7 +803,7 @@ int main(int argc, char** argv) {
     salad.tasks = SaladTasks();
     salad.objects = *objects;
     salad.keep_answers = true;
-    auto c = RunCampaign(client, salad);
+    auto c = RunCampaign(client, salad, candidates);
     if (!c.ok()) return fail("salad", c.status());
     salad_result = std::move(*c);
     (*server)->Shutdown();

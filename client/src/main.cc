@@ -219,19 +219,21 @@ int CmdAffordances(Global& g, Args args) {
   v1::GetAffordancesRequest req;
   std::string object;
   bool known_only = false;
-  double min_score = 0, min_confidence = 0;
+  double min_score = std::nan(""), min_confidence = 0;
   ArgParser p("roar affordances", "OBJECT [--known-only]",
               "Lists every affordance ROAR has for an object: known facts first, then the\n"
               "active model's predictions.");
   AddGlobal(p, g);
   p.Positional("OBJECT", &object, "the object, e.g. banana")
       .Flag("known-only", &known_only, "leave out inferred affordances")
-      .Option("min-score", &min_score, "X", "only scores >= X")
+      .Option("min-score", &min_score, "X",
+              "only scores >= X (default: every fact, and predictions >= 0.5; below 0.5 the\n"
+              "candidates are listed too)")
       .Option("min-confidence", &min_confidence, "X", "only confidences >= X");
   if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
   req.set_object(object);
   req.set_include_inferred(!known_only);
-  req.set_min_score(min_score);
+  if (!std::isnan(min_score)) req.set_min_score(min_score);
   req.set_min_confidence(min_confidence);
   auto r = MakeClient(g).GetAffordances(req);
   if (!r.ok()) return Fail(r.status());
@@ -290,7 +292,7 @@ int ListEntities(Global& g, v1::EntityKind kind, const std::string& prefix) {
 int CmdObjects(Global& g, Args args) {
   std::vector<std::string> with, among;
   bool known_only = false;
-  double min_score = 0.5, min_confidence = 0;
+  double min_score = 0.5, min_confidence = 0, min_inferred_score = std::nan("");
   int limit = 0;
   std::string prefix;
   ArgParser p("roar objects", "[--with PRED,...] [--among OBJ,...]",
@@ -301,6 +303,9 @@ int CmdObjects(Global& g, Args args) {
       .Option("among", &among, "OBJ,...", "consider only these objects")
       .Flag("known-only", &known_only, "count known facts only")
       .Option("min-score", &min_score, "X", "a predicate is held with score >= X")
+      .Option("min-inferred-score", &min_inferred_score, "P",
+              "an inferred predicate is held with probability >= P (default: --min-score;\n"
+              "below 0.5 admits candidates, ranked last)")
       .Option("min-confidence", &min_confidence, "X", "... and confidence >= X")
       .Option("limit", &limit, "N", "at most N objects (0: all)")
       .Option("prefix", &prefix, "TEXT", "without --with: only names starting with TEXT");
@@ -310,6 +315,7 @@ int CmdObjects(Global& g, Args args) {
   for (auto& w : with) req.add_predicates(w);
   for (auto& a : among) req.add_among(a);
   req.set_min_score(min_score);
+  if (!std::isnan(min_inferred_score)) req.set_min_inferred_score(min_inferred_score);
   req.set_min_confidence(min_confidence);
   req.set_include_inferred(!known_only);
   req.set_limit(static_cast<uint32_t>(std::max(0, limit)));
@@ -332,7 +338,7 @@ int CmdSubstitutes(Global& g, Args args) {
   std::string object;
   std::vector<std::string> scene, require;
   bool known_only = false;
-  double min_score = 0.5, min_confidence = 0;
+  double min_score = 0.5, min_confidence = 0, min_inferred_score = std::nan("");
   int limit = 0;
   ArgParser p("roar substitutes", "OBJECT --scene OBJ,...",
               "Finds scene objects that can replace a missing one: those holding every\n"
@@ -343,6 +349,9 @@ int CmdSubstitutes(Global& g, Args args) {
       .Option("require", &require, "PRED,...", "required predicates (default: all of OBJECT's)")
       .Flag("known-only", &known_only, "count known facts only")
       .Option("min-score", &min_score, "X", "a predicate is held with score >= X")
+      .Option("min-inferred-score", &min_inferred_score, "P",
+              "an inferred predicate is held with probability >= P (default: --min-score;\n"
+              "below 0.5 admits candidates, ranked last)")
       .Option("min-confidence", &min_confidence, "X", "... and confidence >= X")
       .Option("limit", &limit, "N", "at most N substitutes (0: all)");
   if (int rc = ParseOrExit(p, args); rc >= 0) return rc;
@@ -352,6 +361,7 @@ int CmdSubstitutes(Global& g, Args args) {
   for (auto& s : scene) req.add_scene_objects(s);
   for (auto& r : require) req.add_required_predicates(r);
   req.set_min_score(min_score);
+  if (!std::isnan(min_inferred_score)) req.set_min_inferred_score(min_inferred_score);
   req.set_min_confidence(min_confidence);
   req.set_include_inferred(!known_only);
   req.set_limit(static_cast<uint32_t>(std::max(0, limit)));

@@ -66,14 +66,48 @@ void FillAffordance(const Snapshot& s, ColumnId column, const CellView& v, v1::A
   if (v.provenance == v1::PROVENANCE_INFERRED) a->set_model_version(s.model_version);
 }
 
-bool Holds(const CellView& v, double min_score, double min_confidence) {
-  return v.provenance != v1::PROVENANCE_UNKNOWN && v.score >= min_score &&
-         v.confidence >= min_confidence;
+// The thresholds a query holds cells to: facts to `score`, predictions to
+// `inferred_score` (README "Candidates"), both to `confidence`.
+struct Thresholds {
+  double score = 0;
+  double inferred_score = 0;
+  double confidence = 0;
+};
+
+bool Holds(const CellView& v, const Thresholds& t) {
+  if (v.provenance == v1::PROVENANCE_UNKNOWN) return false;
+  const double min = v.provenance == v1::PROVENANCE_INFERRED ? t.inferred_score : t.score;
+  return v.score >= min && v.confidence >= t.confidence;
+}
+
+// What a cell lends a candidate's rank: score x confidence for a fact; for a
+// prediction its probability times the evidence bound of its confidence
+// (confidence = |2p - 1| x bound), which, unlike p x confidence, keeps growing
+// with p below 0.5.
+double Support(const CellView& v) {
+  if (v.provenance != v1::PROVENANCE_INFERRED) return v.score * v.confidence;
+  const double margin = std::abs(2 * v.score - 1);
+  const double bound = margin > 1e-9 ? std::min(1.0, v.confidence / margin) : 0.0;
+  return v.score * bound;
 }
 
 absl::Status CheckThresholds(bool has_min_score, double min_score, double min_confidence) {
   if (has_min_score) ROAR_RETURN_IF_ERROR(CheckUnit("min_score", min_score));
   return CheckUnit("min_confidence", min_confidence);
+}
+
+// The thresholds of a FindObjects or FindSubstitutes request, checked.
+template <typename Request>
+absl::StatusOr<Thresholds> MatchThresholds(const Request& req) {
+  ROAR_RETURN_IF_ERROR(CheckThresholds(req.has_min_score(), req.min_score(), req.min_confidence()));
+  if (req.has_min_inferred_score()) {
+    ROAR_RETURN_IF_ERROR(CheckUnit("min_inferred_score", req.min_inferred_score()));
+  }
+  Thresholds t;
+  t.score = req.has_min_score() ? req.min_score() : kDefaultMinScore;
+  t.inferred_score = req.has_min_inferred_score() ? req.min_inferred_score() : t.score;
+  t.confidence = req.min_confidence();
+  return t;
 }
 
 // Resolves predicate names to columns; unknown names are INVALID_ARGUMENT.
@@ -98,11 +132,11 @@ absl::StatusOr<std::vector<ColumnId>> ResolvePredicates(
 // Fills `match` if the candidate holds every required column (in order,
 // with evidence); false otherwise.
 bool Match(const Snapshot& s, const ObjectEntry& e, const std::vector<ColumnId>& required,
-           double min_score, double min_confidence, bool include_inferred, v1::ObjectMatch* match) {
+           const Thresholds& t, bool include_inferred, v1::ObjectMatch* match) {
   double log_rank = 0;
   for (ColumnId c : required) {
     CellView v = View(s, e, c, include_inferred);
-    if (!Holds(v, min_score, min_confidence)) return false;
+    if (!Holds(v, t)) return false;
     auto* ev = match->add_evidence();
     const auto& [action, role] = s.columns->columns[c];
     ev->set_predicate(s.columns->predicate[c]);
@@ -113,7 +147,7 @@ bool Match(const Snapshot& s, const ObjectEntry& e, const std::vector<ColumnId>&
     ev->set_provenance(v.provenance);
     if (v.belief != nullptr) FillEvidence(*v.belief, ev->mutable_evidence());
     if (v.provenance == v1::PROVENANCE_INFERRED) ev->set_model_version(s.model_version);
-    double p = v.score * v.confidence;
+    double p = Support(v);
     log_rank += p > 0 ? std::log(p) : -1e300;
   }
   match->set_object(e.name);
@@ -126,7 +160,7 @@ bool Match(const Snapshot& s, const ObjectEntry& e, const std::vector<ColumnId>&
 // columns. Facts win over predictions.
 void HeldColumns(const Snapshot& s, const ObjectEntry& e,
                  const std::vector<std::pair<ColumnId, uint32_t>>& by_id, bool include_inferred,
-                 double min_score, double min_confidence, std::vector<char>* has) {
+                 const Thresholds& t, std::vector<char>* has) {
   std::fill(has->begin(), has->end(), 0);
   const auto& fc = e.fact_columns;
   const auto& ic = e.inferred_columns;
@@ -136,14 +170,14 @@ void HeldColumns(const Snapshot& s, const ObjectEntry& e,
     while (f < fc.size() && fc[f] < column) ++f;
     if (f < fc.size() && fc[f] == column) {
       const Belief& b = e.facts[f].belief;
-      (*has)[k] = b.score >= min_score && b.confidence >= min_confidence;
+      (*has)[k] = b.score >= t.score && b.confidence >= t.confidence;
       continue;
     }
     if (!predictions) continue;
     while (i < ic.size() && ic[i] < column) ++i;
     if (i < ic.size() && ic[i] == column) {
       const Inferred& p = e.inferred[i];
-      (*has)[k] = p.score >= min_score && p.confidence >= min_confidence;
+      (*has)[k] = p.score >= t.inferred_score && p.confidence >= t.confidence;
     }
   }
 }
@@ -227,8 +261,8 @@ void KnownAffordances(const Snapshot& s, const ObjectEntry& e,
 namespace {
 
 // The body of a GetAffordances reply for one object.
-void FillReply(const Snapshot& s, const ObjectEntry* e, double min_score, double min_confidence,
-               bool include_inferred, v1::GetAffordancesResponse* resp) {
+void FillReply(const Snapshot& s, const ObjectEntry* e, const Thresholds& t, bool include_inferred,
+               v1::GetAffordancesResponse* resp) {
   resp->set_object(e->name);
   auto by_name = [&](ColumnId a, ColumnId b) {
     return s.columns->columns[a] < s.columns->columns[b];
@@ -245,7 +279,7 @@ void FillReply(const Snapshot& s, const ObjectEntry* e, double min_score, double
   for (const auto* list : {&known, &inferred}) {
     for (ColumnId c : *list) {
       CellView v = View(s, *e, c, include_inferred);
-      if (v.score < min_score || v.confidence < min_confidence) continue;
+      if (!Holds(v, t)) continue;
       FillAffordance(s, c, v, resp->add_affordances());
     }
   }
@@ -254,14 +288,14 @@ void FillReply(const Snapshot& s, const ObjectEntry* e, double min_score, double
 }  // namespace
 
 bool IsDefaultRequest(const v1::GetAffordancesRequest& req) {
-  return req.min_score() == 0 && req.min_confidence() == 0 &&
+  return !req.has_min_score() && req.min_confidence() == 0 &&
          (!req.has_include_inferred() || req.include_inferred());
 }
 
 std::shared_ptr<const std::string> DefaultReply(const Snapshot& s, const ObjectEntry& e) {
   if (auto cached = e.reply_cache.load(std::memory_order_acquire)) return cached;
   v1::GetAffordancesResponse resp;
-  FillReply(s, &e, 0, 0, true, &resp);
+  FillReply(s, &e, Thresholds{0, kDefaultMinScore, 0}, true, &resp);
   auto bytes = std::make_shared<std::string>();
   resp.SerializeToString(bytes.get());
   // Two first queries may both build it; either result is the same.
@@ -283,12 +317,15 @@ absl::Status GetAffordances(const Snapshot& s, const v1::GetAffordancesRequest& 
                             v1::GetAffordancesResponse* resp) {
   ROAR_RETURN_IF_ERROR(CheckLookupName("object", req.object()));
   ROAR_RETURN_IF_ERROR(CheckThresholds(true, req.min_score(), req.min_confidence()));
+  // Absent min_score: every fact, and the predictions likely to hold.
+  const Thresholds t{req.min_score(), req.has_min_score() ? req.min_score() : kDefaultMinScore,
+                     req.min_confidence()};
   const ObjectEntry* e = s.Find(req.object());
   if (e == nullptr) {
     return absl::NotFoundError(absl::StrCat("object '", req.object(), "' is not known to ROAR"));
   }
   bool include_inferred = !req.has_include_inferred() || req.include_inferred();
-  FillReply(s, e, req.min_score(), req.min_confidence(), include_inferred, resp);
+  FillReply(s, e, t, include_inferred, resp);
   resp->set_revision(s.revision);
   return absl::OkStatus();
 }
@@ -300,8 +337,7 @@ absl::Status FindObjects(const Snapshot& s, const v1::FindObjectsRequest& req,
   }
   ROAR_RETURN_IF_ERROR(CheckBatch("predicates", req.predicates().size(), limits.max_batch));
   ROAR_RETURN_IF_ERROR(CheckBatch("among", req.among().size(), limits.max_batch));
-  ROAR_RETURN_IF_ERROR(CheckThresholds(req.has_min_score(), req.min_score(), req.min_confidence()));
-  double min_score = req.has_min_score() ? req.min_score() : kDefaultMinScore;
+  ROAR_ASSIGN_OR_RETURN(const Thresholds t, MatchThresholds(req));
   bool include_inferred = !req.has_include_inferred() || req.include_inferred();
   ROAR_ASSIGN_OR_RETURN(std::vector<ColumnId> required,
                         ResolvePredicates(s, req.predicates(), "predicates"));
@@ -331,7 +367,7 @@ absl::Status FindObjects(const Snapshot& s, const v1::FindObjectsRequest& req,
   }
   for (const ObjectEntry* e : candidates) {
     v1::ObjectMatch match;
-    if (Match(s, *e, required, min_score, req.min_confidence(), include_inferred, &match)) {
+    if (Match(s, *e, required, t, include_inferred, &match)) {
       *resp->add_matches() = std::move(match);
     }
   }
@@ -345,8 +381,8 @@ absl::Status FindSubstitutes(const Snapshot& s, const v1::FindSubstitutesRequest
   ROAR_RETURN_IF_ERROR(CheckBatch("scene_objects", req.scene_objects().size(), limits.max_batch));
   ROAR_RETURN_IF_ERROR(
       CheckBatch("required_predicates", req.required_predicates().size(), limits.max_batch));
-  ROAR_RETURN_IF_ERROR(CheckThresholds(req.has_min_score(), req.min_score(), req.min_confidence()));
-  double min_score = req.has_min_score() ? req.min_score() : kDefaultMinScore;
+  ROAR_ASSIGN_OR_RETURN(const Thresholds t, MatchThresholds(req));
+  const double min_score = t.score;
   bool include_inferred = !req.has_include_inferred() || req.include_inferred();
   resp->set_missing_object(req.missing_object());
   resp->set_revision(s.revision);
@@ -420,7 +456,7 @@ absl::Status FindSubstitutes(const Snapshot& s, const v1::FindSubstitutesRequest
     }
     if (!seen.insert(e).second) continue;
     // Which required predicates the candidate lacks (indices into required).
-    HeldColumns(s, *e, by_id, include_inferred, min_score, req.min_confidence(), &has);
+    HeldColumns(s, *e, by_id, include_inferred, t, &has);
     missing.clear();
     for (uint32_t k = 0; k < required.size(); ++k) {
       if (has[k]) {
@@ -436,7 +472,7 @@ absl::Status FindSubstitutes(const Snapshot& s, const v1::FindSubstitutesRequest
       continue;
     }
     v1::ObjectMatch match;
-    Match(s, *e, required, min_score, req.min_confidence(), include_inferred, &match);
+    Match(s, *e, required, t, include_inferred, &match);
     *resp->add_substitutes() = std::move(match);
   }
   for (size_t k = 0; k < required.size(); ++k) {

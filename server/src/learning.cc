@@ -428,6 +428,7 @@ struct Learning::Impl {
     request.parameters = spec.parameters;
     request.validation_fraction = options.validation_fraction;
     request.prediction_floor = options.prediction_floor;
+    request.prediction_min_score = options.prediction_min_score;
     request.predictions_per_object = options.predictions_per_object;
     request.fault = options.fault;
     request.session_nice = options.training_nice;

@@ -166,6 +166,9 @@ int main(int argc, char** argv) {
               "retrain this long after the last training when new evidence arrived (0: never)")
       .Option("prediction-floor", &options.learning.prediction_floor, "X",
               "store predictions with confidence >= X (of cells predicted to hold)")
+      .Option("prediction-min-score", &options.learning.prediction_min_score, "P",
+              "store predictions with calibrated probability >= P (below 0.5: candidates, "
+              "served only to reads that ask for them)")
       .Option("predictions-per-object", &predictions_per_object, "N",
               "store at most N predictions per object, best first")
       .Option("model-retention", &model_retention, "N",
@@ -233,11 +236,12 @@ int main(int argc, char** argv) {
   }
   if (retrain_after_observations < 0 || retrain_after_s < 0 || predictions_per_object < 1 ||
       model_retention < 1 || !(options.learning.prediction_floor >= 0) ||
-      options.learning.prediction_floor > 1 || training_time_limit_s < 0 ||
+      options.learning.prediction_floor > 1 || !(options.learning.prediction_min_score >= 0) ||
+      options.learning.prediction_min_score > 1 || training_time_limit_s < 0 ||
       training_time_limit_s > 100LL * 365 * 24 * 3600) {
     std::cerr << "roar-server: --retrain-after-observations and --retrain-after must be >= 0, "
-                 "--predictions-per-object and --model-retention >= 1, --prediction-floor in "
-                 "[0, 1], --training-time-limit in [0, 100 years]\n";
+                 "--predictions-per-object and --model-retention >= 1, --prediction-floor and "
+                 "--prediction-min-score in [0, 1], --training-time-limit in [0, 100 years]\n";
     return roar::cli::kExitUsage;
   }
   options.learning.time_limit = std::chrono::seconds(training_time_limit_s);

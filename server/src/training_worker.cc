@@ -159,6 +159,7 @@ std::string EncodeRequest(const TrainingRequest& r) {
   w.Map(r.parameters);
   w.F64(r.validation_fraction);
   w.F64(r.prediction_floor);
+  w.F64(r.prediction_min_score);
   w.U64(r.predictions_per_object);
   w.U64(static_cast<uint64_t>(r.fault));
   w.U64(static_cast<uint64_t>(r.session_nice));
@@ -177,7 +178,8 @@ bool DecodeRequest(std::string_view payload, TrainingRequest* r) {
   Reader in(payload);
   uint64_t n = 0, fault = 0, nice = 0;
   if (!in.Str(&r->learner) || !in.Map(&r->parameters) || !in.F64(&r->validation_fraction) ||
-      !in.F64(&r->prediction_floor) || !in.U64(&r->predictions_per_object) || !in.U64(&fault) ||
+      !in.F64(&r->prediction_floor) ||
+      !in.F64(&r->prediction_min_score) || !in.U64(&r->predictions_per_object) || !in.U64(&fault) ||
       !in.U64(&nice) || !in.Count(&n, kMinCellBytes)) {
     return false;
   }
@@ -248,11 +250,13 @@ absl::StatusOr<learners::RelationTensor> TensorOf(const TrainingRequest& r) {
 
 // The predictions worth storing: for every object, the cells of the
 // (action, role) columns that hold a known cell somewhere, unknown for the
-// object, predicted to hold (score >= 0.5) with confidence >= `floor`; at
-// most `per_object` of them, best first.
+// object, whose calibrated probability is at least `min_score` with
+// confidence >= `floor`; at most `per_object` of them, most probable first.
+// Cells below 0.5 are candidates: served only to reads that ask for them
+// (README "Candidates").
 std::vector<CellPrediction> PredictMissing(const learners::Model& model,
-                                           const learners::RelationTensor& t, double floor,
-                                           size_t per_object) {
+                                           const learners::RelationTensor& t, double min_score,
+                                           double floor, size_t per_object) {
   std::set<std::pair<int32_t, int32_t>> column_set;
   for (const auto& c : t.cells()) column_set.emplace(c.key.action, c.key.role);
   const std::vector<std::pair<int32_t, int32_t>> columns(column_set.begin(), column_set.end());
@@ -270,7 +274,7 @@ std::vector<CellPrediction> PredictMissing(const learners::Model& model,
     model.Predict(keys, preds);
     order.clear();
     for (size_t i = 0; i < keys.size(); ++i) {
-      if (preds[i].score >= 0.5 && preds[i].confidence >= floor) order.push_back(i);
+      if (preds[i].score >= min_score && preds[i].confidence >= floor) order.push_back(i);
     }
     const size_t n = std::min(order.size(), per_object);
     std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(n), order.end(),
@@ -394,7 +398,7 @@ absl::StatusOr<TrainingResult> Train(const TrainingRequest& request, int out) {
   result.objects = static_cast<uint64_t>(tensor.objects().size());
 
   phase("predicting the unknown cells", 0.85);
-  result.predictions = PredictMissing(*model, tensor, request.prediction_floor,
+  result.predictions = PredictMissing(*model, tensor, request.prediction_min_score, request.prediction_floor,
                                       static_cast<size_t>(request.predictions_per_object));
   return result;
 }

@@ -69,6 +69,7 @@ struct TrainingRequest {
   std::map<std::string, std::string> parameters;
   double validation_fraction = 0.1;
   double prediction_floor = 0.2;
+  double prediction_min_score = 0.01;
   uint64_t predictions_per_object = 50;
   TrainingFault fault = TrainingFault::kNone;
   // The niceness of the worker's session (its scheduling group, autogroup):

@@ -190,6 +190,81 @@ TEST_F(Table2, FactsOutrankPredictionsInTheRanking) {
   EXPECT_EQ(r.substitutes(1).evidence(0).provenance(), v1::PROVENANCE_INFERRED);
 }
 
+// Predictions below 0.5 are candidates: stored, but served only to a read
+// that asks for them, and then ranked after every likelier substitute, by
+// probability x evidence bound.
+TEST_F(Table2, CandidatesBelowOneHalfAreServedOnlyWhereAskedForAndRankLast) {
+  auto psql = Psql(db_,
+                   "INSERT INTO roar.objects(name) VALUES ('ladle'), ('whisk'), ('brick');"
+                   "INSERT INTO roar.models(version, learner) VALUES (9, 'ha');"
+                   "INSERT INTO roar.predictions VALUES"
+                   " (9, 'ladle', 'stir', 'with', 0.3, 0.35),"  // bound 0.35 / 0.4
+                   " (9, 'whisk', 'stir', 'with', 0.1, 0.7),"   // bound 0.7 / 0.8
+                   " (9, 'whisk', 'cut', 'with', 0.6, 0.15),"
+                   " (9, 'brick', 'stir', 'with', 0.02, 0.95);"
+                   "SELECT roar.activate_model(9);");
+  ASSERT_EQ(psql.exit_code, 0) << psql.err;
+  ASSERT_TRUE(WaitFor([&] {
+    auto a = client_->GetAffordances("whisk");
+    return a.ok() && a->affordances_size() == 1;
+  }));
+  // By default GetAffordances lists the predictions likely to hold only.
+  auto whisk = client_->GetAffordances("whisk");
+  ROAR_ASSERT_OK(whisk);
+  EXPECT_EQ(whisk->affordances(0).predicate(), "cutWith");
+  auto ladle = client_->GetAffordances("ladle");
+  ROAR_ASSERT_OK(ladle);
+  EXPECT_EQ(ladle->affordances_size(), 0) << ladle->DebugString();
+  // A min_score below 0.5 lists the candidates, as inferred, with their probability.
+  v1::GetAffordancesRequest all;
+  all.set_object("ladle");
+  all.set_min_score(0);
+  ladle = client_->GetAffordances(all);
+  ROAR_ASSERT_OK(ladle);
+  ASSERT_EQ(ladle->affordances_size(), 1);
+  EXPECT_EQ(ladle->affordances(0).provenance(), v1::PROVENANCE_INFERRED);
+  EXPECT_DOUBLE_EQ(ladle->affordances(0).score(), 0.3);
+
+  v1::FindSubstitutesRequest req;
+  req.set_missing_object("spoon");
+  req.add_required_predicates("stirWith");
+  for (const char* s : {"whisk", "brick", "ladle", "knife"}) req.add_scene_objects(s);
+  auto r = client_->FindSubstitutes(req);
+  ROAR_ASSERT_OK(r);
+  EXPECT_EQ(Names(r->substitutes()), (std::vector<std::string>{"knife"})) << "default: >= 0.5";
+  req.set_min_inferred_score(0.05);
+  r = client_->FindSubstitutes(req);
+  ROAR_ASSERT_OK(r);
+  EXPECT_EQ(Names(r->substitutes()), (std::vector<std::string>{"knife", "ladle", "whisk"}))
+      << "the fact first; then by probability x bound: 0.3 x 0.875 > 0.1 x 0.875";
+  ASSERT_EQ(r->substitutes_size(), 3);
+  EXPECT_NEAR(r->substitutes(1).rank(), 0.3 * 0.875, 1e-9);
+  EXPECT_NEAR(r->substitutes(2).rank(), 0.1 * 0.875, 1e-9);
+  ASSERT_EQ(r->rejected_size(), 1);
+  EXPECT_EQ(r->rejected(0).object(), "brick");
+  // A fact's threshold stays min_score: the knife's fact is not affected.
+  req.set_min_inferred_score(0.2);
+  r = client_->FindSubstitutes(req);
+  ROAR_ASSERT_OK(r);
+  EXPECT_EQ(Names(r->substitutes()), (std::vector<std::string>{"knife", "ladle"}));
+  // FindObjects takes the same threshold.
+  v1::FindObjectsRequest objects;
+  objects.add_predicates("stirWith");
+  for (const char* s : {"whisk", "ladle"}) objects.add_among(s);
+  auto o = client_->FindObjects(objects);
+  ROAR_ASSERT_OK(o);
+  EXPECT_TRUE(o->matches().empty());
+  objects.set_min_inferred_score(0.05);
+  o = client_->FindObjects(objects);
+  ROAR_ASSERT_OK(o);
+  EXPECT_EQ(Names(o->matches()), (std::vector<std::string>{"ladle", "whisk"}));
+  // Out of [0, 1] is refused, naming the field.
+  req.set_min_inferred_score(1.5);
+  auto bad = client_->FindSubstitutes(req);
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(bad.status().message().find("min_inferred_score"), std::string::npos) << bad.status();
+}
+
 TEST_F(Table2, WhenNothingQualifiesTheAnswerNamesTheUnmetPredicate) {
   // The knife cuts and stirs; the spoon in the scene only stirs.
   auto r = Substitutes("knife", {"spoon", "board", "banana"});

@@ -98,6 +98,7 @@ TEST(LearningStore, ActivatingAModelInSqlTakesEffectWithoutARestart) {
 TEST(LearningStore, StoresTheConfidentUnknownCellsBoundedPerObject) {
   LearningOptions learning;
   learning.prediction_floor = 0.5;
+  learning.prediction_min_score = 0.3;
   learning.predictions_per_object = 2;
   Thor t(learning);
   ASSERT_TRUE(t.loaded);
@@ -108,7 +109,7 @@ TEST(LearningStore, StoresTheConfidentUnknownCellsBoundedPerObject) {
   EXPECT_EQ(t.Sql("SELECT coalesce(max(n), 0) <= 2 FROM (SELECT count(*) AS n" + where +
                   " GROUP BY object) c"),
             "t\n");
-  EXPECT_EQ(t.Sql("SELECT bool_and(confidence >= 0.5 AND score >= 0.5)" + where), "t\n");
+  EXPECT_EQ(t.Sql("SELECT bool_and(confidence >= 0.5 AND score >= 0.3)" + where), "t\n");
   // Never a cell with evidence, never a column nobody observed.
   EXPECT_EQ(t.Sql("SELECT count(*)" + where +
                   " AND EXISTS (SELECT 1 FROM roar.facts f WHERE (f.object, f.action, f.role) = "

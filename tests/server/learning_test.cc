@@ -466,6 +466,24 @@ TEST(Learning, WithLearnersOnAnObjectLackingARelationGetsItInferred) {
   for (const auto& c : held_out) objects.insert(c.object);
   const size_t served = InferredOf(client, objects).size();
   EXPECT_GE(found * 2, served) << found << " true of " << served << " inferred";
+  // Below 0.5 the model's candidates are stored too (down to
+  // --prediction-min-score), and listed only when a read asks for them.
+  const double floor = server::ServerOptions{}.learning.prediction_min_score;
+  size_t candidates = 0;
+  for (const auto& o : objects) {
+    v1::GetAffordancesRequest req;
+    req.set_object(o);
+    req.set_min_score(0);
+    auto r = client.GetAffordances(req);
+    if (absl::IsNotFound(r.status())) continue;
+    ROAR_ASSERT_OK(r);
+    for (const auto& a : r->affordances()) {
+      if (a.provenance() != v1::PROVENANCE_INFERRED) continue;
+      EXPECT_GE(a.score(), floor) << o << " " << a.predicate();
+      candidates += a.score() < 0.5;
+    }
+  }
+  EXPECT_GT(candidates, 0u) << "no candidate below 0.5 is stored";
   std::cout << "held-out THOR_U relations inferred: " << found << " of " << held_out.size()
             << "\n";
 }

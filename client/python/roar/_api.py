@@ -24,27 +24,34 @@ class Api:
 
     # ---------------------------------------------------------------- queries
 
-    def affordances(self, obj: str, *, min_score: float = 0.0, min_confidence: float = 0.0,
-                    known_only: bool = False) -> t.Affordances:
+    def affordances(self, obj: str, *, min_score: Optional[float] = None,
+                    min_confidence: float = 0.0, known_only: bool = False) -> t.Affordances:
         """Every affordance of ``obj``: known facts first, then (unless ``known_only``) the
-        active model's predictions. NotFound if ROAR has never heard of it."""
+        active model's predictions. ``min_score`` None: every fact and the predictions with
+        probability >= 0.5; a ``min_score`` below 0.5 lists the candidates too. NotFound if
+        ROAR has never heard of it."""
         return self._drive(_ops.affordances(obj, min_score, min_confidence, known_only))
 
     def objects(self, with_: Names, *, among: Optional[Names] = None,
                 min_score: Optional[float] = None, min_confidence: float = 0.0,
-                known_only: bool = False, limit: int = 0) -> t.Objects:
+                known_only: bool = False, limit: int = 0,
+                min_inferred_score: Optional[float] = None) -> t.Objects:
         """Objects holding every predicate in ``with_`` (e.g. ["cutWith", "stirWith"]),
-        optionally only ``among`` some objects, best first."""
+        optionally only ``among`` some objects, best first. ``min_inferred_score`` (None:
+        ``min_score``) is what an inferred predicate needs; below 0.5 it admits candidates."""
         return self._drive(_ops.objects(with_, among, min_score, min_confidence, known_only,
-                                        limit))
+                                        limit, min_inferred_score))
 
     def substitutes(self, obj: str, *, scene: Names, require: Optional[Names] = None,
                     min_score: Optional[float] = None, min_confidence: float = 0.0,
-                    known_only: bool = False, limit: int = 0) -> t.Substitutes:
+                    known_only: bool = False, limit: int = 0,
+                    min_inferred_score: Optional[float] = None) -> t.Substitutes:
         """Scene objects that can replace the missing ``obj`` (paper, Alg. 1), ranked: they
-        hold every predicate in ``require`` (None: every predicate ``obj`` holds)."""
+        hold every predicate in ``require`` (None: every predicate ``obj`` holds).
+        ``min_inferred_score`` (None: ``min_score``) is what an inferred predicate needs;
+        below 0.5 it admits candidates, ranked after every likelier substitute."""
         return self._drive(_ops.substitutes(obj, scene, require, min_score, min_confidence,
-                                            known_only, limit))
+                                            known_only, limit, min_inferred_score))
 
     def score(self, obj: str, action: str, role: str, *, known_only: bool = False) -> t.CellScore:
         """Score, confidence and provenance of one cell (UNKNOWN provenance is no error)."""

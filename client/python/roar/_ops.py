@@ -54,10 +54,12 @@ def health(service: str) -> Op:
     return health_pb2.HealthCheckResponse.ServingStatus.Name(resp.status)
 
 
-def affordances(obj: str, min_score: float, min_confidence: float, known_only: bool) -> Op:
-    req = affordance_pb2.GetAffordancesRequest(object=obj, min_score=min_score,
-                                               min_confidence=min_confidence,
+def affordances(obj: str, min_score: Optional[float], min_confidence: float,
+                known_only: bool) -> Op:
+    req = affordance_pb2.GetAffordancesRequest(object=obj, min_confidence=min_confidence,
                                                include_inferred=not known_only)
+    if min_score is not None:
+        req.min_score = min_score
     return conv.affordances((yield Call("affordances", "GetAffordances", req)))
 
 
@@ -75,7 +77,7 @@ def _names(value: Union[str, Iterable[str], None], what: str) -> List[str]:
 
 def objects(with_: Union[str, Iterable[str]], among: Union[str, Iterable[str], None],
             min_score: Optional[float], min_confidence: float, known_only: bool,
-            limit: int) -> Op:
+            limit: int, min_inferred_score: Optional[float] = None) -> Op:
     predicates = _names(with_, "with_")
     if not predicates:
         raise InvalidArgument("objects: with_ needs at least one predicate")
@@ -84,18 +86,22 @@ def objects(with_: Union[str, Iterable[str]], among: Union[str, Iterable[str], N
                                             include_inferred=not known_only, limit=limit)
     if min_score is not None:
         req.min_score = min_score
+    if min_inferred_score is not None:
+        req.min_inferred_score = min_inferred_score
     return conv.objects((yield Call("affordances", "FindObjects", req)))
 
 
 def substitutes(obj: str, scene: Union[str, Iterable[str]], require: Union[str, Iterable[str], None],
                 min_score: Optional[float], min_confidence: float, known_only: bool,
-                limit: int) -> Op:
+                limit: int, min_inferred_score: Optional[float] = None) -> Op:
     req = affordance_pb2.FindSubstitutesRequest(
         missing_object=obj, required_predicates=_names(require, "require"),
         scene_objects=_names(scene, "scene"), min_confidence=min_confidence,
         include_inferred=not known_only, limit=limit)
     if min_score is not None:
         req.min_score = min_score
+    if min_inferred_score is not None:
+        req.min_inferred_score = min_inferred_score
     return conv.substitutes((yield Call("affordances", "FindSubstitutes", req)))
 
 

@@ -41,10 +41,14 @@ struct LearningOptions {
   // Retrain this long after the last training if new evidence arrived since
   // (0: never).
   std::chrono::seconds retrain_after{3600};
-  // Stored predictions: the unknown cells of each object predicted to hold
-  // (score >= 0.5) with confidence >= prediction_floor, at most
-  // predictions_per_object of them, best first.
+  // Stored predictions: the unknown cells of each object whose calibrated
+  // probability is >= prediction_min_score, with confidence >=
+  // prediction_floor, at most predictions_per_object of them, most probable
+  // first. Those below 0.5 are candidates, served only where a read asks for
+  // them (GetAffordances min_score, FindSubstitutes/FindObjects
+  // min_inferred_score).
   double prediction_floor = 0.2;
+  double prediction_min_score = 0.01;
   size_t predictions_per_object = 50;
   // Models whose predictions are kept: the newest N and the active one.
   size_t model_retention = 5;
