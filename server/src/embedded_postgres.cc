@@ -693,30 +693,38 @@ long Attached(int id) {
   return static_cast<long>(ds.shm_nattch);
 }
 
+// SIGKILL is delivered asynchronously, and a process in uninterruptible I/O
+// (a checkpoint's fsync) dies only when it returns: a restart while any
+// process still has the old shared memory attached fails ("pre-existing
+// shared memory block is still in use"). Waits for PostgreSQL's own
+// criterion, killing `group` again meanwhile (also what the dead postmaster
+// forked), bounded so that a stuck process cannot hold the caller (a restart
+// then fails, and the supervisor retries it with back-off). Returns the
+// processes still attached.
+long KillUntilDetached(pid_t group, const fs::path& data_dir) {
+  const int id = SharedMemoryId(data_dir);
+  const auto started = std::chrono::steady_clock::now();
+  const auto deadline = started + std::chrono::seconds(5);
+  while (Attached(id) > 0 && std::chrono::steady_clock::now() < deadline) {
+    ::kill(-group, SIGKILL);
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  const long attached = Attached(id);
+  log::Info("embedded_postgres_orphans_gone")
+      .Kv("attached", attached)
+      .Kv("ms", std::chrono::duration_cast<std::chrono::milliseconds>(
+                    std::chrono::steady_clock::now() - started)
+                    .count());
+  return attached;
+}
+
 }  // namespace
 
 void EmbeddedPostgres::KillOrphans() {
   const pid_t group = pid_;
   if (group <= 0) return;
   ::kill(-group, SIGKILL);
-  // SIGKILL is delivered asynchronously, and a process in uninterruptible
-  // I/O (a checkpoint's fsync) dies only when it returns: a restart while
-  // any process still has the old shared memory attached fails ("pre-existing
-  // shared memory block is still in use"). Wait for PostgreSQL's own
-  // criterion, bounded so that a stuck process cannot hold the supervisor
-  // (the restart then fails and is retried with back-off).
-  const int id = SharedMemoryId(options_.data_dir);
-  const auto started = std::chrono::steady_clock::now();
-  const auto deadline = started + std::chrono::seconds(5);
-  while (Attached(id) > 0 && std::chrono::steady_clock::now() < deadline) {
-    ::kill(-group, SIGKILL);  // also any the dead postmaster forked meanwhile
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  log::Info("embedded_postgres_orphans_gone")
-      .Kv("attached", Attached(id))
-      .Kv("ms", std::chrono::duration_cast<std::chrono::milliseconds>(
-                    std::chrono::steady_clock::now() - started)
-                    .count());
+  KillUntilDetached(group, options_.data_dir);
 }
 
 void EmbeddedPostgres::Kill() {
@@ -726,9 +734,10 @@ void EmbeddedPostgres::Kill() {
   int status = 0;
   while (::waitpid(pid_, &status, 0) < 0 && errno == EINTR) {
   }
+  const pid_t group = pid_;
   pid_ = 0;
-  // Backends die with the group; wait until none holds the data directory.
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  // Backends die with the group; wait until none holds the shared memory.
+  KillUntilDetached(group, options_.data_dir);
 }
 
 std::string EmbeddedPostgres::conninfo(const std::string& database) const {
