@@ -8,6 +8,13 @@ target_include_directories(roar-bench-read-model PRIVATE "${PROJECT_SOURCE_DIR}/
 target_link_libraries(roar-bench-read-model PRIVATE roar::options roar::server roar::proto
                       benchmark::benchmark)
 
+# roar-bench-snapshot: the read model at a million objects, in-process:
+# incremental snapshots next to the full rebuild.
+add_executable(roar-bench-snapshot snapshot_bench.cc)
+target_include_directories(roar-bench-snapshot PRIVATE "${PROJECT_SOURCE_DIR}/server/src")
+target_link_libraries(roar-bench-snapshot PRIVATE roar::options roar::server roar::proto
+                      Threads::Threads)
+
 include(execution.cmake)
 include(planning.cmake)
 

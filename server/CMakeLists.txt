@@ -11,6 +11,7 @@ set(ROAR_MIGRATION_FILES
   "${PROJECT_SOURCE_DIR}/sql/migrations/007_names.sql"
   "${PROJECT_SOURCE_DIR}/sql/migrations/008_execution_evidence.sql"
   "${PROJECT_SOURCE_DIR}/sql/migrations/009_site_resilience.sql"
+  "${PROJECT_SOURCE_DIR}/sql/migrations/010_every_change.sql"
 )
 roar_embed_files(migrations_cc NAME embedded_migrations NAMESPACE roar::sql
                  FILES ${ROAR_MIGRATION_FILES})
@@ -39,6 +40,7 @@ add_library(roar_server STATIC
   src/belief.cc
   src/change_feed.cc
   src/change_log.cc
+  src/write_fence.cc
   src/duties.cc
   src/embedded_postgres.cc
   src/health_service.cc

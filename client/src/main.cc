@@ -784,7 +784,8 @@ int CmdWatch(Global& g, Args args) {
                                                     {v1::CHANGE_KIND_FACTS, "facts"},
                                                     {v1::CHANGE_KIND_MODEL, "model"},
                                                     {v1::CHANGE_KIND_PREDICATES, "predicates"},
-                                                    {v1::CHANGE_KIND_FEATURES, "features"}};
+                                                    {v1::CHANGE_KIND_FEATURES, "features"},
+                                                    {v1::CHANGE_KIND_REMOVED, "removed"}};
   v1::AffordanceChange change;
   int64_t seen = 0;
   while (stream->Next(&change)) {

@@ -321,13 +321,14 @@ absl::Status FindObjects(const Snapshot& s, const v1::FindObjectsRequest& req,
     }
   } else {
     // Only objects with something in the rarest required column can qualify.
-    const std::vector<const ObjectEntry*>* rarest = nullptr;
+    const Posting* rarest = nullptr;
     for (ColumnId c : required) {
       const auto& p = c < s.postings.size() ? s.postings[c] : nullptr;
       if (!p) return absl::OkStatus();  // nobody has anything in this column
-      if (rarest == nullptr || p->size() < rarest->size()) rarest = p.get();
+      if (rarest == nullptr || p->size < rarest->size) rarest = p.get();
     }
-    candidates = *rarest;
+    candidates.reserve(rarest->size);
+    rarest->ForEach([&](const ObjectEntry* e) { candidates.push_back(e); });
   }
   for (const ObjectEntry* e : candidates) {
     v1::ObjectMatch match;
@@ -397,7 +398,7 @@ absl::Status FindSubstitutes(const Snapshot& s, const v1::FindSubstitutesRequest
   for (int i = 0; i < n; ++i) {
     const std::string& name = req.scene_objects(i);
     ROAR_RETURN_IF_ERROR(CheckLookupName([&] { return absl::StrCat("scene_objects[", i, "]"); }, name));
-    s.objects.prefetch(name);
+    s.Prefetch(name);
   }
   absl::InlinedVector<const ObjectEntry*, 64> entries(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) {

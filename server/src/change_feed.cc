@@ -11,11 +11,14 @@
 #include <boost/asio/post.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
+#include <charconv>
+#include <map>
 #include <optional>
 #include <set>
 
 #include "affordance_queries.h"
 #include "roar/common/log.h"
+#include "roar/common/status.h"
 #include "store.h"
 
 namespace roar::server {
@@ -46,10 +49,25 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
   uint64_t revision = 0;
 
   // What notifications asked for, not yet loaded.
-  std::set<std::string> objects;   // facts:/object: payloads
-  std::set<std::string> features;  // features: payloads
+  std::set<std::string> objects;      // facts:/object: payloads
+  std::set<std::string> predictions;  // predictions: payloads
+  std::set<std::string> features;     // features: payloads
   bool predicates = false;
   bool model = false;
+  bool reload = false;                // reload payloads: everything
+  std::vector<uint64_t> marks;        // this server's writes, covered by the next swap
+
+  bool Pending() const {
+    return !objects.empty() || !predictions.empty() || !features.empty() || predicates || model ||
+           reload || !marks.empty();
+  }
+  void ClearPending() {
+    objects.clear();
+    predictions.clear();
+    features.clear();
+    predicates = model = reload = false;
+    marks.clear();
+  }
 
   std::shared_ptr<v1::AffordanceChange> MakeChange(v1::ChangeKind kind, const std::string& object,
                                                    int64_t model_version) {
@@ -62,14 +80,36 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     return c;
   }
 
-  // Loads everything and swaps in a snapshot built over the current one;
-  // objects whose facts differ are announced.
+  static bool SameFacts(const ObjectEntry* before, const ObjectEntry* now) {
+    bool same = before != nullptr && before->facts.size() == now->facts.size();
+    for (size_t i = 0; same && i < now->facts.size(); ++i) {
+      const auto& a = before->facts[i];
+      const auto& c = now->facts[i];
+      same = a.column == c.column && a.belief.score == c.belief.score &&
+             a.belief.confidence == c.belief.confidence &&
+             a.belief.observation_count == c.belief.observation_count;
+    }
+    return same;
+  }
+
+  // Loads everything and swaps in a snapshot built from it alone (what is no
+  // longer in the database is gone); objects whose facts differ, and those
+  // gone, are announced. Reads keep the current snapshot meanwhile.
   absl::Status Reload(bool announce) {
     auto started = std::chrono::steady_clock::now();
+    // This server's writes committed so far are in the load.
+    std::vector<uint64_t> covered = options.fence ? options.fence->CommittedSoFar()
+                                                  : std::vector<uint64_t>{};
+    covered.insert(covered.end(), marks.begin(), marks.end());
     absl::StatusOr<FullLoad> load = conn->LoadAll();
     if (!load.ok()) return load.status();
     auto base = holder->Get();
-    SnapshotBuilder b(base);
+    auto empty = std::make_shared<Snapshot>();
+    // Column ids stay those of the current snapshot (changes in the log
+    // were computed with them); new columns are added after.
+    empty->columns = base->columns;
+    SnapshotBuilder b(empty);
+    b.set_full_rebuild(true);
     b.SetPredicates(load->predicates);
     std::vector<std::string> names;
     for (auto& o : load->objects) {
@@ -83,21 +123,18 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     if (announce) {
       for (const auto& name : names) {
         const ObjectEntry* now = snap->Find(name);
-        const ObjectEntry* before = base->Find(name);
-        bool same = before != nullptr && before->facts.size() == now->facts.size();
-        for (size_t i = 0; same && i < now->facts.size(); ++i) {
-          const auto& a = before->facts[i];
-          const auto& c = now->facts[i];
-          same = a.column == c.column && a.belief.score == c.belief.score &&
-                 a.belief.confidence == c.belief.confidence &&
-                 a.belief.observation_count == c.belief.observation_count;
-        }
-        if (!same) {
+        if (!SameFacts(base->Find(name), now)) {
           auto change = MakeChange(v1::CHANGE_KIND_FACTS, name, 0);
           KnownAffordances(*snap, *now, change->mutable_affordances());
           changes.push_back(change);
         }
       }
+      std::vector<std::string> gone;
+      base->ForEachObject([&](const ObjectEntry& e) {
+        if (snap->Find(e.name) == nullptr) gone.push_back(e.name);
+      });
+      std::sort(gone.begin(), gone.end());
+      for (const auto& name : gone) changes.push_back(MakeChange(v1::CHANGE_KIND_REMOVED, name, 0));
       if (model_changed)
         changes.push_back(MakeChange(v1::CHANGE_KIND_MODEL, "", load->model_version));
       changes.push_back(MakeChange(v1::CHANGE_KIND_PREDICATES, "", 0));
@@ -106,13 +143,14 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     }
     snap->revision = revision;
     holder->Set(snap);
+    if (options.fence) options.fence->Covered(covered);
     if (announce) {
       log->Append(std::move(changes));
     } else {
       log->SetBase(revision);
     }
     log::Info("read_model_loaded")
-        .Kv("objects", snap->objects.size())
+        .Kv("objects", snap->size())
         .Kv("columns", snap->columns->columns.size())
         .Kv("model_version", snap->model_version)
         .Kv("revision", revision)
@@ -122,46 +160,100 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     return absl::OkStatus();
   }
 
-  void Parse(const std::string& payload) {
+  // Takes one payload; returns the new-evidence notifications it stands for.
+  size_t Parse(const std::string& payload) {
     auto colon = payload.find(':');
     std::string kind = payload.substr(0, colon);
     std::string arg = colon == std::string::npos ? "" : payload.substr(colon + 1);
     if (kind == "facts" || kind == "object") {
       objects.insert(arg);
+      return kind == "facts" ? 1 : 0;
+    } else if (kind == "predictions") {
+      predictions.insert(arg);
     } else if (kind == "features") {
       features.insert(arg);
     } else if (kind == "predicates") {
       predicates = true;
     } else if (kind == "models") {
       model = true;
+    } else if (kind == "reload") {
+      // "reload" (a TRUNCATE) or "reload:KIND:N" (one statement changed N
+      // objects; N new-evidence notifications when KIND is facts).
+      reload = true;
+      if (arg.starts_with("facts:")) {
+        size_t n = 0;
+        std::from_chars(arg.data() + 6, arg.data() + arg.size(), n);
+        return n;
+      }
+    } else if (kind == "mark") {
+      if (options.fence) {
+        if (auto token = options.fence->Parse(arg)) marks.push_back(*token);
+      }
     }
+    return 0;
   }
 
   // Loads what the pending notifications name and swaps in a new snapshot.
   absl::Status Apply() {
+    if (reload) {
+      ROAR_RETURN_IF_ERROR(Reload(true));
+      ClearPending();
+      return absl::OkStatus();
+    }
     auto base = holder->Get();
     SnapshotBuilder b(base);
-    std::vector<std::string> names(objects.begin(), objects.end());
-    std::vector<LoadedObject> loaded;
+    std::set<std::string> named = objects;
+    named.insert(predictions.begin(), predictions.end());
+    std::vector<std::string> names(named.begin(), named.end());
+    ChangedLoad loaded;
     if (!names.empty()) {
-      auto r = conn->LoadObjects(names);
-      if (!r.ok()) return r.status();
-      loaded = std::move(*r);
+      ROAR_ASSIGN_OR_RETURN(loaded, conn->LoadChanged(names));
     }
     std::optional<PredicateRows> preds;
     if (predicates) {
-      auto r = conn->LoadPredicates();
-      if (!r.ok()) return r.status();
-      preds = std::move(*r);
+      ROAR_ASSIGN_OR_RETURN(preds, conn->LoadPredicates());
     }
+    // A model activated since (or a per-object change of another model
+    // than the one served): the whole model.
     std::optional<std::pair<int64_t, std::vector<CellPrediction>>> mdl;
-    if (model) {
-      auto r = conn->LoadModel();
-      if (!r.ok()) return r.status();
-      mdl = std::move(*r);
+    if (model || (!names.empty() && loaded.model_version != base->model_version)) {
+      ROAR_ASSIGN_OR_RETURN(mdl, conn->LoadModel());
     }
     if (preds) b.SetPredicates(std::move(*preds));
-    for (auto& o : loaded) b.SetFacts(o.name, std::move(o.facts));
+    // Which named objects still exist: in roar.objects, or predicted by the
+    // active model.
+    std::set<std::string> predicted;
+    if (mdl) {
+      for (const auto& p : mdl->second)
+        if (named.count(p.object)) predicted.insert(p.object);
+    } else {
+      std::map<std::string, std::vector<CellPrediction>> per_object;
+      for (auto& p : loaded.predictions) per_object[p.object].push_back(std::move(p));
+      for (const auto& name : names) {
+        auto it = per_object.find(name);
+        if (it != per_object.end()) predicted.insert(name);
+        // Without a model change, the named objects' predictions are reloaded.
+        if (it != per_object.end() || base->Find(name) != nullptr) {
+          b.SetPredictions(name, it == per_object.end() ? std::vector<CellPrediction>{}
+                                                        : std::move(it->second));
+        }
+      }
+    }
+    std::set<std::string> existing;
+    for (auto& o : loaded.objects) {
+      existing.insert(o.name);
+      b.SetFacts(o.name, std::move(o.facts));
+    }
+    std::vector<std::string> removed;
+    for (const auto& name : names) {
+      if (existing.count(name)) continue;
+      if (predicted.count(name)) {
+        if (objects.count(name)) b.SetFacts(name, {});  // its evidence went
+        continue;
+      }
+      if (base->Find(name) != nullptr) removed.push_back(name);
+      b.RemoveObject(name);
+    }
     int64_t model_version = mdl ? mdl->first : base->model_version;
     bool model_changed = mdl.has_value();
     if (mdl) b.SetModel(mdl->first, std::move(mdl->second));
@@ -169,18 +261,25 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     std::vector<ChangePtr> changes;
     if (predicates) changes.push_back(MakeChange(v1::CHANGE_KIND_PREDICATES, "", 0));
     if (model_changed) changes.push_back(MakeChange(v1::CHANGE_KIND_MODEL, "", model_version));
-    for (const auto& o : loaded) {
-      auto change = MakeChange(v1::CHANGE_KIND_FACTS, o.name, 0);
-      KnownAffordances(*snap, *snap->Find(o.name), change->mutable_affordances());
-      changes.push_back(change);
+    for (const auto& name : names) {
+      const ObjectEntry* now = snap->Find(name);
+      if (now == nullptr) continue;
+      if (objects.count(name)) {
+        auto change = MakeChange(v1::CHANGE_KIND_FACTS, name, 0);
+        KnownAffordances(*snap, *now, change->mutable_affordances());
+        changes.push_back(change);
+      } else if (!model_changed) {
+        // The active model's predictions of this object changed.
+        changes.push_back(MakeChange(v1::CHANGE_KIND_MODEL, name, model_version));
+      }
     }
+    for (const auto& name : removed) changes.push_back(MakeChange(v1::CHANGE_KIND_REMOVED, name, 0));
     for (const auto& f : features) changes.push_back(MakeChange(v1::CHANGE_KIND_FEATURES, f, 0));
     snap->revision = revision;
     holder->Set(snap);
     log->Append(std::move(changes));
-    objects.clear();
-    features.clear();
-    predicates = model = false;
+    if (options.fence) options.fence->Covered(marks);
+    ClearPending();
     return absl::OkStatus();
   }
 
@@ -210,13 +309,9 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
       return false;
     }
     size_t evidence = 0;
-    for (const auto& p : *payloads) {
-      Parse(p);
-      if (p.starts_with("facts:")) ++evidence;
-    }
+    for (const auto& p : *payloads) evidence += Parse(p);
     if (evidence > 0 && options.on_evidence) options.on_evidence(evidence);
-    bool pending = !objects.empty() || !features.empty() || predicates || model;
-    if (pending && !flush_armed) {
+    if (Pending() && !flush_armed) {
       flush_armed = true;
       timer.expires_after(options.coalesce);
       auto self = shared_from_this();
@@ -276,13 +371,11 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     conn = std::move(*c);
     // Everything that changed while we were away is in the reload; the
     // pending notifications are covered by it.
-    objects.clear();
-    features.clear();
-    predicates = model = false;
     if (absl::Status s = Reload(announce); !s.ok()) {
       conn.reset();
       return s;
     }
+    ClearPending();
     // A full reload built a whole snapshot beside the old one, which is freed
     // now: give its pages back, so that reconnecting after every database
     // restart does not ratchet the heap up (glibc keeps freed memory).

@@ -10,6 +10,7 @@
 #include "absl/status/status.h"
 #include "change_log.h"
 #include "read_model.h"
+#include "write_fence.h"
 
 namespace boost::asio {
 class io_context;
@@ -27,6 +28,8 @@ struct ChangeFeedOptions {
   // notifications (one per committed transaction and object) as they arrive
   // (e.g. to schedule retraining); may be empty.
   std::function<void(size_t)> on_evidence;
+  // Read-your-writes marks of this server's writes (may be null).
+  WriteFence* fence = nullptr;
 };
 
 class ChangeFeed {

@@ -2,7 +2,10 @@
 #include "read_model.h"
 
 #include <algorithm>
+#include <map>
 #include <set>
+
+#include "absl/container/flat_hash_set.h"
 
 namespace roar::server {
 
@@ -34,9 +37,48 @@ void ObjectEntry::Index() {
   for (size_t i = 0; i < inferred.size(); ++i) inferred_columns[i] = inferred[i].column;
 }
 
+size_t NameHash(std::string_view name) {
+  // FNV-1a: stable, and unrelated to the maps' own (seeded) hash.
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : name) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return static_cast<size_t>(h ^ (h >> 32));
+}
+
+namespace {
+size_t ObjectShardOf(std::string_view name) { return NameHash(name) % kObjectShards; }
+size_t PostingShardOf(std::string_view name) {
+  return (NameHash(name) / kObjectShards) % kPostingShards;
+}
+
+// The distinct columns an entry has something in (facts or predictions).
+void EntryColumns(const ObjectEntry& e, std::vector<ColumnId>* out) {
+  out->clear();
+  out->reserve(e.facts.size() + e.inferred.size());
+  for (const auto& f : e.facts) out->push_back(f.column);
+  for (const auto& f : e.inferred) out->push_back(f.column);
+  std::sort(out->begin(), out->end());
+  out->erase(std::unique(out->begin(), out->end()), out->end());
+}
+
+void SortInferred(std::vector<Inferred>* v) {
+  std::sort(v->begin(), v->end(),
+            [](const Inferred& a, const Inferred& b) { return a.column < b.column; });
+}
+}  // namespace
+
 const ObjectEntry* Snapshot::Find(const std::string& name) const {
-  auto it = objects.find(name);
-  return it == objects.end() ? nullptr : it->second.get();
+  const auto& m = shards[ObjectShardOf(name)];
+  if (!m) return nullptr;
+  auto it = m->find(name);
+  return it == m->end() ? nullptr : it->second.get();
+}
+
+void Snapshot::Prefetch(const std::string& name) const {
+  const auto& m = shards[ObjectShardOf(name)];
+  if (m) m->prefetch(name);
 }
 
 SnapshotBuilder::SnapshotBuilder(std::shared_ptr<const Snapshot> base) : base_(std::move(base)) {
@@ -60,6 +102,7 @@ ColumnId SnapshotBuilder::Intern(const std::string& action, const std::string& r
 }
 
 ObjectEntry& SnapshotBuilder::Mutable(const std::string& object) {
+  removed_.erase(object);
   auto it = changed_.find(object);
   if (it != changed_.end()) return *it->second;
   std::shared_ptr<ObjectEntry> entry;
@@ -73,7 +116,7 @@ ObjectEntry& SnapshotBuilder::Mutable(const std::string& object) {
 }
 
 void SnapshotBuilder::AddObject(const std::string& name) {
-  if (base_->Find(name) == nullptr) Mutable(name);
+  if (base_->Find(name) == nullptr || removed_.count(name)) Mutable(name);
 }
 
 void SnapshotBuilder::SetFacts(const std::string& object, std::vector<CellFact> facts) {
@@ -85,11 +128,25 @@ void SnapshotBuilder::SetFacts(const std::string& object, std::vector<CellFact> 
             [](const Fact& a, const Fact& b) { return a.column < b.column; });
 }
 
+void SnapshotBuilder::SetPredictions(const std::string& object,
+                                     std::vector<CellPrediction> predictions) {
+  Mutable(object);
+  auto& v = object_predictions_[object];
+  v.clear();
+  for (auto& p : predictions) v.push_back(Inferred{Intern(p.action, p.role), p.score, p.confidence});
+  SortInferred(&v);
+}
+
+void SnapshotBuilder::RemoveObject(const std::string& name) {
+  changed_.erase(name);
+  object_predictions_.erase(name);
+  if (base_->Find(name) != nullptr) removed_.insert(name);
+}
+
 void SnapshotBuilder::SetPredicates(
     std::vector<std::tuple<std::string, std::string, std::string>> predicates) {
-  // Replies name predicates: every object gets a fresh entry (and cache).
-  for (const auto& [name, entry] : base_->objects) Mutable(name);
   for (const auto& [action, role, name] : predicates) Intern(action, role);
+  const std::vector<std::string> before = (columns_ ? *columns_ : *base_->columns).predicate;
   ColumnTable& t = MutableColumns();
   std::fill(t.predicate.begin(), t.predicate.end(), std::string());
   t.by_predicate.clear();
@@ -97,6 +154,14 @@ void SnapshotBuilder::SetPredicates(
     ColumnId id = static_cast<ColumnId>(t.Find(action, role));
     t.predicate[id] = name;
     t.by_predicate[name] = id;
+  }
+  // Replies name predicates: the objects with something in a column whose
+  // name changed get a fresh entry (and reply cache); no other.
+  for (size_t c = 0; c < base_->postings.size() && c < before.size(); ++c) {
+    if (before[c] == t.predicate[c] || !base_->postings[c]) continue;
+    base_->postings[c]->ForEach([&](const ObjectEntry* e) {
+      if (!removed_.count(e->name)) Mutable(e->name);
+    });
   }
 }
 
@@ -115,77 +180,141 @@ std::shared_ptr<Snapshot> SnapshotBuilder::Build(uint64_t revision) {
   snap->revision = revision;
   snap->model_version = model_version_;
   snap->columns = columns_ ? std::shared_ptr<const ColumnTable>(columns_) : base_->columns;
-  snap->objects = base_->objects;
   const size_t ncols = snap->columns->columns.size();
 
   if (model_changed_) {
-    // Every object's predictions change: give each a fresh entry.
-    for (auto& [name, entry] : snap->objects) {
-      if (!changed_.count(name)) changed_.emplace(name, std::make_shared<ObjectEntry>(*entry));
-    }
+    // Every object's predictions change: each gets a fresh entry, and
+    // objects the model alone knows are added.
+    base_->ForEachObject([&](const ObjectEntry& e) {
+      if (!removed_.count(e.name) && !changed_.count(e.name)) Mutable(e.name);
+    });
     for (auto& [name, preds] : model_predictions_) Mutable(name);
     for (auto& [name, entry] : changed_) {
       auto it = model_predictions_.find(name);
       entry->inferred =
           it == model_predictions_.end() ? std::vector<Inferred>{} : std::move(it->second);
-      std::sort(entry->inferred.begin(), entry->inferred.end(),
-                [](const Inferred& a, const Inferred& b) { return a.column < b.column; });
+      SortInferred(&entry->inferred);
     }
+  } else {
+    for (auto& [name, preds] : object_predictions_) {
+      auto it = changed_.find(name);
+      if (it != changed_.end()) it->second->inferred = std::move(preds);
+    }
+  }
+  for (auto& [name, entry] : changed_) entry->Index();
+
+  if (full_rebuild_ || model_changed_) {
+    // Everything from scratch: every map and posting is new.
+    std::vector<std::shared_ptr<ObjectMap>> maps(kObjectShards);
+    std::vector<std::vector<std::vector<const ObjectEntry*>>> posted(ncols);
+    std::vector<ColumnId> cols;
+    auto add = [&](const std::string& name, std::shared_ptr<const ObjectEntry> e) {
+      auto& m = maps[ObjectShardOf(name)];
+      if (!m) m = std::make_shared<ObjectMap>();
+      EntryColumns(*e, &cols);
+      size_t ps = PostingShardOf(name);
+      for (ColumnId c : cols) {
+        if (posted[c].empty()) posted[c].resize(kPostingShards);
+        posted[c][ps].push_back(e.get());
+      }
+      m->emplace(name, std::move(e));
+      ++snap->object_count;
+    };
+    for (const auto& m : base_->shards) {
+      if (!m) continue;
+      for (const auto& [name, e] : *m) {
+        if (!removed_.count(name) && !changed_.count(name)) add(name, e);
+      }
+    }
+    for (auto& [name, e] : changed_) add(name, e);
+    for (size_t i = 0; i < kObjectShards; ++i) snap->shards[i] = std::move(maps[i]);
+    snap->postings.resize(ncols);
+    for (size_t c = 0; c < ncols; ++c) {
+      if (posted[c].empty()) continue;
+      auto p = std::make_shared<Posting>();
+      for (size_t ps = 0; ps < kPostingShards; ++ps) {
+        if (posted[c][ps].empty()) continue;
+        p->size += posted[c][ps].size();
+        p->shards[ps] = std::make_shared<const PostingShard>(std::move(posted[c][ps]));
+      }
+      snap->postings[c] = std::move(p);
+    }
+    return snap;
   }
 
-  // Columns whose postings change: every column a changed object had or has.
-  std::vector<char> touched(ncols, model_changed_ ? 1 : 0);
-  std::set<std::string> changed_names;
-  for (const auto& [name, entry] : changed_) {
-    changed_names.insert(name);
-    if (const ObjectEntry* old = base_->Find(name); old != nullptr) {
-      for (const auto& f : old->facts) touched[f.column] = 1;
-      for (const auto& f : old->inferred) touched[f.column] = 1;
+  // Incremental: copy the object shards and posting shards a change touches.
+  snap->shards = base_->shards;
+  snap->object_count = base_->object_count;
+  // Old entries leaving the postings, and new ones entering them, per
+  // (column, posting shard).
+  absl::flat_hash_set<const ObjectEntry*> leaving;
+  std::map<std::pair<ColumnId, size_t>, std::vector<const ObjectEntry*>> entering;
+  std::set<std::pair<ColumnId, size_t>> touched;
+  std::map<size_t, std::shared_ptr<ObjectMap>> maps;
+  auto shard = [&](size_t i) -> ObjectMap& {
+    auto& m = maps[i];
+    if (!m) m = base_->shards[i] ? std::make_shared<ObjectMap>(*base_->shards[i])
+                                 : std::make_shared<ObjectMap>();
+    return *m;
+  };
+  std::vector<ColumnId> cols;
+  auto leave = [&](const std::string& name) {
+    const ObjectEntry* old = base_->Find(name);
+    if (old == nullptr) return false;
+    leaving.insert(old);
+    EntryColumns(*old, &cols);
+    size_t ps = PostingShardOf(name);
+    for (ColumnId c : cols) touched.emplace(c, ps);
+    return true;
+  };
+  for (const auto& name : removed_) {
+    if (!leave(name)) continue;
+    shard(ObjectShardOf(name)).erase(name);
+    --snap->object_count;
+  }
+  for (auto& [name, e] : changed_) {
+    if (!leave(name)) ++snap->object_count;
+    EntryColumns(*e, &cols);
+    size_t ps = PostingShardOf(name);
+    for (ColumnId c : cols) {
+      touched.emplace(c, ps);
+      entering[{c, ps}].push_back(e.get());
     }
-    for (const auto& f : entry->facts) touched[f.column] = 1;
-    for (const auto& f : entry->inferred) touched[f.column] = 1;
+    shard(ObjectShardOf(name)).insert_or_assign(name, e);
   }
-  for (auto& [name, entry] : changed_) {
-    entry->Index();
-    snap->objects[name] = entry;
-  }
+  for (auto& [i, m] : maps) snap->shards[i] = m->empty() ? nullptr : std::move(m);
 
   snap->postings = base_->postings;
   snap->postings.resize(ncols);
-  std::vector<std::vector<const ObjectEntry*>> fresh(ncols);
-  for (size_t c = 0; c < ncols; ++c) {
-    if (!touched[c]) continue;
-    if (!model_changed_ && snap->postings[c]) {
-      for (const ObjectEntry* e : *snap->postings[c]) {
-        if (!changed_names.count(e->name)) fresh[c].push_back(e);
-      }
-    }
-  }
-  auto add = [&](const ObjectEntry* e) {
-    ColumnId last = static_cast<ColumnId>(-1);
-    // facts and inferred are each sorted; a column may be in both.
-    std::vector<ColumnId> cols;
-    cols.reserve(e->facts.size() + e->inferred.size());
-    for (const auto& f : e->facts) cols.push_back(f.column);
-    for (const auto& f : e->inferred) cols.push_back(f.column);
-    std::sort(cols.begin(), cols.end());
-    for (ColumnId c : cols) {
-      if (c != last && touched[c]) fresh[c].push_back(e);
-      last = c;
-    }
+  std::shared_ptr<Posting> posting;
+  ColumnId current = static_cast<ColumnId>(-1);
+  auto finish = [&] {
+    if (!posting) return;
+    snap->postings[current] = posting->size == 0 ? nullptr : std::move(posting);
+    posting.reset();
   };
-  if (model_changed_) {
-    for (const auto& [name, entry] : snap->objects) add(entry.get());
-  } else {
-    for (const auto& [name, entry] : changed_) add(entry.get());
+  for (const auto& [c, ps] : touched) {  // ordered by column
+    if (c != current) {
+      finish();
+      current = c;
+      posting = snap->postings[c] ? std::make_shared<Posting>(*snap->postings[c])
+                                  : std::make_shared<Posting>();
+    }
+    auto fresh = std::make_shared<PostingShard>();
+    if (const auto& old = posting->shards[ps]; old) {
+      fresh->reserve(old->size());
+      for (const ObjectEntry* e : *old) {
+        if (!leaving.count(e)) fresh->push_back(e);
+      }
+      posting->size -= old->size();
+    }
+    if (auto it = entering.find({c, ps}); it != entering.end()) {
+      fresh->insert(fresh->end(), it->second.begin(), it->second.end());
+    }
+    posting->size += fresh->size();
+    posting->shards[ps] = fresh->empty() ? nullptr : std::shared_ptr<const PostingShard>(fresh);
   }
-  for (size_t c = 0; c < ncols; ++c) {
-    if (!touched[c]) continue;
-    std::sort(fresh[c].begin(), fresh[c].end(),
-              [](const ObjectEntry* a, const ObjectEntry* b) { return a->name < b->name; });
-    snap->postings[c] =
-        std::make_shared<const std::vector<const ObjectEntry*>>(std::move(fresh[c]));
-  }
+  finish();
   return snap;
 }
 

@@ -1,14 +1,18 @@
 // The in-memory read model: an immutable snapshot of every object's known
-// facts and the active model's predictions, rebuilt incrementally and swapped
-// atomically, so that reads never wait on the database.
+// facts and the active model's predictions, derived incrementally (sharded
+// copy-on-write) and swapped atomically, so that reads never wait on the
+// database and never take a lock.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
+#include <string_view>
 #include <tuple>
 #include <unordered_map>
 #include <utility>
@@ -87,19 +91,60 @@ struct ObjectEntry {
   void Index();
 };
 
+// The read model is sharded by a hash of the object name, so that a change
+// copies only the shards it touches: a snapshot is a table of pointers to
+// immutable shards, and a new snapshot shares every shard it did not change
+// with the one before (copy-on-write, structural sharing).
+inline constexpr size_t kObjectShards = 4096;
+// Each column's postings are split the same way, more coarsely.
+inline constexpr size_t kPostingShards = 256;
+
+// Hash of a name that picks its shards (not the maps' own hash).
+size_t NameHash(std::string_view name);
+
+using ObjectMap = absl::flat_hash_map<std::string, std::shared_ptr<const ObjectEntry>>;
+using PostingShard = std::vector<const ObjectEntry*>;
+
+// The objects with a fact or a prediction in one column, in no order.
+struct Posting {
+  std::array<std::shared_ptr<const PostingShard>, kPostingShards> shards;
+  size_t size = 0;
+  template <typename F>
+  void ForEach(F&& f) const {
+    for (const auto& s : shards) {
+      if (s)
+        for (const ObjectEntry* e : *s) f(e);
+    }
+  }
+};
+
 // One immutable version of the read model.
 struct Snapshot {
+  Snapshot() : shards(kObjectShards) {}
+
   // Increases with every change this server applied.
   uint64_t revision = 0;
   // Version of the active model (0: none).
   int64_t model_version = 0;
   std::shared_ptr<const ColumnTable> columns = std::make_shared<ColumnTable>();
-  absl::flat_hash_map<std::string, std::shared_ptr<const ObjectEntry>> objects;
-  // Per column: the objects with a fact or a prediction in it, by name.
-  std::vector<std::shared_ptr<const std::vector<const ObjectEntry*>>> postings;
+  // kObjectShards maps (nullptr: empty), by NameHash(name) % kObjectShards.
+  std::vector<std::shared_ptr<const ObjectMap>> shards;
+  size_t object_count = 0;
+  // Per column (nullptr: nobody has anything in it).
+  std::vector<std::shared_ptr<const Posting>> postings;
 
   // The entry of an object, or nullptr.
   const ObjectEntry* Find(const std::string& name) const;
+  // Starts fetching what Find(name) reads.
+  void Prefetch(const std::string& name) const;
+  size_t size() const { return object_count; }
+  template <typename F>
+  void ForEachObject(F&& f) const {
+    for (const auto& m : shards) {
+      if (m)
+        for (const auto& [name, e] : *m) f(*e);
+    }
+  }
 };
 
 // A cell's belief as loaded from the database.
@@ -119,8 +164,10 @@ struct CellPrediction {
 };
 
 // Derives a new snapshot from a base one by replacing parts of it. Untouched
-// objects and columns are shared with the base, so that a change costs in
-// proportion to what changed, not to the size of the knowledge.
+// objects, object shards, columns and posting shards are shared with the
+// base, so that a change costs in proportion to the objects it touches, not
+// to the size of the knowledge (but for a model activation, which changes
+// every object's predictions).
 class SnapshotBuilder {
  public:
   explicit SnapshotBuilder(std::shared_ptr<const Snapshot> base);
@@ -129,10 +176,18 @@ class SnapshotBuilder {
   void AddObject(const std::string& name);
   // Replaces every known fact of an object (creating it if new).
   void SetFacts(const std::string& object, std::vector<CellFact> facts);
+  // Replaces the active model's predictions of one object (creating it if
+  // new); ignored when SetModel is called too.
+  void SetPredictions(const std::string& object, std::vector<CellPrediction> predictions);
+  // Removes an object (no-op if unknown).
+  void RemoveObject(const std::string& name);
   // Replaces the predicate names: (action, role, name) triples.
   void SetPredicates(std::vector<std::tuple<std::string, std::string, std::string>> predicates);
   // Replaces the active model and all its predictions (version 0: none).
   void SetModel(int64_t version, std::vector<CellPrediction> predictions);
+  // Rebuilds every shard and posting instead of only those a change touches
+  // (the baseline the benchmark compares against; costs the whole snapshot).
+  void set_full_rebuild(bool full) { full_rebuild_ = full; }
 
   // The new snapshot with the given revision (still mutable for the caller,
   // e.g. to set the revision once the changes are counted).
@@ -146,7 +201,10 @@ class SnapshotBuilder {
   std::shared_ptr<const Snapshot> base_;
   std::shared_ptr<ColumnTable> columns_;  // set once the table changes
   std::unordered_map<std::string, std::shared_ptr<ObjectEntry>> changed_;
+  std::unordered_map<std::string, std::vector<Inferred>> object_predictions_;
+  std::set<std::string> removed_;
   bool model_changed_ = false;
+  bool full_rebuild_ = false;
   int64_t model_version_ = 0;
   std::unordered_map<std::string, std::vector<Inferred>> model_predictions_;
 };

@@ -75,6 +75,7 @@ struct Server::Impl {
   // Blocking database calls of RPCs run here, never on gRPC threads.
   std::unique_ptr<asio::thread_pool> db_pool;
 
+  std::unique_ptr<WriteFence> fence;  // outlives the store and the feed
   std::unique_ptr<Store> store;
   // Training runs on its own low-priority thread (see learning.h); declared
   // before the feed, which reports evidence to it.
@@ -327,12 +328,15 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
                         DutyConnectionsFor(impl->conninfo, per_duty));
   if (per_duty) ROAR_RETURN_IF_ERROR(EnsureDutyLogins(duties));
 
+  const std::string instance = NewInstanceId();
+  impl->fence = std::make_unique<WriteFence>(instance);
   impl->store = std::make_unique<Store>(
       duties.writer, StoreOptions{.connections = opt.db_connections,
                                   .max_batch = opt.max_batch,
-                                  .admin_conninfo = duties.admin});
+                                  .admin_conninfo = duties.admin,
+                                  .fence = impl->fence.get()});
   impl->db_pool = std::make_unique<asio::thread_pool>(opt.db_connections);
-  impl->log = std::make_unique<ChangeLog>(opt.change_log_capacity, NewInstanceId());
+  impl->log = std::make_unique<ChangeLog>(opt.change_log_capacity, instance);
   impl->work = std::make_unique<asio::executor_work_guard<asio::io_context::executor_type>>(
       impl->io.get_executor());
   impl->learning =
@@ -342,6 +346,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   feed_options.on_evidence = [learning = impl->learning.get()](size_t n) {
     learning->OnEvidence(n);
   };
+  feed_options.fence = impl->fence.get();
   impl->feed = std::make_unique<ChangeFeed>(impl->io, duties.reader, &impl->holder,
                                             impl->log.get(), feed_options);
   ROAR_RETURN_IF_ERROR(impl->feed->Start());
@@ -379,7 +384,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
       ServerState state;
       auto snapshot = self->holder.Get();
       state.revision = snapshot->revision;
-      state.objects = snapshot->objects.size();
+      state.objects = snapshot->size();
       state.active_model_version = snapshot->model_version;
       state.snapshot_age_seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - self->holder.set_at())
@@ -467,7 +472,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
       .Kv("port", impl->port)
       .Kv("site", opt.site)
       .Kv("schema_version", report.version)
-      .Kv("objects", impl->holder.Get()->objects.size())
+      .Kv("objects", impl->holder.Get()->size())
       .Kv("instance", impl->log->instance())
       .Kv("grpc", grpc::Version())
       .Kv("database", impl->pg ? "embedded" : "external")

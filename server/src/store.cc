@@ -248,6 +248,41 @@ absl::StatusOr<std::vector<LoadedObject>> FeedConnection::LoadObjects(
   return out;
 }
 
+absl::StatusOr<ChangedLoad> FeedConnection::LoadChanged(const std::vector<std::string>& names) {
+  ChangedLoad out;
+  try {
+    pqxx::read_transaction tx(*impl_->conn);
+    std::string arr = TextArray(names);
+    std::map<std::string, LoadedObject> objects;
+    for (const auto& r :
+         tx.exec_params("SELECT name FROM roar.objects WHERE name = ANY($1::text[])", arr)) {
+      std::string name = r[0].as<std::string>();
+      objects[name].name = name;
+    }
+    AddCurrentRows(
+        tx.exec_params(
+            std::string(kLoadCurrent) + " WHERE object = ANY($1::text[]) ORDER BY object", arr),
+        &objects);
+    pqxx::result active = tx.exec("SELECT version FROM roar.models WHERE active");
+    if (!active.empty()) {
+      out.model_version = active[0][0].as<int64_t>();
+      for (const auto& r : tx.exec_params(
+               "SELECT object, action, role, score, confidence FROM roar.predictions "
+               "WHERE model_version = $1 AND object = ANY($2::text[])",
+               out.model_version, arr)) {
+        out.predictions.push_back(CellPrediction{r[0].as<std::string>(), r[1].as<std::string>(),
+                                                 r[2].as<std::string>(), r[3].as<double>(),
+                                                 r[4].as<double>()});
+      }
+    }
+    tx.commit();
+    for (auto& [name, o] : objects) out.objects.push_back(std::move(o));
+  } catch (...) {
+    return StatusFromCurrentException("loading changed objects");
+  }
+  return out;
+}
+
 absl::StatusOr<PredicateRows> FeedConnection::LoadPredicates() {
   PredicateRows rows;
   try {
@@ -527,10 +562,22 @@ absl::StatusOr<v1::ObserveResponse> Store::Observe(const v1::ObserveRequest& req
 
   v1::ObserveResponse resp;
   bool replayed = false;
+  WriteFence* fence = impl_->options.fence;
+  const uint64_t token = fence ? fence->Issue() : 0;
+  // The mark rides in the write's own transaction (also a replay's: the first
+  // answer committed before it), last: a transaction's notifications arrive
+  // in the order they were raised, so the feed has the write's own ones when
+  // it sees the mark.
+  auto mark = [&](pqxx::work& tx) {
+    if (fence) tx.exec_params("SELECT pg_notify($1, $2)", kChangeChannel, fence->Payload(token));
+  };
   absl::Status status =
       impl_->Transact("storing observations", deadline, [&](pqxx::work& tx) -> absl::Status {
         ROAR_ASSIGN_OR_RETURN(replayed, Replay(tx, req.request_id(), &resp));
-        if (replayed) return absl::OkStatus();
+        if (replayed) {
+          mark(tx);
+          return absl::OkStatus();
+        }
         EnsureEntities(tx, "objects", objects);
         EnsureEntities(tx, "actions", actions);
         EnsureEntities(tx, "roles", roles);
@@ -564,6 +611,7 @@ absl::StatusOr<v1::ObserveResponse> Store::Observe(const v1::ObserveRequest& req
           k->set_id(id);
         }
         SetTimestamp(r[1].as<double>(), resp.mutable_committed_at());
+        mark(tx);
         return absl::OkStatus();
       });
   if (status.code() == absl::StatusCode::kAlreadyExists) {
@@ -572,10 +620,25 @@ absl::StatusOr<v1::ObserveResponse> Store::Observe(const v1::ObserveRequest& req
     status = impl_->Transact("replaying a request", deadline, [&](pqxx::work& tx) -> absl::Status {
       ROAR_ASSIGN_OR_RETURN(replayed, Replay(tx, req.request_id(), &resp));
       if (!replayed) return absl::AbortedError("request id conflict; retry");
+      mark(tx);
       return absl::OkStatus();
     });
   }
-  if (!status.ok()) return status;
+  if (!status.ok()) {
+    if (fence) fence->Forget(token);
+    return status;
+  }
+  if (fence) {
+    // Answer once this server serves the write (read-your-writes), but no
+    // later than the bound or the call's deadline: the write is committed
+    // either way, and the feed catches up (after a reconnection, by a reload).
+    fence->Committed(token);
+    auto now = std::chrono::steady_clock::now();
+    auto until = now + impl_->options.served_wait;
+    auto left = std::chrono::duration_cast<std::chrono::steady_clock::duration>(deadline - Clock::now());
+    if (now + left < until) until = now + left;
+    fence->Wait(token, until);
+  }
   return resp;
 }
 

@@ -13,6 +13,7 @@
 #include "absl/status/statusor.h"
 #include "read_model.h"
 #include "roar/v1/knowledge.pb.h"
+#include "write_fence.h"
 
 namespace roar::server {
 
@@ -30,6 +31,15 @@ struct FullLoad {
   std::vector<LoadedObject> objects;  // every object, with its facts
   PredicateRows predicates;
   int64_t model_version = 0;
+  std::vector<CellPrediction> predictions;
+};
+
+// What the read model reloads of some objects: those that exist (in
+// roar.objects) with their facts, and the active model's predictions of the
+// named objects, read in one transaction.
+struct ChangedLoad {
+  std::vector<LoadedObject> objects;
+  int64_t model_version = 0;  // the active model (0: none)
   std::vector<CellPrediction> predictions;
 };
 
@@ -55,6 +65,8 @@ class FeedConnection {
   absl::StatusOr<FullLoad> LoadAll();
   // The named objects that exist, with their facts (unknown names are left out).
   absl::StatusOr<std::vector<LoadedObject>> LoadObjects(const std::vector<std::string>& names);
+  // LoadObjects and the active model's predictions of the same objects.
+  absl::StatusOr<ChangedLoad> LoadChanged(const std::vector<std::string>& names);
   absl::StatusOr<PredicateRows> LoadPredicates();
   // The active model's version (0: none) and its predictions.
   absl::StatusOr<std::pair<int64_t, std::vector<CellPrediction>>> LoadModel();
@@ -74,6 +86,11 @@ struct StoreOptions {
   // Where administration (redefining a predicate) connects; empty: the write
   // pool's connection string, raising its role to roar_admin per transaction.
   std::string admin_conninfo;
+  // Read-your-writes (write_fence.h): when set, Observe NOTIFYs a mark in its
+  // transaction and answers once the read model covers it, waiting at most
+  // `served_wait` (or the call's deadline). nullptr: answers at commit.
+  WriteFence* fence = nullptr;
+  std::chrono::milliseconds served_wait{2000};
 };
 
 // Writes and administrative reads, on a pool of connections; thread-safe.

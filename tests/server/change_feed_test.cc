@@ -98,6 +98,128 @@ TEST(ChangeFeed, KeepsUpWithConcurrentWriters) {
       std::chrono::seconds(5)));
 }
 
+bool Found(Client& client, const std::string& object) {
+  return client.GetAffordances(object).ok();
+}
+bool Gone(Client& client, const std::string& object) {
+  return client.GetAffordances(object).status().code() == absl::StatusCode::kNotFound;
+}
+
+// Every kind of change, by the API and by psql, is served (or gone) within
+// the bound, without any call that would refresh the read model.
+TEST(ChangeFeed, APIWritesAndPsqlInsertsDeletesAndTruncatesAreEachServed) {
+  std::string db = FreshDatabase();
+  auto server = roar::testing::StartServer(db);
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  const auto bound = std::chrono::seconds(1);
+  // A write through the API is served as soon as it is acknowledged.
+  ROAR_ASSERT_OK(client.Observe(roar::testing::OneObservation("knife", "cut", "with")));
+  EXPECT_TRUE(Found(client, "knife")) << "read-your-writes";
+  // A write through psql.
+  ASSERT_EQ(Psql(db, kInsertSpatula).exit_code, 0);
+  EXPECT_TRUE(WaitFor([&] { return Knows(client, "spatula", "flipWith"); }, bound));
+  // DELETE of some evidence: the fact goes, the object stays.
+  ASSERT_EQ(Psql(db, "INSERT INTO roar.observations(object, action, role, score, source) "
+                     "VALUES ('spatula', 'cut', 'with', 1, 'manual')")
+                .exit_code,
+            0);
+  ASSERT_TRUE(WaitFor([&] { return client.GetAffordances("spatula")->affordances_size() == 2; },
+                      bound));
+  ASSERT_EQ(
+      Psql(db, "DELETE FROM roar.observations WHERE object = 'spatula' AND action = 'cut'").exit_code,
+      0);
+  EXPECT_TRUE(WaitFor([&] { return client.GetAffordances("spatula")->affordances_size() == 1; },
+                      bound));
+  // DELETE of a whole object: NOT_FOUND afterwards.
+  auto psql = Psql(db,
+                   "BEGIN; DELETE FROM roar.observations WHERE object = 'spatula';"
+                   "DELETE FROM roar.objects WHERE name = 'spatula'; COMMIT;");
+  ASSERT_EQ(psql.exit_code, 0) << psql.err;
+  EXPECT_TRUE(WaitFor([&] { return Gone(client, "spatula"); }, bound));
+  EXPECT_TRUE(Found(client, "knife"));
+  // TRUNCATE: everything is gone.
+  psql = Psql(db, "TRUNCATE roar.observations, roar.requests, roar.objects CASCADE");
+  ASSERT_EQ(psql.exit_code, 0) << psql.err;
+  EXPECT_TRUE(WaitFor([&] { return Gone(client, "knife"); }, bound));
+  // And the server goes on serving new writes.
+  ROAR_ASSERT_OK(client.Observe(roar::testing::OneObservation("ladle", "stir", "with")));
+  EXPECT_TRUE(Found(client, "ladle"));
+}
+
+// An acknowledged Observe is served by the same server at once, also while
+// another writer keeps the change feed busy.
+TEST(ChangeFeed, ReadYourWritesUnderAConcurrentWriter) {
+  std::string db = FreshDatabase();
+  auto server = roar::testing::StartServer(db);
+  ASSERT_NE(server, nullptr);
+  std::atomic<bool> stop{false};
+  std::atomic<int> background{0};
+  TestThread other(
+      [&] {
+        Client c(ClientOptions{.address = server->address()});
+        for (int b = 0; !stop && b < 10000; ++b) {
+          v1::ObserveRequest req;
+          for (int i = 0; i < 100; ++i) {
+            auto* o = req.add_observations();
+            o->set_object("bulk" + std::to_string(b % 50) + "_" + std::to_string(i));
+            o->set_action("lift");
+            o->set_role("null");
+            o->set_score(0.5);
+            o->set_source(v1::SOURCE_MANUAL);
+          }
+          if (c.Observe(req).ok()) ++background;
+        }
+      },
+      [&] { stop = true; });
+  Client client(ClientOptions{.address = server->address()});
+  int misses = 0;
+  for (int i = 0; i < 60; ++i) {
+    const std::string object = "mine" + std::to_string(i);
+    ROAR_ASSERT_OK(client.Observe(roar::testing::OneObservation(object, "cut", "with")));
+    if (!Found(client, object)) ++misses;
+    // A newer observation of the same cell is served too (not the old belief).
+    v1::ObserveRequest req = roar::testing::OneObservation(object, "cut", "with");
+    req.mutable_observations(0)->set_score(0);
+    ROAR_ASSERT_OK(client.Observe(req));
+    auto r = client.GetAffordances(object);
+    if (!r.ok() || r->affordances_size() != 1 || r->affordances(0).score() != 0) ++misses;
+  }
+  other.Join();
+  EXPECT_EQ(misses, 0) << "reads through the same server after an acknowledged write";
+  EXPECT_GT(background.load(), 0) << "the other writer wrote meanwhile";
+}
+
+// WatchAffordances announces deletes: an object deleted in psql is REMOVED,
+// once, in order after its facts.
+TEST(ChangeFeed, WatchAnnouncesDeletedObjects) {
+  std::string db = FreshDatabase();
+  auto server = roar::testing::StartServer(db);
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  auto stream = client.Watch(v1::WatchAffordancesRequest{});
+  v1::AffordanceChange hello;
+  ASSERT_TRUE(stream->Next(&hello));
+  ROAR_ASSERT_OK(client.Observe(roar::testing::OneObservation("cup", "pour", "from")));
+  ASSERT_EQ(Psql(db, "BEGIN; DELETE FROM roar.observations WHERE object = 'cup';"
+                     "DELETE FROM roar.objects WHERE name = 'cup'; COMMIT;")
+                .exit_code,
+            0);
+  std::vector<std::pair<int, std::string>> seen;
+  v1::AffordanceChange change;
+  uint64_t last = hello.revision();
+  while (seen.size() < 2 && stream->Next(&change)) {
+    EXPECT_EQ(change.revision(), last + 1) << "in order, each once";
+    last = change.revision();
+    seen.emplace_back(change.kind(), change.object());
+  }
+  stream->Cancel();
+  while (stream->Next(&change)) {
+  }
+  EXPECT_EQ(seen, (std::vector<std::pair<int, std::string>>{{v1::CHANGE_KIND_FACTS, "cup"},
+                                                             {v1::CHANGE_KIND_REMOVED, "cup"}}));
+}
+
 // query_start of every backend of the database but ours.
 std::map<int, std::string> ServerBackends(pqxx::connection& c) {
   pqxx::work w(c);

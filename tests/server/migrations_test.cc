@@ -3,6 +3,7 @@
 #include "roar/server/migrations.h"
 
 #include <pqxx/pqxx>
+#include <algorithm>
 #include <chrono>
 #include <optional>
 #include <thread>
@@ -378,11 +379,88 @@ TEST_F(Schema, EveryChangeNotifiesIncludingReplicatedRows) {
   EXPECT_EQ(receiver.payloads,
             (std::vector<std::string>{"object:bowl", "facts:knife", "predicates", "features:bowl"}))
       << "equal notifications of one transaction are folded";
-  // The triggers fire for rows applied by logical replication too.
-  pqxx::work w(*conn_);
-  auto r =
-      w.exec("SELECT count(*) FROM pg_trigger WHERE tgname LIKE '%_notify' AND tgenabled = 'A'");
-  EXPECT_EQ(r[0][0].as<int>(), 5);
+  // Rows applied by logical replication (the apply worker runs with
+  // session_replication_role = replica and fires row triggers only) notify
+  // too: the new object and its evidence.
+  receiver.payloads.clear();
+  Exec("SET LOCAL session_replication_role = replica; "
+       "INSERT INTO roar.observations(site, id, object, action, role, score, source) "
+       "VALUES ('peer', 1, 'ladle', 'stir', 'with', 1, 'manual')");
+  for (int i = 0; i < 100 && receiver.payloads.size() < 2; ++i)
+    listener.await_notification(0, 50000);
+  EXPECT_EQ(receiver.payloads, (std::vector<std::string>{"object:ladle", "facts:ladle"}));
+}
+
+// Collects the payloads on roar_changes of what `sql` (one transaction) does.
+class Notifications {
+ public:
+  explicit Notifications(const std::string& info) : listener_(info), receiver_(listener_) {
+    listener_.get_notifs();
+  }
+  // Waits for `n` payloads (or 5 s) and returns those received.
+  std::vector<std::string> Take(size_t n) {
+    for (int i = 0; i < 100 && receiver_.payloads.size() < n; ++i)
+      listener_.await_notification(0, 50000);
+    std::vector<std::string> out;
+    out.swap(receiver_.payloads);
+    return out;
+  }
+
+ private:
+  struct Receiver : pqxx::notification_receiver {
+    explicit Receiver(pqxx::connection& c) : pqxx::notification_receiver(c, "roar_changes") {}
+    void operator()(const std::string& payload, int) override { payloads.push_back(payload); }
+    std::vector<std::string> payloads;
+  };
+  pqxx::connection listener_;
+  Receiver receiver_;
+};
+
+TEST_F(Schema, DeletesUpdatesAndTruncatesNotify) {
+  Exec("INSERT INTO roar.objects(name) VALUES ('bowl')");
+  Exec(
+      "INSERT INTO roar.observations(object, action, role, score, source) "
+      "VALUES ('knife', 'cut', 'with', 1, 'manual'), ('spoon', 'stir', 'with', 1, 'manual')");
+  Notifications n(info_);
+  Exec("DELETE FROM roar.observations WHERE object = 'knife'");
+  EXPECT_EQ(n.Take(1), (std::vector<std::string>{"facts:knife"}));
+  Exec("DELETE FROM roar.objects WHERE name = 'bowl'");
+  EXPECT_EQ(n.Take(1), (std::vector<std::string>{"object:bowl"}));
+  Exec("UPDATE roar.objects SET name = 'big bowl' WHERE name = 'knife'");
+  auto renamed = n.Take(2);
+  std::sort(renamed.begin(), renamed.end());
+  EXPECT_EQ(renamed, (std::vector<std::string>{"object:big bowl", "object:knife"}));
+  Exec("TRUNCATE roar.observations");
+  EXPECT_EQ(n.Take(1), (std::vector<std::string>{"reload"}));
+  Exec("INSERT INTO roar.predicates(action, role, name) VALUES ('cut', 'null', 'cutObj')");
+  EXPECT_EQ(n.Take(1), (std::vector<std::string>{"predicates"}));
+  Exec("TRUNCATE roar.predicates");
+  EXPECT_EQ(n.Take(1), (std::vector<std::string>{"reload"}));
+  // One statement over more than 10,000 objects asks for a reload instead
+  // of naming each.
+  Exec("INSERT INTO roar.objects(name) SELECT 'o' || i FROM generate_series(1, 10001) i");
+  EXPECT_EQ(n.Take(1), (std::vector<std::string>{"reload:object:10001"}));
+}
+
+TEST_F(Schema, PredictionsOfTheActiveModelNotify) {
+  Exec("INSERT INTO roar.models(version, learner) VALUES (1, 'ha'), (2, 'ha')");
+  Exec("SELECT roar.activate_model(1)");
+  Notifications n(info_);
+  // A candidate's predictions are not served: nothing to say.
+  Exec("INSERT INTO roar.predictions VALUES (2, 'knife', 'stir', 'with', 0.8, 0.7)");
+  Exec("INSERT INTO roar.predictions VALUES (1, 'spoon', 'stir', 'with', 0.8, 0.7)");
+  EXPECT_EQ(n.Take(1), (std::vector<std::string>{"predictions:spoon"}));
+  Exec("UPDATE roar.predictions SET score = 0.1 WHERE object = 'spoon'");
+  EXPECT_EQ(n.Take(1), (std::vector<std::string>{"predictions:spoon"}));
+  Exec("DELETE FROM roar.predictions WHERE object = 'spoon'");
+  EXPECT_EQ(n.Take(1), (std::vector<std::string>{"predictions:spoon"}));
+  Exec("INSERT INTO roar.models(version, learner, active) VALUES (3, 'ha', false)");
+  Exec("UPDATE roar.models SET active = false WHERE version = 1");
+  EXPECT_EQ(n.Take(1), (std::vector<std::string>{"models"}));
+  Exec("INSERT INTO roar.models(version, learner, active) VALUES (4, 'ha', true)");
+  EXPECT_EQ(n.Take(1), (std::vector<std::string>{"models"}));
+  Exec("TRUNCATE roar.predictions");
+  EXPECT_EQ(n.Take(1), (std::vector<std::string>{"reload"}));
 }
 
 TEST_F(Schema, RolesHaveLeastPrivilege) {

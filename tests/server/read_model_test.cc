@@ -2,7 +2,9 @@
 // and untouched parts are shared, not copied.
 #include "read_model.h"
 
+#include <algorithm>
 #include <random>
+#include <thread>
 
 #include "roar_testing.h"
 
@@ -24,7 +26,9 @@ std::vector<std::string> Posted(const Snapshot& s, const std::string& action,
   std::vector<std::string> out;
   int64_t c = s.columns->Find(action, role);
   if (c < 0 || static_cast<size_t>(c) >= s.postings.size() || !s.postings[c]) return out;
-  for (const ObjectEntry* e : *s.postings[c]) out.push_back(e->name);
+  s.postings[c]->ForEach([&](const ObjectEntry* e) { out.push_back(e->name); });
+  EXPECT_EQ(out.size(), s.postings[c]->size);
+  std::sort(out.begin(), out.end());
   return out;
 }
 
@@ -62,8 +66,8 @@ TEST(ReadModel, AChangeSharesWhatItDoesNotTouch) {
   SnapshotBuilder b1(s0);
   b1.SetFacts("knife", {{"cut", "with", B(1)}, {"stir", "with", B(1)}});
   auto s1 = b1.Build(2);
-  EXPECT_EQ(s1->objects.at("spoon"), s0->objects.at("spoon")) << "untouched objects are shared";
-  EXPECT_NE(s1->objects.at("knife"), s0->objects.at("knife"));
+  EXPECT_EQ(s1->Find("spoon"), s0->Find("spoon")) << "untouched objects are shared";
+  EXPECT_NE(s1->Find("knife"), s0->Find("knife"));
   EXPECT_EQ(s0->Find("knife")->facts.size(), 1u) << "the old snapshot is unchanged";
   EXPECT_EQ(Posted(*s1, "stir", "with"), (std::vector<std::string>{"knife", "spoon"}));
   EXPECT_EQ(Posted(*s0, "stir", "with"), (std::vector<std::string>{"spoon"}));
@@ -91,12 +95,18 @@ TEST(ReadModel, IncrementalUpdatesEqualAFullBuild) {
       truth[obj] = facts;
       b.SetFacts(obj, facts);
     }
+    // Now and then an object goes, or gets predictions of its own.
+    if (rng() % 3 == 0) {
+      std::string obj = "o" + std::to_string(rng() % 15);
+      truth.erase(obj);
+      b.RemoveObject(obj);
+    }
     snap = b.Build(round + 1);
   }
   SnapshotBuilder full(std::make_shared<Snapshot>());
   for (auto& [obj, facts] : truth) full.SetFacts(obj, facts);
   auto expect = full.Build(0);
-  ASSERT_EQ(snap->objects.size(), expect->objects.size());
+  ASSERT_EQ(snap->size(), expect->size());
   for (const char* a : actions) {
     for (const char* r : roles) {
       EXPECT_EQ(Posted(*snap, a, r), Posted(*expect, a, r)) << a << "/" << r;
@@ -112,6 +122,134 @@ TEST(ReadModel, IncrementalUpdatesEqualAFullBuild) {
       EXPECT_DOUBLE_EQ(got->belief.score, f.belief.score);
     }
   }
+}
+
+// Everything a reader can see of a snapshot, as text.
+std::string Dump(const Snapshot& s) {
+  std::vector<std::string> lines;
+  s.ForEachObject([&](const ObjectEntry& e) {
+    std::string line = e.name + ":";
+    for (const auto& f : e.facts) line += " " + std::to_string(f.column) + "=" + std::to_string(f.belief.score);
+    for (const auto& f : e.inferred) line += " ~" + std::to_string(f.column) + "=" + std::to_string(f.score);
+    lines.push_back(line);
+  });
+  std::sort(lines.begin(), lines.end());
+  std::string out = "revision " + std::to_string(s.revision) + " objects " + std::to_string(s.size()) + "\n";
+  for (size_t c = 0; c < s.postings.size(); ++c) {
+    out += "column " + std::to_string(c) + ":";
+    if (s.postings[c]) {
+      std::vector<std::string> names;
+      s.postings[c]->ForEach([&](const ObjectEntry* e) { names.push_back(e->name); });
+      std::sort(names.begin(), names.end());
+      for (const auto& n : names) out += " " + n;
+    }
+    out += "\n";
+  }
+  for (const auto& l : lines) out += l + "\n";
+  return out;
+}
+
+TEST(ReadModel, RemovedObjectsAreGoneAndPredictionsChangePerObject) {
+  SnapshotBuilder b0(std::make_shared<Snapshot>());
+  b0.SetFacts("knife", {{"cut", "with", B(1)}});
+  b0.SetFacts("spoon", {{"stir", "with", B(1)}});
+  b0.SetModel(2, {{"spoon", "cut", "with", 0.3, 0.9}});
+  auto s0 = b0.Build(1);
+  SnapshotBuilder b1(s0);
+  b1.RemoveObject("knife");
+  b1.SetPredictions("spoon", {{"spoon", "pour", "from", 0.7, 0.6}});
+  auto s1 = b1.Build(2);
+  EXPECT_EQ(s1->Find("knife"), nullptr);
+  EXPECT_EQ(s1->size(), 1u);
+  EXPECT_EQ(Posted(*s1, "cut", "with"), std::vector<std::string>{})
+      << "neither the removed knife's fact nor spoon's old prediction";
+  EXPECT_EQ(Posted(*s1, "pour", "from"), std::vector<std::string>{"spoon"});
+  EXPECT_EQ(s1->model_version, 2);
+  ASSERT_NE(s0->Find("knife"), nullptr) << "the old snapshot is unchanged";
+  EXPECT_EQ(Posted(*s0, "cut", "with"), (std::vector<std::string>{"knife", "spoon"}));
+  // Removing an unknown object is nothing.
+  SnapshotBuilder b2(s1);
+  b2.RemoveObject("unicorn");
+  EXPECT_EQ(b2.Build(3)->size(), 1u);
+}
+
+TEST(ReadModel, RenamingAPredicateRefreshesOnlyTheObjectsInItsColumn) {
+  SnapshotBuilder b0(std::make_shared<Snapshot>());
+  b0.SetFacts("knife", {{"cut", "with", B(1)}});
+  b0.SetFacts("spoon", {{"stir", "with", B(1)}});
+  b0.SetPredicates({{"cut", "with", "cutWith"}, {"stir", "with", "stirWith"}});
+  auto s0 = b0.Build(1);
+  SnapshotBuilder b1(s0);
+  b1.SetPredicates({{"cut", "with", "sliceWith"}, {"stir", "with", "stirWith"}});
+  auto s1 = b1.Build(2);
+  EXPECT_NE(s1->Find("knife"), s0->Find("knife")) << "its reply names the predicate";
+  EXPECT_EQ(s1->Find("spoon"), s0->Find("spoon"));
+  EXPECT_GE(s1->columns->FindPredicate("sliceWith"), 0);
+  EXPECT_LT(s1->columns->FindPredicate("cutWith"), 0);
+}
+
+// A reader holding a snapshot sees exactly the same while thousands of
+// changes are applied on top of it (no torn reads: views are immutable).
+TEST(ReadModel, AHeldViewIsUnchangedWhileChangesApply) {
+  std::mt19937 rng(5);
+  SnapshotBuilder b0(std::make_shared<Snapshot>());
+  for (int i = 0; i < 2000; ++i)
+    b0.SetFacts("o" + std::to_string(i), {{"cut", "with", B(0.5)}, {"stir", "null", B(0.25)}});
+  std::shared_ptr<const Snapshot> held = b0.Build(1);
+  const std::string before = Dump(*held);
+  SnapshotHolder holder;
+  holder.Set(held);
+  std::atomic<bool> stop{false};
+  std::atomic<int> checks{0};
+  std::string mismatch;
+  std::thread reader([&] {
+    while (!stop) {
+      if (Dump(*held) != before) {
+        mismatch = "the held view changed";
+        return;
+      }
+      auto now = holder.Get();  // a reader of the newest view never sees a torn one
+      now->ForEachObject([&](const ObjectEntry& e) {
+        if (e.fact_columns.size() != e.facts.size()) mismatch = "torn entry " + e.name;
+      });
+      ++checks;
+    }
+  });
+  std::shared_ptr<const Snapshot> snap = held;
+  for (int round = 0; round < 300; ++round) {
+    SnapshotBuilder b(snap);
+    for (int k = 0; k < 20; ++k) {
+      std::string obj = "o" + std::to_string(rng() % 2500);
+      if (rng() % 5 == 0) {
+        b.RemoveObject(obj);
+      } else {
+        b.SetFacts(obj, {{"pour", "from", B((rng() % 100) / 100.0)}});
+      }
+    }
+    snap = b.Build(static_cast<uint64_t>(round + 2));
+    holder.Set(snap);
+  }
+  stop = true;
+  reader.join();
+  EXPECT_EQ(mismatch, "");
+  EXPECT_EQ(Dump(*held), before);
+  EXPECT_GT(checks.load(), 0);
+}
+
+// The full rebuild (the benchmark's baseline) gives the same snapshot.
+TEST(ReadModel, TheFullRebuildEqualsTheIncrementalOne) {
+  SnapshotBuilder b0(std::make_shared<Snapshot>());
+  for (int i = 0; i < 300; ++i) b0.SetFacts("o" + std::to_string(i), {{"cut", "with", B(0.5)}});
+  auto s0 = b0.Build(1);
+  auto apply = [&](bool full) {
+    SnapshotBuilder b(s0);
+    b.set_full_rebuild(full);
+    b.RemoveObject("o7");
+    b.SetFacts("o8", {{"stir", "with", B(1)}});
+    b.SetFacts("new", {{"cut", "with", B(1)}});
+    return b.Build(2);
+  };
+  EXPECT_EQ(Dump(*apply(true)), Dump(*apply(false)));
 }
 
 }  // namespace

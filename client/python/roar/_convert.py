@@ -40,6 +40,7 @@ _CHANGE_KIND = {
     affordance_pb2.CHANGE_KIND_MODEL: t.ChangeKind.MODEL,
     affordance_pb2.CHANGE_KIND_PREDICATES: t.ChangeKind.PREDICATES,
     affordance_pb2.CHANGE_KIND_FEATURES: t.ChangeKind.FEATURES,
+    affordance_pb2.CHANGE_KIND_REMOVED: t.ChangeKind.REMOVED,
 }
 
 

@@ -71,6 +71,7 @@ class ChangeKind(str, enum.Enum):
     MODEL = "model"
     PREDICATES = "predicates"
     FEATURES = "features"
+    REMOVED = "removed"
     UNSPECIFIED = "unspecified"
 
 
