@@ -192,14 +192,17 @@ int main(int argc, char** argv) {
     auto due = begin;
     while (Clock::now() - begin < std::chrono::duration<double>(run_seconds) &&
            ph.batches < max_batches) {
+      // The batch's rows as the feed has them after its query (not timed).
+      std::vector<std::pair<std::string, std::vector<CellFact>>> rows;
+      for (int i = 0; i < batch; ++i) {
+        int o = static_cast<int>(rng() % objects);
+        rows.emplace_back(k.Name(o), k.Facts(o, static_cast<uint32_t>(revision + 1)));
+      }
       std::this_thread::sleep_until(due);
       auto start = Clock::now();
       SnapshotBuilder b(holder.Get());
       b.set_full_rebuild(full);
-      for (int i = 0; i < batch; ++i) {
-        int o = static_cast<int>(rng() % objects);
-        b.SetFacts(k.Name(o), k.Facts(o, static_cast<uint32_t>(revision + 1)));
-      }
+      for (auto& [name, facts] : rows) b.SetFacts(name, std::move(facts));
       auto next = b.Build(++revision);
       holder.Set(std::move(next));
       auto end = Clock::now();

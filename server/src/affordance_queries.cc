@@ -321,14 +321,13 @@ absl::Status FindObjects(const Snapshot& s, const v1::FindObjectsRequest& req,
     }
   } else {
     // Only objects with something in the rarest required column can qualify.
-    const Posting* rarest = nullptr;
+    ColumnId rarest = required.front();
     for (ColumnId c : required) {
-      const auto& p = c < s.postings.size() ? s.postings[c] : nullptr;
-      if (!p) return absl::OkStatus();  // nobody has anything in this column
-      if (rarest == nullptr || p->size < rarest->size) rarest = p.get();
+      if (s.PostedCount(c) == 0) return absl::OkStatus();  // nobody has anything in it
+      if (s.PostedCount(c) < s.PostedCount(rarest)) rarest = c;
     }
-    candidates.reserve(rarest->size);
-    rarest->ForEach([&](const ObjectEntry* e) { candidates.push_back(e); });
+    candidates.reserve(s.PostedCount(rarest));
+    s.ForEachPosted(rarest, [&](const ObjectEntry* e) { candidates.push_back(e); });
   }
   for (const ObjectEntry* e : candidates) {
     v1::ObjectMatch match;

@@ -49,9 +49,6 @@ size_t NameHash(std::string_view name) {
 
 namespace {
 size_t ObjectShardOf(std::string_view name) { return NameHash(name) % kObjectShards; }
-size_t PostingShardOf(std::string_view name) {
-  return (NameHash(name) / kObjectShards) % kPostingShards;
-}
 
 // The distinct columns an entry has something in (facts or predictions).
 void EntryColumns(const ObjectEntry& e, std::vector<ColumnId>* out) {
@@ -67,17 +64,27 @@ void SortInferred(std::vector<Inferred>* v) {
   std::sort(v->begin(), v->end(),
             [](const Inferred& a, const Inferred& b) { return a.column < b.column; });
 }
+
+// One change of a posting list: object `id` enters (add) or leaves column c.
+struct PostingEdit {
+  ColumnId column;
+  uint32_t id;
+  bool add;
+  bool operator<(const PostingEdit& o) const {
+    return column != o.column ? column < o.column : id < o.id;
+  }
+};
 }  // namespace
 
 const ObjectEntry* Snapshot::Find(const std::string& name) const {
-  const auto& m = shards[ObjectShardOf(name)];
+  const ObjectMap* m = Shard(ObjectShardOf(name));
   if (!m) return nullptr;
   auto it = m->find(name);
   return it == m->end() ? nullptr : it->second.get();
 }
 
 void Snapshot::Prefetch(const std::string& name) const {
-  const auto& m = shards[ObjectShardOf(name)];
+  const ObjectMap* m = Shard(ObjectShardOf(name));
   if (m) m->prefetch(name);
 }
 
@@ -159,7 +166,7 @@ void SnapshotBuilder::SetPredicates(
   // name changed get a fresh entry (and reply cache); no other.
   for (size_t c = 0; c < base_->postings.size() && c < before.size(); ++c) {
     if (before[c] == t.predicate[c] || !base_->postings[c]) continue;
-    base_->postings[c]->ForEach([&](const ObjectEntry* e) {
+    base_->ForEachPosted(c, [&](const ObjectEntry* e) {
       if (!removed_.count(e->name)) Mutable(e->name);
     });
   }
@@ -204,36 +211,62 @@ std::shared_ptr<Snapshot> SnapshotBuilder::Build(uint64_t revision) {
   for (auto& [name, entry] : changed_) entry->Index();
 
   if (full_rebuild_ || model_changed_) {
-    // Everything from scratch: every map and posting is new.
+    // Everything from scratch: every map, chunk and posting is new. Objects
+    // keep their ids; new ones get the next.
+    snap->next_id = base_->next_id;
     std::vector<std::shared_ptr<ObjectMap>> maps(kObjectShards);
-    std::vector<std::vector<std::vector<const ObjectEntry*>>> posted(ncols);
+    std::vector<std::shared_ptr<IdChunk>> chunks;
+    std::vector<std::vector<PostingShard>> posted(ncols);
     std::vector<ColumnId> cols;
     auto add = [&](const std::string& name, std::shared_ptr<const ObjectEntry> e) {
       auto& m = maps[ObjectShardOf(name)];
       if (!m) m = std::make_shared<ObjectMap>();
+      size_t chunk = e->id / kIdChunk;
+      if (chunk >= chunks.size()) chunks.resize(chunk + 1);
+      if (!chunks[chunk]) {
+        chunks[chunk] = std::make_shared<IdChunk>();
+        chunks[chunk]->fill(nullptr);
+      }
+      (*chunks[chunk])[e->id % kIdChunk] = e.get();
       EntryColumns(*e, &cols);
-      size_t ps = PostingShardOf(name);
+      size_t ps = e->id / kIdsPerPostingShard;
       for (ColumnId c : cols) {
-        if (posted[c].empty()) posted[c].resize(kPostingShards);
-        posted[c][ps].push_back(e.get());
+        if (posted[c].size() <= ps) posted[c].resize(ps + 1);
+        posted[c][ps].push_back(e->id);
       }
       m->emplace(name, std::move(e));
       ++snap->object_count;
     };
-    for (const auto& m : base_->shards) {
+    for (size_t i = 0; i < kObjectShards; ++i) {
+      const ObjectMap* m = base_->Shard(i);
       if (!m) continue;
       for (const auto& [name, e] : *m) {
         if (!removed_.count(name) && !changed_.count(name)) add(name, e);
       }
     }
-    for (auto& [name, e] : changed_) add(name, e);
-    for (size_t i = 0; i < kObjectShards; ++i) snap->shards[i] = std::move(maps[i]);
+    for (auto& [name, e] : changed_) {
+      if (base_->Find(name) == nullptr) e->id = snap->next_id++;
+      add(name, e);
+    }
+    for (size_t g = 0; g < snap->groups.size(); ++g) {
+      std::shared_ptr<ShardGroup> group;
+      for (size_t k = 0; k < kShardGroup; ++k) {
+        auto& m = maps[g * kShardGroup + k];
+        if (!m) continue;
+        if (!group) group = std::make_shared<ShardGroup>();
+        group->maps[k] = std::move(m);
+      }
+      snap->groups[g] = std::move(group);
+    }
+    snap->by_id.assign(chunks.begin(), chunks.end());
     snap->postings.resize(ncols);
     for (size_t c = 0; c < ncols; ++c) {
       if (posted[c].empty()) continue;
       auto p = std::make_shared<Posting>();
-      for (size_t ps = 0; ps < kPostingShards; ++ps) {
+      p->shards.resize(posted[c].size());
+      for (size_t ps = 0; ps < posted[c].size(); ++ps) {
         if (posted[c][ps].empty()) continue;
+        std::sort(posted[c][ps].begin(), posted[c][ps].end());
         p->size += posted[c][ps].size();
         p->shards[ps] = std::make_shared<const PostingShard>(std::move(posted[c][ps]));
       }
@@ -242,79 +275,126 @@ std::shared_ptr<Snapshot> SnapshotBuilder::Build(uint64_t revision) {
     return snap;
   }
 
-  // Incremental: copy the object shards and posting shards a change touches.
-  snap->shards = base_->shards;
+  // Incremental: copy the object shards, id chunks and posting shards a
+  // change touches; posting lists change only where an object gains or
+  // loses a column.
+  snap->groups = base_->groups;
+  snap->by_id = base_->by_id;
+  snap->next_id = base_->next_id;
   snap->object_count = base_->object_count;
-  // Old entries leaving the postings, and new ones entering them, per
-  // (column, posting shard).
-  absl::flat_hash_set<const ObjectEntry*> leaving;
-  std::map<std::pair<ColumnId, size_t>, std::vector<const ObjectEntry*>> entering;
-  std::set<std::pair<ColumnId, size_t>> touched;
-  std::map<size_t, std::shared_ptr<ObjectMap>> maps;
+  absl::flat_hash_map<size_t, std::shared_ptr<ObjectMap>> maps;
+  absl::flat_hash_map<size_t, std::shared_ptr<IdChunk>> chunks;
   auto shard = [&](size_t i) -> ObjectMap& {
     auto& m = maps[i];
-    if (!m) m = base_->shards[i] ? std::make_shared<ObjectMap>(*base_->shards[i])
-                                 : std::make_shared<ObjectMap>();
+    if (!m) m = base_->Shard(i) ? std::make_shared<ObjectMap>(*base_->Shard(i))
+                                : std::make_shared<ObjectMap>();
     return *m;
   };
-  std::vector<ColumnId> cols;
-  auto leave = [&](const std::string& name) {
-    const ObjectEntry* old = base_->Find(name);
-    if (old == nullptr) return false;
-    leaving.insert(old);
-    EntryColumns(*old, &cols);
-    size_t ps = PostingShardOf(name);
-    for (ColumnId c : cols) touched.emplace(c, ps);
-    return true;
+  auto slot = [&](uint32_t id) -> const ObjectEntry*& {
+    size_t i = id / kIdChunk;
+    auto& c = chunks[i];
+    if (!c) {
+      c = std::make_shared<IdChunk>();
+      if (i < base_->by_id.size() && base_->by_id[i]) {
+        *c = *base_->by_id[i];
+      } else {
+        c->fill(nullptr);
+      }
+    }
+    return (*c)[id % kIdChunk];
   };
+  std::vector<PostingEdit> edits;
+  std::vector<ColumnId> before, after;
   for (const auto& name : removed_) {
-    if (!leave(name)) continue;
+    const ObjectEntry* old = base_->Find(name);
+    if (old == nullptr) continue;
+    EntryColumns(*old, &before);
+    for (ColumnId c : before) edits.push_back({c, old->id, false});
+    slot(old->id) = nullptr;
     shard(ObjectShardOf(name)).erase(name);
     --snap->object_count;
   }
   for (auto& [name, e] : changed_) {
-    if (!leave(name)) ++snap->object_count;
-    EntryColumns(*e, &cols);
-    size_t ps = PostingShardOf(name);
-    for (ColumnId c : cols) {
-      touched.emplace(c, ps);
-      entering[{c, ps}].push_back(e.get());
+    const ObjectEntry* old = base_->Find(name);
+    before.clear();
+    if (old != nullptr) {
+      e->id = old->id;
+      EntryColumns(*old, &before);
+    } else {
+      e->id = snap->next_id++;
+      ++snap->object_count;
     }
+    EntryColumns(*e, &after);
+    // Columns gained and lost (both sorted).
+    size_t i = 0, j = 0;
+    while (i < before.size() || j < after.size()) {
+      if (j == after.size() || (i < before.size() && before[i] < after[j])) {
+        edits.push_back({before[i++], e->id, false});
+      } else if (i == before.size() || after[j] < before[i]) {
+        edits.push_back({after[j++], e->id, true});
+      } else {
+        ++i;
+        ++j;
+      }
+    }
+    slot(e->id) = e.get();
     shard(ObjectShardOf(name)).insert_or_assign(name, e);
   }
-  for (auto& [i, m] : maps) snap->shards[i] = m->empty() ? nullptr : std::move(m);
+  absl::flat_hash_map<size_t, std::shared_ptr<ShardGroup>> groups;
+  for (auto& [i, m] : maps) {
+    auto& g = groups[i / kShardGroup];
+    if (!g) {
+      const auto& old = base_->groups[i / kShardGroup];
+      g = old ? std::make_shared<ShardGroup>(*old) : std::make_shared<ShardGroup>();
+    }
+    g->maps[i % kShardGroup] = m->empty() ? nullptr : std::move(m);
+  }
+  for (auto& [gi, g] : groups) snap->groups[gi] = std::move(g);
+  size_t nchunks = (snap->next_id + kIdChunk - 1) / kIdChunk;
+  if (snap->by_id.size() < nchunks) snap->by_id.resize(nchunks);
+  for (auto& [i, c] : chunks) snap->by_id[i] = std::move(c);
 
   snap->postings = base_->postings;
   snap->postings.resize(ncols);
-  std::shared_ptr<Posting> posting;
-  ColumnId current = static_cast<ColumnId>(-1);
-  auto finish = [&] {
-    if (!posting) return;
-    snap->postings[current] = posting->size == 0 ? nullptr : std::move(posting);
-    posting.reset();
-  };
-  for (const auto& [c, ps] : touched) {  // ordered by column
-    if (c != current) {
-      finish();
-      current = c;
-      posting = snap->postings[c] ? std::make_shared<Posting>(*snap->postings[c])
-                                  : std::make_shared<Posting>();
-    }
-    auto fresh = std::make_shared<PostingShard>();
-    if (const auto& old = posting->shards[ps]; old) {
-      fresh->reserve(old->size());
-      for (const ObjectEntry* e : *old) {
-        if (!leaving.count(e)) fresh->push_back(e);
+  std::sort(edits.begin(), edits.end());
+  for (size_t k = 0; k < edits.size();) {
+    const ColumnId c = edits[k].column;
+    auto posting = snap->postings[c] ? std::make_shared<Posting>(*snap->postings[c])
+                                     : std::make_shared<Posting>();
+    while (k < edits.size() && edits[k].column == c) {
+      const size_t ps = edits[k].id / kIdsPerPostingShard;
+      if (posting->shards.size() <= ps) posting->shards.resize(ps + 1);
+      auto fresh = posting->shards[ps] ? std::make_shared<PostingShard>(*posting->shards[ps])
+                                       : std::make_shared<PostingShard>();
+      posting->size -= fresh->size();
+      // Edits of one shard, by id: removals first, then a merge of additions.
+      size_t end = k;
+      while (end < edits.size() && edits[end].column == c &&
+             edits[end].id / kIdsPerPostingShard == ps) {
+        ++end;
       }
-      posting->size -= old->size();
+      PostingShard adds;
+      for (size_t x = k; x < end; ++x) {
+        if (edits[x].add) {
+          adds.push_back(edits[x].id);
+        } else {
+          auto it = std::lower_bound(fresh->begin(), fresh->end(), edits[x].id);
+          if (it != fresh->end() && *it == edits[x].id) fresh->erase(it);
+        }
+      }
+      if (!adds.empty()) {
+        PostingShard merged;
+        merged.reserve(fresh->size() + adds.size());
+        std::merge(fresh->begin(), fresh->end(), adds.begin(), adds.end(),
+                   std::back_inserter(merged));
+        *fresh = std::move(merged);
+      }
+      posting->size += fresh->size();
+      posting->shards[ps] = fresh->empty() ? nullptr : std::shared_ptr<const PostingShard>(fresh);
+      k = end;
     }
-    if (auto it = entering.find({c, ps}); it != entering.end()) {
-      fresh->insert(fresh->end(), it->second.begin(), it->second.end());
-    }
-    posting->size += fresh->size();
-    posting->shards[ps] = fresh->empty() ? nullptr : std::shared_ptr<const PostingShard>(fresh);
+    snap->postings[c] = posting->size == 0 ? nullptr : std::shared_ptr<const Posting>(posting);
   }
-  finish();
   return snap;
 }
 

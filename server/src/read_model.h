@@ -63,6 +63,7 @@ struct ObjectEntry {
   // Copies everything but the reply cache (a copy is about to change).
   ObjectEntry(const ObjectEntry& other)
       : name(other.name),
+        id(other.id),
         facts(other.facts),
         fact_columns(other.fact_columns),
         inferred(other.inferred),
@@ -70,6 +71,9 @@ struct ObjectEntry {
   ObjectEntry& operator=(const ObjectEntry&) = delete;
 
   std::string name;
+  // Dense id, the same in every snapshot while the object lives (a reload
+  // numbers objects anew).
+  uint32_t id = 0;
   std::vector<Fact> facts;  // sorted by column
   // facts[i].column, inline in the entry: a candidate is checked with one
   // memory access fewer.
@@ -91,58 +95,92 @@ struct ObjectEntry {
   void Index();
 };
 
-// The read model is sharded by a hash of the object name, so that a change
-// copies only the shards it touches: a snapshot is a table of pointers to
-// immutable shards, and a new snapshot shares every shard it did not change
-// with the one before (copy-on-write, structural sharing).
-inline constexpr size_t kObjectShards = 4096;
-// Each column's postings are split the same way, more coarsely.
-inline constexpr size_t kPostingShards = 256;
+// The read model is sharded so that a change copies only what it touches: a
+// snapshot is a few tables of pointers to immutable shards, and a new
+// snapshot shares every shard it did not change with the one before
+// (copy-on-write, structural sharing).
+//  * objects by name: kObjectShards small hash maps, by NameHash(name), in
+//    groups of kShardGroup (a change copies the group table and one map);
+//  * objects by dense id (ObjectEntry::id): chunks of kIdChunk pointers;
+//  * per column, the ids of the objects with a fact or a prediction in it, in
+//    sorted shards of kIdsPerPostingShard consecutive ids. Postings hold ids,
+//    not entries, so that new evidence for a cell an object already has (the
+//    common change) leaves every posting list as it is.
+inline constexpr size_t kObjectShards = 65536;
+inline constexpr size_t kShardGroup = 64;  // object shards per group (two-level table)
+inline constexpr size_t kIdChunk = 256;
+inline constexpr size_t kIdsPerPostingShard = 16384;
 
-// Hash of a name that picks its shards (not the maps' own hash).
+// Hash of a name that picks its shard (not the maps' own hash).
 size_t NameHash(std::string_view name);
 
 using ObjectMap = absl::flat_hash_map<std::string, std::shared_ptr<const ObjectEntry>>;
-using PostingShard = std::vector<const ObjectEntry*>;
+using IdChunk = std::array<const ObjectEntry*, kIdChunk>;
+using PostingShard = std::vector<uint32_t>;  // sorted object ids
 
-// The objects with a fact or a prediction in one column, in no order.
+struct ShardGroup {
+  std::array<std::shared_ptr<const ObjectMap>, kShardGroup> maps;
+};
+
+// The objects with a fact or a prediction in one column.
 struct Posting {
-  std::array<std::shared_ptr<const PostingShard>, kPostingShards> shards;
+  std::vector<std::shared_ptr<const PostingShard>> shards;  // by id / kIdsPerPostingShard
   size_t size = 0;
-  template <typename F>
-  void ForEach(F&& f) const {
-    for (const auto& s : shards) {
-      if (s)
-        for (const ObjectEntry* e : *s) f(e);
-    }
-  }
 };
 
 // One immutable version of the read model.
 struct Snapshot {
-  Snapshot() : shards(kObjectShards) {}
+  Snapshot() : groups(kObjectShards / kShardGroup) {}
 
   // Increases with every change this server applied.
   uint64_t revision = 0;
   // Version of the active model (0: none).
   int64_t model_version = 0;
   std::shared_ptr<const ColumnTable> columns = std::make_shared<ColumnTable>();
-  // kObjectShards maps (nullptr: empty), by NameHash(name) % kObjectShards.
-  std::vector<std::shared_ptr<const ObjectMap>> shards;
+  // The object maps, NameHash(name) % kObjectShards, in groups (nullptr: empty).
+  std::vector<std::shared_ptr<const ShardGroup>> groups;
+  const ObjectMap* Shard(size_t i) const {
+    const auto& g = groups[i / kShardGroup];
+    return g ? g->maps[i % kShardGroup].get() : nullptr;
+  }
+  // Entries by id (nullptr: no such object); the entries are owned by the maps.
+  std::vector<std::shared_ptr<const IdChunk>> by_id;
+  uint32_t next_id = 0;
   size_t object_count = 0;
   // Per column (nullptr: nobody has anything in it).
   std::vector<std::shared_ptr<const Posting>> postings;
 
   // The entry of an object, or nullptr.
   const ObjectEntry* Find(const std::string& name) const;
+  const ObjectEntry* ById(uint32_t id) const {
+    size_t chunk = id / kIdChunk;
+    return chunk < by_id.size() && by_id[chunk] ? (*by_id[chunk])[id % kIdChunk] : nullptr;
+  }
   // Starts fetching what Find(name) reads.
   void Prefetch(const std::string& name) const;
   size_t size() const { return object_count; }
+  // Objects with something in column c.
+  size_t PostedCount(size_t c) const {
+    return c < postings.size() && postings[c] ? postings[c]->size : 0;
+  }
+  template <typename F>
+  void ForEachPosted(size_t c, F&& f) const {
+    if (c >= postings.size() || !postings[c]) return;
+    for (const auto& shard : postings[c]->shards) {
+      if (!shard) continue;
+      for (uint32_t id : *shard) {
+        if (const ObjectEntry* e = ById(id)) f(e);
+      }
+    }
+  }
   template <typename F>
   void ForEachObject(F&& f) const {
-    for (const auto& m : shards) {
-      if (m)
-        for (const auto& [name, e] : *m) f(*e);
+    for (const auto& g : groups) {
+      if (!g) continue;
+      for (const auto& m : g->maps) {
+        if (m)
+          for (const auto& [name, e] : *m) f(*e);
+      }
     }
   }
 };

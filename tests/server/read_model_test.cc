@@ -26,7 +26,7 @@ std::vector<std::string> Posted(const Snapshot& s, const std::string& action,
   std::vector<std::string> out;
   int64_t c = s.columns->Find(action, role);
   if (c < 0 || static_cast<size_t>(c) >= s.postings.size() || !s.postings[c]) return out;
-  s.postings[c]->ForEach([&](const ObjectEntry* e) { out.push_back(e->name); });
+  s.ForEachPosted(static_cast<size_t>(c), [&](const ObjectEntry* e) { out.push_back(e->name); });
   EXPECT_EQ(out.size(), s.postings[c]->size);
   std::sort(out.begin(), out.end());
   return out;
@@ -71,6 +71,14 @@ TEST(ReadModel, AChangeSharesWhatItDoesNotTouch) {
   EXPECT_EQ(s0->Find("knife")->facts.size(), 1u) << "the old snapshot is unchanged";
   EXPECT_EQ(Posted(*s1, "stir", "with"), (std::vector<std::string>{"knife", "spoon"}));
   EXPECT_EQ(Posted(*s0, "stir", "with"), (std::vector<std::string>{"spoon"}));
+  // New evidence in a cell the object already has changes no posting list.
+  SnapshotBuilder b2(s1);
+  b2.SetFacts("knife", {{"cut", "with", B(0.2)}, {"stir", "with", B(1)}});
+  auto s2 = b2.Build(3);
+  const auto cut = static_cast<size_t>(s2->columns->Find("cut", "with"));
+  EXPECT_EQ(s2->postings[cut], s1->postings[cut]);
+  EXPECT_DOUBLE_EQ(s2->Find("knife")->FindFact(static_cast<ColumnId>(cut))->belief.score, 0.2);
+  EXPECT_EQ(s2->Find("knife")->id, s1->Find("knife")->id) << "ids are stable";
 }
 
 // Random edits applied one snapshot at a time give the same postings and
@@ -139,7 +147,7 @@ std::string Dump(const Snapshot& s) {
     out += "column " + std::to_string(c) + ":";
     if (s.postings[c]) {
       std::vector<std::string> names;
-      s.postings[c]->ForEach([&](const ObjectEntry* e) { names.push_back(e->name); });
+      s.ForEachPosted(c, [&](const ObjectEntry* e) { names.push_back(e->name); });
       std::sort(names.begin(), names.end());
       for (const auto& n : names) out += " " + n;
     }
