@@ -15,6 +15,12 @@ target_include_directories(roar-bench-snapshot PRIVATE "${PROJECT_SOURCE_DIR}/se
 target_link_libraries(roar-bench-snapshot PRIVATE roar::options roar::server roar::proto
                       Threads::Threads)
 
+# roar-bench-read-model-scale: a real server at N objects, commit -> served
+# with the incremental read model next to the full rebuild.
+add_executable(roar-bench-read-model-scale read_model_scale_bench.cc)
+target_link_libraries(roar-bench-read-model-scale PRIVATE roar::options roar::server roar::client
+                      roar::common PkgConfig::PQXX Threads::Threads)
+
 include(execution.cmake)
 include(planning.cmake)
 

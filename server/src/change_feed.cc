@@ -202,6 +202,7 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     }
     auto base = holder->Get();
     SnapshotBuilder b(base);
+    b.set_full_rebuild(options.full_rebuild);
     std::set<std::string> named = objects;
     named.insert(predictions.begin(), predictions.end());
     std::vector<std::string> names(named.begin(), named.end());
@@ -313,7 +314,8 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     if (evidence > 0 && options.on_evidence) options.on_evidence(evidence);
     if (Pending() && !flush_armed) {
       flush_armed = true;
-      timer.expires_after(options.coalesce);
+      // A writer of this server waits for its mark: no coalescing delay.
+      timer.expires_after(marks.empty() ? options.coalesce : std::chrono::milliseconds(0));
       auto self = shared_from_this();
       timer.async_wait(asio::bind_executor(strand, [self](boost::system::error_code e) {
         self->flush_armed = false;

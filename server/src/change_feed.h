@@ -30,6 +30,8 @@ struct ChangeFeedOptions {
   std::function<void(size_t)> on_evidence;
   // Read-your-writes marks of this server's writes (may be null).
   WriteFence* fence = nullptr;
+  // Rebuild the whole snapshot on every change (a benchmark's baseline).
+  bool full_rebuild = false;
 };
 
 class ChangeFeed {

@@ -347,6 +347,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
     learning->OnEvidence(n);
   };
   feed_options.fence = impl->fence.get();
+  feed_options.full_rebuild = opt.read_model_full_rebuild;
   impl->feed = std::make_unique<ChangeFeed>(impl->io, duties.reader, &impl->holder,
                                             impl->log.get(), feed_options);
   ROAR_RETURN_IF_ERROR(impl->feed->Start());

@@ -141,6 +141,9 @@ struct ServerOptions {
   std::filesystem::path tls_client_ca;
   // HOST:PORT of the Prometheus metrics endpoint (GET /metrics); empty: none.
   std::string metrics_listen;
+  // The read model rebuilds its whole snapshot on every change instead of
+  // copying only what the change touches (a benchmark's baseline; slow).
+  bool read_model_full_rebuild = false;
   // Called with the gRPC builder before the server starts (e.g. to add a
   // service of a benchmark next to ROAR's).
   std::function<void(grpc::ServerBuilder&)> configure_builder;
