@@ -65,7 +65,8 @@ Run Measure(roar::server::Server& server, int objects, int batch, double rate, d
   std::thread reader([&] {
     roar::Client c(roar::ClientOptions{.address = server.address()});
     std::mt19937 rng(3);
-    auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1 / reads));
+    auto period =
+        std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1 / reads));
     auto due = Clock::now();
     while (!stop) {
       std::this_thread::sleep_until(due);
@@ -82,8 +83,8 @@ Run Measure(roar::server::Server& server, int objects, int batch, double rate, d
   roar::Client w(roar::ClientOptions{.address = server.address()});
   std::mutex mu;
   std::vector<std::thread> threads;
-  auto period = std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(batch / rate));
+  auto period =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(batch / rate));
   auto begin = Clock::now();
   auto next_due = begin;
   for (int t = 0; t < writers; ++t) {
@@ -110,7 +111,8 @@ Run Measure(roar::server::Server& server, int objects, int batch, double rate, d
         auto t0 = Clock::now();
         bool ok = w.Observe(req).ok();
         // From when it was due: a late start counts against the write.
-        double ms = std::chrono::duration<double, std::milli>(Clock::now() - std::min(t0, due)).count();
+        double ms =
+            std::chrono::duration<double, std::milli>(Clock::now() - std::min(t0, due)).count();
         std::lock_guard lock(mu);
         if (!ok) ++run.write_errors;
         run.ack_ms.push_back(ms);
@@ -147,8 +149,8 @@ int main(int argc, char** argv) {
       .Option("dir", &dir, "DIR", "data directory of the embedded cluster (wiped first)")
       .Flag("json", &json, "print the results as JSON");
   if (auto exit_code = args.ParseMain(argc, argv)) return *exit_code;
-  if (objects < 1 || facts < 1 || facts > 200 || batch < 1 || writers < 1 || rate <= 0 || reads <= 0 ||
-      seconds <= 0 || full_seconds < 0) {
+  if (objects < 1 || facts < 1 || facts > 200 || batch < 1 || writers < 1 || rate <= 0 ||
+      reads <= 0 || seconds <= 0 || full_seconds < 0) {
     std::cerr << "roar-bench-read-model-scale: need objects, batch >= 1, 1 <= facts <= 200, "
                  "rate, reads, seconds > 0\n";
     return 2;
@@ -163,12 +165,14 @@ int main(int argc, char** argv) {
   {
     pqxx::connection c(server->db_conninfo());
     pqxx::work tx(c);
-    tx.exec("INSERT INTO roar.actions(name) SELECT 'act' || i FROM generate_series(0, 39) i "
-            "ON CONFLICT DO NOTHING");
+    tx.exec(
+        "INSERT INTO roar.actions(name) SELECT 'act' || i FROM generate_series(0, 39) i "
+        "ON CONFLICT DO NOTHING");
     // Objects, in one statement (a reload, not N notifications).
-    tx.exec_params("INSERT INTO roar.objects(name) SELECT 'object-' || i "
-                   "FROM generate_series(0, $1 - 1) i",
-                   objects);
+    tx.exec_params(
+        "INSERT INTO roar.objects(name) SELECT 'object-' || i "
+        "FROM generate_series(0, $1 - 1) i",
+        objects);
     pqxx::stream_to copy(tx, "roar.observations",
                          std::vector<std::string>{"object", "action", "role", "score", "source"});
     std::mt19937 rng(42);
@@ -233,14 +237,17 @@ int main(int argc, char** argv) {
         Percentile(full.read_ms, 0.99), full.read_errors + full.write_errors);
     return 0;
   }
-  std::printf("%d objects x %d facts: COPY %.1f s; read model reload after it %.1f s; server "
-              "start (PostgreSQL, migrations, load) %.1f s (empty: %.1f s)\n",
-              objects, facts, copy_s, reload_s, start_s, start_empty_s);
-  std::printf("writer %d obs per Observe at %.0f obs/s (%d threads), reader %.0f "
-              "GetAffordances/s\n\n",
-              batch, rate, writers, reads);
-  std::printf("| read model | obs/s reached | Observe ack p50 ms | ack p99 ms | GetAffordances "
-              "p50 ms | p99 ms | errors |\n|---|---:|---:|---:|---:|---:|---:|\n");
+  std::printf(
+      "%d objects x %d facts: COPY %.1f s; read model reload after it %.1f s; server "
+      "start (PostgreSQL, migrations, load) %.1f s (empty: %.1f s)\n",
+      objects, facts, copy_s, reload_s, start_s, start_empty_s);
+  std::printf(
+      "writer %d obs per Observe at %.0f obs/s (%d threads), reader %.0f "
+      "GetAffordances/s\n\n",
+      batch, rate, writers, reads);
+  std::printf(
+      "| read model | obs/s reached | Observe ack p50 ms | ack p99 ms | GetAffordances "
+      "p50 ms | p99 ms | errors |\n|---|---:|---:|---:|---:|---:|---:|\n");
   std::printf("| incremental | %.0f | %.2f | %.2f | %.3f | %.3f | %d |\n", achieved(inc, seconds),
               Percentile(inc.ack_ms, 0.5), Percentile(inc.ack_ms, 0.99),
               Percentile(inc.read_ms, 0.5), Percentile(inc.read_ms, 0.99),

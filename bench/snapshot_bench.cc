@@ -168,7 +168,8 @@ int main(int argc, char** argv) {
     std::atomic<bool> stop{false};
     std::thread reader([&] {
       std::mt19937 rng(99);
-      auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / reads));
+      auto period =
+          std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / reads));
       auto due = Clock::now();
       while (!stop) {
         std::this_thread::sleep_until(due);
@@ -181,13 +182,14 @@ int main(int argc, char** argv) {
           AppendRevision(s->revision, &tail);
           if (bytes->empty()) std::abort();
         }
-        ph.read_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - start).count());
+        ph.read_us.push_back(
+            std::chrono::duration<double, std::micro>(Clock::now() - start).count());
         due += period;
       }
     });
     std::mt19937 rng(full ? 7 : 5);
-    auto period = std::chrono::duration_cast<Clock::duration>(
-        std::chrono::duration<double>(batch / rate));
+    auto period =
+        std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(batch / rate));
     auto begin = Clock::now();
     auto due = begin;
     while (Clock::now() - begin < std::chrono::duration<double>(run_seconds) &&
@@ -224,8 +226,8 @@ int main(int argc, char** argv) {
   auto row = [&](const char* name, const Phase& p) {
     std::printf("| %s | %zu | %.2f | %.2f | %.2f | %.2f | %.1f | %.1f |\n", name, p.batches,
                 Percentile(p.apply_ms, 0.5), Percentile(p.apply_ms, 0.99),
-                Percentile(p.lag_ms, 0.5), Percentile(p.lag_ms, 0.99),
-                Percentile(p.read_us, 0.5), Percentile(p.read_us, 0.99));
+                Percentile(p.lag_ms, 0.5), Percentile(p.lag_ms, 0.99), Percentile(p.read_us, 0.5),
+                Percentile(p.read_us, 0.99));
   };
   if (json) {
     auto obj = [&](const Phase& p) {
@@ -247,15 +249,18 @@ int main(int argc, char** argv) {
         bytes_per_prediction, obj(inc).c_str(), obj(full).c_str());
     return 0;
   }
-  std::printf("%d objects x %d facts over %d columns, %d predictions per object\n", objects,
-              facts, columns, predictions);
-  std::printf("first snapshot: facts %.2f s, predictions %.2f s; memory %.1f bytes/fact, %.1f "
-              "bytes/prediction (resident, the snapshot's share)\n",
-              build_facts_s, build_predictions_s, bytes_per_fact, bytes_per_prediction);
+  std::printf("%d objects x %d facts over %d columns, %d predictions per object\n", objects, facts,
+              columns, predictions);
+  std::printf(
+      "first snapshot: facts %.2f s, predictions %.2f s; memory %.1f bytes/fact, %.1f "
+      "bytes/prediction (resident, the snapshot's share)\n",
+      build_facts_s, build_predictions_s, bytes_per_fact, bytes_per_prediction);
   std::printf("writer: %d objects per batch at %.0f obs/s; reader: GetAffordances at %.0f/s\n\n",
               batch, rate, reads);
-  std::printf("| apply | batches | apply p50 ms | apply p99 ms | due→served p50 ms | "
-              "due→served p99 ms | read p50 µs | read p99 µs |\n|---|---:|---:|---:|---:|---:|---:|---:|\n");
+  std::printf(
+      "| apply | batches | apply p50 ms | apply p99 ms | due→served p50 ms | "
+      "due→served p99 ms | read p50 µs | read p99 µs "
+      "|\n|---|---:|---:|---:|---:|---:|---:|---:|\n");
   row("incremental", inc);
   row("full rebuild (baseline)", full);
   return 0;
