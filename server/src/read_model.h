@@ -1,14 +1,18 @@
 // The in-memory read model: an immutable snapshot of every object's known
-// facts and the active model's predictions, rebuilt incrementally and swapped
-// atomically, so that reads never wait on the database.
+// facts and the active model's predictions, derived incrementally (sharded
+// copy-on-write) and swapped atomically, so that reads never wait on the
+// database and never take a lock.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
+#include <string_view>
 #include <tuple>
 #include <unordered_map>
 #include <utility>
@@ -59,6 +63,7 @@ struct ObjectEntry {
   // Copies everything but the reply cache (a copy is about to change).
   ObjectEntry(const ObjectEntry& other)
       : name(other.name),
+        id(other.id),
         facts(other.facts),
         fact_columns(other.fact_columns),
         inferred(other.inferred),
@@ -66,6 +71,9 @@ struct ObjectEntry {
   ObjectEntry& operator=(const ObjectEntry&) = delete;
 
   std::string name;
+  // Dense id, the same in every snapshot while the object lives (a reload
+  // numbers objects anew).
+  uint32_t id = 0;
   std::vector<Fact> facts;  // sorted by column
   // facts[i].column, inline in the entry: a candidate is checked with one
   // memory access fewer.
@@ -87,19 +95,94 @@ struct ObjectEntry {
   void Index();
 };
 
+// The read model is sharded so that a change copies only what it touches: a
+// snapshot is a few tables of pointers to immutable shards, and a new
+// snapshot shares every shard it did not change with the one before
+// (copy-on-write, structural sharing).
+//  * objects by name: kObjectShards small hash maps, by NameHash(name), in
+//    groups of kShardGroup (a change copies the group table and one map);
+//  * objects by dense id (ObjectEntry::id): chunks of kIdChunk pointers;
+//  * per column, the ids of the objects with a fact or a prediction in it, in
+//    sorted shards of kIdsPerPostingShard consecutive ids. Postings hold ids,
+//    not entries, so that new evidence for a cell an object already has (the
+//    common change) leaves every posting list as it is.
+inline constexpr size_t kObjectShards = 65536;
+inline constexpr size_t kShardGroup = 64;  // object shards per group (two-level table)
+inline constexpr size_t kIdChunk = 256;
+inline constexpr size_t kIdsPerPostingShard = 16384;
+
+// Hash of a name that picks its shard (not the maps' own hash).
+size_t NameHash(std::string_view name);
+
+using ObjectMap = absl::flat_hash_map<std::string, std::shared_ptr<const ObjectEntry>>;
+using IdChunk = std::array<const ObjectEntry*, kIdChunk>;
+using PostingShard = std::vector<uint32_t>;  // sorted object ids
+
+struct ShardGroup {
+  std::array<std::shared_ptr<const ObjectMap>, kShardGroup> maps;
+};
+
+// The objects with a fact or a prediction in one column.
+struct Posting {
+  std::vector<std::shared_ptr<const PostingShard>> shards;  // by id / kIdsPerPostingShard
+  size_t size = 0;
+};
+
 // One immutable version of the read model.
 struct Snapshot {
+  Snapshot() : groups(kObjectShards / kShardGroup) {}
+
   // Increases with every change this server applied.
   uint64_t revision = 0;
   // Version of the active model (0: none).
   int64_t model_version = 0;
   std::shared_ptr<const ColumnTable> columns = std::make_shared<ColumnTable>();
-  absl::flat_hash_map<std::string, std::shared_ptr<const ObjectEntry>> objects;
-  // Per column: the objects with a fact or a prediction in it, by name.
-  std::vector<std::shared_ptr<const std::vector<const ObjectEntry*>>> postings;
+  // The object maps, NameHash(name) % kObjectShards, in groups (nullptr: empty).
+  std::vector<std::shared_ptr<const ShardGroup>> groups;
+  const ObjectMap* Shard(size_t i) const {
+    const auto& g = groups[i / kShardGroup];
+    return g ? g->maps[i % kShardGroup].get() : nullptr;
+  }
+  // Entries by id (nullptr: no such object); the entries are owned by the maps.
+  std::vector<std::shared_ptr<const IdChunk>> by_id;
+  uint32_t next_id = 0;
+  size_t object_count = 0;
+  // Per column (nullptr: nobody has anything in it).
+  std::vector<std::shared_ptr<const Posting>> postings;
 
   // The entry of an object, or nullptr.
   const ObjectEntry* Find(const std::string& name) const;
+  const ObjectEntry* ById(uint32_t id) const {
+    size_t chunk = id / kIdChunk;
+    return chunk < by_id.size() && by_id[chunk] ? (*by_id[chunk])[id % kIdChunk] : nullptr;
+  }
+  // Starts fetching what Find(name) reads.
+  void Prefetch(const std::string& name) const;
+  size_t size() const { return object_count; }
+  // Objects with something in column c.
+  size_t PostedCount(size_t c) const {
+    return c < postings.size() && postings[c] ? postings[c]->size : 0;
+  }
+  template <typename F>
+  void ForEachPosted(size_t c, F&& f) const {
+    if (c >= postings.size() || !postings[c]) return;
+    for (const auto& shard : postings[c]->shards) {
+      if (!shard) continue;
+      for (uint32_t id : *shard) {
+        if (const ObjectEntry* e = ById(id)) f(e);
+      }
+    }
+  }
+  template <typename F>
+  void ForEachObject(F&& f) const {
+    for (const auto& g : groups) {
+      if (!g) continue;
+      for (const auto& m : g->maps) {
+        if (m)
+          for (const auto& [name, e] : *m) f(*e);
+      }
+    }
+  }
 };
 
 // A cell's belief as loaded from the database.
@@ -119,8 +202,10 @@ struct CellPrediction {
 };
 
 // Derives a new snapshot from a base one by replacing parts of it. Untouched
-// objects and columns are shared with the base, so that a change costs in
-// proportion to what changed, not to the size of the knowledge.
+// objects, object shards, columns and posting shards are shared with the
+// base, so that a change costs in proportion to the objects it touches, not
+// to the size of the knowledge (but for a model activation, which changes
+// every object's predictions).
 class SnapshotBuilder {
  public:
   explicit SnapshotBuilder(std::shared_ptr<const Snapshot> base);
@@ -129,10 +214,18 @@ class SnapshotBuilder {
   void AddObject(const std::string& name);
   // Replaces every known fact of an object (creating it if new).
   void SetFacts(const std::string& object, std::vector<CellFact> facts);
+  // Replaces the active model's predictions of one object (creating it if
+  // new); ignored when SetModel is called too.
+  void SetPredictions(const std::string& object, std::vector<CellPrediction> predictions);
+  // Removes an object (no-op if unknown).
+  void RemoveObject(const std::string& name);
   // Replaces the predicate names: (action, role, name) triples.
   void SetPredicates(std::vector<std::tuple<std::string, std::string, std::string>> predicates);
   // Replaces the active model and all its predictions (version 0: none).
   void SetModel(int64_t version, std::vector<CellPrediction> predictions);
+  // Rebuilds every shard and posting instead of only those a change touches
+  // (the baseline the benchmark compares against; costs the whole snapshot).
+  void set_full_rebuild(bool full) { full_rebuild_ = full; }
 
   // The new snapshot with the given revision (still mutable for the caller,
   // e.g. to set the revision once the changes are counted).
@@ -146,7 +239,10 @@ class SnapshotBuilder {
   std::shared_ptr<const Snapshot> base_;
   std::shared_ptr<ColumnTable> columns_;  // set once the table changes
   std::unordered_map<std::string, std::shared_ptr<ObjectEntry>> changed_;
+  std::unordered_map<std::string, std::vector<Inferred>> object_predictions_;
+  std::set<std::string> removed_;
   bool model_changed_ = false;
+  bool full_rebuild_ = false;
   int64_t model_version_ = 0;
   std::unordered_map<std::string, std::vector<Inferred>> model_predictions_;
 };
