@@ -57,6 +57,13 @@ target_compile_definitions(roar-bench-salad PRIVATE ROAR_SOURCE_DIR="${PROJECT_S
 target_link_libraries(roar-bench-salad PRIVATE roar::options roar_bench_scenario roar::common
                       Threads::Threads)
 
+# roar-bench-faults: the closed loop on the salad fault scenes (recoveries, attempts, times), and
+# experiments 1-3 closed-loop next to open-loop.
+add_executable(roar-bench-faults faults_bench.cc)
+target_compile_definitions(roar-bench-faults PRIVATE ROAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(roar-bench-faults PRIVATE roar::options roar_bench_scenario roar::common
+                      Threads::Threads)
+
 # roar-bench-substitution-quality: precision, recall and false substitutions of FindSubstitutes
 # on RoboCSE THOR_U with withheld cells, known-only next to ha and mmr served by one server, and
 # the calibration of the served predictions; the salad cases after training.

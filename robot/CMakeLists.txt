@@ -7,6 +7,8 @@ add_library(roar_robot STATIC
   src/scene.cc
   src/substitution.cc
   src/plan_execution.cc
+  src/perception.cc
+  src/closed_loop.cc
   ${ROAR_ROBOT_PLANNING_SOURCES}
   ${ROAR_ROBOT_EXECUTION_SOURCES}
 )

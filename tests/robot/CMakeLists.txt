@@ -15,3 +15,8 @@ roar_test(robot_run_test SOURCES run_test.cc
 target_compile_definitions(robot_run_test PRIVATE
   ROAR_ROBOT_BINARY="$<TARGET_FILE:roar-robot>")
 add_dependencies(robot_run_test roar-robot roar)
+# The world as the planning state (robot/src/perception.cc) on the real simulation.
+roar_test(robot_perception_test SOURCES perception_test.cc DEPENDS roar::robot)
+# The closed loop (robot/src/closed_loop.cc) with the fault scenes, against a real server.
+roar_test(robot_closed_loop_test SOURCES closed_loop_test.cc TIMEOUT 900
+          DEPENDS roar::robot roar::client roar::server nlohmann_json::nlohmann_json)

@@ -1,7 +1,7 @@
 // The paper's salad experiments end to end against a real server (embedded PostgreSQL) and the
 // real MuJoCo simulation: plan with substitution, execute every step through the FSM, record the
-// outcomes in ROAR as `execution` observations; a step failing in the simulation stops in Error
-// and is recorded as failed; `roar-robot run` and `roar affordances --json` on top.
+// outcomes in ROAR as `execution` observations; a step disturbed in the simulation stops in
+// Error and is no evidence; `roar-robot run` on top.
 #include "roar/robot/plan_execution.h"
 
 #include <filesystem>
@@ -205,8 +205,9 @@ INSTANTIATE_TEST_SUITE_P(Salad, Experiments,
                          [](const auto& info) { return "Experiment" + std::to_string(info.index + 1); });
 
 // The cucumber is pushed off the table while the hand approaches it: pick_place stops in Error,
-// nothing after it runs, and ROAR gets a failed execution observation of what it relied on.
-TEST_F(SaladRun, AStepFailingInTheSimulationStopsInErrorAndIsRecordedAsFailed) {
+// nothing after it runs, and the failure is classified as the world changing by itself — an
+// execution event, not evidence that the cucumber cannot be picked: ROAR records nothing.
+TEST_F(SaladRun, AStepDisturbedInTheSimulationStopsInErrorAndIsNoEvidence) {
   Fact before = FactOf(*client_, "cucumber", "pick place", "null");
   ASSERT_GT(before.score, 0.9);
   PlanExecutionOptions options;
@@ -219,26 +220,17 @@ TEST_F(SaladRun, AStepFailingInTheSimulationStopsInErrorAndIsRecordedAsFailed) {
   EXPECT_EQ(s.step.action, "pick_place");
   EXPECT_EQ(s.report.final_state, exec::FsmState::kError);
   EXPECT_EQ(s.report.status.code(), absl::StatusCode::kAborted) << s.report.status;
-  EXPECT_TRUE(s.recorded);
-  EXPECT_EQ(s.recorded_score, 0.0);
-  ASSERT_TRUE(roar::testing::WaitFor([&] {
-    return FactOf(*client_, "cucumber", "pick place", "null").execution == 1;
-  }));
+  EXPECT_EQ(s.failure.kind, FailureKind::kUnexpectedState) << s.failure.cause;
+  EXPECT_EQ(r.failure.kind, FailureKind::kUnexpectedState);
+  EXPECT_NE(s.failure.cause.find("while the step was not changing it (during approach)"),
+            std::string::npos)
+      << s.failure.cause;
+  EXPECT_FALSE(s.relied.empty());
+  EXPECT_TRUE(s.evidence.empty());
+  EXPECT_FALSE(s.recorded);
   Fact after = FactOf(*client_, "cucumber", "pick place", "null");
-  EXPECT_LT(after.score, before.score) << "a failed execution lowers the belief";
-  // `roar affordances cucumber --json` lists execution among the evidence sources.
-  auto cli = roar::testing::RunCommand({roar::testing::CliBinary(), "--server",
-                                        server_->address(), "--json", "affordances", "cucumber"});
-  ASSERT_EQ(cli.exit_code, 0) << cli.err;
-  auto j = nlohmann::json::parse(cli.out);
-  bool execution = false;
-  for (const auto& a : j["affordances"]) {
-    if (a.value("action", "") != "pick place") continue;
-    for (const auto& src : a["evidence"]["sources"]) {
-      execution = execution || src.value("source", "") == "SOURCE_EXECUTION";
-    }
-  }
-  EXPECT_TRUE(execution) << cli.out;
+  EXPECT_EQ(after.execution, 0);
+  EXPECT_EQ(after.score, before.score);
 }
 
 // `roar-robot run` prints every step's SEC columns expected and observed, and with --json the
@@ -261,6 +253,13 @@ TEST_F(SaladRun, TheRunCommandExecutesExperiment3AndReportsEveryColumn) {
     EXPECT_TRUE(s["recorded"].get<bool>());
   }
   EXPECT_EQ(j["steps"][4]["step"], "stir(bowl,knife)");
+  // One attempt; the goal checked against the world holds.
+  EXPECT_EQ(j["attempts"].size(), 1u);
+  EXPECT_TRUE(j["goal"]["holds"].get<bool>()) << j["goal"];
+  EXPECT_EQ(j["goal"]["false"].size(), 0u);
+  EXPECT_NE(j["steps"][1]["provenance"].get<std::string>().find(" attempt 1 step 2/5 "),
+            std::string::npos)
+      << j["steps"][1]["provenance"];
   EXPECT_GE(j["steps"][4]["stirring"]["revolutions"].get<double>(), 1.0);
 
   auto help = roar::testing::RunCommand({ROAR_ROBOT_BINARY, "run", "--help"});

@@ -12,6 +12,7 @@
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "command.h"
 #include "command_util.h"
 #include "push_option.h"
@@ -20,6 +21,8 @@
 #include "roar/robot/exec/action_library.h"
 #include "roar/robot/exec/effects.h"
 #include "roar/robot/exec/png.h"
+#include "roar/robot/closed_loop.h"
+#include "roar/robot/perception.h"
 #include "roar/robot/plan_execution.h"
 #include "roar/robot/substitution.h"
 #include "video_option.h"
@@ -110,20 +113,26 @@ int RunRun(std::span<const std::string> args) {
   std::string actions_dir = exec::ActionLibraryDirFromEnv();
   if (const char* m = std::getenv("ROAR_MODEL_DIR")) models_dir = m;
   int64_t timeout_ms = 5000;
+  int64_t max_attempts = 3;
+  std::string state_path;
   bool json_out = false, no_record = false;
   SubstitutionOptions substitution;
   VideoFlags video_flags;
   roar::cli::ArgParser p(
       kProgram, "--domain D --problem P --scene S [--server ADDR] [options]",
-      "Plans with object substitution against the ROAR server (like `roar-robot plan --scene`),\n"
-      "then executes each step of the plan on the simulated arm through the SEC executor of the\n"
-      "action library, printing per step each SEC column expected and observed. After each\n"
-      "step the affordances it relied on are recorded in ROAR as `execution` observations\n"
-      "(score 1 when the step held, 0 when it failed); execution stops at the first failed\n"
-      "step.\n"
+      "Perceives the simulated world into the planning state (--state), plans from it with\n"
+      "object substitution against the ROAR server (like `roar-robot plan --scene`), then\n"
+      "executes each step on the simulated arm through the SEC executor of the action library,\n"
+      "printing per step each SEC column expected and observed; each step's poses are checked\n"
+      "for reachability before it moves. A failed step is classified and recovered from\n"
+      "(unreachable or a tool that did not work: plan again with ROAR's next substitute; a\n"
+      "slipped grasp: retry once; the world not as expected: plan again from it), for at most\n"
+      "--max-attempts plans; the goal is checked against the world at the end. A step that\n"
+      "held records score 1 for the affordances it relied on in ROAR (`execution`), a tool or\n"
+      "object that did not do its part 0 for its own; kinematic failures record nothing.\n"
       "With --video the simulation is filmed offscreen into a video file (written whole or\n"
       "not at all: a bad path is an input error, before anything runs).\n"
-      "Exit codes: 0 every step executed, 1 no plan or a step failed, 2 usage or input error,\n"
+      "Exit codes: 0 the goal holds, 1 no plan, gave up, or the goal is false, 2 usage or input error,\n"
       "3 a file was not found, 4 the server could not be reached.");
   p.Option("domain", &domain_path, "D", "the PDDL domain file (declares its affordances)")
       .Option("problem", &problem_path, "P", "the prototypical PDDL problem")
@@ -134,6 +143,11 @@ int RunRun(std::span<const std::string> args) {
       .Option("min-confidence", &substitution.min_confidence, "X", "... and confidence >= X")
       .Flag("known-only", &substitution.known_only, "only known facts, no inferred ones")
       .Flag("no-record", &no_record, "do not record the outcomes in ROAR")
+      .Option("state", &state_path, "FILE",
+              "how the world becomes the planning state (default: state.json beside the problem; "
+              "'none': the problem's initial state as written)")
+      .Option("max-attempts", &max_attempts, "N",
+              "plans executed at most before giving up (default 3)")
       .Flag("json", &json_out, "print the result as one JSON object")
       .Option("snapshots", &snapshots, "DIR",
               "write a PNG frame at each SEC column (DIR/stepN-ACTION-column-NN.png)")
@@ -152,6 +166,10 @@ int RunRun(std::span<const std::string> args) {
     return roar::cli::kExitUsage;
   }
   if (auto code = CheckThresholds(substitution, kProgram)) return *code;
+  if (max_attempts < 1 || max_attempts > 100) {
+    std::cerr << kProgram << ": --max-attempts " << max_attempts << ": expected 1 to 100\n";
+    return roar::cli::kExitUsage;
+  }
   exec::CameraView view;
   if (!snapshot_size.empty()) {
     size_t x = snapshot_size.find('x');
@@ -185,62 +203,44 @@ int RunRun(std::span<const std::string> args) {
   auto library = exec::ActionLibrary::Load(actions_dir);
   if (!library.ok()) return LoadFailure(library.status());
 
+  json out;
+  StateMapping mapping;
+  if (state_path.empty()) {
+    auto beside = std::filesystem::path(problem_path).parent_path() / "state.json";
+    if (std::filesystem::exists(beside)) state_path = beside.string();
+  }
+  if (!state_path.empty() && state_path != "none") {
+    auto m = LoadStateMapping(state_path, task->domain);
+    if (!m.ok()) return LoadFailure(m.status());
+    mapping = std::move(*m);
+  }
+
   roar::Client client(roar::ClientOptions{.address = server,
                                           .deadline = std::chrono::milliseconds(timeout_ms),
                                           .max_attempts = 4,
                                           .initial_backoff = std::chrono::milliseconds(50)});
-  auto planned = PlanWithSubstitution(task->domain, task->affordances, task->problem, *scene,
-                                      client, substitution);
-  if (!planned.ok()) return ServerFailure(planned.status());
-  json out;
-  out["scene"] = scene->name;
-  out["missing"] = planned->missing;
-  json subs = json::array();
-  for (const auto& s : planned->substitutions) {
-    subs.push_back({{"missing", s.missing}, {"chosen", s.chosen}, {"required", s.required}});
-  }
-  out["substitutions"] = subs;
-  json plan_json = json::array();
-  for (const auto& s : planned->plan) plan_json.push_back(s.ToString());
-  out["plan"] = plan_json;
-  if (!json_out) {
-    for (const auto& s : planned->substitutions) {
-      std::cout << "substitution: " << s.missing << " -> " << (s.chosen.empty() ? "none" : s.chosen)
-                << "\n";
-    }
-  }
-  if (!planned->has_plan) {
-    out["status"] = "no plan";
-    out["explanation"] = planned->explanation;
-    if (json_out) {
-      std::cout << out.dump() << "\n";
-    } else {
-      std::cout << "no plan: " << planned->explanation << "\n";
-    }
-    return roar::cli::kExitFailure;
-  }
-  if (!json_out) {
-    std::cout << "plan (" << planned->plan.size() << " steps):\n";
-    for (const auto& s : planned->plan) std::cout << "  " << s.ToString() << "\n";
-  }
+  TaskOptions task_options;
+  task_options.substitution = substitution;
+  task_options.max_attempts = max_attempts;
 
-  // Snapshots: a frame at each SEC column of each step, and one where a step failed.
+  // Snapshots, video captions and printing follow the attempts and their steps.
   exec::ArmBackend* arm = nullptr;
-  size_t step_index = 0;
+  const Attempt* current = nullptr;
+  std::vector<pddl::PlanStep> current_plan;
+  size_t step_in_plan = 0;  // 0-based index of the running step in the current plan
+  int steps_run = 0;        // steps of every attempt so far
   absl::Status snapshot_status;
   auto step_title = [&](size_t i) {
-    return absl::StrCat("step ", i + 1, "/", planned->plan.size(), " ",
-                        CallOf(planned->plan[i]).ToString());
+    return absl::StrCat("step ", i + 1, "/", current_plan.size(), " ",
+                        CallOf(current_plan[i]).ToString());
   };
-  options.on_start = [&](exec::ArmBackend& a) {
+  task_options.execution = options;
+  task_options.execution.on_start = [&](exec::ArmBackend& a) {
     arm = &a;
-    if (video) {
-      video->Attach(&a);
-      video->SetTitle(step_title(0));
-    }
+    if (video) video->Attach(&a);
   };
   if (video) {
-    options.executor.on_control_step = [&](const exec::StepProgress& progress) {
+    task_options.execution.executor.on_control_step = [&](const exec::StepProgress& progress) {
       video->OnControlStep(progress);
     };
   }
@@ -251,38 +251,71 @@ int RunRun(std::span<const std::string> args) {
       std::cerr << kProgram << ": cannot create " << snapshots << ": " << ec.message() << "\n";
       return roar::cli::kExitFailure;
     }
-    options.executor.on_column = [&](const exec::ColumnObservation& c) {
-      if (arm == nullptr) return;
+    task_options.execution.executor.on_column = [&](const exec::ColumnObservation& c) {
+      if (arm == nullptr || step_in_plan >= current_plan.size()) return;
       auto image = arm->Snapshot(view);
       std::string file =
-          absl::StrCat(snapshots, "/step", step_index + 1, "-", planned->plan[step_index].action,
+          absl::StrCat(snapshots, "/step", steps_run + 1, "-", current_plan[step_in_plan].action,
                        "-column-", absl::Dec(c.column, absl::kZeroPad2), ".png");
       absl::Status s = image.ok() ? exec::WritePng(*image, file) : image.status();
       if (snapshot_status.ok()) snapshot_status = s;
     };
   }
-  options.on_step = [&](const StepOutcome& s, exec::ArmBackend& a) {
+  task_options.on_plan = [&](const Attempt& a) {
+    current = &a;
+    current_plan = a.plan;
+    step_in_plan = 0;
+    if (video && !a.plan.empty()) video->SetTitle(step_title(0));
+    if (json_out) return;
+    if (a.number == 1) {
+      for (const auto& d : a.disagreements) {
+        if (d.in_problem) std::cout << "scene: " << d.message << "\n";
+      }
+    }
+    std::cout << "attempt " << a.number << ":\n";
+    for (const auto& e : a.excluded) std::cout << "  left out: " << e.object << " (" << e.reason << ")\n";
+    for (const auto& sub : a.planning.substitutions) {
+      std::cout << "  substitution: " << sub.missing << " -> "
+                << (sub.chosen.empty() ? "none" : sub.chosen) << "\n";
+    }
+    if (!a.has_plan) {
+      std::cout << "  " << (a.explanation.rfind("no plan", 0) == 0 ? "" : "no plan: ")
+                << a.explanation << "\n";
+      return;
+    }
+    std::cout << "  plan (" << a.plan.size() << " steps, " << a.grounding << "):\n";
+    for (const auto& s : a.plan) std::cout << "    " << s.ToString() << "\n";
+  };
+  task_options.execution.on_step = [&](const StepOutcome& s, exec::ArmBackend& a) {
+    ++steps_run;
     if (!snapshots.empty() && !s.report.status.ok()) {
       auto image = a.Snapshot(view);
       if (image.ok()) {
         snapshot_status.Update(
-            exec::WritePng(*image, absl::StrCat(snapshots, "/step", step_index + 1, "-error.png")));
+            exec::WritePng(*image, absl::StrCat(snapshots, "/step", steps_run, "-error.png")));
       }
     }
-    if (!json_out) PrintStep(step_index, planned->plan.size(), s);
-    ++step_index;
-    // Execution stops at the first failed step; the video ends while the arm still exists.
-    if (video && !s.report.status.ok()) {
-      video->End(absl::StrCat("failed at step ", step_index));
-    } else if (video && step_index == planned->plan.size()) {
-      video->End("done");
-    } else if (video) {
-      video->SetTitle(step_title(step_index));
+    if (!json_out) PrintStep(step_in_plan, current_plan.size(), s);
+    ++step_in_plan;
+    if (video && s.report.status.ok() && step_in_plan < current_plan.size()) {
+      video->SetTitle(step_title(step_in_plan));
     }
   };
-  auto executed = ExecutePlan(task->domain, task->affordances, planned->plan, *scene, *library,
-                              &client, options);
+  task_options.on_attempt_end = [&](const Attempt& a) {
+    if (!json_out && a.failure.kind != FailureKind::kNone) {
+      std::cout << "  failure: " << FailureKindName(a.failure.kind) << ": " << a.failure.cause
+                << "\n  recovery: " << a.recovery << "\n";
+    }
+  };
+  auto executed = RunTask(task->domain, task->affordances, task->problem, *scene, mapping,
+                          *library, client, task_options);
   if (!executed.ok()) return ServerFailure(executed.status());
+  (void)current;
+  if (video) {
+    video->End(executed->goal_holds ? "done"
+                                    : absl::StrCat("failed after ", executed->attempts.size(),
+                                                   " attempts"));
+  }
   absl::Status video_status;
   if (video) {
     video_status = video->Finish();
@@ -292,48 +325,113 @@ int RunRun(std::span<const std::string> args) {
                       {"render_seconds", video->render_seconds()},
                       {"encode_seconds", video->encode_seconds()}};
   }
+  bool done = executed->executed && executed->goal_holds;
+  const Attempt* last = executed->attempts.empty() ? nullptr : &executed->attempts.back();
   std::string world = exec::DescribeWorld(executed->world);
   if (json_out) {
-    json steps = json::array();
-    for (const auto& s : executed->steps) {
-      json relied = json::array();
-      for (const auto& a : s.relied) {
-        relied.push_back({{"object", a.object},
-                          {"predicate", a.predicate},
-                          {"action", a.action},
-                          {"role", a.role}});
+    out["scene"] = scene->name;
+    json disagreements = json::array();
+    if (!executed->attempts.empty()) {
+      for (const auto& d : executed->attempts[0].disagreements) {
+        disagreements.push_back(
+            {{"atom", d.atom.ToString()}, {"in_problem", d.in_problem}, {"message", d.message}});
       }
-      json step = {{"step", s.report.call.ToString()},
-                   {"ok", s.report.status.ok()},
-                   {"state", std::string(exec::FsmStateName(s.report.final_state))},
-                   {"error", s.report.status.ok() ? "" : std::string(s.report.status.message())},
-                   {"columns", ColumnsJson(s.report)},
-                   {"relied", relied},
-                   {"recorded", s.recorded},
-                   {"recorded_score", s.recorded_score},
-                   {"simulated_seconds", s.simulated_seconds},
-                   {"wall_seconds", s.wall_seconds}};
-      if (s.report.call.name == "stir" && s.report.status.ok()) {
-        exec::StirringMeasure m = exec::MeasureStirring(s.report);
-        step["stirring"] = {{"revolutions", m.revolutions},
-                            {"radius", m.radius},
-                            {"period", m.period},
-                            {"touching_throughout", m.touching_throughout},
-                            {"touching_fraction", m.touching_fraction}};
-      }
-      steps.push_back(step);
     }
-    out["status"] = executed->completed ? "done" : "failed";
+    out["disagreements"] = disagreements;
+    json subs = json::array();
+    json missing = json::array();
+    json plan_json = json::array();
+    if (last != nullptr) {
+      for (const auto& m : last->planning.missing) missing.push_back(m);
+      for (const auto& sub : last->planning.substitutions) {
+        subs.push_back({{"missing", sub.missing}, {"chosen", sub.chosen}, {"required", sub.required}});
+      }
+      for (const auto& s : last->plan) plan_json.push_back(s.ToString());
+    }
+    out["missing"] = missing;
+    out["substitutions"] = subs;
+    out["plan"] = plan_json;
+    json steps = json::array();
+    json attempts = json::array();
+    for (const auto& a : executed->attempts) {
+      json excluded = json::array();
+      for (const auto& e : a.excluded) excluded.push_back({{"object", e.object}, {"reason", e.reason}});
+      json aplan = json::array();
+      for (const auto& s : a.plan) aplan.push_back(s.ToString());
+      attempts.push_back({{"attempt", a.number},
+                          {"excluded", excluded},
+                          {"has_plan", a.has_plan},
+                          {"explanation", a.explanation},
+                          {"plan", aplan},
+                          {"grounding", a.grounding},
+                          {"steps", a.steps.size()},
+                          {"failure", {{"kind", std::string(FailureKindName(a.failure.kind))},
+                                       {"object", a.failure.object},
+                                       {"cause", a.failure.cause}}},
+                          {"recovery", a.recovery}});
+      for (const auto& s : a.steps) {
+        json relied = json::array();
+        for (const auto& r : s.relied) {
+          relied.push_back({{"object", r.object},
+                            {"predicate", r.predicate},
+                            {"action", r.action},
+                            {"role", r.role}});
+        }
+        json evidence = json::array();
+        for (const auto& r : s.evidence) evidence.push_back(r.object + " " + r.predicate);
+        json step = {{"step", s.report.call.ToString()},
+                     {"attempt", s.attempt},
+                     {"index", s.index},
+                     {"ok", s.report.status.ok()},
+                     {"state", std::string(exec::FsmStateName(s.report.final_state))},
+                     {"error", s.report.status.ok() ? "" : std::string(s.report.status.message())},
+                     {"failure", std::string(FailureKindName(s.failure.kind))},
+                     {"columns", ColumnsJson(s.report)},
+                     {"relied", relied},
+                     {"evidence", evidence},
+                     {"provenance", s.provenance},
+                     {"recorded", s.recorded},
+                     {"recorded_score", s.recorded_score},
+                     {"simulated_seconds", s.simulated_seconds},
+                     {"wall_seconds", s.wall_seconds}};
+        if (s.report.call.name == "stir" && s.report.status.ok()) {
+          exec::StirringMeasure m = exec::MeasureStirring(s.report);
+          step["stirring"] = {{"revolutions", m.revolutions},
+                              {"radius", m.radius},
+                              {"period", m.period},
+                              {"touching_throughout", m.touching_throughout},
+                              {"touching_fraction", m.touching_fraction}};
+        }
+        steps.push_back(step);
+      }
+    }
+    if (last != nullptr && !last->has_plan) {
+      out["explanation"] = last->explanation;
+    }
+    out["status"] = done ? "done" : (last != nullptr && !last->has_plan && executed->attempts.size() == 1
+                                         ? "no plan"
+                                         : "failed");
+    out["attempts"] = attempts;
     out["steps"] = steps;
+    out["goal"] = {{"goal", executed->goal},
+                   {"holds", executed->goal_holds},
+                   {"false", executed->false_goal}};
+    out["account"] = executed->account;
     out["world"] = WorldJson(executed->world);
     out["simulated_seconds"] = executed->simulated_seconds;
     out["wall_seconds"] = executed->wall_seconds;
     std::cout << out.dump() << "\n";
   } else {
     if (!world.empty()) std::cout << "world: " << world << "\n";
-    std::cout << (executed->completed ? "done" : "failed") << ": " << executed->steps.size() << "/"
-              << planned->plan.size() << " steps executed in " << Fixed(executed->simulated_seconds)
-              << " s simulated (" << Fixed(executed->wall_seconds) << " s wall)\n";
+    std::cout << "goal " << executed->goal << ": "
+              << (executed->goal_holds
+                      ? "holds"
+                      : absl::StrCat("false: ", absl::StrJoin(executed->false_goal, ", ")))
+              << "\n";
+    std::cout << (done ? "done" : "failed") << ": " << executed->account << "; "
+              << executed->attempts.size() << (executed->attempts.size() == 1 ? " attempt, " : " attempts, ")
+              << Fixed(executed->simulated_seconds) << " s simulated ("
+              << Fixed(executed->wall_seconds) << " s wall)\n";
     if (video && video_status.ok()) std::cout << video->Summary() << "\n";
   }
   if (!snapshot_status.ok()) {
@@ -342,7 +440,7 @@ int RunRun(std::span<const std::string> args) {
   if (!video_status.ok()) {
     return FailWith(kProgram, video_status, roar::cli::kExitFailure);
   }
-  return executed->completed ? roar::cli::kExitOk : roar::cli::kExitFailure;
+  return done ? roar::cli::kExitOk : roar::cli::kExitFailure;
 }
 
 const CommandRegistrar kRun({"run",

@@ -155,6 +155,16 @@ absl::StatusOr<Primitive> ReadPrimitive(const Reader& r, const json& p, const st
     return r.Error(path + ".hold", "expected seconds in [0, 10]");
   }
   prim.transient = p.value("transient", false);
+  if (p.contains("parts")) {
+    ROAR_ASSIGN_OR_RETURN(Role parts, r.RoleField(p, path, "parts", Role::kSecondary));
+    if (parts == Role::kManipulator ||
+        (prim.expect != Expect::kUntil && prim.expect != Expect::kThrough)) {
+      return r.Error(path + ".parts",
+                     "expected the role an until or through primitive parts (primary, secondary "
+                     "or support)");
+    }
+    prim.parts = parts;
+  }
   ROAR_ASSIGN_OR_RETURN(prim.debounce, r.Number(p, path, "debounce", 0.0));
   if (prim.debounce < 0 || prim.debounce > 1) {
     return r.Error(path + ".debounce", "expected seconds in [0, 1]");

@@ -34,6 +34,10 @@ absl::StatusOr<Image> ArmBackend::Snapshot(const CameraView&) {
   return absl::UnimplementedError("this arm backend takes no snapshots");
 }
 
+absl::StatusOr<ReachCheck> ArmBackend::CheckReach(const Pose&) const {
+  return absl::UnimplementedError("this arm backend cannot check reachability");
+}
+
 std::vector<std::string> ArmBackendNames() {
   std::vector<std::string> names;
   for (const auto& [name, factory] : Registry()) names.push_back(name);

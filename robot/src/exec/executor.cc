@@ -395,7 +395,34 @@ class Execution {
     return FromEigen((level * Eigen::AngleAxisd(tilt.angle, axis) * grip).normalized());
   }
 
+  // Pieces of the object of `role` now (0 if it has none).
+  int Pieces(Role role) const {
+    const std::string& name = report_.roles[static_cast<int>(role)];
+    if (name.empty()) return 0;
+    auto info = arm_.Object(name);
+    return info.ok() ? info->pieces : 0;
+  }
+
   absl::Status ExecutePrimitive(const Primitive& p) {
+    int pieces_before = p.parts ? Pieces(*p.parts) : 0;
+    absl::Status s = RunPrimitive(p);
+    if (!s.ok() || !error_.ok() || !p.parts || !reached_) return s;
+    if (int now = Pieces(*p.parts); now <= pieces_before) {
+      Role role = *p.parts;
+      report_.unparted = role;
+      report_.error_column = col_ + 2;
+      report_.error_expected = action_->sec.column(col_ + 1);
+      report_.error_observed = stable_;
+      error_ = absl::AbortedError(absl::StrCat(
+          report_.call.ToString(), ": column ", col_ + 2, " (", p.name, "): the ",
+          std::string(RoleName(role)), " (", report_.roles[static_cast<int>(role)],
+          ") did not come apart: ", pieces_before, pieces_before == 1 ? " piece" : " pieces",
+          " before, ", now, " after"));
+    }
+    return s;
+  }
+
+  absl::Status RunPrimitive(const Primitive& p) {
     expect_ = p.expect;
     next_since_ = -1;
     absl::Status s;

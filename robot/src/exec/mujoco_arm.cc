@@ -20,6 +20,7 @@
 #include <mutex>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "mujoco_render.h"
 #include "mujoco_world.h"
 #include "roar/common/status.h"
@@ -117,6 +118,11 @@ class MujocoArm final : public ArmBackend {
   // One control period with the current command; false when the monitor asks to stop.
   absl::StatusOr<bool> ControlStep(const StepMonitor& monitor, std::stop_token stop);
   void SolveIk(const Pose& target, int iterations);
+  // Damped-least-squares iterations from `q` towards `target` on the scratch data; the
+  // remaining position (m) and orientation (rad) errors of the result.
+  std::pair<double, double> IkIterations(const Pose& target, int iterations, Vec7* q,
+                                         bool measure = true) const;
+  absl::StatusOr<ReachCheck> CheckReach(const Pose& target) const override;
   void ReadContacts();
   // Breaks the segment welds a blade has gone through (see Blade).
   void Cut();
@@ -139,6 +145,11 @@ class MujocoArm final : public ArmBackend {
   std::vector<std::vector<int>> object_bodies_;  // object index -> its body ids, root first
   std::vector<std::vector<int>> segment_welds_;  // object index -> welds between its segments
   std::vector<char> cuttable_;                   // object index -> whether blades cut it
+  // Fault injection: object index -> seconds after which a grasp of it slips (0: never), and
+  // whether it slipped already (a grasp slips once).
+  std::vector<double> slip_after_;
+  std::vector<char> slipped_;
+  double grasped_at_ = 0;
   // A cutter's blade geom. A weld between two segments breaks when the blade touches one of
   // them near their joint while the cutter touches something firm (the board below).
   struct Blade {
@@ -255,7 +266,16 @@ absl::Status MujocoArm::Init(const Scene& scene, const ArmOptions& options) {
       segment_welds_.back().push_back(mj_name2id(m_, mjOBJ_EQUALITY, weld.c_str()));
     }
     cuttable_.push_back(o.cuttable ? 1 : 0);
-    for (const std::string& g : o.blade_geoms) {
+    // A scene attribute "slip_after" (seconds): the first grasp of the object lets go then.
+    double slip = 0;
+    if (const SceneObject* so = scene.Find(o.name); so != nullptr) {
+      auto it = so->attributes.find("slip_after");
+      if (it != so->attributes.end()) slip = std::max(0.0, it->second);
+    }
+    slip_after_.push_back(slip);
+    slipped_.push_back(0);
+    // A blunt blade passes through cuttable objects like any blade, but never parts them.
+    for (const std::string& g : o.blunt ? std::vector<std::string>{} : o.blade_geoms) {
       blades_.push_back({idx, mj_name2id(m_, mjOBJ_GEOM, g.c_str())});
     }
     weld_.push_back(o.graspable ? mj_name2id(m_, mjOBJ_EQUALITY, ("grasp_" + o.name).c_str()) : -1);
@@ -302,6 +322,8 @@ absl::StatusOr<ObjectInfo> MujocoArm::Object(std::string_view name) const {
   info.category = w.category;
   info.graspable = w.graspable;
   info.container = w.container;
+  info.fixed = w.fixed;
+  info.cuttable = w.cuttable;
   int b = object_body_[idx];
   if (b < 0) {
     info.pose = HandPose();
@@ -392,12 +414,20 @@ bool MujocoArm::Touching(std::string_view a, std::string_view b) const {
 
 void MujocoArm::SolveIk(const Pose& target, int iterations) {
   auto start = Clock::now();
+  IkIterations(target, iterations, &q_cmd_, /*measure=*/false);
+  timings_.ik += Seconds(start);
+}
+
+std::pair<double, double> MujocoArm::IkIterations(const Pose& target, int iterations, Vec7* q,
+                                                  bool measure) const {
   Eigen::Vector3d goal(target.position[0], target.position[1], target.position[2]);
   Eigen::Quaterniond goal_q = ToEigen(target.orientation).normalized();
   Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor> jacp(3, m_->nv), jacr(3, m_->nv);
   Eigen::Matrix<double, 6, kArmJoints> jac;
-  for (int it = 0; it < iterations; ++it) {
-    for (int j = 0; j < kArmJoints; ++j) ik_->qpos[qadr_[j]] = q_cmd_[j];
+  Eigen::Matrix<double, 6, 1> err = Eigen::Matrix<double, 6, 1>::Zero();
+  // With `measure`, one more forward pass than iterations: the last measures the result.
+  for (int it = 0; it < iterations + (measure ? 1 : 0); ++it) {
+    for (int j = 0; j < kArmJoints; ++j) ik_->qpos[qadr_[j]] = (*q)[j];
     mj_kinematics(m_, ik_);
     mj_comPos(m_, ik_);
     Eigen::Vector3d pos(ik_->site_xpos[3 * tcp_], ik_->site_xpos[3 * tcp_ + 1],
@@ -407,9 +437,9 @@ void MujocoArm::SolveIk(const Pose& target, int iterations) {
     Eigen::Quaterniond dq = goal_q * cur.conjugate();
     if (dq.w() < 0) dq.coeffs() *= -1;
     Eigen::AngleAxisd aa(dq);
-    Eigen::Matrix<double, 6, 1> err;
     err.head<3>() = goal - pos;
     err.tail<3>() = aa.angle() * aa.axis();
+    if (it == iterations) break;
     mj_jacSite(m_, ik_, jacp.data(), jacr.data(), tcp_);
     for (int j = 0; j < kArmJoints; ++j) {
       jac.block<3, 1>(0, j) = jacp.col(dadr_[j]);
@@ -422,11 +452,64 @@ void MujocoArm::SolveIk(const Pose& target, int iterations) {
     Vec7 step = pinv * err;
     Eigen::Matrix<double, kArmJoints, kArmJoints> null =
         Eigen::Matrix<double, kArmJoints, kArmJoints>::Identity() - pinv * jac;
-    step += null * (kNullGain * (q_home_ - q_cmd_));
+    step += null * (kNullGain * (q_home_ - *q));
     step = step.cwiseMax(-0.2).cwiseMin(0.2);
-    q_cmd_ = (q_cmd_ + step).cwiseMax(q_min_).cwiseMin(q_max_);
+    *q = (*q + step).cwiseMax(q_min_).cwiseMin(q_max_);
   }
-  timings_.ik += Seconds(start);
+  return {err.head<3>().norm(), err.tail<3>().norm()};
+}
+
+absl::StatusOr<ReachCheck> MujocoArm::CheckReach(const Pose& target) const {
+  constexpr double kPositionTolerance = 0.01;     // m
+  constexpr double kOrientationTolerance = 0.2;   // rad
+  constexpr double kPenetration = 0.003;          // m into a fixed object counts as hitting it
+  constexpr int kIterations = 300;
+  // From the current command and from the home posture; the better of the two.
+  Vec7 best_q = q_cmd_;
+  std::pair<double, double> best = IkIterations(target, kIterations, &best_q);
+  Vec7 q = q_home_;
+  std::pair<double, double> from_home = IkIterations(target, kIterations, &q);
+  if (from_home.first < best.first) {
+    best = from_home;
+    best_q = q;
+  }
+  ReachCheck out;
+  out.residual = best.first;
+  if (best.first > kPositionTolerance || best.second > kOrientationTolerance) {
+    std::string limits;
+    for (int j = 0; j < kArmJoints; ++j) {
+      if (best_q[j] <= q_min_[j] + 1e-3 || best_q[j] >= q_max_[j] - 1e-3) {
+        absl::StrAppend(&limits, limits.empty() ? "" : ", ", kJointNames[j]);
+      }
+    }
+    out.reason = best.first > kPositionTolerance
+                     ? absl::StrCat("out of reach: the tool centre point stays ",
+                                    absl::StrFormat("%.2f", best.first), " m from it")
+                     : absl::StrCat("the gripper cannot point down there (",
+                                    absl::StrFormat("%.2f", best.second), " rad off)");
+    if (!limits.empty()) absl::StrAppend(&out.reason, "; joints at their limits: ", limits);
+    return out;
+  }
+  // The configuration found, with every object where it is now: does the arm sink into a fixed
+  // object (the table)?
+  for (int k = 0; k < m_->nq; ++k) ik_->qpos[k] = d_->qpos[k];
+  for (int j = 0; j < kArmJoints; ++j) ik_->qpos[qadr_[j]] = best_q[j];
+  mj_kinematics(m_, ik_);
+  mj_collision(m_, ik_);
+  int hand = IndexOf(manipulator_);
+  for (int c = 0; c < ik_->ncon; ++c) {
+    const mjContact& con = ik_->contact[c];
+    if (con.dist > -kPenetration) continue;
+    int a = body_object_[m_->geom_bodyid[con.geom1]];
+    int b = body_object_[m_->geom_bodyid[con.geom2]];
+    if (a != hand) std::swap(a, b);
+    if (a != hand || b < 0 || !world_.objects[b].fixed) continue;
+    out.reason = absl::StrCat("the arm hits the ", names_[b], " (",
+                              absl::StrFormat("%.1f", -con.dist * 1000), " mm deep)");
+    return out;
+  }
+  out.reachable = true;
+  return out;
 }
 
 absl::StatusOr<bool> MujocoArm::ControlStep(const StepMonitor& monitor, std::stop_token stop) {
@@ -454,6 +537,14 @@ absl::StatusOr<bool> MujocoArm::ControlStep(const StepMonitor& monitor, std::sto
   timings_.physics += Seconds(start);
   ReadContacts();
   if (!blades_.empty()) Cut();
+  if (held_ >= 0 && slip_after_[held_] > 0 && !slipped_[held_] &&
+      d_->time - grasped_at_ >= slip_after_[held_]) {
+    // The grasp slips (fault injection): the weld lets go and the fingers open.
+    m_->eq_active[weld_[held_]] = 0;
+    slipped_[held_] = 1;
+    held_ = -1;
+    finger_cmd_ = kFingerOpen;
+  }
   ++timings_.control_steps;
   if (d_->warning[mjWARN_BADQACC].number > 0) {
     return absl::InternalError("the simulation became unstable (bad accelerations)");
@@ -576,6 +667,7 @@ absl::Status MujocoArm::Grasp(std::string_view object, const StepMonitor& monito
       data[9] = rel_q.z();
       m_->eq_active[weld_[idx]] = 1;
       held_ = idx;
+      grasped_at_ = d_->time;
       return Wait(0.1, monitor, stop);
     }
     if (finger_cmd_ <= 0 && ++after_closed > 20) return absl::OkStatus();

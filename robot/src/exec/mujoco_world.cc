@@ -323,6 +323,10 @@ absl::StatusOr<World> BuildWorld(const Scene& scene, const ModelFiles& files) {
       w.fixed = c.value("fixed", false);
       w.graspable = c.value("graspable", false);
       w.cuts = c.value("cuts", false);
+      // A scene attribute "blunt" of 1 or more: the blade passes through what it would cut but
+      // parts nothing (fault injection: a knife that does not cut).
+      auto blunt = o.attributes.find("blunt");
+      w.blunt = w.cuts && blunt != o.attributes.end() && blunt->second >= 1;
       w.cuttable = c.value("cuttable", false);
       w.container = c.value("container", false);
       w.grasp = ReadVec3(c, "grasp", {0, 0, 0});

@@ -37,6 +37,8 @@ struct WorldObject {
   bool fixed = false;
   bool graspable = false;
   bool cuts = false;
+  // A cutter whose blade parts nothing (scene attribute "blunt").
+  bool blunt = false;
   bool cuttable = false;
   bool container = false;
   // The root body's name ("" for the manipulator).

@@ -85,6 +85,11 @@ struct Primitive {
   // Until and through: the relations may pass through other combinations meanwhile (pieces
   // sliding off a board land one by one or all at once); only the next column is required.
   bool transient = false;
+  // Until and through: the role whose object must be in more pieces once the next column is
+  // reached than when the primitive began (a slice through to the board parts the cucumber);
+  // read from "parts": "secondary". Touching relations cannot tell a blade that cut from one
+  // that slid past.
+  std::optional<Role> parts;
 };
 
 // How the operator's parameters bind to SEC roles: a parameter's index, or the scene object of

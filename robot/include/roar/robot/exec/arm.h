@@ -37,6 +37,9 @@ struct ObjectInfo {
   // Whether the gripper can hold it, and whether it holds things (a bowl, a bottle).
   bool graspable = false;
   bool container = false;
+  // Whether it never moves (a table), and whether a blade parts it (a cucumber).
+  bool fixed = false;
+  bool cuttable = false;
   // Positions of its parts: the segments of a cuttable vegetable, the drops of a dressing;
   // the body's position for other objects.
   std::vector<Vec3> parts;
@@ -90,6 +93,17 @@ struct ArmTimings {
   double contacts = 0;  // reading touching relations
 };
 
+// Whether the arm can bring its tool centre point to a pose: inverse kinematics within the joint
+// limits, and no part of the arm inside a fixed object (the table) once there.
+struct ReachCheck {
+  bool reachable = false;
+  // Why not: "out of reach: 0.41 m short (inverse kinematics)", "a joint at its limit",
+  // "the arm hits the table"; "" when reachable.
+  std::string reason;
+  // Distance left between the pose and the tool centre point of the best configuration (m).
+  double residual = 0;
+};
+
 // Called after every control step of a motion; returning false stops the motion there.
 using StepMonitor = std::function<bool()>;
 
@@ -134,6 +148,10 @@ class ArmBackend {
 
   // Time spent so far (benchmarks).
   virtual ArmTimings timings() const = 0;
+
+  // Whether the tool centre point can reach `target` from the arm's current configuration,
+  // without moving anything; UNIMPLEMENTED for a backend that cannot tell.
+  virtual absl::StatusOr<ReachCheck> CheckReach(const Pose& target) const;
 
   // An image of the world now; UNIMPLEMENTED for a backend without a camera.
   virtual absl::StatusOr<Image> Snapshot(const CameraView& view);

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <functional>
+#include <optional>
 #include <stop_token>
 #include <string>
 #include <string_view>
@@ -79,6 +80,8 @@ struct ExecutionReport {
   // For FSM errors on relations: the column (1-based) and the relations expected and observed.
   int error_column = 0;
   Relations error_expected{}, error_observed{};
+  // For an error because a primitive's `parts` role did not come apart: that role.
+  std::optional<Role> unparted;
   // The library's SEC of the action.
   Sec expected_sec;
   // Each column reached (or failed on), in order; the event log; one row per control step.
