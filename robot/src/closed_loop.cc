@@ -22,6 +22,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// Simulated seconds the world is left to settle after a failed step, before it is perceived.
+constexpr double kSettleSeconds = 1.0;
+
 double Since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
@@ -126,7 +129,8 @@ absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
     }
     // Plan; when there is none before anything moved, problem objects the world has elsewhere
     // than the problem says (displaced) are treated as missing too, one round for all of them.
-    for (int round = 0; round < (number == 1 ? 2 : 1); ++round) {
+    int rounds = number == 1 ? 2 : 1;
+    for (int round = 0; round < rounds; ++round) {
       std::vector<std::string> usable;
       for (const auto& n : world_names) {
         if (!excluded.count(n)) usable.push_back(n);
@@ -161,7 +165,7 @@ absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
       } else {
         attempt.explanation = attempt.planning.explanation;
       }
-      if (attempt.has_plan || round == 1) break;
+      if (attempt.has_plan || round + 1 == rounds) break;
       bool more = false;
       for (const auto& d : CompareWithProblem(domain, prototypical, perceived, mapping)) {
         if (!d.in_problem || d.atom.args.empty()) continue;
@@ -181,10 +185,7 @@ absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
         why = absl::StrCat(why, " [left out: ", absl::StrJoin(parts, "; "), "]");
       }
       if (why.rfind("no plan", 0) != 0) why = absl::StrCat("no plan: ", why);
-      result.account = number == 1 ? why
-                                   : absl::StrCat("gave up after ", number - 1,
-                                                  number == 2 ? " attempt" : " attempts", ": ",
-                                                  why);
+      result.account = number == 1 ? why : absl::StrCat("gave up at attempt ", number, ": ", why);
       attempt.recovery = "stop";
       if (options.on_plan) options.on_plan(attempt);
       result.attempts.push_back(std::move(attempt));
@@ -267,6 +268,10 @@ absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
       absl::Status s = PutBack(*arm, back);
       if (!s.ok()) attempt.recovery += absl::StrCat(" (putting it back failed: ", s.message(), ")");
     }
+    // What fell or was put down comes to rest before the world is perceived again.
+    if (absl::Status s = arm->Wait(kSettleSeconds, nullptr, {}); !s.ok()) {
+      attempt.recovery += absl::StrCat(" (waiting for the world to settle failed: ", s.message(), ")");
+    }
     bool stop = f.kind == FailureKind::kOther || f.kind == FailureKind::kNone;
     if (number == max_attempts || stop) {
       result.account = absl::StrCat("gave up after ", number, number == 1 ? " attempt" : " attempts",
@@ -305,6 +310,7 @@ absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
   result.world = exec::WorldState(*arm);
   result.simulated_seconds = arm->time() - sim_start;
   result.wall_seconds = Since(started);
+  if (options.on_end) options.on_end(result, *arm);
   return result;
 }
 

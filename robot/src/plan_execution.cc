@@ -121,6 +121,7 @@ StepFailure ClassifyFailure(const exec::ExecutionReport& report, const exec::Act
   std::vector<int> rows = exec::MismatchedRows(report.error_expected, report.error_observed);
   const exec::Primitive* prim = FailedPrimitive(report, library);
   std::string during = prim != nullptr ? absl::StrCat(" (during ", prim->name, ")") : "";
+  std::string during_bare = prim != nullptr ? absl::StrCat(", ", prim->name) : "";
   auto is_tool = [&](const std::string& object) {
     return std::any_of(relied.begin(), relied.end(), [&](const ReliedAffordance& a) {
       return a.object == object && a.role == "with";
@@ -133,8 +134,8 @@ StepFailure ClassifyFailure(const exec::ExecutionReport& report, const exec::Act
     const std::string& parted = report.roles[static_cast<int>(*report.unparted)];
     f.kind = is_tool(acting) ? FailureKind::kToolFailed : FailureKind::kObjectFailed;
     f.object = acting;
-    f.cause = absl::StrCat("the ", acting, " (primary) did not part the ", parted, during, ": ",
-                           s.message());
+    f.cause = absl::StrCat("the ", acting, " (primary) did not part the ", parted, " (column ",
+                           report.error_column, during_bare, ")");
     return f;
   }
   // The manipulator's rows: a contact of the hand that went away is a lost grasp, one that

@@ -273,6 +273,51 @@ TEST_F(SaladRun, TheRunCommandExecutesExperiment3AndReportsEveryColumn) {
   EXPECT_NE(missing.err.find("/nonexistent/x.scene.json"), std::string::npos) << missing.err;
 }
 
+// `roar-robot run` on a fault scene: the disagreement between problem and scene, the cucumber
+// left out before anything moves, no plan and the goal's false parts; a bad state mapping is an
+// input error naming the file and the field.
+TEST_F(SaladRun, TheRunCommandReportsTheSceneAgainstTheProblemAndTheGoal) {
+  auto r = roar::testing::RunCommand(
+      {ROAR_ROBOT_BINARY, "run", "--domain", SaladFile("domain.pddl"), "--problem",
+       SaladFile("problem.pddl"), "--scene", SaladFile("fault-floor-alone.scene.json"),
+       "--server", server_->address(), "--known-only"},
+      std::chrono::seconds(120));
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_NE(r.out.find("scene: problem says (on cucumber table); the scene has the cucumber on "
+                       "the floor at (0.30, -0.90, 0.02)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("left out: cucumber (unreachable: out of reach"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("no plan: cucumber is missing and no scene object holds"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("goal (and (cut cucumber) (in dressing bowl) (in cucumber bowl) (stirred "
+                       "bowl)): false: (cut cucumber)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("step 1/"), std::string::npos) << "nothing moved: " << r.out;
+
+  roar::testing::TempDir dir;
+  std::string bad = (dir.path() / "state.json").string();
+  {
+    std::ofstream out(bad);
+    out << R"({"predicates": {"free": {"percept": "inside"}}})";
+  }
+  auto b = roar::testing::RunCommand(
+      {ROAR_ROBOT_BINARY, "run", "--domain", SaladFile("domain.pddl"), "--problem",
+       SaladFile("problem.pddl"), "--scene", SaladFile("experiment1.scene.json"), "--server",
+       server_->address(), "--state", bad});
+  EXPECT_EQ(b.exit_code, 2) << b.out << b.err;
+  EXPECT_NE(b.err.find(bad + ": predicates.free.percept: inside takes 2 objects, free takes 1"),
+            std::string::npos)
+      << b.err;
+  auto attempts = roar::testing::RunCommand(
+      {ROAR_ROBOT_BINARY, "run", "--domain", SaladFile("domain.pddl"), "--problem",
+       SaladFile("problem.pddl"), "--scene", SaladFile("experiment1.scene.json"), "--server",
+       server_->address(), "--max-attempts", "0"});
+  EXPECT_EQ(attempts.exit_code, 2) << attempts.err;
+}
+
 // `roar-robot run --video` films every step into one file; a path that cannot be written stops
 // the run before anything is planned, executed or recorded.
 TEST_F(SaladRun, TheRunCommandFilmsTheRunIntoOneVideo) {

@@ -225,7 +225,6 @@ int RunRun(std::span<const std::string> args) {
 
   // Snapshots, video captions and printing follow the attempts and their steps.
   exec::ArmBackend* arm = nullptr;
-  const Attempt* current = nullptr;
   std::vector<pddl::PlanStep> current_plan;
   size_t step_in_plan = 0;  // 0-based index of the running step in the current plan
   int steps_run = 0;        // steps of every attempt so far
@@ -262,7 +261,6 @@ int RunRun(std::span<const std::string> args) {
     };
   }
   task_options.on_plan = [&](const Attempt& a) {
-    current = &a;
     current_plan = a.plan;
     step_in_plan = 0;
     if (video && !a.plan.empty()) video->SetTitle(step_title(0));
@@ -307,15 +305,17 @@ int RunRun(std::span<const std::string> args) {
                 << "\n  recovery: " << a.recovery << "\n";
     }
   };
+  task_options.on_end = [&](const TaskResult& r, exec::ArmBackend&) {
+    if (video) {
+      video->End(r.executed && r.goal_holds
+                     ? "done"
+                     : absl::StrCat("failed after ", r.attempts.size(),
+                                    r.attempts.size() == 1 ? " attempt" : " attempts"));
+    }
+  };
   auto executed = RunTask(task->domain, task->affordances, task->problem, *scene, mapping,
                           *library, client, task_options);
   if (!executed.ok()) return ServerFailure(executed.status());
-  (void)current;
-  if (video) {
-    video->End(executed->goal_holds ? "done"
-                                    : absl::StrCat("failed after ", executed->attempts.size(),
-                                                   " attempts"));
-  }
   absl::Status video_status;
   if (video) {
     video_status = video->Finish();

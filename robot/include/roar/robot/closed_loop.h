@@ -47,6 +47,8 @@ struct Attempt {
   std::string recovery;
 };
 
+struct TaskResult;
+
 // How the loop runs.
 struct TaskOptions {
   SubstitutionOptions substitution;
@@ -57,6 +59,9 @@ struct TaskOptions {
   // Called when an attempt has its plan (or found none), before it executes; and when it ended.
   std::function<void(const Attempt&)> on_plan;
   std::function<void(const Attempt&)> on_attempt_end;
+  // Called at the end with the result and the arm, while the arm still exists (a video's
+  // ending is rendered from it).
+  std::function<void(const TaskResult&, exec::ArmBackend&)> on_end;
 };
 
 // The outcome of the task.
