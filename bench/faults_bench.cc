@@ -3,6 +3,8 @@
 // holds at the end, the attempts, wall and simulated seconds; and, in the same run, the paper's
 // experiments 1-3 through the closed loop next to the open-loop ExecutePlan they used before
 // (the baseline), one after another. Prints Markdown tables (results in RESULTS.md).
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <iomanip>
@@ -25,6 +27,12 @@ namespace robot = roar::robot;
 
 double Since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+double CpuNow() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
 std::string F(double v, int d = 2) {
@@ -59,7 +67,7 @@ int main(int argc, char** argv) {
   std::string dir = "/tmp/roar-bench-faults";
   std::string only;
   int runs = 1;
-  bool experiments = true;
+  bool experiments = true, faults = true;
   roar::cli::ArgParser args(
       "roar-bench-faults", "[options]",
       "Runs the closed loop on the salad scenario's fault scenes against a real server and "
@@ -70,6 +78,7 @@ int main(int argc, char** argv) {
       .Option("dir", &dir, "DIR", "the embedded cluster's directory (wiped first)")
       .Option("runs", &runs, "N", "runs of each fault scene")
       .Option("only", &only, "SCENE", "run only this fault scene (e.g. fault-slip)")
+      .Flag("faults", &faults, "run the fault scenes")
       .Flag("experiments", &experiments, "also time experiments 1-3 closed- and open-loop");
   if (auto code = roar::bench::ParseOrExit(args, argc, argv, "roar-bench-faults")) return *code;
   auto server = roar::bench::StartServer(dir);
@@ -105,6 +114,7 @@ int main(int argc, char** argv) {
   };
 
   bool targets = true;
+  if (faults) {
   std::cout << "| fault scene | expected recovery | run | goal reached | attempts | steps run | "
                "wall s | simulated s | account |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const FaultScene& f : kScenes) {
@@ -132,26 +142,30 @@ int main(int argc, char** argv) {
   std::cout << "\ntarget: every recoverable fault scene completes, no unrecoverable one runs more "
                "than 3 attempts: "
             << (targets ? "met" : "NOT met") << "\n";
+  }
 
   if (experiments) {
     robot::SubstitutionOptions sub;
     sub.known_only = true;
     robot::PlanExecutionOptions open;
     open.record = false;
-    double closed_total = 0, open_total = 0;
+    double closed_total = 0, open_total = 0, closed_cpu_total = 0, open_cpu_total = 0;
     bool all = true;
-    std::cout << "\n| experiment | closed loop: goal | attempts | wall s | simulated s | open loop "
-                 "(ExecutePlan): steps | wall s | closed / open |\n|---|---|---|---|---|---|---|---|\n";
+    std::cout << "\n| experiment | closed loop: goal | attempts | wall s | CPU s | simulated s | "
+                 "open loop (ExecutePlan): steps | wall s | CPU s | closed / open (wall, CPU) "
+                 "|\n|---|---|---|---|---|---|---|---|---|---|\n";
     for (const char* e : {"experiment1", "experiment2", "experiment3"}) {
       auto t0 = Clock::now();
+      double cpu0 = CpuNow();
       auto r = run(e);
-      double closed = Since(t0);
+      double closed = Since(t0), closed_cpu = CpuNow() - cpu0;
       if (!r.ok()) {
         std::cerr << e << ": " << r.status() << "\n";
         return 1;
       }
       auto scene = robot::LoadScene(scenario + "/" + e + ".scene.json");
       t0 = Clock::now();
+      cpu0 = CpuNow();
       auto planned = robot::PlanWithSubstitution(task->domain, task->affordances, task->problem,
                                                  *scene, client, sub);
       if (!planned.ok() || !planned->has_plan) {
@@ -160,7 +174,7 @@ int main(int argc, char** argv) {
       }
       auto o = robot::ExecutePlan(task->domain, task->affordances, planned->plan, *scene,
                                   *library, &client, open);
-      double open_wall = Since(t0);
+      double open_wall = Since(t0), open_cpu = CpuNow() - cpu0;
       if (!o.ok()) {
         std::cerr << e << ": " << o.status() << "\n";
         return 1;
@@ -168,13 +182,18 @@ int main(int argc, char** argv) {
       all = all && r->goal_holds && o->completed;
       closed_total += closed;
       open_total += open_wall;
+      closed_cpu_total += closed_cpu;
+      open_cpu_total += open_cpu;
       std::cout << "| " << e << " | " << (r->goal_holds ? "holds" : "false") << " | "
-                << r->attempts.size() << " | " << F(closed) << " | " << F(r->simulated_seconds)
-                << " | " << o->steps.size() << "/" << planned->plan.size() << " | " << F(open_wall)
-                << " | " << F(closed / open_wall) << " |\n";
+                << r->attempts.size() << " | " << F(closed) << " | " << F(closed_cpu) << " | "
+                << F(r->simulated_seconds) << " | " << o->steps.size() << "/"
+                << planned->plan.size() << " | " << F(open_wall) << " | " << F(open_cpu) << " | "
+                << F(closed / open_wall) << ", " << F(closed_cpu / open_cpu) << " |\n";
     }
-    std::cout << "| **three together** | | | **" << F(closed_total) << "** | | | " << F(open_total)
-              << " | " << F(closed_total / open_total) << " |\n";
+    std::cout << "| **three together** | | | **" << F(closed_total) << "** | "
+              << F(closed_cpu_total) << " | | | " << F(open_total) << " | " << F(open_cpu_total)
+              << " | " << F(closed_total / open_total) << ", "
+              << F(closed_cpu_total / open_cpu_total) << " |\n";
     std::cout << "\ntarget: the three experiments < 20 s wall together (closed loop): "
               << (closed_total < 20 && all ? "met" : "NOT met") << " (" << F(closed_total)
               << " s)\n";

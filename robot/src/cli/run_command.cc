@@ -100,10 +100,13 @@ void PrintStep(size_t index, size_t count, const StepOutcome& s) {
   }
   if (s.recorded) {
     std::cout << "  recorded in ROAR: execution " << Fixed(s.recorded_score, 0) << " for";
-    for (size_t k = 0; k < s.relied.size(); ++k) {
-      std::cout << (k ? "," : "") << " " << s.relied[k].object << " " << s.relied[k].predicate;
+    for (size_t k = 0; k < s.evidence.size(); ++k) {
+      std::cout << (k ? "," : "") << " " << s.evidence[k].object << " " << s.evidence[k].predicate;
     }
     std::cout << "\n";
+  } else if (!r.status.ok() && !IsAffordanceFailure(s.failure.kind)) {
+    std::cout << "  not recorded in ROAR: a failure of kind '" << FailureKindName(s.failure.kind)
+              << "' is no affordance evidence\n";
   }
 }
 

@@ -12,6 +12,7 @@
 #include <mujoco/mujoco.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -464,14 +465,24 @@ absl::StatusOr<ReachCheck> MujocoArm::CheckReach(const Pose& target) const {
   constexpr double kOrientationTolerance = 0.2;   // rad
   constexpr double kPenetration = 0.003;          // m into a fixed object counts as hitting it
   constexpr int kIterations = 300;
-  // From the current command and from the home posture; the better of the two.
+  // From the current command, from the home posture and from the home posture turned towards
+  // the target; the best of the three.
   Vec7 best_q = q_cmd_;
   std::pair<double, double> best = IkIterations(target, kIterations, &best_q);
-  Vec7 q = q_home_;
-  std::pair<double, double> from_home = IkIterations(target, kIterations, &q);
-  if (from_home.first < best.first) {
-    best = from_home;
-    best_q = q;
+  // ... and from the home posture, turned at the base towards the target.
+  Eigen::Vector3d to = ToEigen(world_.base.orientation).conjugate() *
+                       Eigen::Vector3d(target.position[0] - world_.base.position[0],
+                                       target.position[1] - world_.base.position[1],
+                                       target.position[2] - world_.base.position[2]);
+  Vec7 turned = q_home_;
+  turned[0] = std::clamp(std::atan2(to.y(), to.x()), q_min_[0], q_max_[0]);
+  for (const Vec7& seed : {q_home_, turned}) {
+    Vec7 q = seed;
+    std::pair<double, double> from_seed = IkIterations(target, kIterations, &q);
+    if (from_seed.first < best.first) {
+      best = from_seed;
+      best_q = q;
+    }
   }
   ReachCheck out;
   out.residual = best.first;
@@ -483,7 +494,7 @@ absl::StatusOr<ReachCheck> MujocoArm::CheckReach(const Pose& target) const {
       }
     }
     out.reason = best.first > kPositionTolerance
-                     ? absl::StrCat("out of reach: the tool centre point stays ",
+                     ? absl::StrCat("out of reach: the inverse kinematics ends ",
                                     absl::StrFormat("%.2f", best.first), " m from it")
                      : absl::StrCat("the gripper cannot point down there (",
                                     absl::StrFormat("%.2f", best.second), " rad off)");

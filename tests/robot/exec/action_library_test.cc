@@ -73,6 +73,18 @@ TEST(ActionLibrary, BuiltInLibraryHasTheNineActionsOfTableOne) {
   EXPECT_NEAR(pour->transitions[1].back().tilt->angle, -105 * M_PI / 180, 1e-9);
   EXPECT_TRUE(lib->Find("stir")->transitions[2][0].tilt->tool_down);
   EXPECT_EQ(lib->Find("push")->transitions[0][0].type, PrimitiveType::kClose);
+  // Each slice must part the cucumber: the cut's slices require the secondary to come apart.
+  int parting = 0;
+  for (const auto& t : cut->transitions) {
+    for (const auto& p : t) {
+      if (p.parts) {
+        EXPECT_EQ(*p.parts, Role::kSecondary);
+        EXPECT_EQ(p.name, "slice");
+        ++parting;
+      }
+    }
+  }
+  EXPECT_EQ(parting, 3);
 }
 
 TEST(ActionLibrary, TheSourceFilesMatchTheBuiltInCopies) {
@@ -137,6 +149,8 @@ TEST(ActionLibrary, ErrorsNameTheFileTheFieldAndWhatWasExpected) {
               "transitions[0].primitives[0].demo", "no demonstration 'wave'");
   ExpectError(kPush, "\"at\": \"center\"", "\"at\": \"middle\"", "goal.at",
               "unknown anchor 'middle'");
+  ExpectError(kPush, "\"expect\": \"until\"", "\"expect\": \"until\", \"parts\": \"hand\"",
+              "transitions[0].primitives[0].parts", "expected the role an until or through");
   ExpectError(kPush, "\"manipulator-primary\": \"NTN\", ", "", "sec",
               "missing row manipulator-primary");
   ExpectError(kPush, "\"action\": \"push\",", "\"action\": \"push\" ",

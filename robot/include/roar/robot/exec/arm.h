@@ -97,8 +97,9 @@ struct ArmTimings {
 // limits, and no part of the arm inside a fixed object (the table) once there.
 struct ReachCheck {
   bool reachable = false;
-  // Why not: "out of reach: 0.41 m short (inverse kinematics)", "a joint at its limit",
-  // "the arm hits the table"; "" when reachable.
+  // Why not: "out of reach: the inverse kinematics ends 0.41 m from it", "the gripper cannot
+  // point down there (0.30 rad off)" (either may add "; joints at their limits: a6"), "the arm
+  // hits the table (4.2 mm deep)"; "" when reachable.
   std::string reason;
   // Distance left between the pose and the tool centre point of the best configuration (m).
   double residual = 0;
