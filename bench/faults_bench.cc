@@ -115,33 +115,34 @@ int main(int argc, char** argv) {
 
   bool targets = true;
   if (faults) {
-  std::cout << "| fault scene | expected recovery | run | goal reached | attempts | steps run | "
-               "wall s | simulated s | account |\n|---|---|---|---|---|---|---|---|---|\n";
-  for (const FaultScene& f : kScenes) {
-    if (!only.empty() && only != f.scene) continue;
-    for (int i = 1; i <= std::max(1, runs); ++i) {
-      auto t0 = Clock::now();
-      auto r = run(f.scene);
-      double wall = Since(t0);
-      if (!r.ok()) {
-        std::cerr << f.scene << ": " << r.status() << "\n";
-        return 1;
+    std::cout << "| fault scene | expected recovery | run | goal reached | attempts | steps run | "
+                 "wall s | simulated s | account |\n|---|---|---|---|---|---|---|---|---|\n";
+    for (const FaultScene& f : kScenes) {
+      if (!only.empty() && only != f.scene) continue;
+      for (int i = 1; i <= std::max(1, runs); ++i) {
+        auto t0 = Clock::now();
+        auto r = run(f.scene);
+        double wall = Since(t0);
+        if (!r.ok()) {
+          std::cerr << f.scene << ": " << r.status() << "\n";
+          return 1;
+        }
+        size_t steps = 0;
+        for (const auto& a : r->attempts) steps += a.steps.size();
+        int attempts = static_cast<int>(r->attempts.size());
+        bool ok = f.recoverable ? r->goal_holds : (!r->goal_holds && attempts <= 3);
+        targets = targets && ok;
+        std::cout << "| " << f.scene << " | " << f.expected << " | " << i << " | "
+                  << (r->goal_holds ? "yes" : "no") << " | " << attempts << " | " << steps << " | "
+                  << F(wall) << " | " << F(r->simulated_seconds) << " | " << r->account
+                  << (ok ? "" : " **(target missed)**") << " |\n";
+        std::cout.flush();
       }
-      size_t steps = 0;
-      for (const auto& a : r->attempts) steps += a.steps.size();
-      int attempts = static_cast<int>(r->attempts.size());
-      bool ok = f.recoverable ? r->goal_holds : (!r->goal_holds && attempts <= 3);
-      targets = targets && ok;
-      std::cout << "| " << f.scene << " | " << f.expected << " | " << i << " | "
-                << (r->goal_holds ? "yes" : "no") << " | " << attempts << " | " << steps << " | "
-                << F(wall) << " | " << F(r->simulated_seconds) << " | " << r->account
-                << (ok ? "" : " **(target missed)**") << " |\n";
-      std::cout.flush();
     }
-  }
-  std::cout << "\ntarget: every recoverable fault scene completes, no unrecoverable one runs more "
-               "than 3 attempts: "
-            << (targets ? "met" : "NOT met") << "\n";
+    std::cout
+        << "\ntarget: every recoverable fault scene completes, no unrecoverable one runs more "
+           "than 3 attempts: "
+        << (targets ? "met" : "NOT met") << "\n";
   }
 
   if (experiments) {
@@ -172,8 +173,8 @@ int main(int argc, char** argv) {
         std::cerr << e << ": no plan\n";
         return 1;
       }
-      auto o = robot::ExecutePlan(task->domain, task->affordances, planned->plan, *scene,
-                                  *library, &client, open);
+      auto o = robot::ExecutePlan(task->domain, task->affordances, planned->plan, *scene, *library,
+                                  &client, open);
       double open_wall = Since(t0), open_cpu = CpuNow() - cpu0;
       if (!o.ok()) {
         std::cerr << e << ": " << o.status() << "\n";

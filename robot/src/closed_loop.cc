@@ -36,8 +36,8 @@ std::string Lower(std::string s) {
 
 // A straight line from `from` to `to` in `seconds`, minimum-jerk timed, one pose per control
 // step, at the orientation `q`.
-std::vector<Pose> Line(const exec::Vec3& from, const exec::Vec3& to,
-                       const std::array<double, 4>& q, double seconds, double dt) {
+std::vector<Pose> Line(const exec::Vec3& from, const exec::Vec3& to, const std::array<double, 4>& q,
+                       double seconds, double dt) {
   int n = std::max(1, static_cast<int>(std::lround(seconds / dt)));
   std::vector<Pose> out;
   for (int i = 1; i <= n; ++i) {
@@ -136,9 +136,9 @@ absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
         if (!excluded.count(n)) usable.push_back(n);
       }
       pddl::Problem base = GroundInPerception(domain, prototypical, perceived, mapping, usable);
-      ROAR_ASSIGN_OR_RETURN(attempt.planning,
-                            PlanWithSubstitution(domain, affordances, base, Without(scene, excluded),
-                                                 client, options.substitution));
+      ROAR_ASSIGN_OR_RETURN(attempt.planning, PlanWithSubstitution(domain, affordances, base,
+                                                                   Without(scene, excluded), client,
+                                                                   options.substitution));
       if (attempt.planning.has_plan) {
         // Alg. 1's problem (substitutes in, affordances added) in the perceived state.
         pddl::Problem grounded =
@@ -156,9 +156,8 @@ absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
                 absl::StrCat("re-planned from the perceived state (", v.message, ")");
             attempt.has_plan = true;
           } else {
-            attempt.explanation =
-                absl::StrCat("no plan from the perceived state (the substitution's plan: ",
-                             v.message, ")");
+            attempt.explanation = absl::StrCat(
+                "no plan from the perceived state (the substitution's plan: ", v.message, ")");
           }
         }
         last_problem = grounded;
@@ -181,7 +180,8 @@ absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
       std::string why = attempt.explanation;
       if (!attempt.excluded.empty()) {
         std::vector<std::string> parts;
-        for (const auto& e : attempt.excluded) parts.push_back(absl::StrCat(e.object, " ", e.reason));
+        for (const auto& e : attempt.excluded)
+          parts.push_back(absl::StrCat(e.object, " ", e.reason));
         why = absl::StrCat(why, " [left out: ", absl::StrJoin(parts, "; "), "]");
       }
       if (why.rfind("no plan", 0) != 0) why = absl::StrCat("no plan: ", why);
@@ -197,9 +197,9 @@ absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
     step_options.run_id = run_id;
     step_options.attempt = number;
     step_options.on_start = nullptr;
-    ROAR_ASSIGN_OR_RETURN(PlanExecutionResult executed,
-                          ExecutePlanOn(*arm, domain, affordances, attempt.plan, library, &client,
-                                        step_options));
+    ROAR_ASSIGN_OR_RETURN(
+        PlanExecutionResult executed,
+        ExecutePlanOn(*arm, domain, affordances, attempt.plan, library, &client, step_options));
     // What the executed steps brought about that nobody perceives (stirred).
     last_done.clear();
     for (const auto& s : executed.steps) {
@@ -245,8 +245,8 @@ absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
           attempt.recovery = "retry: re-perceive and plan again from the current state";
         } else {
           excluded[f.object] = absl::StrCat("lost twice: ", f.cause);
-          attempt.recovery = absl::StrCat("the ", f.object,
-                                          " slipped twice: plan again without it (missing)");
+          attempt.recovery =
+              absl::StrCat("the ", f.object, " slipped twice: plan again without it (missing)");
         }
         break;
       case FailureKind::kUnexpectedState:
@@ -270,13 +270,15 @@ absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
     }
     // What fell or was put down comes to rest before the world is perceived again.
     if (absl::Status s = arm->Wait(kSettleSeconds, nullptr, {}); !s.ok()) {
-      attempt.recovery += absl::StrCat(" (waiting for the world to settle failed: ", s.message(), ")");
+      attempt.recovery +=
+          absl::StrCat(" (waiting for the world to settle failed: ", s.message(), ")");
     }
     bool stop = f.kind == FailureKind::kOther || f.kind == FailureKind::kNone;
     if (number == max_attempts || stop) {
-      result.account = absl::StrCat("gave up after ", number, number == 1 ? " attempt" : " attempts",
-                                    ": step ", failed.index, " ", failed.step.ToString(), " failed (",
-                                    std::string(FailureKindName(f.kind)), ": ", f.cause, ")");
+      result.account =
+          absl::StrCat("gave up after ", number, number == 1 ? " attempt" : " attempts", ": step ",
+                       failed.index, " ", failed.step.ToString(), " failed (",
+                       std::string(FailureKindName(f.kind)), ": ", f.cause, ")");
       if (!stop) attempt.recovery = "stop: no attempt left";
     }
     if (options.on_attempt_end) options.on_attempt_end(attempt);
@@ -296,16 +298,19 @@ absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
         GroundInPerception(domain, after, result.final_state, mapping, world_names);
     result.false_goal = FalseGoalParts(domain, measured, measured.init);
     result.goal_holds = result.false_goal.empty();
-    result.goal = pddl::ConditionToString(domain, &measured, measured.goal, &measured.goal_variables);
+    result.goal =
+        pddl::ConditionToString(domain, &measured, measured.goal, &measured.goal_variables);
   }
   int n = static_cast<int>(result.attempts.size());
   if (result.account.empty()) {
-    result.account = result.goal_holds
-                         ? absl::StrCat("the goal holds after ", n, n == 1 ? " attempt" : " attempts")
-                         : absl::StrCat("every step held but the goal does not: ",
-                                        absl::StrJoin(result.false_goal, ", "), " false");
+    result.account =
+        result.goal_holds
+            ? absl::StrCat("the goal holds after ", n, n == 1 ? " attempt" : " attempts")
+            : absl::StrCat("every step held but the goal does not: ",
+                           absl::StrJoin(result.false_goal, ", "), " false");
   } else if (!result.goal_holds && !result.false_goal.empty()) {
-    result.account += absl::StrCat("; false in the world: ", absl::StrJoin(result.false_goal, ", "));
+    result.account +=
+        absl::StrCat("; false in the world: ", absl::StrJoin(result.false_goal, ", "));
   }
   result.world = exec::WorldState(*arm);
   result.simulated_seconds = arm->time() - sim_start;

@@ -38,9 +38,12 @@ struct PerceptInfo {
 };
 
 constexpr PerceptInfo kPercepts[] = {
-    {Percept::kSupportedBy, "supported_by", 2},   {Percept::kOnGround, "on_ground", 1},
-    {Percept::kInside, "inside", 2},              {Percept::kHandEmpty, "hand_empty", 1},
-    {Percept::kHolding, "holding", 2},            {Percept::kInPieces, "in_pieces", 1},
+    {Percept::kSupportedBy, "supported_by", 2},
+    {Percept::kOnGround, "on_ground", 1},
+    {Percept::kInside, "inside", 2},
+    {Percept::kHandEmpty, "hand_empty", 1},
+    {Percept::kHolding, "holding", 2},
+    {Percept::kInPieces, "in_pieces", 1},
     {Percept::kContainsSomething, "contains_something", 1},
 };
 
@@ -88,7 +91,8 @@ class World {
       case Percept::kSupportedBy: {
         if (a == b || an == hand_ || names_[b] == hand_ || !infos_[a] || !infos_[b]) return false;
         if (an == held_) return false;
-        return arm_.Touching(an, names_[b]) && infos_[a]->min[2] >= infos_[b]->max[2] - kRestTolerance;
+        return arm_.Touching(an, names_[b]) &&
+               infos_[a]->min[2] >= infos_[b]->max[2] - kRestTolerance;
       }
       case Percept::kOnGround:
         return an != hand_ && an != held_ && infos_[a] && !infos_[a]->fixed &&
@@ -130,7 +134,8 @@ class World {
         where.push_back(absl::StrCat("resting on ", names_[b]));
       }
     }
-    if (Holds(Percept::kOnGround, a, a)) where.push_back(absl::StrCat("on the ", mapping_.ground_name));
+    if (Holds(Percept::kOnGround, a, a))
+      where.push_back(absl::StrCat("on the ", mapping_.ground_name));
     if (where.empty()) where.push_back("resting on nothing the scene names");
     return absl::StrCat(absl::StrJoin(where, ", "), " at ", Point(infos_[a]->pose.position));
   }
@@ -201,23 +206,23 @@ absl::StatusOr<StateMapping> ParseStateMapping(const std::string& text, const st
     pm.predicate = lower;
     const PerceptInfo* percept = FindPercept(entry["percept"].get<std::string>());
     if (percept == nullptr) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(where, ".percept: unknown percept '", entry["percept"].get<std::string>(),
-                       "' (known: ", KnownPercepts(), ")"));
+      return absl::InvalidArgumentError(absl::StrCat(where, ".percept: unknown percept '",
+                                                     entry["percept"].get<std::string>(),
+                                                     "' (known: ", KnownPercepts(), ")"));
     }
     int arity = static_cast<int>(domain.predicates[p].parameters.size());
     if (percept->arity != arity) {
       return absl::InvalidArgumentError(absl::StrCat(where, ".percept: ", percept->name, " takes ",
-                                                     percept->arity, " objects, ", name,
-                                                     " takes ", arity));
+                                                     percept->arity, " objects, ", name, " takes ",
+                                                     arity));
     }
     pm.percept = percept->percept;
     if (entry.contains("unless")) {
       const PerceptInfo* unless =
           entry["unless"].is_string() ? FindPercept(entry["unless"].get<std::string>()) : nullptr;
       if (unless == nullptr || unless->arity != arity) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            where, ".unless: expected a percept of ", arity, " objects (", KnownPercepts(), ")"));
+        return absl::InvalidArgumentError(absl::StrCat(where, ".unless: expected a percept of ",
+                                                       arity, " objects (", KnownPercepts(), ")"));
       }
       pm.has_unless = true;
       pm.unless = unless->percept;
@@ -318,12 +323,12 @@ std::vector<StateDisagreement> CompareWithProblem(const pddl::Domain& domain,
                                 " ", perceived.Where(subject))});
   }
   for (const auto& atom : perceived.atoms) {
-    bool of_problem = std::all_of(atom.args.begin(), atom.args.end(), [&](const std::string& a) {
-      return problem.FindObject(a) >= 0;
-    });
+    bool of_problem = std::all_of(atom.args.begin(), atom.args.end(),
+                                  [&](const std::string& a) { return problem.FindObject(a) >= 0; });
     if (!of_problem || said.count(atom)) continue;
-    out.push_back({atom, false,
-                   absl::StrCat("the scene has ", atom.ToString(), ", which the problem does not say")});
+    out.push_back(
+        {atom, false,
+         absl::StrCat("the scene has ", atom.ToString(), ", which the problem does not say")});
   }
   return out;
 }

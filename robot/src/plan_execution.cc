@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <set>
 
 #include "absl/strings/str_cat.h"
@@ -178,8 +178,8 @@ StepFailure ClassifyFailure(const exec::ExecutionReport& report, const exec::Act
     if (!in_all || object.empty()) continue;
     f.kind = is_tool(object) ? FailureKind::kToolFailed : FailureKind::kObjectFailed;
     f.object = object;
-    f.cause = absl::StrCat("the ", object, " (", std::string(exec::RoleName(role)), ") did not do its part",
-                           during, ": ", absl::StrJoin(phrases, "; "));
+    f.cause = absl::StrCat("the ", object, " (", std::string(exec::RoleName(role)),
+                           ") did not do its part", during, ": ", absl::StrJoin(phrases, "; "));
     return f;
   }
   f.kind = FailureKind::kUnexpectedState;
@@ -193,11 +193,12 @@ std::string Unreachable(const exec::ArmBackend& arm, const std::string& object) 
   auto info = arm.Object(object);
   if (!info.ok() || info->fixed) return "";
   exec::Vec3 top = {0.5 * (info->min[0] + info->max[0]), 0.5 * (info->min[1] + info->max[1]),
-              info->max[2]};
+                    info->max[2]};
   std::vector<std::pair<std::string, exec::Vec3>> poses = {
       {"above it", {top[0], top[1], top[2] + 0.1}}};
   if (info->graspable) {
-    poses.push_back({"above its grasp point", {info->grasp[0], info->grasp[1], info->grasp[2] + 0.1}});
+    poses.push_back(
+        {"above its grasp point", {info->grasp[0], info->grasp[1], info->grasp[2] + 0.1}});
     poses.push_back({"at its grasp point", info->grasp});
   }
   for (const auto& [where, position] : poses) {
@@ -304,12 +305,13 @@ absl::StatusOr<PlanExecutionResult> ExecutePlanOn(exec::ArmBackend& arm, const p
     outcome.relied = relied[i];
     outcome.attempt = options.attempt;
     outcome.index = static_cast<int>(i) + 1;
-    outcome.provenance = absl::StrCat("roar-robot run ", run_id, " attempt ", options.attempt,
-                                      " step ", i + 1, "/", plan.size(), " ",
-                                      CallOf(plan[i]).ToString())
-                             .substr(0, 200);
+    outcome.provenance =
+        absl::StrCat("roar-robot run ", run_id, " attempt ", options.attempt, " step ", i + 1, "/",
+                     plan.size(), " ", CallOf(plan[i]).ToString())
+            .substr(0, 200);
     for (const auto& arg : plan[i].args) {
-      if (auto info = arm.Object(arg); info.ok()) outcome.start_grasp.emplace_back(arg, info->grasp);
+      if (auto info = arm.Object(arg); info.ok())
+        outcome.start_grasp.emplace_back(arg, info->grasp);
     }
     double sim0 = arm.time();
     auto t0 = Clock::now();

@@ -60,11 +60,11 @@ class ClosedLoop : public ::testing::Test {
     conninfo_ = roar::testing::FreshDatabase();
     server_ = roar::testing::StartServer(conninfo_);
     ASSERT_NE(server_, nullptr);
-    client_ = std::make_unique<Client>(ClientOptions{.address = server_->address(),
-                                                     .deadline = std::chrono::seconds(10),
-                                                     .max_attempts = 4,
-                                                     .initial_backoff =
-                                                         std::chrono::milliseconds(50)});
+    client_ =
+        std::make_unique<Client>(ClientOptions{.address = server_->address(),
+                                               .deadline = std::chrono::seconds(10),
+                                               .max_attempts = 4,
+                                               .initial_backoff = std::chrono::milliseconds(50)});
     ROAR_ASSERT_OK(roar::testing::ImportKnowledge(*client_, SaladFile("knowledge.csv")));
     auto d = pddl::LoadDomain(SaladFile("domain.pddl"));
     ROAR_ASSERT_OK(d);
@@ -89,8 +89,8 @@ class ClosedLoop : public ::testing::Test {
     if (!scene.ok()) return {};
     TaskOptions options;
     options.substitution.known_only = true;
-    auto r = RunTask(domain_, affordances_, problem_, *scene, mapping_, *library_, *client_,
-                     options);
+    auto r =
+        RunTask(domain_, affordances_, problem_, *scene, mapping_, *library_, *client_, options);
     EXPECT_TRUE(r.ok()) << r.status();
     return r.ok() ? *r : TaskResult{};
   }
@@ -98,9 +98,10 @@ class ClosedLoop : public ::testing::Test {
   // The execution observations of `object` as "score request_id" lines, oldest first.
   std::string ExecutionRows(const std::string& object) {
     auto r = roar::testing::Psql(
-        conninfo_, "SELECT score || ' ' || action || '/' || role || ' ' || request_id FROM "
-                   "roar.observations WHERE source = 'execution' AND object = '" +
-                       object + "' ORDER BY id");
+        conninfo_,
+        "SELECT score || ' ' || action || '/' || role || ' ' || request_id FROM "
+        "roar.observations WHERE source = 'execution' AND object = '" +
+            object + "' ORDER BY id");
     EXPECT_EQ(r.exit_code, 0) << r.err;
     return r.out;
   }
@@ -130,9 +131,9 @@ TEST_F(ClosedLoop, ACucumberOnTheFloorIsCaughtBeforeMovingAndTheBananaIsUsed) {
   const Attempt& a = r.attempts[0];
   bool reported = false;
   for (const auto& d : a.disagreements) {
-    reported = reported ||
-               d.message.find("problem says (on cucumber table); the scene has the cucumber on "
-                              "the floor") != std::string::npos;
+    reported = reported || d.message.find(
+                               "problem says (on cucumber table); the scene has the cucumber on "
+                               "the floor") != std::string::npos;
   }
   EXPECT_TRUE(reported);
   EXPECT_TRUE(Excluded(a, "cucumber", "out of reach")) << Describe(r);
@@ -185,7 +186,8 @@ TEST_F(ClosedLoop, ABluntKnifeIsRecordedAsNotCuttingAndTheCleaverMakesTheSalad) 
   const Attempt& second = r.attempts[1];
   EXPECT_TRUE(Excluded(second, "knife", "did not work")) << Describe(r);
   bool cleaver = false;
-  for (const auto& s : second.steps) cleaver = cleaver || s.step.ToString() == "(cut cucumber cleaver board)";
+  for (const auto& s : second.steps)
+    cleaver = cleaver || s.step.ToString() == "(cut cucumber cleaver board)";
   EXPECT_TRUE(cleaver) << Describe(r);
   EXPECT_LE(r.attempts.size(), 3u);
   EXPECT_TRUE(r.goal_holds) << Describe(r);

@@ -279,8 +279,8 @@ TEST_F(SaladRun, TheRunCommandExecutesExperiment3AndReportsEveryColumn) {
 TEST_F(SaladRun, TheRunCommandReportsTheSceneAgainstTheProblemAndTheGoal) {
   auto r = roar::testing::RunCommand(
       {ROAR_ROBOT_BINARY, "run", "--domain", SaladFile("domain.pddl"), "--problem",
-       SaladFile("problem.pddl"), "--scene", SaladFile("fault-floor-alone.scene.json"),
-       "--server", server_->address(), "--known-only"},
+       SaladFile("problem.pddl"), "--scene", SaladFile("fault-floor-alone.scene.json"), "--server",
+       server_->address(), "--known-only"},
       std::chrono::seconds(120));
   EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
   EXPECT_NE(r.out.find("scene: problem says (on cucumber table); the scene has the cucumber on "

@@ -18,10 +18,10 @@
 #include "push_option.h"
 #include "roar/client/client.h"
 #include "roar/common/args.h"
+#include "roar/robot/closed_loop.h"
 #include "roar/robot/exec/action_library.h"
 #include "roar/robot/exec/effects.h"
 #include "roar/robot/exec/png.h"
-#include "roar/robot/closed_loop.h"
 #include "roar/robot/perception.h"
 #include "roar/robot/plan_execution.h"
 #include "roar/robot/substitution.h"
@@ -135,7 +135,8 @@ int RunRun(std::span<const std::string> args) {
       "object that did not do its part 0 for its own; kinematic failures record nothing.\n"
       "With --video the simulation is filmed offscreen into a video file (written whole or\n"
       "not at all: a bad path is an input error, before anything runs).\n"
-      "Exit codes: 0 the goal holds, 1 no plan, gave up, or the goal is false, 2 usage or input error,\n"
+      "Exit codes: 0 the goal holds, 1 no plan, gave up, or the goal is false, 2 usage or input "
+      "error,\n"
       "3 a file was not found, 4 the server could not be reached.");
   p.Option("domain", &domain_path, "D", "the PDDL domain file (declares its affordances)")
       .Option("problem", &problem_path, "P", "the prototypical PDDL problem")
@@ -274,7 +275,8 @@ int RunRun(std::span<const std::string> args) {
       }
     }
     std::cout << "attempt " << a.number << ":\n";
-    for (const auto& e : a.excluded) std::cout << "  left out: " << e.object << " (" << e.reason << ")\n";
+    for (const auto& e : a.excluded)
+      std::cout << "  left out: " << e.object << " (" << e.reason << ")\n";
     for (const auto& sub : a.planning.substitutions) {
       std::cout << "  substitution: " << sub.missing << " -> "
                 << (sub.chosen.empty() ? "none" : sub.chosen) << "\n";
@@ -316,8 +318,8 @@ int RunRun(std::span<const std::string> args) {
                                     r.attempts.size() == 1 ? " attempt" : " attempts"));
     }
   };
-  auto executed = RunTask(task->domain, task->affordances, task->problem, *scene, mapping,
-                          *library, client, task_options);
+  auto executed = RunTask(task->domain, task->affordances, task->problem, *scene, mapping, *library,
+                          client, task_options);
   if (!executed.ok()) return ServerFailure(executed.status());
   absl::Status video_status;
   if (video) {
@@ -347,7 +349,8 @@ int RunRun(std::span<const std::string> args) {
     if (last != nullptr) {
       for (const auto& m : last->planning.missing) missing.push_back(m);
       for (const auto& sub : last->planning.substitutions) {
-        subs.push_back({{"missing", sub.missing}, {"chosen", sub.chosen}, {"required", sub.required}});
+        subs.push_back(
+            {{"missing", sub.missing}, {"chosen", sub.chosen}, {"required", sub.required}});
       }
       for (const auto& s : last->plan) plan_json.push_back(s.ToString());
     }
@@ -358,7 +361,8 @@ int RunRun(std::span<const std::string> args) {
     json attempts = json::array();
     for (const auto& a : executed->attempts) {
       json excluded = json::array();
-      for (const auto& e : a.excluded) excluded.push_back({{"object", e.object}, {"reason", e.reason}});
+      for (const auto& e : a.excluded)
+        excluded.push_back({{"object", e.object}, {"reason", e.reason}});
       json aplan = json::array();
       for (const auto& s : a.plan) aplan.push_back(s.ToString());
       attempts.push_back({{"attempt", a.number},
@@ -368,9 +372,10 @@ int RunRun(std::span<const std::string> args) {
                           {"plan", aplan},
                           {"grounding", a.grounding},
                           {"steps", a.steps.size()},
-                          {"failure", {{"kind", std::string(FailureKindName(a.failure.kind))},
-                                       {"object", a.failure.object},
-                                       {"cause", a.failure.cause}}},
+                          {"failure",
+                           {{"kind", std::string(FailureKindName(a.failure.kind))},
+                            {"object", a.failure.object},
+                            {"cause", a.failure.cause}}},
                           {"recovery", a.recovery}});
       for (const auto& s : a.steps) {
         json relied = json::array();
@@ -411,14 +416,14 @@ int RunRun(std::span<const std::string> args) {
     if (last != nullptr && !last->has_plan) {
       out["explanation"] = last->explanation;
     }
-    out["status"] = done ? "done" : (last != nullptr && !last->has_plan && executed->attempts.size() == 1
-                                         ? "no plan"
-                                         : "failed");
+    out["status"] =
+        done ? "done"
+             : (last != nullptr && !last->has_plan && executed->attempts.size() == 1 ? "no plan"
+                                                                                     : "failed");
     out["attempts"] = attempts;
     out["steps"] = steps;
-    out["goal"] = {{"goal", executed->goal},
-                   {"holds", executed->goal_holds},
-                   {"false", executed->false_goal}};
+    out["goal"] = {
+        {"goal", executed->goal}, {"holds", executed->goal_holds}, {"false", executed->false_goal}};
     out["account"] = executed->account;
     out["world"] = WorldJson(executed->world);
     out["simulated_seconds"] = executed->simulated_seconds;
@@ -432,7 +437,8 @@ int RunRun(std::span<const std::string> args) {
                       : absl::StrCat("false: ", absl::StrJoin(executed->false_goal, ", ")))
               << "\n";
     std::cout << (done ? "done" : "failed") << ": " << executed->account << "; "
-              << executed->attempts.size() << (executed->attempts.size() == 1 ? " attempt, " : " attempts, ")
+              << executed->attempts.size()
+              << (executed->attempts.size() == 1 ? " attempt, " : " attempts, ")
               << Fixed(executed->simulated_seconds) << " s simulated ("
               << Fixed(executed->wall_seconds) << " s wall)\n";
     if (video && video_status.ok()) std::cout << video->Summary() << "\n";

@@ -413,11 +413,11 @@ class Execution {
       report_.error_column = col_ + 2;
       report_.error_expected = action_->sec.column(col_ + 1);
       report_.error_observed = stable_;
-      error_ = absl::AbortedError(absl::StrCat(
-          report_.call.ToString(), ": column ", col_ + 2, " (", p.name, "): the ",
-          std::string(RoleName(role)), " (", report_.roles[static_cast<int>(role)],
-          ") did not come apart: ", pieces_before, pieces_before == 1 ? " piece" : " pieces",
-          " before, ", now, " after"));
+      error_ = absl::AbortedError(
+          absl::StrCat(report_.call.ToString(), ": column ", col_ + 2, " (", p.name, "): the ",
+                       std::string(RoleName(role)), " (", report_.roles[static_cast<int>(role)],
+                       ") did not come apart: ", pieces_before,
+                       pieces_before == 1 ? " piece" : " pieces", " before, ", now, " after"));
     }
     return s;
   }

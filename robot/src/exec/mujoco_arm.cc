@@ -461,9 +461,9 @@ std::pair<double, double> MujocoArm::IkIterations(const Pose& target, int iterat
 }
 
 absl::StatusOr<ReachCheck> MujocoArm::CheckReach(const Pose& target) const {
-  constexpr double kPositionTolerance = 0.01;     // m
-  constexpr double kOrientationTolerance = 0.2;   // rad
-  constexpr double kPenetration = 0.003;          // m into a fixed object counts as hitting it
+  constexpr double kPositionTolerance = 0.01;    // m
+  constexpr double kOrientationTolerance = 0.2;  // rad
+  constexpr double kPenetration = 0.003;         // m into a fixed object counts as hitting it
   constexpr int kIterations = 300;
   // From the current command, from the home posture and from the home posture turned towards
   // the target; the best of the three.
