@@ -224,30 +224,6 @@ absl::StatusOr<FullLoad> FeedConnection::LoadAll() {
   return load;
 }
 
-absl::StatusOr<std::vector<LoadedObject>> FeedConnection::LoadObjects(
-    const std::vector<std::string>& names) {
-  std::vector<LoadedObject> out;
-  try {
-    pqxx::read_transaction tx(*impl_->conn);
-    std::string arr = TextArray(names);
-    std::map<std::string, LoadedObject> objects;
-    for (const auto& r :
-         tx.exec_params("SELECT name FROM roar.objects WHERE name = ANY($1::text[])", arr)) {
-      std::string name = r[0].as<std::string>();
-      objects[name].name = name;
-    }
-    AddCurrentRows(
-        tx.exec_params(
-            std::string(kLoadCurrent) + " WHERE object = ANY($1::text[]) ORDER BY object", arr),
-        &objects);
-    tx.commit();
-    for (auto& [name, o] : objects) out.push_back(std::move(o));
-  } catch (...) {
-    return StatusFromCurrentException("loading changed objects");
-  }
-  return out;
-}
-
 absl::StatusOr<ChangedLoad> FeedConnection::LoadChanged(const std::vector<std::string>& names) {
   ChangedLoad out;
   try {

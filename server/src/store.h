@@ -63,9 +63,8 @@ class FeedConnection {
   int backend_pid() const;
 
   absl::StatusOr<FullLoad> LoadAll();
-  // The named objects that exist, with their facts (unknown names are left out).
-  absl::StatusOr<std::vector<LoadedObject>> LoadObjects(const std::vector<std::string>& names);
-  // LoadObjects and the active model's predictions of the same objects.
+  // The named objects that exist, with their facts (unknown names are left
+  // out), and the active model's predictions of the same objects.
   absl::StatusOr<ChangedLoad> LoadChanged(const std::vector<std::string>& names);
   absl::StatusOr<PredicateRows> LoadPredicates();
   // The active model's version (0: none) and its predictions.
