@@ -50,3 +50,7 @@ endif()
 if(ROAR_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# What every target links, for the module-wall check (scripts/check-layers).
+include(RoarLayers)
+roar_write_link_graph("${PROJECT_BINARY_DIR}/layers/links.txt")

@@ -46,3 +46,13 @@ add_test(NAME deploy.compose_check_rejects_a_one_way_deployment
          COMMAND python3 "${PROJECT_SOURCE_DIR}/scripts/check-compose"
                  "${PROJECT_SOURCE_DIR}/tests/data/compose/one-way.yml")
 set_tests_properties(deploy.compose_check_rejects_a_one_way_deployment PROPERTIES WILL_FAIL TRUE)
+
+# The module walls (scripts/check-layers): what each folder includes and each
+# target links, from the link graph CMake writes at configure time ...
+add_test(NAME layers.walls_hold
+         COMMAND python3 "${PROJECT_SOURCE_DIR}/scripts/check-layers"
+                 --source "${PROJECT_SOURCE_DIR}"
+                 --links "${PROJECT_BINARY_DIR}/layers/links.txt")
+# ... and every rule of the check fails when it is broken.
+add_test(NAME layers.every_rule_fails_when_broken
+         COMMAND python3 "${PROJECT_SOURCE_DIR}/scripts/check-layers" --self-test)
