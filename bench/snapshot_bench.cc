@@ -18,8 +18,8 @@
 #include <thread>
 #include <vector>
 
-#include "affordance_queries.h"
-#include "read_model.h"
+#include "read/affordance_queries.h"
+#include "read/read_model.h"
 #include "roar/common/args.h"
 
 namespace {

@@ -47,8 +47,8 @@ roar_fuzzer(learn_csv_fuzz
   INCLUDES "${src}/learners/src"
   DEPENDS roar::common absl::statusor absl::strings nlohmann_json::nlohmann_json)
 roar_fuzzer(queries_fuzz
-  SOURCES queries_fuzz.cc "${src}/server/src/affordance_queries.cc"
-          "${src}/server/src/read_model.cc" "${src}/server/src/belief.cc"
-          "${src}/server/src/validation.cc"
+  SOURCES queries_fuzz.cc "${src}/server/src/read/affordance_queries.cc"
+          "${src}/server/src/read/read_model.cc" "${src}/server/src/read/belief.cc"
+          "${src}/server/src/read/source_proto.cc" "${src}/server/src/read/validation.cc"
   INCLUDES "${src}/server/src"
   DEPENDS roar::proto roar::common absl::statusor absl::strings absl::flat_hash_map)

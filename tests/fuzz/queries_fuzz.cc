@@ -5,8 +5,8 @@
 #include <cstdint>
 #include <memory>
 
-#include "affordance_queries.h"
-#include "read_model.h"
+#include "read/affordance_queries.h"
+#include "read/read_model.h"
 
 namespace {
 

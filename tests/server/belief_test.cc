@@ -2,7 +2,7 @@
 // on random evidence, and follows the documented formula (README
 // "Confidence"): statements count once per site and source, every execution
 // counts, repeated successes raise the confidence and a failure lowers it.
-#include "belief.h"
+#include "read/belief.h"
 
 #include <algorithm>
 #include <cmath>

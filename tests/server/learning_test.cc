@@ -20,7 +20,7 @@
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
-#include "learning.h"
+#include "learning/learning.h"
 #include "learning_helpers.h"
 
 namespace roar::server {

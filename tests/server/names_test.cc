@@ -7,7 +7,7 @@
 
 #include "roar/client/client.h"
 #include "roar_testing.h"
-#include "validation.h"
+#include "read/validation.h"
 
 namespace roar::server {
 namespace {

@@ -1,6 +1,6 @@
 // The read model: snapshots derived incrementally equal those built at once,
 // and untouched parts are shared, not copied.
-#include "read_model.h"
+#include "read/read_model.h"
 
 #include <algorithm>
 #include <random>

@@ -1,7 +1,7 @@
 // Knowledge sharing between sites on PostgreSQL logical replication: three
 // embedded clusters and three servers on one machine; and two servers over
 // one database.
-#include "sites.h"
+#include "db/sites.h"
 
 #include <signal.h>
 

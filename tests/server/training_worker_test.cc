@@ -1,7 +1,7 @@
 // The training worker's side of its wire format (training_worker.h): a
 // malformed request from the server is an error the worker reports, never a
 // crash or an allocation the message cannot back.
-#include "training_worker.h"
+#include "learning/training_worker.h"
 
 #include <unistd.h>
 

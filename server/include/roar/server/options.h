@@ -1,0 +1,169 @@
+// What the server is configured with: ServerOptions and the settings it
+// holds, with the parsers of the settings given by name.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+
+namespace grpc {
+class ServerBuilder;
+}
+
+namespace roar::server {
+
+// Fault injection for tests: what every training worker does once it has
+// read its data. No flag, configuration line or environment variable sets
+// it; only a program that links the server library (a test) can.
+enum class TrainingFault {
+  kNone,
+  kCrash,  // dies of SIGSEGV
+  kHang,   // never ends (until the time limit or a cancel kills it)
+};
+
+// Background learning: which learners retrain when, and what they store.
+struct LearningOptions {
+  // Learners the schedule trains, one job each, in order ("ha", "mmr"); empty:
+  // learning is off (no training; stored models are still served).
+  std::vector<std::string> learners = {"ha"};
+  // Retrain once this much new evidence arrived: each committed transaction
+  // counts the objects it observed (what NOTIFY reports; at start, the
+  // observations newer than the newest model). 0: never.
+  uint64_t retrain_after_observations = 1000;
+  // Retrain this long after the last training if new evidence arrived since
+  // (0: never).
+  std::chrono::seconds retrain_after{3600};
+  // Stored predictions: the unknown cells of each object whose calibrated
+  // probability is >= prediction_min_score, with confidence >=
+  // prediction_floor, at most predictions_per_object of them, most probable
+  // first. Those below 0.5 are candidates, served only where a read asks for
+  // them (GetAffordances min_score, FindSubstitutes/FindObjects
+  // min_inferred_score).
+  double prediction_floor = 0.2;
+  double prediction_min_score = 0.01;
+  size_t predictions_per_object = 50;
+  // Models whose predictions are kept: the newest N and the active one.
+  size_t model_retention = 5;
+  // Share of the known cells withheld to validate a new model (promotion).
+  double validation_fraction = 0.1;
+  // The niceness (0-19) of the training thread and of its database backend
+  // (when local), so that serving keeps the CPU. The training worker process
+  // has it too (it inherits the thread's), in a session of its own whose
+  // scheduling group (autogroup) gets this niceness as well.
+  int training_nice = 19;
+  // The processors the training work may run on: its worker process, its
+  // thread and its database backend (when local). "auto": every processor
+  // this server may run on but the lowest-numbered, when it may run on two
+  // or more, so that serving always has one that no training runs on;
+  // "all": no restriction; or a list such as "1,3-5".
+  std::string training_cpus = "auto";
+  // A job running longer than this is stopped and fails (0: no limit). The
+  // worker process is killed at once; the database phases check it between
+  // steps.
+  std::chrono::milliseconds time_limit = std::chrono::hours(1);
+  // The training worker executable (see training_worker.h; empty:
+  // roar-train-worker next to the running program, or the build tree's).
+  std::filesystem::path worker;
+  // Tests only (see TrainingFault).
+  TrainingFault fault = TrainingFault::kNone;
+};
+
+// Which calls need a bearer token (see proto/roar/v1/tokens.proto).
+enum class AuthMode {
+  kOff,     // none: anyone who reaches the port may do anything
+  kWrites,  // writes and administration; queries are open
+  kAll,     // every call except health
+};
+// "off", "writes", "all".
+const char* AuthModeName(AuthMode mode);
+absl::StatusOr<AuthMode> ParseAuthMode(const std::string& name);
+
+// The processors a LearningOptions::training_cpus setting names, each one
+// this process may run on; empty: no restriction. InvalidArgument naming the
+// part of `spec` that is wrong.
+absl::StatusOr<std::vector<int>> ResolveTrainingCpus(const std::string& spec);
+
+// Everything roar-server can be configured with.
+struct ServerOptions {
+  // gRPC listening address; port 0 picks a free port (see Server::port()).
+  std::string listen = "127.0.0.1:50051";
+  // libpq connection string or URI of an external PostgreSQL; empty: start
+  // an embedded cluster in data_dir.
+  std::string db;
+  // With db: the read model, the write pool and administration log in as
+  // roar_reader, roar_writer and roar_admin (duties.h; README "Per-duty
+  // logins"). The embedded cluster always does.
+  bool db_duty_logins = false;
+  // Data directory of the embedded cluster (empty: DefaultDataDir()).
+  std::filesystem::path data_dir;
+  // fsync for the embedded cluster (tests turn it off).
+  bool durable = true;
+  // If set, a fresh embedded data directory is copied from this template.
+  std::filesystem::path pg_template_dir;
+  // This site's name; every local observation carries it.
+  std::string site = "local";
+  // Password of the role roar_replication that peer sites connect as (empty:
+  // the role keeps whatever login it has; peers cannot connect without one).
+  std::string replication_password;
+  // TCP port of the embedded cluster, for peer sites (0: unix socket only).
+  int pg_port = 0;
+  // Address the embedded cluster listens on when pg_port is set.
+  std::string pg_listen = "127.0.0.1";
+  // The PostgreSQL server log, if readable, for the errors of subscriptions
+  // to peers (the embedded cluster's log is found without it).
+  std::filesystem::path pg_log;
+  // Database connections for writes and administration (one call each).
+  size_t db_connections = 4;
+  // Most items per request: observations of an Observe, cells of a
+  // ScoreRelations, scene objects of a FindSubstitutes.
+  size_t max_batch = 10000;
+  // Changes kept for resuming WatchAffordances streams.
+  size_t change_log_capacity = 10000;
+  // Most open server streams (WatchAffordances and Health/Watch together);
+  // one more is refused RESOURCE_EXHAUSTED.
+  size_t max_streams = 1024;
+  // Background learning.
+  LearningOptions learning;
+  // Which calls need a token.
+  AuthMode auth = AuthMode::kOff;
+  // With auth on and this file absent: an admin token is created and its
+  // secret written to the file (mode 0600), to bootstrap administration.
+  std::filesystem::path admin_token_file;
+  // TLS: PEM certificate chain and private key of the server (both or
+  // neither; neither: plaintext).
+  std::filesystem::path tls_cert;
+  std::filesystem::path tls_key;
+  // With TLS: clients must present a certificate signed by this CA (PEM).
+  std::filesystem::path tls_client_ca;
+  // HOST:PORT of the Prometheus metrics endpoint (GET /metrics); empty: none.
+  std::string metrics_listen;
+  // The read model rebuilds its whole snapshot on every change instead of
+  // copying only what the change touches (a benchmark's baseline; slow).
+  bool read_model_full_rebuild = false;
+  // Called with the gRPC builder before the server starts (e.g. to add a
+  // service of a benchmark next to ROAR's).
+  std::function<void(grpc::ServerBuilder&)> configure_builder;
+};
+
+// The PEM files of a server's TLS settings, read and checked.
+struct TlsFiles {
+  std::string cert_chain;  // --tls-cert
+  std::string private_key;  // --tls-key
+  std::string client_ca;  // --tls-client-ca (empty: none)
+};
+
+// Reads the TLS files of `options` (none: an empty TlsFiles) and checks that
+// the key belongs to the certificate; INVALID_ARGUMENT names the flag and
+// file, or both files of a key that does not match.
+absl::StatusOr<TlsFiles> ReadTlsFiles(const ServerOptions& options);
+
+// ReadTlsFiles without the contents: Server::Start checks this first;
+// --check-config too.
+absl::Status CheckTlsFiles(const ServerOptions& options);
+
+}  // namespace roar::server

@@ -1,0 +1,428 @@
+// The change feed: LISTEN/NOTIFY -> incremental snapshot updates.
+#include "db/change_feed.h"
+
+#include <malloc.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <boost/asio/bind_executor.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/posix/stream_descriptor.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <charconv>
+#include <map>
+#include <optional>
+#include <set>
+
+#include "read/affordance_queries.h"
+#include "roar/common/log.h"
+#include "roar/common/status.h"
+#include "db/store.h"
+
+namespace roar::server {
+namespace asio = boost::asio;
+
+struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
+  Impl(asio::io_context& io, std::string info, SnapshotHolder* h, ChangeLog* l, ChangeFeedOptions o)
+      : strand(asio::make_strand(io)),
+        timer(strand),
+        conninfo(std::move(info)),
+        holder(h),
+        log(l),
+        options(o) {}
+
+  asio::strand<asio::io_context::executor_type> strand;
+  asio::steady_timer timer;
+  std::unique_ptr<asio::posix::stream_descriptor> descriptor;
+  std::unique_ptr<FeedConnection> conn;
+  std::string conninfo;
+  SnapshotHolder* holder;
+  ChangeLog* log;
+  ChangeFeedOptions options;
+  std::atomic<bool> up{false};
+  std::atomic<int> pid{0};
+  bool stopped = false;
+  bool flush_armed = false;
+  std::chrono::milliseconds backoff{10};
+  uint64_t revision = 0;
+
+  // What notifications asked for, not yet loaded.
+  std::set<std::string> objects;      // facts:/object: payloads
+  std::set<std::string> predictions;  // predictions: payloads
+  std::set<std::string> features;     // features: payloads
+  bool predicates = false;
+  bool model = false;
+  bool reload = false;                // reload payloads: everything
+  std::vector<uint64_t> marks;        // this server's writes, covered by the next swap
+
+  bool Pending() const {
+    return !objects.empty() || !predictions.empty() || !features.empty() || predicates || model ||
+           reload || !marks.empty();
+  }
+  void ClearPending() {
+    objects.clear();
+    predictions.clear();
+    features.clear();
+    predicates = model = reload = false;
+    marks.clear();
+  }
+
+  std::shared_ptr<v1::AffordanceChange> MakeChange(v1::ChangeKind kind, const std::string& object,
+                                                   int64_t model_version) {
+    auto c = std::make_shared<v1::AffordanceChange>();
+    c->set_revision(++revision);
+    c->set_server_instance(log->instance());
+    c->set_kind(kind);
+    c->set_object(object);
+    c->set_model_version(model_version);
+    return c;
+  }
+
+  static bool SameFacts(const ObjectEntry* before, const ObjectEntry* now) {
+    bool same = before != nullptr && before->facts.size() == now->facts.size();
+    for (size_t i = 0; same && i < now->facts.size(); ++i) {
+      const auto& a = before->facts[i];
+      const auto& c = now->facts[i];
+      same = a.column == c.column && a.belief.score == c.belief.score &&
+             a.belief.confidence == c.belief.confidence &&
+             a.belief.observation_count == c.belief.observation_count;
+    }
+    return same;
+  }
+
+  // Loads everything and swaps in a snapshot built from it alone (what is no
+  // longer in the database is gone); objects whose facts differ, and those
+  // gone, are announced. Reads keep the current snapshot meanwhile.
+  absl::Status Reload(bool announce) {
+    auto started = std::chrono::steady_clock::now();
+    // This server's writes committed so far are in the load.
+    std::vector<uint64_t> covered = options.fence ? options.fence->CommittedSoFar()
+                                                  : std::vector<uint64_t>{};
+    covered.insert(covered.end(), marks.begin(), marks.end());
+    absl::StatusOr<FullLoad> load = conn->LoadAll();
+    if (!load.ok()) return load.status();
+    auto base = holder->Get();
+    auto empty = std::make_shared<Snapshot>();
+    // Column ids stay those of the current snapshot (changes in the log
+    // were computed with them); new columns are added after.
+    empty->columns = base->columns;
+    SnapshotBuilder b(empty);
+    b.set_full_rebuild(true);
+    b.SetPredicates(load->predicates);
+    std::vector<std::string> names;
+    for (auto& o : load->objects) {
+      names.push_back(o.name);
+      b.SetFacts(o.name, std::move(o.facts));
+    }
+    bool model_changed = load->model_version != base->model_version;
+    b.SetModel(load->model_version, std::move(load->predictions));
+    auto snap = b.Build(0);  // its revision is set once the changes are counted
+    std::vector<ChangePtr> changes;
+    if (announce) {
+      for (const auto& name : names) {
+        const ObjectEntry* now = snap->Find(name);
+        if (!SameFacts(base->Find(name), now)) {
+          auto change = MakeChange(v1::CHANGE_KIND_FACTS, name, 0);
+          KnownAffordances(*snap, *now, change->mutable_affordances());
+          changes.push_back(change);
+        }
+      }
+      std::vector<std::string> gone;
+      base->ForEachObject([&](const ObjectEntry& e) {
+        if (snap->Find(e.name) == nullptr) gone.push_back(e.name);
+      });
+      std::sort(gone.begin(), gone.end());
+      for (const auto& name : gone) changes.push_back(MakeChange(v1::CHANGE_KIND_REMOVED, name, 0));
+      if (model_changed)
+        changes.push_back(MakeChange(v1::CHANGE_KIND_MODEL, "", load->model_version));
+      changes.push_back(MakeChange(v1::CHANGE_KIND_PREDICATES, "", 0));
+    } else {
+      ++revision;
+    }
+    snap->revision = revision;
+    holder->Set(snap);
+    if (options.fence) options.fence->Covered(covered);
+    if (announce) {
+      log->Append(std::move(changes));
+    } else {
+      log->SetBase(revision);
+    }
+    log::Info("read_model_loaded")
+        .Kv("objects", snap->size())
+        .Kv("columns", snap->columns->columns.size())
+        .Kv("model_version", snap->model_version)
+        .Kv("revision", revision)
+        .Kv("ms", std::chrono::duration_cast<std::chrono::milliseconds>(
+                      std::chrono::steady_clock::now() - started)
+                      .count());
+    return absl::OkStatus();
+  }
+
+  // Takes one payload; returns the new-evidence notifications it stands for.
+  size_t Parse(const std::string& payload) {
+    auto colon = payload.find(':');
+    std::string kind = payload.substr(0, colon);
+    std::string arg = colon == std::string::npos ? "" : payload.substr(colon + 1);
+    if (kind == "facts" || kind == "object") {
+      objects.insert(arg);
+      return kind == "facts" ? 1 : 0;
+    } else if (kind == "predictions") {
+      predictions.insert(arg);
+    } else if (kind == "features") {
+      features.insert(arg);
+    } else if (kind == "predicates") {
+      predicates = true;
+    } else if (kind == "models") {
+      model = true;
+    } else if (kind == "reload") {
+      // "reload" (a TRUNCATE) or "reload:KIND:N" (one statement changed N
+      // objects; N new-evidence notifications when KIND is facts).
+      reload = true;
+      if (arg.starts_with("facts:")) {
+        size_t n = 0;
+        std::from_chars(arg.data() + 6, arg.data() + arg.size(), n);
+        return n;
+      }
+    } else if (kind == "mark") {
+      if (options.fence) {
+        if (auto token = options.fence->Parse(arg)) marks.push_back(*token);
+      }
+    }
+    return 0;
+  }
+
+  // Loads what the pending notifications name and swaps in a new snapshot.
+  absl::Status Apply() {
+    if (reload) {
+      ROAR_RETURN_IF_ERROR(Reload(true));
+      ClearPending();
+      return absl::OkStatus();
+    }
+    auto base = holder->Get();
+    SnapshotBuilder b(base);
+    b.set_full_rebuild(options.full_rebuild);
+    std::set<std::string> named = objects;
+    named.insert(predictions.begin(), predictions.end());
+    std::vector<std::string> names(named.begin(), named.end());
+    ChangedLoad loaded;
+    if (!names.empty()) {
+      ROAR_ASSIGN_OR_RETURN(loaded, conn->LoadChanged(names));
+    }
+    std::optional<PredicateRows> preds;
+    if (predicates) {
+      ROAR_ASSIGN_OR_RETURN(preds, conn->LoadPredicates());
+    }
+    // A model activated since (or a per-object change of another model
+    // than the one served): the whole model.
+    std::optional<std::pair<int64_t, std::vector<CellPrediction>>> mdl;
+    if (model || (!names.empty() && loaded.model_version != base->model_version)) {
+      ROAR_ASSIGN_OR_RETURN(mdl, conn->LoadModel());
+    }
+    if (preds) b.SetPredicates(std::move(*preds));
+    // Which named objects still exist: in roar.objects, or predicted by the
+    // active model.
+    std::set<std::string> predicted;
+    if (mdl) {
+      for (const auto& p : mdl->second)
+        if (named.count(p.object)) predicted.insert(p.object);
+    } else {
+      std::map<std::string, std::vector<CellPrediction>> per_object;
+      for (auto& p : loaded.predictions) per_object[p.object].push_back(std::move(p));
+      for (const auto& name : names) {
+        auto it = per_object.find(name);
+        if (it != per_object.end()) predicted.insert(name);
+        // Without a model change, the named objects' predictions are reloaded.
+        if (it != per_object.end() || base->Find(name) != nullptr) {
+          b.SetPredictions(name, it == per_object.end() ? std::vector<CellPrediction>{}
+                                                        : std::move(it->second));
+        }
+      }
+    }
+    std::set<std::string> existing;
+    for (auto& o : loaded.objects) {
+      existing.insert(o.name);
+      b.SetFacts(o.name, std::move(o.facts));
+    }
+    std::vector<std::string> removed;
+    for (const auto& name : names) {
+      if (existing.count(name)) continue;
+      if (predicted.count(name)) {
+        if (objects.count(name)) b.SetFacts(name, {});  // its evidence went
+        continue;
+      }
+      if (base->Find(name) != nullptr) removed.push_back(name);
+      b.RemoveObject(name);
+    }
+    int64_t model_version = mdl ? mdl->first : base->model_version;
+    bool model_changed = mdl.has_value();
+    if (mdl) b.SetModel(mdl->first, std::move(mdl->second));
+    auto snap = b.Build(0);
+    std::vector<ChangePtr> changes;
+    if (predicates) changes.push_back(MakeChange(v1::CHANGE_KIND_PREDICATES, "", 0));
+    if (model_changed) changes.push_back(MakeChange(v1::CHANGE_KIND_MODEL, "", model_version));
+    for (const auto& name : names) {
+      const ObjectEntry* now = snap->Find(name);
+      if (now == nullptr) continue;
+      if (objects.count(name)) {
+        auto change = MakeChange(v1::CHANGE_KIND_FACTS, name, 0);
+        KnownAffordances(*snap, *now, change->mutable_affordances());
+        changes.push_back(change);
+      } else if (!model_changed) {
+        // The active model's predictions of this object changed.
+        changes.push_back(MakeChange(v1::CHANGE_KIND_MODEL, name, model_version));
+      }
+    }
+    for (const auto& name : removed) changes.push_back(MakeChange(v1::CHANGE_KIND_REMOVED, name, 0));
+    for (const auto& f : features) changes.push_back(MakeChange(v1::CHANGE_KIND_FEATURES, f, 0));
+    snap->revision = revision;
+    holder->Set(snap);
+    log->Append(std::move(changes));
+    if (options.fence) options.fence->Covered(marks);
+    ClearPending();
+    return absl::OkStatus();
+  }
+
+  void Wait() {
+    if (stopped || !conn) return;
+    auto self = shared_from_this();
+    descriptor->async_wait(asio::posix::stream_descriptor::wait_read,
+                           asio::bind_executor(strand, [self](boost::system::error_code ec) {
+                             self->OnReadable(ec);
+                           }));
+  }
+
+  void OnReadable(boost::system::error_code ec) {
+    if (stopped || ec == asio::error::operation_aborted) return;
+    if (ec) return Lost(absl::UnavailableError(ec.message()));
+    if (!Collect()) return;
+    Wait();
+  }
+
+  // Takes the notifications received so far (also those libpq buffered while
+  // the feed's own queries ran, which leave the socket unreadable) and arms
+  // the flush. False if the connection broke.
+  bool Collect() {
+    auto payloads = conn->TakeNotifications();
+    if (!payloads.ok()) {
+      Lost(payloads.status());
+      return false;
+    }
+    size_t evidence = 0;
+    for (const auto& p : *payloads) evidence += Parse(p);
+    if (evidence > 0 && options.on_evidence) options.on_evidence(evidence);
+    if (Pending() && !flush_armed) {
+      flush_armed = true;
+      // A writer of this server waits for its mark: no coalescing delay.
+      timer.expires_after(marks.empty() ? options.coalesce : std::chrono::milliseconds(0));
+      auto self = shared_from_this();
+      timer.async_wait(asio::bind_executor(strand, [self](boost::system::error_code e) {
+        self->flush_armed = false;
+        if (e || self->stopped || !self->conn) return;
+        if (absl::Status s = self->Apply(); !s.ok()) {
+          self->Lost(s);
+          return;
+        }
+        self->Collect();
+      }));
+    }
+    return true;
+  }
+
+  // The connection broke: serve the last snapshot and reconnect with back-off.
+  void Lost(const absl::Status& why) {
+    if (!conn) return;
+    log::Warning("read_model_disconnected").Kv("error", std::string(why.message()));
+    up = false;
+    pid = 0;
+    if (descriptor) {
+      boost::system::error_code ignored;
+      descriptor->cancel(ignored);
+      descriptor.reset();
+    }
+    conn.reset();
+    timer.cancel();
+    flush_armed = false;
+    backoff = std::chrono::milliseconds(10);
+    ScheduleReconnect();
+  }
+
+  void ScheduleReconnect() {
+    if (stopped) return;
+    timer.expires_after(backoff);
+    auto self = shared_from_this();
+    timer.async_wait(asio::bind_executor(strand, [self](boost::system::error_code e) {
+      if (e || self->stopped) return;
+      absl::Status s = self->Connect(true);
+      if (!s.ok()) {
+        self->conn.reset();
+        self->descriptor.reset();
+        self->backoff = std::min(self->backoff * 2, self->options.max_backoff);
+        self->ScheduleReconnect();
+        return;
+      }
+      log::Info("read_model_reconnected").Kv("backend_pid", self->pid.load());
+      if (self->Collect()) self->Wait();
+    }));
+  }
+
+  absl::Status Connect(bool announce) {
+    auto c = FeedConnection::Open(conninfo);
+    if (!c.ok()) return c.status();
+    conn = std::move(*c);
+    // Everything that changed while we were away is in the reload; the
+    // pending notifications are covered by it.
+    if (absl::Status s = Reload(announce); !s.ok()) {
+      conn.reset();
+      return s;
+    }
+    ClearPending();
+    // A full reload built a whole snapshot beside the old one, which is freed
+    // now: give its pages back, so that reconnecting after every database
+    // restart does not ratchet the heap up (glibc keeps freed memory).
+    ::malloc_trim(0);
+    int fd = ::dup(conn->socket());
+    if (fd < 0) {
+      conn.reset();
+      return absl::InternalError("dup of the database socket failed");
+    }
+    descriptor = std::make_unique<asio::posix::stream_descriptor>(strand, fd);
+    pid = conn->backend_pid();
+    up = true;
+    return absl::OkStatus();
+  }
+};
+
+ChangeFeed::ChangeFeed(asio::io_context& io, std::string conninfo, SnapshotHolder* holder,
+                       ChangeLog* log, ChangeFeedOptions options)
+    : impl_(std::make_shared<Impl>(io, std::move(conninfo), holder, log, options)) {}
+
+ChangeFeed::~ChangeFeed() { Stop(); }
+
+absl::Status ChangeFeed::Start() {
+  // Runs before the executor's threads touch the feed.
+  absl::Status s = impl_->Connect(false);
+  if (!s.ok()) return s;
+  asio::post(impl_->strand, [self = impl_] {
+    if (self->Collect()) self->Wait();
+  });
+  return absl::OkStatus();
+}
+
+void ChangeFeed::Stop() {
+  asio::post(impl_->strand, [self = impl_] {
+    if (self->stopped) return;
+    self->stopped = true;
+    self->timer.cancel();
+    if (self->descriptor) {
+      boost::system::error_code ignored;
+      self->descriptor->cancel(ignored);
+    }
+  });
+}
+
+bool ChangeFeed::connected() const { return impl_->up; }
+int ChangeFeed::backend_pid() const { return impl_->pid; }
+
+}  // namespace roar::server

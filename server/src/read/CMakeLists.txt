@@ -1,0 +1,16 @@
+# roar_server_read: the read model (belief rule, snapshots), its queries,
+# input checks, the change log and the write fence. Protobuf messages, no
+# PostgreSQL and no gRPC.
+add_library(roar_server_read STATIC
+  affordance_queries.cc
+  belief.cc
+  change_log.cc
+  read_model.cc
+  source_proto.cc
+  validation.cc
+  write_fence.cc
+)
+target_include_directories(roar_server_read PRIVATE "${ROAR_SERVER_SRC}")
+target_link_libraries(roar_server_read
+  PUBLIC roar::proto absl::status absl::flat_hash_map absl::inlined_vector absl::function_ref
+  PRIVATE roar::options roar::common absl::strings absl::flat_hash_set)
