@@ -41,6 +41,7 @@ endif()
 add_subdirectory(learners)
 add_subdirectory(server)
 add_subdirectory(client)
+add_subdirectory(planner)
 add_subdirectory(robot)
 
 if(ROAR_BUILD_TESTS)

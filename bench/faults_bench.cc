@@ -13,8 +13,8 @@
 
 #include "roar/client/client.h"
 #include "roar/common/args.h"
+#include "roar/exec/action_library.h"
 #include "roar/robot/closed_loop.h"
-#include "roar/robot/exec/action_library.h"
 #include "roar/robot/perception.h"
 #include "roar/robot/plan_execution.h"
 #include "roar/robot/substitution.h"
@@ -91,7 +91,7 @@ int main(int argc, char** argv) {
                                           .max_attempts = 4,
                                           .initial_backoff = std::chrono::milliseconds(50)});
   auto task = roar::bench::LoadScenarioTask(scenario);
-  auto library = robot::exec::ActionLibrary::Load(robot::exec::ActionLibraryDirFromEnv());
+  auto library = roar::exec::ActionLibrary::Load(roar::exec::ActionLibraryDirFromEnv());
   absl::Status setup = roar::bench::ImportKnowledge(client, scenario);
   if (setup.ok()) setup = task.ok() ? library.status() : task.status();
   if (!setup.ok()) {
@@ -107,7 +107,7 @@ int main(int argc, char** argv) {
   options.substitution.known_only = true;
   options.execution.record = false;
   auto run = [&](const std::string& name) -> absl::StatusOr<robot::TaskResult> {
-    auto scene = robot::LoadScene(scenario + "/" + name + ".scene.json");
+    auto scene = roar::exec::LoadScene(scenario + "/" + name + ".scene.json");
     if (!scene.ok()) return scene.status();
     return robot::RunTask(task->domain, task->affordances, task->problem, *scene, *mapping,
                           *library, client, options);
@@ -164,7 +164,7 @@ int main(int argc, char** argv) {
         std::cerr << e << ": " << r.status() << "\n";
         return 1;
       }
-      auto scene = robot::LoadScene(scenario + "/" + e + ".scene.json");
+      auto scene = roar::exec::LoadScene(scenario + "/" + e + ".scene.json");
       t0 = Clock::now();
       cpu0 = CpuNow();
       auto planned = robot::PlanWithSubstitution(task->domain, task->affordances, task->problem,

@@ -13,13 +13,13 @@
 
 #include "pddl_generators.h"
 #include "roar/common/args.h"
-#include "roar/robot/pddl/parser.h"
-#include "roar/robot/pddl/planner.h"
-#include "roar/robot/pddl/validator.h"
+#include "roar/planner/parser.h"
+#include "roar/planner/planner.h"
+#include "roar/planner/validator.h"
 
 namespace {
 
-using namespace roar::robot::pddl;  // NOLINT: a benchmark program
+using namespace roar::planner;  // NOLINT: a benchmark program
 
 std::string ReadFile(const std::string& path) {
   std::ifstream in(path);
@@ -83,9 +83,9 @@ void Run(const Case& c, const std::string& search, const std::string& heuristic,
 }  // namespace
 
 int main(int argc, char** argv) {
-  using roar::robot::pddl::testing::BlocksworldProblem;
-  using roar::robot::pddl::testing::GripperProblem;
-  using roar::robot::pddl::testing::LogisticsProblem;
+  using roar::planner::testing::BlocksworldProblem;
+  using roar::planner::testing::GripperProblem;
+  using roar::planner::testing::LogisticsProblem;
   std::string data = ROAR_PDDL_DATA_DIR;
   double limit = 60;
   bool quick = false;

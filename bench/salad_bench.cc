@@ -13,8 +13,8 @@
 
 #include "roar/client/client.h"
 #include "roar/common/args.h"
-#include "roar/robot/exec/action_library.h"
-#include "roar/robot/exec/arm.h"
+#include "roar/exec/action_library.h"
+#include "roar/exec/arm.h"
 #include "roar/robot/plan_execution.h"
 #include "roar/robot/substitution.h"
 #include "scenario_util.h"
@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
                                           .max_attempts = 4,
                                           .initial_backoff = std::chrono::milliseconds(50)});
   auto task = roar::bench::LoadScenarioTask(scenario);
-  auto library = robot::exec::ActionLibrary::Load(robot::exec::ActionLibraryDirFromEnv());
+  auto library = roar::exec::ActionLibrary::Load(roar::exec::ActionLibraryDirFromEnv());
   absl::Status setup = roar::bench::ImportKnowledge(client, scenario);
   if (setup.ok()) setup = task.ok() ? library.status() : task.status();
   if (!setup.ok()) {
@@ -98,12 +98,12 @@ int main(int argc, char** argv) {
   std::vector<std::pair<std::string, ActionCost>> actions;
   robot::PlanExecutionOptions options;
   double step_cpu0 = 0;
-  robot::exec::ArmTimings step_t0;
+  roar::exec::ArmTimings step_t0;
   bool first_run = true;
-  options.on_start = [&](robot::exec::ArmBackend&) { step_t0 = {}; };
-  options.on_step = [&](const robot::StepOutcome& o, robot::exec::ArmBackend& arm) {
+  options.on_start = [&](roar::exec::ArmBackend&) { step_t0 = {}; };
+  options.on_step = [&](const robot::StepOutcome& o, roar::exec::ArmBackend& arm) {
     double cpu = CpuNow(CLOCK_THREAD_CPUTIME_ID);
-    robot::exec::ArmTimings t = arm.timings();
+    roar::exec::ArmTimings t = arm.timings();
     if (first_run) {
       auto it = std::find_if(actions.begin(), actions.end(),
                              [&](const auto& a) { return a.first == o.step.action; });
@@ -119,7 +119,7 @@ int main(int argc, char** argv) {
     step_t0 = t;
   };
   for (const char* e : {"experiment1", "experiment2", "experiment3"}) {
-    auto scene = robot::LoadScene(scenario + "/" + e + ".scene.json");
+    auto scene = roar::exec::LoadScene(scenario + "/" + e + ".scene.json");
     if (!scene.ok()) {
       std::cerr << scene.status() << "\n";
       return 1;
@@ -172,10 +172,10 @@ int main(int argc, char** argv) {
   // together, recording into ROAR concurrently.
   double parallel_wall = 0, parallel_cpu = 0;
   if (side_by_side) {
-    std::vector<std::vector<robot::pddl::PlanStep>> plans;
-    std::vector<robot::Scene> scenes;
+    std::vector<std::vector<roar::planner::PlanStep>> plans;
+    std::vector<roar::exec::Scene> scenes;
     for (const char* e : {"experiment1", "experiment2", "experiment3"}) {
-      auto scene = robot::LoadScene(scenario + "/" + e + ".scene.json");
+      auto scene = roar::exec::LoadScene(scenario + "/" + e + ".scene.json");
       auto planned = robot::PlanWithSubstitution(task->domain, task->affordances, task->problem,
                                                  *scene, client, sub);
       if (!planned.ok() || !planned->has_plan) return 1;
@@ -214,20 +214,20 @@ int main(int argc, char** argv) {
   }
 
   if (frames > 0) {
-    auto scene = robot::LoadScene(scenario + "/experiment2.scene.json");
-    auto arm = robot::exec::CreateArm("mujoco", *scene);
+    auto scene = roar::exec::LoadScene(scenario + "/experiment2.scene.json");
+    auto arm = roar::exec::CreateArm("mujoco", *scene);
     if (!arm.ok()) {
       std::cerr << arm.status() << "\n";
       return 1;
     }
-    auto first = (*arm)->Snapshot(robot::exec::CameraView{});  // context creation
+    auto first = (*arm)->Snapshot(roar::exec::CameraView{});  // context creation
     if (!first.ok()) {
       std::cerr << "renderer: " << first.status() << "\n";
       return 1;
     }
     auto t0 = Clock::now();
     for (int i = 0; i < frames; ++i) {
-      auto img = (*arm)->Snapshot(robot::exec::CameraView{});
+      auto img = (*arm)->Snapshot(roar::exec::CameraView{});
       if (!img.ok()) return 1;
     }
     double s = Since(t0);

@@ -8,7 +8,7 @@
 #include <thread>
 
 #include "roar/common/status.h"
-#include "roar/robot/pddl/parser.h"
+#include "roar/planner/parser.h"
 #include "roar/robot/substitution.h"
 
 namespace roar::bench {
@@ -67,9 +67,9 @@ absl::Status ImportKnowledge(Client& client, const std::string& scenario) {
 
 absl::StatusOr<ScenarioTask> LoadScenarioTask(const std::string& scenario) {
   ScenarioTask task;
-  ROAR_ASSIGN_OR_RETURN(task.domain, robot::pddl::LoadDomain(scenario + "/domain.pddl"));
+  ROAR_ASSIGN_OR_RETURN(task.domain, roar::planner::LoadDomain(scenario + "/domain.pddl"));
   ROAR_ASSIGN_OR_RETURN(task.problem,
-                        robot::pddl::LoadProblem(scenario + "/problem.pddl", task.domain));
+                        roar::planner::LoadProblem(scenario + "/problem.pddl", task.domain));
   ROAR_ASSIGN_OR_RETURN(task.affordances,
                         robot::DeclaredAffordances(scenario + "/domain.pddl", task.domain));
   return task;

@@ -13,7 +13,7 @@
 #include "absl/status/statusor.h"
 #include "roar/client/client.h"
 #include "roar/common/args.h"
-#include "roar/robot/pddl/ast.h"
+#include "roar/planner/ast.h"
 #include "roar/server/server.h"
 
 namespace roar::bench {
@@ -33,8 +33,8 @@ absl::Status ImportKnowledge(Client& client, const std::string& scenario);
 // A scenario's planning task: `scenario`/domain.pddl, problem.pddl and the domain's declared
 // affordance predicates.
 struct ScenarioTask {
-  robot::pddl::Domain domain;
-  robot::pddl::Problem problem;
+  roar::planner::Domain domain;
+  roar::planner::Problem problem;
   std::vector<std::string> affordances;
 };
 

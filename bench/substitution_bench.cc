@@ -10,7 +10,7 @@
 
 #include "roar/client/client.h"
 #include "roar/common/args.h"
-#include "roar/robot/pddl/planner.h"
+#include "roar/planner/planner.h"
 #include "roar/robot/substitution.h"
 #include "scenario_util.h"
 
@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
     std::string outcome;
   };
   std::vector<Row> rows;
-  auto measure = [&](const std::string& name, const robot::Scene& scene) {
+  auto measure = [&](const std::string& name, const roar::exec::Scene& scene) {
     Row row;
     row.name = name;
     for (int i = 0; i < runs; ++i) {
@@ -91,7 +91,7 @@ int main(int argc, char** argv) {
     rows.push_back(std::move(row));
   };
   for (const char* e : {"experiment1", "experiment2", "experiment3", "experiment4"}) {
-    auto scene = robot::LoadScene(scenario + "/" + e + ".scene.json");
+    auto scene = roar::exec::LoadScene(scenario + "/" + e + ".scene.json");
     if (!scene.ok()) {
       std::cerr << scene.status() << "\n";
       return 1;
@@ -102,12 +102,12 @@ int main(int argc, char** argv) {
   // already in it (no server, no substitution).
   std::vector<double> planner_alone;
   {
-    auto scene = robot::LoadScene(scenario + "/experiment1.scene.json");
+    auto scene = roar::exec::LoadScene(scenario + "/experiment1.scene.json");
     auto r =
         robot::PlanWithSubstitution(task->domain, task->affordances, task->problem, *scene, client);
     for (int i = 0; i < runs; ++i) {
       auto t0 = Clock::now();
-      auto solved = robot::pddl::Solve(task->domain, r->problem);
+      auto solved = roar::planner::Solve(task->domain, r->problem);
       planner_alone.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
       if (!solved.ok()) return 1;
     }
@@ -138,16 +138,17 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
-  auto big = robot::LoadScene(scenario + "/experiment2.scene.json");
-  big->objects.erase(std::remove_if(big->objects.begin(), big->objects.end(),
-                                    [](const robot::SceneObject& o) { return o.name == "banana"; }),
-                     big->objects.end());
+  auto big = roar::exec::LoadScene(scenario + "/experiment2.scene.json");
+  big->objects.erase(
+      std::remove_if(big->objects.begin(), big->objects.end(),
+                     [](const roar::exec::SceneObject& o) { return o.name == "banana"; }),
+      big->objects.end());
   while (static_cast<int>(big->objects.size()) < scene_size) {
-    big->objects.push_back(
-        robot::SceneObject{.name = "thing" + std::to_string(big->objects.size() * 37 % objects),
-                           .category = "thing",
-                           .pose = {},
-                           .attributes = {}});
+    big->objects.push_back(roar::exec::SceneObject{
+        .name = "thing" + std::to_string(big->objects.size() * 37 % objects),
+        .category = "thing",
+        .pose = {},
+        .attributes = {}});
   }
   while (!client.GetAffordances("thing" + std::to_string(objects - 1)).ok()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));

@@ -13,15 +13,14 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_split.h"
 #include "roar/common/args.h"
-#include "roar/robot/exec/action_library.h"
-#include "roar/robot/exec/arm.h"
-#include "roar/robot/exec/execution_video.h"
-#include "roar/robot/exec/executor.h"
+#include "roar/exec/action_library.h"
+#include "roar/exec/arm.h"
+#include "roar/exec/execution_video.h"
+#include "roar/exec/executor.h"
 
 namespace {
 
-using namespace roar::robot;        // NOLINT: a program, not a header
-using namespace roar::robot::exec;  // NOLINT
+using namespace roar::exec;  // NOLINT: a program, not a header
 using Clock = std::chrono::steady_clock;
 
 double Since(Clock::time_point t) {

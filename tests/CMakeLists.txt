@@ -54,6 +54,8 @@ endfunction()
 add_subdirectory(common)
 add_subdirectory(server)
 add_subdirectory(client)
+add_subdirectory(planner)
+add_subdirectory(exec)
 add_subdirectory(robot)
 add_subdirectory(learners)
 

@@ -13,9 +13,9 @@
 #include "absl/strings/str_join.h"
 #include "roar/client/client.h"
 #include "roar/common/status.h"
-#include "roar/robot/pddl/planner.h"
-#include "roar/robot/pddl/problem_edit.h"
-#include "roar/robot/pddl/validator.h"
+#include "roar/planner/planner.h"
+#include "roar/planner/problem_edit.h"
+#include "roar/planner/validator.h"
 
 namespace roar::robot {
 namespace {
@@ -36,14 +36,14 @@ std::string Lower(std::string s) {
 
 // A straight line from `from` to `to` in `seconds`, minimum-jerk timed, one pose per control
 // step, at the orientation `q`.
-std::vector<Pose> Line(const exec::Vec3& from, const exec::Vec3& to, const std::array<double, 4>& q,
-                       double seconds, double dt) {
+std::vector<exec::Pose> Line(const exec::Vec3& from, const exec::Vec3& to,
+                             const std::array<double, 4>& q, double seconds, double dt) {
   int n = std::max(1, static_cast<int>(std::lround(seconds / dt)));
-  std::vector<Pose> out;
+  std::vector<exec::Pose> out;
   for (int i = 1; i <= n; ++i) {
     double u = static_cast<double>(i) / n;
     double s = u * u * u * (10 - 15 * u + 6 * u * u);
-    Pose p;
+    exec::Pose p;
     for (int k = 0; k < 3; ++k) p.position[k] = from[k] + s * (to[k] - from[k]);
     p.orientation = q;
     out.push_back(p);
@@ -52,8 +52,8 @@ std::vector<Pose> Line(const exec::Vec3& from, const exec::Vec3& to, const std::
 }
 
 // The scene without the excluded objects.
-Scene Without(const Scene& scene, const std::map<std::string, std::string>& excluded) {
-  Scene out = scene;
+exec::Scene Without(const exec::Scene& scene, const std::map<std::string, std::string>& excluded) {
+  exec::Scene out = scene;
   out.objects.clear();
   for (const auto& o : scene.objects) {
     if (!excluded.count(Lower(o.name))) out.objects.push_back(o);
@@ -62,9 +62,10 @@ Scene Without(const Scene& scene, const std::map<std::string, std::string>& excl
 }
 
 // `problem` plus the atoms of unperceived predicates the executed steps brought about.
-pddl::Problem WithAchieved(const pddl::Domain& domain, pddl::Problem problem,
-                           const std::set<NamedAtom>& achieved) {
-  for (const auto& a : achieved) (void)pddl::AddInitialAtom(domain, &problem, a.predicate, a.args);
+planner::Problem WithAchieved(const planner::Domain& domain, planner::Problem problem,
+                              const std::set<NamedAtom>& achieved) {
+  for (const auto& a : achieved)
+    (void)planner::AddInitialAtom(domain, &problem, a.predicate, a.args);
   return problem;
 }
 
@@ -73,24 +74,24 @@ pddl::Problem WithAchieved(const pddl::Domain& domain, pddl::Problem problem,
 absl::Status PutBack(exec::ArmBackend& arm, const exec::Vec3& grasp) {
   if (!arm.Held()) return absl::OkStatus();
   double dt = arm.control_period();
-  Pose hand = arm.HandPose();
+  exec::Pose hand = arm.HandPose();
   exec::Vec3 here = hand.position;
   double clear = std::max(here[2], grasp[2]) + 0.12;
   exec::Vec3 up = {here[0], here[1], clear};
   exec::Vec3 over = {grasp[0], grasp[1], clear};
   exec::Vec3 down = {grasp[0], grasp[1], grasp[2] + 0.01};
-  std::vector<Pose> path = Line(here, up, hand.orientation, 0.6, dt);
+  std::vector<exec::Pose> path = Line(here, up, hand.orientation, 0.6, dt);
   for (auto& p : Line(up, over, hand.orientation, 1.0, dt)) path.push_back(p);
   for (auto& p : Line(over, down, hand.orientation, 0.6, dt)) path.push_back(p);
   ROAR_RETURN_IF_ERROR(arm.Follow(path, nullptr, {}));
   ROAR_RETURN_IF_ERROR(arm.Release(nullptr, {}));
-  std::vector<Pose> lift = Line(down, over, hand.orientation, 0.5, dt);
+  std::vector<exec::Pose> lift = Line(down, over, hand.orientation, 0.5, dt);
   return arm.Follow(lift, nullptr, {});
 }
 
-absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
+absl::StatusOr<TaskResult> RunTask(const planner::Domain& domain,
                                    const std::vector<std::string>& affordances,
-                                   const pddl::Problem& problem, const Scene& scene,
+                                   const planner::Problem& problem, const exec::Scene& scene,
                                    const StateMapping& mapping, const exec::ActionLibrary& library,
                                    Client& client, const TaskOptions& options) {
   auto started = Clock::now();
@@ -107,8 +108,8 @@ absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
   std::map<std::string, std::string> excluded;  // object -> why
   std::map<std::string, int> lost_grasps;
   std::set<NamedAtom> achieved;  // unperceived atoms the executed steps brought about
-  pddl::Problem last_problem = problem;
-  std::vector<pddl::PlanStep> last_done;  // steps of the last plan that held
+  planner::Problem last_problem = problem;
+  std::vector<planner::PlanStep> last_done;  // steps of the last plan that held
   int max_attempts = std::max(1, options.max_attempts);
 
   for (int number = 1; number <= max_attempts; ++number) {
@@ -123,7 +124,7 @@ absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
         if (!why.empty()) excluded[Lower(name)] = absl::StrCat("unreachable: ", why);
       }
     }
-    pddl::Problem prototypical = WithAchieved(domain, problem, achieved);
+    planner::Problem prototypical = WithAchieved(domain, problem, achieved);
     if (number == 1) {
       attempt.disagreements = CompareWithProblem(domain, prototypical, perceived, mapping);
     }
@@ -135,22 +136,23 @@ absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
       for (const auto& n : world_names) {
         if (!excluded.count(n)) usable.push_back(n);
       }
-      pddl::Problem base = GroundInPerception(domain, prototypical, perceived, mapping, usable);
+      planner::Problem base = GroundInPerception(domain, prototypical, perceived, mapping, usable);
       ROAR_ASSIGN_OR_RETURN(attempt.planning, PlanWithSubstitution(domain, affordances, base,
                                                                    Without(scene, excluded), client,
                                                                    options.substitution));
       if (attempt.planning.has_plan) {
         // Alg. 1's problem (substitutes in, affordances added) in the perceived state.
-        pddl::Problem grounded =
+        planner::Problem grounded =
             GroundInPerception(domain, attempt.planning.problem, perceived, mapping, usable);
-        pddl::ValidationResult v = pddl::ValidatePlan(domain, grounded, attempt.planning.plan);
+        planner::ValidationResult v =
+            planner::ValidatePlan(domain, grounded, attempt.planning.plan);
         if (v.valid) {
           attempt.plan = attempt.planning.plan;
           attempt.grounding = "valid in the perceived state";
           attempt.has_plan = true;
         } else {
-          auto again = pddl::Solve(domain, grounded, options.substitution.planner);
-          if (again.ok() && again->status == pddl::SearchStatus::kSolved) {
+          auto again = planner::Solve(domain, grounded, options.substitution.planner);
+          if (again.ok() && again->status == planner::SearchStatus::kSolved) {
             attempt.plan = again->plan;
             attempt.grounding =
                 absl::StrCat("re-planned from the perceived state (", v.message, ")");
@@ -206,8 +208,8 @@ absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
       if (s.report.status.ok()) last_done.push_back(s.step);
     }
     {
-      pddl::ValidationResult v = pddl::ValidatePlan(domain, last_problem, last_done);
-      std::set<pddl::GroundAtom> before(last_problem.init.begin(), last_problem.init.end());
+      planner::ValidationResult v = planner::ValidatePlan(domain, last_problem, last_done);
+      std::set<planner::GroundAtom> before(last_problem.init.begin(), last_problem.init.end());
       for (const auto& atom : v.final_state) {
         const std::string& pred = domain.predicates[atom.predicate].name;
         if (mapping.Perceives(pred) || before.count(atom)) continue;
@@ -290,16 +292,17 @@ absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
   // perceived predicates read from the world.
   result.final_state = Perceive(*arm, mapping);
   {
-    pddl::ValidationResult v = pddl::ValidatePlan(domain, last_problem, last_done);
-    pddl::Problem after = last_problem;
+    planner::ValidationResult v = planner::ValidatePlan(domain, last_problem, last_done);
+    planner::Problem after = last_problem;
     after.init = v.final_state;
-    for (const auto& a : achieved) (void)pddl::AddInitialAtom(domain, &after, a.predicate, a.args);
-    pddl::Problem measured =
+    for (const auto& a : achieved)
+      (void)planner::AddInitialAtom(domain, &after, a.predicate, a.args);
+    planner::Problem measured =
         GroundInPerception(domain, after, result.final_state, mapping, world_names);
     result.false_goal = FalseGoalParts(domain, measured, measured.init);
     result.goal_holds = result.false_goal.empty();
     result.goal =
-        pddl::ConditionToString(domain, &measured, measured.goal, &measured.goal_variables);
+        planner::ConditionToString(domain, &measured, measured.goal, &measured.goal_variables);
   }
   int n = static_cast<int>(result.attempts.size());
   if (result.account.empty()) {

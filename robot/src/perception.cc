@@ -14,9 +14,9 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
-#include "roar/robot/exec/effects.h"
-#include "roar/robot/pddl/problem_edit.h"
-#include "roar/robot/pddl/validator.h"
+#include "roar/exec/effects.h"
+#include "roar/planner/problem_edit.h"
+#include "roar/planner/validator.h"
 
 namespace roar::robot {
 namespace {
@@ -156,7 +156,7 @@ bool StateMapping::Perceives(const std::string& predicate) const {
 }
 
 absl::StatusOr<StateMapping> ParseStateMapping(const std::string& text, const std::string& source,
-                                               const pddl::Domain& domain) {
+                                               const planner::Domain& domain) {
   json doc;
   try {
     doc = json::parse(text);
@@ -238,7 +238,8 @@ absl::StatusOr<StateMapping> ParseStateMapping(const std::string& text, const st
   return m;
 }
 
-absl::StatusOr<StateMapping> LoadStateMapping(const std::string& path, const pddl::Domain& domain) {
+absl::StatusOr<StateMapping> LoadStateMapping(const std::string& path,
+                                              const planner::Domain& domain) {
   std::ifstream in(path);
   if (!in) return absl::NotFoundError(absl::StrCat("cannot read state mapping '", path, "'"));
   std::stringstream text;
@@ -292,8 +293,8 @@ std::set<std::string> LowerSet(const std::vector<std::string>& names) {
   return out;
 }
 
-NamedAtom Named(const pddl::Domain& domain, const pddl::Problem& problem,
-                const pddl::GroundAtom& atom) {
+NamedAtom Named(const planner::Domain& domain, const planner::Problem& problem,
+                const planner::GroundAtom& atom) {
   NamedAtom out{domain.predicates[atom.predicate].name, {}};
   for (int a : atom.args) out.args.push_back(problem.objects[a].name);
   return out;
@@ -301,8 +302,8 @@ NamedAtom Named(const pddl::Domain& domain, const pddl::Problem& problem,
 
 }  // namespace
 
-std::vector<StateDisagreement> CompareWithProblem(const pddl::Domain& domain,
-                                                  const pddl::Problem& problem,
+std::vector<StateDisagreement> CompareWithProblem(const planner::Domain& domain,
+                                                  const planner::Problem& problem,
                                                   const PerceivedState& perceived,
                                                   const StateMapping& mapping) {
   std::set<std::string> in_world;
@@ -333,11 +334,11 @@ std::vector<StateDisagreement> CompareWithProblem(const pddl::Domain& domain,
   return out;
 }
 
-pddl::Problem GroundInPerception(const pddl::Domain& domain, const pddl::Problem& problem,
-                                 const PerceivedState& perceived, const StateMapping& mapping,
-                                 const std::vector<std::string>& world_objects) {
+planner::Problem GroundInPerception(const planner::Domain& domain, const planner::Problem& problem,
+                                    const PerceivedState& perceived, const StateMapping& mapping,
+                                    const std::vector<std::string>& world_objects) {
   std::set<std::string> in_world = LowerSet(world_objects);
-  pddl::Problem out = problem;
+  planner::Problem out = problem;
   out.init.clear();
   for (const auto& atom : problem.init) {
     const std::string& pred = domain.predicates[atom.predicate].name;
@@ -353,17 +354,18 @@ pddl::Problem GroundInPerception(const pddl::Domain& domain, const pddl::Problem
     });
     if (!declared) continue;
     // A type the predicate does not take (a hand "on" something) is not a state of the domain.
-    (void)pddl::AddInitialAtom(domain, &out, atom.predicate, atom.args);
+    (void)planner::AddInitialAtom(domain, &out, atom.predicate, atom.args);
   }
   return out;
 }
 
-std::vector<std::string> FalseGoalParts(const pddl::Domain& domain, const pddl::Problem& problem,
-                                        const std::vector<pddl::GroundAtom>& state) {
-  pddl::Problem probe = problem;
+std::vector<std::string> FalseGoalParts(const planner::Domain& domain,
+                                        const planner::Problem& problem,
+                                        const std::vector<planner::GroundAtom>& state) {
+  planner::Problem probe = problem;
   probe.init = state;
-  std::vector<pddl::Condition> parts;
-  if (problem.goal.kind == pddl::Condition::Kind::kAnd) {
+  std::vector<planner::Condition> parts;
+  if (problem.goal.kind == planner::Condition::Kind::kAnd) {
     parts = problem.goal.children;
   } else {
     parts.push_back(problem.goal);
@@ -371,8 +373,8 @@ std::vector<std::string> FalseGoalParts(const pddl::Domain& domain, const pddl::
   std::vector<std::string> out;
   for (const auto& part : parts) {
     probe.goal = part;
-    if (!pddl::ValidatePlan(domain, probe, {}).valid) {
-      out.push_back(pddl::ConditionToString(domain, &problem, part, &problem.goal_variables));
+    if (!planner::ValidatePlan(domain, probe, {}).valid) {
+      out.push_back(planner::ConditionToString(domain, &problem, part, &problem.goal_variables));
     }
   }
   return out;

@@ -11,7 +11,7 @@
 #include "absl/strings/str_join.h"
 #include "roar/client/client.h"
 #include "roar/common/status.h"
-#include "roar/robot/pddl/problem_edit.h"
+#include "roar/planner/problem_edit.h"
 
 namespace roar::robot {
 namespace {
@@ -206,7 +206,7 @@ std::string Unreachable(const exec::ArmBackend& arm, const std::string& object) 
     // headings across will do.
     std::string why;
     for (double yaw : {info->yaw, info->yaw + M_PI}) {
-      Pose pose;
+      exec::Pose pose;
       pose.position = position;
       pose.orientation = DownWithYaw(yaw);
       auto r = arm.CheckReach(pose);
@@ -222,13 +222,13 @@ std::string Unreachable(const exec::ArmBackend& arm, const std::string& object) 
   return "";
 }
 
-exec::ActionCall CallOf(const pddl::PlanStep& step) {
+exec::ActionCall CallOf(const planner::PlanStep& step) {
   return exec::ActionCall{.name = step.action, .arguments = step.args};
 }
 
 absl::StatusOr<std::vector<ReliedAffordance>> ReliedAffordances(
-    const pddl::Domain& domain, const std::vector<std::string>& affordances,
-    const std::vector<PredicateDefinition>& predicates, const pddl::PlanStep& step) {
+    const planner::Domain& domain, const std::vector<std::string>& affordances,
+    const std::vector<PredicateDefinition>& predicates, const planner::PlanStep& step) {
   if (domain.FindAction(Lower(step.action)) < 0) {
     return absl::InvalidArgumentError(
         absl::StrCat("the domain has no action ", step.action, " (step ", step.ToString(), ")"));
@@ -238,7 +238,7 @@ absl::StatusOr<std::vector<ReliedAffordance>> ReliedAffordances(
   std::vector<ReliedAffordance> out;
   std::set<std::pair<std::string, std::string>> seen;
   for (const auto& arg : step.args) {
-    for (const auto& req : pddl::RequirementsOf(domain, {step}, arg)) {
+    for (const auto& req : planner::RequirementsOf(domain, {step}, arg)) {
       if (req.negated || req.args.size() != 1 || req.args[0] != arg) continue;
       if (!affordance_set.count(req.predicate)) continue;
       if (!seen.insert({arg, req.predicate}).second) continue;
@@ -257,10 +257,10 @@ absl::StatusOr<std::vector<ReliedAffordance>> ReliedAffordances(
   return out;
 }
 
-absl::StatusOr<PlanExecutionResult> ExecutePlan(const pddl::Domain& domain,
+absl::StatusOr<PlanExecutionResult> ExecutePlan(const planner::Domain& domain,
                                                 const std::vector<std::string>& affordances,
-                                                const std::vector<pddl::PlanStep>& plan,
-                                                const Scene& scene,
+                                                const std::vector<planner::PlanStep>& plan,
+                                                const exec::Scene& scene,
                                                 const exec::ActionLibrary& library, Client* client,
                                                 const PlanExecutionOptions& options) {
   auto started = Clock::now();
@@ -273,12 +273,10 @@ absl::StatusOr<PlanExecutionResult> ExecutePlan(const pddl::Domain& domain,
   return result;
 }
 
-absl::StatusOr<PlanExecutionResult> ExecutePlanOn(exec::ArmBackend& arm, const pddl::Domain& domain,
-                                                  const std::vector<std::string>& affordances,
-                                                  const std::vector<pddl::PlanStep>& plan,
-                                                  const exec::ActionLibrary& library,
-                                                  Client* client,
-                                                  const PlanExecutionOptions& options) {
+absl::StatusOr<PlanExecutionResult> ExecutePlanOn(
+    exec::ArmBackend& arm, const planner::Domain& domain,
+    const std::vector<std::string>& affordances, const std::vector<planner::PlanStep>& plan,
+    const exec::ActionLibrary& library, Client* client, const PlanExecutionOptions& options) {
   auto started = Clock::now();
   bool record = options.record && client != nullptr;
   std::vector<PredicateDefinition> predicates;

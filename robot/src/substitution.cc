@@ -12,8 +12,8 @@
 #include "absl/strings/str_join.h"
 #include "roar/client/client.h"
 #include "roar/common/status.h"
-#include "roar/robot/pddl/problem_edit.h"
-#include "roar/robot/pddl/validator.h"
+#include "roar/planner/problem_edit.h"
+#include "roar/planner/validator.h"
 
 namespace roar::robot {
 namespace {
@@ -136,13 +136,14 @@ class AffordanceTable {
 };
 
 // The prototypical problem plus ROAR's affordance facts for its objects.
-absl::StatusOr<pddl::Problem> WithAffordances(const pddl::Domain& domain, pddl::Problem problem,
-                                              const AffordanceTable& table) {
+absl::StatusOr<planner::Problem> WithAffordances(const planner::Domain& domain,
+                                                 planner::Problem problem,
+                                                 const AffordanceTable& table) {
   std::vector<std::string> names;
   for (const auto& o : problem.objects) names.push_back(o.name);
   for (const auto& name : names) {
     for (const auto& pred : table.HeldBy(name)) {
-      absl::Status s = pddl::AddInitialAtom(domain, &problem, pred, {name});
+      absl::Status s = planner::AddInitialAtom(domain, &problem, pred, {name});
       // An object whose type the predicate does not take keeps its type: the
       // planner would never use the atom anyway.
       if (!s.ok() && s.code() != absl::StatusCode::kInvalidArgument) return s;
@@ -151,12 +152,12 @@ absl::StatusOr<pddl::Problem> WithAffordances(const pddl::Domain& domain, pddl::
   return problem;
 }
 
-std::string StepString(const pddl::PlanStep& s) {
+std::string StepString(const planner::PlanStep& s) {
   return absl::StrCat(s.action, "(", absl::StrJoin(s.args, ","), ")");
 }
 
 // Objects of the plan, in order of first use.
-std::vector<std::string> PlanObjectsInOrder(const std::vector<pddl::PlanStep>& plan) {
+std::vector<std::string> PlanObjectsInOrder(const std::vector<planner::PlanStep>& plan) {
   std::vector<std::string> out;
   std::set<std::string> seen;
   for (const auto& step : plan) {
@@ -172,10 +173,10 @@ std::vector<std::string> PlanObjectsInOrder(const std::vector<pddl::PlanStep>& p
 // them with a greater product of score x confidence, if the plan stays valid.
 // (A planner picks any object that holds an affordance; the recipe's own
 // tools carry the planning domain's evidence too, so they win.)
-void PreferStrongest(const pddl::Domain& domain, const pddl::Problem& problem,
-                     const AffordanceTable& table, std::vector<pddl::PlanStep>* plan) {
+void PreferStrongest(const planner::Domain& domain, const planner::Problem& problem,
+                     const AffordanceTable& table, std::vector<planner::PlanStep>* plan) {
   for (size_t i = 0; i < plan->size(); ++i) {
-    auto uses = pddl::ParameterPredicates(domain, (*plan)[i].action);
+    auto uses = planner::ParameterPredicates(domain, (*plan)[i].action);
     if (!uses.ok()) continue;
     for (size_t k = 0; k < (*plan)[i].args.size() && k < uses->size(); ++k) {
       std::vector<std::string> preds;
@@ -192,9 +193,9 @@ void PreferStrongest(const pddl::Domain& domain, const pddl::Problem& problem,
       for (const auto& o : problem.objects) {
         double st = strength(o.name);
         if (st <= best + 1e-12 || o.name == (*plan)[i].args[k]) continue;
-        std::vector<pddl::PlanStep> trial = *plan;
+        std::vector<planner::PlanStep> trial = *plan;
         trial[i].args[k] = o.name;
-        if (pddl::ValidatePlan(domain, problem, trial).valid) {
+        if (planner::ValidatePlan(domain, problem, trial).valid) {
           *plan = std::move(trial);
           best = st;
         }
@@ -206,7 +207,7 @@ void PreferStrongest(const pddl::Domain& domain, const pddl::Problem& problem,
 }  // namespace
 
 absl::StatusOr<std::vector<std::string>> DeclaredAffordances(const std::string& domain_path,
-                                                             const pddl::Domain& domain) {
+                                                             const planner::Domain& domain) {
   std::ifstream in(domain_path);
   if (!in) return absl::NotFoundError(absl::StrCat("cannot read domain file '", domain_path, "'"));
   std::vector<std::string> out;
@@ -238,23 +239,24 @@ absl::StatusOr<std::vector<std::string>> DeclaredAffordances(const std::string& 
   return out;
 }
 
-std::vector<std::string> AffordanceAtomsIn(const pddl::Domain& domain, const pddl::Problem& problem,
+std::vector<std::string> AffordanceAtomsIn(const planner::Domain& domain,
+                                           const planner::Problem& problem,
                                            const std::vector<std::string>& affordances) {
   std::set<std::string> lower;
   for (const auto& a : affordances) lower.insert(Lower(a));
   std::vector<std::string> out;
   for (const auto& atom : problem.init) {
     if (lower.count(domain.predicates[atom.predicate].name)) {
-      out.push_back(pddl::GroundAtomToString(domain, problem, atom));
+      out.push_back(planner::GroundAtomToString(domain, problem, atom));
     }
   }
   return out;
 }
 
-absl::StatusOr<SubstitutionResult> PlanWithSubstitution(const pddl::Domain& domain,
+absl::StatusOr<SubstitutionResult> PlanWithSubstitution(const planner::Domain& domain,
                                                         const std::vector<std::string>& affordances,
-                                                        const pddl::Problem& problem,
-                                                        const Scene& scene, Client& client,
+                                                        const planner::Problem& problem,
+                                                        const exec::Scene& scene, Client& client,
                                                         const SubstitutionOptions& options) {
   auto started = Clock::now();
   SubstitutionResult result;
@@ -275,19 +277,20 @@ absl::StatusOr<SubstitutionResult> PlanWithSubstitution(const pddl::Domain& doma
   result.fetch_seconds = Since(t0);
 
   // Plan the prototypical problem.
-  pddl::Problem base = problem;
-  ROAR_ASSIGN_OR_RETURN(pddl::Problem initial, WithAffordances(domain, base, table));
+  planner::Problem base = problem;
+  ROAR_ASSIGN_OR_RETURN(planner::Problem initial, WithAffordances(domain, base, table));
   t0 = Clock::now();
-  ROAR_ASSIGN_OR_RETURN(pddl::PlannerResult planned, pddl::Solve(domain, initial, options.planner));
+  ROAR_ASSIGN_OR_RETURN(planner::PlannerResult planned,
+                        planner::Solve(domain, initial, options.planner));
   result.plan_seconds += Since(t0);
-  if (planned.status != pddl::SearchStatus::kSolved) {
+  if (planned.status != planner::SearchStatus::kSolved) {
     std::vector<std::string> unknown;
     for (const auto& o : problem.objects) {
       if (!table.Knows(o.name) && o.type != 0) unknown.push_back(o.name);
     }
     result.explanation = absl::StrCat(
         "the prototypical problem has no plan with what ROAR knows (",
-        std::string(pddl::SearchStatusName(planned.status)), ")",
+        std::string(planner::SearchStatusName(planned.status)), ")",
         unknown.empty()
             ? ""
             : absl::StrCat("; ROAR knows no affordance of ", absl::StrJoin(unknown, ", ")));
@@ -296,8 +299,8 @@ absl::StatusOr<SubstitutionResult> PlanWithSubstitution(const pddl::Domain& doma
   }
   PreferStrongest(domain, initial, table, &planned.plan);
   result.prototypical_plan = planned.plan;
-  std::vector<pddl::PlanStep> plan = planned.plan;
-  pddl::Problem current = base;  // substitutes in, no affordance facts
+  std::vector<planner::PlanStep> plan = planned.plan;
+  planner::Problem current = base;  // substitutes in, no affordance facts
 
   // Substitute, one missing object at a time (a re-planned step may name
   // another missing object, so the loop looks again until none is left).
@@ -320,7 +323,7 @@ absl::StatusOr<SubstitutionResult> PlanWithSubstitution(const pddl::Domain& doma
     sub.missing = m;
     std::set<std::string> needed;
     std::set<std::string> steps;
-    for (const auto& req : pddl::RequirementsOf(domain, plan, m)) {
+    for (const auto& req : planner::RequirementsOf(domain, plan, m)) {
       steps.insert(StepString(plan[req.step]));
       if (req.negated || !table.IsAffordance(req.predicate)) continue;
       std::string roar_name = table.RoarName(req.predicate);
@@ -363,8 +366,8 @@ absl::StatusOr<SubstitutionResult> PlanWithSubstitution(const pddl::Domain& doma
     // Try the candidates best first: the updated plan must stay valid for
     // the updated problem; if it does not, plan again with the candidate.
     for (auto& c : sub.candidates) {
-      pddl::Problem trial = current;
-      if (absl::Status s = pddl::ReplaceObject(domain, &trial, m, Lower(c.object)); !s.ok()) {
+      planner::Problem trial = current;
+      if (absl::Status s = planner::ReplaceObject(domain, &trial, m, Lower(c.object)); !s.ok()) {
         c.verdict = absl::StrCat("cannot replace ", m, ": ", std::string(s.message()));
         continue;
       }
@@ -373,17 +376,17 @@ absl::StatusOr<SubstitutionResult> PlanWithSubstitution(const pddl::Domain& doma
         c.verdict = std::string(with.status().message());
         continue;
       }
-      std::vector<pddl::PlanStep> updated = plan;
-      pddl::ReplaceObject(&updated, m, Lower(c.object));
-      pddl::ValidationResult v = pddl::ValidatePlan(domain, *with, updated);
+      std::vector<planner::PlanStep> updated = plan;
+      planner::ReplaceObject(&updated, m, Lower(c.object));
+      planner::ValidationResult v = planner::ValidatePlan(domain, *with, updated);
       if (v.valid) {
         c.accepted = true;
         c.verdict = "the updated plan is valid";
       } else {
         auto t_plan = Clock::now();
-        auto again = pddl::Solve(domain, *with, options.planner);
+        auto again = planner::Solve(domain, *with, options.planner);
         result.plan_seconds += Since(t_plan);
-        if (again.ok() && again->status == pddl::SearchStatus::kSolved) {
+        if (again.ok() && again->status == planner::SearchStatus::kSolved) {
           c.accepted = true;
           c.verdict = absl::StrCat("the updated plan is invalid (", v.message, "); re-planned");
           updated = again->plan;
@@ -423,8 +426,8 @@ absl::StatusOr<SubstitutionResult> PlanWithSubstitution(const pddl::Domain& doma
     result.substitutions.push_back(std::move(sub));
   }
   // The final plan is checked once more, against the final problem.
-  ROAR_ASSIGN_OR_RETURN(pddl::Problem final_problem, WithAffordances(domain, current, table));
-  pddl::ValidationResult v = pddl::ValidatePlan(domain, final_problem, plan);
+  ROAR_ASSIGN_OR_RETURN(planner::Problem final_problem, WithAffordances(domain, current, table));
+  planner::ValidationResult v = planner::ValidatePlan(domain, final_problem, plan);
   result.substitution_seconds = Since(t0);
   if (!v.valid) {
     result.explanation = absl::StrCat("no plan: the updated plan is invalid: ", v.message);

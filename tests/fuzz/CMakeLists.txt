@@ -31,12 +31,12 @@ endfunction()
 
 set(src "${PROJECT_SOURCE_DIR}")
 roar_fuzzer(pddl_fuzz
-  SOURCES pddl_fuzz.cc "${src}/robot/src/pddl/parser.cc" "${src}/robot/src/pddl/ast.cc"
-  INCLUDES "${src}/robot/include"
+  SOURCES pddl_fuzz.cc "${src}/planner/src/parser.cc" "${src}/planner/src/ast.cc"
+  INCLUDES "${src}/planner/include"
   DEPENDS roar::common absl::statusor absl::strings)
 roar_fuzzer(scene_fuzz
-  SOURCES scene_fuzz.cc "${src}/robot/src/scene.cc"
-  INCLUDES "${src}/robot/include"
+  SOURCES scene_fuzz.cc "${src}/robot/exec/src/scene.cc"
+  INCLUDES "${src}/robot/exec/include"
   DEPENDS roar::common absl::statusor absl::strings)
 roar_fuzzer(csv_fuzz
   SOURCES csv_fuzz.cc "${src}/client/src/cli_util.cc"

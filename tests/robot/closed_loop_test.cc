@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "roar/client/client.h"
-#include "roar/robot/pddl/parser.h"
+#include "roar/planner/parser.h"
 #include "roar_testing.h"
 
 namespace roar::robot {
@@ -66,10 +66,10 @@ class ClosedLoop : public ::testing::Test {
                                                .max_attempts = 4,
                                                .initial_backoff = std::chrono::milliseconds(50)});
     ROAR_ASSERT_OK(roar::testing::ImportKnowledge(*client_, SaladFile("knowledge.csv")));
-    auto d = pddl::LoadDomain(SaladFile("domain.pddl"));
+    auto d = planner::LoadDomain(SaladFile("domain.pddl"));
     ROAR_ASSERT_OK(d);
     domain_ = std::move(*d);
-    auto p = pddl::LoadProblem(SaladFile("problem.pddl"), domain_);
+    auto p = planner::LoadProblem(SaladFile("problem.pddl"), domain_);
     ROAR_ASSERT_OK(p);
     problem_ = std::move(*p);
     auto a = DeclaredAffordances(SaladFile("domain.pddl"), domain_);
@@ -84,7 +84,7 @@ class ClosedLoop : public ::testing::Test {
   }
 
   TaskResult Run(const std::string& scene_file) {
-    auto scene = LoadScene(SaladFile(scene_file));
+    auto scene = exec::LoadScene(SaladFile(scene_file));
     EXPECT_TRUE(scene.ok()) << scene.status();
     if (!scene.ok()) return {};
     TaskOptions options;
@@ -109,8 +109,8 @@ class ClosedLoop : public ::testing::Test {
   std::string conninfo_;
   std::unique_ptr<server::Server> server_;
   std::unique_ptr<Client> client_;
-  pddl::Domain domain_;
-  pddl::Problem problem_;
+  planner::Domain domain_;
+  planner::Problem problem_;
   std::vector<std::string> affordances_;
   StateMapping mapping_;
   std::unique_ptr<exec::ActionLibrary> library_;

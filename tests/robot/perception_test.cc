@@ -6,7 +6,7 @@
 
 #include <algorithm>
 
-#include "roar/robot/pddl/parser.h"
+#include "roar/planner/parser.h"
 #include "roar/robot/plan_execution.h"
 #include "roar_testing.h"
 
@@ -21,10 +21,10 @@ std::string SaladFile(const std::string& file) {
 class Perception : public ::testing::Test {
  protected:
   void SetUp() override {
-    auto d = pddl::LoadDomain(SaladFile("domain.pddl"));
+    auto d = planner::LoadDomain(SaladFile("domain.pddl"));
     ROAR_ASSERT_OK(d);
     domain_ = std::move(*d);
-    auto p = pddl::LoadProblem(SaladFile("problem.pddl"), domain_);
+    auto p = planner::LoadProblem(SaladFile("problem.pddl"), domain_);
     ROAR_ASSERT_OK(p);
     problem_ = std::move(*p);
     auto m = LoadStateMapping(SaladFile("state.json"), domain_);
@@ -33,7 +33,7 @@ class Perception : public ::testing::Test {
   }
 
   std::unique_ptr<exec::ArmBackend> Arm(const std::string& scene_file) {
-    auto scene = LoadScene(SaladFile(scene_file));
+    auto scene = exec::LoadScene(SaladFile(scene_file));
     EXPECT_TRUE(scene.ok()) << scene.status();
     if (!scene.ok()) return nullptr;
     auto arm = exec::CreateArm("mujoco", *scene);
@@ -47,8 +47,8 @@ class Perception : public ::testing::Test {
     return out;
   }
 
-  pddl::Domain domain_;
-  pddl::Problem problem_;
+  planner::Domain domain_;
+  planner::Problem problem_;
   StateMapping mapping_;
 };
 
@@ -76,7 +76,7 @@ TEST_F(Perception, Experiment1IsTheProblemsInitialState) {
   // Grounded in the world, the problem's goal is false part by part as it should be.
   std::vector<std::string> names;
   for (const auto& n : arm->objects()) names.push_back(n);
-  pddl::Problem grounded = GroundInPerception(domain_, problem_, s, mapping_, names);
+  planner::Problem grounded = GroundInPerception(domain_, problem_, s, mapping_, names);
   auto goal = FalseGoalParts(domain_, grounded, grounded.init);
   EXPECT_EQ(goal, (std::vector<std::string>{"(cut cucumber)", "(in dressing bowl)",
                                             "(in cucumber bowl)", "(stirred bowl)"}));
@@ -98,9 +98,9 @@ TEST_F(Perception, ACucumberOnTheFloorDisagreesWithTheProblemAndIsOutOfReach) {
       << it->message;
   // Grounded in the world, the problem has no (on cucumber ...) any more.
   std::vector<std::string> names(arm->objects().begin(), arm->objects().end());
-  pddl::Problem grounded = GroundInPerception(domain_, problem_, s, mapping_, names);
+  planner::Problem grounded = GroundInPerception(domain_, problem_, s, mapping_, names);
   for (const auto& atom : grounded.init) {
-    std::string text = pddl::GroundAtomToString(domain_, grounded, atom);
+    std::string text = planner::GroundAtomToString(domain_, grounded, atom);
     EXPECT_EQ(text.find("(on cucumber"), std::string::npos) << text;
   }
   // The arm cannot get there; the board on the table it can.

@@ -2,14 +2,13 @@
 // real MuJoCo simulation: plan with substitution, execute every step through the FSM, record the
 // outcomes in ROAR as `execution` observations; a step disturbed in the simulation stops in
 // Error and is no evidence; `roar-robot run` on top.
-#include "roar/robot/plan_execution.h"
-
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "roar/client/client.h"
-#include "roar/robot/pddl/parser.h"
+#include "roar/planner/parser.h"
+#include "roar/robot/plan_execution.h"
 #include "roar/robot/substitution.h"
 #include "roar_testing.h"
 
@@ -75,10 +74,10 @@ class SaladRun : public ::testing::Test {
                                                      .initial_backoff =
                                                          std::chrono::milliseconds(50)});
     ROAR_ASSERT_OK(roar::testing::ImportKnowledge(*client_, SaladFile("knowledge.csv")));
-    auto d = pddl::LoadDomain(SaladFile("domain.pddl"));
+    auto d = planner::LoadDomain(SaladFile("domain.pddl"));
     ROAR_ASSERT_OK(d);
     domain_ = std::move(*d);
-    auto p = pddl::LoadProblem(SaladFile("problem.pddl"), domain_);
+    auto p = planner::LoadProblem(SaladFile("problem.pddl"), domain_);
     ROAR_ASSERT_OK(p);
     problem_ = std::move(*p);
     auto a = DeclaredAffordances(SaladFile("domain.pddl"), domain_);
@@ -91,7 +90,7 @@ class SaladRun : public ::testing::Test {
 
   // Plans the experiment with substitution (known facts only) and executes the plan.
   PlanExecutionResult Run(const std::string& scene_file, PlanExecutionOptions options = {}) {
-    auto scene = LoadScene(SaladFile(scene_file));
+    auto scene = exec::LoadScene(SaladFile(scene_file));
     EXPECT_TRUE(scene.ok()) << scene.status();
     if (!scene.ok()) return {};
     SubstitutionOptions sub;
@@ -109,15 +108,15 @@ class SaladRun : public ::testing::Test {
 
   std::unique_ptr<server::Server> server_;
   std::unique_ptr<Client> client_;
-  pddl::Domain domain_;
-  pddl::Problem problem_;
+  planner::Domain domain_;
+  planner::Problem problem_;
   std::vector<std::string> affordances_;
   std::unique_ptr<exec::ActionLibrary> library_;
-  std::vector<pddl::PlanStep> plan_;
+  std::vector<planner::PlanStep> plan_;
 };
 
 TEST(ReliedAffordances, AreTheAffordanceAtomsOfTheStepsPrecondition) {
-  auto d = pddl::LoadDomain(SaladFile("domain.pddl"));
+  auto d = planner::LoadDomain(SaladFile("domain.pddl"));
   ROAR_ASSERT_OK(d);
   auto a = DeclaredAffordances(SaladFile("domain.pddl"), *d);
   ROAR_ASSERT_OK(a);
@@ -126,8 +125,8 @@ TEST(ReliedAffordances, AreTheAffordanceAtomsOfTheStepsPrecondition) {
       {.name = "cutWith", .action = "cut", .role = "with"},
       {.name = "cutOn", .action = "cut", .role = "on"},
   };
-  auto r = ReliedAffordances(*d, *a, defs,
-                             pddl::PlanStep{.action = "cut", .args = {"banana", "knife", "board"}});
+  auto r = ReliedAffordances(
+      *d, *a, defs, planner::PlanStep{.action = "cut", .args = {"banana", "knife", "board"}});
   ROAR_ASSERT_OK(r);
   ASSERT_EQ(r->size(), 3u);
   EXPECT_EQ((*r)[0].object, "banana");
@@ -138,11 +137,11 @@ TEST(ReliedAffordances, AreTheAffordanceAtomsOfTheStepsPrecondition) {
   EXPECT_EQ((*r)[2].action, "cut");
   // A predicate ROAR does not define, and an action the domain lacks.
   auto undefined = ReliedAffordances(
-      *d, *a, defs, pddl::PlanStep{.action = "stir", .args = {"bowl", "spoon"}});
+      *d, *a, defs, planner::PlanStep{.action = "stir", .args = {"bowl", "spoon"}});
   EXPECT_EQ(undefined.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_NE(undefined.status().message().find("stirobj"), std::string::npos) << undefined.status();
   auto unknown =
-      ReliedAffordances(*d, *a, defs, pddl::PlanStep{.action = "juggle", .args = {"bowl"}});
+      ReliedAffordances(*d, *a, defs, planner::PlanStep{.action = "juggle", .args = {"bowl"}});
   EXPECT_EQ(unknown.status().code(), absl::StatusCode::kInvalidArgument);
 }
 

@@ -6,11 +6,10 @@
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
-
 #include "roar/client/client.h"
-#include "roar/robot/pddl/parser.h"
-#include "roar/robot/pddl/problem_edit.h"
-#include "roar/robot/pddl/validator.h"
+#include "roar/planner/parser.h"
+#include "roar/planner/problem_edit.h"
+#include "roar/planner/validator.h"
 #include "roar_testing.h"
 
 namespace roar::robot {
@@ -21,19 +20,19 @@ std::string SaladFile(const std::string& file) {
   return SourcePath("robot/scenarios/salad/" + file);
 }
 
-std::set<std::string> Steps(const std::vector<pddl::PlanStep>& plan) {
+std::set<std::string> Steps(const std::vector<planner::PlanStep>& plan) {
   std::set<std::string> out;
   for (const auto& s : plan) out.insert(s.ToString());
   return out;
 }
 
 // The salad scenario's domain, prototypical problem and declared affordances.
-void LoadSaladPlanning(pddl::Domain* domain, pddl::Problem* problem,
+void LoadSaladPlanning(planner::Domain* domain, planner::Problem* problem,
                        std::vector<std::string>* affordances) {
-  auto d = pddl::LoadDomain(SaladFile("domain.pddl"));
+  auto d = planner::LoadDomain(SaladFile("domain.pddl"));
   ROAR_ASSERT_OK(d);
   *domain = std::move(*d);
-  auto p = pddl::LoadProblem(SaladFile("problem.pddl"), *domain);
+  auto p = planner::LoadProblem(SaladFile("problem.pddl"), *domain);
   ROAR_ASSERT_OK(p);
   *problem = std::move(*p);
   auto a = DeclaredAffordances(SaladFile("domain.pddl"), *domain);
@@ -52,12 +51,12 @@ class Salad : public ::testing::Test {
     LoadSaladPlanning(&domain_, &problem_, &affordances_);
   }
 
-  SubstitutionResult Run(const std::string& scene_file, const pddl::Problem* problem = nullptr) {
-    auto scene = LoadScene(SaladFile(scene_file));
+  SubstitutionResult Run(const std::string& scene_file, const planner::Problem* problem = nullptr) {
+    auto scene = exec::LoadScene(SaladFile(scene_file));
     EXPECT_TRUE(scene.ok()) << scene.status();
     return Run(*scene, problem);
   }
-  SubstitutionResult Run(const Scene& scene, const pddl::Problem* problem = nullptr) {
+  SubstitutionResult Run(const exec::Scene& scene, const planner::Problem* problem = nullptr) {
     SubstitutionOptions options;
     options.known_only = true;  // inferred relations off unless a test says so
     auto r = PlanWithSubstitution(domain_, affordances_, problem ? *problem : problem_, scene,
@@ -80,8 +79,8 @@ class Salad : public ::testing::Test {
 
   std::unique_ptr<server::Server> server_;
   std::unique_ptr<Client> client_;
-  pddl::Domain domain_;
-  pddl::Problem problem_;
+  planner::Domain domain_;
+  planner::Problem problem_;
   std::vector<std::string> affordances_;
 };
 
@@ -100,7 +99,7 @@ TEST_F(Salad, Experiment1AllObjectsPresentGivesThePapersPlan) {
             (std::set<std::string>{"(pick_place cucumber hand table board)",
                                    "(cut cucumber knife board)", "(pour dressing hand bottle bowl)",
                                    "(drop cucumber hand board bowl)", "(stir bowl spoon)"}));
-  EXPECT_TRUE(pddl::ValidatePlan(domain_, r.problem, r.plan).valid);
+  EXPECT_TRUE(planner::ValidatePlan(domain_, r.problem, r.plan).valid);
 }
 
 TEST_F(Salad, Experiment2TheBananaReplacesTheCucumber) {
@@ -119,7 +118,7 @@ TEST_F(Salad, Experiment2TheBananaReplacesTheCucumber) {
             (std::set<std::string>{"(pick_place banana hand table board)",
                                    "(cut banana knife board)", "(pour dressing hand bottle bowl)",
                                    "(drop banana hand board bowl)", "(stir bowl spoon)"}));
-  EXPECT_TRUE(pddl::ValidatePlan(domain_, r.problem, r.plan).valid);
+  EXPECT_TRUE(planner::ValidatePlan(domain_, r.problem, r.plan).valid);
 }
 
 TEST_F(Salad, Experiment3TheKnifeReplacesTheSpoonInStir) {
@@ -131,7 +130,7 @@ TEST_F(Salad, Experiment3TheKnifeReplacesTheSpoonInStir) {
   EXPECT_EQ(r.substitutions[0].chosen, "knife");
   EXPECT_EQ(Steps(r.plan).count("(stir bowl knife)"), 1u);
   EXPECT_EQ(Steps(r.plan).count("(cut cucumber knife board)"), 1u) << "the knife still cuts";
-  EXPECT_TRUE(pddl::ValidatePlan(domain_, r.problem, r.plan).valid);
+  EXPECT_TRUE(planner::ValidatePlan(domain_, r.problem, r.plan).valid);
 }
 
 TEST_F(Salad, Experiment4WithoutKnifeOrCleaverThereIsNoPlanAndItSaysWhy) {
@@ -144,9 +143,10 @@ TEST_F(Salad, Experiment4WithoutKnifeOrCleaverThereIsNoPlanAndItSaysWhy) {
 }
 
 TEST_F(Salad, KnowledgeLearnedLaterMakesAnImpossibleSubstitutionSucceed) {
-  auto scene = LoadScene(SaladFile("experiment4.scene.json"));
+  auto scene = exec::LoadScene(SaladFile("experiment4.scene.json"));
   ROAR_ASSERT_OK(scene);
-  scene->objects.push_back(SceneObject{.name = "scissors", .category = "scissors", .pose = {}, .attributes = {}});
+  scene->objects.push_back(
+      exec::SceneObject{.name = "scissors", .category = "scissors", .pose = {}, .attributes = {}});
   EXPECT_FALSE(Run(*scene).has_plan);
   // A robot learns by doing that scissors cut; nothing is restarted.
   Observe("scissors", "cut", "with", 1.0);
@@ -178,8 +178,8 @@ TEST_F(Salad, TheBetterRankedCandidateIsTakenAndTheOtherWhenTheFirstBreaksThePla
   EXPECT_EQ(s.chosen, "carrot");
   // A problem in which the carrot is declared as something else (a hand):
   // the plan with the carrot breaks, and the banana is taken instead.
-  pddl::Problem odd = problem_;
-  ROAR_ASSERT_OK(pddl::AddObject(domain_, &odd, "carrot", "hand"));
+  planner::Problem odd = problem_;
+  ROAR_ASSERT_OK(planner::AddObject(domain_, &odd, "carrot", "hand"));
   SubstitutionResult fallback = Run("two-candidates.scene.json", &odd);
   ASSERT_TRUE(fallback.has_plan) << fallback.explanation;
   const Substitution& f = fallback.substitutions[0];
@@ -188,7 +188,7 @@ TEST_F(Salad, TheBetterRankedCandidateIsTakenAndTheOtherWhenTheFirstBreaksThePla
   EXPECT_NE(f.candidates[0].verdict.find("breaks the plan"), std::string::npos)
       << f.candidates[0].verdict;
   EXPECT_EQ(f.chosen, "banana");
-  EXPECT_TRUE(pddl::ValidatePlan(domain_, fallback.problem, fallback.plan).valid);
+  EXPECT_TRUE(planner::ValidatePlan(domain_, fallback.problem, fallback.plan).valid);
 }
 
 TEST_F(Salad, InferredAffordancesCountOnlyWhenAllowed) {
@@ -200,13 +200,15 @@ TEST_F(Salad, InferredAffordancesCountOnlyWhenAllowed) {
       "INSERT INTO roar.predictions VALUES (3, 'fork', 'stir', 'with', 0.9, 0.8);"
       "SELECT roar.activate_model(3);");
   ASSERT_EQ(psql.exit_code, 0) << psql.err;
-  auto scene = LoadScene(SaladFile("experiment3.scene.json"));
+  auto scene = exec::LoadScene(SaladFile("experiment3.scene.json"));
   ROAR_ASSERT_OK(scene);
   scene->objects.erase(std::remove_if(scene->objects.begin(), scene->objects.end(),
-                                      [](const SceneObject& o) { return o.name == "knife"; }),
+                                      [](const exec::SceneObject& o) { return o.name == "knife"; }),
                        scene->objects.end());
-  scene->objects.push_back(SceneObject{.name = "fork", .category = "fork", .pose = {}, .attributes = {}});
-  scene->objects.push_back(SceneObject{.name = "cleaver", .category = "cleaver", .pose = {}, .attributes = {}});
+  scene->objects.push_back(
+      exec::SceneObject{.name = "fork", .category = "fork", .pose = {}, .attributes = {}});
+  scene->objects.push_back(
+      exec::SceneObject{.name = "cleaver", .category = "cleaver", .pose = {}, .attributes = {}});
   ASSERT_TRUE(roar::testing::WaitFor([&] {
     auto a = client_->GetAffordances("fork");
     return a.ok() && a->affordances_size() == 1;
@@ -230,7 +232,7 @@ TEST_F(Salad, InferredAffordancesCountOnlyWhenAllowed) {
 TEST_F(Salad, AnAffordancePredicateRoarDoesNotDefineIsAClearError) {
   std::vector<std::string> extra = affordances_;
   extra.push_back("PPObj2");
-  auto scene = LoadScene(SaladFile("experiment1.scene.json"));
+  auto scene = exec::LoadScene(SaladFile("experiment1.scene.json"));
   ROAR_ASSERT_OK(scene);
   auto r = PlanWithSubstitution(domain_, extra, problem_, *scene, *client_);
   EXPECT_EQ(r.status().code(), absl::StatusCode::kFailedPrecondition);
@@ -390,7 +392,7 @@ class SaladAfterTraining : public ::testing::TestWithParam<Learnt> {
   }
 
   SubstitutionResult Run(const std::string& scene_file) {
-    auto scene = LoadScene(SaladFile(scene_file));
+    auto scene = exec::LoadScene(SaladFile(scene_file));
     EXPECT_TRUE(scene.ok()) << scene.status();
     SubstitutionOptions options;  // inferred affordances count
     auto r = PlanWithSubstitution(domain_, affordances_, problem_, *scene, *client_, options);
@@ -438,8 +440,8 @@ class SaladAfterTraining : public ::testing::TestWithParam<Learnt> {
 
   std::unique_ptr<server::Server> server_;
   std::unique_ptr<Client> client_;
-  pddl::Domain domain_;
-  pddl::Problem problem_;
+  planner::Domain domain_;
+  planner::Problem problem_;
   std::vector<std::string> affordances_;
 };
 
@@ -486,10 +488,10 @@ TEST_P(AppleBootstrap, TheAppleIsOfferedThroughItsInferredAffordanceAfterTheBana
   ASSERT_EQ(job.state(), v1::JOB_STATE_SUCCEEDED) << job.DebugString();
   ASSERT_GT(job.model_version(), 0);
   WaitForServed(job.model_version());
-  auto scene = LoadScene(SaladFile("experiment2.scene.json"));
+  auto scene = exec::LoadScene(SaladFile("experiment2.scene.json"));
   ROAR_ASSERT_OK(scene);
   scene->objects.push_back(
-      SceneObject{.name = "apple", .category = "apple", .pose = {}, .attributes = {}});
+      exec::SceneObject{.name = "apple", .category = "apple", .pose = {}, .attributes = {}});
   SubstitutionOptions options;
   auto r = PlanWithSubstitution(domain_, affordances_, problem_, *scene, *client_, options);
   ROAR_ASSERT_OK(r);
@@ -510,9 +512,10 @@ TEST_P(AppleBootstrap, TheAppleIsOfferedThroughItsInferredAffordanceAfterTheBana
   }
   EXPECT_TRUE(inferred_drop) << "the apple's dropObj is inferred by model " << job.model_version();
   // Without the banana the apple is chosen, and the command shows the inference.
-  scene->objects.erase(std::remove_if(scene->objects.begin(), scene->objects.end(),
-                                      [](const SceneObject& o) { return o.name == "banana"; }),
-                       scene->objects.end());
+  scene->objects.erase(
+      std::remove_if(scene->objects.begin(), scene->objects.end(),
+                     [](const exec::SceneObject& o) { return o.name == "banana"; }),
+      scene->objects.end());
   auto apple = PlanWithSubstitution(domain_, affordances_, problem_, *scene, *client_, options);
   ROAR_ASSERT_OK(apple);
   ASSERT_TRUE(apple->has_plan) << apple->explanation;

@@ -4,7 +4,7 @@
 #include <iostream>
 
 #include "roar/common/status.h"
-#include "roar/robot/pddl/parser.h"
+#include "roar/planner/parser.h"
 
 namespace roar::robot::cli {
 
@@ -52,8 +52,8 @@ int ServerExitCode(const absl::Status& s) {
 absl::StatusOr<PlanningTask> LoadPlanningTask(const std::string& domain_path,
                                               const std::string& problem_path) {
   PlanningTask task;
-  ROAR_ASSIGN_OR_RETURN(task.domain, pddl::LoadDomain(domain_path));
-  ROAR_ASSIGN_OR_RETURN(task.problem, pddl::LoadProblem(problem_path, task.domain));
+  ROAR_ASSIGN_OR_RETURN(task.domain, planner::LoadDomain(domain_path));
+  ROAR_ASSIGN_OR_RETURN(task.problem, planner::LoadProblem(problem_path, task.domain));
   ROAR_ASSIGN_OR_RETURN(task.affordances, DeclaredAffordances(domain_path, task.domain));
   return task;
 }

@@ -11,7 +11,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "roar/common/args.h"
-#include "roar/robot/pddl/ast.h"
+#include "roar/planner/ast.h"
 #include "roar/robot/substitution.h"
 
 namespace roar::robot::cli {
@@ -38,8 +38,8 @@ int ServerExitCode(const absl::Status& s);
 
 // A planning task as the commands read it.
 struct PlanningTask {
-  pddl::Domain domain;
-  pddl::Problem problem;
+  planner::Domain domain;
+  planner::Problem problem;
   // The affordance predicates the domain declares ("; roar:affordances").
   std::vector<std::string> affordances;
 };

@@ -15,18 +15,18 @@
 #include "command_util.h"
 #include "push_option.h"
 #include "roar/common/args.h"
-#include "roar/robot/exec/action_library.h"
-#include "roar/robot/exec/arm.h"
-#include "roar/robot/exec/effects.h"
-#include "roar/robot/exec/executor.h"
-#include "roar/robot/exec/learn.h"
-#include "roar/robot/exec/png.h"
+#include "roar/exec/action_library.h"
+#include "roar/exec/arm.h"
+#include "roar/exec/effects.h"
+#include "roar/exec/executor.h"
+#include "roar/exec/learn.h"
+#include "roar/exec/png.h"
 #include "video_option.h"
 
 namespace roar::robot::cli {
 namespace {
 
-using namespace roar::robot::exec;  // NOLINT: a command file, not a header
+using namespace roar::exec;  // NOLINT: a command file, not a header
 
 constexpr const char* kProgram = "roar-robot exec";
 
@@ -94,7 +94,7 @@ int RunExec(std::span<const std::string> args) {
   }
   auto library = ActionLibrary::Load(actions_dir);
   if (!library.ok()) return Fail(library.status());
-  auto scene = LoadScene(scene_file);
+  auto scene = exec::LoadScene(scene_file);
   if (!scene.ok()) return Fail(scene.status());
   auto wall = std::chrono::steady_clock::now();
   auto arm = CreateArm(backend, *scene, options);

@@ -10,15 +10,15 @@
 #include "command.h"
 #include "command_util.h"
 #include "roar/common/args.h"
-#include "roar/robot/exec/action_library.h"
-#include "roar/robot/exec/arm.h"
-#include "roar/robot/exec/executor.h"
-#include "roar/robot/exec/learn.h"
+#include "roar/exec/action_library.h"
+#include "roar/exec/arm.h"
+#include "roar/exec/executor.h"
+#include "roar/exec/learn.h"
 
 namespace roar::robot::cli {
 namespace {
 
-using namespace roar::robot::exec;  // NOLINT: a command file, not a header
+using namespace roar::exec;  // NOLINT: a command file, not a header
 
 constexpr const char* kProgram = "roar-robot learn-action";
 
@@ -107,7 +107,7 @@ int RunLearn(std::span<const std::string> args) {
     std::cerr << kProgram << ": " << s.message() << "\n";
     return roar::cli::kExitUsage;
   }
-  auto scene = LoadScene(scene_file);
+  auto scene = exec::LoadScene(scene_file);
   if (!scene.ok()) {
     std::cerr << kProgram << ": " << scene.status().message() << "\n";
     return absl::IsNotFound(scene.status()) ? roar::cli::kExitNotFound : roar::cli::kExitUsage;

@@ -9,18 +9,18 @@
 #include "command_util.h"
 #include "roar/client/client.h"
 #include "roar/common/args.h"
-#include "roar/robot/pddl/heuristic.h"
-#include "roar/robot/pddl/parser.h"
-#include "roar/robot/pddl/plan.h"
-#include "roar/robot/pddl/planner.h"
-#include "roar/robot/pddl/validator.h"
-#include "roar/robot/scene.h"
+#include "roar/exec/scene.h"
+#include "roar/planner/heuristic.h"
+#include "roar/planner/parser.h"
+#include "roar/planner/plan.h"
+#include "roar/planner/planner.h"
+#include "roar/planner/validator.h"
 #include "roar/robot/substitution.h"
 
 namespace roar::robot::cli {
 namespace {
 
-using namespace roar::robot::pddl;  // NOLINT: a .cc of one command
+using namespace roar::planner;  // NOLINT: a .cc of one command
 
 std::string JsonString(const std::string& s) {
   std::string out = "\"";
@@ -98,7 +98,7 @@ int PlanWithScene(const std::string& domain_path, const std::string& problem_pat
   const std::string program = "roar-robot plan";
   auto task = LoadPlanningTask(domain_path, problem_path);
   if (!task.ok()) return Fail(program, task.status());
-  auto scene = LoadScene(scene_path);
+  auto scene = exec::LoadScene(scene_path);
   if (!scene.ok()) return FailWith(program, scene.status(), LoadExitCode(scene.status()));
   for (const auto& atom : AffordanceAtomsIn(task->domain, task->problem, task->affordances)) {
     std::cerr << program << ": warning: the problem lists the affordance atom " << atom

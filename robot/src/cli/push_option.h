@@ -8,7 +8,7 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_split.h"
-#include "roar/robot/exec/arm.h"
+#include "roar/exec/arm.h"
 
 namespace roar::robot::cli {
 

@@ -18,10 +18,10 @@
 #include "push_option.h"
 #include "roar/client/client.h"
 #include "roar/common/args.h"
+#include "roar/exec/action_library.h"
+#include "roar/exec/effects.h"
+#include "roar/exec/png.h"
 #include "roar/robot/closed_loop.h"
-#include "roar/robot/exec/action_library.h"
-#include "roar/robot/exec/effects.h"
-#include "roar/robot/exec/png.h"
 #include "roar/robot/perception.h"
 #include "roar/robot/plan_execution.h"
 #include "roar/robot/substitution.h"
@@ -202,7 +202,7 @@ int RunRun(std::span<const std::string> args) {
   }
   auto task = LoadPlanningTask(domain_path, problem_path);
   if (!task.ok()) return LoadFailure(task.status());
-  auto scene = LoadScene(scene_path);
+  auto scene = exec::LoadScene(scene_path);
   if (!scene.ok()) return LoadFailure(scene.status());
   auto library = exec::ActionLibrary::Load(actions_dir);
   if (!library.ok()) return LoadFailure(library.status());
@@ -229,7 +229,7 @@ int RunRun(std::span<const std::string> args) {
 
   // Snapshots, video captions and printing follow the attempts and their steps.
   exec::ArmBackend* arm = nullptr;
-  std::vector<pddl::PlanStep> current_plan;
+  std::vector<planner::PlanStep> current_plan;
   size_t step_in_plan = 0;  // 0-based index of the running step in the current plan
   int steps_run = 0;        // steps of every attempt so far
   absl::Status snapshot_status;

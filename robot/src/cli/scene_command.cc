@@ -5,7 +5,7 @@
 #include "command.h"
 #include "command_util.h"
 #include "roar/common/args.h"
-#include "roar/robot/scene.h"
+#include "roar/exec/scene.h"
 
 namespace roar::robot::cli {
 namespace {
@@ -18,14 +18,14 @@ int RunScene(std::span<const std::string> args) {
   p.Positional("FILE", &file, "the scene file")
       .Flag("json", &json, "print the parsed scene as JSON");
   if (auto code = ParseOrExit(p, args, "roar-robot scene")) return *code;
-  auto scene = LoadScene(file);
+  auto scene = exec::LoadScene(file);
   if (!scene.ok()) {
     std::cerr << "roar-robot scene: " << scene.status().message() << "\n";
     return scene.status().code() == absl::StatusCode::kNotFound ? roar::cli::kExitNotFound
                                                                 : roar::cli::kExitFailure;
   }
   if (json) {
-    std::cout << SceneToJson(*scene);
+    std::cout << exec::SceneToJson(*scene);
     return roar::cli::kExitOk;
   }
   std::cout << (scene->name.empty() ? file : scene->name) << ": " << scene->objects.size()

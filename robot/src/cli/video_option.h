@@ -7,7 +7,7 @@
 
 #include "absl/status/statusor.h"
 #include "roar/common/args.h"
-#include "roar/robot/exec/execution_video.h"
+#include "roar/exec/execution_video.h"
 
 namespace roar::robot::cli {
 

@@ -3,7 +3,7 @@
 #include <sstream>
 
 #include "pddl_generators.h"
-#include "roar_testing.h"
+#include "roar_testing_core.h"
 
 namespace roar::robot {
 namespace {
@@ -108,7 +108,7 @@ TEST(PlanCommand, ExitCodesForNoPlanBadInputAndMissingFiles) {
 TEST(PlanCommand, LimitsEndWithNoPlan) {
   TempDir dir;
   auto problem = dir.path() / "blocks.pddl";
-  Write(problem, roar::robot::pddl::testing::BlocksworldProblem(30, 3));
+  Write(problem, roar::planner::testing::BlocksworldProblem(30, 3));
   auto r = RunCommand({ROAR_ROBOT_BINARY, "plan", "--domain", Data("blocksworld-domain.pddl"),
                        "--problem", problem.string(), "--search", "astar", "--heuristic", "blind",
                        "--time-limit", "0.3"});

@@ -38,7 +38,7 @@ struct Attempt {
   std::string explanation;
   // The plan executed, valid in the perceived state, and how it was obtained from Alg. 1's
   // ("valid in the perceived state" or "re-planned from the perceived state").
-  std::vector<pddl::PlanStep> plan;
+  std::vector<planner::PlanStep> plan;
   std::string grounding;
   // The steps executed (up to the failed one).
   std::vector<StepOutcome> steps;
@@ -87,9 +87,9 @@ struct TaskResult {
 // Runs the task of `problem` (prototypical, without affordance facts) in the world of `scene`.
 // Errors are for what prevents running at all (the backend cannot be built, ROAR unreachable);
 // no plan, failed steps and a goal that does not hold are results.
-absl::StatusOr<TaskResult> RunTask(const pddl::Domain& domain,
+absl::StatusOr<TaskResult> RunTask(const planner::Domain& domain,
                                    const std::vector<std::string>& affordances,
-                                   const pddl::Problem& problem, const Scene& scene,
+                                   const planner::Problem& problem, const exec::Scene& scene,
                                    const StateMapping& mapping, const exec::ActionLibrary& library,
                                    Client& client, const TaskOptions& options = {});
 

@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "roar/robot/exec/arm.h"
-#include "roar/robot/pddl/ast.h"
+#include "roar/exec/arm.h"
+#include "roar/planner/ast.h"
 
 namespace roar::robot {
 
@@ -53,9 +53,10 @@ struct StateMapping {
 
 // Reads a mapping file and checks it against `domain` (every predicate declared with the
 // percept's arity). NOT_FOUND if unreadable; INVALID_ARGUMENT naming the file and the field.
-absl::StatusOr<StateMapping> LoadStateMapping(const std::string& path, const pddl::Domain& domain);
+absl::StatusOr<StateMapping> LoadStateMapping(const std::string& path,
+                                              const planner::Domain& domain);
 absl::StatusOr<StateMapping> ParseStateMapping(const std::string& text, const std::string& source,
-                                               const pddl::Domain& domain);
+                                               const planner::Domain& domain);
 
 // One atom over object names, e.g. {"on", {"cucumber", "table"}}.
 struct NamedAtom {
@@ -93,8 +94,8 @@ struct StateDisagreement {
 // Compares the problem's initial atoms of perceived predicates with the world, for the
 // problem's objects that the world holds (objects it lacks are substitution's business).
 // Perceived atoms the problem lacks are reported only for the problem's objects.
-std::vector<StateDisagreement> CompareWithProblem(const pddl::Domain& domain,
-                                                  const pddl::Problem& problem,
+std::vector<StateDisagreement> CompareWithProblem(const planner::Domain& domain,
+                                                  const planner::Problem& problem,
                                                   const PerceivedState& perceived,
                                                   const StateMapping& mapping);
 
@@ -102,13 +103,14 @@ std::vector<StateDisagreement> CompareWithProblem(const pddl::Domain& domain,
 // every problem object the world holds; other atoms (affordances, predicates nobody perceives,
 // objects absent from the world) stay. Perceived atoms naming objects the problem does not
 // declare are left out.
-pddl::Problem GroundInPerception(const pddl::Domain& domain, const pddl::Problem& problem,
-                                 const PerceivedState& perceived, const StateMapping& mapping,
-                                 const std::vector<std::string>& world_objects);
+planner::Problem GroundInPerception(const planner::Domain& domain, const planner::Problem& problem,
+                                    const PerceivedState& perceived, const StateMapping& mapping,
+                                    const std::vector<std::string>& world_objects);
 
 // The goal checked against a state: each part of the goal's top-level conjunction that is
 // false, as PDDL ("(in cucumber bowl)"); empty when the goal holds.
-std::vector<std::string> FalseGoalParts(const pddl::Domain& domain, const pddl::Problem& problem,
-                                        const std::vector<pddl::GroundAtom>& state);
+std::vector<std::string> FalseGoalParts(const planner::Domain& domain,
+                                        const planner::Problem& problem,
+                                        const std::vector<planner::GroundAtom>& state);
 
 }  // namespace roar::robot

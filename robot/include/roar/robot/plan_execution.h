@@ -13,13 +13,13 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "roar/robot/exec/action_library.h"
-#include "roar/robot/exec/arm.h"
-#include "roar/robot/exec/effects.h"
-#include "roar/robot/exec/executor.h"
-#include "roar/robot/pddl/ast.h"
-#include "roar/robot/pddl/plan.h"
-#include "roar/robot/scene.h"
+#include "roar/exec/action_library.h"
+#include "roar/exec/arm.h"
+#include "roar/exec/effects.h"
+#include "roar/exec/executor.h"
+#include "roar/exec/scene.h"
+#include "roar/planner/ast.h"
+#include "roar/planner/plan.h"
 
 namespace roar {
 class Client;
@@ -45,8 +45,8 @@ struct PredicateDefinition {
 // (action, role) from `predicates`. INVALID_ARGUMENT for an action the domain lacks,
 // FAILED_PRECONDITION for a predicate ROAR does not define.
 absl::StatusOr<std::vector<ReliedAffordance>> ReliedAffordances(
-    const pddl::Domain& domain, const std::vector<std::string>& affordances,
-    const std::vector<PredicateDefinition>& predicates, const pddl::PlanStep& step);
+    const planner::Domain& domain, const std::vector<std::string>& affordances,
+    const std::vector<PredicateDefinition>& predicates, const planner::PlanStep& step);
 
 // Why a step failed (README, "Closed-loop execution").
 enum class FailureKind {
@@ -94,7 +94,7 @@ std::string Unreachable(const exec::ArmBackend& arm, const std::string& object);
 
 // What happened to one step of the plan.
 struct StepOutcome {
-  pddl::PlanStep step;
+  planner::PlanStep step;
   exec::ExecutionReport report;
   // 1-based: which attempt of the task (closed_loop.h) and which step of that attempt's plan.
   int attempt = 1;
@@ -158,23 +158,21 @@ struct PlanExecutionResult {
 // Builds the world of `scene` on a new arm and executes `plan` on it. Errors are for what
 // prevents executing at all (the backend cannot be built, ROAR unreachable when recording, an
 // affordance ROAR does not define); a failed step is a result (its report's status).
-absl::StatusOr<PlanExecutionResult> ExecutePlan(const pddl::Domain& domain,
+absl::StatusOr<PlanExecutionResult> ExecutePlan(const planner::Domain& domain,
                                                 const std::vector<std::string>& affordances,
-                                                const std::vector<pddl::PlanStep>& plan,
-                                                const Scene& scene,
+                                                const std::vector<planner::PlanStep>& plan,
+                                                const exec::Scene& scene,
                                                 const exec::ActionLibrary& library, Client* client,
                                                 const PlanExecutionOptions& options = {});
 
 // Executes `plan` on an arm that exists already (the world as earlier steps left it): what
 // ExecutePlan does, for the closed loop, which executes several plans on one arm.
-absl::StatusOr<PlanExecutionResult> ExecutePlanOn(exec::ArmBackend& arm, const pddl::Domain& domain,
-                                                  const std::vector<std::string>& affordances,
-                                                  const std::vector<pddl::PlanStep>& plan,
-                                                  const exec::ActionLibrary& library,
-                                                  Client* client,
-                                                  const PlanExecutionOptions& options = {});
+absl::StatusOr<PlanExecutionResult> ExecutePlanOn(
+    exec::ArmBackend& arm, const planner::Domain& domain,
+    const std::vector<std::string>& affordances, const std::vector<planner::PlanStep>& plan,
+    const exec::ActionLibrary& library, Client* client, const PlanExecutionOptions& options = {});
 
 // The library call of a plan step: `(cut cucumber knife board)` -> cut(cucumber,knife,board).
-exec::ActionCall CallOf(const pddl::PlanStep& step);
+exec::ActionCall CallOf(const planner::PlanStep& step);
 
 }  // namespace roar::robot

@@ -10,10 +10,10 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "roar/robot/pddl/ast.h"
-#include "roar/robot/pddl/plan.h"
-#include "roar/robot/pddl/planner.h"
-#include "roar/robot/scene.h"
+#include "roar/exec/scene.h"
+#include "roar/planner/ast.h"
+#include "roar/planner/plan.h"
+#include "roar/planner/planner.h"
 
 namespace roar {
 class Client;
@@ -27,7 +27,7 @@ namespace roar::robot {
 // INVALID_ARGUMENT if it declares none or one the domain does not define
 // as a one-argument predicate.
 absl::StatusOr<std::vector<std::string>> DeclaredAffordances(const std::string& domain_path,
-                                                             const pddl::Domain& domain);
+                                                             const planner::Domain& domain);
 
 // How substitution decides.
 struct SubstitutionOptions {
@@ -38,7 +38,7 @@ struct SubstitutionOptions {
   // Only known facts count (no inferred affordances).
   bool known_only = false;
   // How the planner plans (and re-plans).
-  pddl::PlannerOptions planner;
+  planner::PlannerOptions planner;
 };
 
 // ROAR's evidence for one affordance of a candidate.
@@ -84,14 +84,14 @@ struct SubstitutionResult {
   // Why not, naming the object and the predicate (when !has_plan).
   std::string explanation;
   // The plan of the prototypical problem (empty if it has none).
-  std::vector<pddl::PlanStep> prototypical_plan;
+  std::vector<planner::PlanStep> prototypical_plan;
   // Objects of that plan that the scene lacks.
   std::vector<std::string> missing;
   std::vector<Substitution> substitutions;
   // The plan to execute, with the substitutes (when has_plan).
-  std::vector<pddl::PlanStep> plan;
+  std::vector<planner::PlanStep> plan;
   // The problem it is valid for: substitutes in, ROAR's affordance facts added.
-  pddl::Problem problem;
+  planner::Problem problem;
   // Scene objects ROAR has never heard of.
   std::vector<std::string> unknown_scene_objects;
   // Times (seconds): fetching affordances, planning (and re-planning),
@@ -107,15 +107,16 @@ struct SubstitutionResult {
 // present. Errors are for what prevents deciding (server unreachable, an
 // affordance predicate ROAR does not define, a bad problem); "no plan" is a
 // result with its explanation.
-absl::StatusOr<SubstitutionResult> PlanWithSubstitution(const pddl::Domain& domain,
+absl::StatusOr<SubstitutionResult> PlanWithSubstitution(const planner::Domain& domain,
                                                         const std::vector<std::string>& affordances,
-                                                        const pddl::Problem& problem,
-                                                        const Scene& scene, Client& client,
+                                                        const planner::Problem& problem,
+                                                        const exec::Scene& scene, Client& client,
                                                         const SubstitutionOptions& options = {});
 
 // The affordance atoms a problem holds (Alg. 1 expects none in a
 // prototypical problem).
-std::vector<std::string> AffordanceAtomsIn(const pddl::Domain& domain, const pddl::Problem& problem,
+std::vector<std::string> AffordanceAtomsIn(const planner::Domain& domain,
+                                           const planner::Problem& problem,
                                            const std::vector<std::string>& affordances);
 
 }  // namespace roar::robot

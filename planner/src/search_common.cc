@@ -1,0 +1,175 @@
+// Successor generation, goal tests and plan extraction.
+#include "search_common.h"
+
+#include <algorithm>
+
+namespace roar::planner {
+namespace {
+
+// A precondition as a sortable key: fact * 2 + (negated ? 1 : 0).
+std::vector<int> Conditions(const GroundOperator& op) {
+  std::vector<int> c;
+  for (int f : op.pre_pos) c.push_back(f * 2);
+  for (int f : op.pre_neg) c.push_back(f * 2 + 1);
+  std::sort(c.begin(), c.end());
+  return c;
+}
+
+}  // namespace
+
+SuccessorGenerator::SuccessorGenerator(const Task& task) {
+  std::vector<std::vector<int>> conds(task.operators.size());
+  for (size_t o = 0; o < task.operators.size(); ++o) conds[o] = Conditions(task.operators[o]);
+  // Work items: a node to fill, the operators routed to it, how many of
+  // their conditions are already tested.
+  std::vector<size_t> cursor(task.operators.size(), 0);
+  struct Work {
+    int node;
+    std::vector<int> ops;
+  };
+  std::vector<Work> work;
+  std::vector<int> all(task.operators.size());
+  for (size_t o = 0; o < all.size(); ++o) all[o] = static_cast<int>(o);
+  nodes_.push_back({});
+  work.push_back({0, std::move(all)});
+  while (!work.empty()) {
+    Work w = std::move(work.back());
+    work.pop_back();
+    std::vector<int> done, rest;
+    int min_fact = INT32_MAX;
+    for (int o : w.ops) {
+      if (cursor[o] == conds[o].size()) {
+        done.push_back(o);
+      } else {
+        rest.push_back(o);
+        min_fact = std::min(min_fact, conds[o][cursor[o]] / 2);
+      }
+    }
+    Node& n = nodes_[w.node];
+    n.ops_begin = static_cast<int>(ops_.size());
+    ops_.insert(ops_.end(), done.begin(), done.end());
+    n.ops_end = static_cast<int>(ops_.size());
+    if (rest.empty()) continue;
+    std::vector<int> yes, no, any;
+    for (int o : rest) {
+      int c = conds[o][cursor[o]];
+      if (c / 2 != min_fact) {
+        any.push_back(o);
+      } else {
+        ++cursor[o];
+        (c % 2 == 0 ? yes : no).push_back(o);
+      }
+    }
+    nodes_[w.node].fact = min_fact;
+    auto child = [&](std::vector<int>& ops) {
+      if (ops.empty()) return -1;
+      int id = static_cast<int>(nodes_.size());
+      nodes_.push_back({});
+      work.push_back({id, std::move(ops)});
+      return id;
+    };
+    int t = child(yes);
+    int f = child(no);
+    int a = child(any);
+    nodes_[w.node].child_true = t;
+    nodes_[w.node].child_false = f;
+    nodes_[w.node].child_any = a;
+  }
+}
+
+void SuccessorGenerator::Applicable(StateBits state, std::vector<int>* out) const {
+  out->clear();
+  if (nodes_.empty()) return;
+  stack_.clear();
+  stack_.push_back(0);
+  while (!stack_.empty()) {
+    const Node& n = nodes_[stack_.back()];
+    stack_.pop_back();
+    out->insert(out->end(), ops_.begin() + n.ops_begin, ops_.begin() + n.ops_end);
+    if (n.fact < 0) continue;
+    if (n.child_any >= 0) stack_.push_back(n.child_any);
+    int c = Holds(state, n.fact) ? n.child_true : n.child_false;
+    if (c >= 0) stack_.push_back(c);
+  }
+}
+
+void ApplyOperator(const Task& task, int op, StateBits state, size_t num_words, uint64_t* out) {
+  const GroundOperator& o = task.operators[op];
+  std::copy(state, state + num_words, out);
+  if (o.conditional.empty()) {
+    for (int f : o.del) out[f >> 6] &= ~(uint64_t{1} << (f & 63));
+    for (int f : o.add) out[f >> 6] |= uint64_t{1} << (f & 63);
+    return;
+  }
+  // Conditions are read in the old state; deletes go first, then adds.
+  thread_local std::vector<int> adds;
+  adds.assign(o.add.begin(), o.add.end());
+  for (int f : o.del) out[f >> 6] &= ~(uint64_t{1} << (f & 63));
+  for (const GroundConditionalEffect& e : o.conditional) {
+    bool fires =
+        std::all_of(e.pre_pos.begin(), e.pre_pos.end(), [&](int f) { return Holds(state, f); }) &&
+        std::none_of(e.pre_neg.begin(), e.pre_neg.end(), [&](int f) { return Holds(state, f); });
+    if (!fires) continue;
+    if (e.is_delete) {
+      out[e.fact >> 6] &= ~(uint64_t{1} << (e.fact & 63));
+    } else {
+      adds.push_back(e.fact);
+    }
+  }
+  for (int f : adds) out[f >> 6] |= uint64_t{1} << (f & 63);
+}
+
+bool IsGoal(const Task& task, StateBits state) {
+  for (int f : task.goal_pos) {
+    if (!Holds(state, f)) return false;
+  }
+  for (int f : task.goal_neg) {
+    if (Holds(state, f)) return false;
+  }
+  return true;
+}
+
+std::vector<uint64_t> InitialState(const Task& task, size_t num_words) {
+  std::vector<uint64_t> s(std::max<size_t>(num_words, 1), 0);
+  for (int f : task.init) s[f >> 6] |= uint64_t{1} << (f & 63);
+  return s;
+}
+
+std::vector<int> ExtractPlan(const Task& task, const StateRegistry& registry,
+                             const SuccessorGenerator& successors, uint32_t goal, int64_t* cost) {
+  std::vector<uint32_t> chain;
+  for (uint32_t s = goal; s != StateRegistry::kNone; s = registry.parent(s)) chain.push_back(s);
+  std::reverse(chain.begin(), chain.end());
+  size_t words = std::max<size_t>(registry.num_words(), 1);
+  std::vector<uint64_t> parent(words), child(words), next(words);
+  std::vector<int> applicable, plan;
+  *cost = 0;
+  for (size_t i = 0; i + 1 < chain.size(); ++i) {
+    registry.Unpack(chain[i], parent.data());
+    registry.Unpack(chain[i + 1], child.data());
+    successors.Applicable(parent.data(), &applicable);
+    int best = -1;
+    for (int op : applicable) {
+      ApplyOperator(task, op, parent.data(), words, next.data());
+      if (next != child) continue;
+      if (best < 0 || task.operators[op].cost < task.operators[best].cost) best = op;
+    }
+    if (best < 0) continue;  // cannot happen: the child was generated from the parent
+    if (task.IsArtificial(best)) continue;
+    *cost += task.operators[best].cost;
+    plan.push_back(best);
+  }
+  return plan;
+}
+
+void RecordRegistry(const StateRegistry& registry, SearchStatistics* stats) {
+  stats->stored_states = static_cast<int64_t>(registry.size());
+  stats->registry_bytes = static_cast<int64_t>(registry.allocated_bytes());
+  stats->packed_state_bytes = static_cast<int64_t>(registry.packed_bytes());
+  if (registry.size() == 0) return;
+  double n = static_cast<double>(registry.size());
+  stats->bytes_per_state = static_cast<double>(registry.used_bytes()) / n;
+  stats->allocated_bytes_per_state = static_cast<double>(registry.allocated_bytes()) / n;
+}
+
+}  // namespace roar::planner

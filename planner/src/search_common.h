@@ -1,0 +1,52 @@
+// What every search algorithm shares: applicable operators (a decision
+// tree over preconditions), successor states, goal tests, plan extraction.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "roar/planner/heuristic.h"
+#include "roar/planner/search.h"
+#include "state_registry.h"
+
+namespace roar::planner {
+
+// Finds the operators applicable in a state by walking a decision tree whose
+// inner nodes test one fact (true / false / don't care).
+class SuccessorGenerator {
+ public:
+  explicit SuccessorGenerator(const Task& task);
+  // Appends the applicable operators to `out` (cleared first).
+  void Applicable(StateBits state, std::vector<int>* out) const;
+
+ private:
+  struct Node {
+    int fact = -1;  // -1: no test, only operators and the don't-care child
+    int child_true = -1, child_false = -1, child_any = -1;
+    int ops_begin = 0, ops_end = 0;
+  };
+  std::vector<Node> nodes_;
+  std::vector<int> ops_;
+  mutable std::vector<int> stack_;
+};
+
+// The unpacked state after applying `op` in `state` (delete, then add;
+// conditions are evaluated in `state`). `out` has as many words as `state`.
+void ApplyOperator(const Task& task, int op, StateBits state, size_t num_words, uint64_t* out);
+
+// Whether the goal holds.
+bool IsGoal(const Task& task, StateBits state);
+
+// The initial state as words.
+std::vector<uint64_t> InitialState(const Task& task, size_t num_words);
+
+// Rebuilds the operator sequence that leads to `goal` along parent links:
+// for each step the cheapest operator that produces the child. Artificial
+// operators are left out. Returns the plan and sets *cost.
+std::vector<int> ExtractPlan(const Task& task, const StateRegistry& registry,
+                             const SuccessorGenerator& successors, uint32_t goal, int64_t* cost);
+
+// Fills the registry figures of `stats`.
+void RecordRegistry(const StateRegistry& registry, SearchStatistics* stats);
+
+}  // namespace roar::planner
