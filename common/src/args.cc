@@ -265,10 +265,12 @@ absl::StatusOr<ParseResult> ArgParser::Parse(int argc, char** argv) {
   return Parse(args);
 }
 
-std::optional<int> ArgParser::ParseMain(int argc, char** argv) {
-  auto parsed = Parse(argc, argv);
+std::optional<int> ArgParser::ParseOrExit(std::span<const std::string> args,
+                                          std::string_view error_prefix) {
+  auto parsed = Parse(args);
   if (!parsed.ok()) {
-    std::cerr << program_ << ": " << parsed.status().message() << "\n";
+    std::cerr << (error_prefix.empty() ? std::string_view(program_) : error_prefix) << ": "
+              << parsed.status().message() << "\n";
     return kExitUsage;
   }
   if (parsed->help) {
@@ -276,6 +278,19 @@ std::optional<int> ArgParser::ParseMain(int argc, char** argv) {
     return kExitOk;
   }
   return std::nullopt;
+}
+
+std::optional<int> ArgParser::ParseMain(int argc, char** argv) {
+  std::vector<std::string> args(argv + (argc > 0 ? 1 : 0), argv + argc);
+  return ParseOrExit(args);
+}
+
+bool ArgParser::TakesValue(const std::string& arg) const {
+  if (!arg.starts_with("--") || arg.find('=') != std::string::npos) return false;
+  for (const auto& o : opts_) {
+    if (o.name == arg.substr(2)) return !o.value_name.empty();
+  }
+  return false;
 }
 
 absl::StatusOr<ParseResult> ArgParser::Parse(std::span<const std::string> args) {

@@ -9,6 +9,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -85,11 +86,18 @@ class ArgParser {
   // INVALID_ARGUMENT naming the argument.
   absl::StatusOr<ParseResult> Parse(std::span<const std::string> args);
   absl::StatusOr<ParseResult> Parse(int argc, char** argv);
-  // For a main() without positional-only logic of its own: parses argv; a
-  // wrong command line prints "PROGRAM: error" to stderr and gives
-  // kExitUsage, --help prints Help() to stdout and gives kExitOk; nothing is
-  // returned when the program should go on.
+  // Parse or exit, for a main() or a command: a wrong command line prints
+  // "PREFIX: error" to stderr (PREFIX is `error_prefix`, else the program
+  // name) and gives kExitUsage, --help prints Help() to stdout and gives
+  // kExitOk; nothing is returned when the program should go on.
+  std::optional<int> ParseOrExit(std::span<const std::string> args,
+                                 std::string_view error_prefix = {});
+  // The same for main()'s argv.
   std::optional<int> ParseMain(int argc, char** argv);
+
+  // Whether `arg` is "--NAME" of a declared option that takes a value (the
+  // next argument is then its value, not a positional).
+  bool TakesValue(const std::string& arg) const;
 
   // The --help text.
   std::string Help() const;
