@@ -1,4 +1,4 @@
-// Tables, CSV, JSON and exit codes for the roar CLI.
+// Tables, CSV and JSON for the roar CLI.
 #include "cli_util.h"
 
 #include <google/protobuf/util/json_util.h>
@@ -8,7 +8,6 @@
 #include <sstream>
 
 #include "absl/strings/str_cat.h"
-#include "roar/common/args.h"
 
 namespace roar::cli {
 namespace {
@@ -135,26 +134,6 @@ std::string ToJson(const google::protobuf::Message& message) {
   std::string out;
   (void)google::protobuf::util::MessageToJsonString(message, &out, options);
   return out;
-}
-
-int ExitCodeFor(const absl::Status& status) {
-  switch (status.code()) {
-    case absl::StatusCode::kOk:
-      return kExitOk;
-    case absl::StatusCode::kNotFound:
-      return kExitNotFound;
-    case absl::StatusCode::kInvalidArgument:
-    case absl::StatusCode::kOutOfRange:
-      return kExitUsage;
-    case absl::StatusCode::kUnavailable:
-    case absl::StatusCode::kDeadlineExceeded:
-    case absl::StatusCode::kInternal:
-    case absl::StatusCode::kUnknown:
-    case absl::StatusCode::kDataLoss:
-      return kExitServer;
-    default:
-      return kExitFailure;
-  }
 }
 
 uint64_t Fnv1a(const std::string& data) {

@@ -1,5 +1,4 @@
-// Helpers of the roar command-line client: tables, CSV reading, JSON output,
-// exit codes.
+// Helpers of the roar command-line client: tables, CSV reading, JSON output.
 #pragma once
 
 #include <string>
@@ -44,10 +43,6 @@ absl::StatusOr<std::vector<CsvRecord>> ParseCsv(const std::string& text, const s
 
 // The message as JSON (proto field names, every field printed).
 std::string ToJson(const google::protobuf::Message& message);
-
-// Exit code for a failed call: not found 3, bad input 2, server or
-// transport failure 4, anything else 1.
-int ExitCodeFor(const absl::Status& status);
 
 // A stable 64-bit FNV-1a hash (for request ids derived from file contents).
 uint64_t Fnv1a(const std::string& data);
