@@ -1,25 +1,33 @@
-// Argument parsing, failure reports and planning-task loading shared by the roar-robot commands.
+// Option groups, failure reports and planning-task loading shared by the roar-robot commands.
 #include "command_util.h"
 
+#include <chrono>
+#include <cstdlib>
 #include <iostream>
 
 #include "roar/common/status.h"
+#include "roar/robot/exec/action_library.h"
 #include "roar/robot/pddl/parser.h"
 
 namespace roar::robot::cli {
 
-std::optional<int> ParseOrExit(roar::cli::ArgParser& p, std::span<const std::string> args,
-                               std::string_view program) {
-  auto parsed = p.Parse(args);
-  if (!parsed.ok()) {
-    std::cerr << program << ": " << parsed.status().message() << "\n";
-    return roar::cli::kExitUsage;
-  }
-  if (parsed->help) {
-    std::cout << p.Help();
-    return roar::cli::kExitOk;
-  }
-  return std::nullopt;
+ClientOptions ServerFlags::Client() const {
+  return ClientOptions{.address = address, .deadline = std::chrono::milliseconds(timeout_ms)};
+}
+
+void AddServerOptions(roar::cli::ArgParser& p, ServerFlags* flags, std::string_view when) {
+  p.Option("server", &flags->address, "ADDR", std::string(when) + "the ROAR server")
+      .Option("timeout-ms", &flags->timeout_ms, "MS",
+              std::string(when) + "deadline of each call to the server");
+}
+
+void AddSubstitutionOptions(roar::cli::ArgParser& p, SubstitutionOptions* options,
+                            std::string_view when) {
+  p.Option("min-score", &options->min_score, "X",
+           std::string(when) + "an affordance holds with score >= X")
+      .Option("min-confidence", &options->min_confidence, "X", "... and confidence >= X")
+      .Flag("known-only", &options->known_only,
+            std::string(when) + "only known facts, no inferred ones");
 }
 
 std::optional<int> CheckThresholds(const SubstitutionOptions& options, std::string_view program) {
@@ -31,9 +39,22 @@ std::optional<int> CheckThresholds(const SubstitutionOptions& options, std::stri
   return std::nullopt;
 }
 
-int FailWith(std::string_view program, const absl::Status& s, int code) {
-  std::cerr << program << ": " << s.message() << "\n";
-  return code;
+SimulationDirs::SimulationDirs() : actions(exec::ActionLibraryDirFromEnv()) {
+  if (const char* m = std::getenv("ROAR_MODEL_DIR")) models = m;
+}
+
+void AddSimulationOptions(roar::cli::ArgParser& p, SimulationDirs* dirs) {
+  p.Option("actions", &dirs->actions, "DIR",
+           "action library directory (*.action.json; default $ROAR_ACTION_LIBRARY_DIR, else "
+           "the built-in library)")
+      .Option("models", &dirs->models, "DIR",
+              "simulation model directory (arm7.xml, objects.json; default $ROAR_MODEL_DIR, "
+              "else the built-in models)");
+}
+
+void AddPushOption(roar::cli::ArgParser& p, std::string* push) {
+  p.Option("push", push, "OBJ:FX,FY,FZ@T+D",
+           "push an object with a force (N) from simulated second T for D seconds");
 }
 
 int LoadExitCode(const absl::Status& s) {

@@ -1,7 +1,9 @@
-// What the roar-robot commands share: parsing their arguments, reporting a failure with the
-// right exit code, and loading a planning task (domain, problem, declared affordances).
+// What the roar-robot commands share: the option groups several commands take, reporting a
+// failure with the right exit code, and loading a planning task (domain, problem, declared
+// affordances).
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <span>
 #include <string>
@@ -10,23 +12,50 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "roar/client/client.h"
 #include "roar/common/args.h"
+#include "roar/common/command.h"
 #include "roar/robot/pddl/ast.h"
 #include "roar/robot/substitution.h"
 
 namespace roar::robot::cli {
 
-// Parses `args` into `p`. Returns the exit code when the command ends now: usage error (the
-// message printed after "`program`: "), or --help (the help printed); nullopt to go on.
-std::optional<int> ParseOrExit(roar::cli::ArgParser& p, std::span<const std::string> args,
-                               std::string_view program);
+using roar::cli::FailWith;
+
+// --server and --timeout-ms: the ROAR server a command asks.
+struct ServerFlags {
+  std::string address = "127.0.0.1:50051";
+  int64_t timeout_ms = 5000;
+  // The client options of these flags: the address, and the deadline of each call.
+  ClientOptions Client() const;
+};
+
+// Adds --server and --timeout-ms; `when` starts their help (e.g. "with --scene: ").
+void AddServerOptions(roar::cli::ArgParser& p, ServerFlags* flags, std::string_view when = "");
+
+// Adds --min-score, --min-confidence and --known-only (which affordances hold); `when`
+// starts their help.
+void AddSubstitutionOptions(roar::cli::ArgParser& p, SubstitutionOptions* options,
+                            std::string_view when = "");
 
 // Checks --min-score and --min-confidence (in [0, 1]); returns kExitUsage with the message
 // printed when they are not, else nullopt.
 std::optional<int> CheckThresholds(const SubstitutionOptions& options, std::string_view program);
 
-// Prints "`program`: message" of `s` on stderr and returns `code`.
-int FailWith(std::string_view program, const absl::Status& s, int code);
+// --actions and --models: where the action library and the simulation models are read from.
+struct SimulationDirs {
+  // Default $ROAR_ACTION_LIBRARY_DIR, else "" (the built-in library).
+  std::string actions;
+  // Default $ROAR_MODEL_DIR, else "" (the built-in models).
+  std::string models;
+  SimulationDirs();
+};
+
+// Adds --actions and --models.
+void AddSimulationOptions(roar::cli::ArgParser& p, SimulationDirs* dirs);
+
+// Adds --push OBJECT:FX,FY,FZ@START+DURATION (parsed by ParsePush).
+void AddPushOption(roar::cli::ArgParser& p, std::string* push);
 
 // Exit code of a failed load of an input file: not found (kExitNotFound) or bad input
 // (kExitUsage).

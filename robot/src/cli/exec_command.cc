@@ -11,7 +11,6 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
-#include "command.h"
 #include "command_util.h"
 #include "push_option.h"
 #include "roar/common/args.h"
@@ -42,36 +41,29 @@ bool WriteFile(const std::string& path, const std::string& text) {
 }
 
 int RunExec(std::span<const std::string> args) {
-  std::string scene_file, action_text, actions_dir = ActionLibraryDirFromEnv();
-  std::string models_dir, backend = "mujoco";
+  std::string scene_file, action_text, backend = "mujoco";
+  SimulationDirs dirs;
   std::string trajectory_file = "trajectory.csv", events_file = "events.json";
   std::string push, snapshots, demo_out, demo_name;
   VideoFlags video_flags;
-  if (const char* m = std::getenv("ROAR_MODEL_DIR")) models_dir = m;
   roar::cli::ArgParser p(kProgram, "--scene FILE --action 'NAME(ARGS)' [options]",
                          "Runs one planning action on the (simulated) arm through the SEC "
                          "executor; prints each SEC column expected and observed.");
   p.Option("scene", &scene_file, "FILE", "the scene file (*.scene.json) the world is built from")
       .Option("action", &action_text, "ACTION", "the action, e.g. 'cut(cucumber,knife,board)'")
-      .Option("actions", &actions_dir, "DIR",
-              "action library directory (*.action.json; default $ROAR_ACTION_LIBRARY_DIR, else "
-              "the built-in library)")
-      .Option("models", &models_dir, "DIR",
-              "simulation model directory (arm7.xml, objects.json; default $ROAR_MODEL_DIR, else "
-              "the built-in models)")
       .Option("backend", &backend, "NAME", "arm backend")
       .Option("trajectory", &trajectory_file, "FILE", "where to write the trajectory (CSV)")
       .Option("events", &events_file, "FILE", "where to write the event log (JSON)")
-      .Option("push", &push, "OBJ:FX,FY,FZ@T+D",
-              "push an object with a force (N) from simulated second T for D seconds")
       .Option("snapshots", &snapshots, "DIR",
               "write a PNG frame at each SEC column into DIR (column-NN.png)")
       .Option("demo-out", &demo_out, "FILE",
               "record the execution as a demonstration for `roar-robot learn-action`")
       .Option("demo-name", &demo_name, "NAME",
               "with --demo-out: the name of the action to learn (default: the action's)");
+  AddSimulationOptions(p, &dirs);
+  AddPushOption(p, &push);
   AddVideoOptions(p, &video_flags);
-  if (auto code = ParseOrExit(p, args, kProgram)) return *code;
+  if (auto code = p.ParseOrExit(args)) return *code;
   if (scene_file.empty() || action_text.empty()) {
     std::cerr << "roar-robot exec: --scene and --action are required\n";
     return roar::cli::kExitUsage;
@@ -86,13 +78,13 @@ int RunExec(std::span<const std::string> args) {
     video = std::move(*opened);
   }
   ArmOptions options;
-  options.model_dir = models_dir;
+  options.model_dir = dirs.models;
   if (!push.empty()) {
     auto d = ParsePush(push);
     if (!d.ok()) return FailWith(kProgram, d.status(), roar::cli::kExitUsage);
     options.disturbances.push_back(*d);
   }
-  auto library = ActionLibrary::Load(actions_dir);
+  auto library = ActionLibrary::Load(dirs.actions);
   if (!library.ok()) return Fail(library.status());
   auto scene = LoadScene(scene_file);
   if (!scene.ok()) return Fail(scene.status());
@@ -197,8 +189,9 @@ int RunExec(std::span<const std::string> args) {
   return roar::cli::kExitOk;
 }
 
-const CommandRegistrar kExec({"exec", "run one action on the simulated arm (SEC executor)",
-                              &RunExec});
+const roar::cli::CommandRegistrar kExec("exec",
+                                        "run one action on the simulated arm (SEC executor)",
+                                        &RunExec);
 
 }  // namespace
 }  // namespace roar::robot::cli

@@ -7,7 +7,6 @@
 #include <iostream>
 #include <sstream>
 
-#include "command.h"
 #include "command_util.h"
 #include "roar/common/args.h"
 #include "roar/robot/exec/action_library.h"
@@ -23,9 +22,8 @@ using namespace roar::robot::exec;  // NOLINT: a command file, not a header
 constexpr const char* kProgram = "roar-robot learn-action";
 
 int RunLearn(std::span<const std::string> args) {
-  std::string demo_file, out, scene_file, call_text, actions_dir = ActionLibraryDirFromEnv();
-  std::string models_dir;
-  if (const char* m = std::getenv("ROAR_MODEL_DIR")) models_dir = m;
+  std::string demo_file, out, scene_file, call_text;
+  SimulationDirs dirs;
   double min_duration = 0.03;
   roar::cli::ArgParser p(
       kProgram, "--demo FILE [--out PATH] [--scene S --call 'NAME(ARGS)']",
@@ -43,10 +41,9 @@ int RunLearn(std::span<const std::string> args) {
       .Option("min-duration", &min_duration, "S",
               "relation changes lasting less are contact chatter (default 0.03)")
       .Option("scene", &scene_file, "S", "execute the learned action in this scene")
-      .Option("call", &call_text, "ACTION", "... as this call, e.g. 'stack(cup,hand,table,box)'")
-      .Option("actions", &actions_dir, "DIR", "the library the action joins (default built in)")
-      .Option("models", &models_dir, "DIR", "simulation model directory (default built in)");
-  if (auto code = ParseOrExit(p, args, kProgram)) return *code;
+      .Option("call", &call_text, "ACTION", "... as this call, e.g. 'stack(cup,hand,table,box)'");
+  AddSimulationOptions(p, &dirs);
+  if (auto code = p.ParseOrExit(args)) return *code;
   if (demo_file.empty()) {
     std::cerr << kProgram << ": --demo is required\n";
     return roar::cli::kExitUsage;
@@ -98,7 +95,7 @@ int RunLearn(std::span<const std::string> args) {
     std::cerr << kProgram << ": " << call.status().message() << "\n";
     return roar::cli::kExitUsage;
   }
-  auto library = ActionLibrary::Load(actions_dir);
+  auto library = ActionLibrary::Load(dirs.actions);
   if (!library.ok()) {
     std::cerr << kProgram << ": " << library.status().message() << "\n";
     return roar::cli::kExitUsage;
@@ -113,7 +110,7 @@ int RunLearn(std::span<const std::string> args) {
     return absl::IsNotFound(scene.status()) ? roar::cli::kExitNotFound : roar::cli::kExitUsage;
   }
   ArmOptions options;
-  options.model_dir = models_dir;
+  options.model_dir = dirs.models;
   auto arm = CreateArm("mujoco", *scene, options);
   if (!arm.ok()) {
     std::cerr << kProgram << ": " << arm.status().message() << "\n";
@@ -136,9 +133,9 @@ int RunLearn(std::span<const std::string> args) {
   return roar::cli::kExitOk;
 }
 
-const CommandRegistrar kLearn({"learn-action",
-                               "learn a library action from a demonstration (SEC + DMPs)",
-                               &RunLearn});
+const roar::cli::CommandRegistrar kLearn("learn-action",
+                                         "learn a library action from a demonstration (SEC + DMPs)",
+                                         &RunLearn);
 
 }  // namespace
 }  // namespace roar::robot::cli

@@ -5,7 +5,6 @@
 #include <iostream>
 #include <sstream>
 
-#include "command.h"
 #include "command_util.h"
 #include "roar/client/client.h"
 #include "roar/common/args.h"
@@ -93,7 +92,7 @@ std::string Fixed(double v, int decimals = 2) {
 // `roar-robot plan ... --scene S`: plan with object substitution (Alg. 1)
 // against the ROAR server.
 int PlanWithScene(const std::string& domain_path, const std::string& problem_path,
-                  const std::string& scene_path, const std::string& server, int64_t timeout_ms,
+                  const std::string& scene_path, const ServerFlags& server,
                   const SubstitutionOptions& options, const std::string& plan_out, bool json) {
   const std::string program = "roar-robot plan";
   auto task = LoadPlanningTask(domain_path, problem_path);
@@ -104,8 +103,7 @@ int PlanWithScene(const std::string& domain_path, const std::string& problem_pat
     std::cerr << program << ": warning: the problem lists the affordance atom " << atom
               << " (affordance facts come from ROAR)\n";
   }
-  roar::Client client(
-      roar::ClientOptions{.address = server, .deadline = std::chrono::milliseconds(timeout_ms)});
+  roar::Client client(server.Client());
   auto r =
       PlanWithSubstitution(task->domain, task->affordances, task->problem, *scene, client, options);
   if (!r.ok()) return FailWith(program, r.status(), ServerExitCode(r.status()));
@@ -204,8 +202,8 @@ int PlanWithScene(const std::string& domain_path, const std::string& problem_pat
 
 int RunPlan(std::span<const std::string> args) {
   std::string domain_path, problem_path, plan_out, search = "gbfs-ff", heuristic;
-  std::string scene_path, server = "127.0.0.1:50051";
-  int64_t timeout_ms = 5000;
+  std::string scene_path;
+  ServerFlags server;
   SubstitutionOptions substitution;
   double time_limit = 0, memory_mb = 0, anytime = 10;
   int64_t max_expansions = -1;
@@ -238,15 +236,10 @@ int RunPlan(std::span<const std::string> args) {
       .Option("memory-limit", &memory_mb, "MB", "search memory limit in MiB (0: none)")
       .Flag("json", &json, "print the result as one JSON object")
       .Option("scene", &scene_path, "S", "the scene file (*.scene.json): plan with substitution")
-      .Option("server", &server, "ADDR", "with --scene: the ROAR server")
-      .Option("min-score", &substitution.min_score, "X",
-              "with --scene: an affordance holds with score >= X")
-      .Option("min-confidence", &substitution.min_confidence, "X", "... and confidence >= X")
-      .Flag("known-only", &substitution.known_only,
-            "with --scene: only known facts, no inferred ones")
-      .Option("timeout-ms", &timeout_ms, "MS", "with --scene: deadline of each call to the server")
       .Epilog("searches:\n" + searches + "heuristics:\n" + heuristics);
-  if (auto code = ParseOrExit(p, args, "roar-robot plan")) return *code;
+  AddServerOptions(p, &server, "with --scene: ");
+  AddSubstitutionOptions(p, &substitution, "with --scene: ");
+  if (auto code = p.ParseOrExit(args)) return *code;
   if (domain_path.empty() || problem_path.empty()) {
     std::cerr << "roar-robot plan: --domain and --problem are required\n";
     return roar::cli::kExitUsage;
@@ -265,8 +258,8 @@ int RunPlan(std::span<const std::string> args) {
   if (!scene_path.empty()) {
     if (auto code = CheckThresholds(substitution, "roar-robot plan")) return *code;
     substitution.planner = options;
-    return PlanWithScene(domain_path, problem_path, scene_path, server, timeout_ms, substitution,
-                         plan_out, json);
+    return PlanWithScene(domain_path, problem_path, scene_path, server, substitution, plan_out,
+                         json);
   }
   auto result = SolveFiles(domain_path, problem_path, options);
   if (!result.ok()) return Fail("roar-robot plan", result.status());
@@ -338,7 +331,7 @@ int RunValidate(std::span<const std::string> args) {
   p.Option("domain", &domain_path, "D", "the PDDL domain file")
       .Option("problem", &problem_path, "P", "the PDDL problem file")
       .Option("plan", &plan_path, "FILE", "the plan file");
-  if (auto code = ParseOrExit(p, args, "roar-robot validate")) return *code;
+  if (auto code = p.ParseOrExit(args)) return *code;
   if (domain_path.empty() || problem_path.empty() || plan_path.empty()) {
     std::cerr << "roar-robot validate: --domain, --problem and --plan are required\n";
     return roar::cli::kExitUsage;
@@ -355,8 +348,9 @@ int RunValidate(std::span<const std::string> args) {
   return v.valid ? roar::cli::kExitOk : roar::cli::kExitFailure;
 }
 
-const CommandRegistrar kPlan({"plan", "plan with the built-in PDDL planner", &RunPlan});
-const CommandRegistrar kValidate({"validate", "check a plan against a PDDL problem", &RunValidate});
+const roar::cli::CommandRegistrar kPlan("plan", "plan with the built-in PDDL planner", &RunPlan);
+const roar::cli::CommandRegistrar kValidate("validate", "check a plan against a PDDL problem",
+                                            &RunValidate);
 
 }  // namespace
 }  // namespace roar::robot::cli

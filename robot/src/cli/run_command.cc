@@ -13,7 +13,6 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
-#include "command.h"
 #include "command_util.h"
 #include "push_option.h"
 #include "roar/client/client.h"
@@ -111,11 +110,10 @@ void PrintStep(size_t index, size_t count, const StepOutcome& s) {
 }
 
 int RunRun(std::span<const std::string> args) {
-  std::string domain_path, problem_path, scene_path, server = "127.0.0.1:50051";
-  std::string snapshots, snapshot_size, push, models_dir;
-  std::string actions_dir = exec::ActionLibraryDirFromEnv();
-  if (const char* m = std::getenv("ROAR_MODEL_DIR")) models_dir = m;
-  int64_t timeout_ms = 5000;
+  std::string domain_path, problem_path, scene_path;
+  std::string snapshots, snapshot_size, push;
+  ServerFlags server;
+  SimulationDirs dirs;
   int64_t max_attempts = 3;
   std::string state_path;
   bool json_out = false, no_record = false;
@@ -141,11 +139,6 @@ int RunRun(std::span<const std::string> args) {
   p.Option("domain", &domain_path, "D", "the PDDL domain file (declares its affordances)")
       .Option("problem", &problem_path, "P", "the prototypical PDDL problem")
       .Option("scene", &scene_path, "S", "the scene file (*.scene.json): what is present, where")
-      .Option("server", &server, "ADDR", "the ROAR server")
-      .Option("timeout-ms", &timeout_ms, "MS", "deadline of each call to the server")
-      .Option("min-score", &substitution.min_score, "X", "an affordance holds with score >= X")
-      .Option("min-confidence", &substitution.min_confidence, "X", "... and confidence >= X")
-      .Flag("known-only", &substitution.known_only, "only known facts, no inferred ones")
       .Flag("no-record", &no_record, "do not record the outcomes in ROAR")
       .Option("state", &state_path, "FILE",
               "how the world becomes the planning state (default: state.json beside the problem; "
@@ -156,15 +149,13 @@ int RunRun(std::span<const std::string> args) {
       .Option("snapshots", &snapshots, "DIR",
               "write a PNG frame at each SEC column (DIR/stepN-ACTION-column-NN.png)")
       .Option("snapshot-size", &snapshot_size, "WxH",
-              "frame size (default the model's offscreen size, 640x480)")
-      .Option("push", &push, "OBJ:FX,FY,FZ@T+D",
-              "push an object with a force (N) from simulated second T for D seconds")
-      .Option("actions", &actions_dir, "DIR",
-              "action library directory (default $ROAR_ACTION_LIBRARY_DIR, else built in)")
-      .Option("models", &models_dir, "DIR",
-              "simulation model directory (default $ROAR_MODEL_DIR, else built in)");
+              "frame size (default the model's offscreen size, 640x480)");
+  AddServerOptions(p, &server);
+  AddSubstitutionOptions(p, &substitution);
+  AddPushOption(p, &push);
+  AddSimulationOptions(p, &dirs);
   AddVideoOptions(p, &video_flags);
-  if (auto code = ParseOrExit(p, args, kProgram)) return *code;
+  if (auto code = p.ParseOrExit(args)) return *code;
   if (domain_path.empty() || problem_path.empty() || scene_path.empty()) {
     std::cerr << kProgram << ": --domain, --problem and --scene are required\n";
     return roar::cli::kExitUsage;
@@ -193,7 +184,7 @@ int RunRun(std::span<const std::string> args) {
     video = std::move(*opened);
   }
   PlanExecutionOptions options;
-  options.arm.model_dir = models_dir;
+  options.arm.model_dir = dirs.models;
   options.record = !no_record;
   if (!push.empty()) {
     auto d = ParsePush(push);
@@ -204,7 +195,7 @@ int RunRun(std::span<const std::string> args) {
   if (!task.ok()) return LoadFailure(task.status());
   auto scene = LoadScene(scene_path);
   if (!scene.ok()) return LoadFailure(scene.status());
-  auto library = exec::ActionLibrary::Load(actions_dir);
+  auto library = exec::ActionLibrary::Load(dirs.actions);
   if (!library.ok()) return LoadFailure(library.status());
 
   json out;
@@ -219,10 +210,10 @@ int RunRun(std::span<const std::string> args) {
     mapping = std::move(*m);
   }
 
-  roar::Client client(roar::ClientOptions{.address = server,
-                                          .deadline = std::chrono::milliseconds(timeout_ms),
-                                          .max_attempts = 4,
-                                          .initial_backoff = std::chrono::milliseconds(50)});
+  roar::ClientOptions client_options = server.Client();
+  client_options.max_attempts = 4;
+  client_options.initial_backoff = std::chrono::milliseconds(50);
+  roar::Client client(client_options);
   TaskOptions task_options;
   task_options.substitution = substitution;
   task_options.max_attempts = max_attempts;
@@ -452,10 +443,11 @@ int RunRun(std::span<const std::string> args) {
   return done ? roar::cli::kExitOk : roar::cli::kExitFailure;
 }
 
-const CommandRegistrar kRun({"run",
-                             "plan with substitution against ROAR, execute on the simulated arm, "
-                             "record the outcomes",
-                             &RunRun});
+const roar::cli::CommandRegistrar kRun(
+    "run",
+    "plan with substitution against ROAR, execute on the simulated arm, "
+    "record the outcomes",
+    &RunRun);
 
 }  // namespace
 }  // namespace roar::robot::cli

@@ -2,7 +2,6 @@
 #include <iomanip>
 #include <iostream>
 
-#include "command.h"
 #include "command_util.h"
 #include "roar/common/args.h"
 #include "roar/robot/scene.h"
@@ -17,7 +16,7 @@ int RunScene(std::span<const std::string> args) {
                          "Checks a scene file (*.scene.json) and lists its objects.");
   p.Positional("FILE", &file, "the scene file")
       .Flag("json", &json, "print the parsed scene as JSON");
-  if (auto code = ParseOrExit(p, args, "roar-robot scene")) return *code;
+  if (auto code = p.ParseOrExit(args)) return *code;
   auto scene = LoadScene(file);
   if (!scene.ok()) {
     std::cerr << "roar-robot scene: " << scene.status().message() << "\n";
@@ -40,7 +39,8 @@ int RunScene(std::span<const std::string> args) {
   return roar::cli::kExitOk;
 }
 
-const CommandRegistrar kScene({"scene", "check a scene file and list its objects", &RunScene});
+const roar::cli::CommandRegistrar kScene("scene", "check a scene file and list its objects",
+                                         &RunScene);
 
 }  // namespace
 }  // namespace roar::robot::cli
