@@ -5,12 +5,12 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <mutex>
 #include <sstream>
 
 #include "absl/strings/str_cat.h"
-#include "absl/strings/str_join.h"
 #include "fit_support.h"
+#include "roar/common/registry.h"
+#include "roar/common/status.h"
 
 namespace roar::learners {
 namespace {
@@ -20,13 +20,9 @@ namespace {
 constexpr std::string_view kMagic = "ROARMDL2";
 constexpr std::string_view kMagicV1 = "ROARMDL1";
 
-std::map<std::string, LearnerFactory>& Registry() {
-  static auto* registry = new std::map<std::string, LearnerFactory>();
+common::Registry<LearnerFactory>& Learners() {
+  static auto* registry = new common::Registry<LearnerFactory>("learner");
   return *registry;
-}
-std::mutex& RegistryMutex() {
-  static auto* mu = new std::mutex();
-  return *mu;
 }
 
 void WriteNames(internal::ByteWriter& w, const std::vector<std::string>& names) {
@@ -43,29 +39,16 @@ std::vector<std::string> ReadNames(internal::ByteReader& r) {
 }  // namespace
 
 bool RegisterLearner(const std::string& name, LearnerFactory factory) {
-  std::lock_guard lock(RegistryMutex());
-  Registry()[name] = std::move(factory);
+  common::Registrar<LearnerFactory>(Learners(), name, "", std::move(factory));
   return true;
 }
 
 absl::StatusOr<std::unique_ptr<Learner>> MakeLearner(std::string_view name) {
-  std::lock_guard lock(RegistryMutex());
-  auto it = Registry().find(std::string(name));
-  if (it == Registry().end()) {
-    std::vector<std::string> names;
-    for (const auto& [n, f] : Registry()) names.push_back(n);
-    return absl::NotFoundError(absl::StrCat("unknown learner '", std::string(name),
-                                            "'; known: ", absl::StrJoin(names, ", ")));
-  }
-  return it->second();
+  ROAR_ASSIGN_OR_RETURN(const auto* entry, Learners().Find(name));
+  return entry->value();
 }
 
-std::vector<std::string> LearnerNames() {
-  std::lock_guard lock(RegistryMutex());
-  std::vector<std::string> names;
-  for (const auto& [n, f] : Registry()) names.push_back(n);
-  return names;
-}
+std::vector<std::string> LearnerNames() { return Learners().Names(); }
 
 double Model::EvidenceBound(const CellKey& key) const {
   const auto& ow = common_.object_evidence;

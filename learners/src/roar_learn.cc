@@ -17,6 +17,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "roar/common/args.h"
+#include "roar/common/command.h"
 #include "roar/common/reliability_plot.h"
 #include "roar/common/status.h"
 #include "roar/learners/calibration.h"
@@ -33,28 +34,15 @@ using roar::learners::NamedFeature;
 using roar::learners::TensorKind;
 using Json = nlohmann::ordered_json;
 
-int Fail(const absl::Status& status) {
-  std::cerr << "roar-learn: " << status.message() << "\n";
-  switch (status.code()) {
-    case absl::StatusCode::kInvalidArgument:
-      return roar::cli::kExitUsage;
-    case absl::StatusCode::kNotFound:
-      return roar::cli::kExitNotFound;
-    default:
-      return roar::cli::kExitFailure;
-  }
-}
+// Errors of every command start with the program's name.
+constexpr const char* kProgram = "roar-learn";
 
-// Parses a command's arguments; returns the exit code when the command is
-// done (help printed, or a usage error), nothing when it should run.
-std::optional<int> ParseArgs(roar::cli::ArgParser& p, std::span<const std::string> args) {
-  auto parsed = p.Parse(args);
-  if (!parsed.ok()) return Fail(parsed.status());
-  if (parsed->help) {
-    std::cout << p.Help();
-    return roar::cli::kExitOk;
-  }
-  return std::nullopt;
+// Prints a failure and returns its exit code. roar-learn asks no server: a failure that is
+// neither bad input nor a missing file is kExitFailure, never kExitServer.
+int Fail(const absl::Status& status) {
+  int code = roar::cli::ExitCodeFor(status);
+  return roar::cli::FailWith(kProgram, status,
+                             code == roar::cli::kExitServer ? roar::cli::kExitFailure : code);
 }
 
 // Options every fitting command shares.
@@ -288,7 +276,7 @@ int CmdEval(std::span<const std::string> args) {
       .Option("filter", &filter, "F", "further true cells to filter from rankings (CSV)")
       .Option("plot", &plot, "FILE.png", "draw the reliability diagram of the held-out cells")
       .Flag("json", &json, "print JSON instead of a table");
-  if (auto done = ParseArgs(p, args)) return *done;
+  if (auto done = p.ParseOrExit(args, kProgram)) return *done;
   if (test.empty()) return Fail(absl::InvalidArgumentError("--test is required"));
   const auto start = std::chrono::steady_clock::now();
   auto loaded = Load(c);
@@ -474,7 +462,7 @@ int CmdFit(std::span<const std::string> args) {
                          "Fits a learner on train and writes the model file.");
   AddCommon(p, c);
   p.Option("out", &out_path, "MODEL", "model file to write");
-  if (auto done = ParseArgs(p, args)) return *done;
+  if (auto done = p.ParseOrExit(args, kProgram)) return *done;
   if (out_path.empty()) return Fail(absl::InvalidArgumentError("--out is required"));
   auto loaded = Load(c);
   if (!loaded.ok()) return Fail(loaded.status());
@@ -506,7 +494,7 @@ int CmdPredict(std::span<const std::string> args) {
   p.Option("model", &model_path, "MODEL", "model file from roar-learn fit")
       .Option("cells", &cells_path, "F", "cells to score (CSV, any score column is ignored)")
       .Option("out", &out_path, "F", "output CSV (default: standard output)");
-  if (auto done = ParseArgs(p, args)) return *done;
+  if (auto done = p.ParseOrExit(args, kProgram)) return *done;
   if (model_path.empty() || cells_path.empty()) {
     return Fail(absl::InvalidArgumentError("--model and --cells are required"));
   }
@@ -560,7 +548,7 @@ int CmdForbes(std::span<const std::string> args) {
            "directory with object_splits.csv, "
            "situated-affordances-sampled.csv, situated-properties.csv")
       .Option("out", &out_dir, "DIR", "directory to write the CSVs to");
-  if (auto done = ParseArgs(p, args)) return *done;
+  if (auto done = p.ParseOrExit(args, kProgram)) return *done;
   if (data.empty() || out_dir.empty()) {
     return Fail(absl::InvalidArgumentError("--data and --out are required"));
   }
@@ -589,34 +577,24 @@ int CmdForbes(std::span<const std::string> args) {
   return roar::cli::kExitOk;
 }
 
-constexpr const char* kUsage =
-    "usage: roar-learn COMMAND [options]\n"
-    "\n"
-    "Fits, evaluates and applies ROAR's relation learners (ha: homogeneity analysis,\n"
-    "mmr: tensor max-margin) on relation CSVs.\n"
-    "\n"
-    "commands:\n"
-    "  eval     fit on train, evaluate on test next to baselines\n"
-    "  fit      fit and write a model file\n"
-    "  predict  score requested cells with a model file\n"
-    "  forbes   convert Forbes et al. (2019) situated data to CSVs\n"
-    "\n"
-    "Run 'roar-learn COMMAND --help' for a command's options.\n";
+const roar::cli::CommandRegistrar kEval("eval", "fit on train, evaluate on test next to baselines",
+                                        &CmdEval);
+const roar::cli::CommandRegistrar kFit("fit", "fit and write a model file", &CmdFit);
+const roar::cli::CommandRegistrar kPredict("predict", "score requested cells with a model file",
+                                           &CmdPredict);
+const roar::cli::CommandRegistrar kForbes("forbes",
+                                          "convert Forbes et al. (2019) situated data to CSVs",
+                                          &CmdForbes);
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
-    std::cout << kUsage;
-    return args.empty() ? roar::cli::kExitUsage : roar::cli::kExitOk;
-  }
-  const std::string cmd = args[0];
-  std::span<const std::string> rest(args.data() + 1, args.size() - 1);
-  if (cmd == "eval") return CmdEval(rest);
-  if (cmd == "fit") return CmdFit(rest);
-  if (cmd == "predict") return CmdPredict(rest);
-  if (cmd == "forbes") return CmdForbes(rest);
-  std::cerr << "roar-learn: unknown command '" << cmd << "'\n" << kUsage;
-  return roar::cli::kExitUsage;
+  return roar::cli::RunCommandLine(
+      {.name = "roar-learn",
+       .usage = "COMMAND [options]",
+       .summary =
+           "Fits, evaluates and applies ROAR's relation learners (ha: homogeneity analysis,\n"
+           "mmr: tensor max-margin) on relation CSVs.",
+       .epilog = "Run 'roar-learn COMMAND --help' for a command's options."},
+      argc, argv);
 }

@@ -156,7 +156,8 @@ class Learner {
 // Makes learners of one name.
 using LearnerFactory = std::function<std::unique_ptr<Learner>()>;
 
-// Registers a learner by name at static-initialisation time; returns true.
+// Registers a learner by name at static-initialisation time (common::Registry: a name
+// registered twice aborts at start); returns true.
 bool RegisterLearner(const std::string& name, LearnerFactory factory);
 // The learner registered as `name`; NOT_FOUND lists the known names.
 absl::StatusOr<std::unique_ptr<Learner>> MakeLearner(std::string_view name);
