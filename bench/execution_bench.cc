@@ -55,15 +55,7 @@ int main(int argc, char** argv) {
   roar::cli::ArgParser p("roar_bench_execution", "[--runs N]",
                          "Benchmarks the executor on the MuJoCo arm and the DMPs.");
   p.Option("runs", &runs, "N", "repetitions of each measurement");
-  auto parsed = p.Parse(argc, argv);
-  if (!parsed.ok()) {
-    std::cerr << parsed.status().message() << "\n";
-    return 2;
-  }
-  if (parsed->help) {
-    std::cout << p.Help();
-    return 0;
-  }
+  if (auto exit_code = p.ParseMain(argc, argv)) return *exit_code;
   auto library = ActionLibrary::Load();
   if (!library.ok()) {
     std::cerr << library.status() << "\n";

@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
       .Option("only", &only, "SCENE", "run only this fault scene (e.g. fault-slip)")
       .Flag("faults", &faults, "run the fault scenes")
       .Flag("experiments", &experiments, "also time experiments 1-3 closed- and open-loop");
-  if (auto code = roar::bench::ParseOrExit(args, argc, argv, "roar-bench-faults")) return *code;
+  if (auto code = args.ParseMain(argc, argv)) return *code;
   auto server = roar::bench::StartServer(dir);
   if (!server.ok()) {
     std::cerr << server.status() << "\n";

@@ -163,15 +163,7 @@ int main(int argc, char** argv) {
   p.Option("sizes", &sizes, "N,...", "numbers of known cells")
       .Option("threads", &threads, "N", "worker threads of each fit")
       .Option("child", &child, "SPEC", "internal: run one configuration");
-  auto parsed = p.Parse(argc, argv);
-  if (!parsed.ok()) {
-    std::cerr << parsed.status().message() << "\n";
-    return roar::cli::kExitUsage;
-  }
-  if (parsed->help) {
-    std::cout << p.Help();
-    return 0;
-  }
+  if (auto exit_code = p.ParseMain(argc, argv)) return *exit_code;
   if (!child.empty()) {
     std::vector<std::string> f = absl::StrSplit(child, absl::MaxSplits(':', 2));
     return RunOne(std::stoll(f[0]), f[1], f.size() > 2 ? f[2] : "", threads);

@@ -246,15 +246,7 @@ int main(int argc, char** argv) {
       .Option("jobs", &jobs, "N", "rounds of (a training job, as long without)")
       .Option("dir", &dir, "DIR", "where the embedded cluster lives (wiped first)")
       .Flag("json", &json, "print the results as JSON");
-  auto parsed = args.Parse(argc, argv);
-  if (!parsed.ok()) {
-    std::cerr << "roar-bench-learning: " << parsed.status().message() << "\n";
-    return 2;
-  }
-  if (parsed->help) {
-    std::cout << args.Help();
-    return 0;
-  }
+  if (auto exit_code = args.ParseMain(argc, argv)) return *exit_code;
   if (observations < 1 || batch < 1 || threads < 1 || jobs < 1 || rate < 0) {
     std::cerr << "roar-bench-learning: --observations, --batch, --threads and --jobs must be >= "
                  "1, --rate >= 0\n";

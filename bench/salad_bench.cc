@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
       .Option("runs", &runs, "N", "runs of each experiment (the median is reported)")
       .Option("frames", &frames, "N", "frames rendered for the renderer's rate (0: skip)")
       .Flag("side-by-side", &side_by_side, "also run the three at once, one thread each");
-  if (auto code = roar::bench::ParseOrExit(args, argc, argv, "roar-bench-salad")) return *code;
+  if (auto code = args.ParseMain(argc, argv)) return *code;
   auto server = roar::bench::StartServer(dir);
   if (!server.ok()) {
     std::cerr << server.status() << "\n";

@@ -1,4 +1,4 @@
-// The command line, server, knowledge and planning task of a robot scenario's benchmarks.
+// The server, knowledge and planning task of a robot scenario's benchmarks.
 #include "scenario_util.h"
 
 #include <chrono>
@@ -12,20 +12,6 @@
 #include "roar/robot/substitution.h"
 
 namespace roar::bench {
-
-std::optional<int> ParseOrExit(cli::ArgParser& args, int argc, char** argv,
-                               std::string_view program) {
-  auto parsed = args.Parse(argc, argv);
-  if (!parsed.ok()) {
-    std::cerr << program << ": " << parsed.status().message() << "\n";
-    return 2;
-  }
-  if (parsed->help) {
-    std::cout << args.Help();
-    return 0;
-  }
-  return std::nullopt;
-}
 
 absl::StatusOr<std::unique_ptr<server::Server>> StartServer(const std::string& dir) {
   std::error_code ec;

@@ -1,6 +1,6 @@
-// What the benchmarks that run a robot scenario against a real server share: the command line
-// parsed, an embedded server started in a fresh directory, the scenario's knowledge imported,
-// its domain and problem loaded.
+// What the benchmarks that run a robot scenario against a real server share: an embedded
+// server started in a fresh directory, the scenario's knowledge imported, its domain and
+// problem loaded.
 #pragma once
 
 #include <memory>
@@ -17,11 +17,6 @@
 #include "roar/server/server.h"
 
 namespace roar::bench {
-
-// Parses the command line into `args`. Returns the exit code when the program ends now: 2 on a
-// usage error (printed after "`program`: "), 0 after printing --help; nullopt to go on.
-std::optional<int> ParseOrExit(cli::ArgParser& args, int argc, char** argv,
-                               std::string_view program);
 
 // Starts a server on a free loopback port with its embedded cluster in `dir` (wiped first).
 absl::StatusOr<std::unique_ptr<server::Server>> StartServer(const std::string& dir);

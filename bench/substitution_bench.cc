@@ -45,8 +45,7 @@ int main(int argc, char** argv) {
       .Option("runs", &runs, "N", "runs of each measurement")
       .Option("objects", &objects, "N", "extra objects ROAR holds for the large-scene case")
       .Option("scene", &scene_size, "N", "objects in the large scene");
-  if (auto code = roar::bench::ParseOrExit(args, argc, argv, "roar-bench-substitution"))
-    return *code;
+  if (auto code = args.ParseMain(argc, argv)) return *code;
   auto server = roar::bench::StartServer(dir);
   if (!server.ok()) {
     std::cerr << server.status() << "\n";
