@@ -7,7 +7,7 @@ set(ROAR_LEARNERS_SRC "${PROJECT_SOURCE_DIR}/learners/src")
 
 foreach(name tensor metrics calibration csv fit_support kernels learner homogeneity max_margin datasets
              evaluation roar_learn)
-  roar_test(learners_${name}_test SOURCES ${name}_test.cc
+  roar_test(learners_${name}_test CORE SOURCES ${name}_test.cc
             DEPENDS roar::learners Eigen3::Eigen absl::strings
             INCLUDES ${ROAR_LEARNERS_SRC})
   target_compile_definitions(learners_${name}_test PRIVATE ${ROAR_LEARNERS_TEST_DEFS})

@@ -3,7 +3,7 @@
 
 #include <gtest/gtest.h>
 
-#include "roar_testing.h"
+#include "roar_testing_core.h"
 
 namespace roar::learners::internal {
 namespace {

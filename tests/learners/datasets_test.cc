@@ -6,7 +6,7 @@
 #include <set>
 
 #include "planted.h"
-#include "roar_testing.h"
+#include "roar_testing_core.h"
 
 namespace roar::learners {
 namespace {

@@ -10,7 +10,7 @@
 
 #include "planted.h"
 #include "roar/learners/datasets.h"
-#include "roar_testing.h"
+#include "roar_testing_core.h"
 
 namespace roar::learners {
 namespace {

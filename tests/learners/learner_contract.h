@@ -6,7 +6,7 @@
 
 #include "planted.h"
 #include "roar/learners/learner.h"
-#include "roar_testing.h"
+#include "roar_testing_core.h"
 
 namespace roar::learners::testing {
 

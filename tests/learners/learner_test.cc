@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "planted.h"
-#include "roar_testing.h"
+#include "roar_testing_core.h"
 
 namespace roar::learners {
 namespace {

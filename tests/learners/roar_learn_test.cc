@@ -6,7 +6,7 @@
 
 #include "absl/strings/str_split.h"
 #include "planted.h"
-#include "roar_testing.h"
+#include "roar_testing_core.h"
 
 namespace roar::learners {
 namespace {

@@ -1,33 +1,31 @@
 // The registry of arm backends, and what a backend without a camera answers.
 #include "roar/exec/arm.h"
 
-#include <map>
+#include <utility>
 
-#include "absl/strings/str_cat.h"
-#include "absl/strings/str_join.h"
+#include "roar/common/registry.h"
+#include "roar/common/status.h"
 
 namespace roar::exec {
 namespace {
 
-std::map<std::string, ArmFactory>& Registry() {
-  static std::map<std::string, ArmFactory> registry;
-  return registry;
+// Lives in a function so that registrars in other .cc files can use it at
+// static-initialisation time; never destroyed.
+common::Registry<ArmFactory>& Backends() {
+  static auto* registry = new common::Registry<ArmFactory>("arm backend");
+  return *registry;
 }
 
 }  // namespace
 
 ArmRegistrar::ArmRegistrar(std::string name, ArmFactory factory) {
-  Registry().emplace(std::move(name), std::move(factory));
+  common::Registrar<ArmFactory>(Backends(), std::move(name), "", std::move(factory));
 }
 
 absl::StatusOr<std::unique_ptr<ArmBackend>> CreateArm(std::string_view name, const Scene& scene,
                                                       const ArmOptions& options) {
-  auto it = Registry().find(std::string(name));
-  if (it == Registry().end()) {
-    return absl::NotFoundError(absl::StrCat("no arm backend '", std::string(name), "' (known: ",
-                                            absl::StrJoin(ArmBackendNames(), ", "), ")"));
-  }
-  return it->second(scene, options);
+  ROAR_ASSIGN_OR_RETURN(const auto* entry, Backends().Find(name));
+  return entry->value(scene, options);
 }
 
 absl::StatusOr<Image> ArmBackend::Snapshot(const CameraView&) {
@@ -38,10 +36,6 @@ absl::StatusOr<ReachCheck> ArmBackend::CheckReach(const Pose&) const {
   return absl::UnimplementedError("this arm backend cannot check reachability");
 }
 
-std::vector<std::string> ArmBackendNames() {
-  std::vector<std::string> names;
-  for (const auto& [name, factory] : Registry()) names.push_back(name);
-  return names;
-}
+std::vector<std::string> ArmBackendNames() { return Backends().Names(); }
 
 }  // namespace roar::exec
