@@ -24,4 +24,5 @@ target_link_libraries(roar_server INTERFACE roar_server_rpc roar_server_learning
                       roar_server_read roar_server_options)
 
 add_executable(roar-server src/main.cc)
-target_link_libraries(roar-server PRIVATE roar::options roar::server roar::common)
+target_link_libraries(roar-server PRIVATE roar::options roar::server roar::common roar::learners
+                      absl::strings)

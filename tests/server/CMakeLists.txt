@@ -42,3 +42,4 @@ roar_test(server_metrics_test SOURCES metrics_test.cc
 add_test(NAME server.layers
          COMMAND ${CMAKE_COMMAND} -DSERVER_DIR=${PROJECT_SOURCE_DIR}/server
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.cmake)
+roar_test(server_options_test SOURCES options_test.cc DEPENDS roar::server roar::learners)

@@ -1,5 +1,5 @@
-// The server's settings: names of the modes, the training processors, and
-// the checks of the TLS files.
+// The server's settings: names of the modes, the training processors, the
+// checks of the TLS files, and roar-server's settings checked and resolved.
 #include "roar/server/options.h"
 
 #include <openssl/err.h>
@@ -7,9 +7,11 @@
 #include <openssl/x509.h>
 #include <sched.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <set>
@@ -19,9 +21,18 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "roar/common/status.h"
+#include "roar/learners/learner.h"
 
 namespace roar::server {
 namespace {
+
+// A TCP port number in 0..65535 (0: any free port).
+bool IsPort(const std::string& text) {
+  int port = -1;
+  auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), port);
+  return !text.empty() && ec == std::errc() && ptr == text.data() + text.size() && port >= 0 &&
+         port <= 65535;
+}
 
 absl::StatusOr<std::string> ReadPem(const std::filesystem::path& path, const char* flag) {
   std::ifstream in(path, std::ios::binary);
@@ -176,5 +187,136 @@ absl::StatusOr<TlsFiles> ReadTlsFiles(const ServerOptions& options) {
 }
 
 absl::Status CheckTlsFiles(const ServerOptions& options) { return ReadTlsFiles(options).status(); }
+
+ServerSettings::ServerSettings() {
+  const LearningOptions& learning = options.learning;
+  db_connections = static_cast<int>(options.db_connections);
+  max_batch = static_cast<int>(options.max_batch);
+  change_log = static_cast<int>(options.change_log_capacity);
+  max_streams = static_cast<int>(options.max_streams);
+  learners = absl::StrJoin(learning.learners, ",");
+  retrain_after_observations = static_cast<int64_t>(learning.retrain_after_observations);
+  retrain_after_seconds = learning.retrain_after.count();
+  predictions_per_object = static_cast<int64_t>(learning.predictions_per_object);
+  model_retention = static_cast<int64_t>(learning.model_retention);
+  training_time_limit_seconds =
+      std::chrono::duration_cast<std::chrono::seconds>(learning.time_limit).count();
+  auth = AuthModeName(options.auth);
+}
+
+absl::StatusOr<ServerConfig> ResolveSettings(const ServerSettings& settings) {
+  auto invalid = [](auto... parts) { return absl::InvalidArgumentError(absl::StrCat(parts...)); };
+  ServerConfig config;
+  ServerOptions& options = config.options;
+  options = settings.options;
+  options.data_dir = settings.data_dir;
+  options.pg_log = settings.pg_log;
+  options.admin_token_file = settings.admin_token_file;
+  options.tls_cert = settings.tls_cert;
+  options.tls_key = settings.tls_key;
+  options.tls_client_ca = settings.tls_client_ca;
+  ROAR_ASSIGN_OR_RETURN(options.auth, ParseAuthMode(settings.auth));
+
+  LearningOptions& learning = options.learning;
+  const std::vector<std::string> names = learners::LearnerNames();
+  if (settings.learners == "off") {
+    learning.learners.clear();
+  } else if (settings.learners == "both") {
+    learning.learners = names;
+  } else if (std::find(names.begin(), names.end(), settings.learners) != names.end()) {
+    learning.learners = {settings.learners};
+  } else {
+    return invalid("--learners: expected off, both or one of ", absl::StrJoin(names, ", "),
+                   ", got '", settings.learners, "'");
+  }
+  if (settings.retrain_after_observations < 0) {
+    return invalid("--retrain-after-observations must not be negative");
+  }
+  if (settings.retrain_after_seconds < 0) return invalid("--retrain-after must not be negative");
+  if (settings.predictions_per_object < 1) {
+    return invalid("--predictions-per-object must be at least 1");
+  }
+  if (settings.model_retention < 1) return invalid("--model-retention must be at least 1");
+  for (const auto& [flag, value] : {std::pair{"--prediction-floor", learning.prediction_floor},
+                                    std::pair{"--prediction-min-score",
+                                              learning.prediction_min_score}}) {
+    if (!(value >= 0 && value <= 1)) return invalid(flag, " must be in [0, 1], got ", value);
+  }
+  constexpr int64_t kHundredYears = 100LL * 365 * 24 * 3600;
+  if (settings.training_time_limit_seconds < 0 ||
+      settings.training_time_limit_seconds > kHundredYears) {
+    return invalid("--training-time-limit must be in [0, 100 years] (", kHundredYears,
+                   " s), got ", settings.training_time_limit_seconds);
+  }
+  learning.retrain_after_observations = static_cast<uint64_t>(settings.retrain_after_observations);
+  learning.retrain_after = std::chrono::seconds(settings.retrain_after_seconds);
+  learning.predictions_per_object = static_cast<size_t>(settings.predictions_per_object);
+  learning.model_retention = static_cast<size_t>(settings.model_retention);
+  learning.time_limit = std::chrono::seconds(settings.training_time_limit_seconds);
+  ROAR_RETURN_IF_ERROR(ResolveTrainingCpus(learning.training_cpus).status());
+
+  size_t colon = options.listen.rfind(':');
+  if (colon == std::string::npos || colon == 0 || !IsPort(options.listen.substr(colon + 1))) {
+    return invalid("--listen: expected HOST:PORT (port 0-65535), got '", options.listen, "'");
+  }
+  for (const auto& [flag, value] :
+       {std::pair{"--db-connections", settings.db_connections},
+        std::pair{"--max-batch", settings.max_batch}, std::pair{"--change-log", settings.change_log},
+        std::pair{"--max-streams", settings.max_streams}}) {
+    if (value < 1) return invalid(flag, " must be at least 1");
+  }
+  options.db_connections = static_cast<size_t>(settings.db_connections);
+  options.max_batch = static_cast<size_t>(settings.max_batch);
+  options.change_log_capacity = static_cast<size_t>(settings.change_log);
+  options.max_streams = static_cast<size_t>(settings.max_streams);
+  if (settings.drain_seconds < 0) return invalid("--drain-seconds must not be negative");
+  if (settings.drain_notice_ms < 0 || settings.drain_notice_ms > 600000) {
+    return invalid("--drain-notice-ms must be in [0, 600000]");
+  }
+  config.drain_grace = std::chrono::seconds(settings.drain_seconds);
+  config.drain_notice = std::chrono::milliseconds(settings.drain_notice_ms);
+  if (options.pg_port < 0 || options.pg_port > 65535) {
+    return invalid("--pg-port: expected 0-65535, got ", options.pg_port);
+  }
+  if (options.site.empty()) return invalid("--site must not be empty");
+  if (options.tls_cert.empty() != options.tls_key.empty()) {
+    return invalid("--tls-cert and --tls-key go together");
+  }
+  if (!options.tls_client_ca.empty() && options.tls_cert.empty()) {
+    return invalid("--tls-client-ca needs --tls-cert and --tls-key");
+  }
+  for (const auto& [flag, file] :
+       {std::pair{"--tls-cert", options.tls_cert}, std::pair{"--tls-key", options.tls_key},
+        std::pair{"--tls-client-ca", options.tls_client_ca}}) {
+    if (!file.empty() && !std::ifstream(file)) {
+      return invalid(flag, ": cannot read '", file.string(), "'");
+    }
+  }
+  // PEM contents, and a key that belongs to the certificate.
+  ROAR_RETURN_IF_ERROR(CheckTlsFiles(options));
+  if (!settings.replication_password_file.empty()) {
+    std::ifstream in(settings.replication_password_file);
+    if (!in || !std::getline(in, options.replication_password) ||
+        options.replication_password.empty()) {
+      return invalid("--replication-password-file: cannot read a password from '",
+                     settings.replication_password_file, "'");
+    }
+  }
+  if (options.db.empty()) {
+    // The embedded cluster's directory, or the nearest parent it will be made in.
+    std::error_code ec;
+    std::filesystem::path dir = std::filesystem::absolute(options.data_dir, ec);
+    while (!dir.empty() && !std::filesystem::exists(dir, ec) && dir != dir.parent_path()) {
+      dir = dir.parent_path();
+    }
+    if (!std::filesystem::is_directory(dir, ec)) {
+      return invalid("--data-dir: '", dir.string(), "' is not a directory");
+    }
+  }
+  if (!options.pg_log.empty() && !std::filesystem::exists(options.pg_log)) {
+    return invalid("--pg-log: '", options.pg_log.string(), "' does not exist");
+  }
+  return config;
+}
 
 }  // namespace roar::server

@@ -1,5 +1,6 @@
 // What the server is configured with: ServerOptions and the settings it
-// holds, with the parsers of the settings given by name.
+// holds, the parsers of the settings given by name, and roar-server's
+// settings as given (ServerSettings) with their checks (ResolveSettings).
 #pragma once
 
 #include <chrono>
@@ -165,5 +166,55 @@ absl::StatusOr<TlsFiles> ReadTlsFiles(const ServerOptions& options);
 // ReadTlsFiles without the contents: Server::Start checks this first;
 // --check-config too.
 absl::Status CheckTlsFiles(const ServerOptions& options);
+
+// roar-server's settings as its command line and configuration file give
+// them, before they are checked: the options that take a value as it is
+// written (in `options`), and the others as written (numbers signed, so that
+// a negative one is refused rather than wrapped; modes by name; files by
+// path). The defaults are those of ServerOptions.
+struct ServerSettings {
+  ServerSettings();
+
+  // listen, db, db_duty_logins, site, pg_port, pg_listen, metrics_listen,
+  // learning.prediction_floor, learning.prediction_min_score and
+  // learning.training_cpus, as they are.
+  ServerOptions options;
+  std::string data_dir;  // empty: DefaultDataDir()
+  std::string pg_log;
+  std::string admin_token_file;
+  std::string tls_cert, tls_key, tls_client_ca;
+  // The first line of this file is the replication password (empty: none).
+  std::string replication_password_file;
+  int db_connections;
+  int max_batch;
+  int change_log;
+  int max_streams;
+  // "off", "both" (every learner, one job each) or a learner's name
+  // (learners::LearnerNames()).
+  std::string learners;
+  int64_t retrain_after_observations;
+  int64_t retrain_after_seconds;
+  int64_t predictions_per_object;
+  int64_t model_retention;
+  int64_t training_time_limit_seconds;
+  std::string auth;  // ParseAuthMode
+  // How a stop signal drains the server (Server::Shutdown's grace, notice).
+  int drain_seconds = 10;
+  int drain_notice_ms = 1000;
+};
+
+// A checked configuration: the server's options and how it drains.
+struct ServerConfig {
+  ServerOptions options;
+  std::chrono::seconds drain_grace{10};
+  std::chrono::milliseconds drain_notice{1000};
+};
+
+// Checks `settings` as the server would before anything starts (all that
+// roar-server --check-config does: values, the TLS files, the replication
+// password file, the data directory) and makes the configuration from them.
+// INVALID_ARGUMENT names the option that is wrong by its flag ("--max-batch
+// must be at least 1").
+absl::StatusOr<ServerConfig> ResolveSettings(const ServerSettings& settings);
 
 }  // namespace roar::server
