@@ -43,3 +43,5 @@ add_test(NAME server.layers
          COMMAND ${CMAKE_COMMAND} -DSERVER_DIR=${PROJECT_SOURCE_DIR}/server
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.cmake)
 roar_test(server_options_test SOURCES options_test.cc DEPENDS roar::server roar::learners)
+roar_test(server_store_test SOURCES store_test.cc
+          DEPENDS roar::server PkgConfig::PQXX INCLUDES "${PROJECT_SOURCE_DIR}/server/src")

@@ -1,0 +1,335 @@
+// The store (db/store.h) against a real database: what Observe stores and
+// answers (keys, idempotent request ids, entities and predicates made on
+// first use, all or nothing), features, predicate administration, paging of
+// the listings, and the read model's loading connection.
+#include "db/store.h"
+
+#include <pqxx/pqxx>
+
+#include <algorithm>
+#include <chrono>
+#include <limits>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "roar/server/migrations.h"
+#include "roar_testing.h"
+
+namespace roar::server {
+namespace {
+using roar::testing::FreshDatabase;
+using roar::testing::WaitFor;
+
+using Clock = std::chrono::system_clock;
+
+Clock::time_point Soon() { return Clock::now() + std::chrono::seconds(30); }
+
+v1::Observation Obs(const std::string& object, const std::string& action,
+                    const std::string& role, double score,
+                    v1::Source source = v1::SOURCE_MANUAL) {
+  v1::Observation o;
+  o.set_object(object);
+  o.set_action(action);
+  o.set_role(role);
+  o.set_score(score);
+  o.set_source(source);
+  return o;
+}
+
+v1::ObserveRequest Request(const std::string& id, std::vector<v1::Observation> observations) {
+  v1::ObserveRequest r;
+  r.set_request_id(id);
+  for (auto& o : observations) *r.add_observations() = std::move(o);
+  return r;
+}
+
+// A migrated database of its own, its site named, and a store over it.
+class StoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto migrated = ApplyMigrations(db_);
+    ASSERT_TRUE(migrated.ok()) << migrated.status();
+    ROAR_ASSERT_OK(ConfigureSite(db_, "kitchen"));
+    StoreOptions options;
+    options.connections = 2;
+    options.max_batch = 4;
+    store_ = std::make_unique<Store>(db_, options);
+  }
+
+  // The value of one SQL query (one row, one column).
+  std::string Sql(const std::string& query) {
+    pqxx::connection c(db_);
+    pqxx::read_transaction tx(c);
+    return tx.exec1(query)[0].c_str();
+  }
+  int64_t Count(const std::string& table) {
+    return std::stoll(Sql("SELECT count(*) FROM roar." + table));
+  }
+  std::vector<std::string> Names(v1::EntityKind kind, const std::string& prefix = "") {
+    v1::ListEntitiesRequest r;
+    r.set_kind(kind);
+    r.set_prefix(prefix);
+    auto listed = store_->ListEntities(r, Soon());
+    EXPECT_TRUE(listed.ok()) << listed.status();
+    if (!listed.ok()) return {};
+    return {listed->names().begin(), listed->names().end()};
+  }
+
+  std::string db_ = FreshDatabase();
+  std::unique_ptr<Store> store_;
+};
+
+TEST_F(StoreTest, ObserveStoresTheBatchAndAnswersWithItsKeys) {
+  auto heavy = Obs("knife", "cut", "with", 0.9, v1::SOURCE_TEXT);
+  heavy.set_weight(2.5);
+  heavy.set_author("reader");
+  auto answered = store_->Observe(
+      Request("r1", {Obs("knife", "cut", "with", 1.0), heavy, Obs("cup", "pour", "from", 0.0)}),
+      Soon());
+  ASSERT_TRUE(answered.ok()) << answered.status();
+  EXPECT_FALSE(answered->replayed());
+  ASSERT_EQ(answered->keys_size(), 3);
+  std::set<int64_t> ids;
+  for (const auto& k : answered->keys()) {
+    EXPECT_EQ(k.site(), "kitchen");
+    ids.insert(k.id());
+  }
+  EXPECT_EQ(ids.size(), 3u) << "every observation has a key of its own";
+  EXPECT_GT(answered->committed_at().seconds(), 0);
+
+  EXPECT_EQ(Count("observations"), 3);
+  const std::string second = std::to_string(answered->keys(1).id());
+  EXPECT_EQ(Sql("SELECT score::text || ' ' || weight::text || ' ' || source::text || ' ' || author::text "
+                "FROM roar.observations WHERE id = " + second),
+            "0.9 2.5 text reader");
+  // Unset: weight 1, author anonymous.
+  const std::string first = std::to_string(answered->keys(0).id());
+  EXPECT_EQ(Sql("SELECT weight::text || ' ' || source::text || ' ' || author::text FROM roar.observations "
+                "WHERE id = " + first),
+            "1 manual anonymous");
+}
+
+TEST_F(StoreTest, ARequestIdIsStoredOnceAndItsAnswerReplayed) {
+  const auto request = Request("once", {Obs("knife", "cut", "with", 1.0), Obs("fork", "eat", "with", 1.0)});
+  auto first = store_->Observe(request, Soon());
+  ASSERT_TRUE(first.ok()) << first.status();
+  auto again = store_->Observe(request, Soon());
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_TRUE(again->replayed());
+  ASSERT_EQ(again->keys_size(), first->keys_size());
+  for (int i = 0; i < first->keys_size(); ++i) {
+    EXPECT_EQ(again->keys(i).id(), first->keys(i).id());
+    EXPECT_EQ(again->keys(i).site(), first->keys(i).site());
+  }
+  EXPECT_EQ(again->committed_at().seconds(), first->committed_at().seconds());
+  EXPECT_EQ(Count("observations"), 2) << "a replay stores nothing";
+}
+
+TEST_F(StoreTest, EntitiesAreMadeOnFirstUseAndListedByPrefixAndPage) {
+  ROAR_ASSERT_OK(store_->Observe(Request("r", {Obs("knife", "cut", "with", 1.0),
+                                               Obs("kettle", "boil", "in", 1.0),
+                                               Obs("cup", "pour", "beside", 1.0)}),
+                                 Soon()));
+  EXPECT_EQ(Names(v1::ENTITY_KIND_OBJECT), (std::vector<std::string>{"cup", "kettle", "knife"}));
+  EXPECT_EQ(Names(v1::ENTITY_KIND_OBJECT, "k"), (std::vector<std::string>{"kettle", "knife"}));
+  EXPECT_EQ(Names(v1::ENTITY_KIND_ACTION), (std::vector<std::string>{"boil", "cut", "pour"}));
+  // The schema comes with the common roles ("in", "with", ...); a new one is added.
+  const std::vector<std::string> roles = Names(v1::ENTITY_KIND_ROLE);
+  for (const char* role : {"beside", "in", "with"}) {
+    EXPECT_NE(std::find(roles.begin(), roles.end(), role), roles.end()) << role;
+  }
+  EXPECT_EQ(Names(v1::ENTITY_KIND_ROLE, "bes"), std::vector<std::string>{"beside"});
+
+  // Pages of two: the token is where the next page starts.
+  std::vector<std::string> paged;
+  v1::ListEntitiesRequest r;
+  r.set_kind(v1::ENTITY_KIND_OBJECT);
+  r.set_page_size(2);
+  int pages = 0;
+  do {
+    auto page = store_->ListEntities(r, Soon());
+    ASSERT_TRUE(page.ok()) << page.status();
+    EXPECT_LE(page->names_size(), 2);
+    paged.insert(paged.end(), page->names().begin(), page->names().end());
+    r.set_page_token(page->next_page_token());
+    ++pages;
+  } while (!r.page_token().empty() && pages < 10);
+  EXPECT_EQ(pages, 2);
+  EXPECT_EQ(paged, (std::vector<std::string>{"cup", "kettle", "knife"}));
+
+  v1::ListEntitiesRequest no_kind;
+  auto refused = store_->ListEntities(no_kind, Soon());
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
+  r.set_page_size(10001);
+  EXPECT_EQ(store_->ListEntities(r, Soon()).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+// A bad observation refuses the whole batch, naming the field; nothing of it
+// is stored.
+TEST_F(StoreTest, ABadObservationNamesItsFieldAndNothingIsStored) {
+  struct Case {
+    v1::ObserveRequest request;
+    std::string field;
+  };
+  auto unsourced = Obs("knife", "cut", "with", 1.0, v1::SOURCE_UNSPECIFIED);
+  auto weightless = Obs("knife", "cut", "with", 1.0);
+  weightless.set_weight(0);
+  std::vector<Case> cases = {
+      {Request("a", {Obs("knife", "cut", "with", 1.0), Obs("knife", "cut", "with", 1.5)}),
+       "observations[1].score"},
+      {Request("b", {Obs("knife", "", "with", 1.0)}), "observations[0].action"},
+      {Request("c", {Obs("knife", "cut", "with", 1.0), unsourced}), "observations[1].source"},
+      {Request("d", {weightless}), "observations[0].weight"},
+      {Request("", {Obs("knife", "cut", "with", 1.0)}), "request_id"},
+      {Request("e", {}), "observations"},
+      {Request("f", std::vector<v1::Observation>(5, Obs("knife", "cut", "with", 1.0))),
+       "observations"},  // over max_batch (4)
+  };
+  for (const auto& c : cases) {
+    auto refused = store_->Observe(c.request, Soon());
+    ASSERT_FALSE(refused.ok()) << c.field;
+    EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument) << refused.status();
+    EXPECT_NE(refused.status().message().find(c.field), std::string::npos) << refused.status();
+  }
+  EXPECT_EQ(Count("observations"), 0);
+  EXPECT_EQ(Count("objects"), 0);
+  EXPECT_EQ(Count("requests"), 0);
+}
+
+TEST_F(StoreTest, PredicatesGivenWithObservationsAreDefinedAndHeldToTheirName) {
+  auto named = Obs("knife", "cut", "with", 1.0);
+  named.set_predicate("can_cut_with");
+  ROAR_ASSERT_OK(store_->Observe(Request("p1", {named}), Soon()));
+  v1::ListPredicatesRequest list;
+  auto predicates = store_->ListPredicates(list, Soon());
+  ASSERT_TRUE(predicates.ok()) << predicates.status();
+  ASSERT_EQ(predicates->predicates_size(), 1);
+  EXPECT_EQ(predicates->predicates(0).name(), "can_cut_with");
+  EXPECT_EQ(predicates->predicates(0).action(), "cut");
+  EXPECT_EQ(predicates->predicates(0).role(), "with");
+
+  // Another name for the same cell, in a later request or in the same one.
+  auto renamed = Obs("fork", "cut", "with", 1.0);
+  renamed.set_predicate("slices_with");
+  auto later = store_->Observe(Request("p2", {renamed}), Soon());
+  EXPECT_EQ(later.status().code(), absl::StatusCode::kInvalidArgument) << later.status();
+  EXPECT_NE(later.status().message().find("can_cut_with"), std::string::npos) << later.status();
+  auto same = store_->Observe(Request("p3", {named, renamed}), Soon());
+  EXPECT_EQ(same.status().code(), absl::StatusCode::kInvalidArgument) << same.status();
+  EXPECT_NE(same.status().message().find("observations[1].predicate"), std::string::npos)
+      << same.status();
+  EXPECT_EQ(Count("observations"), 1);
+}
+
+TEST_F(StoreTest, DefinePredicateCreatesRenamesAndRefusesATakenName) {
+  v1::DefinePredicateRequest define;
+  define.mutable_predicate()->set_name("pourable");
+  define.mutable_predicate()->set_action("pour");
+  define.mutable_predicate()->set_role("from");
+  auto created = store_->DefinePredicate(define, Soon());
+  ASSERT_TRUE(created.ok()) << created.status();
+  EXPECT_TRUE(created->created());
+  define.mutable_predicate()->set_name("pours_from");
+  auto renamed = store_->DefinePredicate(define, Soon());
+  ASSERT_TRUE(renamed.ok()) << renamed.status();
+  EXPECT_FALSE(renamed->created());
+  EXPECT_EQ(Sql("SELECT name FROM roar.predicates WHERE action = 'pour' AND role = 'from'"),
+            "pours_from");
+
+  v1::DefinePredicateRequest taken;
+  taken.mutable_predicate()->set_name("pours_from");
+  taken.mutable_predicate()->set_action("pour");
+  taken.mutable_predicate()->set_role("into");
+  auto refused = store_->DefinePredicate(taken, Soon());
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kAlreadyExists) << refused.status();
+  EXPECT_EQ(Count("predicates"), 1);
+}
+
+TEST_F(StoreTest, FeaturesAreSetReplacedAndRead) {
+  v1::SetFeaturesRequest set;
+  set.set_object("mug");
+  (*set.mutable_features())["volume_l"] = 0.3;
+  (*set.mutable_features())["mass_kg"] = 0.25;
+  auto stored = store_->SetFeatures(set, Soon());
+  ASSERT_TRUE(stored.ok()) << stored.status();
+  EXPECT_EQ(stored->features().size(), 2u);
+
+  v1::SetFeaturesRequest replace;
+  replace.set_object("mug");
+  replace.set_replace(true);
+  (*replace.mutable_features())["mass_kg"] = 0.3;
+  auto replaced = store_->SetFeatures(replace, Soon());
+  ASSERT_TRUE(replaced.ok()) << replaced.status();
+  ASSERT_EQ(replaced->features().size(), 1u);
+  EXPECT_DOUBLE_EQ(replaced->features().at("mass_kg"), 0.3);
+
+  v1::GetFeaturesRequest get;
+  get.add_objects("mug");
+  get.add_objects("teapot");
+  auto read = store_->GetFeatures(get, Soon());
+  ASSERT_TRUE(read.ok()) << read.status();
+  ASSERT_EQ(read->objects_size(), 1);
+  EXPECT_EQ(read->objects(0).object(), "mug");
+  EXPECT_EQ(read->objects(0).features().size(), 1u);
+  ASSERT_EQ(read->unknown_objects_size(), 1);
+  EXPECT_EQ(read->unknown_objects(0), "teapot");
+
+  v1::SetFeaturesRequest infinite;
+  infinite.set_object("mug");
+  (*infinite.mutable_features())["mass_kg"] = std::numeric_limits<double>::infinity();
+  auto refused = store_->SetFeatures(infinite, Soon());
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(refused.status().message().find("features[mass_kg]"), std::string::npos)
+      << refused.status();
+}
+
+TEST_F(StoreTest, APassedDeadlineAsksNothing) {
+  auto late = store_->Observe(Request("late", {Obs("knife", "cut", "with", 1.0)}),
+                              Clock::now() - std::chrono::seconds(1));
+  EXPECT_EQ(late.status().code(), absl::StatusCode::kDeadlineExceeded) << late.status();
+  EXPECT_EQ(Count("observations"), 0);
+}
+
+// The read model's connection loads what was stored (the belief of each cell
+// and the predicate names) and hears of each write.
+TEST_F(StoreTest, TheFeedConnectionLoadsWhatWasStoredAndHearsOfWrites) {
+  auto feed = FeedConnection::Open(db_);
+  ASSERT_TRUE(feed.ok()) << feed.status();
+  auto named = Obs("knife", "cut", "with", 0.8);
+  named.set_predicate("can_cut_with");
+  ROAR_ASSERT_OK(
+      store_->Observe(Request("f1", {named, Obs("cup", "pour", "from", 1.0)}), Soon()));
+
+  std::vector<std::string> heard;
+  EXPECT_TRUE(WaitFor([&] {
+    auto taken = (*feed)->TakeNotifications();
+    if (!taken.ok()) return false;
+    heard.insert(heard.end(), taken->begin(), taken->end());
+    return !heard.empty();
+  })) << "no notification of the write";
+
+  auto all = (*feed)->LoadAll();
+  ASSERT_TRUE(all.ok()) << all.status();
+  ASSERT_EQ(all->objects.size(), 2u);
+  auto knife = std::find_if(all->objects.begin(), all->objects.end(),
+                            [](const LoadedObject& o) { return o.name == "knife"; });
+  ASSERT_NE(knife, all->objects.end());
+  ASSERT_EQ(knife->facts.size(), 1u);
+  EXPECT_EQ(knife->facts[0].action, "cut");
+  EXPECT_EQ(knife->facts[0].role, "with");
+  EXPECT_DOUBLE_EQ(knife->facts[0].belief.score, 0.8);
+  EXPECT_EQ(knife->facts[0].belief.observation_count, 1u);
+  ASSERT_EQ(all->predicates.size(), 1u);
+  EXPECT_EQ(std::get<2>(all->predicates[0]), "can_cut_with");
+  EXPECT_EQ(all->model_version, 0);
+
+  auto changed = (*feed)->LoadChanged({"cup", "spoon"});
+  ASSERT_TRUE(changed.ok()) << changed.status();
+  ASSERT_EQ(changed->objects.size(), 1u) << "an unknown name is left out";
+  EXPECT_EQ(changed->objects[0].name, "cup");
+  EXPECT_EQ(changed->objects[0].facts.size(), 1u);
+}
+
+}  // namespace
+}  // namespace roar::server
