@@ -1,4 +1,5 @@
-# roar::proto: the wire contract roar.v1, generated once.
+# roar::proto: the wire contract roar.v1, and the messages between the server
+# and its training worker (roar.worker), generated once.
 set(ROAR_PROTOS
   roar/v1/common.proto
   roar/v1/affordance.proto
@@ -6,6 +7,7 @@ set(ROAR_PROTOS
   roar/v1/learner.proto
   roar/v1/sites.proto
   roar/v1/tokens.proto
+  roar/worker/training_worker.proto
   grpc/health/v1/health.proto
 )
 set(gen_dir "${CMAKE_CURRENT_BINARY_DIR}/gen")

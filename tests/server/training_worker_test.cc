@@ -1,38 +1,46 @@
-// The training worker's side of its wire format (training_worker.h): a
-// malformed request from the server is an error the worker reports, never a
-// crash or an allocation the message cannot back.
+// The wire format between the server and its training worker
+// (training_worker.h, proto/roar/worker/training_worker.proto): a malformed
+// message at either end is an error that end reports, never a crash, a wait
+// for bytes that cannot come, or an allocation the message cannot back.
 #include "learning/training_worker.h"
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <stop_token>
 #include <string>
+#include <vector>
 
 #include "gtest/gtest.h"
+#include "roar/worker/training_worker.pb.h"
+#include "roar_testing.h"
 
 namespace roar::server {
 namespace {
 
-void U64(std::string* out, uint64_t v) { out->append(reinterpret_cast<const char*>(&v), sizeof v); }
-void F64(std::string* out, double v) { out->append(reinterpret_cast<const char*>(&v), sizeof v); }
+// A frame: `length` in host byte order, then `payload`.
+std::string Frame(uint64_t length, const std::string& payload) {
+  std::string out(reinterpret_cast<const char*>(&length), sizeof length);
+  return out + payload;
+}
 
-// A request frame ('q', u64 length, payload) up to the facts count, which is
-// `facts`, with `tail` after it.
-std::string Request(uint64_t facts, const std::string& tail) {
-  std::string p;
-  U64(&p, 2);
-  p += "ha";     // learner
-  U64(&p, 0);    // parameters: an empty map
-  F64(&p, 0.1);  // validation fraction
-  F64(&p, 0.2);  // prediction floor
-  U64(&p, 50);   // predictions per object
-  U64(&p, 0);    // fault: none
-  U64(&p, 19);   // session niceness
-  U64(&p, facts);
-  p += tail;
-  std::string frame(1, 'q');
-  U64(&frame, p.size());
-  return frame + p;
+std::string Frame(const worker::Request& request) {
+  const std::string payload = request.SerializeAsString();
+  return Frame(payload.size(), payload);
+}
+
+worker::Request ValidRequest() {
+  worker::Request r;
+  r.set_learner("ha");
+  r.set_validation_fraction(0.1);
+  r.set_prediction_floor(0.2);
+  r.set_predictions_per_object(50);
+  r.set_session_nice(19);
+  return r;
 }
 
 // Runs the worker's main on `input`; returns its exit code and what it wrote.
@@ -51,22 +59,96 @@ int RunWorker(const std::string& input, std::string* output) {
   return code;
 }
 
-TEST(TrainingWorker, ACountTheRequestCannotHoldIsAnErrorNotACrash) {
-  for (uint64_t facts : {uint64_t{1} << 60, uint64_t{1000}}) {
-    std::string output;
-    EXPECT_EQ(RunWorker(Request(facts, std::string(64, '\0')), &output), 1) << facts;
-    ASSERT_FALSE(output.empty()) << facts;
-    EXPECT_EQ(output[0], 'e') << "an error message, for " << facts << " facts";
-    EXPECT_NE(output.find("malformed request"), std::string::npos) << output;
+// The first event of a worker's output (an empty one if there is none).
+worker::Event FirstEvent(const std::string& output) {
+  worker::Event e;
+  uint64_t n = 0;
+  if (output.size() < sizeof n) return e;
+  std::memcpy(&n, output.data(), sizeof n);
+  EXPECT_LE(n, output.size() - sizeof n);
+  EXPECT_TRUE(e.ParseFromString(output.substr(sizeof n, n)));
+  return e;
+}
+
+void ExpectMalformedRequest(const std::string& input, const std::string& what) {
+  std::string output;
+  EXPECT_EQ(RunWorker(input, &output), 1) << what;
+  const worker::Event e = FirstEvent(output);
+  ASSERT_EQ(e.event_case(), worker::Event::kError) << what;
+  EXPECT_EQ(e.error().code(), static_cast<int>(absl::StatusCode::kInternal)) << what;
+  EXPECT_NE(e.error().message().find("malformed request"), std::string::npos) << what;
+}
+
+TEST(TrainingWorker, ALengthNoMessageCanHaveIsAnErrorNotAWait) {
+  for (uint64_t length : {uint64_t{1} << 60, std::numeric_limits<uint64_t>::max(),
+                          uint64_t{std::numeric_limits<int32_t>::max()} + 1}) {
+    ExpectMalformedRequest(Frame(length, std::string(64, '\0')), std::to_string(length));
   }
 }
 
+TEST(TrainingWorker, AGarbledRequestIsAnError) {
+  ExpectMalformedRequest(Frame(16, std::string(16, '\xff')), "16 bytes of 0xff");
+}
+
 TEST(TrainingWorker, ATruncatedRequestIsAnError) {
-  std::string output;
-  std::string request = Request(1, "");
-  // The facts count says one, and the message ends there.
-  EXPECT_EQ(RunWorker(request, &output), 1);
-  EXPECT_NE(output.find("malformed request"), std::string::npos) << output;
+  worker::Request r = ValidRequest();
+  worker::Fact* f = r.add_facts();
+  f->set_object(std::string(100, 'o'));
+  f->set_action("cut");
+  f->set_role("with");
+  f->set_score(1);
+  f->set_weight(1);
+  std::string payload = r.SerializeAsString();
+  // The last fact ends 10 bytes short of what its length says.
+  payload.resize(payload.size() - 10);
+  ExpectMalformedRequest(Frame(payload.size(), payload), "a truncated fact");
+}
+
+TEST(TrainingWorker, AFaultItDoesNotKnowIsAnError) {
+  worker::Request r = ValidRequest();
+  r.set_fault(static_cast<worker::Fault>(7));
+  ExpectMalformedRequest(Frame(r), "fault 7");
+}
+
+// Both ends: the worker's error reaches the server with its code and message.
+TEST(TrainingWorker, TheWorkersErrorReachesTheServerWithItsCode) {
+  absl::StatusOr<std::filesystem::path> worker = TrainingWorkerPath({});
+  ASSERT_TRUE(worker.ok()) << worker.status();
+  TrainingRequest request;
+  request.learner = "ha";  // and no facts
+  std::stop_source stop;
+  std::vector<std::string> phases;
+  WorkerEvents events;
+  events.phase = [&](const std::string& text, double) { phases.push_back(text); };
+  absl::StatusOr<TrainingResult> result =
+      TrainInWorker(request, *worker, std::chrono::steady_clock::now() + std::chrono::hours(1),
+                    "--training-time-limit 3600 s", stop.get_token(), events);
+  ASSERT_FALSE(result.ok());
+  EXPECT_EQ(result.status().code(), absl::StatusCode::kFailedPrecondition) << result.status();
+  EXPECT_EQ(result.status().message(), "no facts to learn from");
+  EXPECT_TRUE(phases.empty());
+}
+
+// The server's end: a worker that sends a length no message can have is
+// stopped at once with an error (not waited for until the deadline).
+TEST(TrainingWorker, TheServerStopsAWorkerThatSendsAMalformedFrame) {
+  roar::testing::TempDir dir;
+  const std::filesystem::path script = dir.path() / "bad-worker";
+  {
+    std::ofstream out(script);
+    out << "#!/bin/sh\nprintf '\\377\\377\\377\\377\\377\\377\\377\\377'\nexec sleep 600\n";
+  }
+  ASSERT_EQ(::chmod(script.c_str(), 0755), 0);
+  TrainingRequest request;
+  request.learner = "ha";
+  std::stop_source stop;
+  absl::StatusOr<TrainingResult> result =
+      TrainInWorker(request, script, std::chrono::steady_clock::now() + std::chrono::hours(1),
+                    "--training-time-limit 3600 s", stop.get_token(), WorkerEvents{});
+  ASSERT_FALSE(result.ok());
+  EXPECT_EQ(result.status().code(), absl::StatusCode::kInternal) << result.status();
+  EXPECT_NE(result.status().message().find("malformed message"), std::string::npos)
+      << result.status();
 }
 
 }  // namespace

@@ -1,13 +1,14 @@
 # Background learning: roar_server_learning runs training jobs (schedule,
 # validation gate, promotion, model administration) on options, read and db;
 # their learning runs in the training worker, roar-train-worker
-# (roar_training_worker: both ends of its socket), which needs no database.
+# (roar_training_worker: both ends of its socket, whose messages are
+# proto/roar/worker/training_worker.proto), which needs no database.
 
 add_library(roar_training_worker STATIC training_worker.cc)
 target_include_directories(roar_training_worker PRIVATE "${ROAR_SERVER_SRC}")
 target_link_libraries(roar_training_worker
   PUBLIC roar_server_read roar_server_options roar::common absl::status absl::statusor
-  PRIVATE roar::options roar::learners absl::strings absl::str_format
+  PRIVATE roar::options roar::proto roar::learners absl::strings absl::str_format
           nlohmann_json::nlohmann_json)
 # Where the build tree's worker is, for programs run from the build tree
 # (tests, benchmarks); an installed roar-server finds the one next to it.

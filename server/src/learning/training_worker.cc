@@ -1,5 +1,5 @@
 // The training worker process and the server's side of it: spawning, the
-// wire format on the socket between them, limits and the worker's fate.
+// messages on the socket between them, limits and the worker's fate.
 #include "learning/training_worker.h"
 
 #include <fcntl.h>
@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -28,6 +29,7 @@
 #include "roar/common/status.h"
 #include "roar/learners/evaluation.h"
 #include "roar/learners/learner.h"
+#include "roar/worker/training_worker.pb.h"
 
 extern char** environ;
 
@@ -37,190 +39,156 @@ namespace {
 using SteadyClock = std::chrono::steady_clock;
 
 // ------------------------------------------------------------ wire format
-// A message is a type byte, a u64 payload length and the payload; numbers
-// are in host byte order (both ends are this machine), strings are a u64
-// length and the bytes.
-enum MessageType : char {
-  kRequest = 'q',
-  kPhase = 'l',     // string text, double progress
-  kProgress = 'p',  // double progress
-  kResult = 'r',
-  kError = 'e',  // u64 status code, string message
-};
+// Messages of proto/roar/worker/training_worker.proto, each framed as a u64
+// length in host byte order (both ends are this machine) and the serialised
+// message.
 
-class Writer {
- public:
-  void U64(uint64_t v) { Raw(&v, sizeof v); }
-  void F64(double v) { Raw(&v, sizeof v); }
-  void Str(const std::string& s) {
-    U64(s.size());
-    out_.append(s);
-  }
-  // A map: its size, then each key and value.
-  template <typename Value>
-  void Map(const std::map<std::string, Value>& m) {
-    U64(m.size());
-    for (const auto& [k, v] : m) {
-      Str(k);
-      Put(v);
-    }
-  }
-  // A cell: its object, action and role, then two numbers.
-  void Cell(const std::string& object, const std::string& action, const std::string& role,
-            double x, double y) {
-    Str(object);
-    Str(action);
-    Str(role);
-    F64(x);
-    F64(y);
-  }
-  // The framed message.
-  std::string Frame(MessageType type) const {
-    std::string m(1, type);
-    uint64_t n = out_.size();
-    m.append(reinterpret_cast<const char*>(&n), sizeof n);
-    m.append(out_);
-    return m;
-  }
+// The largest message a frame may hold (protobuf's own limit).
+constexpr uint64_t kMaxMessageBytes = std::numeric_limits<int32_t>::max();
+constexpr size_t kHeaderBytes = sizeof(uint64_t);
 
- private:
-  void Put(const std::string& s) { Str(s); }
-  void Put(double v) { F64(v); }
-  void Raw(const void* p, size_t n) { out_.append(static_cast<const char*>(p), n); }
-  std::string out_;
-};
+std::string Frame(const google::protobuf::MessageLite& message) {
+  const uint64_t n = message.ByteSizeLong();
+  std::string out(reinterpret_cast<const char*>(&n), sizeof n);
+  message.AppendToString(&out);
+  return out;
+}
 
-class Reader {
- public:
-  explicit Reader(std::string_view in) : in_(in) {}
-  bool U64(uint64_t* v) { return Raw(v, sizeof *v); }
-  bool F64(double* v) { return Raw(v, sizeof *v); }
-  // The count of a list whose items take at least `min_bytes` each: no more
-  // than what is left can hold (a bad count fails here, before anything is
-  // allocated for it).
-  bool Count(uint64_t* n, size_t min_bytes) { return U64(n) && *n <= in_.size() / min_bytes; }
-  bool Str(std::string* s) {
-    uint64_t n = 0;
-    if (!U64(&n) || n > in_.size()) return false;
-    s->assign(in_.substr(0, n));
-    in_.remove_prefix(n);
-    return true;
-  }
-  template <typename Value>
-  bool Map(std::map<std::string, Value>* m) {
-    uint64_t n = 0;
-    if (!U64(&n)) return false;
-    for (uint64_t i = 0; i < n; ++i) {
-      std::string k;
-      Value v{};
-      if (!Str(&k) || !Get(&v)) return false;
-      (*m)[k] = std::move(v);
-    }
-    return true;
-  }
-  bool Cell(std::string* object, std::string* action, std::string* role, double* x, double* y) {
-    return Str(object) && Str(action) && Str(role) && F64(x) && F64(y);
-  }
-  bool done() const { return in_.empty(); }
+// What TakeMessage found at the front of a buffer.
+enum class Taken { kNone, kMessage, kMalformed };
 
- private:
-  bool Get(std::string* s) { return Str(s); }
-  bool Get(double* v) { return F64(v); }
-  bool Raw(void* p, size_t n) {
-    if (in_.size() < n) return false;
-    std::memcpy(p, in_.data(), n);
-    in_.remove_prefix(n);
-    return true;
-  }
-  std::string_view in_;
-};
-
-// The fewest bytes a cell (three strings, two numbers) and a feature (two
-// strings, a number) take.
-constexpr size_t kMinCellBytes = 5 * sizeof(uint64_t);
-constexpr size_t kMinFeatureBytes = 3 * sizeof(uint64_t);
-
-// Takes one complete message off the front of `buffer`, if there is one.
-bool TakeMessage(std::string* buffer, char* type, std::string* payload) {
-  constexpr size_t kHeader = 1 + sizeof(uint64_t);
-  if (buffer->size() < kHeader) return false;
+// Takes one complete message off the front of `buffer`, if there is one; a
+// length no message can have is malformed at once (nothing waits for it).
+Taken TakeMessage(std::string* buffer, google::protobuf::MessageLite* message) {
+  if (buffer->size() < kHeaderBytes) return Taken::kNone;
   uint64_t n = 0;
-  std::memcpy(&n, buffer->data() + 1, sizeof n);
-  if (buffer->size() - kHeader < n) return false;
-  *type = (*buffer)[0];
-  payload->assign(*buffer, kHeader, n);
-  buffer->erase(0, kHeader + n);
-  return true;
+  std::memcpy(&n, buffer->data(), sizeof n);
+  if (n > kMaxMessageBytes) return Taken::kMalformed;
+  if (buffer->size() - kHeaderBytes < n) return Taken::kNone;
+  const bool parsed = message->ParseFromArray(buffer->data() + kHeaderBytes, static_cast<int>(n));
+  buffer->erase(0, kHeaderBytes + n);
+  return parsed ? Taken::kMessage : Taken::kMalformed;
+}
+
+worker::Fault FaultToProto(TrainingFault fault) {
+  switch (fault) {
+    case TrainingFault::kCrash:
+      return worker::FAULT_CRASH;
+    case TrainingFault::kHang:
+      return worker::FAULT_HANG;
+    case TrainingFault::kNone:
+      break;
+  }
+  return worker::FAULT_NONE;
 }
 
 std::string EncodeRequest(const TrainingRequest& r) {
-  Writer w;
-  w.Str(r.learner);
-  w.Map(r.parameters);
-  w.F64(r.validation_fraction);
-  w.F64(r.prediction_floor);
-  w.F64(r.prediction_min_score);
-  w.U64(r.predictions_per_object);
-  w.U64(static_cast<uint64_t>(r.fault));
-  w.U64(static_cast<uint64_t>(r.session_nice));
-  w.U64(r.facts.size());
-  for (const auto& f : r.facts) w.Cell(f.object, f.action, f.role, f.score, f.weight);
-  w.U64(r.features.size());
-  for (const auto& f : r.features) {
-    w.Str(f.object);
-    w.Str(f.feature);
-    w.F64(f.value);
+  worker::Request m;
+  m.set_learner(r.learner);
+  m.mutable_parameters()->insert(r.parameters.begin(), r.parameters.end());
+  m.set_validation_fraction(r.validation_fraction);
+  m.set_prediction_floor(r.prediction_floor);
+  m.set_prediction_min_score(r.prediction_min_score);
+  m.set_predictions_per_object(r.predictions_per_object);
+  m.set_fault(FaultToProto(r.fault));
+  m.set_session_nice(r.session_nice);
+  m.mutable_facts()->Reserve(static_cast<int>(r.facts.size()));
+  for (const auto& f : r.facts) {
+    worker::Fact* out = m.add_facts();
+    out->set_object(f.object);
+    out->set_action(f.action);
+    out->set_role(f.role);
+    out->set_score(f.score);
+    out->set_weight(f.weight);
   }
-  return w.Frame(kRequest);
+  m.mutable_features()->Reserve(static_cast<int>(r.features.size()));
+  for (const auto& f : r.features) {
+    worker::Feature* out = m.add_features();
+    out->set_object(f.object);
+    out->set_feature(f.feature);
+    out->set_value(f.value);
+  }
+  return Frame(m);
 }
 
-bool DecodeRequest(std::string_view payload, TrainingRequest* r) {
-  Reader in(payload);
-  uint64_t n = 0, fault = 0, nice = 0;
-  if (!in.Str(&r->learner) || !in.Map(&r->parameters) || !in.F64(&r->validation_fraction) ||
-      !in.F64(&r->prediction_floor) ||
-      !in.F64(&r->prediction_min_score) || !in.U64(&r->predictions_per_object) || !in.U64(&fault) ||
-      !in.U64(&nice) || !in.Count(&n, kMinCellBytes)) {
-    return false;
+// False for a value no sender of this build writes (a fault it does not know).
+bool DecodeRequest(worker::Request& m, TrainingRequest* r) {
+  switch (m.fault()) {
+    case worker::FAULT_NONE:
+      r->fault = TrainingFault::kNone;
+      break;
+    case worker::FAULT_CRASH:
+      r->fault = TrainingFault::kCrash;
+      break;
+    case worker::FAULT_HANG:
+      r->fault = TrainingFault::kHang;
+      break;
+    default:
+      return false;
   }
-  r->fault = static_cast<TrainingFault>(fault);
-  r->session_nice = static_cast<int>(nice);
-  r->facts.resize(n);
-  for (auto& f : r->facts) {
-    if (!in.Cell(&f.object, &f.action, &f.role, &f.score, &f.weight)) return false;
+  r->learner = std::move(*m.mutable_learner());
+  for (auto& [k, v] : *m.mutable_parameters()) r->parameters[k] = std::move(v);
+  r->validation_fraction = m.validation_fraction();
+  r->prediction_floor = m.prediction_floor();
+  r->prediction_min_score = m.prediction_min_score();
+  r->predictions_per_object = m.predictions_per_object();
+  r->session_nice = m.session_nice();
+  r->facts.reserve(static_cast<size_t>(m.facts_size()));
+  for (auto& f : *m.mutable_facts()) {
+    r->facts.push_back(TrainingFact{std::move(*f.mutable_object()), std::move(*f.mutable_action()),
+                                    std::move(*f.mutable_role()), f.score(), f.weight()});
   }
-  if (!in.Count(&n, kMinFeatureBytes)) return false;
-  r->features.resize(n);
-  for (auto& f : r->features) {
-    if (!in.Str(&f.object) || !in.Str(&f.feature) || !in.F64(&f.value)) return false;
+  r->features.reserve(static_cast<size_t>(m.features_size()));
+  for (auto& f : *m.mutable_features()) {
+    r->features.push_back(
+        TrainingFeature{std::move(*f.mutable_object()), std::move(*f.mutable_feature()), f.value()});
   }
-  return in.done();
+  return true;
 }
 
 std::string EncodeResult(const TrainingResult& r) {
-  Writer w;
-  w.Map(r.metrics);
-  w.Map(r.parameters);
-  w.U64(r.cells);
-  w.U64(r.objects);
-  w.U64(r.predictions.size());
-  for (const auto& p : r.predictions) w.Cell(p.object, p.action, p.role, p.score, p.confidence);
-  w.Str(r.reliability_json);
-  return w.Frame(kResult);
+  worker::Event e;
+  worker::Result* m = e.mutable_result();
+  m->mutable_metrics()->insert(r.metrics.begin(), r.metrics.end());
+  m->mutable_parameters()->insert(r.parameters.begin(), r.parameters.end());
+  m->set_cells(r.cells);
+  m->set_objects(r.objects);
+  m->mutable_predictions()->Reserve(static_cast<int>(r.predictions.size()));
+  for (const auto& p : r.predictions) {
+    worker::Prediction* out = m->add_predictions();
+    out->set_object(p.object);
+    out->set_action(p.action);
+    out->set_role(p.role);
+    out->set_score(p.score);
+    out->set_confidence(p.confidence);
+  }
+  m->set_reliability_json(r.reliability_json);
+  return Frame(e);
 }
 
-bool DecodeResult(std::string_view payload, TrainingResult* r) {
-  Reader in(payload);
-  uint64_t n = 0;
-  if (!in.Map(&r->metrics) || !in.Map(&r->parameters) ||
-      !in.U64(&r->cells) || !in.U64(&r->objects) || !in.Count(&n, kMinCellBytes)) {
-    return false;
+TrainingResult DecodeResult(worker::Result& m) {
+  TrainingResult r;
+  r.metrics.insert(m.metrics().begin(), m.metrics().end());
+  for (auto& [k, v] : *m.mutable_parameters()) r.parameters[k] = std::move(v);
+  r.cells = m.cells();
+  r.objects = m.objects();
+  r.predictions.reserve(static_cast<size_t>(m.predictions_size()));
+  for (auto& p : *m.mutable_predictions()) {
+    r.predictions.push_back(CellPrediction{std::move(*p.mutable_object()),
+                                           std::move(*p.mutable_action()),
+                                           std::move(*p.mutable_role()), p.score(), p.confidence()});
   }
-  r->predictions.resize(n);
-  for (auto& p : r->predictions) {
-    if (!in.Cell(&p.object, &p.action, &p.role, &p.score, &p.confidence)) return false;
-  }
-  return in.Str(&r->reliability_json) && in.done();
+  r.reliability_json = std::move(*m.mutable_reliability_json());
+  return r;
+}
+
+// The status an Error event stands for; a code no status has is UNKNOWN.
+absl::Status StatusOf(const worker::Event::Error& e) {
+  const int code = e.code();
+  // absl's canonical codes are 0 (OK) to 16 (UNAUTHENTICATED).
+  const bool known = code > 0 && code <= static_cast<int>(absl::StatusCode::kUnauthenticated);
+  return absl::Status(known ? static_cast<absl::StatusCode>(code) : absl::StatusCode::kUnknown,
+                      e.message());
 }
 
 // ------------------------------------------------------------ the worker
@@ -314,10 +282,10 @@ std::string ReliabilityJson(const learners::ValidationReport& report) {
 
 absl::StatusOr<TrainingResult> Train(const TrainingRequest& request, int out) {
   auto phase = [&](const std::string& text, double progress) {
-    Writer w;
-    w.Str(text);
-    w.F64(progress);
-    WriteAll(out, w.Frame(kPhase));
+    worker::Event e;
+    e.mutable_phase()->set_text(text);
+    e.mutable_phase()->set_progress(progress);
+    WriteAll(out, Frame(e));
   };
   // Fit progress, at most 20 times a second.
   auto last = SteadyClock::now() - std::chrono::seconds(1);
@@ -328,9 +296,9 @@ absl::StatusOr<TrainingResult> Train(const TrainingRequest& request, int out) {
     o.progress = [&, from, to](double f, std::string_view) {
       if (SteadyClock::now() - last < std::chrono::milliseconds(50)) return;
       last = SteadyClock::now();
-      Writer w;
-      w.F64(from + (to - from) * std::clamp(f, 0.0, 1.0));
-      WriteAll(out, w.Frame(kProgress));
+      worker::Event e;
+      e.set_progress(from + (to - from) * std::clamp(f, 0.0, 1.0));
+      WriteAll(out, Frame(e));
     };
     return o;
   };
@@ -542,36 +510,31 @@ absl::StatusOr<TrainingResult> TrainInWorker(const TrainingRequest& request,
         } else if (n > 0) {
           in.append(buf, static_cast<size_t>(n));
         }
-        char type = 0;
-        std::string payload;
-        while (status.ok() && !result && TakeMessage(&in, &type, &payload)) {
-          Reader r(payload);
-          std::string text;
-          double progress = 0;
-          uint64_t code = 0;
-          switch (type) {
-            case kPhase:
-              if (r.Str(&text) && r.F64(&progress) && events.phase) events.phase(text, progress);
+        worker::Event event;
+        while (status.ok() && !result) {
+          const Taken taken = TakeMessage(&in, &event);
+          if (taken == Taken::kNone) break;
+          if (taken == Taken::kMalformed) {
+            status = absl::InternalError("the training worker sent a malformed message");
+            break;
+          }
+          switch (event.event_case()) {
+            case worker::Event::kPhase:
+              if (events.phase) events.phase(event.phase().text(), event.phase().progress());
               break;
-            case kProgress:
-              if (r.F64(&progress) && events.progress) events.progress(progress);
+            case worker::Event::kProgress:
+              if (events.progress) events.progress(event.progress());
               break;
-            case kError:
-              if (r.U64(&code) && r.Str(&text)) {
-                status = absl::Status(static_cast<absl::StatusCode>(code), text);
-              } else {
-                status = absl::InternalError("the training worker sent a malformed error");
-              }
+            case worker::Event::kError:
+              status = StatusOf(event.error());
+              if (status.ok()) status = absl::InternalError("the training worker sent an OK error");
               break;
-            case kResult:
-              result.emplace();
-              if (!DecodeResult(payload, &*result)) {
-                result.reset();
-                status = absl::InternalError("the training worker sent a malformed result");
-              }
+            case worker::Event::kResult:
+              result = DecodeResult(*event.mutable_result());
               break;
-            default:
+            case worker::Event::EVENT_NOT_SET:
               status = absl::InternalError("the training worker sent a malformed message");
+              break;
           }
         }
       }
@@ -595,10 +558,22 @@ int TrainingWorkerMain(int in, int out) {
   ::prctl(PR_SET_PDEATHSIG, SIGKILL);
   if (::getppid() == 1) return 1;
 
+  auto fail = [&](const absl::Status& s) {
+    worker::Event e;
+    e.mutable_error()->set_code(static_cast<int>(s.code()));
+    e.mutable_error()->set_message(std::string(s.message()));
+    WriteAll(out, Frame(e));
+    return 1;
+  };
+  auto malformed = [&] {
+    return fail(absl::InternalError("the training worker received a malformed request"));
+  };
   std::string buffer;
-  char type = 0;
-  std::string payload;
-  while (!TakeMessage(&buffer, &type, &payload)) {
+  worker::Request message;
+  for (;;) {
+    const Taken taken = TakeMessage(&buffer, &message);
+    if (taken == Taken::kMalformed) return malformed();
+    if (taken == Taken::kMessage) break;
     char buf[65536];
     ssize_t n = ::read(in, buf, sizeof buf);
     if (n < 0 && errno == EINTR) continue;
@@ -606,16 +581,8 @@ int TrainingWorkerMain(int in, int out) {
     buffer.append(buf, static_cast<size_t>(n));
   }
   TrainingRequest request;
-  auto fail = [&](const absl::Status& s) {
-    Writer w;
-    w.U64(static_cast<uint64_t>(s.code()));
-    w.Str(std::string(s.message()));
-    WriteAll(out, w.Frame(kError));
-    return 1;
-  };
-  if (type != kRequest || !DecodeRequest(payload, &request)) {
-    return fail(absl::InternalError("the training worker received a malformed request"));
-  }
+  if (!DecodeRequest(message, &request)) return malformed();
+  message.Clear();
   // The session's scheduling group (Linux autogroup): with the scheduler's
   // group fairness, the fit's time is charged to this session, not to the
   // server's (where a low priority did not keep it from delaying serving
