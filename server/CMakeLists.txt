@@ -1,6 +1,6 @@
 # roar::server: the ROAR server in layers, each a library of its own whose
 # files include only its own layer and the layers below it (the test
-# server.layers holds them to it):
+# layers.walls_hold, scripts/check-layers, holds them to it):
 #   options   roar/server/options.h: the settings and their checks
 #   read      the read model and its queries (no PostgreSQL, no gRPC)
 #   db        everything that talks to PostgreSQL; the only one linking libpq(xx)

@@ -7,6 +7,7 @@
 
 #include "absl/strings/str_join.h"
 #include "roar/common/args.h"
+#include "roar/common/command.h"
 #include "roar/common/log.h"
 #include "roar/learners/learner.h"
 #include "roar/server/embedded_postgres.h"
@@ -118,8 +119,10 @@ int main(int argc, char** argv) {
   const std::string with = config_file.empty() ? "" : "with " + config_file + ": ";
   absl::StatusOr<roar::server::ServerConfig> config = roar::server::ResolveSettings(settings);
   if (!config.ok()) {
-    std::cerr << "roar-server: " << with << config.status().message() << "\n";
-    return roar::cli::kExitUsage;
+    return roar::cli::FailWith(
+        "roar-server",
+        absl::Status(config.status().code(), with + std::string(config.status().message())),
+        roar::cli::kExitUsage);
   }
   if (check_config) {
     std::cout << args.ConfigText();
@@ -136,8 +139,7 @@ int main(int argc, char** argv) {
   auto server = roar::server::Server::Start(config->options);
   if (!server.ok()) {
     roar::log::Error("server_start_failed").Kv("error", server.status().ToString());
-    std::cerr << "roar-server: " << server.status().message() << "\n";
-    return roar::cli::kExitFailure;
+    return roar::cli::FailWith("roar-server", server.status(), roar::cli::kExitFailure);
   }
   int sig = 0;
   sigwait(&stop_signals, &sig);

@@ -38,10 +38,6 @@ roar_test(server_auth_test SOURCES auth_test.cc
 roar_test(server_metrics_test SOURCES metrics_test.cc
           DEPENDS roar::server roar::client gRPC::grpc++)
 
-# The layers of server/ include only downwards (server/CMakeLists.txt).
-add_test(NAME server.layers
-         COMMAND ${CMAKE_COMMAND} -DSERVER_DIR=${PROJECT_SOURCE_DIR}/server
-                 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.cmake)
 roar_test(server_options_test SOURCES options_test.cc DEPENDS roar::server roar::learners)
 roar_test(server_store_test SOURCES store_test.cc
           DEPENDS roar::server PkgConfig::PQXX INCLUDES "${PROJECT_SOURCE_DIR}/server/src")
