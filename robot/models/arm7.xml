@@ -1,6 +1,6 @@
 <!-- A 7-DoF arm with KUKA LWR-like link lengths (shoulder 0.31 m, upper arm 0.40 m, forearm
      0.39 m, flange 0.078 m) and a two-finger parallel gripper. The world builder
-     (robot/src/exec/mujoco_world.cc) inserts the scene's objects at the marked comments and moves
+     (robot/exec/src/mujoco_world.cc) inserts the scene's objects at the marked comments and moves
      the base to the manipulator's scene pose. Timestep 2 ms; the controller runs every 5 steps. -->
 <mujoco model="roar-arm7">
   <compiler angle="degree" autolimits="true"/>
@@ -12,7 +12,7 @@
   </visual>
   <default>
     <!-- Arm and gripper: collide with objects (type 1) and fixed ones (type 4: the table, the
-         floor) but not with each other (type 2). See robot/src/exec/mujoco_world.cc. -->
+         floor) but not with each other (type 2). See robot/exec/src/mujoco_world.cc. -->
     <default class="arm">
       <geom contype="2" conaffinity="5" rgba="0.9 0.5 0.1 1" condim="3" friction="1 0.005 0.0001"/>
       <joint damping="40" armature="0.2" limited="true"/>
