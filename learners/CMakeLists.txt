@@ -12,6 +12,7 @@ add_library(roar_learners_archive STATIC
   src/homogeneity.cc
   src/kernels.cc
   src/learner.cc
+  src/lexicon.cc
   src/max_margin.cc
   src/metrics.cc
   src/tensor.cc

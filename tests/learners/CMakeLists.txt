@@ -5,7 +5,7 @@ set(ROAR_LEARNERS_TEST_DEFS
   ROAR_LEARN_BINARY="$<TARGET_FILE:roar-learn>")
 set(ROAR_LEARNERS_SRC "${PROJECT_SOURCE_DIR}/learners/src")
 
-foreach(name tensor metrics calibration csv fit_support kernels learner homogeneity max_margin datasets
+foreach(name tensor metrics calibration csv fit_support kernels learner lexicon homogeneity max_margin datasets
              evaluation roar_learn)
   roar_test(learners_${name}_test CORE SOURCES ${name}_test.cc
             DEPENDS roar::learners Eigen3::Eigen absl::strings
