@@ -12,6 +12,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "roar/learners/calibration.h"
+#include "roar/learners/lexicon.h"
 
 namespace roar::learners::internal {
 
@@ -388,6 +389,32 @@ void ParallelFor(int threads, size_t n, const std::function<void(size_t, size_t,
   for (size_t i = 0; i < t; ++i) {
     pool.emplace_back([&, i] { fn(n * i / t, n * (i + 1) / t, static_cast<int>(i)); });
   }
+}
+
+bool HasLexicalFeatures(const RelationTensor& tensor) {
+  const auto& names = tensor.features().names();
+  return std::any_of(names.begin(), names.end(),
+                     [](const std::string& n) { return IsLexicalFeature(n); });
+}
+
+bool HasOtherFeatures(const RelationTensor& tensor) {
+  const auto& names = tensor.features().names();
+  return std::any_of(names.begin(), names.end(),
+                     [](const std::string& n) { return !IsLexicalFeature(n); });
+}
+
+std::vector<Params> CrossWith(const std::vector<Params>& grid, const std::string& name,
+                              std::initializer_list<const char*> values) {
+  std::vector<Params> out;
+  out.reserve(grid.size() * values.size());
+  for (const Params& p : grid) {
+    for (const char* v : values) {
+      Params q = p;
+      q[name] = v;
+      out.push_back(std::move(q));
+    }
+  }
+  return out;
 }
 
 }  // namespace roar::learners::internal

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstring>
 #include <functional>
+#include <initializer_list>
 #include <span>
 #include <stop_token>
 #include <string>
@@ -69,6 +70,14 @@ RelationTensor Subset(const RelationTensor& tensor, const std::function<bool(siz
 
 // Fills the vocabulary and sorted known keys of a model's common part.
 Model::Common MakeCommon(const RelationTensor& tensor);
+
+// Whether the tensor has lexical features ("lex:...") / other features.
+bool HasLexicalFeatures(const RelationTensor& tensor);
+bool HasOtherFeatures(const RelationTensor& tensor);
+
+// Every parameter set of `grid` once with each of `values` for `name`.
+std::vector<Params> CrossWith(const std::vector<Params>& grid, const std::string& name,
+                              std::initializer_list<const char*> values);
 
 // Runs fn(begin, end) over [0, n) split into `threads` contiguous chunks.
 void ParallelFor(int threads, size_t n, const std::function<void(size_t, size_t, int)>& fn);

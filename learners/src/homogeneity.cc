@@ -23,6 +23,7 @@
 #include "fit_support.h"
 #include "roar/common/status.h"
 #include "roar/learners/learner.h"
+#include "roar/learners/lexicon.h"
 
 namespace roar::learners {
 namespace {
@@ -269,6 +270,7 @@ class GramOp {
 struct HaSettings {
   int dims = 16;
   double absent_weight = 0.2, feature_weight = 1.0, principal = 1.0, neighbour_weight = 3.0;
+  double lexicon_weight = 1.0;
   std::string calibration, solver;
   Params used;  // the parameters as used, defaults filled in
 };
@@ -279,6 +281,7 @@ absl::StatusOr<HaSettings> ReadSettings(const Params& params) {
   s.dims = pr.Int("dims", 16, 1, 1000);
   s.absent_weight = pr.Double("absent_weight", 0.2, 0.0, 1.0);
   s.feature_weight = pr.Double("feature_weight", 1.0, 0.0, 1e6);
+  s.lexicon_weight = pr.Double("lexicon_weight", 1.0, 0.0, 1e6);
   s.principal = pr.Double("principal", 1.0, 0.0, 4.0);
   s.neighbour_weight = pr.Double("neighbour_weight", 3.0, 0.0, 1e6);
   s.calibration = pr.Choice("calibration", "holdout", {"holdout", "train"});
@@ -301,6 +304,8 @@ class HomogeneityLearner final : public Learner {
             {"dims", "number of dimensions of the object space; default 16"},
             {"absent_weight", "weight of unobserved cells (closed world); default 0.2"},
             {"feature_weight", "weight of each object-feature variable; default 1"},
+            {"lexicon_weight",
+             "weight of each lexical variable (lex:..., held by the object or not); default 1"},
             {"principal", "dimension scaling σ^p: 1 principal coordinates, 0 standard; default 1"},
             {"neighbour_weight", "graphs: weight of the related-to-entity variables; default 3"}};
   }
@@ -310,8 +315,20 @@ class HomogeneityLearner final : public Learner {
   }
 
   std::vector<Params> ParamGrid(const RelationTensor& tensor) const override {
+    // With lexical features, each shape also with the lexical variables off
+    // and at two weights: the data decide whether the lexicon helps.
+    if (internal::HasLexicalFeatures(tensor)) {
+      if (tensor.kind() == TensorKind::kGraph) {
+        return internal::CrossWith(ShapeGrid(tensor), "lexicon_weight", {"0", "1"});
+      }
+      return internal::CrossWith(ShapeGrid(tensor), "lexicon_weight", {"0", "1", "3"});
+    }
+    return ShapeGrid(tensor);
+  }
+
+  static std::vector<Params> ShapeGrid(const RelationTensor& tensor) {
     std::vector<Params> grid;
-    const bool features = !tensor.features().names().empty();
+    const bool features = internal::HasOtherFeatures(tensor);
     if (tensor.kind() == TensorKind::kGraph) {
       for (const char* dims : {"32", "64", "100"}) {
         for (const char* nb : {"3", "5"}) {
@@ -338,6 +355,7 @@ class HomogeneityLearner final : public Learner {
     const int dims = settings.dims;
     const double w = settings.absent_weight;
     const double feature_weight = settings.feature_weight;
+    const double lexicon_weight = settings.lexicon_weight;
     const double principal = settings.principal;
     const double neighbour_weight = settings.neighbour_weight;
     const std::string& calibration = settings.calibration;
@@ -367,8 +385,13 @@ class HomogeneityLearner final : public Learner {
         activate(layout.size() + c.key.role);
       }
     }
-    // Feature variables: above / not above the feature's median.
-    const int32_t nf = feature_weight > 0 ? tensor.features().size() : 0;
+    // Feature variables: above / not above the feature's median; a lexical
+    // feature (a hypernym, part or lexicographer file) is held or not.
+    const int32_t nf = feature_weight > 0 || lexicon_weight > 0 ? tensor.features().size() : 0;
+    std::vector<bool> lexical(static_cast<size_t>(nf), false);
+    for (int32_t f = 0; f < nf; ++f) {
+      lexical[static_cast<size_t>(f)] = IsLexicalFeature(tensor.features().Name(f));
+    }
     std::vector<std::vector<double>> values(static_cast<size_t>(nf));
     for (int32_t o = 0; o < n; ++o) {
       for (auto [f, v] : tensor.FeaturesOf(o)) {
@@ -428,6 +451,13 @@ class HomogeneityLearner final : public Learner {
     for (int32_t o = 0; o < n; ++o) {
       for (auto [f, v] : tensor.FeaturesOf(o)) {
         if (f >= nf) continue;
+        if (lexical[static_cast<size_t>(f)]) {
+          if (lexicon_weight > 0) {
+            entries.push_back({o, static_cast<int32_t>(2 * nvars + 2 * f), lexicon_weight * v});
+          }
+          continue;
+        }
+        if (feature_weight <= 0) continue;
         const int64_t col = 2 * nvars + 2 * f + (v > median[static_cast<size_t>(f)] ? 0 : 1);
         entries.push_back({o, static_cast<int32_t>(col), feature_weight});
       }

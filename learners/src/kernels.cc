@@ -9,6 +9,8 @@
 #include <random>
 #include <vector>
 
+#include "roar/learners/lexicon.h"
+
 namespace roar::learners::internal {
 namespace {
 
@@ -106,9 +108,15 @@ SparseRows Profiles(const RelationTensor& tensor, std::span<const Cell> cells, M
         }
       }
     }
-    if (!tensor.features().names().empty() && options.feature_weight > 0) {
+    const int64_t nf = tensor.features().size();
+    std::vector<bool> lexical(static_cast<size_t>(nf), false);
+    bool any_lexical = false, any_other = false;
+    for (int32_t f = 0; f < nf; ++f) {
+      lexical[static_cast<size_t>(f)] = IsLexicalFeature(tensor.features().Name(f));
+      (lexical[static_cast<size_t>(f)] ? any_lexical : any_other) = true;
+    }
+    if (any_other && options.feature_weight > 0) {
       // Standardise every feature over the objects that have it.
-      const int64_t nf = tensor.features().size();
       std::vector<double> sum(static_cast<size_t>(nf), 0), sq(static_cast<size_t>(nf), 0),
           count(static_cast<size_t>(nf), 0);
       for (int32_t o = 0; o < no; ++o) {
@@ -122,9 +130,18 @@ SparseRows Profiles(const RelationTensor& tensor, std::span<const Cell> cells, M
       for (int32_t o = 0; o < no; ++o) {
         for (auto [f, v] : tensor.FeaturesOf(o)) {
           const auto fi = static_cast<size_t>(f);
+          if (lexical[fi]) continue;
           const double mean = sum[fi] / count[fi];
           const double sd = std::sqrt(std::max(sq[fi] / count[fi] - mean * mean, 0.0));
           if (sd > 1e-12) feat.entries.emplace_back(o, f, (v - mean) / sd);
+        }
+      }
+    }
+    if (any_lexical && options.lexicon_weight > 0) {
+      Block& lex = block(nf, options.lexicon_weight);
+      for (int32_t o = 0; o < no; ++o) {
+        for (auto [f, v] : tensor.FeaturesOf(o)) {
+          if (lexical[static_cast<size_t>(f)]) lex.entries.emplace_back(o, f, v);
         }
       }
     }

@@ -28,6 +28,9 @@ struct KernelOptions {
   // relative to the pair block.
   double marginal_weight = 1.0;
   double feature_weight = 1.0;
+  // Weight of the lexical block (features named "lex:...", from the
+  // lexicon): kept as they are (a hypernym held or not), not standardised.
+  double lexicon_weight = 1.0;
   // Graphs: weight of the neighbourhood block (the entity itself and every
   // entity it is related to), which makes an entity similar to its
   // neighbours so that relations compose (object → material → affordance).

@@ -375,42 +375,70 @@ std::vector<LexicalFeature> Lexicon::Features(SenseId sense) const {
   return out;
 }
 
-namespace {
 
-// How well a sense fits the known objects: the mean of its three best
-// similarities to the context senses.
-double ContextFit(const Lexicon& lexicon, SenseId sense, std::span<const SenseId> context) {
-  std::vector<double> sims;
-  sims.reserve(context.size());
-  for (SenseId c : context) sims.push_back(lexicon.Similarity(sense, c));
-  const size_t k = std::min<size_t>(3, sims.size());
-  std::partial_sort(sims.begin(), sims.begin() + static_cast<std::ptrdiff_t>(k), sims.end(),
-                    std::greater<>());
-  double sum = 0.0;
-  for (size_t i = 0; i < k; ++i) sum += sims[i];
-  return k == 0 ? 0.0 : sum / static_cast<double>(k);
+std::vector<std::pair<std::string, std::string>> Lexicon::Variants(std::string_view name) const {
+  std::vector<std::pair<std::string, std::string>> out;
+  std::string base(name);
+  if (const size_t dot = base.rfind('.');
+      dot != std::string::npos && dot > 0 && base.size() - dot <= 3) {
+    base.resize(dot);
+    out.emplace_back(base, "it without its type tag");
+  }
+  // Case changes become word breaks: "CoffeeMachine" → "coffee_machine".
+  std::string split;
+  for (size_t i = 0; i < base.size(); ++i) {
+    const auto c = static_cast<unsigned char>(base[i]);
+    if (i > 0 && std::isupper(c) && std::islower(static_cast<unsigned char>(base[i - 1]))) {
+      split += '_';
+    }
+    split += base[i];
+  }
+  const std::string n = Normalise(split);
+  if (n != Normalise(base)) out.emplace_back(n, "its words");
+  if (n.find('_') == std::string::npos) {
+    // One run of letters: the split into a compound WordNet holds, the
+    // longest first part first (both parts at least 3 letters).
+    for (size_t i = n.size() >= 3 ? n.size() - 3 : 0; i >= 3; --i) {
+      std::string compound = n.substr(0, i) + "_" + n.substr(i);
+      if (data_->index.count(compound) != 0) {
+        out.emplace_back(std::move(compound), "the compound");
+        break;
+      }
+    }
+    // Else two words run together ("spraybottle"): the head word, the
+    // longest last part that is a noun after a first part that is one too.
+    for (size_t i = 2; i + 3 <= n.size(); ++i) {
+      if (data_->index.count(n.substr(0, i)) != 0 && data_->index.count(n.substr(i)) != 0) {
+        out.emplace_back(n.substr(i), "its head word");
+        break;
+      }
+    }
+  }
+  if (const size_t last = n.rfind('_'); last != std::string::npos) {
+    out.emplace_back(n.substr(last + 1), "its head word");
+  }
+  return out;
 }
-
-}  // namespace
 
 LexicalEntry Lexicon::Lookup(std::string_view name, std::string_view category,
                              std::span<const SenseId> context) const {
   LexicalEntry entry;
   entry.name = std::string(name);
   entry.category = std::string(category);
-  std::vector<SenseId> senses = Senses(name);
   std::string word = entry.name;
   std::string why;
+  std::vector<SenseId> senses = Senses(name);
   if (senses.empty()) {
-    // A compound WordNet lacks ("tennis racket") is a kind of its head word.
-    const std::string n = Normalise(name);
-    const size_t last = n.rfind('_');
-    if (last != std::string::npos) {
-      senses = Senses(n.substr(last + 1));
+    // Forms of the name WordNet may know, in order: without a type tag
+    // ("egg.o"), split at case changes ("CoffeeMachine"), split into a
+    // compound WordNet holds ("remotecontrol" → remote_control), and the
+    // head word of a compound it lacks ("tennis racket" → racket).
+    for (const auto& [form, how] : Variants(name)) {
+      senses = Senses(form);
       if (!senses.empty()) {
-        word = n.substr(last + 1);
-        why = absl::StrCat("WordNet does not know '", entry.name, "'; took its head word '", word,
-                           "'");
+        word = form;
+        why = absl::StrCat("WordNet does not know '", entry.name, "'; took ", how, " '", form, "'");
+        break;
       }
     }
   }
@@ -433,15 +461,20 @@ LexicalEntry Lexicon::Lookup(std::string_view name, std::string_view category,
   SenseId chosen = senses.front();
   std::string how = senses.size() == 1 ? "its only sense" : "the most frequent of its senses";
   if (senses.size() > 1 && !context.empty()) {
-    double best = -1.0;
+    // The most frequent sense of a kind (lexicographer file) the known
+    // objects are of: a pumpkin among foods is the food, among plants the
+    // plant. Nearest-neighbour similarity is no guide here: one known
+    // person makes every chair a chairman.
+    std::set<int> kinds;
+    for (SenseId c : context) kinds.insert(data_->synsets.at(static_cast<size_t>(c)).lexfile);
     for (SenseId s : senses) {
-      const double fit = ContextFit(*this, s, context);
-      if (fit > best + 1e-9) {
-        best = fit;
+      if (kinds.count(data_->synsets[static_cast<size_t>(s)].lexfile) != 0) {
         chosen = s;
+        how = absl::StrFormat("the most frequent of its %d senses of a kind the known objects are",
+                              senses.size());
+        break;
       }
     }
-    how = absl::StrFormat("the sense of %d most like the known objects", senses.size());
   }
   entry.sense = chosen;
   entry.sense_name = SenseName(chosen);

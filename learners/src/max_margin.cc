@@ -182,6 +182,7 @@ absl::StatusOr<MmrSettings> ReadSettings(const Params& params, TensorKind kind) 
   cfg.kernel.power = pr.Int("power", 2, 1, 8);
   cfg.kernel.marginal_weight = pr.Double("marginal_weight", 1.0, 0.0, 1e6);
   cfg.kernel.feature_weight = pr.Double("feature_weight", 1.0, 0.0, 1e6);
+  cfg.kernel.lexicon_weight = pr.Double("lexicon_weight", 1.0, 0.0, 1e6);
   cfg.kernel.other_side = pr.Double("other_side", 1.0, 0.0, 1e6);
   cfg.kernel.neighbour_weight = pr.Double("neighbour_weight", 3.0, 0.0, 1e6);
   cfg.absent_weight = pr.Double("absent_weight", 0.1, 0.0, 1.0);
@@ -224,6 +225,7 @@ class MaxMarginLearner final : public Learner {
         {"power", "element-wise power of the profile cosine; default 2"},
         {"marginal_weight", "weight of marginal counts in profiles; default 1"},
         {"feature_weight", "weight of object features in profiles; default 1"},
+        {"lexicon_weight", "weight of lexical object features (lex:...) in profiles; default 1"},
         {"absent_weight", "weight of unobserved cells (closed world); default 0.1"},
         {"lambda", "ridge strength (squared loss); default 0.1"},
         {"C", "box bound of the dual (hinge); default 1"},
@@ -237,8 +239,17 @@ class MaxMarginLearner final : public Learner {
   }
 
   std::vector<Params> ParamGrid(const RelationTensor& tensor) const override {
+    // With lexical features, each kernel shape also with the lexical block
+    // off, light and strong: the data decide whether the lexicon helps.
+    if (internal::HasLexicalFeatures(tensor)) {
+      return internal::CrossWith(ShapeGrid(tensor), "lexicon_weight", {"0", "3", "10"});
+    }
+    return ShapeGrid(tensor);
+  }
+
+  static std::vector<Params> ShapeGrid(const RelationTensor& tensor) {
     std::vector<Params> grid;
-    const bool features = !tensor.features().names().empty();
+    const bool features = internal::HasOtherFeatures(tensor);
     // The hinge loss of eq. 1 and its squared-loss variant, each with a few
     // kernel shapes: in graphs how alike the head and tail kernels are and
     // how much the relation kernel leans on identity; elsewhere the

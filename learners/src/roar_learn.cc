@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "roar/common/args.h"
 #include "roar/common/command.h"
@@ -24,6 +25,7 @@
 #include "roar/learners/datasets.h"
 #include "roar/learners/evaluation.h"
 #include "roar/learners/learner.h"
+#include "roar/learners/lexicon.h"
 
 namespace {
 
@@ -49,6 +51,7 @@ int Fail(const absl::Status& status) {
 struct Common {
   std::string train, valid, features, learner = "best";
   std::string final_fit = "train+valid";
+  std::string lexicon = "off", lexicon_dir;
   std::vector<std::string> params;
   int threads = 1;
   int64_t seed = 1;
@@ -65,6 +68,11 @@ void AddCommon(roar::cli::ArgParser& p, Common& c) {
       .Option("final-fit", &c.final_fit, "DATA",
               "what the chosen model is fitted on: train+valid (default: the validation "
               "labels are training data once they have chosen the parameters) or train")
+      .Option("lexicon", &c.lexicon, "wordnet|off",
+              "add lexical object features from WordNet (hypernyms, parts, lexicographer "
+              "file; the learners weigh them by validation); default off")
+      .Option("lexicon-dir", &c.lexicon_dir, "DIR",
+              "the WordNet database files (default $ROAR_WORDNET_DIR or /usr/share/wordnet)")
       .Option("threads", &c.threads, "N", "worker threads")
       .Option("seed", &c.seed, "N", "seed of every random choice")
       .Flag("quiet", &c.quiet, "no progress lines on stderr");
@@ -132,6 +140,29 @@ struct Fitted {
 
 // The tensor the chosen models are fitted on: train, plus the validation
 // cells unless --final-fit train.
+// With --lexicon wordnet, the lexical features of every object of the
+// tensor (names WordNet does not know are listed on stderr).
+absl::Status ApplyLexicon(const Common& c, roar::learners::RelationTensor* tensor) {
+  if (c.lexicon == "off") return absl::OkStatus();
+  if (c.lexicon != "wordnet") {
+    return absl::InvalidArgumentError("--lexicon: expected wordnet or off, got '" + c.lexicon +
+                                      "'");
+  }
+  const std::string dir =
+      c.lexicon_dir.empty() ? roar::learners::Lexicon::DefaultDir() : c.lexicon_dir;
+  ROAR_ASSIGN_OR_RETURN(auto lexicon, roar::learners::Lexicon::Open(dir));
+  ROAR_ASSIGN_OR_RETURN(auto report, roar::learners::AddLexicalFeatures(*lexicon, tensor));
+  if (!c.quiet) {
+    std::cerr << "lexicon: " << report.entries.size() - report.unknown.size() << " of "
+              << report.entries.size() << " objects found in WordNet";
+    if (!report.unknown.empty()) {
+      std::cerr << "; unknown: " << absl::StrJoin(report.unknown, ", ");
+    }
+    std::cerr << "\n";
+  }
+  return absl::OkStatus();
+}
+
 absl::StatusOr<roar::learners::RelationTensor> FinalTensor(
     const Common& c, const roar::learners::RelationTensor& train,
     const std::vector<NamedCell>& valid) {
@@ -298,6 +329,7 @@ int CmdEval(std::span<const std::string> args) {
   auto tensor =
       roar::learners::BuildTensor(loaded->train.kind, loaded->train.cells, loaded->features, extra);
   if (!tensor.ok()) return Fail(tensor.status());
+  if (absl::Status s = ApplyLexicon(c, &*tensor); !s.ok()) return Fail(s);
   // Novel test objects (none of their cells in train): cross-validate by object.
   std::set<std::string> train_objects;
   for (const auto& cell : loaded->train.cells) train_objects.insert(cell.object);
@@ -469,6 +501,7 @@ int CmdFit(std::span<const std::string> args) {
   auto tensor = roar::learners::BuildTensor(loaded->train.kind, loaded->train.cells,
                                             loaded->features, loaded->valid.cells);
   if (!tensor.ok()) return Fail(tensor.status());
+  if (absl::Status s = ApplyLexicon(c, &*tensor); !s.ok()) return Fail(s);
   auto final_tensor = FinalTensor(c, *tensor, loaded->valid.cells);
   if (!final_tensor.ok()) return Fail(final_tensor.status());
   auto fitted =

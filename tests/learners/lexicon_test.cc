@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <fstream>
 
+#include "roar/learners/learner.h"
 #include "roar_testing_core.h"
 
 namespace roar::learners {
@@ -68,7 +69,7 @@ TEST(Lexicon, ChoosesTheSenseByTheKnownObjects) {
   EXPECT_EQ(pumpkin.sense_name, "pumpkin.n.02");
   EXPECT_EQ(pumpkin.lexfile, "noun.food");
   EXPECT_TRUE(Reaches(pumpkin, "vegetable.n.01")) << pumpkin.note;
-  EXPECT_NE(pumpkin.note.find("most like the known objects"), std::string::npos) << pumpkin.note;
+  EXPECT_NE(pumpkin.note.find("of a kind the known objects are"), std::string::npos) << pumpkin.note;
 }
 
 TEST(Lexicon, MatchesCompoundsPluralsAndCase) {
@@ -83,6 +84,13 @@ TEST(Lexicon, MatchesCompoundsPluralsAndCase) {
   EXPECT_TRUE(board.sense < 0 || board.note.find("head word") != std::string::npos);
   const LexicalEntry racket = WordNet().Lookup("squash_racket");
   EXPECT_GE(racket.sense, 0);
+  // Names as data sets write them: type tags, CamelCase, words run together.
+  EXPECT_EQ(WordNet().Lookup("egg.o").sense_name, "egg.n.01");
+  EXPECT_EQ(WordNet().Lookup("CoffeeMaker").sense_name, "coffee_maker.n.01");
+  EXPECT_EQ(WordNet().Lookup("remotecontrol").sense_name, "remote_control.n.01");
+  const LexicalEntry spray = WordNet().Lookup("spraybottle.o");
+  EXPECT_EQ(spray.sense_name, "bottle.n.01") << spray.note;
+  EXPECT_NE(spray.note.find("head word 'bottle'"), std::string::npos) << spray.note;
 }
 
 TEST(Lexicon, AnUnknownWordIsReportedNotAnError) {
@@ -167,6 +175,48 @@ TEST(Lexicon, AddsFeaturesToATensorWithSensesChosenByEvidence) {
   EXPECT_TRUE(scaled);
   EXPECT_EQ(report->entries[static_cast<size_t>(pumpkin)].sense_name, "pumpkin.n.02");
   EXPECT_FALSE(AddLexicalFeatures(WordNet(), &tensor, {}, 0.0).ok());
+}
+
+// Both learners place an object they have no cell of by its lexical
+// features: a pumpkin is cut like the vegetables, a hatchet cuts like the
+// tools — and without the lexicon they cannot tell.
+class LexicalLearners : public ::testing::TestWithParam<const char*> {};
+INSTANTIATE_TEST_SUITE_P(Both, LexicalLearners, ::testing::Values("ha", "mmr"));
+
+TEST_P(LexicalLearners, PlaceANeverObservedObjectNextToWhatItResembles) {
+  RelationTensor t;
+  for (const char* veg : {"cucumber", "carrot", "zucchini", "potato", "onion"}) {
+    ROAR_ASSERT_OK(t.Add(veg, "cut", "null"));
+    ROAR_ASSERT_OK(t.Add(veg, "peel", "null"));
+  }
+  for (const char* tool : {"knife", "cleaver", "saw", "axe", "scissors"}) {
+    ROAR_ASSERT_OK(t.Add(tool, "cut", "with"));
+    ROAR_ASSERT_OK(t.Add(tool, "hold", "null"));
+  }
+  t.AddObject("pumpkin");
+  t.AddObject("hatchet");
+  auto report = AddLexicalFeatures(WordNet(), &t);
+  ROAR_ASSERT_OK(report);
+  ASSERT_TRUE(report->unknown.empty());
+  // (score as the thing cut, score as the cutter) of `object`.
+  const auto scores = [&](const char* weight, const char* object) {
+    FitOptions options;
+    options.params = {{"lexicon_weight", weight}};
+    if (std::string(GetParam()) == "ha") options.params["dims"] = "2";
+    auto model = MakeLearner(GetParam()).value()->Fit(t, options);
+    EXPECT_TRUE(model.ok()) << model.status();
+    if (!model.ok()) return std::pair(0.0, 0.0);
+    auto as_object = (*model)->Predict(object, "cut", "null");
+    auto as_tool = (*model)->Predict(object, "cut", "with");
+    EXPECT_TRUE(as_object.ok() && as_tool.ok());
+    return std::pair(as_object->score, as_tool->score);
+  };
+  const auto [pumpkin_cut, pumpkin_cutter] = scores("3", "pumpkin");
+  const auto [hatchet_cut, hatchet_cutter] = scores("3", "hatchet");
+  EXPECT_GT(pumpkin_cut, hatchet_cut + 0.1) << "the pumpkin is cut";
+  EXPECT_GT(hatchet_cutter, pumpkin_cutter + 0.03) << "the hatchet cuts";
+  // Without the lexicon both are nothing but unknown objects.
+  EXPECT_NEAR(scores("0", "pumpkin").first, scores("0", "hatchet").first, 1e-9);
 }
 
 TEST(Lexicon, MissingOrBrokenFilesAreClearErrors) {

@@ -67,6 +67,29 @@ TEST(RoarLearn, FitsSavesAndPredictsEveryRequestedCell) {
   EXPECT_NE(bad.err.find("unknown object 'mango'"), std::string::npos) << bad.err;
 }
 
+TEST(RoarLearn, FitsWithTheLexiconAndNamesWhatItCannotUse) {
+  ::roar::testing::TempDir dir;
+  const std::string model = (dir.path() / "salad.model").string();
+  // The salad table with the lexicon: WordNet knows its objects, and the fit
+  // says how many it found.
+  auto fit = RunCommand({ROAR_LEARN_BINARY, "fit", "--train", testing::Table2Csv(), "--learner",
+                         "ha", "--lexicon", "wordnet", "--out", model});
+  ASSERT_EQ(fit.exit_code, 0) << fit.err;
+  EXPECT_NE(fit.err.find("objects found in WordNet"), std::string::npos) << fit.err;
+
+  auto bad = RunCommand({ROAR_LEARN_BINARY, "fit", "--train", testing::Table2Csv(), "--lexicon",
+                         "conceptnet", "--out", model});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--lexicon: expected wordnet or off, got 'conceptnet'"),
+            std::string::npos)
+      << bad.err;
+  auto missing = RunCommand({ROAR_LEARN_BINARY, "fit", "--train", testing::Table2Csv(),
+                             "--lexicon", "wordnet", "--lexicon-dir", dir.path().string(),
+                             "--out", model});
+  EXPECT_EQ(missing.exit_code, 3);
+  EXPECT_NE(missing.err.find("wordnet-base"), std::string::npos) << missing.err;
+}
+
 TEST(RoarLearn, EvaluatesAGraphAsJsonNextToItsBaseline) {
   const std::string dir = testing::DataDir("robocse-thor-u");
   auto r = RunCommand({ROAR_LEARN_BINARY, "eval", "--train", dir + "/train.csv", "--valid",

@@ -14,6 +14,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -73,9 +74,11 @@ class Lexicon {
   // suffix rules ("knives" → "knife", "tomatoes" → "tomato").
   std::vector<SenseId> Senses(std::string_view word) const;
 
-  // The sense of `name` (else of `category`), chosen among several by their
-  // similarity to `context` — the senses of the objects already known — and
-  // otherwise the most frequent. Never an error: an unknown name and category
+  // The sense of `name` (else of a form of it: without a type tag such as
+  // ".o", split at case changes, split into a compound WordNet holds, or its
+  // head word; else of `category`). Of several senses, the most frequent one
+  // of a kind (lexicographer file) that a sense in `context` — the objects
+  // already known — is of; else the most frequent. Never an error: an unknown name and category
   // give an entry with sense -1 and a note saying so.
   LexicalEntry Lookup(std::string_view name, std::string_view category = {},
                       std::span<const SenseId> context = {}) const;
@@ -110,6 +113,9 @@ class Lexicon {
   Lexicon& operator=(const Lexicon&) = delete;
 
  private:
+  // Other forms of a name WordNet does not know, each with how it was made.
+  std::vector<std::pair<std::string, std::string>> Variants(std::string_view name) const;
+
   std::unique_ptr<Data> data_;
 };
 
@@ -126,8 +132,8 @@ struct LexiconReport {
 // Looks every object of `tensor` up (with its category from `categories`, if
 // any) and sets its lexical features, scaled by `scale`, as tensor features.
 // Senses are chosen in two passes: first each object's most frequent sense;
-// then, for words with several senses, the one most like the first senses of
-// the objects that have known cells.
+// then, for words with several senses, by the kinds of the first senses of
+// the objects that have known cells (Lookup's rule).
 absl::StatusOr<LexiconReport> AddLexicalFeatures(
     const Lexicon& lexicon, RelationTensor* tensor,
     const std::map<std::string, std::string>& categories = {}, double scale = 1.0);
