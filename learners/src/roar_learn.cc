@@ -1,5 +1,6 @@
 // roar-learn: fits, evaluates and applies ROAR's learners on relation CSVs,
 // so that anyone can check the published comparisons with their own tools.
+#include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -9,6 +10,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <random>
 #include <set>
 #include <sstream>
 #include <string>
@@ -17,6 +19,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
+#include "fit_support.h"
 #include "roar/common/args.h"
 #include "roar/common/command.h"
 #include "roar/common/reliability_plot.h"
@@ -138,8 +141,6 @@ struct Fitted {
   std::unique_ptr<roar::learners::Model> model;
 };
 
-// The tensor the chosen models are fitted on: train, plus the validation
-// cells unless --final-fit train.
 // With --lexicon wordnet, the lexical features of every object of the
 // tensor (names WordNet does not know are listed on stderr).
 absl::Status ApplyLexicon(const Common& c, roar::learners::RelationTensor* tensor) {
@@ -163,6 +164,8 @@ absl::Status ApplyLexicon(const Common& c, roar::learners::RelationTensor* tenso
   return absl::OkStatus();
 }
 
+// The tensor the chosen models are fitted on: train, plus the validation
+// cells unless --final-fit train.
 absl::StatusOr<roar::learners::RelationTensor> FinalTensor(
     const Common& c, const roar::learners::RelationTensor& train,
     const std::vector<NamedCell>& valid) {
@@ -572,6 +575,178 @@ int CmdPredict(std::span<const std::string> args) {
   return roar::cli::kExitOk;
 }
 
+// One held-out object's result.
+struct HeldOutObject {
+  std::string name;
+  size_t positives = 0, candidates = 0;
+  double auc_with = NAN, auc_without = NAN;
+};
+
+int CmdHoldout(std::span<const std::string> args) {
+  Common c;
+  c.learner = "mmr";
+  c.lexicon = "wordnet";
+  int64_t max_objects = 0, min_positives = 2;
+  bool json = false;
+  roar::cli::ArgParser p(
+      "roar-learn holdout", "--train F [--features F] [--learner ha|mmr] [--objects N] [--json]",
+      "Leave objects out: for each object, every cell of it is removed, the learner is fitted on "
+      "the rest (its name and features stay), and every candidate cell of the object is scored "
+      "- each (action, role) column, or in a graph each (relation, tail) - its known holding "
+      "cells against the rest. Reports each object's ROC AUC with the lexicon and without it "
+      "(lexicon_weight=0: the object is known by nothing, so the columns' base rates rank "
+      "it), and the mean over objects with its bootstrap interval. Parameters are the learner's "
+      "defaults and --param (no search per object).");
+  AddCommon(p, c);
+  p.Option("objects", &max_objects, "N",
+           "at most N objects, a seeded sample (default 0: every object)")
+      .Option("min-positives", &min_positives, "K",
+              "only objects with at least K holding cells (default 2)")
+      .Flag("json", &json, "print JSON instead of a table");
+  if (auto done = p.ParseOrExit(args, kProgram)) return *done;
+  if (c.learner == "best") {
+    return Fail(absl::InvalidArgumentError("--learner: holdout takes ha or mmr, not best"));
+  }
+  if (max_objects < 0 || min_positives < 1) {
+    return Fail(absl::InvalidArgumentError("--objects must be >= 0 and --min-positives >= 1"));
+  }
+  auto loaded = Load(c);
+  if (!loaded.ok()) return Fail(loaded.status());
+  auto tensor = roar::learners::BuildTensor(loaded->train.kind, loaded->train.cells,
+                                            loaded->features, loaded->valid.cells);
+  if (!tensor.ok()) return Fail(tensor.status());
+  if (c.lexicon == "off") {
+    return Fail(absl::InvalidArgumentError("--lexicon: holdout compares with and without it; "
+                                           "give wordnet"));
+  }
+  if (absl::Status s = ApplyLexicon(c, &*tensor); !s.ok()) return Fail(s);
+  auto learner = roar::learners::MakeLearner(c.learner);
+  if (!learner.ok()) return Fail(learner.status());
+  auto fixed = ParseParams(c.params);
+  if (!fixed.ok()) return Fail(fixed.status());
+  if (!fixed->contains("lexicon_weight")) (*fixed)["lexicon_weight"] = "3";
+  if (absl::Status s = (*learner)->CheckParams(*fixed); !s.ok()) return Fail(s);
+
+  // The candidate columns: every (action, role) with a known cell.
+  std::set<std::pair<int32_t, int32_t>> columns;
+  std::vector<std::vector<size_t>> cells_of(static_cast<size_t>(tensor->objects().size()));
+  for (size_t i = 0; i < tensor->cells().size(); ++i) {
+    const auto& cell = tensor->cells()[i];
+    columns.emplace(cell.key.action, cell.key.role);
+    cells_of[static_cast<size_t>(cell.key.object)].push_back(i);
+  }
+  std::vector<int32_t> objects;
+  for (int32_t o = 0; o < tensor->objects().size(); ++o) {
+    size_t positives = 0;
+    for (size_t i : cells_of[static_cast<size_t>(o)]) positives += tensor->cells()[i].score >= 0.5;
+    if (static_cast<int64_t>(positives) >= min_positives) objects.push_back(o);
+  }
+  if (max_objects > 0 && static_cast<int64_t>(objects.size()) > max_objects) {
+    std::mt19937_64 rng(static_cast<uint64_t>(c.seed));
+    std::shuffle(objects.begin(), objects.end(), rng);
+    objects.resize(static_cast<size_t>(max_objects));
+    std::sort(objects.begin(), objects.end());
+  }
+  if (objects.empty()) {
+    return Fail(absl::InvalidArgumentError(
+        absl::StrCat("no object has ", min_positives, " holding cells to hold out")));
+  }
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<HeldOutObject> results;
+  for (size_t n = 0; n < objects.size(); ++n) {
+    const int32_t o = objects[n];
+    HeldOutObject r;
+    r.name = tensor->objects().Name(o);
+    if (!c.quiet) {
+      std::cerr << "progress " << std::fixed << std::setprecision(2)
+                << static_cast<double>(n) / static_cast<double>(objects.size()) << " " << r.name
+                << "\n";
+    }
+    const auto rest = roar::learners::internal::Subset(
+        *tensor, [&](size_t i) { return tensor->cells()[i].key.object != o; });
+    std::vector<CellKey> keys;
+    std::vector<double> labels;
+    for (const auto& [action, role] : columns) {
+      const CellKey key{o, action, role};
+      const auto* known = tensor->Find(key);
+      keys.push_back(key);
+      labels.push_back(known != nullptr && known->score >= 0.5 ? 1.0 : 0.0);
+      r.positives += labels.back() > 0;
+    }
+    r.candidates = keys.size();
+    for (const char* weight : {"with", "without"}) {
+      roar::learners::FitOptions options;
+      options.threads = c.threads;
+      options.seed = static_cast<uint64_t>(c.seed);
+      options.params = *fixed;
+      if (std::string_view(weight) == "without") options.params["lexicon_weight"] = "0";
+      // Only the ranking matters: no held-out score mapping.
+      options.params.emplace("calibration", "train");
+      auto model = (*learner)->Fit(rest, options);
+      if (!model.ok()) {
+        return Fail(absl::Status(model.status().code(),
+                                 absl::StrCat("holding out ", r.name, ": ",
+                                              model.status().message())));
+      }
+      std::vector<double> decisions(keys.size());
+      (*model)->Decide(keys, decisions);
+      const double auc = roar::learners::RocAuc(labels, decisions);
+      (std::string_view(weight) == "with" ? r.auc_with : r.auc_without) = auc;
+    }
+    results.push_back(std::move(r));
+  }
+  // Means over the objects with both classes, with bootstrap intervals.
+  std::vector<const HeldOutObject*> scored;
+  for (const auto& r : results) {
+    if (!std::isnan(r.auc_with) && !std::isnan(r.auc_without)) scored.push_back(&r);
+  }
+  const auto mean_of = [&](bool with) {
+    return roar::learners::Bootstrap(scored.size(), [&](std::span<const size_t> idx) {
+      double sum = 0;
+      for (size_t i : idx) sum += with ? scored[i]->auc_with : scored[i]->auc_without;
+      return idx.empty() ? NAN : sum / static_cast<double>(idx.size());
+    });
+  };
+  const roar::learners::Interval with = mean_of(true), without = mean_of(false);
+  size_t better = 0;
+  for (const auto* r : scored) better += r->auc_with > r->auc_without;
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (json) {
+    Json out = Json::object();
+    out["learner"] = c.learner;
+    out["params"] = *fixed;
+    Json per = Json::array();
+    for (const auto& r : results) {
+      per.push_back(Json{{"object", r.name},
+                         {"positives", r.positives},
+                         {"candidates", r.candidates},
+                         {"auc_lexicon", std::isnan(r.auc_with) ? Json() : Json(r.auc_with)},
+                         {"auc_without", std::isnan(r.auc_without) ? Json() : Json(r.auc_without)}});
+    }
+    out["objects"] = per;
+    out["mean_auc_lexicon"] = IntervalJson(with);
+    out["mean_auc_without"] = IntervalJson(without);
+    out["lexicon_better"] = better;
+    out["scored_objects"] = scored.size();
+    out["seconds"] = seconds;
+    std::cout << out.dump(2, ' ', false, Json::error_handler_t::replace) << "\n";
+    return roar::cli::kExitOk;
+  }
+  std::cout << "object                     holding/candidates  AUC lexicon  AUC without\n";
+  for (const auto& r : results) {
+    std::cout << std::left << std::setw(27) << r.name << std::setw(20)
+              << absl::StrCat(r.positives, "/", r.candidates) << std::setw(13) << Fmt(r.auc_with)
+              << Fmt(r.auc_without) << "\n";
+  }
+  std::cout << "mean over " << scored.size() << " objects: lexicon " << Fmt(with.value) << " ["
+            << Fmt(with.low) << ", " << Fmt(with.high) << "], without " << Fmt(without.value)
+            << " [" << Fmt(without.low) << ", " << Fmt(without.high) << "]; lexicon better for "
+            << better << "; " << c.learner << " " << ParamsText(*fixed) << "; "
+            << Fmt(seconds) << " s\n";
+  return roar::cli::kExitOk;
+}
+
 int CmdForbes(std::span<const std::string> args) {
   std::string data, out_dir;
   roar::cli::ArgParser p("roar-learn forbes", "--data DIR --out DIR",
@@ -615,6 +790,9 @@ const roar::cli::CommandRegistrar kEval("eval", "fit on train, evaluate on test 
 const roar::cli::CommandRegistrar kFit("fit", "fit and write a model file", &CmdFit);
 const roar::cli::CommandRegistrar kPredict("predict", "score requested cells with a model file",
                                            &CmdPredict);
+const roar::cli::CommandRegistrar kHoldout("holdout",
+                                           "leave objects out: their affordances from the lexicon",
+                                           &CmdHoldout);
 const roar::cli::CommandRegistrar kForbes("forbes",
                                           "convert Forbes et al. (2019) situated data to CSVs",
                                           &CmdForbes);
