@@ -90,6 +90,26 @@ TEST(RoarLearn, FitsWithTheLexiconAndNamesWhatItCannotUse) {
   EXPECT_NE(missing.err.find("wordnet-base"), std::string::npos) << missing.err;
 }
 
+TEST(RoarLearn, HoldoutRanksANeverSeenObjectsAffordancesBetterWithTheLexicon) {
+  const std::string kitchen =
+      std::string(ROAR_TEST_DATA) + "/../../robot/scenarios/salad/kitchen.csv";
+  auto r = RunCommand({ROAR_LEARN_BINARY, "holdout", "--train", kitchen, "--json", "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_GE(j["scored_objects"].get<int>(), 30);
+  // Each object's cells are withheld; its name's place in WordNet must carry
+  // what its neighbours afford.
+  EXPECT_GT(j["mean_auc_lexicon"]["value"].get<double>(),
+            j["mean_auc_without"]["value"].get<double>() + 0.02);
+  EXPECT_GT(j["lexicon_better"].get<int>(), j["scored_objects"].get<int>() / 2);
+  bool pumpkin = false;
+  for (const auto& o : j["objects"]) pumpkin = pumpkin || o["object"] == "pumpkin";
+  EXPECT_TRUE(pumpkin);
+  auto best = RunCommand({ROAR_LEARN_BINARY, "holdout", "--train", kitchen, "--learner", "best"});
+  EXPECT_EQ(best.exit_code, 2);
+  EXPECT_NE(best.err.find("holdout takes ha or mmr"), std::string::npos) << best.err;
+}
+
 TEST(RoarLearn, EvaluatesAGraphAsJsonNextToItsBaseline) {
   const std::string dir = testing::DataDir("robocse-thor-u");
   auto r = RunCommand({ROAR_LEARN_BINARY, "eval", "--train", dir + "/train.csv", "--valid",
