@@ -84,6 +84,16 @@ int main(int argc, char** argv) {
               "processors the training work (worker, thread, database backend) may run on: auto "
               "= all but the lowest-numbered when there are two or more, so that serving keeps "
               "one; all; or a list such as 1,3-5")
+      .Option("lexicon", &settings.lexicon, "wordnet|off|auto",
+              "objects ROAR has never observed: inferred from the nearest known objects in "
+              "WordNet (wordnet; its files must be installed: package wordnet-base), NOT_FOUND "
+              "(off), or wordnet when its files can be read (auto, the default)")
+      .Option("lexicon-dir", &settings.lexicon_dir, "DIR",
+              "directory of WordNet's noun files (default: $ROAR_WORDNET_DIR, else "
+              "/usr/share/wordnet)")
+      .Flag("known-only", &settings.known_only,
+            "serve only objects ROAR holds evidence or predictions about; others are NOT_FOUND "
+            "(no lexical inference)")
       .Option("auth", &settings.auth, "off|writes|all",
               "which calls need a bearer token: none, writes and administration, or all")
       .Option("admin-token-file", &settings.admin_token_file, "FILE",

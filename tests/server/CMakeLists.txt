@@ -38,6 +38,9 @@ roar_test(server_auth_test SOURCES auth_test.cc
 roar_test(server_metrics_test SOURCES metrics_test.cc
           DEPENDS roar::server roar::client gRPC::grpc++)
 
+roar_test(server_lexical_inference_test SOURCES lexical_inference_test.cc
+          DEPENDS roar::server roar::client roar::learners
+          INCLUDES "${PROJECT_SOURCE_DIR}/server/src" TIMEOUT 900)
 roar_test(server_options_test SOURCES options_test.cc DEPENDS roar::server roar::learners)
 roar_test(server_store_test SOURCES store_test.cc
           DEPENDS roar::server PkgConfig::PQXX INCLUDES "${PROJECT_SOURCE_DIR}/server/src")

@@ -186,6 +186,50 @@ TEST_F(ServerSettingsTest, TlsFilesGoTogetherAndMustBePem) {
   EXPECT_NE(error.find("--tls-"), std::string::npos) << error;
 }
 
+// roar-server infers objects it has never observed from WordNet when its
+// files are there (auto); a server a program builds does not unless asked.
+TEST_F(ServerSettingsTest, TheLexiconIsAutoForRoarServerAndOffForAProgram) {
+  EXPECT_EQ(ServerOptions().lexicon.mode, LexiconMode::kOff);
+  absl::StatusOr<ServerConfig> config = ResolveSettings(settings_);
+  ASSERT_TRUE(config.ok()) << config.status();
+  EXPECT_EQ(config->options.lexicon.mode, LexiconMode::kAuto);
+  EXPECT_FALSE(config->options.known_only);
+  // auto with no WordNet where it looks is not an error: the server starts
+  // with the lexicon off.
+  settings_.lexicon_dir = (dir_ / "no-wordnet").string();
+  EXPECT_EQ(Error(), "");
+  settings_.lexicon = "off";
+  config = ResolveSettings(settings_);
+  ASSERT_TRUE(config.ok()) << config.status();
+  EXPECT_EQ(config->options.lexicon.mode, LexiconMode::kOff);
+}
+
+TEST_F(ServerSettingsTest, LexiconWordNetNeedsItsFilesAndNamesThePackage) {
+  settings_.lexicon = "wordnet";
+  settings_.lexicon_dir = (dir_ / "no-wordnet").string();
+  std::string error = Error();
+  EXPECT_NE(error.find("--lexicon wordnet"), std::string::npos) << error;
+  EXPECT_NE(error.find("wordnet-base"), std::string::npos) << error;
+  EXPECT_NE(error.find("no-wordnet/index.noun"), std::string::npos) << error;
+  settings_.lexicon = "word-net";
+  error = Error();
+  EXPECT_NE(error.find("--lexicon: expected wordnet, off or auto, got 'word-net'"),
+            std::string::npos)
+      << error;
+}
+
+TEST_F(ServerSettingsTest, KnownOnlyTurnsTheLexiconOff) {
+  settings_.known_only = true;
+  absl::StatusOr<ServerConfig> config = ResolveSettings(settings_);
+  ASSERT_TRUE(config.ok()) << config.status();
+  EXPECT_TRUE(config->options.known_only);
+  EXPECT_EQ(config->options.lexicon.mode, LexiconMode::kOff);
+  settings_.lexicon = "wordnet";
+  const std::string error = Error();
+  EXPECT_NE(error.find("--known-only"), std::string::npos) << error;
+  EXPECT_NE(error.find("--lexicon wordnet"), std::string::npos) << error;
+}
+
 TEST_F(ServerSettingsTest, AnExternalDatabaseNeedsNoDataDirectory) {
   settings_.data_dir = "/proc/self/status/data";
   settings_.options.db = "postgresql://localhost/roar";

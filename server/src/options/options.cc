@@ -22,6 +22,7 @@
 #include "absl/strings/str_split.h"
 #include "roar/common/status.h"
 #include "roar/learners/learner.h"
+#include "roar/learners/lexicon.h"
 
 namespace roar::server {
 namespace {
@@ -109,6 +110,26 @@ absl::StatusOr<AuthMode> ParseAuthMode(const std::string& name) {
   if (name == "all") return AuthMode::kAll;
   return absl::InvalidArgumentError(
       absl::StrCat("--auth: expected off, writes or all, got '", name, "'"));
+}
+
+const char* LexiconModeName(LexiconMode mode) {
+  switch (mode) {
+    case LexiconMode::kOff:
+      return "off";
+    case LexiconMode::kWordNet:
+      return "wordnet";
+    case LexiconMode::kAuto:
+      return "auto";
+  }
+  return "off";
+}
+
+absl::StatusOr<LexiconMode> ParseLexiconMode(const std::string& name) {
+  if (name == "off") return LexiconMode::kOff;
+  if (name == "wordnet") return LexiconMode::kWordNet;
+  if (name == "auto") return LexiconMode::kAuto;
+  return absl::InvalidArgumentError(
+      absl::StrCat("--lexicon: expected wordnet, off or auto, got '", name, "'"));
 }
 
 absl::StatusOr<std::vector<int>> ResolveTrainingCpus(const std::string& spec) {
@@ -216,6 +237,30 @@ absl::StatusOr<ServerConfig> ResolveSettings(const ServerSettings& settings) {
   options.tls_key = settings.tls_key;
   options.tls_client_ca = settings.tls_client_ca;
   ROAR_ASSIGN_OR_RETURN(options.auth, ParseAuthMode(settings.auth));
+  ROAR_ASSIGN_OR_RETURN(options.lexicon.mode, ParseLexiconMode(settings.lexicon));
+  options.lexicon.dir = settings.lexicon_dir;
+  options.known_only = settings.known_only;
+  if (options.known_only) {
+    if (options.lexicon.mode == LexiconMode::kWordNet) {
+      return invalid(
+          "--known-only serves no object ROAR has never observed; it does not go "
+          "with --lexicon wordnet");
+    }
+    options.lexicon.mode = LexiconMode::kOff;
+  }
+  if (options.lexicon.mode == LexiconMode::kWordNet) {
+    // The files Lexicon::Open reads; reading them takes the start itself.
+    const std::filesystem::path dir = options.lexicon.dir.empty()
+                                          ? std::filesystem::path(learners::Lexicon::DefaultDir())
+                                          : options.lexicon.dir;
+    for (const char* file : {"index.noun", "data.noun"}) {
+      if (!std::ifstream(dir / file)) {
+        return invalid("--lexicon wordnet: cannot read WordNet's ", (dir / file).string(),
+                       " (install the package wordnet-base, or name the directory of its files "
+                       "with --lexicon-dir)");
+      }
+    }
+  }
 
   LearningOptions& learning = options.learning;
   const std::vector<std::string> names = learners::LearnerNames();

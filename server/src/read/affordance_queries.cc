@@ -22,7 +22,35 @@ struct CellView {
   double score = 0;
   double confidence = 0;
   const Belief* belief = nullptr;  // for facts
+  // For a lexical inference: its cell and the object's sense.
+  const LexicalCell* lexical = nullptr;
+  const std::string* sense = nullptr;
 };
+
+// The view of a lexically inferred cell (nothing when the answer lacks it).
+CellView LexicalView(const LexicalAnswer& a, ColumnId column) {
+  CellView v;
+  if (const LexicalCell* c = a.Find(column); c != nullptr) {
+    v.provenance = v1::PROVENANCE_INFERRED;
+    v.score = c->score;
+    v.confidence = c->confidence;
+    v.lexical = c;
+    v.sense = &a.sense;
+  }
+  return v;
+}
+
+// Sets the model version of an inferred cell, or where a lexical one came from.
+template <typename Message>
+void FillInferred(const Snapshot& s, const CellView& v, Message* out) {
+  if (v.provenance != v1::PROVENANCE_INFERRED) return;
+  if (v.lexical == nullptr) {
+    out->set_model_version(s.model_version);
+    return;
+  }
+  for (const std::string& n : v.lexical->from) out->add_inferred_from(n);
+  out->set_lexical_sense(*v.sense);
+}
 
 CellView View(const Snapshot& s, const ObjectEntry& e, ColumnId column, bool include_inferred) {
   CellView v;
@@ -64,7 +92,7 @@ void FillAffordance(const Snapshot& s, ColumnId column, const CellView& v, v1::A
   a->set_confidence(v.confidence);
   a->set_provenance(v.provenance);
   if (v.belief != nullptr) FillEvidence(*v.belief, a->mutable_evidence());
-  if (v.provenance == v1::PROVENANCE_INFERRED) a->set_model_version(s.model_version);
+  FillInferred(s, v, a);
 }
 
 // The thresholds a query holds cells to: facts to `score`, predictions to
@@ -87,6 +115,7 @@ bool Holds(const CellView& v, const Thresholds& t) {
 // with p below 0.5.
 double Support(const CellView& v) {
   if (v.provenance != v1::PROVENANCE_INFERRED) return v.score * v.confidence;
+  if (v.lexical != nullptr) return v.score * v.lexical->bound;
   const double margin = std::abs(2 * v.score - 1);
   const double bound = margin > 1e-9 ? std::min(1.0, v.confidence / margin) : 0.0;
   return v.score * bound;
@@ -130,13 +159,14 @@ absl::StatusOr<std::vector<ColumnId>> ResolvePredicates(
   return cols;
 }
 
-// Fills `match` if the candidate holds every required column (in order,
-// with evidence); false otherwise.
-bool Match(const Snapshot& s, const ObjectEntry& e, const std::vector<ColumnId>& required,
-           const Thresholds& t, bool include_inferred, v1::ObjectMatch* match) {
+// Fills `match` with `object` if it holds every required column (in order,
+// with evidence), its cells as `view` shows them; false otherwise.
+template <typename ViewOf>
+bool MatchCells(const Snapshot& s, const std::string& object, const std::vector<ColumnId>& required,
+                const Thresholds& t, ViewOf&& view, v1::ObjectMatch* match) {
   double log_rank = 0;
   for (ColumnId c : required) {
-    CellView v = View(s, e, c, include_inferred);
+    CellView v = view(c);
     if (!Holds(v, t)) return false;
     auto* ev = match->add_evidence();
     const auto& [action, role] = s.columns->columns[c];
@@ -147,13 +177,19 @@ bool Match(const Snapshot& s, const ObjectEntry& e, const std::vector<ColumnId>&
     ev->set_confidence(v.confidence);
     ev->set_provenance(v.provenance);
     if (v.belief != nullptr) FillEvidence(*v.belief, ev->mutable_evidence());
-    if (v.provenance == v1::PROVENANCE_INFERRED) ev->set_model_version(s.model_version);
+    FillInferred(s, v, ev);
     double p = Support(v);
     log_rank += p > 0 ? std::log(p) : -1e300;
   }
-  match->set_object(e.name);
+  match->set_object(object);
   match->set_rank(required.empty() ? 0 : std::exp(log_rank / static_cast<double>(required.size())));
   return true;
+}
+
+bool Match(const Snapshot& s, const ObjectEntry& e, const std::vector<ColumnId>& required,
+           const Thresholds& t, bool include_inferred, v1::ObjectMatch* match) {
+  return MatchCells(
+      s, e.name, required, t, [&](ColumnId c) { return View(s, e, c, include_inferred); }, match);
 }
 
 // Sets has[k] for each required column (given as sorted (column, k) pairs)
@@ -277,17 +313,32 @@ void AppendRevision(uint64_t revision, std::string* out) {
 }
 
 absl::Status GetAffordances(const Snapshot& s, const v1::GetAffordancesRequest& req,
-                            v1::GetAffordancesResponse* resp) {
+                            v1::GetAffordancesResponse* resp, const LexicalInference* lexical) {
   ROAR_RETURN_IF_ERROR(CheckLookupName("object", req.object()));
   ROAR_RETURN_IF_ERROR(CheckThresholds(true, req.min_score(), req.min_confidence()));
   // Absent min_score: every fact, and the predictions likely to hold.
   const Thresholds t{req.min_score(), req.has_min_score() ? req.min_score() : kDefaultMinScore,
                      req.min_confidence()};
   const ObjectEntry* e = s.Find(req.object());
-  if (e == nullptr) {
-    return absl::NotFoundError(absl::StrCat("object '", req.object(), "' is not known to ROAR"));
-  }
   bool include_inferred = !req.has_include_inferred() || req.include_inferred();
+  if (e == nullptr) {
+    if (lexical == nullptr || !include_inferred) {
+      return absl::NotFoundError(absl::StrCat("object '", req.object(), "' is not known to ROAR"));
+    }
+    ROAR_ASSIGN_OR_RETURN(auto answer, lexical->Infer(s, req.object(), req.category(), true));
+    resp->set_object(req.object());
+    std::vector<ColumnId> cols;
+    for (const LexicalCell& c : answer->cells) cols.push_back(c.column);
+    std::sort(cols.begin(), cols.end(), [&](ColumnId a, ColumnId b) {
+      return s.columns->columns[a] < s.columns->columns[b];
+    });
+    for (ColumnId c : cols) {
+      CellView v = LexicalView(*answer, c);
+      if (Holds(v, t)) FillAffordance(s, c, v, resp->add_affordances());
+    }
+    resp->set_revision(s.revision);
+    return absl::OkStatus();
+  }
   FillReply(s, e, t, include_inferred, resp);
   resp->set_revision(s.revision);
   return absl::OkStatus();
@@ -339,7 +390,8 @@ absl::Status FindObjects(const Snapshot& s, const v1::FindObjectsRequest& req,
 }
 
 absl::Status FindSubstitutes(const Snapshot& s, const v1::FindSubstitutesRequest& req,
-                             const QueryLimits& limits, v1::FindSubstitutesResponse* resp) {
+                             const QueryLimits& limits, v1::FindSubstitutesResponse* resp,
+                             const LexicalInference* lexical) {
   ROAR_RETURN_IF_ERROR(CheckLookupName("missing_object", req.missing_object()));
   ROAR_RETURN_IF_ERROR(CheckBatch("scene_objects", req.scene_objects().size(), limits.max_batch));
   ROAR_RETURN_IF_ERROR(
@@ -389,6 +441,23 @@ absl::Status FindSubstitutes(const Snapshot& s, const v1::FindSubstitutesRequest
   for (uint32_t k = 0; k < required.size(); ++k) by_id.emplace_back(required[k], k);
   std::sort(by_id.begin(), by_id.end());
   std::vector<char> has(required.size());
+  // Records a candidate's verdict: a rejection naming what it lacks, or
+  // (when it lacks nothing) nothing; true when it qualifies.
+  auto judge = [&](const std::string& name) {
+    missing.clear();
+    for (uint32_t k = 0; k < required.size(); ++k) {
+      if (has[k]) {
+        held[k] = 1;
+      } else {
+        missing.push_back(k);
+      }
+    }
+    if (missing.empty()) return true;
+    auto* rej = resp->add_rejected();
+    rej->set_object(name);
+    rej->mutable_missing()->Add(missing.begin(), missing.end());
+    return false;
+  };
   // The scene's objects lie anywhere in the snapshot: they are looked up in
   // stages, each prefetching what the next one reads (hash slot, entry, facts),
   // so that their cache misses overlap instead of queueing one after another.
@@ -414,26 +483,31 @@ absl::Status FindSubstitutes(const Snapshot& s, const v1::FindSubstitutesRequest
     if (name == req.missing_object()) continue;
     const ObjectEntry* e = entries[static_cast<size_t>(i)];
     if (e == nullptr) {
-      if (unknown.insert(name).second) resp->add_unknown_scene_objects(name);
+      if (!unknown.insert(name).second) continue;
+      // Never observed: a candidate by lexical inference, else unknown.
+      absl::StatusOr<std::shared_ptr<const LexicalAnswer>> answer =
+          absl::NotFoundError("no lexicon");
+      if (lexical != nullptr && include_inferred) {
+        auto category = req.scene_categories().find(name);
+        answer = lexical->Infer(
+            s, name, category == req.scene_categories().end() ? "" : category->second, true);
+      }
+      if (!answer.ok()) {
+        resp->add_unknown_scene_objects(name);
+        continue;
+      }
+      auto view = [&](ColumnId c) { return LexicalView(**answer, c); };
+      for (uint32_t k = 0; k < required.size(); ++k) has[k] = Holds(view(required[k]), t);
+      if (!judge(name)) continue;
+      v1::ObjectMatch match;
+      MatchCells(s, name, required, t, view, &match);
+      *resp->add_substitutes() = std::move(match);
       continue;
     }
     if (!seen.insert(e).second) continue;
     // Which required predicates the candidate lacks (indices into required).
     HeldColumns(s, *e, by_id, include_inferred, t, &has);
-    missing.clear();
-    for (uint32_t k = 0; k < required.size(); ++k) {
-      if (has[k]) {
-        held[k] = 1;
-      } else {
-        missing.push_back(k);
-      }
-    }
-    if (!missing.empty()) {
-      auto* rej = resp->add_rejected();
-      rej->set_object(name);
-      rej->mutable_missing()->Add(missing.begin(), missing.end());
-      continue;
-    }
+    if (!judge(name)) continue;
     v1::ObjectMatch match;
     Match(s, *e, required, t, include_inferred, &match);
     *resp->add_substitutes() = std::move(match);
@@ -446,9 +520,24 @@ absl::Status FindSubstitutes(const Snapshot& s, const v1::FindSubstitutesRequest
 }
 
 absl::Status ScoreRelations(const Snapshot& s, const v1::ScoreRelationsRequest& req,
-                            const QueryLimits& limits, v1::ScoreRelationsResponse* resp) {
+                            const QueryLimits& limits, v1::ScoreRelationsResponse* resp,
+                            const LexicalInference* lexical) {
   ROAR_RETURN_IF_ERROR(CheckBatch("cells", req.cells().size(), limits.max_batch));
   bool include_inferred = !req.has_include_inferred() || req.include_inferred();
+  // The lexical answers for the objects of the batch that are not in the
+  // snapshot (nullptr: none), one inference per object.
+  absl::flat_hash_map<std::string, std::shared_ptr<const LexicalAnswer>> answers;
+  auto answer_for = [&](const std::string& object) -> const LexicalAnswer* {
+    if (lexical == nullptr || !include_inferred) return nullptr;
+    auto [it, fresh] = answers.try_emplace(object);
+    if (fresh) {
+      auto category = req.categories().find(object);
+      auto a = lexical->Infer(s, object, category == req.categories().end() ? "" : category->second,
+                              true);
+      if (a.ok()) it->second = *std::move(a);
+    }
+    return it->second.get();
+  };
   resp->set_revision(s.revision);
   for (int i = 0; i < req.cells().size(); ++i) {
     const v1::Cell& cell = req.cells(i);
@@ -464,13 +553,17 @@ absl::Status ScoreRelations(const Snapshot& s, const v1::ScoreRelationsRequest& 
     auto column = static_cast<ColumnId>(c);
     out->set_predicate(s.columns->predicate[column]);
     const ObjectEntry* e = s.Find(cell.object());
-    if (e == nullptr) continue;
-    CellView v = View(s, *e, column, include_inferred);
+    CellView v;
+    if (e != nullptr) {
+      v = View(s, *e, column, include_inferred);
+    } else if (const LexicalAnswer* a = answer_for(cell.object()); a != nullptr) {
+      v = LexicalView(*a, column);
+    }
     out->set_provenance(v.provenance);
     out->set_score(v.score);
     out->set_confidence(v.confidence);
     if (v.belief != nullptr) FillEvidence(*v.belief, out->mutable_evidence());
-    if (v.provenance == v1::PROVENANCE_INFERRED) out->set_model_version(s.model_version);
+    FillInferred(s, v, out);
   }
   return absl::OkStatus();
 }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "absl/status/status.h"
+#include "read/lexical_inference.h"
 #include "read/read_model.h"
 #include "roar/v1/affordance.pb.h"
 
@@ -18,9 +19,12 @@ struct QueryLimits {
 // The default score threshold of FindObjects and FindSubstitutes.
 inline constexpr double kDefaultMinScore = 0.5;
 
-// Every affordance of one object; NOT_FOUND if unknown.
+// Every affordance of one object. An object not in the snapshot is inferred
+// by `lexical` when given (and the request includes inferred affordances);
+// NOT_FOUND if it is unknown and cannot be inferred.
 absl::Status GetAffordances(const Snapshot& snapshot, const v1::GetAffordancesRequest& request,
-                            v1::GetAffordancesResponse* response);
+                            v1::GetAffordancesResponse* response,
+                            const LexicalInference* lexical = nullptr);
 
 // Whether a GetAffordances request asks for the default reply (no
 // thresholds, inferred included), which is cached per object.
@@ -39,13 +43,17 @@ absl::Status FindObjects(const Snapshot& snapshot, const v1::FindObjectsRequest&
                          const QueryLimits& limits, v1::FindObjectsResponse* response);
 
 // Scene objects that hold every predicate the missing object needs (paper,
-// Alg. 1), ranked as FindObjects ranks.
+// Alg. 1), ranked as FindObjects ranks. Scene objects not in the snapshot
+// qualify by `lexical` inference when given, as inferred candidates.
 absl::Status FindSubstitutes(const Snapshot& snapshot, const v1::FindSubstitutesRequest& request,
-                             const QueryLimits& limits, v1::FindSubstitutesResponse* response);
+                             const QueryLimits& limits, v1::FindSubstitutesResponse* response,
+                             const LexicalInference* lexical = nullptr);
 
-// Score, confidence and provenance of each requested cell.
+// Score, confidence and provenance of each requested cell; the cells of
+// objects not in the snapshot are inferred by `lexical` when given.
 absl::Status ScoreRelations(const Snapshot& snapshot, const v1::ScoreRelationsRequest& request,
-                            const QueryLimits& limits, v1::ScoreRelationsResponse* response);
+                            const QueryLimits& limits, v1::ScoreRelationsResponse* response,
+                            const LexicalInference* lexical = nullptr);
 
 // Fills `out` with an object's known affordances (for change notifications).
 void KnownAffordances(const Snapshot& snapshot, const ObjectEntry& entry,

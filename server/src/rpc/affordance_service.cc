@@ -146,12 +146,13 @@ struct AffordanceServiceImpl::Watchers {
 
 AffordanceServiceImpl::AffordanceServiceImpl(const SnapshotHolder* holder, ChangeLog* log,
                                              QueryLimits limits, const Authorizer* auth,
-                                             StreamBudget* streams)
+                                             StreamBudget* streams, const LexicalInference* lexical)
     : holder_(holder),
       log_(log),
       limits_(limits),
       auth_(auth),
       streams_(streams),
+      lexical_(lexical),
       watchers_(std::make_shared<Watchers>()) {}
 
 AffordanceServiceImpl::~AffordanceServiceImpl() { CloseStreams(); }
@@ -193,9 +194,10 @@ grpc::ServerUnaryReactor* AffordanceServiceImpl::GetAffordances(
       return reactor;
     }
   }
-  // Thresholds, known-only, or an error to explain: build the reply.
+  // Thresholds, known-only, an object never observed, or an error to
+  // explain: build the reply.
   v1::GetAffordancesResponse resp;
-  absl::Status s = server::GetAffordances(*snapshot, req, &resp);
+  absl::Status s = server::GetAffordances(*snapshot, req, &resp, lexical_);
   if (s.ok()) {
     resp.SerializeToString(&tail);
     grpc::Slice part(tail);
@@ -221,7 +223,7 @@ grpc::ServerUnaryReactor* AffordanceServiceImpl::FindSubstitutes(
   return Answer<v1::FindSubstitutesRequest, v1::FindSubstitutesResponse>(
       Admit(auth_, *context, Access::kRead), request, response,
       [this](const auto& req, auto* resp) {
-        return server::FindSubstitutes(*holder_->Get(), req, limits_, resp);
+        return server::FindSubstitutes(*holder_->Get(), req, limits_, resp, lexical_);
       });
 }
 
@@ -231,7 +233,7 @@ grpc::ServerUnaryReactor* AffordanceServiceImpl::ScoreRelations(
   return Answer<v1::ScoreRelationsRequest, v1::ScoreRelationsResponse>(
       Admit(auth_, *context, Access::kRead), request, response,
       [this](const auto& req, auto* resp) {
-        return server::ScoreRelations(*holder_->Get(), req, limits_, resp);
+        return server::ScoreRelations(*holder_->Get(), req, limits_, resp, lexical_);
       });
 }
 

@@ -25,9 +25,11 @@ using AffordanceServiceBase = v1::AffordanceService::WithRawCallbackMethod_GetAf
 
 class AffordanceServiceImpl final : public AffordanceServiceBase {
  public:
-  // `streams` bounds the open watch streams (with the health service's).
+  // `streams` bounds the open watch streams (with the health service's);
+  // `lexical` (may be null: off) answers for objects never observed.
   AffordanceServiceImpl(const SnapshotHolder* holder, ChangeLog* log, QueryLimits limits,
-                        const Authorizer* auth, StreamBudget* streams);
+                        const Authorizer* auth, StreamBudget* streams,
+                        const LexicalInference* lexical = nullptr);
   ~AffordanceServiceImpl() override;
 
   grpc::ServerUnaryReactor* GetAffordances(grpc::CallbackServerContext* context,
@@ -55,6 +57,7 @@ class AffordanceServiceImpl final : public AffordanceServiceBase {
   QueryLimits limits_;
   const Authorizer* auth_;
   StreamBudget* streams_;
+  const LexicalInference* lexical_;
   std::shared_ptr<Watchers> watchers_;
 };
 

@@ -25,6 +25,7 @@
 #include "rpc/auth.h"
 #include "db/change_feed.h"
 #include "read/change_log.h"
+#include "read/lexical_inference.h"
 #include "rpc/knowledge_service.h"
 #include "rpc/learner_service.h"
 #include "learning/learning.h"
@@ -81,6 +82,8 @@ struct Server::Impl {
   std::unique_ptr<ChangeFeed> feed;
   // Bounds the open streams of both services below, which it outlives.
   std::unique_ptr<StreamBudget> streams;
+  // Infers objects never observed (null: off); outlives the services.
+  std::unique_ptr<LexicalInference> lexical;
   std::unique_ptr<AffordanceServiceImpl> affordances;
   std::unique_ptr<KnowledgeServiceImpl> knowledge;
   std::unique_ptr<SiteAdmin> site_admin;
@@ -214,6 +217,41 @@ absl::Status BootstrapAdminToken(TokenAdmin& admin, const std::filesystem::path&
 
 }  // namespace
 
+namespace {
+
+// The lexicon of the options (README "Objects ROAR has never observed"):
+// null when off, and when auto finds no WordNet (a log line says why); an
+// error naming the flag when wordnet cannot be read.
+absl::StatusOr<std::unique_ptr<LexicalInference>> OpenLexicon(const ServerOptions& opt) {
+  const LexiconOptions& lex = opt.lexicon;
+  if (opt.known_only || lex.mode == LexiconMode::kOff) {
+    log::Info("lexicon_off").Kv("reason", opt.known_only ? "--known-only" : "--lexicon off");
+    return nullptr;
+  }
+  auto lexical = LexicalInference::Open({.dir = lex.dir.string(),
+                                         .neighbours = lex.neighbours,
+                                         .min_similarity = lex.min_similarity});
+  if (!lexical.ok()) {
+    if (lex.mode == LexiconMode::kWordNet) {
+      return absl::Status(lexical.status().code(),
+                          absl::StrCat("--lexicon wordnet: ", lexical.status().message(),
+                                       " (install the package wordnet-base, or name the "
+                                       "directory of its files with --lexicon-dir)"));
+    }
+    log::Info("lexicon_off").Kv("reason", lexical.status().message());
+    return nullptr;
+  }
+  log::Info("lexicon_loaded")
+      .Kv("lexicon", "wordnet")
+      .Kv("dir", (*lexical)->dir())
+      .Kv("senses", (*lexical)->senses())
+      .Kv("neighbours", lex.neighbours)
+      .Kv("min_similarity", lex.min_similarity);
+  return lexical;
+}
+
+}  // namespace
+
 absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   // Abseil's mutex deadlock detection (gRPC's mutexes are Abseil's) records a
   // graph on every lock; the server's lock order is fixed and tested, so the
@@ -226,6 +264,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
     return absl::InvalidArgumentError("db_connections must be at least 1");
   // Before any database work: bad TLS files stop the start at once.
   ROAR_ASSIGN_OR_RETURN(auto credentials, ListenCredentials(opt));
+  // So does a lexicon asked for that cannot be read.
+  ROAR_ASSIGN_OR_RETURN(impl->lexical, OpenLexicon(opt));
   if (opt.db.empty()) {
     EmbeddedPostgresOptions pg;
     pg.data_dir = opt.data_dir.empty() ? DefaultDataDir() : opt.data_dir;
@@ -298,7 +338,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   impl->streams = std::make_unique<StreamBudget>(opt.max_streams);
   impl->affordances = std::make_unique<AffordanceServiceImpl>(
       &impl->holder, impl->log.get(), QueryLimits{.max_batch = opt.max_batch}, auth,
-      impl->streams.get());
+      impl->streams.get(), impl->lexical.get());
   impl->knowledge =
       std::make_unique<KnowledgeServiceImpl>(impl->store.get(), impl->db_pool.get(), auth);
   impl->site_admin = std::make_unique<SiteAdmin>(impl->conninfo, opt.site,
@@ -406,6 +446,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
       .Kv("site", opt.site)
       .Kv("schema_version", report.version)
       .Kv("objects", impl->holder.Get()->size())
+      .Kv("lexicon", impl->lexical ? "wordnet" : "off")
       .Kv("instance", impl->log->instance())
       .Kv("grpc", grpc::Version())
       .Kv("database", impl->pg ? "embedded" : "external")

@@ -74,6 +74,32 @@ struct LearningOptions {
   TrainingFault fault = TrainingFault::kNone;
 };
 
+// How the server answers for objects it has never observed (README "Objects
+// ROAR has never observed").
+enum class LexiconMode {
+  kOff,      // NOT_FOUND, as for any name it does not know
+  kWordNet,  // inferred from the nearest known objects in WordNet; its files must be readable
+  kAuto,     // kWordNet when WordNet's files can be read, else kOff (and a log line says why)
+};
+// "off", "wordnet", "auto".
+const char* LexiconModeName(LexiconMode mode);
+absl::StatusOr<LexiconMode> ParseLexiconMode(const std::string& name);
+
+// The lexicon that serves objects ROAR has never observed.
+struct LexiconOptions {
+  // Off for a server a program builds (tests, benchmarks, embedders opt in);
+  // roar-server's default is kAuto.
+  LexiconMode mode = LexiconMode::kOff;
+  // WordNet's directory (index.noun, data.noun); empty: $ROAR_WORDNET_DIR,
+  // else /usr/share/wordnet (learners::Lexicon::DefaultDir()).
+  std::filesystem::path dir;
+  // At most this many nearest known objects lend their cells ...
+  size_t neighbours = 5;
+  // ... those whose words are at least this similar (Wu–Palmer similarity of
+  // their most similar pair of noun senses).
+  double min_similarity = 0.8;
+};
+
 // Which calls need a bearer token (see proto/roar/v1/tokens.proto).
 enum class AuthMode {
   kOff,     // none: anyone who reaches the port may do anything
@@ -130,6 +156,11 @@ struct ServerOptions {
   size_t max_streams = 1024;
   // Background learning.
   LearningOptions learning;
+  // Objects never observed: inferred from the lexicon, or NOT_FOUND.
+  LexiconOptions lexicon;
+  // Only objects with evidence or predictions are served (unknown ones are
+  // NOT_FOUND); the lexicon is not loaded, whatever `lexicon` says.
+  bool known_only = false;
   // Which calls need a token.
   AuthMode auth = AuthMode::kOff;
   // With auth on and this file absent: an admin token is created and its
@@ -198,6 +229,11 @@ struct ServerSettings {
   int64_t model_retention;
   int64_t training_time_limit_seconds;
   std::string auth;  // ParseAuthMode
+  // ParseLexiconMode ("auto": roar-server's default), WordNet's directory
+  // (empty: the default one) and --known-only.
+  std::string lexicon = "auto";
+  std::string lexicon_dir;
+  bool known_only = false;
   // How a stop signal drains the server (Server::Shutdown's grace, notice).
   int drain_seconds = 10;
   int drain_notice_ms = 1000;
