@@ -46,9 +46,12 @@ struct Held {
 class AffordanceTable {
  public:
   // Maps the domain's affordance predicates to ROAR's (action, role).
+  // `categories` (object -> category) let ROAR infer objects it has never
+  // observed from the lexicon by their category when it does not know the name.
   static absl::StatusOr<AffordanceTable> Fetch(const std::vector<std::string>& affordances,
-                                               const std::set<std::string>& objects, Client& client,
-                                               const SubstitutionOptions& options) {
+                                               const std::set<std::string>& objects,
+                                               const std::map<std::string, std::string>& categories,
+                                               Client& client, const SubstitutionOptions& options) {
     AffordanceTable t;
     ROAR_ASSIGN_OR_RETURN(std::vector<v1::Predicate> predicates, client.AllPredicates());
     std::map<std::string, const v1::Predicate*> by_lower;
@@ -75,6 +78,10 @@ class AffordanceTable {
       req.set_include_inferred(!options.known_only);
       size_t end = std::min(cells.size(), start + kBatch);
       for (size_t i = start; i < end; ++i) {
+        auto it = categories.find(cells[i].first);
+        if (it != categories.end()) (*req.mutable_categories())[it->first] = it->second;
+      }
+      for (size_t i = start; i < end; ++i) {
         auto* cell = req.add_cells();
         cell->set_object(cells[i].first);
         cell->set_action(t.columns_[cells[i].second].action);
@@ -90,6 +97,8 @@ class AffordanceTable {
         h.evidence.confidence = s.confidence();
         h.evidence.inferred = s.provenance() == v1::PROVENANCE_INFERRED;
         h.evidence.model_version = s.model_version();
+        h.evidence.lexical_sense = s.lexical_sense();
+        h.evidence.inferred_from.assign(s.inferred_from().begin(), s.inferred_from().end());
         h.held = s.provenance() != v1::PROVENANCE_UNKNOWN && s.score() >= options.min_score &&
                  s.confidence() >= options.min_confidence;
         t.cells_[{object, column}] = h;
@@ -263,6 +272,13 @@ absl::StatusOr<SubstitutionResult> PlanWithSubstitution(const planner::Domain& d
   // Every name the planner sees is lower case.
   std::vector<std::string> scene_names;
   for (const auto& n : scene.Names()) scene_names.push_back(Lower(n));
+  // Categories of the scene's objects, for those ROAR has never observed.
+  std::map<std::string, std::string> categories;
+  for (const auto& o : scene.objects) {
+    if (!o.category.empty() && Lower(o.category) != Lower(o.name)) {
+      categories[Lower(o.name)] = Lower(o.category);
+    }
+  }
   std::set<std::string> in_scene(scene_names.begin(), scene_names.end());
 
   // Affordance facts for the problem's and the scene's objects, in one go.
@@ -270,7 +286,7 @@ absl::StatusOr<SubstitutionResult> PlanWithSubstitution(const planner::Domain& d
   std::set<std::string> objects(in_scene.begin(), in_scene.end());
   for (const auto& o : problem.objects) objects.insert(o.name);
   ROAR_ASSIGN_OR_RETURN(AffordanceTable table,
-                        AffordanceTable::Fetch(affordances, objects, client, options));
+                        AffordanceTable::Fetch(affordances, objects, categories, client, options));
   for (const auto& n : scene_names) {
     if (!table.Knows(n)) result.unknown_scene_objects.push_back(n);
   }
@@ -350,6 +366,9 @@ absl::StatusOr<SubstitutionResult> PlanWithSubstitution(const planner::Domain& d
     req.set_min_score(options.min_score);
     req.set_min_confidence(options.min_confidence);
     req.set_include_inferred(!options.known_only);
+    for (const auto& [object, category] : categories) {
+      (*req.mutable_scene_categories())[object] = category;
+    }
     ROAR_ASSIGN_OR_RETURN(v1::FindSubstitutesResponse found, client.FindSubstitutes(req));
     sub.unmet.assign(found.unmet_predicates().begin(), found.unmet_predicates().end());
     for (const auto& match : found.substitutes()) {
@@ -357,9 +376,10 @@ absl::StatusOr<SubstitutionResult> PlanWithSubstitution(const planner::Domain& d
       c.object = match.object();
       c.rank = match.rank();
       for (const auto& ev : match.evidence()) {
-        c.evidence.push_back(AffordanceEvidence{ev.predicate(), ev.score(), ev.confidence(),
-                                                ev.provenance() == v1::PROVENANCE_INFERRED,
-                                                ev.model_version()});
+        c.evidence.push_back(AffordanceEvidence{
+            ev.predicate(), ev.score(), ev.confidence(), ev.provenance() == v1::PROVENANCE_INFERRED,
+            ev.model_version(), ev.lexical_sense(),
+            std::vector<std::string>(ev.inferred_from().begin(), ev.inferred_from().end())});
       }
       sub.candidates.push_back(std::move(c));
     }

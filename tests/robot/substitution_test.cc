@@ -272,6 +272,97 @@ TEST_F(Salad, TheCommandPrintsSubstitutionsAndExitsByOutcome) {
   EXPECT_EQ(missing.exit_code, 3);
 }
 
+// ------------------------------------------------ objects ROAR has never observed
+
+// A server with the lexicon on (WordNet) over the salad's knowledge: a scene
+// object ROAR has never observed is inferred from the known objects nearest
+// to it in WordNet.
+class SaladWithLexicon : public Salad {
+ protected:
+  void SetUp() override {
+    server::ServerOptions options = roar::testing::ServerOptionsFor(roar::testing::FreshDatabase());
+    options.lexicon.mode = server::LexiconMode::kWordNet;
+    auto started = server::Server::Start(std::move(options));
+    if (!started.ok() && started.status().message().find("wordnet-base") != std::string::npos) {
+      GTEST_SKIP() << "WordNet is not installed: " << started.status();
+    }
+    ROAR_ASSERT_OK(started);
+    server_ = std::move(*started);
+    client_ = std::make_unique<Client>(ClientOptions{.address = server_->address()});
+    ROAR_ASSERT_OK(roar::testing::ImportKnowledge(*client_, SaladFile("knowledge.csv")));
+    LoadSaladPlanning(&domain_, &problem_, &affordances_);
+  }
+  SubstitutionResult RunWithInferred(const std::string& scene_file) {
+    auto scene = exec::LoadScene(SaladFile(scene_file));
+    EXPECT_TRUE(scene.ok()) << scene.status();
+    SubstitutionOptions options;  // inferred affordances count
+    auto r = PlanWithSubstitution(domain_, affordances_, problem_, *scene, *client_, options);
+    EXPECT_TRUE(r.ok()) << r.status();
+    return r.ok() ? *r : SubstitutionResult{};
+  }
+};
+
+TEST_F(SaladWithLexicon, ThePumpkinReplacesTheCucumberByLexicalInference) {
+  SubstitutionResult r = RunWithInferred("pumpkin.scene.json");
+  ASSERT_TRUE(r.has_plan) << r.explanation;
+  EXPECT_EQ(std::find(r.unknown_scene_objects.begin(), r.unknown_scene_objects.end(), "pumpkin"),
+            r.unknown_scene_objects.end());
+  ASSERT_EQ(r.substitutions.size(), 1u);
+  const Substitution& s = r.substitutions[0];
+  EXPECT_EQ(s.missing, "cucumber");
+  EXPECT_EQ(s.chosen, "pumpkin");
+  ASSERT_FALSE(s.candidates.empty());
+  EXPECT_EQ(s.candidates[0].object, "pumpkin");
+  ASSERT_EQ(s.candidates[0].evidence.size(), 3u);
+  for (const AffordanceEvidence& e : s.candidates[0].evidence) {
+    EXPECT_TRUE(e.inferred) << e.predicate;
+    EXPECT_EQ(e.model_version, 0) << e.predicate;
+    EXPECT_EQ(e.lexical_sense, "pumpkin.n.02") << e.predicate;
+    ASSERT_FALSE(e.inferred_from.empty()) << e.predicate;
+    EXPECT_EQ(e.inferred_from[0], "cucumber") << e.predicate;
+    EXPECT_GE(e.score, 0.5) << e.predicate;
+    EXPECT_LT(e.confidence, 0.5) << e.predicate;
+  }
+  EXPECT_EQ(Steps(r.plan),
+            (std::set<std::string>{"(pick_place pumpkin hand table board)",
+                                   "(cut pumpkin knife board)", "(pour dressing hand bottle bowl)",
+                                   "(drop pumpkin hand board bowl)", "(stir bowl spoon)"}));
+  EXPECT_TRUE(planner::ValidatePlan(domain_, r.problem, r.plan).valid);
+  // Known-only, the pumpkin is unknown again and there is no plan.
+  SubstitutionResult known = Run("pumpkin.scene.json");
+  EXPECT_FALSE(known.has_plan);
+}
+
+TEST_F(SaladWithLexicon, ABrickInTheCucumbersPlaceIsRefused) {
+  SubstitutionResult r = RunWithInferred("brick.scene.json");
+  EXPECT_FALSE(r.has_plan);
+  ASSERT_EQ(r.substitutions.size(), 1u) << r.explanation;
+  EXPECT_EQ(r.substitutions[0].missing, "cucumber");
+  EXPECT_TRUE(r.substitutions[0].chosen.empty());
+  for (const Candidate& c : r.substitutions[0].candidates) EXPECT_NE(c.object, "brick");
+  EXPECT_NE(r.explanation.find("cucumber is missing"), std::string::npos) << r.explanation;
+}
+
+TEST_F(SaladWithLexicon, TheCommandSaysWhatThePumpkinWasInferredFrom) {
+  auto run = [&](const std::string& scene) {
+    return roar::testing::RunCommand(
+        {ROAR_ROBOT_BINARY, "plan", "--domain", SaladFile("domain.pddl"), "--problem",
+         SaladFile("problem.pddl"), "--scene", SaladFile(scene), "--server", server_->address()});
+  };
+  auto pumpkin = run("pumpkin.scene.json");
+  EXPECT_EQ(pumpkin.exit_code, 0) << pumpkin.err << pumpkin.out;
+  for (const char* text : {"substitutes for cucumber", "pumpkin  rank ", "cutObj 1.00/",
+                           "inferred from cucumber", "(lexicon: pumpkin.n.02)",
+                           "chosen: the updated plan is valid", "(cut pumpkin knife board)"}) {
+    EXPECT_NE(pumpkin.out.find(text), std::string::npos) << text << "\n" << pumpkin.out;
+  }
+  EXPECT_EQ(pumpkin.out.find("knows no affordance of: hand, pumpkin"), std::string::npos)
+      << pumpkin.out;
+  auto brick = run("brick.scene.json");
+  EXPECT_EQ(brick.exit_code, 1) << brick.err << brick.out;
+  EXPECT_NE(brick.out.find("cucumber is missing"), std::string::npos) << brick.out;
+}
+
 // ------------------------------------------------ after a real training job
 
 // How the knowledge was learnt from: which learners trained (one job each, in

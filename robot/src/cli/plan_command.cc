@@ -139,7 +139,12 @@ int PlanWithScene(const std::string& domain_path, const std::string& problem_pat
           o << (e ? "," : "") << "{\"predicate\":" << JsonString(ev.predicate)
             << ",\"score\":" << ev.score << ",\"confidence\":" << ev.confidence
             << ",\"provenance\":" << JsonString(ev.inferred ? "inferred" : "known")
-            << ",\"model_version\":" << ev.model_version << "}";
+            << ",\"model_version\":" << ev.model_version;
+          if (!ev.lexical_sense.empty()) {
+            o << ",\"lexical_sense\":" << JsonString(ev.lexical_sense)
+              << ",\"inferred_from\":" << JsonStrings(ev.inferred_from);
+          }
+          o << "}";
         }
         o << "]}";
       }
@@ -179,9 +184,18 @@ int PlanWithScene(const std::string& domain_path, const std::string& problem_pat
         for (size_t e = 0; e < c.evidence.size(); ++e) {
           const auto& ev = c.evidence[e];
           std::cout << (e ? ", " : "") << ev.predicate << " " << Fixed(ev.score) << "/"
-                    << Fixed(ev.confidence)
-                    << (ev.inferred ? " inferred (model " + std::to_string(ev.model_version) + ")"
-                                    : " known");
+                    << Fixed(ev.confidence);
+          if (!ev.lexical_sense.empty()) {
+            // Never observed: inferred from the nearest known objects in the lexicon.
+            std::cout << " inferred from ";
+            for (size_t k = 0; k < ev.inferred_from.size(); ++k) {
+              std::cout << (k ? ", " : "") << ev.inferred_from[k];
+            }
+            std::cout << " (lexicon: " << ev.lexical_sense << ")";
+          } else {
+            std::cout << (ev.inferred ? " inferred (model " + std::to_string(ev.model_version) + ")"
+                                      : " known");
+          }
         }
         std::cout << "]  " << (c.accepted ? "chosen: " : "") << c.verdict << "\n";
       }

@@ -47,7 +47,12 @@ struct AffordanceEvidence {
   double score = 0;
   double confidence = 0;
   bool inferred = false;
-  int64_t model_version = 0;  // when inferred
+  int64_t model_version = 0;  // when inferred by a model
+  // When inferred from the lexicon (the object was never observed): the
+  // object's sense ("pumpkin.n.02") and the known objects it was inferred
+  // from, nearest first.
+  std::string lexical_sense;
+  std::vector<std::string> inferred_from;
 };
 
 // A scene object considered as a substitute.
