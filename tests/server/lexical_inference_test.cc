@@ -54,14 +54,24 @@ class NeverObserved : public ::testing::Test {
     ASSERT_EQ(job->state(), v1::JOB_STATE_SUCCEEDED) << job->DebugString();
     ASSERT_GT(job->model_version(), 0);
     version_ = job->model_version();
-    // Until the read model serves the model: one of its predictions shows.
+    job_ = *job;
+    // Until the read model serves the model: one of its predictions shows
+    // (candidates below 0.5 included: with the lexicon a model may rate none
+    // of these objects' unknown cells likelier than not).
     ASSERT_TRUE(WaitFor(
         [&] {
-          auto any = roar::testing::InferredOf(
-              *client_, {"zucchini", "squash", "carrot", "knife", "bowl", "banana", "cucumber",
-                         "spoon", "apple", "plate", "pot", "tray"});
-          for (const auto& [cell_key, value] : any) {
-            if (value.second == version_) return true;
+          for (const char* o : {"zucchini", "squash", "carrot", "knife", "bowl", "banana",
+                                "cucumber", "spoon", "apple", "plate", "pot", "tray"}) {
+            v1::GetAffordancesRequest req;
+            req.set_object(o);
+            req.set_min_score(0.0);
+            auto r = client_->GetAffordances(req);
+            if (!r.ok()) continue;
+            for (const auto& a : r->affordances()) {
+              if (a.provenance() == v1::PROVENANCE_INFERRED && a.model_version() == version_) {
+                return true;
+              }
+            }
           }
           return false;
         },
@@ -94,7 +104,28 @@ class NeverObserved : public ::testing::Test {
   std::unique_ptr<Server> server_;
   std::unique_ptr<Client> client_;
   int64_t version_ = 0;
+  v1::Job job_;
 };
+
+TEST_F(NeverObserved, TrainingJobsTakeTheLexiconWhereValidationSaysItHelps) {
+  Start(LexiconMode::kWordNet, /*known_only=*/false, /*train=*/true);
+  std::string log;
+  for (const auto& line : job_.log()) log += line + "\n";
+  EXPECT_NE(log.find("objects found in WordNet"), std::string::npos) << log;
+  // Validation tried the learner without the lexicon and with it, and says
+  // which it kept and why.
+  EXPECT_NE(log.find("lexicon: validation chose lexicon_weight="), std::string::npos) << log;
+  EXPECT_NE(log.find("without the lexicon"), std::string::npos) << log;
+  const v1::Model model = roar::testing::ModelOf(*client_, version_);
+  ASSERT_TRUE(model.parameters().contains("lexicon_weight")) << model.DebugString();
+  const std::string weight = model.parameters().at("lexicon_weight");
+  EXPECT_NE(log.find("chose lexicon_weight=" + weight), std::string::npos) << log;
+}
+
+TEST_F(NeverObserved, WithTheLexiconOffTrainingJobsDoNotUseIt) {
+  Start(LexiconMode::kOff, /*known_only=*/false, /*train=*/true);
+  for (const auto& line : job_.log()) EXPECT_EQ(line.find("lexicon"), std::string::npos) << line;
+}
 
 TEST_F(NeverObserved, ThePumpkinIsInferredCuttableFromItsNearestKnownObjects) {
   if (!HaveWordNet()) GTEST_SKIP() << "WordNet is not installed (package wordnet-base)";

@@ -380,6 +380,8 @@ struct Learning::Impl {
     request.predictions_per_object = options.predictions_per_object;
     request.fault = options.fault;
     request.session_nice = options.training_nice;
+    request.lexicon = options.lexicon;
+    request.lexicon_dir = options.lexicon_dir.string();
     request.facts = std::move(data.facts);
     const size_t features = data.features.size();
     request.features = std::move(data.features);

@@ -29,6 +29,7 @@
 #include "roar/common/status.h"
 #include "roar/learners/evaluation.h"
 #include "roar/learners/learner.h"
+#include "roar/learners/lexicon.h"
 #include "roar/worker/training_worker.pb.h"
 
 extern char** environ;
@@ -92,6 +93,8 @@ std::string EncodeRequest(const TrainingRequest& r) {
   m.set_predictions_per_object(r.predictions_per_object);
   m.set_fault(FaultToProto(r.fault));
   m.set_session_nice(r.session_nice);
+  m.set_lexicon(r.lexicon);
+  m.set_lexicon_dir(r.lexicon_dir);
   m.mutable_facts()->Reserve(static_cast<int>(r.facts.size()));
   for (const auto& f : r.facts) {
     worker::Fact* out = m.add_facts();
@@ -133,6 +136,8 @@ bool DecodeRequest(worker::Request& m, TrainingRequest* r) {
   r->prediction_min_score = m.prediction_min_score();
   r->predictions_per_object = m.predictions_per_object();
   r->session_nice = m.session_nice();
+  r->lexicon = m.lexicon();
+  r->lexicon_dir = std::move(*m.mutable_lexicon_dir());
   r->facts.reserve(static_cast<size_t>(m.facts_size()));
   for (auto& f : *m.mutable_facts()) {
     r->facts.push_back(TrainingFact{std::move(*f.mutable_object()), std::move(*f.mutable_action()),
@@ -320,12 +325,56 @@ absl::StatusOr<TrainingResult> Train(const TrainingRequest& request, int out) {
         tensor.cells().size(), holding, not_holding, kGateMinPositives, 100 * fraction,
         static_cast<size_t>(std::ceil(static_cast<double>(kGateMinPositives) / fraction))));
   }
+  // The lexicon's features; whether they help is chosen on validation, like
+  // any parameter, unless the job's parameters fix lexicon_weight.
+  std::vector<std::string> lexicon_weights = {""};  // "": the parameters as given
+  if (request.lexicon) {
+    const std::string dir =
+        request.lexicon_dir.empty() ? learners::Lexicon::DefaultDir() : request.lexicon_dir;
+    auto lexicon = learners::Lexicon::Open(dir);
+    if (!lexicon.ok()) {
+      phase(absl::StrCat("lexicon: ", lexicon.status().message(), "; learning without it"), 0.04);
+    } else {
+      ROAR_ASSIGN_OR_RETURN(auto added, learners::AddLexicalFeatures(**lexicon, &tensor));
+      phase(absl::StrFormat("lexicon: %d of %d objects found in WordNet",
+                            added.entries.size() - added.unknown.size(), added.entries.size()),
+            0.04);
+      if (!request.parameters.contains("lexicon_weight")) lexicon_weights = {"0", "3"};
+    }
+  }
   phase(absl::StrFormat("validating %s on %d cells of %d objects (%.0f%% withheld)",
                         request.learner, tensor.cells().size(), tensor.objects().size(),
                         100 * fraction),
         0.05);
-  ROAR_ASSIGN_OR_RETURN(learners::ValidationReport report,
-                        learners::Validate(*learner, tensor, fit_options(0.05, 0.45), fraction));
+  const auto with_weight = [](learners::FitOptions o, const std::string& weight) {
+    if (!weight.empty()) o.params["lexicon_weight"] = weight;
+    return o;
+  };
+  std::optional<learners::ValidationReport> best;
+  std::string weight;
+  double auc_without = NAN;
+  const double span = 0.4 / static_cast<double>(lexicon_weights.size());
+  for (size_t i = 0; i < lexicon_weights.size(); ++i) {
+    const double from = 0.05 + span * static_cast<double>(i);
+    ROAR_ASSIGN_OR_RETURN(learners::ValidationReport r,
+                          learners::Validate(*learner, tensor,
+                                             with_weight(fit_options(from, from + span),
+                                                         lexicon_weights[i]),
+                                             fraction));
+    if (lexicon_weights[i] == "0") auc_without = r.auc;
+    // The lexicon is kept only when it does better than without.
+    if (!best || r.auc > best->auc) {
+      best = std::move(r);
+      weight = lexicon_weights[i];
+    }
+  }
+  learners::ValidationReport report = std::move(*best);
+  if (lexicon_weights.size() > 1) {
+    phase(absl::StrFormat("lexicon: validation chose lexicon_weight=%s (held-out AUC %.4f; "
+                          "without the lexicon %.4f)",
+                          weight, report.auc, auc_without),
+          0.44);
+  }
   const size_t negatives = report.known_negatives + report.unobserved_sampled;
   if (report.positives < kGateMinPositives || negatives < kGateMinNegatives) {
     return absl::FailedPreconditionError(absl::StrFormat(
@@ -359,7 +408,8 @@ absl::StatusOr<TrainingResult> Train(const TrainingRequest& request, int out) {
                         report.auc, report.base_auc, cal.log_loss, base.log_loss, cal.ece,
                         report.withheld, report.unobserved_sampled),
         0.45);
-  ROAR_ASSIGN_OR_RETURN(auto model, learner->Fit(tensor, fit_options(0.45, 0.85)));
+  ROAR_ASSIGN_OR_RETURN(auto model,
+                        learner->Fit(tensor, with_weight(fit_options(0.45, 0.85), weight)));
   auto params = model->params();
   result.parameters.insert(params.begin(), params.end());
   result.cells = tensor.cells().size();

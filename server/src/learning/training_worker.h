@@ -62,6 +62,11 @@ struct TrainingRequest {
   // The niceness of the worker's session (its scheduling group, autogroup):
   // 19 makes the whole worker yield to every other session.
   int session_nice = 19;
+  // Add WordNet's lexical features to the objects (from `lexicon_dir`, empty:
+  // learners::Lexicon::DefaultDir()); unless the parameters fix
+  // lexicon_weight, validation chooses it (0: the lexicon is not used).
+  bool lexicon = false;
+  std::string lexicon_dir;
   std::vector<TrainingFact> facts;
   std::vector<TrainingFeature> features;
 };

@@ -308,6 +308,9 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   impl->log = std::make_unique<ChangeLog>(opt.change_log_capacity, instance);
   impl->work = std::make_unique<asio::executor_work_guard<asio::io_context::executor_type>>(
       impl->io.get_executor());
+  // Training uses the lexicon the server serves with.
+  opt.learning.lexicon = impl->lexical != nullptr;
+  opt.learning.lexicon_dir = opt.lexicon.dir;
   impl->learning =
       std::make_unique<Learning>(duties.admin, opt.learning, impl->log->instance());
   ROAR_RETURN_IF_ERROR(impl->learning->Start());

@@ -72,6 +72,11 @@ struct LearningOptions {
   std::filesystem::path worker;
   // Tests only (see TrainingFault).
   TrainingFault fault = TrainingFault::kNone;
+  // Whether training jobs add WordNet's lexical features to the objects
+  // (README "The lexicon"), and its directory (empty: the default one). The
+  // server sets them from its lexicon (LexiconOptions) when it is on.
+  bool lexicon = false;
+  std::filesystem::path lexicon_dir;
 };
 
 // How the server answers for objects it has never observed (README "Objects
