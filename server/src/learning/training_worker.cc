@@ -328,7 +328,14 @@ absl::StatusOr<TrainingResult> Train(const TrainingRequest& request, int out) {
   // The lexicon's features; whether they help is chosen on validation, like
   // any parameter, unless the job's parameters fix lexicon_weight.
   std::vector<std::string> lexicon_weights = {""};  // "": the parameters as given
-  if (request.lexicon) {
+  // Beyond this many objects the lexical features (some 40 per object) would
+  // cost more memory than the facts themselves: such jobs learn without them.
+  constexpr int32_t kLexiconMaxObjects = 100000;
+  if (request.lexicon && tensor.objects().size() > kLexiconMaxObjects) {
+    phase(absl::StrFormat("lexicon: %d objects is more than %d; learning without it",
+                          tensor.objects().size(), kLexiconMaxObjects),
+          0.04);
+  } else if (request.lexicon) {
     const std::string dir =
         request.lexicon_dir.empty() ? learners::Lexicon::DefaultDir() : request.lexicon_dir;
     auto lexicon = learners::Lexicon::Open(dir);
