@@ -263,6 +263,41 @@ TEST_F(NeverObserved, AWordTheLexiconDoesNotKnowIsNotFound) {
   EXPECT_EQ(scored->scores(0).provenance(), v1::PROVENANCE_UNKNOWN);
 }
 
+// The known objects' senses and the neighbours found are kept from one
+// snapshot to the next, but a new known object is a neighbour from the
+// snapshot that shows it on.
+TEST_F(NeverObserved, ANewKnownObjectBecomesANeighbour) {
+  if (!HaveWordNet()) GTEST_SKIP() << "WordNet is not installed (package wordnet-base)";
+  ServerOptions options = roar::testing::ServerOptionsFor(FreshDatabase());
+  options.lexicon.mode = LexiconMode::kWordNet;
+  auto s = Server::Start(options);
+  ASSERT_TRUE(s.ok()) << s.status();
+  Client client(ClientOptions{.address = (*s)->address()});
+  ROAR_ASSERT_OK(ImportKnowledge(client, SaladFile("knowledge.csv")));
+  auto first_neighbour = [&](const std::string& object) -> std::string {
+    auto r = client.GetAffordances(object);
+    if (!r.ok() || r->affordances().empty()) return r.status().ToString();
+    const v1::Affordance* cut = Find(*r, "cut", "null");
+    return cut != nullptr && !cut->inferred_from().empty() ? cut->inferred_from(0) : "";
+  };
+  // "courgette" is WordNet's other name of the zucchini; nothing the salad
+  // knows is that near to it (the cucumber, at 0.78, is not).
+  const std::string before = first_neighbour("courgette");
+  EXPECT_NE(before.find("no object it knows is like"), std::string::npos) << before;
+  v1::ObserveRequest req;
+  for (const char* action : {"cut", "drop"}) {
+    auto* o = req.add_observations();
+    o->set_object("zucchini");
+    o->set_action(action);
+    o->set_role("null");
+    o->set_score(1);
+    o->set_source(v1::SOURCE_IMPORT);
+  }
+  ROAR_ASSERT_OK(client.Observe(req));
+  ASSERT_TRUE(WaitFor([&] { return client.GetAffordances("zucchini").ok(); }));
+  EXPECT_EQ(first_neighbour("courgette"), "zucchini");
+}
+
 TEST_F(NeverObserved, AutoWithoutWordNetStartsWithTheLexiconOff) {
   ServerOptions options = roar::testing::ServerOptionsFor(FreshDatabase());
   options.lexicon.mode = LexiconMode::kAuto;

@@ -15,21 +15,31 @@
 
 namespace roar::server {
 
+// The nearest known objects of an unknown name (or why there are none).
+struct LexicalInference::Neighbourhood {
+  absl::Status status;
+  std::string sense, note;
+  std::vector<std::pair<std::string, double>> neighbours;  // nearest first
+};
+
 // The senses of one snapshot's objects, and the answers given from it.
 struct LexicalInference::Known {
   uint64_t revision = 0;
-  // Object name -> the sense chosen for it among its word's senses, and all
-  // of them; objects the lexicon does not know are absent.
-  std::unordered_map<std::string, learners::SenseId> sense_of;
+  // Object name -> its word's noun senses, most frequent first; objects the
+  // lexicon does not know are absent.
   std::unordered_map<std::string, std::vector<learners::SenseId>> senses_of;
   // The known objects by their word's senses (names sorted), in a fixed order.
   std::vector<std::pair<std::vector<learners::SenseId>, std::vector<std::string>>> groups;
   // The senses that choose among an unknown word's senses: the most common
-  // ones of the known objects, at most kContext of them.
+  // most frequent senses of the known objects, at most kContext of them.
   std::vector<learners::SenseId> context;
-  // Answers already given for this snapshot, by name, category and whether
-  // predictions counted (a robot asks about the same scene object often).
   std::mutex mu;
+  // The neighbours found for an unknown name and category; they depend on
+  // the known names only, so they carry over to the next snapshot while no
+  // known name comes or goes.
+  std::map<std::pair<std::string, std::string>, std::shared_ptr<const Neighbourhood>> near;
+  // Answers given for this snapshot, by name, category and whether
+  // predictions counted (a robot asks about the same scene object often).
   std::map<std::tuple<std::string, std::string, bool>, std::shared_ptr<const LexicalAnswer>> memo;
 };
 
@@ -88,16 +98,15 @@ std::shared_ptr<LexicalInference::Known> LexicalInference::KnownFor(const Snapsh
   if (known_ != nullptr && known_->revision == s.revision) return known_;
   auto next = std::make_shared<Known>();
   next->revision = s.revision;
-  // Names looked up before keep their sense; new names take their most
-  // frequent sense first, then (for words of several senses) the one most
-  // like the senses of the others.
-  std::vector<std::string> ambiguous;
+  // Names looked up before keep their senses (the lexicon is only asked
+  // about new ones).
+  size_t reused = 0;
   s.ForEachObject([&](const ObjectEntry& e) {
     if (!HasCells(e)) return;
     if (known_ != nullptr) {
-      if (auto it = known_->sense_of.find(e.name); it != known_->sense_of.end()) {
-        next->sense_of.emplace(e.name, it->second);
-        next->senses_of.emplace(e.name, known_->senses_of.at(e.name));
+      if (auto it = known_->senses_of.find(e.name); it != known_->senses_of.end()) {
+        next->senses_of.emplace(e.name, it->second);
+        ++reused;
         return;
       }
     }
@@ -108,13 +117,15 @@ std::shared_ptr<LexicalInference::Known> LexicalInference::KnownFor(const Snapsh
       if (entry.sense < 0) return;
       senses = {entry.sense};
     }
-    next->sense_of.emplace(e.name, senses.front());
-    if (senses.size() > 1) ambiguous.push_back(e.name);
     next->senses_of.emplace(e.name, std::move(senses));
   });
+  if (known_ != nullptr && reused == known_->senses_of.size() && reused == next->senses_of.size()) {
+    std::lock_guard lock(known_->mu);
+    next->near = known_->near;
+  }
   auto context_of = [&] {
     std::unordered_map<learners::SenseId, size_t> count;
-    for (const auto& [name, sense] : next->sense_of) ++count[sense];
+    for (const auto& [name, senses] : next->senses_of) ++count[senses.front()];
     std::vector<std::pair<size_t, learners::SenseId>> by_count;
     for (const auto& [sense, n] : count) by_count.emplace_back(n, sense);
     std::sort(by_count.begin(), by_count.end(), [](const auto& a, const auto& b) {
@@ -126,13 +137,6 @@ std::shared_ptr<LexicalInference::Known> LexicalInference::KnownFor(const Snapsh
     }
     return context;
   };
-  if (!ambiguous.empty()) {
-    const std::vector<learners::SenseId> first = context_of();
-    for (const std::string& name : ambiguous) {
-      learners::LexicalEntry entry = lexicon_->Lookup(name, {}, first);
-      if (entry.sense >= 0) next->sense_of[name] = entry.sense;
-    }
-  }
   next->context = context_of();
   std::map<std::vector<learners::SenseId>, std::vector<std::string>> groups;
   for (const auto& [name, senses] : next->senses_of) groups[senses].push_back(name);
@@ -144,22 +148,16 @@ std::shared_ptr<LexicalInference::Known> LexicalInference::KnownFor(const Snapsh
   return next;
 }
 
-absl::StatusOr<std::shared_ptr<const LexicalAnswer>> LexicalInference::Infer(
-    const Snapshot& s, std::string_view name, std::string_view category,
-    bool include_predictions) const {
-  const bool predictions = include_predictions && s.model_version != 0;
-  std::shared_ptr<Known> known = KnownFor(s);
-  const auto key = std::make_tuple(std::string(name), std::string(category), predictions);
-  {
-    std::lock_guard lock(known->mu);
-    if (auto it = known->memo.find(key); it != known->memo.end()) return it->second;
-  }
-  learners::LexicalEntry entry = lexicon_->Lookup(name, category, known->context);
+std::shared_ptr<const LexicalInference::Neighbourhood> LexicalInference::Near(
+    const Known& known, const Snapshot& s, std::string_view name, std::string_view category) const {
+  auto out = std::make_shared<Neighbourhood>();
+  learners::LexicalEntry entry = lexicon_->Lookup(name, category, known.context);
   if (entry.sense < 0) {
-    return absl::NotFoundError(absl::StrCat(
-        "object '", std::get<0>(key),
+    out->status = absl::NotFoundError(absl::StrCat(
+        "object '", std::string(name),
         "' is not known to ROAR, and the lexicon (WordNet) knows neither the word",
-        category.empty() ? "" : absl::StrCat(" nor its category '", std::get<1>(key), "'")));
+        category.empty() ? "" : absl::StrCat(" nor its category '", std::string(category), "'")));
+    return out;
   }
   // The nearest known objects, by the similarity of their words to the
   // object's: that of the most similar pair of their noun senses (a known
@@ -177,12 +175,12 @@ absl::StatusOr<std::shared_ptr<const LexicalAnswer>> LexicalInference::Infer(
     if (fresh) it->second = std::clamp(lexicon_->Similarity(a, b), 0.0, 1.0);
     return it->second;
   };
-  struct Near {
+  struct Candidate {
     double sim, tie;
     const std::vector<std::string>* names;
   };
-  std::vector<Near> near;
-  for (const auto& [senses, names] : known->groups) {
+  std::vector<Candidate> near;
+  for (const auto& [senses, names] : known.groups) {
     double sim = 0, tie = 0;
     for (learners::SenseId k : senses) {
       tie = std::max(tie, similarity(entry.sense, k));
@@ -190,52 +188,81 @@ absl::StatusOr<std::shared_ptr<const LexicalAnswer>> LexicalInference::Infer(
     }
     if (sim >= options_.min_similarity) near.push_back({sim, tie, &names});
   }
-  std::stable_sort(near.begin(), near.end(), [](const Near& a, const Near& b) {
+  std::stable_sort(near.begin(), near.end(), [](const Candidate& a, const Candidate& b) {
     return a.sim != b.sim ? a.sim > b.sim : a.tie > b.tie;
   });
-  auto answer = std::make_shared<LexicalAnswer>();
-  answer->sense = entry.sense_name;
-  answer->note = entry.note;
-  std::vector<const ObjectEntry*> entries;
   for (const auto& [sim, tie, names] : near) {
     for (const std::string& n : *names) {
-      if (answer->neighbours.size() >= options_.neighbours) break;
+      if (out->neighbours.size() >= options_.neighbours) break;
       const ObjectEntry* e = s.Find(n);
       if (e == nullptr || !HasCells(*e)) continue;
-      answer->neighbours.emplace_back(n, sim);
-      entries.push_back(e);
+      out->neighbours.emplace_back(n, sim);
     }
-    if (answer->neighbours.size() >= options_.neighbours) break;
+    if (out->neighbours.size() >= options_.neighbours) break;
   }
-  if (answer->neighbours.empty()) {
-    return absl::NotFoundError(absl::StrFormat(
+  if (out->neighbours.empty()) {
+    out->status = absl::NotFoundError(absl::StrFormat(
         "object '%s' is not known to ROAR, and no object it knows is like %s in the lexicon "
         "(Wu-Palmer similarity >= %g)",
-        std::get<0>(key), entry.sense_name, options_.min_similarity));
+        std::string(name), entry.sense_name, options_.min_similarity));
+    return out;
   }
   // The object's sense is the one of its word's senses that the neighbours
   // are most like in sum (the context's choice when tied): the sense the
   // inference rests on, e.g. the vegetable pumpkin next to known vegetables.
+  learners::SenseId best = entry.sense;
+  double best_sum = -1;
+  for (learners::SenseId o : own) {
+    double sum = 0;
+    for (const auto& [n, sim] : out->neighbours) {
+      double m = 0;
+      for (learners::SenseId k : known.senses_of.at(n)) m = std::max(m, similarity(o, k));
+      sum += m;
+    }
+    if (sum > best_sum + 1e-12 || (std::abs(sum - best_sum) <= 1e-12 && o == entry.sense)) {
+      best = o;
+      best_sum = sum;
+    }
+  }
+  out->note = entry.note;
+  if (best != entry.sense) {
+    out->note = absl::StrCat(entry.note, "; ", lexicon_->SenseName(best),
+                             " is the sense most like the nearest known objects");
+  }
+  out->sense = lexicon_->SenseName(best);
+  return out;
+}
+
+absl::StatusOr<std::shared_ptr<const LexicalAnswer>> LexicalInference::Infer(
+    const Snapshot& s, std::string_view name, std::string_view category,
+    bool include_predictions) const {
+  const bool predictions = include_predictions && s.model_version != 0;
+  std::shared_ptr<Known> known = KnownFor(s);
+  const auto key = std::make_tuple(std::string(name), std::string(category), predictions);
+  std::shared_ptr<const Neighbourhood> near;
   {
-    learners::SenseId best = entry.sense;
-    double best_sum = -1;
-    for (learners::SenseId o : own) {
-      double sum = 0;
-      for (const auto& [n, sim] : answer->neighbours) {
-        double m = 0;
-        for (learners::SenseId k : known->senses_of.at(n)) m = std::max(m, similarity(o, k));
-        sum += m;
-      }
-      if (sum > best_sum + 1e-12 || (std::abs(sum - best_sum) <= 1e-12 && o == entry.sense)) {
-        best = o;
-        best_sum = sum;
-      }
+    std::lock_guard lock(known->mu);
+    if (auto it = known->memo.find(key); it != known->memo.end()) return it->second;
+    if (auto it = known->near.find({std::get<0>(key), std::get<1>(key)}); it != known->near.end()) {
+      near = it->second;
     }
-    if (best != entry.sense) {
-      answer->note = absl::StrCat(entry.note, "; ", lexicon_->SenseName(best),
-                                  " is the sense most like the nearest known objects");
-    }
-    answer->sense = lexicon_->SenseName(best);
+  }
+  if (near == nullptr) {
+    near = Near(*known, s, name, category);
+    std::lock_guard lock(known->mu);
+    if (known->near.size() >= kMemo) known->near.clear();
+    known->near.emplace(std::make_pair(std::get<0>(key), std::get<1>(key)), near);
+  }
+  if (!near->status.ok()) return near->status;
+  auto answer = std::make_shared<LexicalAnswer>();
+  answer->sense = near->sense;
+  answer->note = near->note;
+  std::vector<const ObjectEntry*> entries;
+  for (const auto& [n, sim] : near->neighbours) {
+    const ObjectEntry* e = s.Find(n);
+    if (e == nullptr) continue;  // cannot be while the known names stay the same
+    answer->neighbours.emplace_back(n, sim);
+    entries.push_back(e);
   }
   // Every column a neighbour has something in, then per column the
   // similarity-weighted means of the neighbours that have it.

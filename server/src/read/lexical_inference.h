@@ -87,11 +87,15 @@ class LexicalInference {
 
  private:
   struct Known;
+  struct Neighbourhood;
   LexicalInference(LexicalInferenceOptions options,
                    std::shared_ptr<const learners::Lexicon> lexicon);
   // The senses of the snapshot's objects (rebuilt when the revision changes,
   // reusing the senses of the names already looked up).
   std::shared_ptr<Known> KnownFor(const Snapshot& snapshot) const;
+  // The nearest known objects of an unknown name (with its category), or why none.
+  std::shared_ptr<const Neighbourhood> Near(const Known& known, const Snapshot& snapshot,
+                                            std::string_view name, std::string_view category) const;
 
   LexicalInferenceOptions options_;
   std::shared_ptr<const learners::Lexicon> lexicon_;
