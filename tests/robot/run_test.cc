@@ -66,8 +66,14 @@ Fact FactOf(Client& client, const std::string& object, const std::string& action
 class SaladRun : public ::testing::Test {
  protected:
   void SetUp() override {
-    server_ = roar::testing::StartServer();
-    ASSERT_NE(server_, nullptr);
+    server::ServerOptions options = roar::testing::ServerOptionsFor(roar::testing::FreshDatabase());
+    if (lexicon_) options.lexicon.mode = server::LexiconMode::kWordNet;
+    auto started = server::Server::Start(std::move(options));
+    if (!started.ok() && started.status().message().find("wordnet-base") != std::string::npos) {
+      GTEST_SKIP() << "WordNet is not installed: " << started.status();
+    }
+    ROAR_ASSERT_OK(started);
+    server_ = std::move(*started);
     client_ = std::make_unique<Client>(ClientOptions{.address = server_->address(),
                                                      .deadline = std::chrono::seconds(10),
                                                      .max_attempts = 4,
@@ -88,13 +94,15 @@ class SaladRun : public ::testing::Test {
     library_ = std::make_unique<exec::ActionLibrary>(std::move(*lib));
   }
 
-  // Plans the experiment with substitution (known facts only) and executes the plan.
-  PlanExecutionResult Run(const std::string& scene_file, PlanExecutionOptions options = {}) {
+  // Plans the experiment with substitution (known facts only, unless `inferred`) and
+  // executes the plan.
+  PlanExecutionResult Run(const std::string& scene_file, PlanExecutionOptions options = {},
+                          bool inferred = false) {
     auto scene = exec::LoadScene(SaladFile(scene_file));
     EXPECT_TRUE(scene.ok()) << scene.status();
     if (!scene.ok()) return {};
     SubstitutionOptions sub;
-    sub.known_only = true;
+    sub.known_only = !inferred;
     auto planned = PlanWithSubstitution(domain_, affordances_, problem_, *scene, *client_, sub);
     EXPECT_TRUE(planned.ok()) << planned.status();
     if (!planned.ok()) return {};
@@ -106,6 +114,8 @@ class SaladRun : public ::testing::Test {
     return r.ok() ? *r : PlanExecutionResult{};
   }
 
+  // Whether the server infers objects it has never observed (WordNet).
+  bool lexicon_ = false;
   std::unique_ptr<server::Server> server_;
   std::unique_ptr<Client> client_;
   planner::Domain domain_;
@@ -202,6 +212,48 @@ INSTANTIATE_TEST_SUITE_P(Salad, Experiments,
                                            Experiment{"experiment3.scene.json", "cucumber",
                                                       "knife"}),
                          [](const auto& info) { return "Experiment" + std::to_string(info.index + 1); });
+
+// A pumpkin ROAR has never observed, in the cucumber's place: planned by lexical inference
+// (from the cucumber and the carrot), executed to the end in the simulation (with a cucumber's
+// body), and what the robot did becomes evidence: the pumpkin's facts replace the inference.
+class SaladRunWithLexicon : public SaladRun {
+ protected:
+  SaladRunWithLexicon() { lexicon_ = true; }
+};
+
+TEST_F(SaladRunWithLexicon, ThePumpkinIsCutInTheCucumbersPlaceAndBecomesKnown) {
+  auto inferred = client_->GetAffordances("pumpkin");
+  ROAR_ASSERT_OK(inferred);
+  ASSERT_GT(inferred->affordances_size(), 0);
+  EXPECT_EQ(inferred->affordances(0).lexical_sense(), "pumpkin.n.02");
+  PlanExecutionResult r = Run("pumpkin.scene.json", {}, /*inferred=*/true);
+  ASSERT_EQ(r.steps.size(), 5u);
+  bool cut = false;
+  for (const auto& step : plan_) cut |= step.ToString() == "(cut pumpkin knife board)";
+  EXPECT_TRUE(cut) << "the pumpkin is cut in the cucumber's place";
+  for (const auto& s : r.steps) {
+    SCOPED_TRACE(s.step.ToString());
+    EXPECT_TRUE(s.report.status.ok()) << Columns(s.report);
+    EXPECT_TRUE(s.recorded);
+  }
+  ASSERT_TRUE(r.completed);
+  const exec::ObjectState* pumpkin = Find(r.world, "pumpkin");
+  const exec::ObjectState* bowl = Find(r.world, "bowl");
+  ASSERT_NE(pumpkin, nullptr);
+  ASSERT_NE(bowl, nullptr);
+  EXPECT_GE(pumpkin->pieces, 3);
+  EXPECT_EQ(Contents(*bowl, "pumpkin"), pumpkin->pieces) << exec::DescribeWorld(r.world);
+  ASSERT_TRUE(roar::testing::WaitFor(
+      [&] { return FactOf(*client_, "pumpkin", "cut", "null").execution == 1; }));
+  auto known = client_->GetAffordances("pumpkin");
+  ROAR_ASSERT_OK(known);
+  for (const auto& a : known->affordances()) {
+    if (a.action() != "cut" || a.role() != "null") continue;
+    EXPECT_EQ(a.provenance(), v1::PROVENANCE_KNOWN);
+    EXPECT_TRUE(a.lexical_sense().empty());
+    EXPECT_GE(a.confidence(), 0.5);
+  }
+}
 
 // The cucumber is pushed off the table while the hand approaches it: pick_place stops in Error,
 // nothing after it runs, and the failure is classified as the world changing by itself — an
