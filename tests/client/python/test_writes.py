@@ -78,8 +78,8 @@ def test_bad_observations_are_invalid_arguments_and_store_nothing(client):
         client.observe([])
     with pytest.raises(roar.InvalidArgument):
         client.observe(42)
-    with pytest.raises(roar.NotFound):
-        client.affordances("wok")
+    with pytest.raises(roar.NotFound):  # known only: the lexicon would infer a wok
+        client.affordances("wok", known_only=True)
 
 
 def test_import_csv_is_idempotent_and_shares_request_ids_with_the_cli(client, tmp_path):
@@ -119,8 +119,8 @@ def test_a_malformed_csv_names_file_and_line_and_stores_nothing(client, tmp_path
     with pytest.raises(roar.InvalidArgument) as e:
         client.import_csv(str(path))
     assert expected in e.value.message
-    with pytest.raises(roar.NotFound):
-        client.affordances("samovar")
+    with pytest.raises(roar.NotFound):  # known only: the lexicon would infer a samovar
+        client.affordances("samovar", known_only=True)
 
 
 def test_a_missing_csv_is_not_found(client, tmp_path):
