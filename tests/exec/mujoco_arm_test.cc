@@ -161,6 +161,41 @@ TEST(MujocoArm, ADisturbancePushesAnObjectAway) {
   EXPECT_LT(cucumber->pose.position[1], -0.25);
 }
 
+// The reach check: a pose above the table in front of the arm is reachable, one 2 m away is out
+// of reach, one below the table top makes the arm hit the table; checking moves nothing.
+TEST(MujocoArm, ChecksReachWithoutMovingAnything) {
+  auto arm = MakeArm("pick_place.scene.json");
+  ASSERT_NE(arm, nullptr);
+  Pose hand = arm->HandPose();
+  auto cucumber = arm->Object("cucumber");
+  ROAR_ASSERT_OK(cucumber);
+  double t = arm->time();
+  Pose pose;
+  pose.orientation = {0, 1, 0, 0};  // pointing down
+  pose.position = {0.45, -0.2, 0.52};
+  auto above = arm->CheckReach(pose);
+  ROAR_ASSERT_OK(above);
+  EXPECT_TRUE(above->reachable) << above->reason;
+  EXPECT_EQ(above->reason, "");
+  EXPECT_LT(above->residual, 0.01);
+  pose.position = {2.0, 0, 0.6};
+  auto far = arm->CheckReach(pose);
+  ROAR_ASSERT_OK(far);
+  EXPECT_FALSE(far->reachable);
+  EXPECT_NE(far->reason.find("out of reach"), std::string::npos) << far->reason;
+  EXPECT_GT(far->residual, 0.5);
+  pose.position = {0.45, 0.2, 0.35};
+  auto below = arm->CheckReach(pose);
+  ROAR_ASSERT_OK(below);
+  EXPECT_FALSE(below->reachable);
+  EXPECT_NE(below->reason.find("the arm hits the table"), std::string::npos) << below->reason;
+  EXPECT_EQ(arm->time(), t);
+  EXPECT_LT(Distance(arm->HandPose().position, hand.position), 1e-9);
+  auto after = arm->Object("cucumber");
+  ROAR_ASSERT_OK(after);
+  EXPECT_LT(Distance(after->pose.position, cucumber->pose.position), 1e-9);
+}
+
 TEST(MujocoArm, UnknownBackendsAreNamed) {
   Scene scene;
   auto arm = CreateArm("kuka-fri", scene);

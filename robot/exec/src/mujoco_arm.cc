@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <map>
 #include <memory>
@@ -62,6 +63,29 @@ int BoxBoxWithoutBogusContacts(const mjModel* m, const mjData* d, mjContact* con
   return kept;
 }
 
+// Compiles an MJCF text (through a virtual file system); nullptr with `error` filled on failure.
+mjModel* LoadModel(const std::string& xml, char* error, int error_size) {
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  constexpr char kName[] = "world.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), kName, static_cast<int>(xml.size())) != 0) {
+    std::snprintf(error, error_size, "cannot allocate the MuJoCo virtual file");
+    return nullptr;
+  }
+  int f = mj_findFileVFS(vfs.get(), kName);
+  std::memcpy(vfs->filedata[f], xml.data(), xml.size());
+  mjModel* m = nullptr;
+  {
+    // MuJoCo 2.2's XML parser and compiler are not thread-safe: arms built on several threads
+    // (the benchmark runs the experiments side by side) load one at a time.
+    static std::mutex load_mutex;
+    std::lock_guard<std::mutex> lock(load_mutex);
+    m = mj_loadXML(kName, vfs.get(), error, error_size);
+  }
+  mj_deleteVFS(vfs.get());
+  return m;
+}
+
 void InstallBoxBoxFilter() {
   static std::once_flag once;
   std::call_once(once, [] {
@@ -83,6 +107,8 @@ class MujocoArm final : public ArmBackend {
   static absl::StatusOr<std::unique_ptr<ArmBackend>> Create(const Scene& scene,
                                                             const ArmOptions& options);
   ~MujocoArm() override {
+    if (reach_d_ != nullptr) mj_deleteData(reach_d_);
+    if (reach_m_ != nullptr) mj_deleteModel(reach_m_);
     if (ik_ != nullptr) mj_deleteData(ik_);
     if (d_ != nullptr) mj_deleteData(d_);
     if (m_ != nullptr) mj_deleteModel(m_);
@@ -119,10 +145,11 @@ class MujocoArm final : public ArmBackend {
   // One control period with the current command; false when the monitor asks to stop.
   absl::StatusOr<bool> ControlStep(const StepMonitor& monitor, std::stop_token stop);
   void SolveIk(const Pose& target, int iterations);
-  // Damped-least-squares iterations from `q` towards `target` on the scratch data; the
-  // remaining position (m) and orientation (rad) errors of the result.
-  std::pair<double, double> IkIterations(const Pose& target, int iterations, Vec7* q,
-                                         bool measure = true) const;
+  // Damped-least-squares iterations from `q` towards `target` with model `m` on its scratch
+  // data `d` (the world and ik_, or the arm alone and reach_d_); the remaining position (m) and
+  // orientation (rad) errors of the result.
+  std::pair<double, double> IkIterations(const mjModel* m, mjData* d, const Pose& target,
+                                         int iterations, Vec7* q, bool measure = true) const;
   absl::StatusOr<ReachCheck> CheckReach(const Pose& target) const override;
   void ReadContacts();
   // Breaks the segment welds a blade has gone through (see Blade).
@@ -135,6 +162,13 @@ class MujocoArm final : public ArmBackend {
   mjModel* m_ = nullptr;
   mjData* d_ = nullptr;
   mjData* ik_ = nullptr;  // scratch data for the IK's forward kinematics
+  // The arm alone (arm7.xml without the scene's objects, its base where the world has it) and
+  // its data, for the reach checks' inverse kinematics: the arm's bodies, joints and the TCP come
+  // first in the world too, with the same ids, and their kinematics do not depend on the
+  // objects, so each iteration computes the same chain without the world's other bodies, geoms
+  // and degrees of freedom.
+  mjModel* reach_m_ = nullptr;
+  mjData* reach_d_ = nullptr;
   World world_;
   ArmOptions options_;
   std::string manipulator_;
@@ -186,24 +220,8 @@ absl::Status MujocoArm::Init(const Scene& scene, const ArmOptions& options) {
   ROAR_ASSIGN_OR_RETURN(ModelFiles files, LoadModelFiles(options.model_dir));
   ROAR_ASSIGN_OR_RETURN(world_, BuildWorld(scene, files));
 
-  // Load the generated MJCF from memory through a virtual file system.
-  auto vfs = std::make_unique<mjVFS>();
-  mj_defaultVFS(vfs.get());
-  constexpr char kName[] = "world.xml";
-  if (mj_makeEmptyFileVFS(vfs.get(), kName, static_cast<int>(world_.xml.size())) != 0) {
-    return absl::InternalError("cannot allocate the MuJoCo virtual file");
-  }
-  int f = mj_findFileVFS(vfs.get(), kName);
-  std::memcpy(vfs->filedata[f], world_.xml.data(), world_.xml.size());
   char error[1000] = "";
-  {
-    // MuJoCo 2.2's XML parser and compiler are not thread-safe: arms built on several threads
-    // (the benchmark runs the experiments side by side) load one at a time.
-    static std::mutex load_mutex;
-    std::lock_guard<std::mutex> lock(load_mutex);
-    m_ = mj_loadXML(kName, vfs.get(), error, sizeof(error));
-  }
-  mj_deleteVFS(vfs.get());
+  m_ = LoadModel(world_.xml, error, sizeof(error));
   if (m_ == nullptr) {
     return absl::InvalidArgumentError(absl::StrCat("the simulated world does not load: ", error));
   }
@@ -240,6 +258,29 @@ absl::Status MujocoArm::Init(const Scene& scene, const ArmOptions& options) {
   // The arm's base goes where the scene puts the manipulator.
   for (int k = 0; k < 3; ++k) m_->body_pos[3 * base + k] = world_.base.position[k];
   for (int k = 0; k < 4; ++k) m_->body_quat[4 * base + k] = world_.base.orientation[k];
+  // The arm alone for the reach checks, if its joints, dofs and TCP are the world's.
+  reach_m_ = LoadModel(files.arm_xml, error, sizeof(error));
+  if (reach_m_ != nullptr) {
+    bool same = mj_name2id(reach_m_, mjOBJ_SITE, "tcp") == tcp_ &&
+                mj_name2id(reach_m_, mjOBJ_BODY, "base") == base;
+    for (int j = 0; j < kArmJoints && same; ++j) {
+      int id = mj_name2id(reach_m_, mjOBJ_JOINT, kJointNames[j]);
+      same =
+          id >= 0 && reach_m_->jnt_qposadr[id] == qadr_[j] && reach_m_->jnt_dofadr[id] == dadr_[j];
+    }
+    for (int k = 0; k < 2 && same; ++k) {
+      int id = mj_name2id(reach_m_, mjOBJ_JOINT, k == 0 ? "finger_l" : "finger_r");
+      same = id >= 0 && reach_m_->jnt_qposadr[id] == finger_qadr_[k];
+    }
+    if (same) {
+      for (int k = 0; k < 3; ++k) reach_m_->body_pos[3 * base + k] = world_.base.position[k];
+      for (int k = 0; k < 4; ++k) reach_m_->body_quat[4 * base + k] = world_.base.orientation[k];
+      reach_d_ = mj_makeData(reach_m_);
+    } else {
+      mj_deleteModel(reach_m_);
+      reach_m_ = nullptr;
+    }
+  }
 
   body_object_.assign(m_->nbody, -1);
   for (const WorldObject& o : world_.objects) {
@@ -415,25 +456,25 @@ bool MujocoArm::Touching(std::string_view a, std::string_view b) const {
 
 void MujocoArm::SolveIk(const Pose& target, int iterations) {
   auto start = Clock::now();
-  IkIterations(target, iterations, &q_cmd_, /*measure=*/false);
+  IkIterations(m_, ik_, target, iterations, &q_cmd_, /*measure=*/false);
   timings_.ik += Seconds(start);
 }
 
-std::pair<double, double> MujocoArm::IkIterations(const Pose& target, int iterations, Vec7* q,
-                                                  bool measure) const {
+std::pair<double, double> MujocoArm::IkIterations(const mjModel* m, mjData* d, const Pose& target,
+                                                  int iterations, Vec7* q, bool measure) const {
   Eigen::Vector3d goal(target.position[0], target.position[1], target.position[2]);
   Eigen::Quaterniond goal_q = ToEigen(target.orientation).normalized();
-  Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor> jacp(3, m_->nv), jacr(3, m_->nv);
+  Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor> jacp(3, m->nv), jacr(3, m->nv);
   Eigen::Matrix<double, 6, kArmJoints> jac;
   Eigen::Matrix<double, 6, 1> err = Eigen::Matrix<double, 6, 1>::Zero();
   // With `measure`, one more forward pass than iterations: the last measures the result.
   for (int it = 0; it < iterations + (measure ? 1 : 0); ++it) {
-    for (int j = 0; j < kArmJoints; ++j) ik_->qpos[qadr_[j]] = (*q)[j];
-    mj_kinematics(m_, ik_);
-    mj_comPos(m_, ik_);
-    Eigen::Vector3d pos(ik_->site_xpos[3 * tcp_], ik_->site_xpos[3 * tcp_ + 1],
-                        ik_->site_xpos[3 * tcp_ + 2]);
-    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> rot(ik_->site_xmat + 9 * tcp_);
+    for (int j = 0; j < kArmJoints; ++j) d->qpos[qadr_[j]] = (*q)[j];
+    mj_kinematics(m, d);
+    mj_comPos(m, d);
+    Eigen::Vector3d pos(d->site_xpos[3 * tcp_], d->site_xpos[3 * tcp_ + 1],
+                        d->site_xpos[3 * tcp_ + 2]);
+    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> rot(d->site_xmat + 9 * tcp_);
     Eigen::Quaterniond cur(rot);
     Eigen::Quaterniond dq = goal_q * cur.conjugate();
     if (dq.w() < 0) dq.coeffs() *= -1;
@@ -441,7 +482,7 @@ std::pair<double, double> MujocoArm::IkIterations(const Pose& target, int iterat
     err.head<3>() = goal - pos;
     err.tail<3>() = aa.angle() * aa.axis();
     if (it == iterations) break;
-    mj_jacSite(m_, ik_, jacp.data(), jacr.data(), tcp_);
+    mj_jacSite(m, d, jacp.data(), jacr.data(), tcp_);
     for (int j = 0; j < kArmJoints; ++j) {
       jac.block<3, 1>(0, j) = jacp.col(dadr_[j]);
       jac.block<3, 1>(3, j) = jacr.col(dadr_[j]);
@@ -467,8 +508,12 @@ absl::StatusOr<ReachCheck> MujocoArm::CheckReach(const Pose& target) const {
   constexpr int kIterations = 300;
   // From the current command, from the home posture and from the home posture turned towards
   // the target; the best of the three.
+  // The arm alone where the world has it, its fingers as they are now.
+  const mjModel* m = reach_m_ != nullptr ? reach_m_ : m_;
+  mjData* d = reach_m_ != nullptr ? reach_d_ : ik_;
+  for (int k = 0; k < 2; ++k) d->qpos[finger_qadr_[k]] = d_->qpos[finger_qadr_[k]];
   Vec7 best_q = q_cmd_;
-  std::pair<double, double> best = IkIterations(target, kIterations, &best_q);
+  std::pair<double, double> best = IkIterations(m, d, target, kIterations, &best_q);
   // ... and from the home posture, turned at the base towards the target.
   Eigen::Vector3d to = ToEigen(world_.base.orientation).conjugate() *
                        Eigen::Vector3d(target.position[0] - world_.base.position[0],
@@ -478,7 +523,7 @@ absl::StatusOr<ReachCheck> MujocoArm::CheckReach(const Pose& target) const {
   turned[0] = std::clamp(std::atan2(to.y(), to.x()), q_min_[0], q_max_[0]);
   for (const Vec7& seed : {q_home_, turned}) {
     Vec7 q = seed;
-    std::pair<double, double> from_seed = IkIterations(target, kIterations, &q);
+    std::pair<double, double> from_seed = IkIterations(m, d, target, kIterations, &q);
     if (from_seed.first < best.first) {
       best = from_seed;
       best_q = q;
