@@ -307,16 +307,33 @@ void Ancestors(const Lexicon::Data& data, SenseId sense, std::unordered_set<Sens
 double Lexicon::Similarity(SenseId a, SenseId b) const {
   if (a < 0 || b < 0) return 0.0;
   if (a == b) return 1.0;
-  std::unordered_set<SenseId> up_a, up_b;
-  Ancestors(*data_, a, &up_a);
-  Ancestors(*data_, b, &up_b);
-  int lcs = -1;
-  for (SenseId s : up_a) {
-    if (up_b.count(s) != 0) lcs = std::max(lcs, data_->synsets[static_cast<size_t>(s)].depth);
+  // Hypernym distances from each sense to every ancestor (breadth first).
+  const auto distances = [&](SenseId from) {
+    std::unordered_map<SenseId, int> dist{{from, 0}};
+    std::vector<SenseId> frontier = {from};
+    for (int d = 1; !frontier.empty(); ++d) {
+      std::vector<SenseId> next;
+      for (SenseId s : frontier) {
+        for (SenseId h : data_->synsets[static_cast<size_t>(s)].hypernyms) {
+          if (dist.emplace(h, d).second) next.push_back(h);
+        }
+      }
+      frontier = std::move(next);
+    }
+    return dist;
+  };
+  const auto up_a = distances(a), up_b = distances(b);
+  // Wu–Palmer through each common ancestor c, 2·N3 / (N1 + N2 + 2·N3) with
+  // N1, N2 the distances of a and b to c and N3 = depth(c) + 1 (depths from
+  // 1 at the root): the best one. At most 1, and 1 only for the same sense.
+  double best = 0.0;
+  for (const auto& [c, da] : up_a) {
+    auto it = up_b.find(c);
+    if (it == up_b.end()) continue;
+    const double n3 = data_->synsets[static_cast<size_t>(c)].depth + 1;
+    best = std::max(best, 2.0 * n3 / (da + it->second + 2.0 * n3));
   }
-  if (lcs < 0) return 0.0;
-  // Depths counted from 1 at the root, so that two roots' children are not 0/0.
-  return 2.0 * (lcs + 1) / (Depth(a) + Depth(b) + 2);
+  return best;
 }
 
 std::string Lexicon::SenseName(SenseId sense) const {

@@ -128,6 +128,20 @@ TEST(Lexicon, SimilarityRanksRelatedObjectsHigher) {
   EXPECT_LT(WordNet().Similarity(pumpkin, brick), 0.5);
   EXPECT_DOUBLE_EQ(WordNet().Similarity(pumpkin, brick), WordNet().Similarity(brick, pumpkin));
   EXPECT_EQ(WordNet().Similarity(-1, brick), 0.0);
+  // Never above 1, however the hypernym paths run (two senses whose deepest
+  // common hypernym lies deeper than one's shortest path to the root).
+  for (const char* x : {"brick", "counter", "pumpkin", "knife", "bowl", "board", "spoon"}) {
+    for (const char* y : {"brick", "counter", "pumpkin", "knife", "bowl", "board", "spoon"}) {
+      for (SenseId p : WordNet().Senses(x)) {
+        for (SenseId q : WordNet().Senses(y)) {
+          const double s = WordNet().Similarity(p, q);
+          EXPECT_LE(s, p == q ? 1.0 : 1.0 - 1e-9) << WordNet().SenseName(p) << " "
+                                                   << WordNet().SenseName(q);
+          EXPECT_GE(s, 0.0);
+        }
+      }
+    }
+  }
 }
 
 TEST(Lexicon, FeaturesWeighGeneralAncestorsLess) {

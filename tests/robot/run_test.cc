@@ -69,9 +69,7 @@ class SaladRun : public ::testing::Test {
     server::ServerOptions options = roar::testing::ServerOptionsFor(roar::testing::FreshDatabase());
     if (lexicon_) options.lexicon.mode = server::LexiconMode::kWordNet;
     auto started = server::Server::Start(std::move(options));
-    if (!started.ok() && started.status().message().find("wordnet-base") != std::string::npos) {
-      GTEST_SKIP() << "WordNet is not installed: " << started.status();
-    }
+    // Without WordNet (scripts/install-deps installs wordnet-base) the start fails, naming it.
     ROAR_ASSERT_OK(started);
     server_ = std::move(*started);
     client_ = std::make_unique<Client>(ClientOptions{.address = server_->address(),

@@ -283,9 +283,7 @@ class SaladWithLexicon : public Salad {
     server::ServerOptions options = roar::testing::ServerOptionsFor(roar::testing::FreshDatabase());
     options.lexicon.mode = server::LexiconMode::kWordNet;
     auto started = server::Server::Start(std::move(options));
-    if (!started.ok() && started.status().message().find("wordnet-base") != std::string::npos) {
-      GTEST_SKIP() << "WordNet is not installed: " << started.status();
-    }
+    // Without WordNet (scripts/install-deps installs wordnet-base) the start fails, naming it.
     ROAR_ASSERT_OK(started);
     server_ = std::move(*started);
     client_ = std::make_unique<Client>(ClientOptions{.address = server_->address()});

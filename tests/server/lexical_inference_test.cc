@@ -128,7 +128,7 @@ TEST_F(NeverObserved, WithTheLexiconOffTrainingJobsDoNotUseIt) {
 }
 
 TEST_F(NeverObserved, ThePumpkinIsInferredCuttableFromItsNearestKnownObjects) {
-  if (!HaveWordNet()) GTEST_SKIP() << "WordNet is not installed (package wordnet-base)";
+  ASSERT_TRUE(HaveWordNet()) << "WordNet is not installed (scripts/install-deps installs wordnet-base)";
   Start(LexiconMode::kWordNet, false, true);
   auto r = client_->GetAffordances("pumpkin");
   ROAR_ASSERT_OK(r);
@@ -174,7 +174,7 @@ TEST_F(NeverObserved, ThePumpkinIsInferredCuttableFromItsNearestKnownObjects) {
 }
 
 TEST_F(NeverObserved, APumpkinReplacesTheCucumberAfterEveryObjectThatHoldsItsFacts) {
-  if (!HaveWordNet()) GTEST_SKIP() << "WordNet is not installed (package wordnet-base)";
+  ASSERT_TRUE(HaveWordNet()) << "WordNet is not installed (scripts/install-deps installs wordnet-base)";
   Start(LexiconMode::kWordNet, false, true);
   auto r =
       Substitutes({"hand", "pumpkin", "banana", "knife", "brick", "carrot", "bowl", "zucchini"},
@@ -208,7 +208,7 @@ TEST_F(NeverObserved, APumpkinReplacesTheCucumberAfterEveryObjectThatHoldsItsFac
 // one observation's (0.5), and once the object is observed its facts are
 // served instead, more confident than what was inferred.
 TEST_F(NeverObserved, AnInferenceIsNeverAsSureAsOneObservation) {
-  if (!HaveWordNet()) GTEST_SKIP() << "WordNet is not installed (package wordnet-base)";
+  ASSERT_TRUE(HaveWordNet()) << "WordNet is not installed (scripts/install-deps installs wordnet-base)";
   Start(LexiconMode::kWordNet, false, true);
   double inferred = 0;
   int cells = 0;
@@ -264,7 +264,7 @@ TEST_F(NeverObserved, KnownOnlyAndLexiconOffKeepNotFound) {
 }
 
 TEST_F(NeverObserved, AWordTheLexiconDoesNotKnowIsNotFound) {
-  if (!HaveWordNet()) GTEST_SKIP() << "WordNet is not installed (package wordnet-base)";
+  ASSERT_TRUE(HaveWordNet()) << "WordNet is not installed (scripts/install-deps installs wordnet-base)";
   Start(LexiconMode::kWordNet, false, false);
   auto r = client_->GetAffordances("qwzx");
   EXPECT_EQ(r.status().code(), absl::StatusCode::kNotFound) << r.status();
@@ -298,7 +298,7 @@ TEST_F(NeverObserved, AWordTheLexiconDoesNotKnowIsNotFound) {
 // snapshot to the next, but a new known object is a neighbour from the
 // snapshot that shows it on.
 TEST_F(NeverObserved, ANewKnownObjectBecomesANeighbour) {
-  if (!HaveWordNet()) GTEST_SKIP() << "WordNet is not installed (package wordnet-base)";
+  ASSERT_TRUE(HaveWordNet()) << "WordNet is not installed (scripts/install-deps installs wordnet-base)";
   ServerOptions options = roar::testing::ServerOptionsFor(FreshDatabase());
   options.lexicon.mode = LexiconMode::kWordNet;
   auto s = Server::Start(options);

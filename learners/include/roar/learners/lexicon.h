@@ -92,8 +92,10 @@ class Lexicon {
   //  - "lex:file:<lexicographer file>", valued 1.
   std::vector<LexicalFeature> Features(SenseId sense) const;
 
-  // Wu–Palmer similarity of two senses in [0, 1]: 2·depth(lcs) /
-  // (depth(a) + depth(b)) over the hypernym graph (1 for the same sense).
+  // Wu–Palmer similarity of two senses in [0, 1]: 2·N3 / (N1 + N2 + 2·N3)
+  // through the common hypernym that gives the most, with N1 and N2 the
+  // hypernym distances of a and b to it and N3 its depth + 1 (1 only for
+  // the same sense).
   double Similarity(SenseId a, SenseId b) const;
 
   // The sense's name ("pumpkin.n.02"), its lexicographer file, its gloss, its
