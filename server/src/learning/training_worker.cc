@@ -359,7 +359,7 @@ absl::StatusOr<TrainingResult> Train(const TrainingRequest& request, int out) {
   };
   std::optional<learners::ValidationReport> best;
   std::string weight;
-  double auc_without = NAN;
+  double auc_without = NAN, loss_without = NAN;
   const double span = 0.4 / static_cast<double>(lexicon_weights.size());
   for (size_t i = 0; i < lexicon_weights.size(); ++i) {
     const double from = 0.05 + span * static_cast<double>(i);
@@ -368,18 +368,24 @@ absl::StatusOr<TrainingResult> Train(const TrainingRequest& request, int out) {
                                              with_weight(fit_options(from, from + span),
                                                          lexicon_weights[i]),
                                              fraction));
-    if (lexicon_weights[i] == "0") auc_without = r.auc;
-    // The lexicon is kept only when it does better than without.
-    if (!best || r.auc > best->auc) {
+    if (lexicon_weights[i] == "0") {
+      auc_without = r.auc;
+      loss_without = r.calibration.log_loss;
+    }
+    // The lexicon is kept only when its probabilities are better than
+    // without it: a lower held-out log-loss (the promotion's first rule) and
+    // an AUC at least as high.
+    if (!best || (r.calibration.log_loss < best->calibration.log_loss && r.auc >= best->auc)) {
       best = std::move(r);
       weight = lexicon_weights[i];
     }
   }
   learners::ValidationReport report = std::move(*best);
   if (lexicon_weights.size() > 1) {
-    phase(absl::StrFormat("lexicon: validation chose lexicon_weight=%s (held-out AUC %.4f; "
-                          "without the lexicon %.4f)",
-                          weight, report.auc, auc_without),
+    phase(absl::StrFormat("lexicon: validation chose lexicon_weight=%s (held-out log-loss %.4f, "
+                          "AUC %.4f; without the lexicon %.4f, %.4f)",
+                          weight, report.calibration.log_loss, report.auc, loss_without,
+                          auc_without),
           0.44);
   }
   const size_t negatives = report.known_negatives + report.unobserved_sampled;
