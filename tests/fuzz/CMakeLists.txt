@@ -50,5 +50,8 @@ roar_fuzzer(queries_fuzz
   SOURCES queries_fuzz.cc "${src}/server/src/read/affordance_queries.cc"
           "${src}/server/src/read/read_model.cc" "${src}/server/src/read/belief.cc"
           "${src}/server/src/read/source_proto.cc" "${src}/server/src/read/validation.cc"
-  INCLUDES "${src}/server/src"
-  DEPENDS roar::proto roar::common absl::statusor absl::strings absl::flat_hash_map)
+          "${src}/server/src/read/lexical_inference.cc" "${src}/learners/src/lexicon.cc"
+          "${src}/learners/src/tensor.cc"
+  INCLUDES "${src}/server/src" "${src}/learners/include"
+  DEPENDS roar::proto roar::common absl::statusor absl::strings absl::str_format
+          absl::flat_hash_map)
