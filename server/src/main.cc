@@ -67,6 +67,11 @@ int main(int argc, char** argv) {
       .Option("retrain-after-observations", &settings.retrain_after_observations, "N",
               "retrain after N new evidence notifications (one per transaction and object; 0: "
               "never)")
+      .Option("retrain-settle", &settings.retrain_settle_seconds, "SECONDS",
+              "once that much evidence arrived, start the job when none arrived for this long "
+              "(a burst ends first; 0: at once)")
+      .Option("retrain-settle-max", &settings.retrain_settle_max_seconds, "SECONDS",
+              "but at the latest this long after the count was reached")
       .Option("retrain-after", &settings.retrain_after_seconds, "SECONDS",
               "retrain this long after the last training when new evidence arrived (0: never)")
       .Option("prediction-floor", &options.learning.prediction_floor, "X",

@@ -525,6 +525,72 @@ TEST(Learning, RetrainingStartsAfterTimeWhenEvidenceArrived) {
   EXPECT_EQ(client.ListJobs()->jobs_size(), 1);
 }
 
+// The job's time stamp as the system clock.
+std::chrono::system_clock::time_point WhenQueued(const v1::Job& job) {
+  return std::chrono::system_clock::time_point(
+      std::chrono::seconds(job.created_at().seconds()) +
+      std::chrono::duration_cast<std::chrono::system_clock::duration>(
+          std::chrono::nanoseconds(job.created_at().nanos())));
+}
+
+// A burst of evidence (an import, a peer site catching up) is learned once it
+// ends, not by one job per retrain_after_observations of it.
+TEST(Learning, AnEvidenceTriggeredJobWaitsUntilTheEvidenceSettles) {
+  std::string db = FreshDatabase();
+  auto options = LearningServerOptions(db, {"ha"}, /*retrain_after_observations=*/10);
+  options.learning.retrain_settle = std::chrono::seconds(4);
+  options.learning.retrain_settle_max = std::chrono::hours(1);
+  auto server = StartServerWith(options);
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  std::vector<TestCell> imported, held_out;
+  ThorAffordances(&imported, &held_out);
+  // In several transactions, each above the count; the last one sent at
+  // `last_sent`: its evidence arrives after it, and the job 4 s after that.
+  const size_t parts = 4;
+  std::chrono::system_clock::time_point last_sent;
+  for (size_t p = 0; p < parts; ++p) {
+    std::vector<TestCell> part(imported.begin() + p * imported.size() / parts,
+                               imported.begin() + (p + 1) * imported.size() / parts);
+    last_sent = std::chrono::system_clock::now();
+    ROAR_ASSERT_OK(ObserveCells(client, part));
+  }
+  ASSERT_TRUE(WaitFor([&] {
+    auto jobs = client.ListJobs();
+    return jobs.ok() && jobs->jobs_size() > 0;
+  }, std::chrono::seconds(60)));
+  auto jobs = client.ListJobs();
+  ROAR_ASSERT_OK(jobs);
+  ASSERT_EQ(jobs->jobs_size(), 1) << "one job for the whole burst";
+  EXPECT_EQ(jobs->jobs(0).trigger(), "evidence");
+  EXPECT_GE(WhenQueued(jobs->jobs(0)), last_sent + std::chrono::seconds(4))
+      << "queued before the evidence had settled for 4 s";
+}
+
+// A steady stream never settles: the job starts retrain_settle_max after the
+// count was reached.
+TEST(Learning, UnsettledEvidenceIsLearnedAfterTheLongestSettle) {
+  std::string db = FreshDatabase();
+  auto options = LearningServerOptions(db, {"ha"}, /*retrain_after_observations=*/10);
+  options.learning.retrain_settle = std::chrono::hours(1);
+  options.learning.retrain_settle_max = std::chrono::seconds(1);
+  auto server = StartServerWith(options);
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  std::vector<TestCell> imported, held_out;
+  ThorAffordances(&imported, &held_out);
+  const auto sent = std::chrono::system_clock::now();
+  ROAR_ASSERT_OK(ObserveCells(client, imported));
+  ASSERT_TRUE(WaitFor([&] {
+    auto jobs = client.ListJobs();
+    return jobs.ok() && jobs->jobs_size() > 0;
+  }, std::chrono::seconds(60))) << "no job although retrain_settle_max passed";
+  auto jobs = client.ListJobs();
+  ROAR_ASSERT_OK(jobs);
+  EXPECT_EQ(jobs->jobs(0).trigger(), "evidence");
+  EXPECT_GE(WhenQueued(jobs->jobs(0)), sent + std::chrono::seconds(1));
+}
+
 TEST(Learning, AServerStoppedMidTrainingCancelsItsJobAndKeepsTheModel) {
   std::string db = FreshDatabase();
   auto server = StartServerWith(LearningServerOptions(db, {"ha"}));

@@ -2,6 +2,7 @@
 // and what a valid configuration becomes.
 #include "roar/server/options.h"
 
+#include <cmath>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -60,6 +61,8 @@ TEST_F(ServerSettingsTest, DefaultsResolveToTheDefaultOptions) {
   EXPECT_EQ(o.learning.learners, defaults.learning.learners);
   EXPECT_EQ(o.learning.retrain_after_observations, defaults.learning.retrain_after_observations);
   EXPECT_EQ(o.learning.retrain_after, defaults.learning.retrain_after);
+  EXPECT_EQ(o.learning.retrain_settle, defaults.learning.retrain_settle);
+  EXPECT_EQ(o.learning.retrain_settle_max, defaults.learning.retrain_settle_max);
   EXPECT_EQ(o.learning.predictions_per_object, defaults.learning.predictions_per_object);
   EXPECT_EQ(o.learning.model_retention, defaults.learning.model_retention);
   EXPECT_EQ(o.learning.time_limit, defaults.learning.time_limit);
@@ -76,6 +79,8 @@ TEST_F(ServerSettingsTest, ValuesBecomeTheOptions) {
   settings_.auth = "writes";
   settings_.retrain_after_observations = 0;
   settings_.retrain_after_seconds = 60;
+  settings_.retrain_settle_seconds = 0.25;
+  settings_.retrain_settle_max_seconds = 0;
   settings_.predictions_per_object = 3;
   settings_.model_retention = 2;
   settings_.training_time_limit_seconds = 0;
@@ -92,6 +97,8 @@ TEST_F(ServerSettingsTest, ValuesBecomeTheOptions) {
   EXPECT_EQ(o.auth, AuthMode::kWrites);
   EXPECT_EQ(o.learning.retrain_after_observations, 0u);
   EXPECT_EQ(o.learning.retrain_after, std::chrono::seconds(60));
+  EXPECT_EQ(o.learning.retrain_settle, std::chrono::milliseconds(250));
+  EXPECT_EQ(o.learning.retrain_settle_max, std::chrono::milliseconds(0));
   EXPECT_EQ(o.learning.predictions_per_object, 3u);
   EXPECT_EQ(o.learning.model_retention, 2u);
   EXPECT_EQ(o.learning.time_limit, std::chrono::seconds(0));
@@ -146,6 +153,9 @@ TEST_F(ServerSettingsTest, ABadValueNamesItsOption) {
       {"--retrain-after-observations",
        [](ServerSettings& s) { s.retrain_after_observations = -1; }},
       {"--retrain-after", [](ServerSettings& s) { s.retrain_after_seconds = -5; }},
+      {"--retrain-settle", [](ServerSettings& s) { s.retrain_settle_seconds = -1; }},
+      {"--retrain-settle-max",
+       [](ServerSettings& s) { s.retrain_settle_max_seconds = std::nan(""); }},
       {"--predictions-per-object", [](ServerSettings& s) { s.predictions_per_object = 0; }},
       {"--model-retention", [](ServerSettings& s) { s.model_retention = 0; }},
       {"--prediction-floor", [](ServerSettings& s) { s.options.learning.prediction_floor = 1.5; }},

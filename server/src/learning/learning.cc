@@ -22,6 +22,7 @@
 #include <filesystem>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <stop_token>
 #include <thread>
@@ -173,7 +174,8 @@ struct Learning::Impl {
                 return LowerPriority(static_cast<pid_t>(pid), nice, chosen);
               }),
         work(asio::make_work_guard(io)),
-        timer(io) {}
+        timer(io),
+        settle_timer(io) {}
 
   LearningOptions options;
   std::string instance;
@@ -192,6 +194,12 @@ struct Learning::Impl {
   int scheduled = 0;     // scheduled jobs queued or running
   bool timer_armed = false;
   SteadyClock::time_point last_training = SteadyClock::now();
+  // Settling (LearningOptions::retrain_settle): when evidence last arrived,
+  // when the count was reached, and the timer that checks again.
+  SteadyClock::time_point last_evidence = SteadyClock::now();
+  std::optional<SteadyClock::time_point> count_reached_at;
+  asio::steady_timer settle_timer;
+  bool settle_armed = false;
 
   // The running job, shared with the RPC threads.
   std::mutex mu;
@@ -226,6 +234,14 @@ struct Learning::Impl {
       if (stopping) return;
     }
     if (options.retrain_after_observations > 0 && pending >= options.retrain_after_observations) {
+      const auto now = SteadyClock::now();
+      if (!count_reached_at) count_reached_at = now;
+      const auto due = std::min(last_evidence + options.retrain_settle,
+                                *count_reached_at + options.retrain_settle_max);
+      if (now < due) {
+        ArmSettle(due);
+        return;
+      }
       if (Unseen()) Queue("evidence");
       return;
     }
@@ -236,6 +252,18 @@ struct Learning::Impl {
       timer_armed = false;
       if (ec || scheduled > 0 || pending == 0) return;
       if (Unseen()) Queue("schedule");
+    });
+  }
+
+  // Checks the schedule again at `due` (the evidence may have settled by
+  // then); a later check re-arms it for the next due time.
+  void ArmSettle(SteadyClock::time_point due) {
+    if (settle_armed) return;
+    settle_armed = true;
+    settle_timer.expires_at(due);
+    settle_timer.async_wait([this](boost::system::error_code ec) {
+      settle_armed = false;
+      if (!ec) MaybeSchedule();
     });
   }
 
@@ -252,6 +280,8 @@ struct Learning::Impl {
   // Queues one job per scheduled learner.
   void Queue(const std::string& trigger) {
     timer.cancel();
+    settle_timer.cancel();
+    count_reached_at.reset();
     for (const auto& learner : options.learners) {
       JobSpec spec;
       spec.learner = learner;
@@ -483,6 +513,8 @@ absl::Status Learning::Start() {
       .Kv("learners", impl_->enabled() ? absl::StrJoin(impl_->options.learners, ",") : "off")
       .Kv("unseen_observations", impl_->pending)
       .Kv("retrain_after_observations", impl_->options.retrain_after_observations)
+      .Kv("retrain_settle_ms", impl_->options.retrain_settle.count())
+      .Kv("retrain_settle_max_ms", impl_->options.retrain_settle_max.count())
       .Kv("retrain_after_s", impl_->options.retrain_after.count());
   impl_->started = true;
   impl_->thread = std::thread([impl = impl_.get()] { impl->Run(); });
@@ -504,7 +536,10 @@ void Learning::Stop() {
       !s.ok()) {
     log::Warning("training_jobs_not_cancelled").Kv("error", s.ToString());
   }
-  asio::post(impl_->io, [impl = impl_.get()] { impl->timer.cancel(); });
+  asio::post(impl_->io, [impl = impl_.get()] {
+    impl->timer.cancel();
+    impl->settle_timer.cancel();
+  });
   impl_->work.reset();
   impl_->thread.join();
 }
@@ -521,6 +556,7 @@ void Learning::OnEvidence(size_t count) {
   if (!impl_->enabled() || count == 0) return;
   asio::post(impl_->io, [impl = impl_.get(), count] {
     impl->pending += count;
+    impl->last_evidence = SteadyClock::now();
     impl->MaybeSchedule();
   });
 }

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -218,6 +219,8 @@ ServerSettings::ServerSettings() {
   learners = absl::StrJoin(learning.learners, ",");
   retrain_after_observations = static_cast<int64_t>(learning.retrain_after_observations);
   retrain_after_seconds = learning.retrain_after.count();
+  retrain_settle_seconds = std::chrono::duration<double>(learning.retrain_settle).count();
+  retrain_settle_max_seconds = std::chrono::duration<double>(learning.retrain_settle_max).count();
   predictions_per_object = static_cast<int64_t>(learning.predictions_per_object);
   model_retention = static_cast<int64_t>(learning.model_retention);
   training_time_limit_seconds =
@@ -278,6 +281,13 @@ absl::StatusOr<ServerConfig> ResolveSettings(const ServerSettings& settings) {
     return invalid("--retrain-after-observations must not be negative");
   }
   if (settings.retrain_after_seconds < 0) return invalid("--retrain-after must not be negative");
+  for (const auto& [flag, value] :
+       {std::pair{"--retrain-settle", settings.retrain_settle_seconds},
+        std::pair{"--retrain-settle-max", settings.retrain_settle_max_seconds}}) {
+    if (!(value >= 0 && value <= 86400)) {
+      return invalid(flag, " must be in [0, 86400] seconds, got ", value);
+    }
+  }
   if (settings.predictions_per_object < 1) {
     return invalid("--predictions-per-object must be at least 1");
   }
@@ -295,6 +305,10 @@ absl::StatusOr<ServerConfig> ResolveSettings(const ServerSettings& settings) {
   }
   learning.retrain_after_observations = static_cast<uint64_t>(settings.retrain_after_observations);
   learning.retrain_after = std::chrono::seconds(settings.retrain_after_seconds);
+  learning.retrain_settle = std::chrono::milliseconds(
+      static_cast<int64_t>(std::llround(settings.retrain_settle_seconds * 1000)));
+  learning.retrain_settle_max = std::chrono::milliseconds(
+      static_cast<int64_t>(std::llround(settings.retrain_settle_max_seconds * 1000)));
   learning.predictions_per_object = static_cast<size_t>(settings.predictions_per_object);
   learning.model_retention = static_cast<size_t>(settings.model_retention);
   learning.time_limit = std::chrono::seconds(settings.training_time_limit_seconds);

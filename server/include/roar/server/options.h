@@ -36,6 +36,14 @@ struct LearningOptions {
   // counts the objects it observed (what NOTIFY reports; at start, the
   // observations newer than the newest model). 0: never.
   uint64_t retrain_after_observations = 1000;
+  // Once that much evidence arrived, wait until none arrived for
+  // `retrain_settle` before the job starts, so that a burst (an import, a
+  // peer site catching up, a robot's run) ends first and is learned in one
+  // job rather than in one job per thousand observations competing with it;
+  // but start at the latest `retrain_settle_max` after the count was reached,
+  // so that a steady stream is still learned. 0: start at once.
+  std::chrono::milliseconds retrain_settle{2000};
+  std::chrono::milliseconds retrain_settle_max{60000};
   // Retrain this long after the last training if new evidence arrived since
   // (0: never).
   std::chrono::seconds retrain_after{3600};
@@ -230,6 +238,8 @@ struct ServerSettings {
   std::string learners;
   int64_t retrain_after_observations;
   int64_t retrain_after_seconds;
+  double retrain_settle_seconds;
+  double retrain_settle_max_seconds;
   int64_t predictions_per_object;
   int64_t model_retention;
   int64_t training_time_limit_seconds;
