@@ -59,10 +59,12 @@ target_link_libraries(roar-bench-substitution PRIVATE roar::options roar_bench_s
 add_executable(roar-bench-learning learning_bench.cc)
 target_link_libraries(roar-bench-learning PRIVATE roar::options roar::server roar::client
                       roar::common PkgConfig::PQXX Threads::Threads)
-# roar-bench-soak: a minute of mixed reads and writes; errors and RSS over time.
+# roar-bench-soak: a minute of mixed reads and writes against roar-server (run as a process of
+# its own, from ../server next to it); errors and the server's RSS over time.
 add_executable(roar-bench-soak soak_bench.cc)
-target_link_libraries(roar-bench-soak PRIVATE roar::options roar::server roar::client
-                      roar::common PkgConfig::PQXX gRPC::grpc++ Threads::Threads)
+target_link_libraries(roar-bench-soak PRIVATE roar::options roar::client roar::common
+                      PkgConfig::PQXX gRPC::grpc++ Threads::Threads)
+add_dependencies(roar-bench-soak roar-server)
 
 # roar-bench-salad: the salad experiments 1-3 executed on the simulated arm against a server.
 add_executable(roar-bench-salad salad_bench.cc)

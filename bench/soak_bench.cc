@@ -1,20 +1,22 @@
 // roar-bench-soak: mixed reads and writes at a fixed rate for a minute,
-// against a server on its embedded PostgreSQL; counts errors and samples the
-// resident memory of the process (server and clients) to show it stays flat.
-// Optionally also calls to unknown methods and a kill -9 of the postmaster
-// every so often: then it counts acknowledged observations lost and the share
-// of the time writes were available. The unknown-method caller is a process
-// of its own (this program again, with --unknown-client): a gRPC client keeps
-// per-method state for every name it calls, which would otherwise show in the
-// resident memory sampled here as if it were the server's.
+// against roar-server on its embedded PostgreSQL, run as a process of its own
+// (the roar-server next to this program); counts errors and samples the
+// server's resident memory to show it stays flat. Optionally also calls to
+// unknown methods and a kill -9 of the postmaster every so often: then it
+// counts acknowledged observations lost and the share of the time writes were
+// available. The unknown-method caller is a process of its own too (this
+// program again, with --unknown-client).
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
+#include <malloc.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <condition_variable>
+#include <cstring>
 #include <future>
 #include <mutex>
 #include <optional>
@@ -32,19 +34,134 @@
 
 #include "roar/client/client.h"
 #include "roar/common/args.h"
-#include "roar/server/embedded_postgres.h"
-#include "roar/server/server.h"
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
 namespace v1 = roar::v1;
 
-double RssMiB() {
-  std::ifstream statm("/proc/self/statm");
+// Resident memory of process `pid`, MiB (0 once it is gone).
+double RssMiB(pid_t pid) {
+  std::ifstream statm("/proc/" + std::to_string(pid) + "/statm");
   long pages = 0, resident = 0;
   statm >> pages >> resident;
   return resident * static_cast<double>(::sysconf(_SC_PAGESIZE)) / (1 << 20);
+}
+
+// roar-server as a child process: its log goes to this program's stderr, and
+// the address it serves and its cluster's socket are read from it.
+class ServerProcess {
+ public:
+  ~ServerProcess() { Stop(); }
+
+  bool Start(const std::string& binary, const std::vector<std::string>& flags) {
+    int err[2];
+    if (::pipe(err) != 0) return false;
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_adddup2(&actions, err[1], STDERR_FILENO);
+    posix_spawn_file_actions_addclose(&actions, err[0]);
+    std::vector<std::string> words = {binary};
+    words.insert(words.end(), flags.begin(), flags.end());
+    std::vector<char*> argv;
+    for (auto& w : words) argv.push_back(w.data());
+    argv.push_back(nullptr);
+    const int spawned = ::posix_spawn(&pid_, binary.c_str(), &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    ::close(err[1]);
+    if (spawned != 0) {
+      ::close(err[0]);
+      std::cerr << "roar-bench-soak: cannot run " << binary << ": " << std::strerror(spawned)
+                << "\n";
+      pid_ = 0;
+      return false;
+    }
+    reader_ = std::thread([this, fd = err[0]] { Read(fd); });
+    std::unique_lock lock(mu_);
+    cv_.wait_for(lock, std::chrono::minutes(5),
+                 [&] { return ended_ || (!address_.empty() && !socket_dir_.empty()); });
+    return !address_.empty() && !socket_dir_.empty();
+  }
+
+  // Ends the server (SIGTERM) and waits for it.
+  void Stop() {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGTERM);
+      int status = 0;
+      ::waitpid(pid_, &status, 0);
+      pid_ = 0;
+    }
+    if (reader_.joinable()) reader_.join();
+  }
+
+  pid_t pid() const { return pid_; }
+  std::string address() {
+    std::lock_guard lock(mu_);
+    return address_;
+  }
+  // The cluster's connection string (its socket directory is kept across
+  // restarts; the port is in the socket's name).
+  std::string conninfo() {
+    std::string dir;
+    {
+      std::lock_guard lock(mu_);
+      dir = socket_dir_;
+    }
+    std::string port = "5432";
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+      const std::string name = e.path().filename().string();
+      if (name.starts_with(".s.PGSQL.") && !name.ends_with(".lock")) port = name.substr(9);
+    }
+    return "host=" + dir + " port=" + port + " user=postgres dbname=roar";
+  }
+
+ private:
+  static std::string Value(const std::string& line, const std::string& key) {
+    auto at = line.find(" " + key + "=");
+    if (at == std::string::npos) return "";
+    at += key.size() + 2;
+    return line.substr(at, line.find(' ', at) - at);
+  }
+
+  void Read(int fd) {
+    std::string pending;
+    char buf[4096];
+    for (ssize_t n; (n = ::read(fd, buf, sizeof buf)) > 0;) {
+      pending.append(buf, n);
+      for (size_t eol; (eol = pending.find('\n')) != std::string::npos;) {
+        const std::string line = pending.substr(0, eol);
+        pending.erase(0, eol + 1);
+        std::cerr << line << "\n";
+        std::lock_guard lock(mu_);
+        if (line.find(" event=server_started ") != std::string::npos) {
+          address_ = "127.0.0.1:" + Value(line, "port");
+        } else if (line.find(" event=embedded_postgres_started ") != std::string::npos) {
+          socket_dir_ = Value(line, "socket_dir");
+        }
+        cv_.notify_all();
+      }
+    }
+    ::close(fd);
+    std::lock_guard lock(mu_);
+    ended_ = true;
+    cv_.notify_all();
+  }
+
+  pid_t pid_ = 0;
+  std::thread reader_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::string address_, socket_dir_;
+  bool ended_ = false;
+};
+
+// The embedded postmaster's pid (first line of postmaster.pid; 0 if none).
+pid_t PostmasterPid(const std::string& data_dir) {
+  std::ifstream in(data_dir + "/postmaster.pid");
+  long pid = 0;
+  in >> pid;
+  return static_cast<pid_t>(pid);
 }
 
 v1::Observation Obs(int object, int column, double score) {
@@ -99,18 +216,24 @@ int main(int argc, char** argv) {
   double kill_every = 0;
   int unknown_qps = 0;
   std::string unknown_client;
+  std::string server_binary =
+      (std::filesystem::read_symlink("/proc/self/exe").parent_path().parent_path() / "server" /
+       "roar-server")
+          .string();
   roar::cli::ArgParser args(
       "roar-bench-soak", "[options]",
       "Mixed load for a while: GetAffordances and FindSubstitutes at --read-qps (open loop) and\n"
-      "Observe batches at --write-batches per second, on a server with its embedded PostgreSQL\n"
-      "(fsync on). Writes re-observe existing cells, so the knowledge keeps its size and the\n"
-      "resident memory must stay flat. Reports errors and RSS every 5 s.");
+      "Observe batches at --write-batches per second, on roar-server (a process of its own) with\n"
+      "its embedded PostgreSQL (fsync on). Writes re-observe existing cells, so the knowledge\n"
+      "keeps its size and the server's resident memory must stay flat. Reports errors and the\n"
+      "server's RSS every 5 s.");
   args.Option("seconds", &seconds, "S", "how long the mixed load runs")
       .Option("objects", &objects, "N", "objects in the knowledge (20 relations each)")
       .Option("read-qps", &read_qps, "N", "reads per second (half of them FindSubstitutes)")
       .Option("write-batches", &write_batches, "N", "Observe batches per second")
       .Option("batch", &batch, "N", "observations per batch")
       .Option("data-dir", &data_dir, "DIR", "embedded cluster (wiped first)")
+      .Option("server", &server_binary, "PATH", "the roar-server to run")
       .Option("kill-postmaster-every", &kill_every, "S",
               "kill -9 the embedded postmaster every S seconds (0: never); the server restarts it")
       .Option("unknown-method-qps", &unknown_qps, "N",
@@ -124,17 +247,16 @@ int main(int argc, char** argv) {
   if (auto exit_code = args.ParseMain(argc, argv)) return *exit_code;
   if (!unknown_client.empty()) return UnknownClient(unknown_client, std::max(1, unknown_qps), seconds);
   std::filesystem::remove_all(data_dir);
-  roar::server::ServerOptions options;
-  options.listen = "127.0.0.1:0";
-  options.data_dir = data_dir;
-  if (!learn) options.learning.learners.clear();
-  if (unknown_qps > 0) options.metrics_listen = "127.0.0.1:0";
-  auto server = roar::server::Server::Start(options);
-  if (!server.ok()) {
-    std::cerr << "roar-bench-soak: " << server.status() << "\n";
+  std::vector<std::string> flags = {"--listen",       "127.0.0.1:0", "--data-dir", data_dir,
+                                    "--learners",     learn ? "ha" : "off", "--drain-seconds",
+                                    "0",              "--lexicon",   "off"};
+  if (unknown_qps > 0) flags.insert(flags.end(), {"--metrics-listen", "127.0.0.1:0"});
+  ServerProcess server;
+  if (!server.Start(server_binary, flags)) {
+    std::cerr << "roar-bench-soak: " << server_binary << " did not start (its log is above)\n";
     return 1;
   }
-  std::string address = (*server)->address();
+  const std::string address = server.address();
   roar::Client loader(roar::ClientOptions{.address = address,
                                           .deadline = std::chrono::seconds(60)});
   std::cerr << "loading " << objects << " objects x 20 relations...\n";
@@ -165,6 +287,7 @@ int main(int argc, char** argv) {
   // acknowledged and lost.
   std::mutex ledger_mu;
   std::set<uint64_t> acked_ledger;
+  std::vector<double> write_latency;  // seconds, of each acknowledged batch
   // Write availability: the time from a failed write to the next success
   // counts as down.
   double down_seconds = 0;
@@ -224,9 +347,12 @@ int main(int argc, char** argv) {
       } else {
         std::lock_guard lock(ledger_mu);
         acked_ledger.insert(b);
+        write_latency.push_back(std::chrono::duration<double>(Clock::now() - sent).count());
         if (failing) {
-          down_seconds += std::chrono::duration<double>(Clock::now() - failing_since).count();
+          const double down = std::chrono::duration<double>(Clock::now() - failing_since).count();
+          down_seconds += down;
           failing = false;
+          std::cerr << "writes were down for " << down << " s\n";
         }
       }
     }
@@ -277,13 +403,12 @@ int main(int argc, char** argv) {
   }
   if (kill_every > 0) {
     threads.emplace_back([&] {
-      roar::server::EmbeddedPostgres* pg = (*server)->embedded_postgres();
       for (auto at = start + std::chrono::duration_cast<Clock::duration>(
                                  std::chrono::duration<double>(kill_every));
            at < end; at += std::chrono::duration_cast<Clock::duration>(
                          std::chrono::duration<double>(kill_every))) {
         std::this_thread::sleep_until(at);
-        const pid_t pid = pg->pid();
+        const pid_t pid = PostmasterPid(data_dir);
         if (pid > 0 && ::kill(pid, SIGKILL) == 0) {
           ++kills;
           std::cerr << "killed the postmaster (pid " << pid << ")\n";
@@ -294,20 +419,20 @@ int main(int argc, char** argv) {
   std::vector<std::pair<double, double>> rss;  // (seconds, MiB)
   while (Clock::now() < end) {
     double t = std::chrono::duration<double>(Clock::now() - start).count();
-    rss.emplace_back(t, RssMiB());
+    rss.emplace_back(t, RssMiB(server.pid()));
     std::cerr << "t=" << static_cast<int>(t) << "s reads=" << reads << " (errors " << read_errors
               << ") observations=" << writes << " (errors " << write_errors
-              << ") rss=" << rss.back().second << " MiB\n";
+              << ") server rss=" << rss.back().second << " MiB\n";
     std::this_thread::sleep_for(std::chrono::seconds(5));
   }
   for (auto& t : threads) t.join();
-  rss.emplace_back(seconds, RssMiB());
+  rss.emplace_back(seconds, RssMiB(server.pid()));
   double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
   // Acknowledged and lost: the request ids of acknowledged batches that the
   // database does not hold (asked once it answers again).
   size_t lost = 0;
   {
-    const std::string conninfo = (*server)->embedded_postgres()->conninfo();
+    const std::string conninfo = server.conninfo();
     for (auto deadline = Clock::now() + std::chrono::seconds(120);;) {
       try {
         pqxx::connection c(conninfo);
@@ -337,6 +462,12 @@ int main(int argc, char** argv) {
     warm_max = std::max(warm_max, mib);
   }
   double growth = warm_min > 0 ? (warm_max - warm_min) / warm_min : 0;
+  std::sort(write_latency.begin(), write_latency.end());
+  auto quantile = [&](double q) {
+    if (write_latency.empty()) return 0.0;
+    return write_latency[std::min(write_latency.size() - 1,
+                                  static_cast<size_t>(q * write_latency.size()))];
+  };
   if (json) {
     std::cout << "{\"seconds\":" << elapsed << ",\"reads\":" << reads
               << ",\"read_errors\":" << read_errors << ",\"observations\":" << writes
@@ -346,6 +477,9 @@ int main(int argc, char** argv) {
               << ",\"postmaster_kills\":" << kills << ",\"acknowledged_batches\":"
               << acked_ledger.size() << ",\"acknowledged_lost\":" << lost
               << ",\"write_availability\":" << availability
+              << ",\"write_latency_p50_s\":" << quantile(0.5)
+              << ",\"write_latency_p99_s\":" << quantile(0.99)
+              << ",\"write_latency_max_s\":" << quantile(1.0)
               << ",\"unknown_method_calls\":" << unknown_calls
               << ",\"unknown_method_unexpected\":" << unknown_unexpected << "}\n";
   } else {
@@ -356,8 +490,10 @@ int main(int argc, char** argv) {
               << "| read errors | " << read_errors << " |\n"
               << "| observations written | " << writes << " (" << writes / elapsed << "/s) |\n"
               << "| write errors | " << write_errors << " |\n"
-              << "| RSS after warm-up: min / max | " << warm_min << " / " << warm_max << " MiB |\n"
-              << "| RSS spread after warm-up | " << growth * 100 << " % |\n";
+              << "| Observe latency (acknowledged): p50 / p99 / max | " << quantile(0.5) * 1e3
+              << " / " << quantile(0.99) * 1e3 << " / " << quantile(1.0) * 1e3 << " ms |\n"
+              << "| server RSS after warm-up: min / max | " << warm_min << " / " << warm_max << " MiB |\n"
+              << "| server RSS spread after warm-up | " << growth * 100 << " % |\n";
     if (kill_every > 0) {
       std::cout << "| postmaster kills (kill -9) | " << kills << " |\n"
                 << "| acknowledged batches / of them lost | " << acked_ledger.size() << " / "
@@ -369,7 +505,7 @@ int main(int argc, char** argv) {
                 << unknown_unexpected << ") |\n";
     }
   }
-  (*server)->Shutdown();
+  server.Stop();
   if (!keep_data) std::filesystem::remove_all(data_dir);
   // With kills, writes fail while the cluster restarts: what must hold is
   // that nothing acknowledged is lost and reads never fail.

@@ -46,6 +46,9 @@ int main(int argc, char** argv) {
       .Option("site", &options.site, "NAME", "this site's name, carried by every local observation")
       .Option("db-connections", &settings.db_connections, "N",
               "database connections for writes and administration")
+      .Option("write-retry", &settings.write_retry_seconds, "SECONDS",
+              "how long an Observe keeps trying while the database cannot be reached (a restart "
+              "after a crash) before UNAVAILABLE; never past the call's deadline (0: at once)")
       .Option("max-batch", &settings.max_batch, "N",
               "most observations per Observe, cells per ScoreRelations, scene objects per "
               "FindSubstitutes")
@@ -68,10 +71,11 @@ int main(int argc, char** argv) {
               "retrain after N new evidence notifications (one per transaction and object; 0: "
               "never)")
       .Option("retrain-settle", &settings.retrain_settle_seconds, "SECONDS",
-              "once that much evidence arrived, start the job when none arrived for this long "
-              "(a burst ends first; 0: at once)")
+              "once --retrain-after-observations is reached, start the job when no evidence "
+              "arrived for this long (a burst ends first; 0: at once)")
       .Option("retrain-settle-max", &settings.retrain_settle_max_seconds, "SECONDS",
-              "but at the latest this long after the count was reached")
+              "start it at the latest this long after --retrain-after-observations was reached, "
+              "even while evidence keeps arriving")
       .Option("retrain-after", &settings.retrain_after_seconds, "SECONDS",
               "retrain this long after the last training when new evidence arrived (0: never)")
       .Option("prediction-floor", &options.learning.prediction_floor, "X",

@@ -413,5 +413,47 @@ TEST(ServerOperation, PostgresKilledAndRestartedUnderLoad) {
   }
 }
 
+// The value of a counter in the server's /metrics (-1 if absent).
+double Counter(int metrics_port, const std::string& name) {
+  const std::string text = roar::testing::HttpGet(metrics_port, "/metrics");
+  std::smatch m;
+  if (!std::regex_search(text, m, std::regex("\\n" + name + " ([0-9.e+]+)"))) return -1;
+  return std::stod(m[1]);
+}
+
+// An Observe sent while the database cannot be reached waits for it (within
+// --write-retry and the call's deadline) and is then stored once, not
+// refused with UNAVAILABLE.
+TEST(ServerOperation, AnObserveWhileTheDatabaseIsDownWaitsForItAndIsStoredOnce) {
+  constexpr int kPerBatch = 20;
+  roar::testing::TestCluster cluster(/*tcp=*/false, /*durable=*/true);
+  auto options = roar::testing::ServerOptionsFor(cluster.conninfo());
+  options.write_retry = std::chrono::minutes(5);
+  options.metrics_listen = "127.0.0.1:0";
+  auto started = Server::Start(options);
+  ROAR_ASSERT_OK(started);
+  auto& server = *started;
+  Client client(ClientOptions{.address = server->address(),
+                              .deadline = std::chrono::minutes(6),
+                              .max_attempts = 1});
+  ROAR_ASSERT_OK(client.Observe(Batch(0, kPerBatch)));
+  cluster.pg().Kill();
+  absl::Status written = absl::UnknownError("not answered");
+  // (Should an assertion end the test early, the cluster is started again,
+  // so that the waiting write returns and the thread joins.)
+  TestThread writer([&] { written = client.Observe(Batch(1, kPerBatch)).status(); },
+                    [&] { (void)cluster.pg().Restart(); });
+  ASSERT_TRUE(roar::testing::WaitFor(
+      [&] { return Counter(server->metrics_port(), "roar_observe_retries_total") > 0; },
+      std::chrono::seconds(60)))
+      << "the write did not wait for the database";
+  ROAR_ASSERT_OK(cluster.pg().Restart());
+  writer.Join();
+  ROAR_EXPECT_OK(written);
+  auto stored = StoredPerBatch(server->address(), 2, kPerBatch);
+  EXPECT_EQ(stored[0], kPerBatch);
+  EXPECT_EQ(stored[1], kPerBatch) << "stored once, although tried more than once";
+}
+
 }  // namespace
 }  // namespace roar::server

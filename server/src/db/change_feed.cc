@@ -4,6 +4,7 @@
 #include <malloc.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <boost/asio/bind_executor.hpp>
 #include <boost/asio/io_context.hpp>
@@ -15,6 +16,9 @@
 #include <map>
 #include <optional>
 #include <set>
+#include <tuple>
+#include <unordered_map>
+#include <unordered_set>
 
 #include "read/affordance_queries.h"
 #include "roar/common/log.h"
@@ -45,6 +49,7 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
   std::atomic<int> pid{0};
   bool stopped = false;
   bool flush_armed = false;
+  std::chrono::steady_clock::time_point last_trim = std::chrono::steady_clock::now();
   std::chrono::milliseconds backoff{10};
   uint64_t revision = 0;
 
@@ -92,9 +97,52 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     return same;
   }
 
-  // Loads everything and swaps in a snapshot built from it alone (what is no
+  // Whether `entry` holds exactly `facts` (as loaded, any order).
+  static bool SameLoadedFacts(const ColumnTable& columns, const ObjectEntry& entry,
+                              const std::vector<CellFact>& facts) {
+    if (entry.facts.size() != facts.size()) return false;
+    std::vector<std::pair<ColumnId, const Belief*>> loaded;
+    loaded.reserve(facts.size());
+    for (const auto& f : facts) {
+      const int64_t c = columns.Find(f.action, f.role);
+      if (c < 0) return false;
+      loaded.emplace_back(static_cast<ColumnId>(c), &f.belief);
+    }
+    std::sort(loaded.begin(), loaded.end());
+    for (size_t i = 0; i < loaded.size(); ++i) {
+      if (entry.facts[i].column != loaded[i].first || !(entry.facts[i].belief == *loaded[i].second)) {
+        return false;
+      }
+    }
+    return true;
+  }
+
+  // Whether `entry` holds exactly the active model's `predictions` of it.
+  static bool SameLoadedPredictions(const ColumnTable& columns, const ObjectEntry& entry,
+                                    const std::vector<CellPrediction>& predictions) {
+    if (entry.inferred.size() != predictions.size()) return false;
+    std::vector<std::tuple<ColumnId, double, double>> loaded;
+    loaded.reserve(predictions.size());
+    for (const auto& p : predictions) {
+      const int64_t c = columns.Find(p.action, p.role);
+      if (c < 0) return false;
+      loaded.emplace_back(static_cast<ColumnId>(c), p.score, p.confidence);
+    }
+    std::vector<std::tuple<ColumnId, double, double>> held;
+    held.reserve(entry.inferred.size());
+    for (const auto& i : entry.inferred) held.emplace_back(i.column, i.score, i.confidence);
+    std::sort(loaded.begin(), loaded.end());
+    std::sort(held.begin(), held.end());
+    return loaded == held;
+  }
+
+  // Loads everything and makes the snapshot hold exactly that (what is no
   // longer in the database is gone); objects whose facts differ, and those
-  // gone, are announced. Reads keep the current snapshot meanwhile.
+  // gone, are announced. The new snapshot is built on the current one: an
+  // object whose facts and predictions did not change keeps its entry (and
+  // its reply cache), so that a reload after a reconnection costs the load
+  // and what changed, not a second whole snapshot beside the first. Reads
+  // keep the current snapshot meanwhile.
   absl::Status Reload(bool announce) {
     auto started = std::chrono::steady_clock::now();
     // This server's writes committed so far are in the load.
@@ -104,35 +152,69 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     absl::StatusOr<FullLoad> load = conn->LoadAll();
     if (!load.ok()) return load.status();
     auto base = holder->Get();
-    auto empty = std::make_shared<Snapshot>();
-    // Column ids stay those of the current snapshot (changes in the log
-    // were computed with them); new columns are added after.
-    empty->columns = base->columns;
-    SnapshotBuilder b(empty);
-    b.set_full_rebuild(true);
+    SnapshotBuilder b(base);
     b.SetPredicates(load->predicates);
-    std::vector<std::string> names;
+    // Column ids stay those of the current snapshot (changes in the log were
+    // computed with them); new ones are added after.
+    const ColumnTable& columns = *base->columns;
+    std::unordered_set<std::string> present, with_facts;
+    std::vector<std::string> names;  // objects whose facts changed
+    size_t reloaded = 0;
     for (auto& o : load->objects) {
+      present.insert(o.name);
+      with_facts.insert(o.name);
+      const ObjectEntry* e = base->Find(o.name);
+      if (e != nullptr && SameLoadedFacts(columns, *e, o.facts)) continue;
       names.push_back(o.name);
       b.SetFacts(o.name, std::move(o.facts));
+      ++reloaded;
     }
-    bool model_changed = load->model_version != base->model_version;
-    b.SetModel(load->model_version, std::move(load->predictions));
+    const bool model_changed = load->model_version != base->model_version;
+    if (model_changed) {
+      for (const auto& p : load->predictions) present.insert(p.object);
+      b.SetModel(load->model_version, std::move(load->predictions));
+    } else {
+      std::unordered_map<std::string, std::vector<CellPrediction>> per_object;
+      for (auto& p : load->predictions) per_object[p.object].push_back(std::move(p));
+      for (auto& [name, predictions] : per_object) {
+        present.insert(name);
+        const ObjectEntry* e = base->Find(name);
+        if (e != nullptr && SameLoadedPredictions(columns, *e, predictions)) continue;
+        b.SetPredictions(name, std::move(predictions));
+        ++reloaded;
+      }
+      base->ForEachObject([&](const ObjectEntry& e) {
+        if (!e.inferred.empty() && !per_object.count(e.name) && present.count(e.name)) {
+          b.SetPredictions(e.name, {});
+          ++reloaded;
+        }
+      });
+    }
+    std::vector<std::string> gone;
+    base->ForEachObject([&](const ObjectEntry& e) {
+      if (!present.count(e.name)) {
+        gone.push_back(e.name);
+      } else if (!with_facts.count(e.name) && !e.facts.empty()) {
+        b.SetFacts(e.name, {});  // its evidence went; the model still predicts it
+        names.push_back(e.name);
+      }
+    });
+    for (const auto& name : gone) b.RemoveObject(name);
+    // Where most of it changed (the first load, a model activated), building
+    // every shard and posting afresh is cheaper than patching them.
+    b.set_full_rebuild(options.full_rebuild || model_changed ||
+                       4 * (reloaded + gone.size()) > base->size());
     auto snap = b.Build(0);  // its revision is set once the changes are counted
     std::vector<ChangePtr> changes;
     if (announce) {
       for (const auto& name : names) {
         const ObjectEntry* now = snap->Find(name);
-        if (!SameFacts(base->Find(name), now)) {
+        if (now != nullptr && !SameFacts(base->Find(name), now)) {
           auto change = MakeChange(v1::CHANGE_KIND_FACTS, name, 0);
           KnownAffordances(*snap, *now, change->mutable_affordances());
           changes.push_back(change);
         }
       }
-      std::vector<std::string> gone;
-      base->ForEachObject([&](const ObjectEntry& e) {
-        if (snap->Find(e.name) == nullptr) gone.push_back(e.name);
-      });
       std::sort(gone.begin(), gone.end());
       for (const auto& name : gone) changes.push_back(MakeChange(v1::CHANGE_KIND_REMOVED, name, 0));
       if (model_changed)
@@ -151,6 +233,7 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     }
     log::Info("read_model_loaded")
         .Kv("objects", snap->size())
+        .Kv("changed", reloaded + gone.size())
         .Kv("columns", snap->columns->columns.size())
         .Kv("model_version", snap->model_version)
         .Kv("revision", revision)
@@ -281,7 +364,20 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     log->Append(std::move(changes));
     if (options.fence) options.fence->Covered(marks);
     ClearPending();
+    TrimNowAndThen();
     return absl::OkStatus();
+  }
+
+  // Every applied change frees the entries it replaced, and glibc keeps freed
+  // pages in its free lists: the resident size then wanders by tens of MiB
+  // with the heap's use unchanged. Giving them back every few seconds of
+  // changes keeps it where the use is (malloc_trim takes about a millisecond
+  // per hundred MiB of heap).
+  void TrimNowAndThen() {
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_trim < std::chrono::seconds(5)) return;
+    last_trim = now;
+    ::malloc_trim(0);
   }
 
   void Wait() {

@@ -10,6 +10,7 @@
 #include <mutex>
 #include <pqxx/pqxx>
 #include <set>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "db/pg_status.h"
@@ -547,8 +548,8 @@ absl::StatusOr<v1::ObserveResponse> Store::Observe(const v1::ObserveRequest& req
   auto mark = [&](pqxx::work& tx) {
     if (fence) tx.exec_params("SELECT pg_notify($1, $2)", kChangeChannel, fence->Payload(token));
   };
-  absl::Status status =
-      impl_->Transact("storing observations", deadline, [&](pqxx::work& tx) -> absl::Status {
+  auto store = [&](pqxx::work& tx) -> absl::Status {
+        resp.Clear();
         ROAR_ASSIGN_OR_RETURN(replayed, Replay(tx, req.request_id(), &resp));
         if (replayed) {
           mark(tx);
@@ -589,7 +590,23 @@ absl::StatusOr<v1::ObserveResponse> Store::Observe(const v1::ObserveRequest& req
         SetTimestamp(r[1].as<double>(), resp.mutable_committed_at());
         mark(tx);
         return absl::OkStatus();
-      });
+      };
+  // The database unreachable (restarting after a crash, a connection lost):
+  // try again until it answers, for at most `write_retry` and never past the
+  // call's deadline. The request id makes a retry exactly-once, also where
+  // the first attempt's commit outcome is unknown: a committed one replays.
+  absl::Status status;
+  const Clock::time_point retry_until =
+      std::min(deadline, Clock::now() + impl_->options.write_retry);
+  for (auto backoff = std::chrono::milliseconds(20);;
+       backoff = std::min(backoff * 2, std::chrono::milliseconds(250))) {
+    status = impl_->Transact("storing observations", deadline, store);
+    if (status.code() != absl::StatusCode::kUnavailable || Clock::now() + backoff >= retry_until) {
+      break;
+    }
+    write_retries_.fetch_add(1, std::memory_order_relaxed);
+    std::this_thread::sleep_for(backoff);
+  }
   if (status.code() == absl::StatusCode::kAlreadyExists) {
     // The same request id committed concurrently: answer with what it stored.
     resp.Clear();

@@ -3,6 +3,7 @@
 // model loads through a FeedConnection that also LISTENs for changes.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -90,6 +91,10 @@ struct StoreOptions {
   // `served_wait` (or the call's deadline). nullptr: answers at commit.
   WriteFence* fence = nullptr;
   std::chrono::milliseconds served_wait{2000};
+  // How long Observe keeps trying when the database cannot be reached (a
+  // restart after a crash takes a second or two), before UNAVAILABLE; never
+  // past the call's deadline. 0: fail at once.
+  std::chrono::milliseconds write_retry{5000};
 };
 
 // Writes and administrative reads, on a pool of connections; thread-safe.
@@ -117,8 +122,11 @@ class Store {
 
   // Backend process ids of the pool's open connections.
   std::vector<int> backend_pids();
+  // Observe attempts made again because the database could not be reached.
+  uint64_t write_retries() const { return write_retries_.load(std::memory_order_relaxed); }
 
  private:
+  std::atomic<uint64_t> write_retries_{0};
   struct Impl;
   std::unique_ptr<Impl> impl_;
   std::unique_ptr<Impl> admin_;  // one connection, for administration

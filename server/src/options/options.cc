@@ -213,6 +213,7 @@ absl::Status CheckTlsFiles(const ServerOptions& options) { return ReadTlsFiles(o
 ServerSettings::ServerSettings() {
   const LearningOptions& learning = options.learning;
   db_connections = static_cast<int>(options.db_connections);
+  write_retry_seconds = std::chrono::duration<double>(options.write_retry).count();
   max_batch = static_cast<int>(options.max_batch);
   change_log = static_cast<int>(options.change_log_capacity);
   max_streams = static_cast<int>(options.max_streams);
@@ -325,6 +326,11 @@ absl::StatusOr<ServerConfig> ResolveSettings(const ServerSettings& settings) {
     if (value < 1) return invalid(flag, " must be at least 1");
   }
   options.db_connections = static_cast<size_t>(settings.db_connections);
+  if (!(settings.write_retry_seconds >= 0 && settings.write_retry_seconds <= 3600)) {
+    return invalid("--write-retry must be in [0, 3600] seconds, got ", settings.write_retry_seconds);
+  }
+  options.write_retry = std::chrono::milliseconds(
+      static_cast<int64_t>(std::llround(settings.write_retry_seconds * 1000)));
   options.max_batch = static_cast<size_t>(settings.max_batch);
   options.change_log_capacity = static_cast<size_t>(settings.change_log);
   options.max_streams = static_cast<size_t>(settings.max_streams);

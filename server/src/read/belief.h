@@ -50,6 +50,8 @@ struct Belief {
   std::array<uint16_t, kSourceCount> per_source{};
   // Newest observation time (microseconds since the epoch).
   int64_t last_observed_us = 0;
+
+  bool operator==(const Belief&) const = default;
 };
 
 // The rule (sql/migrations/006_calibrated_knowledge.sql). The current

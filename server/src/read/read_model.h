@@ -71,8 +71,8 @@ struct ObjectEntry {
   ObjectEntry& operator=(const ObjectEntry&) = delete;
 
   std::string name;
-  // Dense id, the same in every snapshot while the object lives (a reload
-  // numbers objects anew).
+  // Dense id, the same in every snapshot while the object lives (also across
+  // reloads, which build on the current snapshot).
   uint32_t id = 0;
   std::vector<Fact> facts;  // sorted by column
   // facts[i].column, inline in the entry: a candidate is checked with one

@@ -102,6 +102,10 @@ class StateCollector : public prometheus::Collectable {
     out.push_back(CounterOf("roar_embedded_postgres_restarts_total",
                             "Restarts of the embedded PostgreSQL after its postmaster died.",
                             static_cast<double>(s.embedded_postgres_restarts)));
+    out.push_back(CounterOf("roar_observe_retries_total",
+                            "Observe attempts made again while the database could not be reached "
+                            "(--write-retry).",
+                            static_cast<double>(s.observe_retries)));
     out.push_back(Gauge("roar_active_model_version",
                         "Version of the model whose predictions are served (0: none).",
                         One(static_cast<double>(s.active_model_version))));

@@ -24,6 +24,8 @@ struct ServerState {
   // The database supervisor's view (supervisor.h).
   bool database_up = true;
   uint64_t database_outages = 0, embedded_postgres_restarts = 0;
+  // Observe attempts made again while the database could not be reached.
+  uint64_t observe_retries = 0;
   // Training jobs by state ("running", "queued", ...), when known.
   std::vector<std::pair<std::string, double>> jobs;
   struct Peer {

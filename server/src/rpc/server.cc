@@ -303,7 +303,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
       duties.writer, StoreOptions{.connections = opt.db_connections,
                                   .max_batch = opt.max_batch,
                                   .admin_conninfo = duties.admin,
-                                  .fence = impl->fence.get()});
+                                  .fence = impl->fence.get(),
+                                  .write_retry = opt.write_retry});
   impl->db_pool = std::make_unique<asio::thread_pool>(opt.db_connections);
   impl->log = std::make_unique<ChangeLog>(opt.change_log_capacity, instance);
   impl->work = std::make_unique<asio::executor_work_guard<asio::io_context::executor_type>>(
@@ -371,6 +372,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
         state.database_outages = self->supervisor->outages();
         state.embedded_postgres_restarts = self->supervisor->restarts();
       }
+      state.observe_retries = self->store->write_retries();
       const Learning::JobCounts jobs = self->learning->Jobs();
       state.jobs = {{"queued", static_cast<double>(jobs.queued)},
                     {"running", static_cast<double>(jobs.running)}};

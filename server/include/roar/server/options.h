@@ -159,6 +159,10 @@ struct ServerOptions {
   std::filesystem::path pg_log;
   // Database connections for writes and administration (one call each).
   size_t db_connections = 4;
+  // How long an Observe keeps trying while the database cannot be reached
+  // (an embedded cluster restarting after a crash) before UNAVAILABLE; never
+  // past the call's deadline. 0: UNAVAILABLE at once.
+  std::chrono::milliseconds write_retry{5000};
   // Most items per request: observations of an Observe, cells of a
   // ScoreRelations, scene objects of a FindSubstitutes.
   size_t max_batch = 10000;
@@ -230,6 +234,7 @@ struct ServerSettings {
   // The first line of this file is the replication password (empty: none).
   std::string replication_password_file;
   int db_connections;
+  double write_retry_seconds;
   int max_batch;
   int change_log;
   int max_streams;
