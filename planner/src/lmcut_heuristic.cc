@@ -3,10 +3,18 @@
 // landmark) through the h_max supporters, adds its cheapest cost and
 // discounts it from the cut. Admissible; dominates h_max.
 //
-// Each cut comes from a fresh h_max exploration under the discounted costs;
-// the cut search follows per-proposition lists of the operators each one
-// supports, and the operators crossing into the goal zone are marked while
-// it is built.
+// Each operator's supporter is its precondition of highest h_max, ties to
+// the one reached first in the exploration from the state (under the full
+// costs): a rule of the h_max values and of an order fixed for the whole
+// evaluation, so that after a cut the incremental h_max update (Fast
+// Downward's), which recomputes only what the discount lowers, ends with the
+// supporters a fresh exploration under the discounted costs would choose,
+// and the same cuts. The cut search follows per-proposition lists of the
+// operators each one supports; the operators crossing into the goal zone and
+// the propositions of each zone are stamped with the cut's round, so that
+// nothing is reset between cuts.
+#include "lmcut_heuristic.h"
+
 #include <algorithm>
 #include <memory>
 
@@ -17,7 +25,8 @@ namespace {
 
 class LmCutHeuristic final : public Heuristic {
  public:
-  explicit LmCutHeuristic(const Task& task) : relaxed_(task, /*unit_cost=*/false) {
+  LmCutHeuristic(const Task& task, LmCutUpdate update)
+      : relaxed_(task, /*unit_cost=*/false), incremental_(update == LmCutUpdate::kIncremental) {
     const int p = relaxed_.num_props();
     init_ = p;  // the precondition of operators that have none
     goal_ = p + 1;
@@ -54,9 +63,11 @@ class LmCutHeuristic final : public Heuristic {
     pre_of_ = BuildRows(true);
     eff_of_ = BuildRows(false);
     hmax_.resize(num_props_);
-    status_.resize(num_props_);
+    order_.assign(num_props_, 0);
+    zone_.assign(num_props_, 0);
     cost_.resize(ops_.size());
     supporter_.resize(ops_.size());
+    op_hmax_.resize(ops_.size());
     first_supported_.resize(num_props_);
     next_supported_.resize(ops_.size());
     prev_supported_.resize(ops_.size());
@@ -77,8 +88,6 @@ class LmCutHeuristic final : public Heuristic {
   struct Op {
     int pre_begin = 0, pre_end = 0, eff_begin = 0, eff_end = 0;
   };
-  // Status of a proposition in the cut computation.
-  enum : uint8_t { kUnreached, kReached, kGoalZone, kBeforeGoalZone };
 
   // Proposition -> operators that have it as precondition (or effect).
   struct Rows {
@@ -110,13 +119,13 @@ class LmCutHeuristic final : public Heuristic {
     if (preferred) preferred->clear();
     std::copy(base_cost_.begin(), base_cost_.end(), cost_.begin());
     relaxed_.TrueProps(state, &true_props_);
-    FirstExploration(queue);
+    FirstExploration(queue, /*initial=*/true);
     if (hmax_[goal_] == kDeadEnd) return kDeadEnd;
-    ResetStatus();
     int64_t h = 0;
     while (hmax_[goal_] != 0) {
-      if (++round_ == 0) {  // the stamps wrapped around: start afresh
+      if (++round_ > kMaxRound) {  // the stamps would wrap around: start afresh
         std::fill(crosses_.begin(), crosses_.end(), 0);
+        std::fill(zone_.begin(), zone_.end(), 0);
         round_ = 1;
       }
       MarkGoalZone(goal_);
@@ -128,19 +137,37 @@ class LmCutHeuristic final : public Heuristic {
       if (cut_.empty() || m <= 0) return h;
       h += m;
       for (int o : cut_) cost_[o] -= m;
-      // A full exploration per cut: an incremental update (Fast Downward's)
-      // keeps supporters whose ties a fresh exploration breaks otherwise, and
-      // that made the heuristic much weaker on visit-all.
-      FirstExploration(queue);
-      ResetStatus();
+      if (incremental_) {
+        UpdateExploration(queue);
+      } else {
+        FirstExploration(queue, /*initial=*/false);
+      }
     }
     return h;
   }
 
-  // h_max under the current costs; each operator's supporter is its
-  // precondition with the highest h_max (the last one reached).
+  // The precondition of `o` with the highest h_max, the one reached first
+  // of those tied.
+  int Supporter(int o) const {
+    const int* pre = pre_.data();
+    const int64_t* hmax = hmax_.data();
+    const int* order = order_.data();
+    int best = pre[ops_[o].pre_begin];
+    int64_t best_hmax = hmax[best];
+    for (int i = ops_[o].pre_begin + 1, end = ops_[o].pre_end; i < end; ++i) {
+      const int q = pre[i];
+      const int64_t v = hmax[q];
+      if (v > best_hmax || (v == best_hmax && order[q] < order[best])) {
+        best = q;
+        best_hmax = v;
+      }
+    }
+    return best;
+  }
+
+  // h_max under the current costs, and every reached operator's supporter.
   template <typename Queue>
-  void FirstExploration(Queue& queue) {
+  void FirstExploration(Queue& queue, bool initial) {
     std::fill(hmax_.begin(), hmax_.end(), kDeadEnd);
     std::fill(supporter_.begin(), supporter_.end(), -1);
     std::fill(first_supported_.begin(), first_supported_.end(), -1);
@@ -154,23 +181,65 @@ class LmCutHeuristic final : public Heuristic {
     };
     for (int p : true_props_) reach(p, 0);
     reach(init_, 0);
+    int reached = 0;
     while (!queue.empty()) {
       auto [c, p] = queue.pop();
       const auto cost = static_cast<int64_t>(c);
       if (cost > hmax_[p]) continue;
+      if (initial) order_[p] = reached++;
       for (int i = pre_of_.begin[p], end = pre_of_.begin[p + 1]; i < end; ++i) {
         int o = pre_of_.items[i];
         if (--unsatisfied_[o] != 0) continue;
-        supporter_[o] = p;
-        Link(o, p);
+        // p is reached last, so its h_max (cost) is the operator's, but a
+        // precondition reached before may tie with it.
+        const int s = ops_[o].pre_end - ops_[o].pre_begin == 1 ? p : Supporter(o);
+        supporter_[o] = s;
+        op_hmax_[o] = cost;
+        Link(o, s);
         int64_t v = cost + cost_[o];
         for (int k = ops_[o].eff_begin; k < ops_[o].eff_end; ++k) reach(eff_[k], v);
       }
     }
   }
 
-  void ResetStatus() {
-    for (int p = 0; p < num_props_; ++p) status_[p] = hmax_[p] == kDeadEnd ? kUnreached : kReached;
+  // After the cut's costs were lowered: lowers the h_max values the discount
+  // lowers, from the cut's effects on, and chooses the supporter of every
+  // operator whose supporter got cheaper anew. A precondition that is not the
+  // supporter was at most as high and, lowered, is strictly below it, so
+  // every other supporter stays the one the rule picks.
+  template <typename Queue>
+  void UpdateExploration(Queue& queue) {
+    queue.clear();
+    auto reach = [&](int p, int64_t v) {
+      if (v < hmax_[p]) {
+        hmax_[p] = v;
+        queue.push(static_cast<uint64_t>(v), p);
+      }
+    };
+    for (int o : cut_) {
+      const int64_t v = op_hmax_[o] + cost_[o];
+      for (int k = ops_[o].eff_begin; k < ops_[o].eff_end; ++k) reach(eff_[k], v);
+    }
+    while (!queue.empty()) {
+      auto [c, p] = queue.pop();
+      const auto cost = static_cast<int64_t>(c);
+      if (cost > hmax_[p]) continue;
+      for (int i = pre_of_.begin[p], end = pre_of_.begin[p + 1]; i < end; ++i) {
+        int o = pre_of_.items[i];
+        if (supporter_[o] != p || op_hmax_[o] <= cost) continue;
+        const int s = ops_[o].pre_end - ops_[o].pre_begin == 1 ? p : Supporter(o);
+        if (s != p) {
+          Unlink(o, p);
+          supporter_[o] = s;
+          Link(o, s);
+        }
+        const int64_t value = hmax_[s];
+        if (value == op_hmax_[o]) continue;  // a precondition tied with p
+        op_hmax_[o] = value;
+        int64_t v = value + cost_[o];
+        for (int k = ops_[o].eff_begin; k < ops_[o].eff_end; ++k) reach(eff_[k], v);
+      }
+    }
   }
 
   // The operators whose supporter is p form a doubly linked list, so that
@@ -182,15 +251,25 @@ class LmCutHeuristic final : public Heuristic {
     if (first_supported_[p] >= 0) prev_supported_[first_supported_[p]] = o;
     first_supported_[p] = o;
   }
+  void Unlink(int o, int p) {
+    const int prev = prev_supported_[o], next = next_supported_[o];
+    if (prev >= 0) {
+      next_supported_[prev] = next;
+    } else {
+      first_supported_[p] = next;
+    }
+    if (next >= 0) prev_supported_[next] = prev;
+  }
 
   // The goal zone: the goal and what reaches it through zero-cost operators' supporters.
   void MarkGoalZone(int goal) {
+    const uint32_t in_goal_zone = 2 * round_;
     stack_.assign(1, goal);
     while (!stack_.empty()) {
       int p = stack_.back();
       stack_.pop_back();
-      if (p < 0 || status_[p] == kGoalZone) continue;
-      status_[p] = kGoalZone;
+      if (p < 0 || zone_[p] == in_goal_zone) continue;
+      zone_[p] = in_goal_zone;
       for (int i = eff_of_.begin[p]; i < eff_of_.begin[p + 1]; ++i) {
         int o = eff_of_.items[i];
         // Every operator with an effect in the goal zone crosses into it.
@@ -205,9 +284,11 @@ class LmCutHeuristic final : public Heuristic {
   void FindCut() {
     cut_.clear();
     stack_.clear();
+    // Every proposition met is reached; the goal zone's are 2 * round_.
+    const uint32_t before_goal_zone = 2 * round_ + 1;
     auto start = [&](int p) {
-      if (status_[p] == kBeforeGoalZone || status_[p] == kGoalZone) return;
-      status_[p] = kBeforeGoalZone;
+      if (zone_[p] >= 2 * round_) return;
+      zone_[p] = before_goal_zone;
       stack_.push_back(p);
     };
     start(init_);
@@ -222,8 +303,8 @@ class LmCutHeuristic final : public Heuristic {
         }
         for (int k = ops_[o].eff_begin; k < ops_[o].eff_end; ++k) {
           int e = eff_[k];
-          if (status_[e] == kReached) {
-            status_[e] = kBeforeGoalZone;
+          if (zone_[e] < 2 * round_) {
+            zone_[e] = before_goal_zone;
             stack_.push_back(e);
           }
         }
@@ -239,28 +320,39 @@ class LmCutHeuristic final : public Heuristic {
   std::vector<int> pre_, eff_;
   Rows pre_of_, eff_of_;
   bool small_costs_ = true;
+  bool incremental_ = true;
   // Per evaluation.
   std::vector<int> true_props_;
   std::vector<int64_t> hmax_;
-  std::vector<uint8_t> status_;
+  std::vector<int> order_;  // when the evaluation's first exploration reached each proposition
   std::vector<int64_t> cost_;
   std::vector<int> supporter_;
+  std::vector<int64_t> op_hmax_;  // the h_max of each reached operator's supporter
   std::vector<int> first_supported_, next_supported_, prev_supported_;
   std::vector<int> unsatisfied_;
   std::vector<int> cut_;
   std::vector<int> stack_;
-  std::vector<uint32_t> crosses_;  // == round_: an effect is in the goal zone
+  // Per cut, stamped with round_: the operators with an effect in the goal
+  // zone (== round_), and the propositions in the goal zone (== 2 * round_)
+  // or met before it on the way from the state (== 2 * round_ + 1).
+  static constexpr uint32_t kMaxRound = (UINT32_MAX - 1) / 2;
+  std::vector<uint32_t> crosses_;
+  std::vector<uint32_t> zone_;
   uint32_t round_ = 0;
   RadixHeap heap_;
   BucketQueue buckets_;
 };
 
-std::unique_ptr<Heuristic> MakeLmCut(const Task& task) {
-  return std::make_unique<LmCutHeuristic>(task);
+std::unique_ptr<Heuristic> MakeIncrementalLmCut(const Task& task) {
+  return MakeLmCut(task, LmCutUpdate::kIncremental);
 }
 
 const HeuristicRegistrar kRegistered("lmcut", "LM-cut landmarks (admissible, dominates hmax)",
-                                     &MakeLmCut);
+                                     &MakeIncrementalLmCut);
 
 }  // namespace
+
+std::unique_ptr<Heuristic> MakeLmCut(const Task& task, LmCutUpdate update) {
+  return std::make_unique<LmCutHeuristic>(task, update);
+}
 }  // namespace roar::planner
