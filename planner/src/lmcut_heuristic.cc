@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <memory>
+#include <span>
 
 #include "relaxation.h"
 
@@ -73,6 +74,8 @@ class LmCutHeuristic final : public Heuristic {
     prev_supported_.resize(ops_.size());
     unsatisfied_.resize(ops_.size());
     crosses_.assign(ops_.size(), 0);
+    cut_.resize(ops_.size());
+    find_stack_.resize(num_props_);
     // h_max values stay below (number of operators) * (largest cost): with
     // small costs a bucket queue, otherwise a radix heap.
     small_costs_ = max_cost <= 64;
@@ -130,13 +133,14 @@ class LmCutHeuristic final : public Heuristic {
       }
       MarkGoalZone(goal_);
       FindCut();
+      const std::span<const int> cut(cut_.data(), num_cut_);
       int64_t m = kDeadEnd;
-      for (int o : cut_) m = std::min(m, cost_[o]);
+      for (int o : cut) m = std::min(m, cost_[o]);
       // Cannot happen for a finite h_max > 0 (the supporters lead into the
       // goal zone through an operator of positive cost); never loop on it.
-      if (cut_.empty() || m <= 0) return h;
+      if (cut.empty() || m <= 0) return h;
       h += m;
-      for (int o : cut_) cost_[o] -= m;
+      for (int o : cut) cost_[o] -= m;
       if (incremental_) {
         UpdateExploration(queue);
       } else {
@@ -216,7 +220,8 @@ class LmCutHeuristic final : public Heuristic {
         queue.push(static_cast<uint64_t>(v), p);
       }
     };
-    for (int o : cut_) {
+    for (int i = 0; i < num_cut_; ++i) {
+      const int o = cut_[i];
       const int64_t v = op_hmax_[o] + cost_[o];
       for (int k = ops_[o].eff_begin; k < ops_[o].eff_end; ++k) reach(eff_[k], v);
     }
@@ -282,34 +287,39 @@ class LmCutHeuristic final : public Heuristic {
   // From the state, along supporters, up to the goal zone: the operators
   // that cross into it form the cut.
   void FindCut() {
-    cut_.clear();
-    stack_.clear();
+    // Each proposition is stacked at most once and each operator has one
+    // supporter: plain arrays of those sizes, without capacity checks.
+    int* stack = find_stack_.data();
+    int* cut = cut_.data();
+    int top = 0, num_cut = 0;
     // Every proposition met is reached; the goal zone's are 2 * round_.
-    const uint32_t before_goal_zone = 2 * round_ + 1;
+    const uint32_t in_goal_zone = 2 * round_, before_goal_zone = 2 * round_ + 1;
+    uint32_t* zone = zone_.data();
     auto start = [&](int p) {
-      if (zone_[p] >= 2 * round_) return;
-      zone_[p] = before_goal_zone;
-      stack_.push_back(p);
+      if (zone[p] >= in_goal_zone) return;
+      zone[p] = before_goal_zone;
+      stack[top++] = p;
     };
     start(init_);
     for (int p : true_props_) start(p);
-    while (!stack_.empty()) {
-      int p = stack_.back();
-      stack_.pop_back();
+    const int* eff = eff_.data();
+    while (top > 0) {
+      const int p = stack[--top];
       for (int o = first_supported_[p]; o >= 0; o = next_supported_[o]) {
         if (crosses_[o] == round_) {
-          cut_.push_back(o);
+          cut[num_cut++] = o;
           continue;
         }
-        for (int k = ops_[o].eff_begin; k < ops_[o].eff_end; ++k) {
-          int e = eff_[k];
-          if (zone_[e] < 2 * round_) {
-            zone_[e] = before_goal_zone;
-            stack_.push_back(e);
+        for (int k = ops_[o].eff_begin, end = ops_[o].eff_end; k < end; ++k) {
+          const int e = eff[k];
+          if (zone[e] < in_goal_zone) {
+            zone[e] = before_goal_zone;
+            stack[top++] = e;
           }
         }
       }
     }
+    num_cut_ = num_cut;
   }
 
   RelaxedTask relaxed_;
@@ -330,7 +340,9 @@ class LmCutHeuristic final : public Heuristic {
   std::vector<int64_t> op_hmax_;  // the h_max of each reached operator's supporter
   std::vector<int> first_supported_, next_supported_, prev_supported_;
   std::vector<int> unsatisfied_;
-  std::vector<int> cut_;
+  std::vector<int> cut_;  // the first num_cut_
+  int num_cut_ = 0;
+  std::vector<int> find_stack_;
   std::vector<int> stack_;
   // Per cut, stamped with round_: the operators with an effect in the goal
   // zone (== round_), and the propositions in the goal zone (== 2 * round_)

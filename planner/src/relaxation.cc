@@ -46,21 +46,6 @@ void BucketQueue::clear() {
   size_ = 0;
 }
 
-void BucketQueue::push(uint64_t key, int value) {
-  if (key >= buckets_.size()) buckets_.resize(key + 1);
-  // The first key of a run need not be 0 (incremental explorations).
-  if (size_ == 0 || key < current_) current_ = key;
-  buckets_[key].push_back(value);
-  ++size_;
-}
-
-std::pair<uint64_t, int> BucketQueue::pop() {
-  while (buckets_[current_].empty()) ++current_;
-  int v = buckets_[current_].back();
-  buckets_[current_].pop_back();
-  --size_;
-  return {current_, v};
-}
 
 RelaxedTask::RelaxedTask(const Task& task, bool unit_cost) : task_(task) {
   const int f = task.num_facts();

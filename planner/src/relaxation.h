@@ -28,13 +28,27 @@ class RadixHeap {
   size_t size_ = 0;
 };
 
-// A monotone queue of small integer keys: one FIFO bucket per key.
+// A monotone queue of small integer keys: one bucket per key, last in
+// first out within it. Pushes and pops are inline: the explorations call
+// them once per proposition.
 class BucketQueue {
  public:
   bool empty() const { return size_ == 0; }
   void clear();
-  void push(uint64_t key, int value);
-  std::pair<uint64_t, int> pop();
+  void push(uint64_t key, int value) {
+    if (key >= buckets_.size()) buckets_.resize(key + 1);
+    // The first key of a run need not be 0 (incremental explorations).
+    if (size_ == 0 || key < current_) current_ = key;
+    buckets_[key].push_back(value);
+    ++size_;
+  }
+  std::pair<uint64_t, int> pop() {
+    while (buckets_[current_].empty()) ++current_;
+    int v = buckets_[current_].back();
+    buckets_[current_].pop_back();
+    --size_;
+    return {current_, v};
+  }
 
  private:
   std::vector<std::vector<int>> buckets_;

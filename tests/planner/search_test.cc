@@ -96,9 +96,10 @@ Instance Blocks(int n, uint32_t seed) {
 }
 
 TEST(PddlSearch, LmCutGuidesAstarThroughVisitAllAlmostStraight) {
-  // LM-cut's value at the start is the optimum (47); with supporters kept
-  // across cuts (an incremental h_max update) it fell far below it on the
-  // states after, and A* needed hundreds of thousands of expansions.
+  // LM-cut's value at the start is the optimum (47). When the incremental
+  // h_max update after each cut kept supporters a fresh exploration would
+  // have changed, or ties went to the precondition listed first, it fell far
+  // below it on the states after, and A* needed 100,000s of expansions.
   Instance in = LoadInstance("ipc/visitall", "p02");
   PlannerOptions o;
   o.search = "astar";
