@@ -46,7 +46,6 @@ void BucketQueue::clear() {
   size_ = 0;
 }
 
-
 RelaxedTask::RelaxedTask(const Task& task, bool unit_cost) : task_(task) {
   const int f = task.num_facts();
   neg_prop_.assign(f, -1);
