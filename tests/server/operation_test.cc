@@ -413,6 +413,39 @@ TEST(ServerOperation, PostgresKilledAndRestartedUnderLoad) {
   }
 }
 
+// After the embedded cluster's restart the read model loads everything again
+// (notifications sent while it was away are lost), but builds on the snapshot
+// it has: nothing changed, nothing is rebuilt, and every object is still
+// served.
+TEST(ServerOperation, TheReloadAfterARestartRebuildsOnlyWhatChanged) {
+  constexpr int kObjects = 30;
+  TempDir dir;
+  ServerProcess server({"--data-dir", (dir.path() / "data").string(), "--learners", "off"});
+  ASSERT_GT(server.port(), 0);
+  const pid_t pg = PostgresPid(server.process().Stderr());
+  ASSERT_GT(pg, 0);
+  Client client(ClientOptions{.address = server.address(), .deadline = std::chrono::seconds(60)});
+  ROAR_ASSERT_OK(client.Observe(Batch(0, kObjects)));  // answered once served
+  ASSERT_EQ(::kill(pg, SIGKILL), 0);
+  // (The read model may reconnect before the supervisor logs the restart.)
+  auto reloaded = [&] {
+    const std::string log = server.process().Stderr();
+    const size_t died = log.find("event=embedded_postgres_died");
+    return died != std::string::npos &&
+           log.find("event=read_model_loaded", died) != std::string::npos;
+  };
+  ASSERT_TRUE(roar::testing::WaitFor(reloaded, std::chrono::seconds(120)))
+      << server.process().Stderr();
+  const std::string log = server.process().Stderr();
+  const size_t at = log.find("event=read_model_loaded", log.find("event=embedded_postgres_died"));
+  const std::string line = log.substr(at, log.find('\n', at) - at);
+  EXPECT_NE(line.find(" objects=" + std::to_string(kObjects) + " "), std::string::npos) << line;
+  EXPECT_NE(line.find(" changed=0 "), std::string::npos) << line;
+  for (int j = 0; j < kObjects; ++j) {
+    EXPECT_TRUE(client.GetAffordances("b0o" + std::to_string(j)).ok()) << j;
+  }
+}
+
 // The value of a counter in the server's /metrics (-1 if absent).
 double Counter(int metrics_port, const std::string& name) {
   const std::string text = roar::testing::HttpGet(metrics_port, "/metrics");
