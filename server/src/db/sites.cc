@@ -278,6 +278,7 @@ SiteAdmin::SiteAdmin(std::string conninfo, std::string local_site, std::filesyst
 SiteAdmin::~SiteAdmin() { StopWatcher(); }
 
 absl::StatusOr<v1::Site> SiteAdmin::Add(const v1::AddSiteRequest& req, Clock::time_point deadline) {
+  std::lock_guard membership(membership_mu_);
   ROAR_RETURN_IF_ERROR(CheckSiteName("name", req.name()));
   if (req.dsn().empty())
     return absl::InvalidArgumentError("dsn: the peer's connection string is required");
@@ -413,6 +414,7 @@ absl::StatusOr<v1::Site> SiteAdmin::Add(const v1::AddSiteRequest& req, Clock::ti
 absl::StatusOr<v1::RemoveSiteResponse> SiteAdmin::Remove(const v1::RemoveSiteRequest& req,
                                                          Clock::time_point deadline) {
   ROAR_RETURN_IF_ERROR(CheckSiteName("name", req.name()));
+  std::lock_guard membership(membership_mu_);
   v1::RemoveSiteResponse resp;
   try {
     pqxx::connection conn(conninfo_);
@@ -468,6 +470,7 @@ absl::StatusOr<v1::RemoveSiteResponse> SiteAdmin::Remove(const v1::RemoveSiteReq
 
 absl::StatusOr<v1::Site> SiteAdmin::Resume(const v1::ResumeSiteRequest& req, Clock::time_point) {
   ROAR_RETURN_IF_ERROR(CheckSiteName("name", req.name()));
+  std::lock_guard membership(membership_mu_);
   const std::string subscription = SubscriptionName(req.name());
   try {
     pqxx::connection conn(conninfo_);
@@ -733,6 +736,22 @@ bool SiteAdmin::MaybeResubscribe(const std::string& site, const std::string& dsn
       slots != "0") {
     return false;
   }
+  // Still the subscription the watcher saw (not removed or re-added by an
+  // operator meanwhile)? Then nothing changes it until this is done.
+  std::lock_guard membership(membership_mu_);
+  try {
+    pqxx::connection conn(conninfo_);
+    pqxx::nontransaction tx(conn);
+    if (tx.exec_params(absl::StrCat("SELECT 1 FROM pg_subscription WHERE subname = $1 AND "
+                                    "subslotname = $2 AND ",
+                                    kCurrentDb),
+                       SubscriptionName(site), slot)
+            .empty()) {
+      return false;
+    }
+  } catch (const std::exception&) {
+    return false;
+  }
   // The peer answers as the same site but has no slot for this site: it was
   // rebuilt (or the slot was dropped). The old subscription's position means
   // nothing there; a new one copies everything the peer holds now (rows
@@ -823,7 +842,13 @@ void SiteAdmin::WatchOnce() {
       if (strikes_[name] < strikes_needed_) continue;
       const WorkerError& e = error->second;
       {
+        // Not if an operator removed or stopped it since the pass began.
+        std::lock_guard membership(membership_mu_);
         pqxx::work tx(conn);
+        if (tx.exec_params("SELECT 1 FROM pg_subscription WHERE subname = $1 AND subenabled", name)
+                .empty()) {
+          continue;
+        }
         tx.exec("ALTER SUBSCRIPTION " + tx.quote_name(name) + " DISABLE");
         tx.exec_params(
             "INSERT INTO roar.site_stops (subscription, sqlstate, error) VALUES ($1, $2, $3) "

@@ -101,6 +101,11 @@ class SiteAdmin {
   std::string conninfo_;
   std::string local_site_;
   std::unique_ptr<SubscriptionLog> log_;
+  // Add, Remove, Resume and the watcher's changes to a subscription
+  // (stopping one, subscribing to a rebuilt peer again) one at a time, so
+  // that the watcher never re-creates or stops a subscription an operator
+  // has just removed or resumed (recursive: resubscribing is Remove + Add).
+  std::recursive_mutex membership_mu_;
 
   std::mutex watch_mu_;
   std::condition_variable watch_cv_;
