@@ -533,14 +533,28 @@ std::chrono::system_clock::time_point WhenQueued(const v1::Job& job) {
           std::chrono::nanoseconds(job.created_at().nanos())));
 }
 
+// A server learning with ha after 10 new evidence notifications, settling as given.
+std::unique_ptr<Server> StartSettlingServer(std::chrono::milliseconds settle,
+                                            std::chrono::milliseconds settle_max) {
+  auto options = LearningServerOptions(FreshDatabase(), {"ha"}, /*retrain_after_observations=*/10);
+  options.learning.retrain_settle = settle;
+  options.learning.retrain_settle_max = settle_max;
+  return StartServerWith(options);
+}
+
+// The jobs once there is one (none after a generous wait: an empty list).
+absl::StatusOr<v1::ListJobsResponse> FirstJobs(Client& client) {
+  WaitFor([&] {
+    auto jobs = client.ListJobs();
+    return jobs.ok() && jobs->jobs_size() > 0;
+  }, std::chrono::seconds(60));
+  return client.ListJobs();
+}
+
 // A burst of evidence (an import, a peer site catching up) is learned once it
 // ends, not by one job per retrain_after_observations of it.
 TEST(Learning, AnEvidenceTriggeredJobWaitsUntilTheEvidenceSettles) {
-  std::string db = FreshDatabase();
-  auto options = LearningServerOptions(db, {"ha"}, /*retrain_after_observations=*/10);
-  options.learning.retrain_settle = std::chrono::seconds(4);
-  options.learning.retrain_settle_max = std::chrono::hours(1);
-  auto server = StartServerWith(options);
+  auto server = StartSettlingServer(std::chrono::seconds(4), std::chrono::hours(1));
   ASSERT_NE(server, nullptr);
   Client client(ClientOptions{.address = server->address()});
   std::vector<TestCell> imported, held_out;
@@ -555,11 +569,7 @@ TEST(Learning, AnEvidenceTriggeredJobWaitsUntilTheEvidenceSettles) {
     last_sent = std::chrono::system_clock::now();
     ROAR_ASSERT_OK(ObserveCells(client, part));
   }
-  ASSERT_TRUE(WaitFor([&] {
-    auto jobs = client.ListJobs();
-    return jobs.ok() && jobs->jobs_size() > 0;
-  }, std::chrono::seconds(60)));
-  auto jobs = client.ListJobs();
+  auto jobs = FirstJobs(client);
   ROAR_ASSERT_OK(jobs);
   ASSERT_EQ(jobs->jobs_size(), 1) << "one job for the whole burst";
   EXPECT_EQ(jobs->jobs(0).trigger(), "evidence");
@@ -570,23 +580,16 @@ TEST(Learning, AnEvidenceTriggeredJobWaitsUntilTheEvidenceSettles) {
 // A steady stream never settles: the job starts retrain_settle_max after the
 // count was reached.
 TEST(Learning, UnsettledEvidenceIsLearnedAfterTheLongestSettle) {
-  std::string db = FreshDatabase();
-  auto options = LearningServerOptions(db, {"ha"}, /*retrain_after_observations=*/10);
-  options.learning.retrain_settle = std::chrono::hours(1);
-  options.learning.retrain_settle_max = std::chrono::seconds(1);
-  auto server = StartServerWith(options);
+  auto server = StartSettlingServer(std::chrono::hours(1), std::chrono::seconds(1));
   ASSERT_NE(server, nullptr);
   Client client(ClientOptions{.address = server->address()});
   std::vector<TestCell> imported, held_out;
   ThorAffordances(&imported, &held_out);
   const auto sent = std::chrono::system_clock::now();
   ROAR_ASSERT_OK(ObserveCells(client, imported));
-  ASSERT_TRUE(WaitFor([&] {
-    auto jobs = client.ListJobs();
-    return jobs.ok() && jobs->jobs_size() > 0;
-  }, std::chrono::seconds(60))) << "no job although retrain_settle_max passed";
-  auto jobs = client.ListJobs();
+  auto jobs = FirstJobs(client);
   ROAR_ASSERT_OK(jobs);
+  ASSERT_GT(jobs->jobs_size(), 0) << "no job although retrain_settle_max passed";
   EXPECT_EQ(jobs->jobs(0).trigger(), "evidence");
   EXPECT_GE(WhenQueued(jobs->jobs(0)), sent + std::chrono::seconds(1));
 }
