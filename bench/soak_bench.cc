@@ -279,7 +279,6 @@ int main(int argc, char** argv) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
 
-  std::atomic<bool> stop{false};
   std::atomic<uint64_t> reads{0}, read_errors{0}, writes{0}, write_errors{0};
   std::atomic<uint64_t> unknown_calls{0}, unknown_unexpected{0}, kills{0};
   // Every batch has its own request id, "soak-<b>", recorded in roar.requests
