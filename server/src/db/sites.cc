@@ -742,10 +742,12 @@ bool SiteAdmin::MaybeResubscribe(const std::string& site, const std::string& dsn
   try {
     pqxx::connection conn(conninfo_);
     pqxx::nontransaction tx(conn);
+    // (The connection string too: removed and added again with another one,
+    // it is the operator's new subscription.)
     if (tx.exec_params(absl::StrCat("SELECT 1 FROM pg_subscription WHERE subname = $1 AND "
-                                    "subslotname = $2 AND ",
+                                    "subslotname = $2 AND subconninfo = $3 AND ",
                                     kCurrentDb),
-                       SubscriptionName(site), slot)
+                       SubscriptionName(site), slot, dsn)
             .empty()) {
       return false;
     }
@@ -794,7 +796,7 @@ void SiteAdmin::WatchOnce() {
           "  s.subconninfo, coalesce(s.subslotname, ''),"
           "  EXISTS (SELECT 1 FROM pg_stat_subscription st WHERE st.subid = s.oid"
           "          AND st.relid IS NULL AND st.pid IS NOT NULL"
-          "          AND st.last_msg_receipt_time IS NOT NULL) "
+          "          AND st.last_msg_receipt_time IS NOT NULL), s.oid "
           "FROM pg_subscription s LEFT JOIN pg_stat_subscription_stats ss ON ss.subid = s.oid "
           "WHERE s.subname LIKE 'roar_peer_%' AND s.",
           kCurrentDb));
@@ -804,6 +806,7 @@ void SiteAdmin::WatchOnce() {
       const std::string name = r[0].as<std::string>();
       const bool enabled = r[1].as<bool>();
       const uint64_t count = r[2].as<uint64_t>();
+      const int64_t oid = r[7].as<int64_t>();
       const bool stop_recorded = r[3].as<bool>();
       if (!enabled) {
         strikes_[name] = 0;
@@ -845,7 +848,8 @@ void SiteAdmin::WatchOnce() {
         // Not if an operator removed or stopped it since the pass began.
         std::lock_guard membership(membership_mu_);
         pqxx::work tx(conn);
-        if (tx.exec_params("SELECT 1 FROM pg_subscription WHERE subname = $1 AND subenabled", name)
+        // (By oid: a subscription removed and added again since is new.)
+        if (tx.exec_params("SELECT 1 FROM pg_subscription WHERE oid = $1 AND subenabled", oid)
                 .empty()) {
           continue;
         }

@@ -273,7 +273,10 @@ struct Learning::Impl {
   bool Unseen() {
     auto n = store.ObservationsSinceNewestModel();
     if (!n.ok()) return true;  // the job will say what is wrong
-    if (*n == 0) pending = 0;
+    if (*n == 0) {
+      pending = 0;
+      count_reached_at.reset();  // counted anew from here
+    }
     return *n > 0;
   }
 
@@ -339,6 +342,7 @@ struct Learning::Impl {
       return;
     }
     pending = 0;
+    count_reached_at.reset();
     last_training = SteadyClock::now();
     log::Info("training_started").Kv("job", id).Kv("learner", spec.learner).Kv("trigger", spec.trigger);
     absl::Status s = Train(id, spec, token);
