@@ -371,8 +371,10 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
   // Every applied change frees the entries it replaced, and glibc keeps freed
   // pages in its free lists: the resident size then wanders by tens of MiB
   // with the heap's use unchanged. Giving them back every few seconds of
-  // changes keeps it where the use is (malloc_trim takes about a millisecond
-  // per hundred MiB of heap).
+  // changes keeps it where the use is. It runs on the feed's strand and costs
+  // 10-25 ms per 100 MiB of fragmented heap (100-170 ms per GiB, measured
+  // with half of a heap of 96-byte blocks freed): at a million objects it
+  // would hold up the changes behind it, and belongs on a thread of its own.
   void TrimNowAndThen() {
     const auto now = std::chrono::steady_clock::now();
     if (now - last_trim < std::chrono::seconds(5)) return;
