@@ -211,6 +211,101 @@ TEST_F(Schema, FactsFollowTheBeliefRule) {
   EXPECT_EQ(f[4].as<std::string>(), "{execution,manual}");
 }
 
+// The execution totals (011) always equal the sums over roar.observations:
+// after local inserts, replicated rows, deletes and a truncate.
+TEST_F(Schema, ExecutionTotalsFollowEveryChangeOfTheExecutions) {
+  // Cells whose totals differ from the rows (or exist on one side only).
+  auto mismatches = [&] {
+    pqxx::work w(*conn_);
+    return w.exec1(
+        "WITH rows AS (SELECT object, action, role, sum(weight) AS w, sum(weight * score) AS ws,"
+        "                     sum(weight * score * score) AS wss, count(*) AS n,"
+        "                     max(observed_at) AS newest"
+        "                FROM roar.observations WHERE source = 'execution'"
+        "               GROUP BY object, action, role)"
+        "SELECT count(*) FROM rows r FULL JOIN roar.execution_totals t USING (object, action, role)"
+        " WHERE r.n IS NULL OR t.observations IS NULL OR r.n <> t.observations"
+        "    OR abs(r.w - t.weight) > 1e-9 OR abs(r.ws - t.weighted_score) > 1e-9"
+        "    OR abs(r.wss - t.weighted_square) > 1e-9 OR r.newest <> t.newest")[0]
+        .as<int>();
+  };
+  auto totals = [&] {
+    pqxx::work w(*conn_);
+    return w.exec1("SELECT count(*) FROM roar.execution_totals")[0].as<int>();
+  };
+  Exec(
+      "INSERT INTO roar.observations(object, action, role, score, weight, source) "
+      "VALUES ('knife', 'cut', 'with', 1, 1, 'execution'), ('knife', 'cut', 'with', 0, 2, "
+      "'execution'), ('spoon', 'stir', 'with', 0.5, 1, 'execution'), "
+      "('spoon', 'cut', 'with', 1, 1, 'manual')");
+  EXPECT_EQ(totals(), 2) << "one row per executed cell; statements have none";
+  // Two statements in one transaction, and a COPY.
+  Exec(
+      "INSERT INTO roar.observations(object, action, role, score, source) "
+      "SELECT 'knife', 'cut', 'with', (i % 2)::float8, 'execution' FROM generate_series(1, 50) i;"
+      "INSERT INTO roar.observations(object, action, role, score, source) "
+      "VALUES ('knife', 'stir', 'with', 0.25, 'execution')");
+  {
+    pqxx::work w(*conn_);
+    pqxx::stream_to copy(w, "roar.observations", std::vector<std::string>{"object", "action",
+                                                                        "role", "score", "source"});
+    for (int i = 0; i < 10; ++i)
+      copy << std::make_tuple("spoon", "stir", "with", 0.75, "execution");
+    copy.complete();
+    w.commit();
+  }
+  // Rows applied by replication (row triggers only).
+  Exec("SET LOCAL session_replication_role = replica; "
+       "INSERT INTO roar.observations(site, id, object, action, role, score, source) "
+       "VALUES ('peer', 1, 'knife', 'cut', 'with', 1, 'execution'),"
+       "       ('peer', 2, 'ladle', 'stir', 'with', 0.5, 'execution')");
+  EXPECT_EQ(totals(), 4);
+  EXPECT_EQ(mismatches(), 0);
+  {
+    pqxx::work w(*conn_);
+    auto e = w.exec1(
+        "SELECT score, weight, mean_square, observations FROM roar.current_evidence"
+        " WHERE object = 'knife' AND action = 'cut' AND role = 'with' AND source = 'execution'");
+    // 1 x 1, 0 x 2, 25 x 1 and 25 x 0 (weight 1 each), the peer's 1 x 1.
+    EXPECT_NEAR(e[0].as<double>(), 27.0 / 54, 1e-12);
+    EXPECT_DOUBLE_EQ(e[1].as<double>(), 54.0);
+    EXPECT_NEAR(e[2].as<double>(), 27.0 / 54, 1e-12);
+    EXPECT_EQ(e[3].as<int>(), 53);
+  }
+  // Deletes: some rows of a cell, then every row of another.
+  Exec("DELETE FROM roar.observations WHERE object = 'knife' AND action = 'cut' AND score = 0");
+  Exec("DELETE FROM roar.observations WHERE object = 'ladle'");
+  Exec("SET LOCAL session_replication_role = replica; "
+       "DELETE FROM roar.observations WHERE object = 'knife' AND action = 'stir'");
+  EXPECT_EQ(totals(), 2);
+  EXPECT_EQ(mismatches(), 0);
+  {
+    pqxx::work w(*conn_);
+    auto f = w.exec1(
+        "SELECT score, observation_count FROM roar.facts"
+        " WHERE object = 'knife' AND action = 'cut' AND role = 'with'");
+    EXPECT_DOUBLE_EQ(f[0].as<double>(), 1.0) << "only the successes are left";
+    EXPECT_EQ(f[1].as<int>(), 27);
+  }
+  Exec("TRUNCATE roar.observations");
+  EXPECT_EQ(totals(), 0);
+  // With the triggers off the totals go stale; the administrator's rebuild
+  // computes them again.
+  Exec("ALTER TABLE roar.observations DISABLE TRIGGER observations_execution_totals_insert");
+  Exec(
+      "INSERT INTO roar.observations(object, action, role, score, source) "
+      "VALUES ('knife', 'cut', 'with', 1, 'execution'), ('spoon', 'cut', 'with', 0, 'execution')");
+  Exec("ALTER TABLE roar.observations ENABLE TRIGGER observations_execution_totals_insert");
+  EXPECT_EQ(totals(), 0);
+  {
+    pqxx::work w(*conn_);
+    w.exec("SET LOCAL ROLE roar_admin");
+    EXPECT_EQ(w.exec1("SELECT roar.rebuild_execution_totals()")[0].as<int>(), 2);
+    w.commit();
+  }
+  EXPECT_EQ(mismatches(), 0);
+}
+
 TEST_F(Schema, AffordancesShowFactsThenTheActiveModelsPredictions) {
   Exec(
       "INSERT INTO roar.predicates(action, role, name) VALUES ('cut', 'with', 'cutWith'), "

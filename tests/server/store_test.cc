@@ -331,5 +331,69 @@ TEST_F(StoreTest, TheFeedConnectionLoadsWhatWasStoredAndHearsOfWrites) {
   EXPECT_EQ(changed->objects[0].facts.size(), 1u);
 }
 
+// A full load is fetched in chunks (db/store.cc): what it streams is the same
+// however the rows fall across chunks, each object's facts in one call, and
+// an active model's predictions grouped by object.
+TEST_F(StoreTest, TheFullLoadStreamsEveryObjectOnceAcrossChunks) {
+  {
+    // 1,500 objects x 7 cells (10,500 rows: more than a chunk of 10,000,
+    // with an object across the boundary), half as executions (two each),
+    // 20 objects without evidence, and a model predicting 3 cells of 1,200.
+    pqxx::connection c(db_);
+    pqxx::work w(c);
+    w.exec("INSERT INTO roar.objects(name) SELECT 'o' || lpad(i::text, 4, '0')"
+           " FROM generate_series(0, 1519) i");
+    w.exec("INSERT INTO roar.actions(name) SELECT 'a' || j FROM generate_series(0, 6) j");
+    w.exec("INSERT INTO roar.observations(object, action, role, score, source)"
+           " SELECT 'o' || lpad(i::text, 4, '0'), 'a' || j, 'with', 1,"
+           "        CASE WHEN j % 2 = 0 THEN 'execution' ELSE 'manual' END"
+           "   FROM generate_series(0, 1499) i, generate_series(0, 6) j,"
+           "        generate_series(1, CASE WHEN j % 2 = 0 THEN 2 ELSE 1 END) k");
+    w.exec("INSERT INTO roar.models(version, learner) VALUES (1, 'ha')");
+    w.exec("INSERT INTO roar.predictions(model_version, object, action, role, score, confidence)"
+           " SELECT 1, 'o' || lpad(i::text, 4, '0'), 'a' || j, 'null', 0.5, 0.5"
+           "   FROM generate_series(0, 1199) i, generate_series(0, 2) j");
+    w.exec("SELECT roar.activate_model(1)");
+    w.commit();
+  }
+  auto feed = FeedConnection::Open(db_);
+  ASSERT_TRUE(feed.ok()) << feed.status();
+  std::set<std::string> objects, with_facts, predicted;
+  size_t facts = 0, predictions = 0, predicates_calls = 0;
+  bool bad_fact = false, bad_group = false;
+  int64_t model = -1;
+  FeedConnection::LoadSink sink{
+      .predicates = [&](PredicateRows&&) { ++predicates_calls; },
+      .object = [&](std::string&& name) { objects.insert(std::move(name)); },
+      .facts =
+          [&](LoadedObject&& o) {
+            if (!with_facts.insert(o.name).second) bad_group = true;  // called twice
+            facts += o.facts.size();
+            for (const auto& f : o.facts) {
+              const bool execution = (f.action[1] - '0') % 2 == 0;
+              if (f.belief.observation_count != (execution ? 2u : 1u)) bad_fact = true;
+            }
+          },
+      .model = [&](int64_t version) { model = version; },
+      .predictions =
+          [&](std::vector<CellPrediction>&& of_object) {
+            if (!predicted.insert(of_object.front().object).second) bad_group = true;
+            for (const auto& p : of_object)
+              if (p.object != of_object.front().object) bad_group = true;
+            predictions += of_object.size();
+          },
+  };
+  ROAR_ASSERT_OK((*feed)->LoadAll(sink));
+  EXPECT_EQ(predicates_calls, 1u);
+  EXPECT_EQ(objects.size(), 1520u);
+  EXPECT_EQ(with_facts.size(), 1500u);
+  EXPECT_EQ(facts, 1500u * 7);
+  EXPECT_FALSE(bad_fact) << "an execution cell counts its two executions, a statement one";
+  EXPECT_FALSE(bad_group) << "an object came in two calls";
+  EXPECT_EQ(model, 1);
+  EXPECT_EQ(predicted.size(), 1200u);
+  EXPECT_EQ(predictions, 3600u);
+}
+
 }  // namespace
 }  // namespace roar::server

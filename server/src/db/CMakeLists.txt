@@ -15,6 +15,7 @@ set(ROAR_MIGRATION_FILES
   "${PROJECT_SOURCE_DIR}/sql/migrations/008_execution_evidence.sql"
   "${PROJECT_SOURCE_DIR}/sql/migrations/009_site_resilience.sql"
   "${PROJECT_SOURCE_DIR}/sql/migrations/010_every_change.sql"
+  "${PROJECT_SOURCE_DIR}/sql/migrations/011_execution_totals.sql"
 )
 roar_embed_files(migrations_cc NAME embedded_migrations NAMESPACE roar::sql
                  FILES ${ROAR_MIGRATION_FILES})

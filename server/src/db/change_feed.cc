@@ -149,42 +149,55 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     std::vector<uint64_t> covered = options.fence ? options.fence->CommittedSoFar()
                                                   : std::vector<uint64_t>{};
     covered.insert(covered.end(), marks.begin(), marks.end());
-    absl::StatusOr<FullLoad> load = conn->LoadAll();
-    if (!load.ok()) return load.status();
     auto base = holder->Get();
     SnapshotBuilder b(base);
-    b.SetPredicates(load->predicates);
     // Column ids stay those of the current snapshot (changes in the log were
     // computed with them); new ones are added after.
     const ColumnTable& columns = *base->columns;
-    std::unordered_set<std::string> present, with_facts;
+    std::unordered_set<std::string> present, with_facts, predicted;
     std::vector<std::string> names;  // objects whose facts changed
     size_t reloaded = 0;
-    for (auto& o : load->objects) {
-      present.insert(o.name);
-      with_facts.insert(o.name);
-      const ObjectEntry* e = base->Find(o.name);
-      if (e != nullptr && SameLoadedFacts(columns, *e, o.facts)) continue;
-      names.push_back(o.name);
-      b.SetFacts(o.name, std::move(o.facts));
-      ++reloaded;
-    }
-    const bool model_changed = load->model_version != base->model_version;
+    int64_t model_version = 0;
+    std::vector<CellPrediction> model_predictions;  // all of them, if the model changed
+    // The load streams in: an object's rows are compared with what the
+    // snapshot holds as soon as they are read and dropped when equal, so the
+    // reload holds only what changed, never the whole database as rows.
+    FeedConnection::LoadSink sink{
+        .predicates = [&](PredicateRows&& rows) { b.SetPredicates(std::move(rows)); },
+        .object = [&](std::string&& name) { present.insert(std::move(name)); },
+        .facts =
+            [&](LoadedObject&& o) {
+              present.insert(o.name);
+              with_facts.insert(o.name);
+              const ObjectEntry* e = base->Find(o.name);
+              if (e != nullptr && SameLoadedFacts(columns, *e, o.facts)) return;
+              names.push_back(o.name);
+              b.SetFacts(o.name, std::move(o.facts));
+              ++reloaded;
+            },
+        .model = [&](int64_t version) { model_version = version; },
+        .predictions =
+            [&](std::vector<CellPrediction>&& of_object) {
+              const std::string name = of_object.front().object;
+              present.insert(name);
+              predicted.insert(name);
+              if (model_version != base->model_version) {
+                for (auto& p : of_object) model_predictions.push_back(std::move(p));
+                return;
+              }
+              const ObjectEntry* e = base->Find(name);
+              if (e != nullptr && SameLoadedPredictions(columns, *e, of_object)) return;
+              b.SetPredictions(name, std::move(of_object));
+              ++reloaded;
+            },
+    };
+    ROAR_RETURN_IF_ERROR(conn->LoadAll(sink));
+    const bool model_changed = model_version != base->model_version;
     if (model_changed) {
-      for (const auto& p : load->predictions) present.insert(p.object);
-      b.SetModel(load->model_version, std::move(load->predictions));
+      b.SetModel(model_version, std::move(model_predictions));
     } else {
-      std::unordered_map<std::string, std::vector<CellPrediction>> per_object;
-      for (auto& p : load->predictions) per_object[p.object].push_back(std::move(p));
-      for (auto& [name, predictions] : per_object) {
-        present.insert(name);
-        const ObjectEntry* e = base->Find(name);
-        if (e != nullptr && SameLoadedPredictions(columns, *e, predictions)) continue;
-        b.SetPredictions(name, std::move(predictions));
-        ++reloaded;
-      }
       base->ForEachObject([&](const ObjectEntry& e) {
-        if (!e.inferred.empty() && !per_object.count(e.name) && present.count(e.name)) {
+        if (!e.inferred.empty() && !predicted.count(e.name) && present.count(e.name)) {
           b.SetPredictions(e.name, {});
           ++reloaded;
         }
@@ -218,7 +231,7 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
       std::sort(gone.begin(), gone.end());
       for (const auto& name : gone) changes.push_back(MakeChange(v1::CHANGE_KIND_REMOVED, name, 0));
       if (model_changed)
-        changes.push_back(MakeChange(v1::CHANGE_KIND_MODEL, "", load->model_version));
+        changes.push_back(MakeChange(v1::CHANGE_KIND_MODEL, "", model_version));
       changes.push_back(MakeChange(v1::CHANGE_KIND_PREDICATES, "", 0));
     } else {
       ++revision;

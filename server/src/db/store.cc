@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <condition_variable>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <pqxx/pqxx>
@@ -98,35 +99,75 @@ constexpr const char* kLoadCurrent =
     " extract(epoch FROM observed_at) * 1000000, mean_square, observations"
     " FROM roar.current_evidence";
 
-// Groups rows of kLoadCurrent (ordered by object) into objects with facts.
-void AddCurrentRows(const pqxx::result& rows, std::map<std::string, LoadedObject>* objects) {
-  std::map<std::pair<std::string, std::string>, std::vector<Evidence>> cells;
-  std::string last_object;
-  auto flush = [&] {
-    if (last_object.empty()) return;
-    LoadedObject& o = (*objects)[last_object];
-    o.name = last_object;
-    for (auto& [key, ev] : cells) {
-      o.facts.push_back(CellFact{key.first, key.second, BeliefOfCurrent(ev)});
-    }
-    cells.clear();
-  };
-  for (const auto& r : rows) {
+// Groups rows of kLoadCurrent, ordered by object, into one LoadedObject per
+// object, handed on as soon as the object's last row has been read.
+class CurrentRowGrouper {
+ public:
+  explicit CurrentRowGrouper(std::function<void(LoadedObject&&)> emit) : emit_(std::move(emit)) {}
+
+  void Add(const pqxx::row& r) {
     std::string object = r[0].as<std::string>();
-    if (object != last_object) {
-      flush();
-      last_object = object;
+    if (object != object_) {
+      Finish();
+      object_ = std::move(object);
     }
     Evidence e;
-    if (!ParseSource(r[3].as<std::string>(), &e.source)) continue;
+    if (!ParseSource(r[3].as<std::string>(), &e.source)) return;
     e.score = r[4].as<double>();
     e.weight = r[5].as<double>();
     e.observed_at_us = MicrosFromEpochText(r[6]);
     e.mean_square = r[7].as<double>();
     e.count = r[8].as<uint32_t>();
-    cells[{r[1].as<std::string>(), r[2].as<std::string>()}].push_back(e);
+    cells_[{r[1].as<std::string>(), r[2].as<std::string>()}].push_back(e);
   }
-  flush();
+
+  // Hands on the object being read.
+  void Finish() {
+    if (object_.empty()) return;
+    LoadedObject o;
+    o.name = std::move(object_);
+    object_.clear();
+    o.facts.reserve(cells_.size());
+    for (auto& [key, ev] : cells_) {
+      o.facts.push_back(CellFact{key.first, key.second, BeliefOfCurrent(ev)});
+    }
+    cells_.clear();
+    emit_(std::move(o));
+  }
+
+ private:
+  std::function<void(LoadedObject&&)> emit_;
+  std::string object_;
+  std::map<std::pair<std::string, std::string>, std::vector<Evidence>> cells_;
+};
+
+// Groups rows of kLoadCurrent (ordered by object) into objects with facts.
+void AddCurrentRows(const pqxx::result& rows, std::map<std::string, LoadedObject>* objects) {
+  CurrentRowGrouper grouper([&](LoadedObject&& o) {
+    LoadedObject& held = (*objects)[o.name];
+    held.name = o.name;
+    for (auto& f : o.facts) held.facts.push_back(std::move(f));
+  });
+  for (const auto& r : rows) grouper.Add(r);
+  grouper.Finish();
+}
+
+// Rows a full load fetches at a time: a chunk's result is what the load holds
+// of the database at once, whatever its size.
+constexpr int kLoadChunkRows = 10000;
+
+// Runs `query` in `tx` through a cursor, calling `row` for each row, fetched
+// kLoadChunkRows at a time.
+template <typename RowFn>
+void ForEachRowInChunks(pqxx::transaction_base& tx, const std::string& query, RowFn&& row) {
+  tx.exec("DECLARE roar_load NO SCROLL CURSOR FOR " + query);
+  const std::string fetch = "FETCH " + std::to_string(kLoadChunkRows) + " FROM roar_load";
+  for (;;) {
+    pqxx::result chunk = tx.exec(fetch);
+    for (const auto& r : chunk) row(r);
+    if (chunk.size() < static_cast<pqxx::result::size_type>(kLoadChunkRows)) break;
+  }
+  tx.exec("CLOSE roar_load");
 }
 
 }  // namespace
@@ -200,28 +241,70 @@ absl::StatusOr<std::vector<std::string>> FeedConnection::TakeNotifications() {
   return out;
 }
 
-absl::StatusOr<FullLoad> FeedConnection::LoadAll() {
-  FullLoad load;
+absl::Status FeedConnection::LoadAll(const LoadSink& sink) {
   try {
-    pqxx::read_transaction tx(*impl_->conn);
-    std::map<std::string, LoadedObject> objects;
-    for (const auto& r : tx.exec("SELECT name FROM roar.objects")) {
-      std::string name = r[0].as<std::string>();
-      objects[name].name = name;
-    }
-    AddCurrentRows(tx.exec(std::string(kLoadCurrent) + " ORDER BY object"), &objects);
-    for (auto& [name, o] : objects) load.objects.push_back(std::move(o));
+    // One snapshot of the database for the whole load.
+    pqxx::transaction<pqxx::repeatable_read, pqxx::read_only> tx(*impl_->conn);
+    PredicateRows predicates;
     for (const auto& r : tx.exec("SELECT action, role, name FROM roar.predicates")) {
-      load.predicates.emplace_back(r[0].as<std::string>(), r[1].as<std::string>(),
-                                   r[2].as<std::string>());
+      predicates.emplace_back(r[0].as<std::string>(), r[1].as<std::string>(),
+                              r[2].as<std::string>());
+    }
+    sink.predicates(std::move(predicates));
+    ForEachRowInChunks(tx, "SELECT name FROM roar.objects",
+                       [&](const pqxx::row& r) { sink.object(r[0].as<std::string>()); });
+    CurrentRowGrouper grouper(sink.facts);
+    ForEachRowInChunks(tx, std::string(kLoadCurrent) + " ORDER BY object",
+                       [&](const pqxx::row& r) { grouper.Add(r); });
+    grouper.Finish();
+    pqxx::result active = tx.exec("SELECT version FROM roar.models WHERE active");
+    const int64_t version = active.empty() ? 0 : active[0][0].as<int64_t>();
+    sink.model(version);
+    if (version != 0) {
+      std::vector<CellPrediction> of_object;
+      ForEachRowInChunks(
+          tx,
+          "SELECT object, action, role, score, confidence FROM roar.predictions"
+          " WHERE model_version = " + std::to_string(version) + " ORDER BY object",
+          [&](const pqxx::row& r) {
+            std::string object = r[0].as<std::string>();
+            if (!of_object.empty() && of_object.front().object != object) {
+              sink.predictions(std::move(of_object));
+              of_object.clear();
+            }
+            of_object.push_back(CellPrediction{std::move(object), r[1].as<std::string>(),
+                                               r[2].as<std::string>(), r[3].as<double>(),
+                                               r[4].as<double>()});
+          });
+      if (!of_object.empty()) sink.predictions(std::move(of_object));
     }
     tx.commit();
   } catch (...) {
     return StatusFromCurrentException("loading the read model");
   }
-  ROAR_ASSIGN_OR_RETURN(auto model, LoadModel());
-  load.model_version = model.first;
-  load.predictions = std::move(model.second);
+  return absl::OkStatus();
+}
+
+absl::StatusOr<FullLoad> FeedConnection::LoadAll() {
+  FullLoad load;
+  std::map<std::string, LoadedObject> objects;
+  LoadSink sink{
+      .predicates = [&](PredicateRows&& rows) { load.predicates = std::move(rows); },
+      .object = [&](std::string&& name) { objects[name].name = name; },
+      .facts =
+          [&](LoadedObject&& o) {
+            LoadedObject& held = objects[o.name];
+            held.name = o.name;
+            held.facts = std::move(o.facts);
+          },
+      .model = [&](int64_t version) { load.model_version = version; },
+      .predictions =
+          [&](std::vector<CellPrediction>&& of_object) {
+            for (auto& p : of_object) load.predictions.push_back(std::move(p));
+          },
+  };
+  ROAR_RETURN_IF_ERROR(LoadAll(sink));
+  for (auto& [name, o] : objects) load.objects.push_back(std::move(o));
   return load;
 }
 

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <tuple>
@@ -63,6 +64,21 @@ class FeedConnection {
   // Process id of the backend (to find it in pg_stat_activity).
   int backend_pid() const;
 
+  // What LoadAll streams, in this order: the predicate definitions; the name
+  // of every object in roar.objects; each object's facts (one call per object
+  // that has any); the active model's version (0: none); and its
+  // predictions, one call per object. All of one snapshot of the database,
+  // fetched in chunks, so that the rows of a million objects are never all
+  // in memory at once.
+  struct LoadSink {
+    std::function<void(PredicateRows&&)> predicates;
+    std::function<void(std::string&&)> object;
+    std::function<void(LoadedObject&&)> facts;
+    std::function<void(int64_t)> model;
+    std::function<void(std::vector<CellPrediction>&&)> predictions;
+  };
+  absl::Status LoadAll(const LoadSink& sink);
+  // The same, collected.
   absl::StatusOr<FullLoad> LoadAll();
   // The named objects that exist, with their facts (unknown names are left
   // out), and the active model's predictions of the same objects.
