@@ -58,6 +58,44 @@ TEST(ReadModel, FactsPredicatesAndPredictions) {
   EXPECT_EQ(Posted(*s, "stir", "with"), (std::vector<std::string>{"knife", "spoon"}));
 }
 
+// A model streamed in one object at a time is the model given at once,
+// including an object the model alone knows.
+TEST(ReadModel, AModelStreamedPerObjectEqualsTheModelGivenAtOnce) {
+  SnapshotBuilder b0(std::make_shared<Snapshot>());
+  b0.SetFacts("knife", {{"cut", "with", B(1)}});
+  b0.SetFacts("spoon", {{"stir", "with", B(1)}});
+  b0.SetModel(1, {{"spoon", "cut", "with", 0.2, 0.5}});
+  auto base = b0.Build(1);
+  const std::vector<CellPrediction> all = {{"knife", "stir", "with", 0.4, 0.6},
+                                           {"knife", "cut", "null", 0.7, 0.3},
+                                           {"ladle", "stir", "with", 0.9, 0.8}};
+  SnapshotBuilder at_once(base);
+  at_once.SetModel(2, all);
+  auto a = at_once.Build(2);
+  SnapshotBuilder streamed(base);
+  streamed.SetModel(2, {});
+  streamed.AddModelPredictions("knife", {all[0], all[1]});
+  streamed.AddModelPredictions("ladle", {all[2]});
+  auto s = streamed.Build(2);
+  EXPECT_EQ(s->model_version, 2);
+  EXPECT_EQ(s->size(), a->size());
+  for (const char* name : {"knife", "spoon", "ladle"}) {
+    const ObjectEntry* x = a->Find(name);
+    const ObjectEntry* y = s->Find(name);
+    ASSERT_NE(x, nullptr) << name;
+    ASSERT_NE(y, nullptr) << name;
+    ASSERT_EQ(x->inferred.size(), y->inferred.size()) << name;
+    for (size_t i = 0; i < x->inferred.size(); ++i) {
+      EXPECT_EQ(x->inferred[i].column, y->inferred[i].column) << name;
+      EXPECT_EQ(x->inferred[i].score, y->inferred[i].score) << name;
+      EXPECT_EQ(x->inferred[i].confidence, y->inferred[i].confidence) << name;
+    }
+  }
+  EXPECT_TRUE(s->Find("spoon")->inferred.empty()) << "the old model's prediction went with it";
+  EXPECT_EQ(Posted(*s, "stir", "with"), Posted(*a, "stir", "with"));
+  EXPECT_EQ(Posted(*s, "stir", "with"), (std::vector<std::string>{"knife", "ladle", "spoon"}));
+}
+
 TEST(ReadModel, AChangeSharesWhatItDoesNotTouch) {
   SnapshotBuilder b0(std::make_shared<Snapshot>());
   b0.SetFacts("knife", {{"cut", "with", B(1)}});

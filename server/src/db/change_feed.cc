@@ -158,7 +158,6 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     std::vector<std::string> names;  // objects whose facts changed
     size_t reloaded = 0;
     int64_t model_version = 0;
-    std::vector<CellPrediction> model_predictions;  // all of them, if the model changed
     // The load streams in: an object's rows are compared with what the
     // snapshot holds as soon as they are read and dropped when equal, so the
     // reload holds only what changed, never the whole database as rows.
@@ -175,14 +174,18 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
               b.SetFacts(o.name, std::move(o.facts));
               ++reloaded;
             },
-        .model = [&](int64_t version) { model_version = version; },
+        .model =
+            [&](int64_t version) {
+              model_version = version;
+              if (version != base->model_version) b.SetModel(version, {});
+            },
         .predictions =
             [&](std::vector<CellPrediction>&& of_object) {
               const std::string name = of_object.front().object;
               present.insert(name);
               predicted.insert(name);
               if (model_version != base->model_version) {
-                for (auto& p : of_object) model_predictions.push_back(std::move(p));
+                b.AddModelPredictions(name, std::move(of_object));
                 return;
               }
               const ObjectEntry* e = base->Find(name);
@@ -193,9 +196,7 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     };
     ROAR_RETURN_IF_ERROR(conn->LoadAll(sink));
     const bool model_changed = model_version != base->model_version;
-    if (model_changed) {
-      b.SetModel(model_version, std::move(model_predictions));
-    } else {
+    if (!model_changed) {
       base->ForEachObject([&](const ObjectEntry& e) {
         if (!e.inferred.empty() && !predicted.count(e.name) && present.count(e.name)) {
           b.SetPredictions(e.name, {});
@@ -310,19 +311,27 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     if (predicates) {
       ROAR_ASSIGN_OR_RETURN(preds, conn->LoadPredicates());
     }
-    // A model activated since (or a per-object change of another model
-    // than the one served): the whole model.
-    std::optional<std::pair<int64_t, std::vector<CellPrediction>>> mdl;
-    if (model || (!names.empty() && loaded.model_version != base->model_version)) {
-      ROAR_ASSIGN_OR_RETURN(mdl, conn->LoadModel());
-    }
     if (preds) b.SetPredicates(std::move(*preds));
     // Which named objects still exist: in roar.objects, or predicted by the
     // active model.
     std::set<std::string> predicted;
-    if (mdl) {
-      for (const auto& p : mdl->second)
-        if (named.count(p.object)) predicted.insert(p.object);
+    // A model activated since (or a per-object change of another model
+    // than the one served): the whole model, streamed into the builder one
+    // object at a time.
+    const bool model_changed =
+        model || (!names.empty() && loaded.model_version != base->model_version);
+    int64_t model_version = base->model_version;
+    if (model_changed) {
+      ROAR_RETURN_IF_ERROR(conn->LoadModel(
+          [&](int64_t version) {
+            model_version = version;
+            b.SetModel(version, {});
+          },
+          [&](std::vector<CellPrediction>&& of_object) {
+            const std::string name = of_object.front().object;
+            if (named.count(name)) predicted.insert(name);
+            b.AddModelPredictions(name, std::move(of_object));
+          }));
     } else {
       std::map<std::string, std::vector<CellPrediction>> per_object;
       for (auto& p : loaded.predictions) per_object[p.object].push_back(std::move(p));
@@ -351,9 +360,6 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
       if (base->Find(name) != nullptr) removed.push_back(name);
       b.RemoveObject(name);
     }
-    int64_t model_version = mdl ? mdl->first : base->model_version;
-    bool model_changed = mdl.has_value();
-    if (mdl) b.SetModel(mdl->first, std::move(mdl->second));
     auto snap = b.Build(0);
     std::vector<ChangePtr> changes;
     if (predicates) changes.push_back(MakeChange(v1::CHANGE_KIND_PREDICATES, "", 0));

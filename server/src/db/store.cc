@@ -170,6 +170,32 @@ void ForEachRowInChunks(pqxx::transaction_base& tx, const std::string& query, Ro
   tx.exec("CLOSE roar_load");
 }
 
+// Streams the active model of `tx`'s snapshot: its version (0: none), then
+// its predictions one object at a time.
+void StreamModel(pqxx::transaction_base& tx, const std::function<void(int64_t)>& model,
+                 const std::function<void(std::vector<CellPrediction>&&)>& predictions) {
+  pqxx::result active = tx.exec("SELECT version FROM roar.models WHERE active");
+  const int64_t version = active.empty() ? 0 : active[0][0].as<int64_t>();
+  model(version);
+  if (version == 0) return;
+  std::vector<CellPrediction> of_object;
+  ForEachRowInChunks(
+      tx,
+      "SELECT object, action, role, score, confidence FROM roar.predictions"
+      " WHERE model_version = " + std::to_string(version) + " ORDER BY object",
+      [&](const pqxx::row& r) {
+        std::string object = r[0].as<std::string>();
+        if (!of_object.empty() && of_object.front().object != object) {
+          predictions(std::move(of_object));
+          of_object.clear();
+        }
+        of_object.push_back(CellPrediction{std::move(object), r[1].as<std::string>(),
+                                           r[2].as<std::string>(), r[3].as<double>(),
+                                           r[4].as<double>()});
+      });
+  if (!of_object.empty()) predictions(std::move(of_object));
+}
+
 }  // namespace
 
 // Takes on `role` for the session when the login user may (is a member of
@@ -257,27 +283,7 @@ absl::Status FeedConnection::LoadAll(const LoadSink& sink) {
     ForEachRowInChunks(tx, std::string(kLoadCurrent) + " ORDER BY object",
                        [&](const pqxx::row& r) { grouper.Add(r); });
     grouper.Finish();
-    pqxx::result active = tx.exec("SELECT version FROM roar.models WHERE active");
-    const int64_t version = active.empty() ? 0 : active[0][0].as<int64_t>();
-    sink.model(version);
-    if (version != 0) {
-      std::vector<CellPrediction> of_object;
-      ForEachRowInChunks(
-          tx,
-          "SELECT object, action, role, score, confidence FROM roar.predictions"
-          " WHERE model_version = " + std::to_string(version) + " ORDER BY object",
-          [&](const pqxx::row& r) {
-            std::string object = r[0].as<std::string>();
-            if (!of_object.empty() && of_object.front().object != object) {
-              sink.predictions(std::move(of_object));
-              of_object.clear();
-            }
-            of_object.push_back(CellPrediction{std::move(object), r[1].as<std::string>(),
-                                               r[2].as<std::string>(), r[3].as<double>(),
-                                               r[4].as<double>()});
-          });
-      if (!of_object.empty()) sink.predictions(std::move(of_object));
-    }
+    StreamModel(tx, sink.model, sink.predictions);
     tx.commit();
   } catch (...) {
     return StatusFromCurrentException("loading the read model");
@@ -357,27 +363,17 @@ absl::StatusOr<PredicateRows> FeedConnection::LoadPredicates() {
   return rows;
 }
 
-absl::StatusOr<std::pair<int64_t, std::vector<CellPrediction>>> FeedConnection::LoadModel() {
-  std::pair<int64_t, std::vector<CellPrediction>> out{0, {}};
+absl::Status FeedConnection::LoadModel(
+    const std::function<void(int64_t)>& model,
+    const std::function<void(std::vector<CellPrediction>&&)>& predictions) {
   try {
-    pqxx::read_transaction tx(*impl_->conn);
-    pqxx::result active = tx.exec("SELECT version FROM roar.models WHERE active");
-    if (!active.empty()) {
-      out.first = active[0][0].as<int64_t>();
-      for (const auto& r :
-           tx.exec_params("SELECT object, action, role, score, confidence FROM roar.predictions "
-                          "WHERE model_version = $1",
-                          out.first)) {
-        out.second.push_back(CellPrediction{r[0].as<std::string>(), r[1].as<std::string>(),
-                                            r[2].as<std::string>(), r[3].as<double>(),
-                                            r[4].as<double>()});
-      }
-    }
+    pqxx::transaction<pqxx::repeatable_read, pqxx::read_only> tx(*impl_->conn);
+    StreamModel(tx, model, predictions);
     tx.commit();
   } catch (...) {
     return StatusFromCurrentException("loading the active model");
   }
-  return out;
+  return absl::OkStatus();
 }
 
 // ---------------------------------------------------------------- Store

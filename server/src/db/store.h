@@ -84,8 +84,10 @@ class FeedConnection {
   // out), and the active model's predictions of the same objects.
   absl::StatusOr<ChangedLoad> LoadChanged(const std::vector<std::string>& names);
   absl::StatusOr<PredicateRows> LoadPredicates();
-  // The active model's version (0: none) and its predictions.
-  absl::StatusOr<std::pair<int64_t, std::vector<CellPrediction>>> LoadModel();
+  // Streams the active model: its version (0: none), then its predictions
+  // one object at a time (in chunks, as LoadAll).
+  absl::Status LoadModel(const std::function<void(int64_t)>& model,
+                         const std::function<void(std::vector<CellPrediction>&&)>& predictions);
 
  private:
   struct Impl;

@@ -182,6 +182,12 @@ void SnapshotBuilder::SetModel(int64_t version, std::vector<CellPrediction> pred
   }
 }
 
+void SnapshotBuilder::AddModelPredictions(const std::string& object,
+                                          std::vector<CellPrediction> predictions) {
+  auto& v = model_predictions_[object];
+  for (auto& p : predictions) v.push_back(Inferred{Intern(p.action, p.role), p.score, p.confidence});
+}
+
 std::shared_ptr<Snapshot> SnapshotBuilder::Build(uint64_t revision) {
   auto snap = std::make_shared<Snapshot>();
   snap->revision = revision;

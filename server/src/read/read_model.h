@@ -236,6 +236,9 @@ class SnapshotBuilder {
   void SetPredicates(std::vector<std::tuple<std::string, std::string, std::string>> predicates);
   // Replaces the active model and all its predictions (version 0: none).
   void SetModel(int64_t version, std::vector<CellPrediction> predictions);
+  // After SetModel: more of the new model's predictions, of one object, so
+  // that a model can be streamed in without holding all of its rows.
+  void AddModelPredictions(const std::string& object, std::vector<CellPrediction> predictions);
   // Rebuilds every shard and posting instead of only those a change touches
   // (the baseline the benchmark compares against; costs the whole snapshot).
   void set_full_rebuild(bool full) { full_rebuild_ = full; }
