@@ -204,6 +204,45 @@ TEST_F(NeverObserved, APumpkinReplacesTheCucumberAfterEveryObjectThatHoldsItsFac
   EXPECT_EQ(std::find(order.begin(), order.end(), "knife"), order.end()) << r.DebugString();
 }
 
+// A missing object ROAR has never observed: its required predicates are
+// those the lexicon infers from its nearest known objects, named in the
+// answer; a word the lexicon does not know is NOT_FOUND unless given a
+// category it knows.
+TEST_F(NeverObserved, AMissingPumpkinIsReplacedByWhatHoldsItsInferredPredicates) {
+  ASSERT_TRUE(HaveWordNet()) << "WordNet is not installed (scripts/install-deps installs wordnet-base)";
+  Start(LexiconMode::kWordNet, false, true);
+  v1::FindSubstitutesRequest req;
+  req.set_missing_object("pumpkin");
+  for (const char* o : {"hand", "cucumber", "banana", "knife", "bowl"}) req.add_scene_objects(o);
+  auto r = client_->FindSubstitutes(req);
+  ROAR_ASSERT_OK(r);
+  const auto& required = r->required_predicates();
+  EXPECT_NE(std::find(required.begin(), required.end(), "cutObj"), required.end())
+      << r->DebugString();
+  ASSERT_FALSE(r->required_inferred_from().empty()) << r->DebugString();
+  EXPECT_EQ(r->required_inferred_from(0), "squash") << r->DebugString();
+  std::vector<std::string> offered;
+  for (const auto& m : r->substitutes()) offered.push_back(m.object());
+  EXPECT_NE(std::find(offered.begin(), offered.end(), "cucumber"), offered.end())
+      << r->DebugString();
+  EXPECT_EQ(std::find(offered.begin(), offered.end(), "knife"), offered.end()) << r->DebugString();
+  // A missing object the lexicon does not know, with and without a category.
+  req.set_missing_object("qwzx");
+  auto unknown = client_->FindSubstitutes(req);
+  EXPECT_EQ(unknown.status().code(), absl::StatusCode::kNotFound) << unknown.status();
+  EXPECT_NE(unknown.status().message().find("name the required predicates"), std::string::npos)
+      << unknown.status();
+  req.set_missing_category("cucumber");
+  auto by_category = client_->FindSubstitutes(req);
+  ROAR_ASSERT_OK(by_category);
+  EXPECT_FALSE(by_category->required_predicates().empty()) << by_category->DebugString();
+  // A known missing object's predicates are its facts, with nothing inferred.
+  req.set_missing_object("cucumber");
+  auto known = client_->FindSubstitutes(req);
+  ROAR_ASSERT_OK(known);
+  EXPECT_TRUE(known->required_inferred_from().empty()) << known->DebugString();
+}
+
 // A lexical inference never outranks evidence: its confidence stays below
 // one observation's (0.5), and once the object is observed its facts are
 // served instead, more confident than what was inferred.
@@ -254,6 +293,10 @@ TEST_F(NeverObserved, KnownOnlyAndLexiconOffKeepNotFound) {
     auto r = client_->GetAffordances("pumpkin");
     EXPECT_EQ(r.status().code(), absl::StatusCode::kNotFound) << r.status();
     EXPECT_NE(r.status().message().find("not known to ROAR"), std::string::npos) << r.status();
+    v1::FindSubstitutesRequest missing;
+    missing.set_missing_object("pumpkin");
+    missing.add_scene_objects("banana");
+    EXPECT_EQ(client_->FindSubstitutes(missing).status().code(), absl::StatusCode::kNotFound);
     auto subs = Substitutes({"pumpkin", "banana"}, {{"pumpkin", "cucumber"}});
     ASSERT_EQ(subs.unknown_scene_objects_size(), 1);
     EXPECT_EQ(subs.unknown_scene_objects(0), "pumpkin");

@@ -45,13 +45,19 @@ class Api:
     def substitutes(self, obj: str, *, scene: Names, require: Optional[Names] = None,
                     min_score: Optional[float] = None, min_confidence: float = 0.0,
                     known_only: bool = False, limit: int = 0,
-                    min_inferred_score: Optional[float] = None) -> t.Substitutes:
+                    min_inferred_score: Optional[float] = None,
+                    category: str = "",
+                    categories: Optional[Mapping[str, str]] = None) -> t.Substitutes:
         """Scene objects that can replace the missing ``obj`` (paper, Alg. 1), ranked: they
-        hold every predicate in ``require`` (None: every predicate ``obj`` holds).
+        hold every predicate in ``require`` (None: every predicate ``obj`` holds; for an
+        ``obj`` ROAR has never observed, those the lexicon infers, by its name or
+        ``category``, named in ``required_inferred_from``).
         ``min_inferred_score`` (None: ``min_score``) is what an inferred predicate needs;
-        below 0.5 it admits candidates, ranked after every likelier substitute."""
+        below 0.5 it admits candidates, ranked after every likelier substitute.
+        ``categories`` gives scene objects ROAR has never observed a category for the lexicon."""
         return self._drive(_ops.substitutes(obj, scene, require, min_score, min_confidence,
-                                            known_only, limit, min_inferred_score))
+                                            known_only, limit, min_inferred_score, category,
+                                            categories))
 
     def score(self, obj: str, action: str, role: str, *, known_only: bool = False) -> t.CellScore:
         """Score, confidence and provenance of one cell (UNKNOWN provenance is no error)."""

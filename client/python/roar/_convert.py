@@ -123,7 +123,8 @@ def substitutes(msg: affordance_pb2.FindSubstitutesResponse) -> t.Substitutes:
         rejected=[t.Rejection(object=r.object,
                               missing=[required[i] for i in r.missing if i < len(required)])
                   for r in msg.rejected],
-        unmet_predicates=list(msg.unmet_predicates), revision=msg.revision)
+        unmet_predicates=list(msg.unmet_predicates), revision=msg.revision,
+        required_inferred_from=list(msg.required_inferred_from))
 
 
 def cell_score(msg: common_pb2.CellScore) -> t.CellScore:

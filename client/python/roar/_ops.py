@@ -93,11 +93,14 @@ def objects(with_: Union[str, Iterable[str]], among: Union[str, Iterable[str], N
 
 def substitutes(obj: str, scene: Union[str, Iterable[str]], require: Union[str, Iterable[str], None],
                 min_score: Optional[float], min_confidence: float, known_only: bool,
-                limit: int, min_inferred_score: Optional[float] = None) -> Op:
+                limit: int, min_inferred_score: Optional[float] = None, category: str = "",
+                categories: Optional[Mapping[str, str]] = None) -> Op:
     req = affordance_pb2.FindSubstitutesRequest(
         missing_object=obj, required_predicates=_names(require, "require"),
         scene_objects=_names(scene, "scene"), min_confidence=min_confidence,
-        include_inferred=not known_only, limit=limit)
+        include_inferred=not known_only, limit=limit, missing_category=category)
+    for name, cat in (categories or {}).items():
+        req.scene_categories[name] = cat
     if min_score is not None:
         req.min_score = min_score
     if min_inferred_score is not None:

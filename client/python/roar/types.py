@@ -151,6 +151,9 @@ class Substitutes(Record):
     rejected: List[Rejection]
     unmet_predicates: List[str]
     revision: int
+    #: For a missing object ROAR has never observed: the known objects the lexicon
+    #: inferred its required predicates from, nearest first.
+    required_inferred_from: List[str] = dataclasses.field(default_factory=list)
 
     @property
     def best(self) -> Optional[str]:

@@ -15,7 +15,7 @@ namespace v1 = roar::v1;
 
 int RunSubstitutes(Args args) {
   Global g;
-  std::string object;
+  std::string object, category;
   std::vector<std::string> scene, require;
   bool known_only = false;
   double min_score = 0.5, min_confidence = 0, min_inferred_score = std::nan("");
@@ -27,6 +27,9 @@ int RunSubstitutes(Args args) {
   p.Positional("OBJECT", &object, "the missing object, e.g. spoon")
       .Option("scene", &scene, "OBJ,...", "the objects present in the scene")
       .Option("require", &require, "PRED,...", "required predicates (default: all of OBJECT's)")
+      .Option("category", &category, "C",
+              "OBJECT's category, for an OBJECT ROAR has never observed whose name the\n"
+              "lexicon does not know (its predicates are then inferred from C's)")
       .Flag("known-only", &known_only, "count known facts only")
       .Option("min-score", &min_score, "X", "a predicate is held with score >= X")
       .Option("min-inferred-score", &min_inferred_score, "P",
@@ -38,6 +41,7 @@ int RunSubstitutes(Args args) {
   if (scene.empty()) return Usage(absl::InvalidArgumentError("--scene is required (see --help)"));
   v1::FindSubstitutesRequest req;
   req.set_missing_object(object);
+  req.set_missing_category(category);
   for (auto& s : scene) req.add_scene_objects(s);
   for (auto& r : require) req.add_required_predicates(r);
   req.set_min_score(min_score);
@@ -52,8 +56,12 @@ int RunSubstitutes(Args args) {
     return roar::cli::kExitOk;
   }
   std::cout << "substitutes for " << object << " (needs "
-            << absl::StrJoin(r->required_predicates(), ", ") << "): " << r->substitutes_size()
-            << "\n";
+            << absl::StrJoin(r->required_predicates(), ", ");
+  if (!r->required_inferred_from().empty()) {
+    std::cout << ", inferred from " << absl::StrJoin(r->required_inferred_from(), ", ")
+              << " (lexicon)";
+  }
+  std::cout << "): " << r->substitutes_size() << "\n";
   if (r->substitutes_size() > 0) PrintMatches(r->substitutes());
   for (const auto& rej : r->rejected()) {
     std::vector<std::string> lacks;

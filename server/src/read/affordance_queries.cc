@@ -409,15 +409,43 @@ absl::Status FindSubstitutes(const Snapshot& s, const v1::FindSubstitutesRequest
   } else {
     const ObjectEntry* missing = s.Find(req.missing_object());
     if (missing == nullptr) {
-      return absl::NotFoundError(
-          absl::StrCat("object '", req.missing_object(),
-                       "' is not known to ROAR; name the required predicates instead"));
-    }
-    // Every predicate the missing object holds, from known facts only.
-    for (const Fact& f : missing->facts) {
-      if (!s.columns->predicate[f.column].empty() && f.belief.score >= min_score &&
-          f.belief.confidence >= req.min_confidence()) {
-        required.push_back(f.column);
+      if (lexical == nullptr || !include_inferred) {
+        return absl::NotFoundError(
+            absl::StrCat("object '", req.missing_object(),
+                         "' is not known to ROAR; name the required predicates instead"));
+      }
+      // Never observed: the predicates the lexicon infers it holds, from the
+      // known objects nearest to it.
+      std::string category = req.missing_category();
+      if (category.empty()) {
+        auto it = req.scene_categories().find(req.missing_object());
+        if (it != req.scene_categories().end()) category = it->second;
+      }
+      auto answer = lexical->Infer(s, req.missing_object(), category, true);
+      if (!answer.ok()) {
+        return absl::NotFoundError(absl::StrCat("object '", req.missing_object(),
+                                                "' is not known to ROAR and ",
+                                                answer.status().message(),
+                                                "; name the required predicates instead"));
+      }
+      // Held as a fact would be (score >= min_score, not min_inferred_score:
+      // a low threshold for candidates must not widen what is required).
+      for (const LexicalCell& c : (*answer)->cells) {
+        if (!s.columns->predicate[c.column].empty() && c.score >= min_score &&
+            c.confidence >= req.min_confidence()) {
+          required.push_back(c.column);
+        }
+      }
+      for (const auto& [name, similarity] : (*answer)->neighbours) {
+        resp->add_required_inferred_from(name);
+      }
+    } else {
+      // Every predicate the missing object holds, from known facts only.
+      for (const Fact& f : missing->facts) {
+        if (!s.columns->predicate[f.column].empty() && f.belief.score >= min_score &&
+            f.belief.confidence >= req.min_confidence()) {
+          required.push_back(f.column);
+        }
       }
     }
     std::sort(required.begin(), required.end(), [&](ColumnId a, ColumnId b) {
