@@ -107,6 +107,7 @@ class MujocoArm final : public ArmBackend {
   static absl::StatusOr<std::unique_ptr<ArmBackend>> Create(const Scene& scene,
                                                             const ArmOptions& options);
   ~MujocoArm() override {
+    if (ik_arm_ != nullptr) mj_deleteData(ik_arm_);
     if (reach_d_ != nullptr) mj_deleteData(reach_d_);
     if (reach_m_ != nullptr) mj_deleteModel(reach_m_);
     if (ik_ != nullptr) mj_deleteData(ik_);
@@ -169,6 +170,9 @@ class MujocoArm final : public ArmBackend {
   // and degrees of freedom.
   mjModel* reach_m_ = nullptr;
   mjData* reach_d_ = nullptr;
+  // The arm alone's data for the control steps' IK (SolveIk): a forward pass of 11 bodies
+  // instead of the world's.
+  mjData* ik_arm_ = nullptr;
   World world_;
   ArmOptions options_;
   std::string manipulator_;
@@ -276,6 +280,7 @@ absl::Status MujocoArm::Init(const Scene& scene, const ArmOptions& options) {
       for (int k = 0; k < 3; ++k) reach_m_->body_pos[3 * base + k] = world_.base.position[k];
       for (int k = 0; k < 4; ++k) reach_m_->body_quat[4 * base + k] = world_.base.orientation[k];
       reach_d_ = mj_makeData(reach_m_);
+      ik_arm_ = mj_makeData(reach_m_);
     } else {
       mj_deleteModel(reach_m_);
       reach_m_ = nullptr;
@@ -456,7 +461,16 @@ bool MujocoArm::Touching(std::string_view a, std::string_view b) const {
 
 void MujocoArm::SolveIk(const Pose& target, int iterations) {
   auto start = Clock::now();
-  IkIterations(m_, ik_, target, iterations, &q_cmd_, /*measure=*/false);
+  if (reach_m_ != nullptr) {
+    // The arm alone computes the world's chain to the bit (checked over the salad experiments
+    // and fault scenes), provided its fingers stand where the world's scratch data has them: they
+    // do not move the TCP, but they take part in the arm's centre of mass, which enters the
+    // Jacobian's rounding.
+    for (int k = 0; k < 2; ++k) ik_arm_->qpos[finger_qadr_[k]] = ik_->qpos[finger_qadr_[k]];
+    IkIterations(reach_m_, ik_arm_, target, iterations, &q_cmd_, /*measure=*/false);
+  } else {
+    IkIterations(m_, ik_, target, iterations, &q_cmd_, /*measure=*/false);
+  }
   timings_.ik += Seconds(start);
 }
 
