@@ -147,8 +147,8 @@ class MujocoArm final : public ArmBackend {
   absl::StatusOr<bool> ControlStep(const StepMonitor& monitor, std::stop_token stop);
   void SolveIk(const Pose& target, int iterations);
   // Damped-least-squares iterations from `q` towards `target` with model `m` on its scratch
-  // data `d` (the world and ik_, or the arm alone and reach_d_); the remaining position (m) and
-  // orientation (rad) errors of the result.
+  // data `d` (the world and ik_, or the arm alone and reach_d_ or ik_arm_); the remaining
+  // position (m) and orientation (rad) errors of the result.
   std::pair<double, double> IkIterations(const mjModel* m, mjData* d, const Pose& target,
                                          int iterations, Vec7* q, bool measure = true) const;
   absl::StatusOr<ReachCheck> CheckReach(const Pose& target) const override;
