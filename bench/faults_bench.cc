@@ -2,7 +2,9 @@
 // scenario against a real server (embedded PostgreSQL): per scene and run, whether the goal
 // holds at the end, the attempts, wall and simulated seconds; and, in the same run, the paper's
 // experiments 1-3 through the closed loop next to the open-loop ExecutePlan they used before
-// (the baseline), one after another. Prints Markdown tables (results in RESULTS.md).
+// (the baseline), one after another, and then the three closed-loop runs side by side (one
+// thread each, the cores shared, as the salad's target was first measured). Prints Markdown
+// tables (results in RESULTS.md).
 #include <time.h>
 
 #include <algorithm>
@@ -10,6 +12,8 @@
 #include <iomanip>
 #include <iostream>
 #include <sstream>
+#include <thread>
+#include <vector>
 
 #include "roar/client/client.h"
 #include "roar/common/args.h"
@@ -195,9 +199,30 @@ int main(int argc, char** argv) {
               << F(closed_cpu_total) << " | | | " << F(open_total) << " | " << F(open_cpu_total)
               << " | " << F(closed_total / open_total) << ", "
               << F(closed_cpu_total / open_cpu_total) << " |\n";
-    std::cout << "\ntarget: the three experiments < 20 s wall together (closed loop): "
-              << (closed_total < 20 && all ? "met" : "NOT met") << " (" << F(closed_total)
-              << " s)\n";
+    // The three closed-loop runs at once, one thread each (each its own simulation; the
+    // client and the server shared).
+    std::vector<absl::StatusOr<robot::TaskResult>> side(3, absl::UnknownError("not run"));
+    auto t0 = Clock::now();
+    double cpu0 = CpuNow();
+    {
+      std::vector<std::thread> threads;
+      const char* names[] = {"experiment1", "experiment2", "experiment3"};
+      for (int i = 0; i < 3; ++i) {
+        threads.emplace_back([&, i] { side[static_cast<size_t>(i)] = run(names[i]); });
+      }
+      for (auto& t : threads) t.join();
+    }
+    const double side_wall = Since(t0), side_cpu = CpuNow() - cpu0;
+    bool side_all = true;
+    for (const auto& r : side) side_all = side_all && r.ok() && r->goal_holds;
+    std::cout << "| **three side by side** (closed loop, 3 threads) | "
+              << (side_all ? "holds" : "false") << " | | **" << F(side_wall) << "** | "
+              << F(side_cpu) << " | | | | | |\n";
+    std::cout << "\ntarget: the three experiments < 20 s wall together (closed loop): side by "
+                 "side "
+              << (side_wall < 20 && side_all ? "met" : "NOT met") << " (" << F(side_wall)
+              << " s); one after another " << (closed_total < 20 && all ? "met" : "NOT met")
+              << " (" << F(closed_total) << " s)\n";
   }
   return targets ? 0 : 1;
 }
