@@ -18,8 +18,10 @@
 --             writers never deadlock on each other); replicated rows (the
 --             apply worker fires row triggers only, as session_replication_role
 --             = replica) add themselves one by one (ENABLE REPLICA);
---   DELETE,   the cells touched are recomputed from the rows left (a cell
---   UPDATE    with none left loses its row);
+--   DELETE    the cells touched are recomputed from the rows left (a cell
+--             with none left loses its row); so are those of an UPDATE, which
+--             only a session with session_replication_role = replica can make
+--             (001's append-only trigger refuses it elsewhere);
 --   TRUNCATE  empties the totals too (ENABLE ALWAYS).
 -- The functions are SECURITY DEFINER: the totals are the schema's own
 -- bookkeeping, not a table any role writes to.
@@ -131,7 +133,8 @@ BEGIN
 END
 $$;
 
--- Local DELETE and UPDATE statements: the cells of the executions they touched.
+-- Local DELETE statements: the cells of the executions they touched. (A local
+-- UPDATE is refused by 001's append-only trigger.)
 CREATE FUNCTION roar.execution_totals_recompute_deleted() RETURNS trigger
 LANGUAGE plpgsql
 SECURITY DEFINER
@@ -146,27 +149,6 @@ BEGIN
          array_agg(role ORDER BY object, action, role)
     INTO objects, actions, roles
     FROM (SELECT DISTINCT object, action, role FROM old_rows WHERE source = 'execution') c;
-  IF objects IS NOT NULL THEN
-    PERFORM roar.execution_totals_recompute(objects, actions, roles);
-  END IF;
-  RETURN NULL;
-END
-$$;
-CREATE FUNCTION roar.execution_totals_recompute_updated() RETURNS trigger
-LANGUAGE plpgsql
-SECURITY DEFINER
-SET search_path = pg_catalog, pg_temp
-AS $$
-DECLARE
-  objects text[];
-  actions text[];
-  roles text[];
-BEGIN
-  SELECT array_agg(object ORDER BY object, action, role), array_agg(action ORDER BY object, action, role),
-         array_agg(role ORDER BY object, action, role)
-    INTO objects, actions, roles
-    FROM (SELECT object, action, role FROM old_rows WHERE source = 'execution'
-          UNION SELECT object, action, role FROM new_rows WHERE source = 'execution') c;
   IF objects IS NOT NULL THEN
     PERFORM roar.execution_totals_recompute(objects, actions, roles);
   END IF;
@@ -207,9 +189,6 @@ CREATE TRIGGER observations_execution_totals_insert AFTER INSERT ON roar.observa
 CREATE TRIGGER observations_execution_totals_delete AFTER DELETE ON roar.observations
   REFERENCING OLD TABLE AS old_rows
   FOR EACH STATEMENT EXECUTE FUNCTION roar.execution_totals_recompute_deleted();
-CREATE TRIGGER observations_execution_totals_update AFTER UPDATE ON roar.observations
-  REFERENCING OLD TABLE AS old_rows NEW TABLE AS new_rows
-  FOR EACH STATEMENT EXECUTE FUNCTION roar.execution_totals_recompute_updated();
 CREATE TRIGGER observations_execution_totals_insert_row AFTER INSERT ON roar.observations
   FOR EACH ROW WHEN (NEW.source = 'execution') EXECUTE FUNCTION roar.execution_totals_add_row();
 ALTER TABLE roar.observations ENABLE REPLICA TRIGGER observations_execution_totals_insert_row;

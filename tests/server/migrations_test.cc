@@ -287,6 +287,11 @@ TEST_F(Schema, ExecutionTotalsFollowEveryChangeOfTheExecutions) {
     EXPECT_DOUBLE_EQ(f[0].as<double>(), 1.0) << "only the successes are left";
     EXPECT_EQ(f[1].as<int>(), 27);
   }
+  // An update can only come from a replica-mode session (append-only
+  // elsewhere); its cell is recomputed too.
+  Exec("SET LOCAL session_replication_role = replica; "
+       "UPDATE roar.observations SET score = 0 WHERE object = 'knife' AND site = 'peer'");
+  EXPECT_EQ(mismatches(), 0);
   Exec("TRUNCATE roar.observations");
   EXPECT_EQ(totals(), 0);
   // With the triggers off the totals go stale; the administrator's rebuild
