@@ -395,5 +395,26 @@ TEST_F(StoreTest, TheFullLoadStreamsEveryObjectOnceAcrossChunks) {
   EXPECT_EQ(predictions, 3600u);
 }
 
+// An Observe whose write the read model did not serve within the bound is
+// answered anyway (it is committed) and counted as unserved; without a fence
+// nothing waits and nothing is counted.
+TEST_F(StoreTest, AWriteNotServedWithinTheBoundIsAnsweredAndCounted) {
+  WriteFence fence("test-instance");  // no read model covers it here
+  StoreOptions options;
+  options.connections = 1;
+  options.fence = &fence;
+  options.served_wait = std::chrono::milliseconds(0);
+  Store fenced(db_, options);
+  for (int i = 0; i < 3; ++i) {
+    auto r = fenced.Observe(Request("u" + std::to_string(i), {Obs("knife", "cut", "with", 1.0)}),
+                            Soon());
+    ROAR_ASSERT_OK(r);
+  }
+  EXPECT_EQ(fenced.unserved_writes(), 3u);
+  EXPECT_EQ(Count("observations"), 3) << "answered unserved, but stored";
+  ROAR_ASSERT_OK(store_->Observe(Request("plain", {Obs("knife", "cut", "with", 1.0)}), Soon()));
+  EXPECT_EQ(store_->unserved_writes(), 0u);
+}
+
 }  // namespace
 }  // namespace roar::server

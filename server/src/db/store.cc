@@ -709,7 +709,7 @@ absl::StatusOr<v1::ObserveResponse> Store::Observe(const v1::ObserveRequest& req
     auto until = now + impl_->options.served_wait;
     auto left = std::chrono::duration_cast<std::chrono::steady_clock::duration>(deadline - Clock::now());
     if (now + left < until) until = now + left;
-    fence->Wait(token, until);
+    if (!fence->Wait(token, until)) unserved_writes_.fetch_add(1, std::memory_order_relaxed);
   }
   return resp;
 }

@@ -106,6 +106,11 @@ class StateCollector : public prometheus::Collectable {
                             "Observe attempts made again while the database could not be reached "
                             "(--write-retry).",
                             static_cast<double>(s.observe_retries)));
+    out.push_back(CounterOf("roar_observe_unserved_total",
+                            "Observe answers sent when the read-your-writes bound passed before "
+                            "this server served the write (committed; served once the read model "
+                            "catches up).",
+                            static_cast<double>(s.observe_unserved)));
     out.push_back(Gauge("roar_active_model_version",
                         "Version of the model whose predictions are served (0: none).",
                         One(static_cast<double>(s.active_model_version))));

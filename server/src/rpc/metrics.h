@@ -26,6 +26,7 @@ struct ServerState {
   uint64_t database_outages = 0, embedded_postgres_restarts = 0;
   // Observe attempts made again while the database could not be reached.
   uint64_t observe_retries = 0;
+  uint64_t observe_unserved = 0;
   // Training jobs by state ("running", "queued", ...), when known.
   std::vector<std::pair<std::string, double>> jobs;
   struct Peer {
