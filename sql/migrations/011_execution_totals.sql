@@ -24,7 +24,10 @@
 --             (001's append-only trigger refuses it elsewhere);
 --   TRUNCATE  empties the totals too (ENABLE ALWAYS).
 -- The functions are SECURITY DEFINER: the totals are the schema's own
--- bookkeeping, not a table any role writes to.
+-- bookkeeping, not a table any role writes to. Each also checks
+-- session_replication_role itself, so that a trigger whose mode an
+-- administrator reset (ALTER TABLE ... ENABLE TRIGGER makes it ORIGIN) still
+-- counts every row once.
 CREATE TABLE roar.execution_totals (
   object          text NOT NULL,
   action          text NOT NULL,
@@ -51,6 +54,7 @@ DECLARE
   cells bigint;
 BEGIN
   LOCK TABLE roar.observations IN SHARE MODE;
+  LOCK TABLE roar.execution_totals IN EXCLUSIVE MODE;
   DELETE FROM roar.execution_totals;
   INSERT INTO roar.execution_totals
   SELECT object, action, role, sum(weight), sum(weight * score), sum(weight * score * score),
@@ -65,6 +69,21 @@ END
 $$;
 SELECT roar.rebuild_execution_totals();
 
+-- The trigger functions below run as the schema's owner: they refuse to run
+-- for any table but roar.observations (and nobody but the owner may call
+-- them: EXECUTE is revoked from PUBLIC at the end).
+CREATE FUNCTION roar.execution_totals_check(relid oid) RETURNS void
+LANGUAGE plpgsql
+SET search_path = pg_catalog, pg_temp
+AS $$
+BEGIN
+  IF relid <> 'roar.observations'::regclass THEN
+    RAISE EXCEPTION 'execution totals are kept for roar.observations only'
+      USING ERRCODE = 'insufficient_privilege';
+  END IF;
+END
+$$;
+
 -- Local INSERT statements: one upsert of the statement's executions.
 CREATE FUNCTION roar.execution_totals_add_rows() RETURNS trigger
 LANGUAGE plpgsql
@@ -72,6 +91,13 @@ SECURITY DEFINER
 SET search_path = pg_catalog, pg_temp
 AS $$
 BEGIN
+  PERFORM roar.execution_totals_check(TG_RELID);
+  -- Also if the trigger's mode was reset (ENABLE TRIGGER makes it ORIGIN
+  -- and ALWAYS ones fire everywhere): replica sessions are the row
+  -- trigger's, never counted twice.
+  IF current_setting('session_replication_role') = 'replica' THEN
+    RETURN NULL;
+  END IF;
   INSERT INTO roar.execution_totals AS t
   SELECT object, action, role, sum(weight), sum(weight * score), sum(weight * score * score),
          count(*), max(observed_at)
@@ -96,6 +122,10 @@ SECURITY DEFINER
 SET search_path = pg_catalog, pg_temp
 AS $$
 BEGIN
+  PERFORM roar.execution_totals_check(TG_RELID);
+  IF current_setting('session_replication_role') <> 'replica' THEN
+    RETURN NULL;  -- the statement trigger's (see execution_totals_add_rows)
+  END IF;
   INSERT INTO roar.execution_totals AS t
   VALUES (NEW.object, NEW.action, NEW.role, NEW.weight, NEW.weight * NEW.score,
           NEW.weight * NEW.score * NEW.score, 1, NEW.observed_at)
@@ -129,7 +159,13 @@ BEGIN
       ON o.object = c.object AND o.action = c.action AND o.role = c.role
    WHERE o.source = 'execution'
    GROUP BY o.object, o.action, o.role
-   ORDER BY o.object, o.action, o.role;
+   ORDER BY o.object, o.action, o.role
+  -- Two recomputes of one cell at once: the later one's sums win, both
+  -- computed from committed rows.
+  ON CONFLICT (object, action, role) DO UPDATE
+     SET weight = EXCLUDED.weight, weighted_score = EXCLUDED.weighted_score,
+         weighted_square = EXCLUDED.weighted_square, observations = EXCLUDED.observations,
+         newest = EXCLUDED.newest;
 END
 $$;
 
@@ -145,6 +181,10 @@ DECLARE
   actions text[];
   roles text[];
 BEGIN
+  PERFORM roar.execution_totals_check(TG_RELID);
+  IF current_setting('session_replication_role') = 'replica' THEN
+    RETURN NULL;  -- the row trigger's
+  END IF;
   SELECT array_agg(object ORDER BY object, action, role), array_agg(action ORDER BY object, action, role),
          array_agg(role ORDER BY object, action, role)
     INTO objects, actions, roles
@@ -162,6 +202,10 @@ SECURITY DEFINER
 SET search_path = pg_catalog, pg_temp
 AS $$
 BEGIN
+  PERFORM roar.execution_totals_check(TG_RELID);
+  IF current_setting('session_replication_role') <> 'replica' THEN
+    RETURN NULL;  -- the statement trigger's
+  END IF;
   IF OLD.source = 'execution' THEN
     PERFORM roar.execution_totals_recompute(ARRAY[OLD.object], ARRAY[OLD.action], ARRAY[OLD.role]);
   END IF;
@@ -178,6 +222,7 @@ SECURITY DEFINER
 SET search_path = pg_catalog, pg_temp
 AS $$
 BEGIN
+  PERFORM roar.execution_totals_check(TG_RELID);
   TRUNCATE roar.execution_totals;
   RETURN NULL;
 END
@@ -254,4 +299,6 @@ BEGIN
 END
 $grants$;
 REVOKE ALL ON FUNCTION roar.execution_totals_recompute(text[], text[], text[]),
-  roar.rebuild_execution_totals() FROM PUBLIC;
+  roar.rebuild_execution_totals(), roar.execution_totals_add_rows(),
+  roar.execution_totals_add_row(), roar.execution_totals_recompute_deleted(),
+  roar.execution_totals_recompute_row(), roar.execution_totals_truncate() FROM PUBLIC;

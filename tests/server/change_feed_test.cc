@@ -55,6 +55,29 @@ TEST(ChangeFeed, APsqlInsertIsServedWithinOneSecond) {
             << " ms)\n";
 }
 
+// An object with no evidence (only features here) is served after a restart
+// as it was before: known, with no affordances.
+TEST(ChangeFeed, AnObjectWithoutEvidenceIsStillServedAfterARestart) {
+  std::string db = FreshDatabase();
+  {
+    auto server = roar::testing::StartServer(db);  // migrates
+    ASSERT_NE(server, nullptr);
+    auto psql = Psql(db,
+                     "INSERT INTO roar.objects(name) VALUES ('mug');"
+                     "INSERT INTO roar.object_features(object, feature, value) "
+                     "VALUES ('mug', 'mass', 0.3);");
+    ASSERT_EQ(psql.exit_code, 0) << psql.err;
+    Client client(ClientOptions{.address = server->address()});
+    ASSERT_TRUE(WaitFor([&] { return client.GetAffordances("mug").ok(); }));
+  }
+  auto server = roar::testing::StartServer(db);
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  auto r = client.GetAffordances("mug");
+  ROAR_ASSERT_OK(r);
+  EXPECT_EQ(r->affordances_size(), 0) << r->DebugString();
+}
+
 TEST(ChangeFeed, KeepsUpWithConcurrentWriters) {
   // Notifications arriving while the feed runs its own queries are buffered
   // by libpq and leave the socket unreadable; none may be lost.

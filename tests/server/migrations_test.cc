@@ -287,6 +287,22 @@ TEST_F(Schema, ExecutionTotalsFollowEveryChangeOfTheExecutions) {
     EXPECT_DOUBLE_EQ(f[0].as<double>(), 1.0) << "only the successes are left";
     EXPECT_EQ(f[1].as<int>(), 27);
   }
+  // A row trigger whose mode an administrator reset (ENABLE TRIGGER makes it
+  // ORIGIN, so it fires beside the statement trigger) still counts once.
+  Exec("ALTER TABLE roar.observations ENABLE TRIGGER observations_execution_totals_insert_row");
+  Exec("INSERT INTO roar.observations(object, action, role, score, source) "
+       "VALUES ('spoon', 'stir', 'with', 1, 'execution')");
+  EXPECT_EQ(mismatches(), 0) << "counted twice";
+  Exec("ALTER TABLE roar.observations ENABLE REPLICA TRIGGER observations_execution_totals_insert_row");
+  // Nobody but the schema's owner can make the trigger functions run: not
+  // on a table of one's own either.
+  ASSERT_EQ(StateOf("SET LOCAL ROLE roar_reader; CREATE TEMP TABLE any_reader_may (x int)"), "");
+  EXPECT_EQ(StateOf("SET LOCAL ROLE roar_reader; "
+                    "CREATE TEMP TABLE mine (object text, action text, role text, weight float8,"
+                    " score float8, source text, observed_at timestamptz);"
+                    "CREATE TRIGGER t AFTER TRUNCATE ON mine FOR EACH STATEMENT"
+                    " EXECUTE FUNCTION roar.execution_totals_truncate()"),
+            "42501");
   // An update can only come from a replica-mode session (append-only
   // elsewhere); its cell is recomputed too.
   Exec("SET LOCAL session_replication_role = replica; "

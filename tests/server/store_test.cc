@@ -396,8 +396,7 @@ TEST_F(StoreTest, TheFullLoadStreamsEveryObjectOnceAcrossChunks) {
 }
 
 // An Observe whose write the read model did not serve within the bound is
-// answered anyway (it is committed) and counted as unserved; without a fence
-// nothing waits and nothing is counted.
+// answered anyway (it is committed) and counted as unserved.
 TEST_F(StoreTest, AWriteNotServedWithinTheBoundIsAnsweredAndCounted) {
   WriteFence fence("test-instance");  // no read model covers it here
   StoreOptions options;
@@ -410,10 +409,8 @@ TEST_F(StoreTest, AWriteNotServedWithinTheBoundIsAnsweredAndCounted) {
                             Soon());
     ROAR_ASSERT_OK(r);
   }
-  EXPECT_EQ(fenced.unserved_writes(), 3u);
+  EXPECT_EQ(fence.timeouts(), 3u) << "each answer counted as unserved (roar_observe_unserved_total)";
   EXPECT_EQ(Count("observations"), 3) << "answered unserved, but stored";
-  ROAR_ASSERT_OK(store_->Observe(Request("plain", {Obs("knife", "cut", "with", 1.0)}), Soon()));
-  EXPECT_EQ(store_->unserved_writes(), 0u);
 }
 
 }  // namespace

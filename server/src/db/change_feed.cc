@@ -155,7 +155,8 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     // computed with them); new ones are added after.
     const ColumnTable& columns = *base->columns;
     std::unordered_set<std::string> present, with_facts, predicted;
-    std::vector<std::string> names;  // objects whose facts changed
+    std::vector<std::string> names;   // objects whose facts changed
+    std::vector<std::string> unheld;  // objects of roar.objects the snapshot does not hold
     size_t reloaded = 0;
     int64_t model_version = 0;
     // The load streams in: an object's rows are compared with what the
@@ -163,7 +164,11 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     // reload holds only what changed, never the whole database as rows.
     FeedConnection::LoadSink sink{
         .predicates = [&](PredicateRows&& rows) { b.SetPredicates(std::move(rows)); },
-        .object = [&](std::string&& name) { present.insert(std::move(name)); },
+        .object =
+            [&](std::string&& name) {
+              if (base->Find(name) == nullptr) unheld.push_back(name);
+              present.insert(std::move(name));
+            },
         .facts =
             [&](LoadedObject&& o) {
               present.insert(o.name);
@@ -195,6 +200,14 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
             },
     };
     ROAR_RETURN_IF_ERROR(conn->LoadAll(sink));
+    // An object without evidence (features only, or nothing yet) is served
+    // too, as an object with no facts.
+    for (auto& name : unheld) {
+      if (with_facts.count(name)) continue;
+      b.SetFacts(name, {});
+      names.push_back(std::move(name));
+      ++reloaded;
+    }
     const bool model_changed = model_version != base->model_version;
     if (!model_changed) {
       base->ForEachObject([&](const ObjectEntry& e) {

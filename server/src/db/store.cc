@@ -1,6 +1,7 @@
 // The store: libpqxx queries for writes, administration and the read model.
 #include "db/store.h"
 
+#include <algorithm>
 #include <atomic>
 
 #include <charconv>
@@ -11,7 +12,9 @@
 #include <mutex>
 #include <pqxx/pqxx>
 #include <set>
+#include <string_view>
 #include <thread>
+#include <tuple>
 
 #include "absl/strings/str_cat.h"
 #include "db/pg_status.h"
@@ -70,9 +73,23 @@ std::vector<int64_t> ParseIdArray(const std::string& text) {
   return ids;
 }
 
+// A double column's value. libpqxx 6.4 parses floating point through a
+// locale-bound std::istream, about a microsecond a value: the read model's
+// loads parse four per row, so they use std::from_chars (exact, and it reads
+// PostgreSQL's NaN, Infinity and -Infinity). Falls back to libpqxx for
+// anything from_chars does not take whole.
+double DoubleOf(const pqxx::field& f) {
+  const char* text = f.c_str();
+  const char* end = text + f.size();
+  double v = 0;
+  auto [ptr, ec] = std::from_chars(text, end, v);
+  if (ec == std::errc() && ptr == end) return v;
+  return f.as<double>();
+}
+
 int64_t MicrosFromEpochText(const pqxx::field& f) {
   // Loaded as extract(epoch ...) * 1e6 to avoid parsing timestamps.
-  return f.is_null() ? 0 : static_cast<int64_t>(f.as<double>());
+  return f.is_null() ? 0 : static_cast<int64_t>(DoubleOf(f));
 }
 
 void SetTimestamp(double epoch_seconds, google::protobuf::Timestamp* ts) {
@@ -106,39 +123,58 @@ class CurrentRowGrouper {
   explicit CurrentRowGrouper(std::function<void(LoadedObject&&)> emit) : emit_(std::move(emit)) {}
 
   void Add(const pqxx::row& r) {
-    std::string object = r[0].as<std::string>();
+    const std::string_view object(r[0].c_str(), r[0].size());
     if (object != object_) {
       Finish();
-      object_ = std::move(object);
+      object_.assign(object);
     }
-    Evidence e;
-    if (!ParseSource(r[3].as<std::string>(), &e.source)) return;
-    e.score = r[4].as<double>();
-    e.weight = r[5].as<double>();
-    e.observed_at_us = MicrosFromEpochText(r[6]);
-    e.mean_square = r[7].as<double>();
-    e.count = r[8].as<uint32_t>();
-    cells_[{r[1].as<std::string>(), r[2].as<std::string>()}].push_back(e);
+    Row row;
+    if (!ParseSource(r[3].as<std::string>(), &row.evidence.source)) return;
+    row.action = r[1].as<std::string>();
+    row.role = r[2].as<std::string>();
+    row.evidence.score = DoubleOf(r[4]);
+    row.evidence.weight = DoubleOf(r[5]);
+    row.evidence.observed_at_us = MicrosFromEpochText(r[6]);
+    row.evidence.mean_square = DoubleOf(r[7]);
+    row.evidence.count = r[8].as<uint32_t>();
+    rows_.push_back(std::move(row));
   }
 
-  // Hands on the object being read.
+  // Hands on the object being read: its rows grouped by cell (a cell's
+  // statements and its executions need not be adjacent), in cell order.
   void Finish() {
     if (object_.empty()) return;
     LoadedObject o;
     o.name = std::move(object_);
     object_.clear();
-    o.facts.reserve(cells_.size());
-    for (auto& [key, ev] : cells_) {
-      o.facts.push_back(CellFact{key.first, key.second, BeliefOfCurrent(ev)});
+    std::stable_sort(rows_.begin(), rows_.end(), [](const Row& a, const Row& b) {
+      return std::tie(a.action, a.role) < std::tie(b.action, b.role);
+    });
+    for (size_t i = 0; i < rows_.size();) {
+      size_t j = i;
+      cell_.clear();
+      while (j < rows_.size() && rows_[j].action == rows_[i].action &&
+             rows_[j].role == rows_[i].role) {
+        cell_.push_back(rows_[j].evidence);
+        ++j;
+      }
+      o.facts.push_back(
+          CellFact{std::move(rows_[i].action), std::move(rows_[i].role), BeliefOfCurrent(cell_)});
+      i = j;
     }
-    cells_.clear();
+    rows_.clear();
     emit_(std::move(o));
   }
 
  private:
+  struct Row {
+    std::string action, role;
+    Evidence evidence;
+  };
   std::function<void(LoadedObject&&)> emit_;
   std::string object_;
-  std::map<std::pair<std::string, std::string>, std::vector<Evidence>> cells_;
+  std::vector<Row> rows_;       // of object_
+  std::vector<Evidence> cell_;  // scratch: one cell's rows
 };
 
 // Groups rows of kLoadCurrent (ordered by object) into objects with facts.
@@ -190,8 +226,8 @@ void StreamModel(pqxx::transaction_base& tx, const std::function<void(int64_t)>&
           of_object.clear();
         }
         of_object.push_back(CellPrediction{std::move(object), r[1].as<std::string>(),
-                                           r[2].as<std::string>(), r[3].as<double>(),
-                                           r[4].as<double>()});
+                                           r[2].as<std::string>(), DoubleOf(r[3]),
+                                           DoubleOf(r[4])});
       });
   if (!of_object.empty()) predictions(std::move(of_object));
 }
@@ -337,8 +373,8 @@ absl::StatusOr<ChangedLoad> FeedConnection::LoadChanged(const std::vector<std::s
                "WHERE model_version = $1 AND object = ANY($2::text[])",
                out.model_version, arr)) {
         out.predictions.push_back(CellPrediction{r[0].as<std::string>(), r[1].as<std::string>(),
-                                                 r[2].as<std::string>(), r[3].as<double>(),
-                                                 r[4].as<double>()});
+                                                 r[2].as<std::string>(), DoubleOf(r[3]),
+                                                 DoubleOf(r[4])});
       }
     }
     tx.commit();
@@ -680,7 +716,12 @@ absl::StatusOr<v1::ObserveResponse> Store::Observe(const v1::ObserveRequest& req
   for (auto backoff = std::chrono::milliseconds(20);;
        backoff = std::min(backoff * 2, std::chrono::milliseconds(250))) {
     status = impl_->Transact("storing observations", deadline, store);
-    if (status.code() != absl::StatusCode::kUnavailable || Clock::now() + backoff >= retry_until) {
+    // Also a deadlock or serialisation failure (ABORTED): writers upsert the
+    // same cells' execution totals, and the request id keeps a retry
+    // exactly-once.
+    if ((status.code() != absl::StatusCode::kUnavailable &&
+         status.code() != absl::StatusCode::kAborted) ||
+        Clock::now() + backoff >= retry_until) {
       break;
     }
     write_retries_.fetch_add(1, std::memory_order_relaxed);
@@ -709,7 +750,7 @@ absl::StatusOr<v1::ObserveResponse> Store::Observe(const v1::ObserveRequest& req
     auto until = now + impl_->options.served_wait;
     auto left = std::chrono::duration_cast<std::chrono::steady_clock::duration>(deadline - Clock::now());
     if (now + left < until) until = now + left;
-    if (!fence->Wait(token, until)) unserved_writes_.fetch_add(1, std::memory_order_relaxed);
+    fence->Wait(token, until);  // a timeout is counted by the fence
   }
   return resp;
 }

@@ -140,15 +140,12 @@ class Store {
 
   // Backend process ids of the pool's open connections.
   std::vector<int> backend_pids();
-  // Observe attempts made again because the database could not be reached.
+  // Observe attempts made again because the database could not be reached
+  // (or a deadlock or serialisation failure ended the attempt).
   uint64_t write_retries() const { return write_retries_.load(std::memory_order_relaxed); }
-  // Observe answers sent once `served_wait` (or the deadline) passed before
-  // the read model served the write: committed, but not yet readable here.
-  uint64_t unserved_writes() const { return unserved_writes_.load(std::memory_order_relaxed); }
 
  private:
   std::atomic<uint64_t> write_retries_{0};
-  std::atomic<uint64_t> unserved_writes_{0};
   struct Impl;
   std::unique_ptr<Impl> impl_;
   std::unique_ptr<Impl> admin_;  // one connection, for administration

@@ -373,7 +373,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
         state.embedded_postgres_restarts = self->supervisor->restarts();
       }
       state.observe_retries = self->store->write_retries();
-      state.observe_unserved = self->store->unserved_writes();
+      state.observe_unserved = self->fence->timeouts();
       const Learning::JobCounts jobs = self->learning->Jobs();
       state.jobs = {{"queued", static_cast<double>(jobs.queued)},
                     {"running", static_cast<double>(jobs.running)}};
