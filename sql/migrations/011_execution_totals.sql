@@ -71,8 +71,9 @@ SELECT roar.rebuild_execution_totals();
 
 -- The trigger functions below run as the schema's owner: they refuse to run
 -- for any table but roar.observations (and nobody but the owner may call
--- them: EXECUTE is revoked from PUBLIC at the end).
-CREATE FUNCTION roar.execution_totals_check(relid oid) RETURNS void
+-- them: EXECUTE is revoked from PUBLIC at the end), and each counts only the
+-- changes of its kind of session.
+CREATE FUNCTION roar.execution_totals_fire(relid oid, replica boolean) RETURNS boolean
 LANGUAGE plpgsql
 SET search_path = pg_catalog, pg_temp
 AS $$
@@ -81,6 +82,11 @@ BEGIN
     RAISE EXCEPTION 'execution totals are kept for roar.observations only'
       USING ERRCODE = 'insufficient_privilege';
   END IF;
+  -- Whether this trigger's kind (row triggers for replica sessions,
+  -- statement triggers for the others) counts the change: also when a
+  -- trigger's mode was reset (ENABLE TRIGGER makes a REPLICA one ORIGIN),
+  -- every row is counted once.
+  RETURN (current_setting('session_replication_role') = 'replica') = replica;
 END
 $$;
 
@@ -91,11 +97,7 @@ SECURITY DEFINER
 SET search_path = pg_catalog, pg_temp
 AS $$
 BEGIN
-  PERFORM roar.execution_totals_check(TG_RELID);
-  -- Also if the trigger's mode was reset (ENABLE TRIGGER makes it ORIGIN
-  -- and ALWAYS ones fire everywhere): replica sessions are the row
-  -- trigger's, never counted twice.
-  IF current_setting('session_replication_role') = 'replica' THEN
+  IF NOT roar.execution_totals_fire(TG_RELID, false) THEN
     RETURN NULL;
   END IF;
   INSERT INTO roar.execution_totals AS t
@@ -122,9 +124,8 @@ SECURITY DEFINER
 SET search_path = pg_catalog, pg_temp
 AS $$
 BEGIN
-  PERFORM roar.execution_totals_check(TG_RELID);
-  IF current_setting('session_replication_role') <> 'replica' THEN
-    RETURN NULL;  -- the statement trigger's (see execution_totals_add_rows)
+  IF NOT roar.execution_totals_fire(TG_RELID, true) THEN
+    RETURN NULL;
   END IF;
   INSERT INTO roar.execution_totals AS t
   VALUES (NEW.object, NEW.action, NEW.role, NEW.weight, NEW.weight * NEW.score,
@@ -181,9 +182,8 @@ DECLARE
   actions text[];
   roles text[];
 BEGIN
-  PERFORM roar.execution_totals_check(TG_RELID);
-  IF current_setting('session_replication_role') = 'replica' THEN
-    RETURN NULL;  -- the row trigger's
+  IF NOT roar.execution_totals_fire(TG_RELID, false) THEN
+    RETURN NULL;
   END IF;
   SELECT array_agg(object ORDER BY object, action, role), array_agg(action ORDER BY object, action, role),
          array_agg(role ORDER BY object, action, role)
@@ -202,9 +202,8 @@ SECURITY DEFINER
 SET search_path = pg_catalog, pg_temp
 AS $$
 BEGIN
-  PERFORM roar.execution_totals_check(TG_RELID);
-  IF current_setting('session_replication_role') <> 'replica' THEN
-    RETURN NULL;  -- the statement trigger's
+  IF NOT roar.execution_totals_fire(TG_RELID, true) THEN
+    RETURN NULL;
   END IF;
   IF OLD.source = 'execution' THEN
     PERFORM roar.execution_totals_recompute(ARRAY[OLD.object], ARRAY[OLD.action], ARRAY[OLD.role]);
@@ -222,7 +221,7 @@ SECURITY DEFINER
 SET search_path = pg_catalog, pg_temp
 AS $$
 BEGIN
-  PERFORM roar.execution_totals_check(TG_RELID);
+  PERFORM roar.execution_totals_fire(TG_RELID, false);  -- checks the table
   TRUNCATE roar.execution_totals;
   RETURN NULL;
 END
