@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <chrono>
 #include <iomanip>
+#include <iterator>
 #include <iostream>
 #include <sstream>
 #include <thread>
@@ -63,6 +64,9 @@ constexpr FaultScene kScenes[] = {
     {"fault-blunt-knife-alone", false, "knife does not cut, nothing else cuts: stop"},
     {"fault-slip", true, "grasp slips: retry"},
 };
+
+// The paper's experiments, timed one after another and side by side.
+constexpr const char* kExperiments[] = {"experiment1", "experiment2", "experiment3"};
 
 }  // namespace
 
@@ -159,7 +163,7 @@ int main(int argc, char** argv) {
     std::cout << "\n| experiment | closed loop: goal | attempts | wall s | CPU s | simulated s | "
                  "open loop (ExecutePlan): steps | wall s | CPU s | closed / open (wall, CPU) "
                  "|\n|---|---|---|---|---|---|---|---|---|---|\n";
-    for (const char* e : {"experiment1", "experiment2", "experiment3"}) {
+    for (const char* e : kExperiments) {
       auto t0 = Clock::now();
       double cpu0 = CpuNow();
       auto r = run(e);
@@ -201,14 +205,14 @@ int main(int argc, char** argv) {
               << F(closed_cpu_total / open_cpu_total) << " |\n";
     // The three closed-loop runs at once, one thread each (each its own simulation; the
     // client and the server shared).
-    std::vector<absl::StatusOr<robot::TaskResult>> side(3, absl::UnknownError("not run"));
+    std::vector<absl::StatusOr<robot::TaskResult>> side(std::size(kExperiments),
+                                                        absl::UnknownError("not run"));
     auto t0 = Clock::now();
     double cpu0 = CpuNow();
     {
       std::vector<std::thread> threads;
-      const char* names[] = {"experiment1", "experiment2", "experiment3"};
-      for (int i = 0; i < 3; ++i) {
-        threads.emplace_back([&, i] { side[static_cast<size_t>(i)] = run(names[i]); });
+      for (size_t i = 0; i < side.size(); ++i) {
+        threads.emplace_back([&, i] { side[i] = run(kExperiments[i]); });
       }
       for (auto& t : threads) t.join();
     }

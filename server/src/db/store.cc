@@ -116,6 +116,15 @@ constexpr const char* kLoadCurrent =
     " extract(epoch FROM observed_at) * 1000000, mean_square, observations"
     " FROM roar.current_evidence";
 
+// A model's predictions as the read model loads them, and one row of them.
+constexpr const char* kLoadPredictions =
+    "SELECT object, action, role, score, confidence FROM roar.predictions";
+
+CellPrediction PredictionOf(const pqxx::row& r) {
+  return CellPrediction{r[0].as<std::string>(), r[1].as<std::string>(), r[2].as<std::string>(),
+                        DoubleOf(r[3]), DoubleOf(r[4])};
+}
+
 // Groups rows of kLoadCurrent, ordered by object, into one LoadedObject per
 // object, handed on as soon as the object's last row has been read.
 class CurrentRowGrouper {
@@ -217,17 +226,14 @@ void StreamModel(pqxx::transaction_base& tx, const std::function<void(int64_t)>&
   std::vector<CellPrediction> of_object;
   ForEachRowInChunks(
       tx,
-      "SELECT object, action, role, score, confidence FROM roar.predictions"
-      " WHERE model_version = " + std::to_string(version) + " ORDER BY object",
+      absl::StrCat(kLoadPredictions, " WHERE model_version = ", version, " ORDER BY object"),
       [&](const pqxx::row& r) {
-        std::string object = r[0].as<std::string>();
-        if (!of_object.empty() && of_object.front().object != object) {
+        CellPrediction p = PredictionOf(r);
+        if (!of_object.empty() && of_object.front().object != p.object) {
           predictions(std::move(of_object));
           of_object.clear();
         }
-        of_object.push_back(CellPrediction{std::move(object), r[1].as<std::string>(),
-                                           r[2].as<std::string>(), DoubleOf(r[3]),
-                                           DoubleOf(r[4])});
+        of_object.push_back(std::move(p));
       });
   if (!of_object.empty()) predictions(std::move(of_object));
 }
@@ -368,13 +374,11 @@ absl::StatusOr<ChangedLoad> FeedConnection::LoadChanged(const std::vector<std::s
     pqxx::result active = tx.exec("SELECT version FROM roar.models WHERE active");
     if (!active.empty()) {
       out.model_version = active[0][0].as<int64_t>();
-      for (const auto& r : tx.exec_params(
-               "SELECT object, action, role, score, confidence FROM roar.predictions "
-               "WHERE model_version = $1 AND object = ANY($2::text[])",
-               out.model_version, arr)) {
-        out.predictions.push_back(CellPrediction{r[0].as<std::string>(), r[1].as<std::string>(),
-                                                 r[2].as<std::string>(), DoubleOf(r[3]),
-                                                 DoubleOf(r[4])});
+      for (const auto& r :
+           tx.exec_params(absl::StrCat(kLoadPredictions,
+                                       " WHERE model_version = $1 AND object = ANY($2::text[])"),
+                          out.model_version, arr)) {
+        out.predictions.push_back(PredictionOf(r));
       }
     }
     tx.commit();
