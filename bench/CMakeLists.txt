@@ -19,7 +19,7 @@ target_link_libraries(roar-bench-snapshot PRIVATE roar::options roar::server roa
 # with the incremental read model next to the full rebuild.
 add_executable(roar-bench-read-model-scale read_model_scale_bench.cc)
 target_link_libraries(roar-bench-read-model-scale PRIVATE roar::options roar::server roar::client
-                      roar::common PkgConfig::PQXX Threads::Threads)
+                      roar::common PkgConfig::PQXX Threads::Threads absl::str_format)
 
 include(execution.cmake)
 include(planning.cmake)

@@ -16,6 +16,7 @@
 #include <set>
 #include <thread>
 
+#include "absl/strings/str_format.h"
 #include "roar/client/client.h"
 #include "roar/common/args.h"
 #include "roar/server/server.h"
@@ -56,6 +57,8 @@ struct Run {
   std::vector<double> read_ms;  // GetAffordances
   int read_errors = 0, write_errors = 0;
   double elapsed_s = 0;  // from the first due time to the last acknowledgement
+  // Commit -> served, as the server counts it (roar_observe_served_seconds).
+  double served_p50_ms = 0, served_p99_ms = 0;
 };
 
 Run Measure(roar::server::Server& server, int objects, int batch, double rate, double reads,
@@ -123,6 +126,9 @@ Run Measure(roar::server::Server& server, int objects, int batch, double rate, d
   run.elapsed_s = std::chrono::duration<double>(Clock::now() - begin).count();
   stop = true;
   reader.join();
+  const roar::server::LatencyHistogram served = server.write_served_latency();
+  run.served_p50_ms = served.Quantile(0.5) * 1000;
+  run.served_p99_ms = served.Quantile(0.99) * 1000;
   return run;
 }
 
@@ -223,18 +229,20 @@ int main(int argc, char** argv) {
     return r.elapsed_s > 0 ? static_cast<double>(r.ack_ms.size()) * batch / r.elapsed_s : 0;
   };
   if (json) {
+    auto run_json = [&](const Run& r, double secs) {
+      return absl::StrFormat(
+          "{\"obs_per_s\": %.0f, \"ack_ms_p50\": %.2f, \"ack_ms_p99\": %.2f, "
+          "\"served_ms_p50\": %.2f, \"served_ms_p99\": %.2f, \"read_ms_p50\": %.3f, "
+          "\"read_ms_p99\": %.3f, \"errors\": %d}",
+          secs > 0 ? achieved(r, secs) : 0, Percentile(r.ack_ms, 0.5), Percentile(r.ack_ms, 0.99),
+          r.served_p50_ms, r.served_p99_ms, Percentile(r.read_ms, 0.5), Percentile(r.read_ms, 0.99),
+          r.read_errors + r.write_errors);
+    };
     std::printf(
         "{\"objects\": %d, \"facts\": %d, \"copy_s\": %.2f, \"reload_s\": %.2f, \"start_s\": "
-        "%.2f, \"incremental\": {\"obs_per_s\": %.0f, \"ack_ms_p50\": %.2f, \"ack_ms_p99\": "
-        "%.2f, \"read_ms_p50\": %.3f, \"read_ms_p99\": %.3f, \"errors\": %d}, \"full_rebuild\": "
-        "{\"obs_per_s\": %.0f, \"ack_ms_p50\": %.2f, \"ack_ms_p99\": %.2f, \"read_ms_p50\": "
-        "%.3f, \"read_ms_p99\": %.3f, \"errors\": %d}}\n",
-        objects, facts, copy_s, reload_s, start_s, achieved(inc, seconds),
-        Percentile(inc.ack_ms, 0.5), Percentile(inc.ack_ms, 0.99), Percentile(inc.read_ms, 0.5),
-        Percentile(inc.read_ms, 0.99), inc.read_errors + inc.write_errors,
-        full_seconds > 0 ? achieved(full, full_seconds) : 0, Percentile(full.ack_ms, 0.5),
-        Percentile(full.ack_ms, 0.99), Percentile(full.read_ms, 0.5),
-        Percentile(full.read_ms, 0.99), full.read_errors + full.write_errors);
+        "%.2f, \"incremental\": %s, \"full_rebuild\": %s}\n",
+        objects, facts, copy_s, reload_s, start_s, run_json(inc, seconds).c_str(),
+        run_json(full, full_seconds).c_str());
     return 0;
   }
   std::printf(
@@ -246,17 +254,16 @@ int main(int argc, char** argv) {
       "GetAffordances/s\n\n",
       batch, rate, writers, reads);
   std::printf(
-      "| read model | obs/s reached | Observe ack p50 ms | ack p99 ms | GetAffordances "
-      "p50 ms | p99 ms | errors |\n|---|---:|---:|---:|---:|---:|---:|\n");
-  std::printf("| incremental | %.0f | %.2f | %.2f | %.3f | %.3f | %d |\n", achieved(inc, seconds),
-              Percentile(inc.ack_ms, 0.5), Percentile(inc.ack_ms, 0.99),
-              Percentile(inc.read_ms, 0.5), Percentile(inc.read_ms, 0.99),
-              inc.read_errors + inc.write_errors);
-  if (full_seconds > 0) {
-    std::printf("| full rebuild (baseline) | %.0f | %.2f | %.2f | %.3f | %.3f | %d |\n",
-                achieved(full, full_seconds), Percentile(full.ack_ms, 0.5),
-                Percentile(full.ack_ms, 0.99), Percentile(full.read_ms, 0.5),
-                Percentile(full.read_ms, 0.99), full.read_errors + full.write_errors);
-  }
+      "| read model | obs/s reached | Observe ack p50 ms | ack p99 ms | commit -> served p50 ms "
+      "| p99 ms | GetAffordances p50 ms | p99 ms | errors |\n"
+      "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  auto row = [&](const char* name, const Run& r, double secs) {
+    std::printf("| %s | %.0f | %.2f | %.2f | %.2f | %.2f | %.3f | %.3f | %d |\n", name,
+                achieved(r, secs), Percentile(r.ack_ms, 0.5), Percentile(r.ack_ms, 0.99),
+                r.served_p50_ms, r.served_p99_ms, Percentile(r.read_ms, 0.5),
+                Percentile(r.read_ms, 0.99), r.read_errors + r.write_errors);
+  };
+  row("incremental", inc, seconds);
+  if (full_seconds > 0) row("full rebuild (baseline)", full, full_seconds);
   return 0;
 }

@@ -155,7 +155,8 @@ class EchoService {
   // `get_reply` answers /roar.bench.Echo/Get, `subs_reply` /roar.bench.Echo/Subst.
   EchoService(std::string get_reply, std::string subs_reply)
       : reply_(std::move(get_reply)), subs_reply_(std::move(subs_reply)) {}
-  void Register(grpc::ServerBuilder& builder) { builder.RegisterCallbackGenericService(&service_); }
+  // Answers every call the server does not serve (ServerOptions::generic_service).
+  grpc::CallbackGenericService* service() { return &service_; }
 
  private:
   class Reactor : public grpc::ServerGenericBidiReactor {
@@ -253,10 +254,9 @@ int main(int argc, char** argv) {
   // placeholder, measure a reply, restart with the echo registered.
   std::unique_ptr<roar::server::Server> server;
   auto start_server = [&](const std::string& reply, const std::string& subs_reply) {
-    options.configure_builder = [&, reply, subs_reply](grpc::ServerBuilder& b) {
-      *echo = std::make_unique<EchoService>(reply, subs_reply);
-      (*echo)->Register(b);
-    };
+    // (The previous server, if any, is gone: it held the previous echo.)
+    *echo = std::make_unique<EchoService>(reply, subs_reply);
+    options.generic_service = (*echo)->service();
     auto s = roar::server::Server::Start(options);
     if (!s.ok()) {
       std::cerr << "roar-bench-server: " << s.status() << "\n";
@@ -470,6 +470,11 @@ int main(int argc, char** argv) {
 
   std::cerr << "measuring (" << cfg.threads << " client threads, " << cfg.seconds
             << " s each)...\n";
+  // A baseline that does not answer would compare the calls with errors.
+  if (!echo_call(0, 0) || !echo_subs_call(0, 0)) {
+    std::cerr << "roar-bench-server: the echo baseline does not answer\n";
+    return 1;
+  }
   std::vector<Result> results;
   Load("warm-up", cfg.threads, 1, 0, get_call);
   results.push_back(

@@ -68,8 +68,8 @@ int main(int argc, char** argv) {
               "learners of the background training (both: every learner, one job each; the "
               "better is promoted)")
       .Option("retrain-after-observations", &settings.retrain_after_observations, "N",
-              "retrain after N new evidence notifications (one per transaction and object; 0: "
-              "never)")
+              "retrain after N new evidence notifications (one per transaction and cell, or "
+              "object for a statement of over 10,000 rows; 0: never)")
       .Option("retrain-settle", &settings.retrain_settle_seconds, "SECONDS",
               "once --retrain-after-observations is reached, start the job when no evidence "
               "arrived for this long (a burst ends first; 0: at once)")

@@ -170,6 +170,73 @@ TEST(ChangeFeed, APIWritesAndPsqlInsertsDeletesAndTruncatesAreEachServed) {
   EXPECT_TRUE(Found(client, "ladle"));
 }
 
+// New evidence of one cell (a psql INSERT, the API) changes that cell and
+// keeps the object's other facts; Watch announces the object with all of
+// them.
+TEST(ChangeFeed, NewEvidenceOfOneCellKeepsTheObjectsOtherFacts) {
+  std::string db = FreshDatabase();
+  auto server = roar::testing::StartServer(db);
+  ASSERT_NE(server, nullptr);
+  Client client(ClientOptions{.address = server->address()});
+  v1::ObserveRequest req;
+  req.set_request_id("two-cells");
+  for (const char* action : {"cut", "stir"}) {
+    auto* o = req.add_observations();
+    o->set_object("knife");
+    o->set_action(action);
+    o->set_role("with");
+    o->set_score(1);
+    o->set_source(v1::SOURCE_MANUAL);
+  }
+  ROAR_ASSERT_OK(client.Observe(req));
+  auto score = [&](const std::string& action) {
+    auto r = client.GetAffordances("knife");
+    if (!r.ok()) return -1.0;
+    for (const auto& a : r->affordances()) {
+      if (a.action() == action) return a.score();
+    }
+    return -1.0;
+  };
+  ASSERT_DOUBLE_EQ(score("stir"), 1);
+  // A row of the other cell that notifies nothing (its trigger off): a load
+  // of the whole object would serve it, a load of the notified cell does not.
+  auto silent =
+      Psql(db,
+           "BEGIN; ALTER TABLE roar.observations DISABLE TRIGGER observations_notify_insert;"
+           "INSERT INTO roar.observations(object, action, role, score, source) "
+           "VALUES ('knife', 'stir', 'with', 0.2, 'manual');"
+           "ALTER TABLE roar.observations ENABLE TRIGGER observations_notify_insert; COMMIT;");
+  ASSERT_EQ(silent.exit_code, 0) << silent.err;
+  auto stream = client.Watch(v1::WatchAffordancesRequest{});
+  v1::AffordanceChange hello;
+  ASSERT_TRUE(stream->Next(&hello));
+  ASSERT_EQ(Psql(db,
+                 "INSERT INTO roar.observations(object, action, role, score, source) "
+                 "VALUES ('knife', 'cut', 'with', 0.6, 'manual')")
+                .exit_code,
+            0);
+  v1::AffordanceChange change;
+  ASSERT_TRUE(stream->Next(&change));
+  stream->Cancel();
+  v1::AffordanceChange rest;
+  while (stream->Next(&rest)) {
+  }
+  EXPECT_EQ(change.kind(), v1::CHANGE_KIND_FACTS);
+  EXPECT_EQ(change.object(), "knife");
+  ASSERT_EQ(change.affordances_size(), 2) << "the change carries the object's every fact";
+  EXPECT_EQ(change.affordances(0).action(), "cut");
+  EXPECT_DOUBLE_EQ(change.affordances(0).score(), 0.6);
+  EXPECT_EQ(change.affordances(1).action(), "stir");
+  EXPECT_DOUBLE_EQ(score("cut"), 0.6) << "served when announced";
+  EXPECT_DOUBLE_EQ(score("stir"), 1) << "the other cell stays, and only the notified one is read";
+  EXPECT_EQ(client.GetAffordances("knife")->affordances_size(), 2);
+  // A cell new to the object, through the API: served when acknowledged.
+  ROAR_ASSERT_OK(client.Observe(roar::testing::OneObservation("knife", "peel", "with")));
+  EXPECT_EQ(client.GetAffordances("knife")->affordances_size(), 3) << "read-your-writes";
+  EXPECT_DOUBLE_EQ(score("stir"), 1);
+  EXPECT_DOUBLE_EQ(score("cut"), 0.6);
+}
+
 // An acknowledged Observe is served by the same server at once, also while
 // another writer keeps the change feed busy.
 TEST(ChangeFeed, ReadYourWritesUnderAConcurrentWriter) {

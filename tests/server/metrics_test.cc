@@ -1,5 +1,6 @@
 // Tests of the Prometheus endpoint: scraped over real HTTP from a real server
 // after real RPCs, and parsed as the text exposition format.
+#include <grpcpp/generic/async_generic_service.h>
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 
@@ -97,6 +98,11 @@ TEST(ServerMetrics, CountsRpcsByMethodAndCodeAndReportsState) {
   EXPECT_GE(samples["roar_snapshot_age_seconds"], 0);
   EXPECT_NE(text.find("# TYPE roar_replication_lag_bytes gauge"), std::string::npos) << text;
   EXPECT_NE(text.find("# TYPE roar_rpc_latency_seconds histogram"), std::string::npos) << text;
+  // The acknowledged Observe's commit -> served time, also through the API.
+  EXPECT_NE(text.find("# TYPE roar_observe_served_seconds histogram"), std::string::npos) << text;
+  EXPECT_EQ(samples["roar_observe_served_seconds_count"], 1) << text;
+  EXPECT_EQ(samples["roar_observe_served_seconds_bucket{le=\"+Inf\"}"], 1) << text;
+  EXPECT_EQ(server->write_served_latency().count, 1u);
 
   // Training jobs by state: one running, one queued behind it, then none.
   const std::string running = "roar_training_jobs{state=\"running\"}";
@@ -217,6 +223,32 @@ TEST(ServerMetrics, ATakenMetricsPortIsAClearError) {
   ASSERT_FALSE(second.ok());
   EXPECT_NE(second.status().message().find("--metrics-listen"), std::string::npos)
       << second.status();
+}
+
+// A generic service given in the options (a benchmark's baseline) answers
+// the methods ROAR does not serve; ROAR's own methods stay ROAR's. (gRPC
+// keeps one generic service per server: one registered beside the server's
+// own refusal of unknown methods was dropped.)
+TEST(ServerMetrics, AGenericServiceInTheOptionsAnswersUnknownMethods) {
+  class Answer final : public grpc::CallbackGenericService {
+    grpc::ServerGenericBidiReactor* CreateReactor(grpc::GenericCallbackServerContext*) override {
+      class Reactor final : public grpc::ServerGenericBidiReactor {
+       public:
+        Reactor() { Finish(grpc::Status(grpc::StatusCode::ALREADY_EXISTS, "answered")); }
+        void OnDone() override { delete this; }
+      };
+      return new Reactor;
+    }
+  } answer;
+  auto options = ServerOptionsFor(FreshDatabase());
+  options.generic_service = &answer;
+  auto started = Server::Start(options);
+  ROAR_ASSERT_OK(started);
+  auto channel = grpc::CreateChannel((*started)->address(), grpc::InsecureChannelCredentials());
+  grpc::GenericStub stub(channel);
+  EXPECT_EQ(CallByName(stub, "/bench.Echo/Get"), grpc::StatusCode::ALREADY_EXISTS);
+  EXPECT_EQ(CallByName(stub, "/grpc.health.v1.Health/Check"), grpc::StatusCode::OK);
+  (*started)->Shutdown();
 }
 
 }  // namespace

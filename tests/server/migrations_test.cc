@@ -114,6 +114,27 @@ TEST(Migrations, AChangedReleasedMigrationIsRefused) {
   EXPECT_NE(r.status().message().find("001_core.sql"), std::string::npos) << r.status();
 }
 
+// A database a newer release migrated is refused, naming its migration:
+// this release would not read what that schema's triggers notify.
+TEST(Migrations, ASchemaNewerThanTheServerIsRefused) {
+  std::string info = roar::testing::FreshDatabase();
+  ROAR_ASSERT_OK(ApplyMigrations(info));
+  {
+    pqxx::connection c(info);
+    pqxx::work w(c);
+    w.exec_params(
+        "INSERT INTO roar.schema_migrations (version, name, checksum) VALUES ($1, $2, 'x')",
+        BuiltinMigrations().back().version + 1, "999_from_the_future.sql");
+    w.commit();
+  }
+  auto r = ApplyMigrations(info);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(r.status().message().find("999_from_the_future.sql"), std::string::npos) << r.status();
+  EXPECT_NE(r.status().message().find(BuiltinMigrations().back().name), std::string::npos)
+      << r.status();
+}
+
 TEST_F(Schema, AValidObservationIsStoredWithSiteAndId) {
   Exec(
       "INSERT INTO roar.observations(object, action, role, score, source) "
@@ -490,10 +511,14 @@ TEST_F(Schema, EveryChangeNotifiesIncludingReplicatedRows) {
       "VALUES ('knife', 'cut', 'with', 1, 'manual'), ('knife', 'stir', 'with', 1, 'manual')");
   Exec("INSERT INTO roar.predicates(action, role, name) VALUES ('cut', 'null', 'cutObj')");
   Exec("INSERT INTO roar.object_features(object, feature, value) VALUES ('bowl', 'mass', 0.3)");
-  for (int i = 0; i < 100 && receiver.payloads.size() < 4; ++i)
+  for (int i = 0; i < 100 && receiver.payloads.size() < 5; ++i)
     listener.await_notification(0, 50000);
+  // New evidence names its cells (012), separated by U+001F.
   EXPECT_EQ(receiver.payloads,
-            (std::vector<std::string>{"object:bowl", "facts:knife", "predicates", "features:bowl"}))
+            (std::vector<std::string>{"object:bowl",
+                                      "cell:knife\x1f"
+                                      "cut\x1fwith",
+                                      "cell:knife\x1fstir\x1fwith", "predicates", "features:bowl"}))
       << "equal notifications of one transaction are folded";
   // Rows applied by logical replication (the apply worker runs with
   // session_replication_role = replica and fires row triggers only) notify
@@ -504,7 +529,8 @@ TEST_F(Schema, EveryChangeNotifiesIncludingReplicatedRows) {
        "VALUES ('peer', 1, 'ladle', 'stir', 'with', 1, 'manual')");
   for (int i = 0; i < 100 && receiver.payloads.size() < 2; ++i)
     listener.await_notification(0, 50000);
-  EXPECT_EQ(receiver.payloads, (std::vector<std::string>{"object:ladle", "facts:ladle"}));
+  EXPECT_EQ(receiver.payloads,
+            (std::vector<std::string>{"object:ladle", "cell:ladle\x1fstir\x1fwith"}));
 }
 
 // Collects the payloads on roar_changes of what `sql` (one transaction) does.
@@ -556,6 +582,68 @@ TEST_F(Schema, DeletesUpdatesAndTruncatesNotify) {
   // of naming each.
   Exec("INSERT INTO roar.objects(name) SELECT 'o' || i FROM generate_series(1, 10001) i");
   EXPECT_EQ(n.Take(1), (std::vector<std::string>{"reload:object:10001"}));
+}
+
+TEST_F(Schema, AStatementOfMoreThan10000RowsNamesItsObjectsInstead) {
+  Exec("INSERT INTO roar.actions(name) SELECT 'a' || i FROM generate_series(1, 10001) i");
+  Notifications n(info_);
+  Exec(
+      "INSERT INTO roar.observations(object, action, role, score, source) "
+      "SELECT 'knife', 'a' || i, 'with', 1, 'execution' FROM generate_series(1, 10001) i");
+  EXPECT_EQ(n.Take(1), (std::vector<std::string>{"facts:knife"}));
+  Exec(
+      "INSERT INTO roar.observations(object, action, role, score, source) "
+      "SELECT 'knife', 'a' || i, 'with', 1, 'execution' FROM generate_series(1, 10000) i");
+  EXPECT_EQ(n.Take(10000).size(), 10000u) << "up to 10,000 cells are named each";
+}
+
+// roar.current_evidence_of_cells (012) gives the view's rows of the cells it
+// is asked for: newest statement per site and source, executions folded.
+TEST_F(Schema, CurrentEvidenceOfCellsEqualsTheView) {
+  Exec(
+      "INSERT INTO roar.observations(object, action, role, score, source, observed_at) VALUES "
+      "('knife', 'cut', 'with', 0.2, 'manual', now() - interval '2 hours'),"
+      "('knife', 'cut', 'with', 0.9, 'manual', now() - interval '1 hour'),"
+      "('knife', 'cut', 'with', 0.7, 'domain', now()),"
+      "('knife', 'cut', 'with', 1, 'execution', now()),"
+      "('knife', 'cut', 'with', 0, 'execution', now()),"
+      "('knife', 'stir', 'with', 0.4, 'manual', now()),"
+      "('spoon', 'stir', 'with', 1, 'execution', now()),"
+      "('spoon', 'cut', 'with', 0.6, 'text', now())");
+  Exec(
+      "SET LOCAL session_replication_role = replica; "
+      "INSERT INTO roar.observations(site, id, object, action, role, score, source) "
+      "VALUES ('peer', 1, 'knife', 'cut', 'with', 0.1, 'manual')");
+  const std::string cells =
+      "ARRAY['knife', 'spoon', 'spoon', 'knife', 'knife'], "
+      "ARRAY['cut', 'stir', 'null', 'stir', 'cut'], ARRAY['with', 'with', 'with', 'with', 'with']";
+  auto rows = [&](const std::string& sql) {
+    pqxx::work w(*conn_);
+    std::vector<std::string> out;
+    for (const auto& r : w.exec(sql)) {
+      std::string line;
+      for (const auto& f : r) line += std::string(f.c_str()) + "|";
+      out.push_back(line);
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+  };
+  const std::string columns =
+      "SELECT object, action, role, source, score, weight, mean_square, observations, "
+      "observed_at FROM ";
+  auto of_cells = rows(columns + "roar.current_evidence_of_cells(" + cells + ")");
+  auto of_view = rows(columns +
+                      "roar.current_evidence WHERE (object, action, role) IN "
+                      "(SELECT * FROM unnest(" +
+                      cells + "))");
+  EXPECT_EQ(of_cells.size(), 6u) << "knife cut (named twice, its rows once): two sites' "
+                                    "manual, domain, executions; knife stir; spoon stir; no row "
+                                    "for spoon null";
+  EXPECT_EQ(of_cells, of_view);
+  EXPECT_EQ(StateOf("SET LOCAL ROLE roar_reader; SELECT * FROM roar.current_evidence_of_cells(" +
+                    cells + ")"),
+            "")
+      << "the read model's role reads through it (it runs with the caller's rights)";
 }
 
 TEST_F(Schema, PredictionsOfTheActiveModelNotify) {

@@ -119,6 +119,44 @@ TEST(ReadModel, AChangeSharesWhatItDoesNotTouch) {
   EXPECT_EQ(s2->Find("knife")->id, s1->Find("knife")->id) << "ids are stable";
 }
 
+// Setting some cells of an object (what new evidence of those cells loads)
+// replaces those cells only: the object's other facts stay, a named cell
+// without a fact goes, and the old snapshot is unchanged.
+TEST(ReadModel, SettingSomeCellsKeepsTheObjectsOtherFacts) {
+  SnapshotBuilder b0(std::make_shared<Snapshot>());
+  b0.SetFacts("knife", {{"cut", "with", B(1)}, {"stir", "with", B(0.8)}, {"cut", "null", B(0.3)}});
+  auto s0 = b0.Build(1);
+  SnapshotBuilder b1(s0);
+  // "stir with" changes, "peel with" is new, "cut null" lost its evidence;
+  // a fact given for a cell not named is ignored.
+  b1.SetCells("knife", {{"stir", "with"}, {"peel", "with"}, {"cut", "null"}, {"dice", "with"}},
+              {{"peel", "with", B(0.6)}, {"stir", "with", B(0.1)}, {"cut", "with", B(0)}});
+  b1.SetCells("spoon", {{"stir", "with"}}, {{"stir", "with", B(0.9)}});
+  auto s1 = b1.Build(2);
+  const ObjectEntry* knife = s1->Find("knife");
+  ASSERT_NE(knife, nullptr);
+  auto score = [&](const Snapshot& s, const ObjectEntry* e, const char* action, const char* role) {
+    const int64_t c = s.columns->Find(action, role);
+    const Fact* f = c < 0 ? nullptr : e->FindFact(static_cast<ColumnId>(c));
+    return f == nullptr ? -1.0 : f->belief.score;
+  };
+  EXPECT_EQ(knife->facts.size(), 3u);
+  EXPECT_DOUBLE_EQ(score(*s1, knife, "cut", "with"), 1) << "untouched";
+  EXPECT_DOUBLE_EQ(score(*s1, knife, "stir", "with"), 0.1);
+  EXPECT_DOUBLE_EQ(score(*s1, knife, "peel", "with"), 0.6);
+  EXPECT_DOUBLE_EQ(score(*s1, knife, "cut", "null"), -1) << "gone";
+  EXPECT_TRUE(std::is_sorted(knife->facts.begin(), knife->facts.end(),
+                             [](const Fact& a, const Fact& b) { return a.column < b.column; }));
+  EXPECT_EQ(Posted(*s1, "cut", "null"), std::vector<std::string>{});
+  EXPECT_LT(s1->columns->Find("dice", "with"), 0) << "a cell without evidence adds no column";
+  EXPECT_EQ(Posted(*s1, "peel", "with"), (std::vector<std::string>{"knife"}));
+  EXPECT_EQ(Posted(*s1, "stir", "with"), (std::vector<std::string>{"knife", "spoon"}))
+      << "an object new to the snapshot is created";
+  EXPECT_DOUBLE_EQ(score(*s0, s0->Find("knife"), "stir", "with"), 0.8) << "the old view holds";
+  EXPECT_EQ(s0->Find("knife")->facts.size(), 3u);
+  EXPECT_EQ(Posted(*s0, "cut", "null"), (std::vector<std::string>{"knife"}));
+}
+
 // Random edits applied one snapshot at a time give the same postings and
 // facts as building the final state at once.
 TEST(ReadModel, IncrementalUpdatesEqualAFullBuild) {

@@ -4,13 +4,13 @@
 // the listings, and the read model's loading connection.
 #include "db/store.h"
 
-#include <pqxx/pqxx>
-
 #include <algorithm>
 #include <chrono>
 #include <limits>
+#include <pqxx/pqxx>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "roar/server/migrations.h"
@@ -329,6 +329,24 @@ TEST_F(StoreTest, TheFeedConnectionLoadsWhatWasStoredAndHearsOfWrites) {
   ASSERT_EQ(changed->objects.size(), 1u) << "an unknown name is left out";
   EXPECT_EQ(changed->objects[0].name, "cup");
   EXPECT_EQ(changed->objects[0].facts.size(), 1u);
+
+  // Some cells only: those asked, grouped per object; a cell without
+  // evidence (and an unknown object) gives nothing.
+  ROAR_ASSERT_OK(store_->Observe(
+      Request("f2", {Obs("knife", "stir", "with", 0.4), Obs("knife", "stir", "with", 0.6)}),
+      Soon()));
+  auto cells = (*feed)->LoadCells({{"knife", "stir", "with"},
+                                   {"knife", "peel", "with"},
+                                   {"cup", "pour", "from"},
+                                   {"unicorn", "cut", "with"}});
+  ASSERT_TRUE(cells.ok()) << cells.status();
+  ASSERT_EQ(cells->size(), 2u);
+  EXPECT_EQ((*cells)[0].name, "cup");
+  ASSERT_EQ((*cells)[1].name, "knife");
+  ASSERT_EQ((*cells)[1].facts.size(), 1u) << "knife's cut with was not asked for";
+  EXPECT_EQ((*cells)[1].facts[0].action, "stir");
+  EXPECT_EQ((*cells)[1].facts[0].belief.observation_count, 1u)
+      << "the newest statement of the cell, as the view has it";
 }
 
 // A full load is fetched in chunks (db/store.cc): what it streams is the same
@@ -411,6 +429,50 @@ TEST_F(StoreTest, AWriteNotServedWithinTheBoundIsAnsweredAndCounted) {
   }
   EXPECT_EQ(fence.timeouts(), 3u) << "each answer counted as unserved (roar_observe_unserved_total)";
   EXPECT_EQ(Count("observations"), 3) << "answered unserved, but stored";
+  EXPECT_EQ(fence.served_latency().count, 0u) << "not served yet";
+  // A reload covers every committed write: each is counted once, then gone.
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_EQ(fence.CommittedSoFar().size(), 3u);
+  fence.Covered(fence.CommittedSoFar());
+  EXPECT_EQ(fence.served_latency().count, 3u);
+  EXPECT_GE(fence.served_latency().sum, 3 * 0.02) << "counted from the commit, not the answer";
+  EXPECT_TRUE(fence.CommittedSoFar().empty());
+}
+
+// The fence's commit -> served histogram (roar_observe_served_seconds).
+TEST(WriteFenceTest, CountsCommitToServedOncePerWrite) {
+  WriteFence fence("i");
+  // Served after its commit.
+  const uint64_t late = fence.Issue();
+  fence.Committed(late);
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  fence.Covered({late});
+  EXPECT_TRUE(fence.Wait(late, std::chrono::steady_clock::now()));
+  // Covered before its writer saw the commit: 0.
+  const uint64_t early = fence.Issue();
+  fence.Covered({early});
+  fence.Committed(early);
+  fence.Covered({early});  // a reload covering it again counts nothing
+  EXPECT_TRUE(fence.Wait(early, std::chrono::steady_clock::now()));
+  LatencyHistogram h = fence.served_latency();
+  ASSERT_EQ(h.counts.size(), h.bounds.size() + 1);
+  EXPECT_EQ(h.count, 2u);
+  EXPECT_EQ(h.counts[0], 1u) << "the early one, in the first bucket";
+  EXPECT_GE(h.sum, 0.03) << "the late one waited at least 30 ms";
+  EXPECT_GE(h.Quantile(1.0), 0.025) << "its bucket is above 25 ms";
+  EXPECT_LE(h.Quantile(0.5), 0.001);
+}
+
+TEST(LatencyHistogramTest, QuantilesInterpolateWithinTheirBucket) {
+  LatencyHistogram h{.bounds = {0.01, 0.02, 0.05}, .counts = {50, 0, 50, 0}, .count = 100};
+  EXPECT_DOUBLE_EQ(h.Quantile(0.25), 0.005);
+  EXPECT_DOUBLE_EQ(h.Quantile(0.5), 0.01);
+  EXPECT_DOUBLE_EQ(h.Quantile(0.75), 0.035);
+  EXPECT_DOUBLE_EQ(h.Quantile(1), 0.05);
+  h.counts = {0, 0, 0, 10};
+  h.count = 10;
+  EXPECT_DOUBLE_EQ(h.Quantile(0.99), 0.05) << "above every bound: the highest";
+  EXPECT_DOUBLE_EQ(LatencyHistogram{}.Quantile(0.5), 0);
 }
 
 }  // namespace

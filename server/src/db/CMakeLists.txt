@@ -16,6 +16,7 @@ set(ROAR_MIGRATION_FILES
   "${PROJECT_SOURCE_DIR}/sql/migrations/009_site_resilience.sql"
   "${PROJECT_SOURCE_DIR}/sql/migrations/010_every_change.sql"
   "${PROJECT_SOURCE_DIR}/sql/migrations/011_execution_totals.sql"
+  "${PROJECT_SOURCE_DIR}/sql/migrations/012_cell_changes.sql"
 )
 roar_embed_files(migrations_cc NAME embedded_migrations NAMESPACE roar::sql
                  FILES ${ROAR_MIGRATION_FILES})

@@ -13,6 +13,7 @@
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
 #include <charconv>
+#include <iterator>
 #include <map>
 #include <optional>
 #include <set>
@@ -20,10 +21,10 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "db/store.h"
 #include "read/affordance_queries.h"
 #include "roar/common/log.h"
 #include "roar/common/status.h"
-#include "db/store.h"
 
 namespace roar::server {
 namespace asio = boost::asio;
@@ -55,6 +56,8 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
 
   // What notifications asked for, not yet loaded.
   std::set<std::string> objects;      // facts:/object: payloads
+  // cell: payloads, per object: (action, role) of cells with new evidence
+  std::map<std::string, std::set<std::pair<std::string, std::string>>> cells;
   std::set<std::string> predictions;  // predictions: payloads
   std::set<std::string> features;     // features: payloads
   bool predicates = false;
@@ -63,11 +66,12 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
   std::vector<uint64_t> marks;        // this server's writes, covered by the next swap
 
   bool Pending() const {
-    return !objects.empty() || !predictions.empty() || !features.empty() || predicates || model ||
-           reload || !marks.empty();
+    return !objects.empty() || !cells.empty() || !predictions.empty() || !features.empty() ||
+           predicates || model || reload || !marks.empty();
   }
   void ClearPending() {
     objects.clear();
+    cells.clear();
     predictions.clear();
     features.clear();
     predicates = model = reload = false;
@@ -83,6 +87,15 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     c->set_object(object);
     c->set_model_version(model_version);
     return c;
+  }
+
+  // An object's facts changed: the change names it, and its affordances are
+  // filled in from its entry in `snap` when a watcher first reads it.
+  PendingChange FactsChange(const Snapshot& snap, const std::string& name) {
+    auto body = [entry = snap.FindShared(name), columns = snap.columns](v1::AffordanceChange* c) {
+      KnownAffordances(*columns, *entry, c->mutable_affordances());
+    };
+    return {MakeChange(v1::CHANGE_KIND_FACTS, name, 0), std::move(body)};
   }
 
   static bool SameFacts(const ObjectEntry* before, const ObjectEntry* now) {
@@ -232,21 +245,20 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     b.set_full_rebuild(options.full_rebuild || model_changed ||
                        4 * (reloaded + gone.size()) > base->size());
     auto snap = b.Build(0);  // its revision is set once the changes are counted
-    std::vector<ChangePtr> changes;
+    std::vector<PendingChange> changes;
     if (announce) {
       for (const auto& name : names) {
         const ObjectEntry* now = snap->Find(name);
         if (now != nullptr && !SameFacts(base->Find(name), now)) {
-          auto change = MakeChange(v1::CHANGE_KIND_FACTS, name, 0);
-          KnownAffordances(*snap, *now, change->mutable_affordances());
-          changes.push_back(change);
+          changes.push_back(FactsChange(*snap, name));
         }
       }
       std::sort(gone.begin(), gone.end());
-      for (const auto& name : gone) changes.push_back(MakeChange(v1::CHANGE_KIND_REMOVED, name, 0));
+      for (const auto& name : gone)
+        changes.push_back({MakeChange(v1::CHANGE_KIND_REMOVED, name, 0), nullptr});
       if (model_changed)
-        changes.push_back(MakeChange(v1::CHANGE_KIND_MODEL, "", model_version));
-      changes.push_back(MakeChange(v1::CHANGE_KIND_PREDICATES, "", 0));
+        changes.push_back({MakeChange(v1::CHANGE_KIND_MODEL, "", model_version), nullptr});
+      changes.push_back({MakeChange(v1::CHANGE_KIND_PREDICATES, "", 0), nullptr});
     } else {
       ++revision;
     }
@@ -278,6 +290,17 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     if (kind == "facts" || kind == "object") {
       objects.insert(arg);
       return kind == "facts" ? 1 : 0;
+    } else if (kind == "cell") {
+      // object U+001F action U+001F role (migration 012); no name holds the
+      // separator. Anything else names the object to reload whole.
+      const size_t a = arg.find('\x1f');
+      const size_t r = a == std::string::npos ? a : arg.find('\x1f', a + 1);
+      if (r == std::string::npos) {
+        objects.insert(arg.substr(0, a));
+      } else {
+        cells[arg.substr(0, a)].emplace(arg.substr(a + 1, r - a - 1), arg.substr(r + 1));
+      }
+      return 1;
     } else if (kind == "predictions") {
       predictions.insert(arg);
     } else if (kind == "features") {
@@ -315,10 +338,30 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     b.set_full_rebuild(options.full_rebuild);
     std::set<std::string> named = objects;
     named.insert(predictions.begin(), predictions.end());
+    // Cells with new evidence, of objects the snapshot holds and no payload
+    // named whole: only those cells are read (an object new to the snapshot
+    // is read whole).
+    std::vector<ObjectCell> cell_list;
+    std::vector<std::string> cell_objects;
+    for (auto& [object, of_object] : cells) {
+      if (named.count(object)) continue;
+      if (base->Find(object) == nullptr) {
+        named.insert(object);
+        objects.insert(object);
+        continue;
+      }
+      cell_objects.push_back(object);
+      for (const auto& [action, role] : of_object) cell_list.push_back({object, action, role});
+    }
     std::vector<std::string> names(named.begin(), named.end());
     ChangedLoad loaded;
     if (!names.empty()) {
       ROAR_ASSIGN_OR_RETURN(loaded, conn->LoadChanged(names));
+    }
+    std::map<std::string, LoadedObject> loaded_cells;
+    if (!cell_list.empty()) {
+      ROAR_ASSIGN_OR_RETURN(auto rows, conn->LoadCells(cell_list));
+      for (auto& o : rows) loaded_cells.emplace(o.name, std::move(o));
     }
     std::optional<PredicateRows> preds;
     if (predicates) {
@@ -358,6 +401,13 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
         }
       }
     }
+    for (const auto& object : cell_objects) {
+      const auto& of_object = cells[object];
+      std::vector<std::pair<std::string, std::string>> changed(of_object.begin(), of_object.end());
+      auto it = loaded_cells.find(object);
+      b.SetCells(object, changed,
+                 it == loaded_cells.end() ? std::vector<CellFact>{} : std::move(it->second.facts));
+    }
     std::set<std::string> existing;
     for (auto& o : loaded.objects) {
       existing.insert(o.name);
@@ -374,23 +424,30 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
       b.RemoveObject(name);
     }
     auto snap = b.Build(0);
-    std::vector<ChangePtr> changes;
-    if (predicates) changes.push_back(MakeChange(v1::CHANGE_KIND_PREDICATES, "", 0));
-    if (model_changed) changes.push_back(MakeChange(v1::CHANGE_KIND_MODEL, "", model_version));
-    for (const auto& name : names) {
+    std::vector<PendingChange> changes;
+    if (predicates) changes.push_back({MakeChange(v1::CHANGE_KIND_PREDICATES, "", 0), nullptr});
+    if (model_changed)
+      changes.push_back({MakeChange(v1::CHANGE_KIND_MODEL, "", model_version), nullptr});
+    // In name order, the objects read whole and those of which some cells
+    // were (both lists are sorted, and disjoint).
+    std::vector<std::string> announced;
+    announced.reserve(names.size() + cell_objects.size());
+    std::merge(names.begin(), names.end(), cell_objects.begin(), cell_objects.end(),
+               std::back_inserter(announced));
+    for (const auto& name : announced) {
       const ObjectEntry* now = snap->Find(name);
       if (now == nullptr) continue;
-      if (objects.count(name)) {
-        auto change = MakeChange(v1::CHANGE_KIND_FACTS, name, 0);
-        KnownAffordances(*snap, *now, change->mutable_affordances());
-        changes.push_back(change);
+      if (objects.count(name) || cells.count(name)) {
+        changes.push_back(FactsChange(*snap, name));
       } else if (!model_changed) {
         // The active model's predictions of this object changed.
-        changes.push_back(MakeChange(v1::CHANGE_KIND_MODEL, name, model_version));
+        changes.push_back({MakeChange(v1::CHANGE_KIND_MODEL, name, model_version), nullptr});
       }
     }
-    for (const auto& name : removed) changes.push_back(MakeChange(v1::CHANGE_KIND_REMOVED, name, 0));
-    for (const auto& f : features) changes.push_back(MakeChange(v1::CHANGE_KIND_FEATURES, f, 0));
+    for (const auto& name : removed)
+      changes.push_back({MakeChange(v1::CHANGE_KIND_REMOVED, name, 0), nullptr});
+    for (const auto& f : features)
+      changes.push_back({MakeChange(v1::CHANGE_KIND_FEATURES, f, 0), nullptr});
     snap->revision = revision;
     holder->Set(snap);
     log->Append(std::move(changes));

@@ -59,6 +59,21 @@ absl::StatusOr<MigrationReport> ApplyMigrations(const std::string& conninfo) {
           " name text NOT NULL,"
           " checksum text NOT NULL,"
           " applied_at timestamptz NOT NULL DEFAULT now())");
+      // A newer release migrated this database: its triggers may notify
+      // changes this release cannot read (012 names cells), so serving it
+      // would answer from a read model that no longer follows the database.
+      const int known = BuiltinMigrations().empty() ? 0 : BuiltinMigrations().back().version;
+      pqxx::result newer = tx.exec_params(
+          "SELECT version, name FROM roar.schema_migrations WHERE version > $1 ORDER BY version "
+          "DESC LIMIT 1",
+          known);
+      if (!newer.empty()) {
+        return absl::FailedPreconditionError(absl::StrCat(
+            "the database's schema is at migration ", newer[0][1].as<std::string>(),
+            ", newer than this roar-server knows (up to ", BuiltinMigrations().back().name,
+            "): run the release that migrated it (every server of one database runs the same "
+            "release)"));
+      }
       tx.commit();
     }
     for (const Migration& m : BuiltinMigrations()) {

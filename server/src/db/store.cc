@@ -111,10 +111,13 @@ absl::Status ApplyDeadline(pqxx::transaction_base& tx, Clock::time_point deadlin
 
 // One row per current statement, and one per cell for all its execution
 // outcomes (roar.current_evidence, sql/migrations/008_execution_evidence.sql).
-constexpr const char* kLoadCurrent =
-    "SELECT object, action, role, source, score, weight,"
-    " extract(epoch FROM observed_at) * 1000000, mean_square, observations"
-    " FROM roar.current_evidence";
+// `from` is the view, or the function of 012 that reads some cells of it.
+std::string LoadCurrentFrom(const std::string& from) {
+  return absl::StrCat(
+      "SELECT object, action, role, source, score, weight,"
+      " extract(epoch FROM observed_at) * 1000000, mean_square, observations FROM ",
+      from);
+}
 
 // A model's predictions as the read model loads them, and one row of them.
 constexpr const char* kLoadPredictions =
@@ -125,7 +128,7 @@ CellPrediction PredictionOf(const pqxx::row& r) {
                         DoubleOf(r[3]), DoubleOf(r[4])};
 }
 
-// Groups rows of kLoadCurrent, ordered by object, into one LoadedObject per
+// Groups rows of LoadCurrentFrom, ordered by object, into one LoadedObject per
 // object, handed on as soon as the object's last row has been read.
 class CurrentRowGrouper {
  public:
@@ -186,7 +189,7 @@ class CurrentRowGrouper {
   std::vector<Evidence> cell_;  // scratch: one cell's rows
 };
 
-// Groups rows of kLoadCurrent (ordered by object) into objects with facts.
+// Groups rows of LoadCurrentFrom (ordered by object) into objects with facts.
 void AddCurrentRows(const pqxx::result& rows, std::map<std::string, LoadedObject>* objects) {
   CurrentRowGrouper grouper([&](LoadedObject&& o) {
     LoadedObject& held = (*objects)[o.name];
@@ -322,7 +325,7 @@ absl::Status FeedConnection::LoadAll(const LoadSink& sink) {
     ForEachRowInChunks(tx, "SELECT name FROM roar.objects",
                        [&](const pqxx::row& r) { sink.object(r[0].as<std::string>()); });
     CurrentRowGrouper grouper(sink.facts);
-    ForEachRowInChunks(tx, std::string(kLoadCurrent) + " ORDER BY object",
+    ForEachRowInChunks(tx, LoadCurrentFrom("roar.current_evidence ORDER BY object"),
                        [&](const pqxx::row& r) { grouper.Add(r); });
     grouper.Finish();
     StreamModel(tx, sink.model, sink.predictions);
@@ -369,7 +372,8 @@ absl::StatusOr<ChangedLoad> FeedConnection::LoadChanged(const std::vector<std::s
     }
     AddCurrentRows(
         tx.exec_params(
-            std::string(kLoadCurrent) + " WHERE object = ANY($1::text[]) ORDER BY object", arr),
+            LoadCurrentFrom("roar.current_evidence WHERE object = ANY($1::text[]) ORDER BY object"),
+            arr),
         &objects);
     pqxx::result active = tx.exec("SELECT version FROM roar.models WHERE active");
     if (!active.empty()) {
@@ -385,6 +389,36 @@ absl::StatusOr<ChangedLoad> FeedConnection::LoadChanged(const std::vector<std::s
     for (auto& [name, o] : objects) out.objects.push_back(std::move(o));
   } catch (...) {
     return StatusFromCurrentException("loading changed objects");
+  }
+  return out;
+}
+
+absl::StatusOr<std::vector<LoadedObject>> FeedConnection::LoadCells(
+    const std::vector<ObjectCell>& cells) {
+  std::vector<LoadedObject> out;
+  if (cells.empty()) return out;
+  try {
+    std::vector<std::string> objects, actions, roles;
+    objects.reserve(cells.size());
+    actions.reserve(cells.size());
+    roles.reserve(cells.size());
+    for (const auto& c : cells) {
+      objects.push_back(c.object);
+      actions.push_back(c.action);
+      roles.push_back(c.role);
+    }
+    pqxx::read_transaction tx(*impl_->conn);
+    CurrentRowGrouper grouper([&](LoadedObject&& o) { out.push_back(std::move(o)); });
+    for (const auto& r : tx.exec_params(
+             LoadCurrentFrom("roar.current_evidence_of_cells($1::text[], $2::text[], $3::text[])"
+                             " ORDER BY object"),
+             TextArray(objects), TextArray(actions), TextArray(roles))) {
+      grouper.Add(r);
+    }
+    grouper.Finish();
+    tx.commit();
+  } catch (...) {
+    return StatusFromCurrentException("loading changed cells");
   }
   return out;
 }

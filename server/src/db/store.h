@@ -28,6 +28,12 @@ struct LoadedObject {
   std::vector<CellFact> facts;
 };
 
+// One cell of one object: (object, action, role).
+struct ObjectCell {
+  std::string object, action, role;
+  auto operator<=>(const ObjectCell&) const = default;
+};
+
 // Everything the read model holds, loaded at once.
 struct FullLoad {
   std::vector<LoadedObject> objects;  // every object, with its facts
@@ -83,6 +89,10 @@ class FeedConnection {
   // The named objects that exist, with their facts (unknown names are left
   // out), and the active model's predictions of the same objects.
   absl::StatusOr<ChangedLoad> LoadChanged(const std::vector<std::string>& names);
+  // The current facts of the given cells only (one LoadedObject per object
+  // with any; a cell without evidence is left out), read through each cell's
+  // index (roar.current_evidence_of_cells, migration 012).
+  absl::StatusOr<std::vector<LoadedObject>> LoadCells(const std::vector<ObjectCell>& cells);
   absl::StatusOr<PredicateRows> LoadPredicates();
   // Streams the active model: its version (0: none), then its predictions
   // one object at a time (in chunks, as LoadAll).

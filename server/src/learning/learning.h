@@ -61,7 +61,8 @@ class Learning {
   };
   JobCounts Jobs() const;
 
-  // New evidence was committed: `count` (transaction, object) notifications.
+  // New evidence was committed: `count` (transaction, cell) notifications (or
+  // (transaction, object) for a statement of more than 10,000 rows).
   // Called by the change feed; never blocks.
   void OnEvidence(size_t count);
 

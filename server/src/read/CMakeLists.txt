@@ -12,7 +12,9 @@ add_library(roar_server_read STATIC
   validation.cc
   write_fence.cc
 )
-target_include_directories(roar_server_read PRIVATE "${ROAR_SERVER_SRC}")
+target_include_directories(roar_server_read
+  PUBLIC "${ROAR_SERVER_INCLUDE}"
+  PRIVATE "${ROAR_SERVER_SRC}")
 target_link_libraries(roar_server_read
   PUBLIC roar::proto absl::status absl::flat_hash_map absl::inlined_vector absl::function_ref
   PRIVATE roar::options roar::common roar::learners absl::strings absl::str_format

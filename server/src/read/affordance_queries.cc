@@ -52,14 +52,22 @@ void FillInferred(const Snapshot& s, const CellView& v, Message* out) {
   out->set_lexical_sense(*v.sense);
 }
 
-CellView View(const Snapshot& s, const ObjectEntry& e, ColumnId column, bool include_inferred) {
+// The view of a known cell (unknown when the object has no fact there).
+CellView KnownView(const ObjectEntry& e, ColumnId column) {
   CellView v;
   if (const Fact* f = e.FindFact(column); f != nullptr) {
     v.provenance = v1::PROVENANCE_KNOWN;
     v.score = f->belief.score;
     v.confidence = f->belief.confidence;
     v.belief = &f->belief;
-  } else if (include_inferred && s.model_version != 0) {
+  }
+  return v;
+}
+
+CellView View(const Snapshot& s, const ObjectEntry& e, ColumnId column, bool include_inferred) {
+  CellView v = KnownView(e, column);
+  if (v.provenance == v1::PROVENANCE_KNOWN) return v;
+  if (include_inferred && s.model_version != 0) {
     if (const Inferred* p = e.FindInferred(column); p != nullptr) {
       v.provenance = v1::PROVENANCE_INFERRED;
       v.score = p->score;
@@ -83,15 +91,20 @@ void FillEvidence(const Belief& b, v1::EvidenceSummary* out) {
   ts->set_nanos(static_cast<int32_t>((b.last_observed_us % 1000000) * 1000));
 }
 
-void FillAffordance(const Snapshot& s, ColumnId column, const CellView& v, v1::Affordance* a) {
-  const auto& [action, role] = s.columns->columns[column];
+// Everything of an affordance but where an inferred one came from.
+void FillCell(const ColumnTable& columns, ColumnId column, const CellView& v, v1::Affordance* a) {
+  const auto& [action, role] = columns.columns[column];
   a->set_action(action);
   a->set_role(role);
-  a->set_predicate(s.columns->predicate[column]);
+  a->set_predicate(columns.predicate[column]);
   a->set_score(v.score);
   a->set_confidence(v.confidence);
   a->set_provenance(v.provenance);
   if (v.belief != nullptr) FillEvidence(*v.belief, a->mutable_evidence());
+}
+
+void FillAffordance(const Snapshot& s, ColumnId column, const CellView& v, v1::Affordance* a) {
+  FillCell(*s.columns, column, v, a);
   FillInferred(s, v, a);
 }
 
@@ -248,13 +261,13 @@ void SortMatches(google::protobuf::RepeatedPtrField<v1::ObjectMatch>* matches, u
 
 }  // namespace
 
-void KnownAffordances(const Snapshot& s, const ObjectEntry& e,
+void KnownAffordances(const ColumnTable& columns, const ObjectEntry& e,
                       google::protobuf::RepeatedPtrField<v1::Affordance>* out) {
   std::vector<ColumnId> cols;
   for (const Fact& f : e.facts) cols.push_back(f.column);
   std::sort(cols.begin(), cols.end(),
-            [&](ColumnId a, ColumnId b) { return s.columns->columns[a] < s.columns->columns[b]; });
-  for (ColumnId c : cols) FillAffordance(s, c, View(s, e, c, false), out->Add());
+            [&](ColumnId a, ColumnId b) { return columns.columns[a] < columns.columns[b]; });
+  for (ColumnId c : cols) FillCell(columns, c, KnownView(e, c), out->Add());
 }
 
 namespace {

@@ -55,8 +55,9 @@ absl::Status ScoreRelations(const Snapshot& snapshot, const v1::ScoreRelationsRe
                             const QueryLimits& limits, v1::ScoreRelationsResponse* response,
                             const LexicalInference* lexical = nullptr);
 
-// Fills `out` with an object's known affordances (for change notifications).
-void KnownAffordances(const Snapshot& snapshot, const ObjectEntry& entry,
+// Fills `out` with an object's known affordances (for change notifications),
+// from the entry and the column table of the snapshot that holds it.
+void KnownAffordances(const ColumnTable& columns, const ObjectEntry& entry,
                       google::protobuf::RepeatedPtrField<v1::Affordance>* out);
 
 }  // namespace roar::server

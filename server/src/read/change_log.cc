@@ -2,6 +2,7 @@
 #include "read/change_log.h"
 
 #include "absl/strings/str_cat.h"
+#include "roar/common/status.h"
 
 namespace roar::server {
 
@@ -13,14 +14,32 @@ void ChangeLog::SetBase(uint64_t revision) {
   if (changes_.empty()) latest_ = revision;
 }
 
+ChangePtr ChangeLog::Entry::Get() {
+  std::call_once(built_, [this] {
+    if (!body_) return;
+    auto built = std::make_shared<v1::AffordanceChange>(*change_);  // the header
+    body_(built.get());
+    change_ = std::move(built);
+    body_ = nullptr;  // and what it held
+  });
+  return change_;
+}
+
 void ChangeLog::Append(std::vector<ChangePtr> changes) {
+  std::vector<PendingChange> ready;
+  ready.reserve(changes.size());
+  for (auto& c : changes) ready.push_back(PendingChange{std::move(c), nullptr});
+  Append(std::move(ready));
+}
+
+void ChangeLog::Append(std::vector<PendingChange> changes) {
   if (changes.empty()) return;
   std::vector<std::function<void()>> wake;
   {
     std::lock_guard lock(mu_);
     for (auto& c : changes) {
-      latest_ = c->revision();
-      changes_.push_back(std::move(c));
+      latest_ = c.change->revision();
+      changes_.push_back(std::make_shared<Entry>(std::move(c.change), std::move(c.body)));
       if (changes_.size() > capacity_) changes_.pop_front();
     }
     for (const auto& [h, f] : subscribers_) wake.push_back(f);
@@ -29,7 +48,17 @@ void ChangeLog::Append(std::vector<ChangePtr> changes) {
 }
 
 absl::Status ChangeLog::Since(uint64_t after, size_t max, std::vector<ChangePtr>* out) const {
-  std::lock_guard lock(mu_);
+  std::vector<std::shared_ptr<Entry>> wanted;
+  {
+    std::lock_guard lock(mu_);
+    ROAR_RETURN_IF_ERROR(SinceLocked(after, max, &wanted));
+  }
+  for (const auto& e : wanted) out->push_back(e->Get());
+  return absl::OkStatus();
+}
+
+absl::Status ChangeLog::SinceLocked(uint64_t after, size_t max,
+                                    std::vector<std::shared_ptr<Entry>>* out) const {
   if (after > latest_) {
     return absl::OutOfRangeError(
         absl::StrCat("revision ", after, " is newer than this server's (", latest_, ")"));

@@ -76,11 +76,21 @@ struct PostingEdit {
 };
 }  // namespace
 
-const ObjectEntry* Snapshot::Find(const std::string& name) const {
+const std::shared_ptr<const ObjectEntry>* Snapshot::Slot(const std::string& name) const {
   const ObjectMap* m = Shard(ObjectShardOf(name));
   if (!m) return nullptr;
   auto it = m->find(name);
-  return it == m->end() ? nullptr : it->second.get();
+  return it == m->end() ? nullptr : &it->second;
+}
+
+const ObjectEntry* Snapshot::Find(const std::string& name) const {
+  const auto* slot = Slot(name);
+  return slot == nullptr ? nullptr : slot->get();
+}
+
+std::shared_ptr<const ObjectEntry> Snapshot::FindShared(const std::string& name) const {
+  const auto* slot = Slot(name);
+  return slot == nullptr ? nullptr : *slot;
 }
 
 void Snapshot::Prefetch(const std::string& name) const {
@@ -131,6 +141,32 @@ void SnapshotBuilder::SetFacts(const std::string& object, std::vector<CellFact> 
   e.facts.clear();
   e.facts.reserve(facts.size());
   for (auto& f : facts) e.facts.push_back(Fact{Intern(f.action, f.role), f.belief});
+  std::sort(e.facts.begin(), e.facts.end(),
+            [](const Fact& a, const Fact& b) { return a.column < b.column; });
+}
+
+void SnapshotBuilder::SetCells(const std::string& object,
+                               const std::vector<std::pair<std::string, std::string>>& cells,
+                               std::vector<CellFact> facts) {
+  ObjectEntry& e = Mutable(object);
+  // Named cells of columns nobody has yet hold no fact here either: only a
+  // fact makes a new column.
+  const ColumnTable& table = columns_ ? *columns_ : *base_->columns;
+  std::vector<ColumnId> named;
+  named.reserve(cells.size());
+  for (const auto& [action, role] : cells) {
+    if (const int64_t c = table.Find(action, role); c >= 0)
+      named.push_back(static_cast<ColumnId>(c));
+  }
+  std::sort(named.begin(), named.end());
+  std::erase_if(e.facts, [&](const Fact& f) {
+    return std::binary_search(named.begin(), named.end(), f.column);
+  });
+  std::set<std::pair<std::string, std::string>> wanted(cells.begin(), cells.end());
+  for (auto& f : facts) {
+    if (wanted.count({f.action, f.role}))
+      e.facts.push_back(Fact{Intern(f.action, f.role), f.belief});
+  }
   std::sort(e.facts.begin(), e.facts.end(),
             [](const Fact& a, const Fact& b) { return a.column < b.column; });
 }

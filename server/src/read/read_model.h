@@ -152,6 +152,8 @@ struct Snapshot {
 
   // The entry of an object, or nullptr.
   const ObjectEntry* Find(const std::string& name) const;
+  // The same, shared: it outlives the snapshot.
+  std::shared_ptr<const ObjectEntry> FindShared(const std::string& name) const;
   const ObjectEntry* ById(uint32_t id) const {
     size_t chunk = id / kIdChunk;
     return chunk < by_id.size() && by_id[chunk] ? (*by_id[chunk])[id % kIdChunk] : nullptr;
@@ -183,6 +185,10 @@ struct Snapshot {
       }
     }
   }
+
+ private:
+  // Where the map holds an object's entry, or nullptr.
+  const std::shared_ptr<const ObjectEntry>* Slot(const std::string& name) const;
 };
 
 // A cell's belief as loaded from the database.
@@ -227,6 +233,12 @@ class SnapshotBuilder {
   void AddObject(const std::string& name);
   // Replaces every known fact of an object (creating it if new).
   void SetFacts(const std::string& object, std::vector<CellFact> facts);
+  // Replaces the facts of some cells of an object (creating it if new): each
+  // (action, role) in `cells` gets its fact in `facts`, or none if `facts`
+  // has none for it; the object's other facts stay.
+  void SetCells(const std::string& object,
+                const std::vector<std::pair<std::string, std::string>>& cells,
+                std::vector<CellFact> facts);
   // Replaces the active model's predictions of one object (creating it if
   // new); ignored when SetModel is called too.
   void SetPredictions(const std::string& object, std::vector<CellPrediction> predictions);

@@ -5,6 +5,21 @@
 
 namespace roar::server {
 
+// Seconds: 1 ms to 10 s, finest around the 50 ms a write should be served in.
+WriteFence::WriteFence(std::string instance) : instance_(std::move(instance)) {
+  served_.bounds = {0.001, 0.002, 0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.04, 0.05,
+                    0.075, 0.1,   0.15,  0.2,  0.3,   0.5,  1,     2,    5,    10};
+  served_.counts.assign(served_.bounds.size() + 1, 0);
+}
+
+void WriteFence::Record(double seconds) {
+  size_t i = 0;
+  while (i < served_.bounds.size() && seconds > served_.bounds[i]) ++i;
+  ++served_.counts[i];
+  ++served_.count;
+  served_.sum += seconds;
+}
+
 uint64_t WriteFence::Issue() {
   std::lock_guard lock(mu_);
   uint64_t t = next_++;
@@ -18,7 +33,11 @@ std::string WriteFence::Payload(uint64_t token) const {
 
 void WriteFence::Committed(uint64_t token) {
   std::lock_guard lock(mu_);
-  if (auto it = pending_.find(token); it != pending_.end()) it->second.committed = true;
+  if (auto it = pending_.find(token); it != pending_.end()) {
+    it->second.committed = true;
+    it->second.committed_at = std::chrono::steady_clock::now();
+    if (it->second.covered) Record(0);  // the feed was first
+  }
 }
 
 bool WriteFence::Wait(uint64_t token, std::chrono::steady_clock::time_point until) {
@@ -29,7 +48,24 @@ bool WriteFence::Wait(uint64_t token, std::chrono::steady_clock::time_point unti
   };
   bool ok = cv_.wait_until(lock, until, covered);
   if (!ok) ++timeouts_;
-  pending_.erase(token);
+  auto it = pending_.find(token);
+  if (!ok && it != pending_.end() && it->second.committed) {
+    // Answered unserved: kept until a swap covers it, so that the histogram
+    // counts when it was served (a reload covers every committed write).
+    it->second.abandoned = true;
+    // Bounded, should no swap come (no read model): the oldest go uncounted.
+    if (++abandoned_ > kMaxAbandoned) {
+      for (auto old = pending_.begin(); old != pending_.end(); ++old) {
+        if (old->second.abandoned) {
+          pending_.erase(old);
+          --abandoned_;
+          break;
+        }
+      }
+    }
+  } else if (it != pending_.end()) {
+    pending_.erase(it);
+  }
   return ok;
 }
 
@@ -54,8 +90,18 @@ void WriteFence::Covered(const std::vector<uint64_t>& tokens) {
   if (tokens.empty()) return;
   {
     std::lock_guard lock(mu_);
+    const auto now = std::chrono::steady_clock::now();
     for (uint64_t t : tokens) {
-      if (auto it = pending_.find(t); it != pending_.end()) it->second.covered = true;
+      auto it = pending_.find(t);
+      if (it == pending_.end() || it->second.covered) continue;
+      it->second.covered = true;
+      if (it->second.committed) {
+        Record(std::chrono::duration<double>(now - it->second.committed_at).count());
+      }
+      if (it->second.abandoned) {  // nobody waits for it
+        pending_.erase(it);
+        --abandoned_;
+      }
     }
   }
   cv_.notify_all();
@@ -73,6 +119,11 @@ std::vector<uint64_t> WriteFence::CommittedSoFar() const {
 uint64_t WriteFence::timeouts() const {
   std::lock_guard lock(mu_);
   return timeouts_;
+}
+
+LatencyHistogram WriteFence::served_latency() const {
+  std::lock_guard lock(mu_);
+  return served_;
 }
 
 }  // namespace roar::server

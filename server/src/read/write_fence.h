@@ -17,12 +17,14 @@
 #include <string_view>
 #include <vector>
 
+#include "roar/server/latency_histogram.h"
+
 namespace roar::server {
 
 class WriteFence {
  public:
   // `instance` tells this server's marks from other servers' on the channel.
-  explicit WriteFence(std::string instance) : instance_(std::move(instance)) {}
+  explicit WriteFence(std::string instance);
 
   // A new token for a write about to start, and its payload
   // ("mark:<instance>:<token>"), to NOTIFY inside the write's transaction.
@@ -31,7 +33,8 @@ class WriteFence {
   // The write committed (the feed may cover it before or after this call).
   void Committed(uint64_t token);
   // Waits until the read model covers `token` or `until` passes; true if it
-  // is covered. Forgets the token either way.
+  // is covered. Forgets the token, or, for a committed write not yet
+  // covered, keeps it until a swap covers it (CommittedSoFar lists it).
   bool Wait(uint64_t token, std::chrono::steady_clock::time_point until);
   // The write failed: forgets the token.
   void Forget(uint64_t token);
@@ -47,18 +50,28 @@ class WriteFence {
 
   // Writes whose wait ended before the snapshot covered them.
   uint64_t timeouts() const;
+  // Commit -> served of this server's writes: from Committed() to the swap
+  // that covered the write (0 when the feed covered it first), also for a
+  // write whose wait ended first (counted once it is served).
+  LatencyHistogram served_latency() const;
 
  private:
   struct State {
     bool committed = false;
     bool covered = false;
+    bool abandoned = false;  // its wait ended first: erased once covered
+    std::chrono::steady_clock::time_point committed_at;
   };
+  void Record(double seconds);  // under mu_
   const std::string instance_;
   mutable std::mutex mu_;
   std::condition_variable cv_;
   uint64_t next_ = 1;
   std::map<uint64_t, State> pending_;
   uint64_t timeouts_ = 0;
+  static constexpr size_t kMaxAbandoned = 100000;
+  size_t abandoned_ = 0;  // committed writes answered unserved, not yet covered
+  LatencyHistogram served_;
 };
 
 }  // namespace roar::server

@@ -14,6 +14,7 @@
 
 #include <array>
 #include <chrono>
+#include <limits>
 #include <mutex>
 
 #include "absl/container/flat_hash_map.h"
@@ -73,6 +74,25 @@ prometheus::MetricFamily CounterOf(const std::string& name, const std::string& h
   return f;
 }
 
+prometheus::MetricFamily HistogramOf(const std::string& name, const std::string& help,
+                                     const LatencyHistogram& h) {
+  prometheus::MetricFamily f;
+  f.name = name;
+  f.help = help;
+  f.type = prometheus::MetricType::Histogram;
+  prometheus::ClientMetric m;
+  m.histogram.sample_count = h.count;
+  m.histogram.sample_sum = h.sum;
+  uint64_t cumulative = 0;
+  for (size_t i = 0; i < h.bounds.size(); ++i) {
+    cumulative += h.counts[i];
+    m.histogram.bucket.push_back({cumulative, h.bounds[i]});
+  }
+  m.histogram.bucket.push_back({h.count, std::numeric_limits<double>::infinity()});
+  f.metric.push_back(std::move(m));
+  return f;
+}
+
 std::vector<std::pair<prometheus::ClientMetric::Label, double>> One(double value) {
   return {{prometheus::ClientMetric::Label{}, value}};
 }
@@ -111,6 +131,11 @@ class StateCollector : public prometheus::Collectable {
                             "this server served the write (committed; served once the read model "
                             "catches up).",
                             static_cast<double>(s.observe_unserved)));
+    out.push_back(HistogramOf("roar_observe_served_seconds",
+                              "Time from an Observe's commit to this server serving it (the "
+                              "read-your-writes wait); a write answered at the bound counts the "
+                              "time it waited.",
+                              s.observe_served));
     out.push_back(Gauge("roar_active_model_version",
                         "Version of the model whose predictions are served (0: none).",
                         One(static_cast<double>(s.active_model_version))));

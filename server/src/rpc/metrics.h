@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "roar/server/latency_histogram.h"
 
 namespace roar::server {
 
@@ -27,6 +28,8 @@ struct ServerState {
   // Observe attempts made again while the database could not be reached.
   uint64_t observe_retries = 0;
   uint64_t observe_unserved = 0;
+  // Commit -> served of this server's writes (write_fence.h).
+  LatencyHistogram observe_served;
   // Training jobs by state ("running", "queued", ...), when known.
   std::vector<std::pair<std::string, double>> jobs;
   struct Peer {

@@ -144,7 +144,10 @@ constexpr const char* kReadServices[] = {"roar.v1.AffordanceService"};
 // for the call alone.
 class UnknownMethods final : public grpc::CallbackGenericService {
  public:
+  // `delegate` (may be null) answers them instead (ServerOptions::generic_service).
+  explicit UnknownMethods(grpc::CallbackGenericService* delegate) : delegate_(delegate) {}
   grpc::ServerGenericBidiReactor* CreateReactor(grpc::GenericCallbackServerContext* ctx) override {
+    if (delegate_ != nullptr) return delegate_->CreateReactor(ctx);
     class Refusal final : public grpc::ServerGenericBidiReactor {
      public:
       explicit Refusal(const std::string& method) {
@@ -158,6 +161,9 @@ class UnknownMethods final : public grpc::CallbackGenericService {
     };
     return new Refusal(ctx->method());
   }
+
+ private:
+  grpc::CallbackGenericService* delegate_;
 };
 
 // Per-connection bounds (README, "Limits").
@@ -374,6 +380,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
       }
       state.observe_retries = self->store->write_retries();
       state.observe_unserved = self->fence->timeouts();
+      state.observe_served = self->fence->served_latency();
       const Learning::JobCounts jobs = self->learning->Jobs();
       state.jobs = {{"queued", static_cast<double>(jobs.queued)},
                     {"running", static_cast<double>(jobs.running)}};
@@ -418,7 +425,7 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
   builder.RegisterService(impl->learner_service.get());
   builder.RegisterService(impl->tokens.get());
   builder.RegisterService(impl->health.get());
-  impl->unknown_methods = std::make_unique<UnknownMethods>();
+  impl->unknown_methods = std::make_unique<UnknownMethods>(opt.generic_service);
   builder.RegisterCallbackGenericService(impl->unknown_methods.get());
   if (impl->metrics) {
     std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> creators;
@@ -431,7 +438,6 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(ServerOptions options) {
     creators.push_back(std::move(factory));
     builder.experimental().SetInterceptorCreators(std::move(creators));
   }
-  if (opt.configure_builder) opt.configure_builder(builder);
   impl->grpc_server = builder.BuildAndStart();
   if (impl->grpc_server == nullptr || impl->port == 0) {
     return absl::UnavailableError(
@@ -512,5 +518,6 @@ const ServerOptions& Server::options() const { return impl_->options; }
 uint64_t Server::revision() const { return impl_->holder.Get()->revision; }
 int Server::metrics_port() const { return impl_->metrics ? impl_->metrics->port() : 0; }
 bool Server::read_model_connected() const { return impl_->feed && impl_->feed->connected(); }
+LatencyHistogram Server::write_served_latency() const { return impl_->fence->served_latency(); }
 
 }  // namespace roar::server

@@ -13,7 +13,7 @@
 #include "absl/status/statusor.h"
 
 namespace grpc {
-class ServerBuilder;
+class CallbackGenericService;
 }
 
 namespace roar::server {
@@ -194,9 +194,11 @@ struct ServerOptions {
   // The read model rebuilds its whole snapshot on every change instead of
   // copying only what the change touches (a benchmark's baseline; slow).
   bool read_model_full_rebuild = false;
-  // Called with the gRPC builder before the server starts (e.g. to add a
-  // service of a benchmark next to ROAR's).
-  std::function<void(grpc::ServerBuilder&)> configure_builder;
+  // Answers calls of methods ROAR does not serve, instead of UNIMPLEMENTED
+  // (a benchmark's baseline handler next to ROAR's services; gRPC takes one
+  // generic service per server, which the server itself holds). Must outlive
+  // the server.
+  grpc::CallbackGenericService* generic_service = nullptr;
 };
 
 // The PEM files of a server's TLS settings, read and checked.

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "roar/server/latency_histogram.h"
 #include "roar/server/options.h"
 
 namespace roar::server {
@@ -50,6 +51,9 @@ class Server {
   bool read_model_connected() const;
   // The metrics endpoint's port (0 without one).
   int metrics_port() const;
+  // Commit -> served of the Observe calls it answered so far (the metric
+  // roar_observe_served_seconds).
+  LatencyHistogram write_served_latency() const;
 
  private:
   struct Impl;
