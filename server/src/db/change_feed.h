@@ -25,7 +25,8 @@ struct ChangeFeedOptions {
   // Longest wait between reconnection attempts.
   std::chrono::milliseconds max_backoff{500};
   // Called on the feed's strand with the number of new-evidence
-  // notifications (one per committed transaction and object) as they arrive
+  // notifications (one per committed transaction and cell, or object for a
+  // statement of over 10,000 rows) as they arrive
   // (e.g. to schedule retraining); may be empty.
   std::function<void(size_t)> on_evidence;
   // Read-your-writes marks of this server's writes (may be null).
