@@ -78,24 +78,25 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     marks.clear();
   }
 
-  std::shared_ptr<v1::AffordanceChange> MakeChange(v1::ChangeKind kind, const std::string& object,
-                                                   int64_t model_version) {
+  // The next change, without a body (FactsChange adds one).
+  PendingChange MakeChange(v1::ChangeKind kind, const std::string& object, int64_t model_version) {
     auto c = std::make_shared<v1::AffordanceChange>();
     c->set_revision(++revision);
     c->set_server_instance(log->instance());
     c->set_kind(kind);
     c->set_object(object);
     c->set_model_version(model_version);
-    return c;
+    return {std::move(c), nullptr};
   }
 
   // An object's facts changed: the change names it, and its affordances are
   // filled in from its entry in `snap` when a watcher first reads it.
   PendingChange FactsChange(const Snapshot& snap, const std::string& name) {
-    auto body = [entry = snap.FindShared(name), columns = snap.columns](v1::AffordanceChange* c) {
+    PendingChange change = MakeChange(v1::CHANGE_KIND_FACTS, name, 0);
+    change.body = [entry = snap.FindShared(name), columns = snap.columns](v1::AffordanceChange* c) {
       KnownAffordances(*columns, *entry, c->mutable_affordances());
     };
-    return {MakeChange(v1::CHANGE_KIND_FACTS, name, 0), std::move(body)};
+    return change;
   }
 
   static bool SameFacts(const ObjectEntry* before, const ObjectEntry* now) {
@@ -254,11 +255,9 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
         }
       }
       std::sort(gone.begin(), gone.end());
-      for (const auto& name : gone)
-        changes.push_back({MakeChange(v1::CHANGE_KIND_REMOVED, name, 0), nullptr});
-      if (model_changed)
-        changes.push_back({MakeChange(v1::CHANGE_KIND_MODEL, "", model_version), nullptr});
-      changes.push_back({MakeChange(v1::CHANGE_KIND_PREDICATES, "", 0), nullptr});
+      for (const auto& name : gone) changes.push_back(MakeChange(v1::CHANGE_KIND_REMOVED, name, 0));
+      if (model_changed) changes.push_back(MakeChange(v1::CHANGE_KIND_MODEL, "", model_version));
+      changes.push_back(MakeChange(v1::CHANGE_KIND_PREDICATES, "", 0));
     } else {
       ++revision;
     }
@@ -402,10 +401,8 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
       }
     }
     for (const auto& object : cell_objects) {
-      const auto& of_object = cells[object];
-      std::vector<std::pair<std::string, std::string>> changed(of_object.begin(), of_object.end());
       auto it = loaded_cells.find(object);
-      b.SetCells(object, changed,
+      b.SetCells(object, cells.at(object),
                  it == loaded_cells.end() ? std::vector<CellFact>{} : std::move(it->second.facts));
     }
     std::set<std::string> existing;
@@ -425,9 +422,8 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
     }
     auto snap = b.Build(0);
     std::vector<PendingChange> changes;
-    if (predicates) changes.push_back({MakeChange(v1::CHANGE_KIND_PREDICATES, "", 0), nullptr});
-    if (model_changed)
-      changes.push_back({MakeChange(v1::CHANGE_KIND_MODEL, "", model_version), nullptr});
+    if (predicates) changes.push_back(MakeChange(v1::CHANGE_KIND_PREDICATES, "", 0));
+    if (model_changed) changes.push_back(MakeChange(v1::CHANGE_KIND_MODEL, "", model_version));
     // In name order, the objects read whole and those of which some cells
     // were (both lists are sorted, and disjoint).
     std::vector<std::string> announced;
@@ -441,13 +437,12 @@ struct ChangeFeed::Impl : std::enable_shared_from_this<ChangeFeed::Impl> {
         changes.push_back(FactsChange(*snap, name));
       } else if (!model_changed) {
         // The active model's predictions of this object changed.
-        changes.push_back({MakeChange(v1::CHANGE_KIND_MODEL, name, model_version), nullptr});
+        changes.push_back(MakeChange(v1::CHANGE_KIND_MODEL, name, model_version));
       }
     }
     for (const auto& name : removed)
-      changes.push_back({MakeChange(v1::CHANGE_KIND_REMOVED, name, 0), nullptr});
-    for (const auto& f : features)
-      changes.push_back({MakeChange(v1::CHANGE_KIND_FEATURES, f, 0), nullptr});
+      changes.push_back(MakeChange(v1::CHANGE_KIND_REMOVED, name, 0));
+    for (const auto& f : features) changes.push_back(MakeChange(v1::CHANGE_KIND_FEATURES, f, 0));
     snap->revision = revision;
     holder->Set(snap);
     log->Append(std::move(changes));

@@ -218,6 +218,15 @@ void ForEachRowInChunks(pqxx::transaction_base& tx, const std::string& query, Ro
   tx.exec("CLOSE roar_load");
 }
 
+// Every predicate definition, as (action, role, name).
+PredicateRows ReadPredicates(pqxx::transaction_base& tx) {
+  PredicateRows rows;
+  for (const auto& r : tx.exec("SELECT action, role, name FROM roar.predicates")) {
+    rows.emplace_back(r[0].as<std::string>(), r[1].as<std::string>(), r[2].as<std::string>());
+  }
+  return rows;
+}
+
 // Streams the active model of `tx`'s snapshot: its version (0: none), then
 // its predictions one object at a time.
 void StreamModel(pqxx::transaction_base& tx, const std::function<void(int64_t)>& model,
@@ -316,12 +325,7 @@ absl::Status FeedConnection::LoadAll(const LoadSink& sink) {
   try {
     // One snapshot of the database for the whole load.
     pqxx::transaction<pqxx::repeatable_read, pqxx::read_only> tx(*impl_->conn);
-    PredicateRows predicates;
-    for (const auto& r : tx.exec("SELECT action, role, name FROM roar.predicates")) {
-      predicates.emplace_back(r[0].as<std::string>(), r[1].as<std::string>(),
-                              r[2].as<std::string>());
-    }
-    sink.predicates(std::move(predicates));
+    sink.predicates(ReadPredicates(tx));
     ForEachRowInChunks(tx, "SELECT name FROM roar.objects",
                        [&](const pqxx::row& r) { sink.object(r[0].as<std::string>()); });
     CurrentRowGrouper grouper(sink.facts);
@@ -427,9 +431,7 @@ absl::StatusOr<PredicateRows> FeedConnection::LoadPredicates() {
   PredicateRows rows;
   try {
     pqxx::read_transaction tx(*impl_->conn);
-    for (const auto& r : tx.exec("SELECT action, role, name FROM roar.predicates")) {
-      rows.emplace_back(r[0].as<std::string>(), r[1].as<std::string>(), r[2].as<std::string>());
-    }
+    rows = ReadPredicates(tx);
     tx.commit();
   } catch (...) {
     return StatusFromCurrentException("loading predicates");

@@ -31,7 +31,6 @@ struct LoadedObject {
 // One cell of one object: (object, action, role).
 struct ObjectCell {
   std::string object, action, role;
-  auto operator<=>(const ObjectCell&) const = default;
 };
 
 // Everything the read model holds, loaded at once.

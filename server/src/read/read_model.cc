@@ -146,7 +146,7 @@ void SnapshotBuilder::SetFacts(const std::string& object, std::vector<CellFact> 
 }
 
 void SnapshotBuilder::SetCells(const std::string& object,
-                               const std::vector<std::pair<std::string, std::string>>& cells,
+                               const std::set<std::pair<std::string, std::string>>& cells,
                                std::vector<CellFact> facts) {
   ObjectEntry& e = Mutable(object);
   // Named cells of columns nobody has yet hold no fact here either: only a
@@ -162,9 +162,8 @@ void SnapshotBuilder::SetCells(const std::string& object,
   std::erase_if(e.facts, [&](const Fact& f) {
     return std::binary_search(named.begin(), named.end(), f.column);
   });
-  std::set<std::pair<std::string, std::string>> wanted(cells.begin(), cells.end());
   for (auto& f : facts) {
-    if (wanted.count({f.action, f.role}))
+    if (cells.count({f.action, f.role}))
       e.facts.push_back(Fact{Intern(f.action, f.role), f.belief});
   }
   std::sort(e.facts.begin(), e.facts.end(),

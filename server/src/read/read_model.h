@@ -237,7 +237,7 @@ class SnapshotBuilder {
   // (action, role) in `cells` gets its fact in `facts`, or none if `facts`
   // has none for it; the object's other facts stay.
   void SetCells(const std::string& object,
-                const std::vector<std::pair<std::string, std::string>>& cells,
+                const std::set<std::pair<std::string, std::string>>& cells,
                 std::vector<CellFact> facts);
   // Replaces the active model's predictions of one object (creating it if
   // new); ignored when SetModel is called too.

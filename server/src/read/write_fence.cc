@@ -12,14 +12,6 @@ WriteFence::WriteFence(std::string instance) : instance_(std::move(instance)) {
   served_.counts.assign(served_.bounds.size() + 1, 0);
 }
 
-void WriteFence::Record(double seconds) {
-  size_t i = 0;
-  while (i < served_.bounds.size() && seconds > served_.bounds[i]) ++i;
-  ++served_.counts[i];
-  ++served_.count;
-  served_.sum += seconds;
-}
-
 uint64_t WriteFence::Issue() {
   std::lock_guard lock(mu_);
   uint64_t t = next_++;
@@ -36,7 +28,7 @@ void WriteFence::Committed(uint64_t token) {
   if (auto it = pending_.find(token); it != pending_.end()) {
     it->second.committed = true;
     it->second.committed_at = std::chrono::steady_clock::now();
-    if (it->second.covered) Record(0);  // the feed was first
+    if (it->second.covered) served_.Add(0);  // the feed was first
   }
 }
 
@@ -96,7 +88,7 @@ void WriteFence::Covered(const std::vector<uint64_t>& tokens) {
       if (it == pending_.end() || it->second.covered) continue;
       it->second.covered = true;
       if (it->second.committed) {
-        Record(std::chrono::duration<double>(now - it->second.committed_at).count());
+        served_.Add(std::chrono::duration<double>(now - it->second.committed_at).count());
       }
       if (it->second.abandoned) {  // nobody waits for it
         pending_.erase(it);

@@ -62,7 +62,6 @@ class WriteFence {
     bool abandoned = false;  // its wait ended first: erased once covered
     std::chrono::steady_clock::time_point committed_at;
   };
-  void Record(double seconds);  // under mu_
   const std::string instance_;
   mutable std::mutex mu_;
   std::condition_variable cv_;

@@ -2,6 +2,7 @@
 // the server's commit -> served times of its writes (read-your-writes).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -14,6 +15,15 @@ struct LatencyHistogram {
   std::vector<uint64_t> counts;
   uint64_t count = 0;
   double sum = 0;  // seconds
+
+  // Counts one sample (counts must have bounds.size() + 1 entries).
+  void Add(double seconds) {
+    size_t i = 0;
+    while (i < bounds.size() && seconds > bounds[i]) ++i;
+    ++counts[i];
+    ++count;
+    sum += seconds;
+  }
 
   // Seconds below which a share q (0..1) of the samples lie, interpolated
   // linearly within its bucket as Prometheus' histogram_quantile does (the
