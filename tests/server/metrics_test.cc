@@ -61,6 +61,9 @@ TEST(ServerMetrics, CountsRpcsByMethodAndCodeAndReportsState) {
   o->set_source(v1::SOURCE_MANUAL);
   ROAR_ASSERT_OK(client.Observe(req));
   ASSERT_TRUE(roar::testing::WaitFor([&] { return client.GetAffordances("knife").ok(); }));
+  // Counted when the feed covers the write (at once, unless a loaded machine
+  // let the Observe answer at its bound first).
+  ASSERT_TRUE(roar::testing::WaitFor([&] { return server->write_served_latency().count == 1; }));
   const std::string get = "method=\"/roar.v1.AffordanceService/GetAffordances\"";
   const std::string observe = "method=\"/roar.v1.KnowledgeService/Observe\"";
   int status = 0;
