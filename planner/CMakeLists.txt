@@ -15,12 +15,14 @@ add_library(roar_planner STATIC
   src/lmcut_heuristic.cc
   src/normalize.cc
   src/parser.cc
+  src/plan_improvement.cc
   src/plan.cc
   src/planner.cc
   src/problem_edit.cc
   src/registry.cc
   src/relaxation.cc
   src/search_common.cc
+  src/symmetry.cc
   src/validator.cc
 )
 target_include_directories(roar_planner

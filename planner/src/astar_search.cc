@@ -16,7 +16,8 @@ constexpr int32_t kDeadState = INT32_MIN;
 
 class AstarSearch final : public SearchEngine {
  public:
-  explicit AstarSearch(std::string heuristic) : heuristic_(std::move(heuristic)) {}
+  AstarSearch(std::string heuristic, bool symmetry)
+      : heuristic_(std::move(heuristic)), symmetry_(symmetry) {}
 
   absl::StatusOr<SearchResult> Search(const Task& task, const TerminationCondition& stop) override {
     TerminationCondition clock;
@@ -27,6 +28,7 @@ class AstarSearch final : public SearchEngine {
           absl::StrCat("A* needs an admissible heuristic; '", heuristic_, "' is not"));
     }
     SuccessorGenerator successors(task);
+    const StateSymmetries symmetries = FindSymmetries(task, symmetry_, &result.stats);
     StateRegistry registry(task.num_facts(), /*store_g=*/true);
     const size_t words = std::max<size_t>(registry.num_words(), 1);
     std::vector<uint64_t> state = InitialState(task, words), child(words);
@@ -36,6 +38,7 @@ class AstarSearch final : public SearchEngine {
       result.stats.seconds = clock.ElapsedSeconds();
       return result;
     };
+    symmetries.Canonicalize(state.data());
     uint32_t init = registry.Insert(state.data()).first;
     int64_t h0 = h->Evaluate(state.data(), nullptr);
     result.stats.evaluated = 1;
@@ -69,17 +72,24 @@ class AstarSearch final : public SearchEngine {
       if (e.g > registry.g(e.id)) continue;  // a cheaper path was found since
       registry.Unpack(e.id, state.data());
       if (IsGoal(task, state.data())) {
-        result.plan = ExtractPlan(task, registry, successors, e.id, &result.cost);
+        result.plan = ExtractPlan(task, registry, successors, e.id, &result.cost, &symmetries);
         result.stats.proved_optimal = true;
         return finish(SearchStatus::kSolved);
       }
       ++result.stats.expanded;
       successors.Applicable(state.data(), &applicable);
+      if (!symmetries.empty()) {
+        // One of the operators whose successors are symmetric.
+        symmetries.Prepare(state.data());
+        std::erase_if(applicable,
+                      [&](int op) { return symmetries.IsRedundant(task.operators[op]); });
+      }
       result.stats.generated += static_cast<int64_t>(applicable.size());
       for (int op : applicable) {
         int64_t g2 = e.g + task.operators[op].cost;
         if (g2 >= INT32_MAX) return absl::OutOfRangeError("plan cost exceeds 2^31");
         ApplyOperator(task, op, state.data(), words, child.data());
+        symmetries.Canonicalize(child.data());
         auto [sid, inserted] = registry.Insert(child.data());
         if (!inserted) {
           int32_t old = registry.g(sid);
@@ -109,10 +119,12 @@ class AstarSearch final : public SearchEngine {
 
  private:
   std::string heuristic_;
+  bool symmetry_;
 };
 
 absl::StatusOr<std::unique_ptr<SearchEngine>> MakeAstar(const SearchOptions& options) {
-  return std::make_unique<AstarSearch>(options.heuristic.empty() ? "lmcut" : options.heuristic);
+  return std::make_unique<AstarSearch>(options.heuristic.empty() ? "lmcut" : options.heuristic,
+                                       options.symmetry);
 }
 
 const SearchRegistrar kAstar("astar", "A* for optimal plans (default heuristic: lmcut)",

@@ -20,16 +20,19 @@ constexpr double kEpsilon = 0.2;
 
 class GreedySearch final : public SearchEngine {
  public:
-  GreedySearch(std::string heuristic, bool lazy) : heuristic_(std::move(heuristic)), lazy_(lazy) {}
+  GreedySearch(std::string heuristic, bool lazy, bool symmetry)
+      : heuristic_(std::move(heuristic)), lazy_(lazy), symmetry_(symmetry) {}
 
   absl::StatusOr<SearchResult> Search(const Task& task, const TerminationCondition& stop) override {
     TerminationCondition clock;
     SearchResult result;
     ROAR_ASSIGN_OR_RETURN(std::unique_ptr<Heuristic> h, MakeHeuristic(heuristic_, task));
     SuccessorGenerator successors(task);
+    const StateSymmetries symmetries = FindSymmetries(task, symmetry_, &result.stats);
     StateRegistry registry(task.num_facts(), /*store_g=*/false);
     const size_t words = std::max<size_t>(registry.num_words(), 1);
     std::vector<uint64_t> state = InitialState(task, words), child(words);
+    symmetries.Canonicalize(state.data());
     uint32_t id = registry.Insert(state.data()).first;
     auto finish = [&](SearchStatus status) {
       result.status = status;
@@ -115,6 +118,14 @@ class GreedySearch final : public SearchEngine {
       ++stamp;
       for (int op : preferred) is_preferred[op] = stamp;
       successors.Applicable(state.data(), &applicable);
+      if (!symmetries.empty()) {
+        // One of the operators whose successors are symmetric (preferred
+        // ones are all kept: the heuristic named them).
+        symmetries.Prepare(state.data());
+        std::erase_if(applicable, [&](int op) {
+          return is_preferred[op] != stamp && symmetries.IsRedundant(task.operators[op]);
+        });
+      }
       result.stats.generated += static_cast<int64_t>(applicable.size());
       if (lazy_) {
         for (int op : applicable) {
@@ -125,6 +136,7 @@ class GreedySearch final : public SearchEngine {
       }
       for (int op : applicable) {
         ApplyOperator(task, op, state.data(), words, succ.data());
+        symmetries.Canonicalize(succ.data());
         auto [cid, fresh] = registry.Insert(succ.data());
         if (!fresh) continue;
         registry.set_parent(cid, parent);
@@ -164,6 +176,7 @@ class GreedySearch final : public SearchEngine {
       if (e.op >= 0) {
         registry.Unpack(e.parent, child.data());
         ApplyOperator(task, e.op, child.data(), words, state.data());
+        symmetries.Canonicalize(state.data());
         auto [id2, inserted] = registry.Insert(state.data());
         if (!inserted) continue;
         registry.set_parent(id2, e.parent);
@@ -176,7 +189,7 @@ class GreedySearch final : public SearchEngine {
         registry.Unpack(sid, state.data());
       }
       if (IsGoal(task, state.data())) {
-        result.plan = ExtractPlan(task, registry, successors, sid, &result.cost);
+        result.plan = ExtractPlan(task, registry, successors, sid, &result.cost, &symmetries);
         return finish(SearchStatus::kSolved);
       }
       value = h->Evaluate(state.data(), &preferred);
@@ -193,17 +206,18 @@ class GreedySearch final : public SearchEngine {
  private:
   std::string heuristic_;
   bool lazy_;
+  bool symmetry_;
   std::vector<bool> closed_;  // eager only: states already expanded
 };
 
 absl::StatusOr<std::unique_ptr<SearchEngine>> MakeGbfs(const SearchOptions& options) {
   return std::make_unique<GreedySearch>(options.heuristic.empty() ? "ff" : options.heuristic,
-                                        /*lazy=*/true);
+                                        /*lazy=*/true, options.symmetry);
 }
 
 absl::StatusOr<std::unique_ptr<SearchEngine>> MakeEagerGbfs(const SearchOptions& options) {
   return std::make_unique<GreedySearch>(options.heuristic.empty() ? "ff" : options.heuristic,
-                                        /*lazy=*/false);
+                                        /*lazy=*/false, options.symmetry);
 }
 
 const SearchRegistrar kGbfs(

@@ -2,7 +2,9 @@
 // greedy best-first search with the FF and landmark-count heuristics, each
 // with a second open list for its preferred operators (four lists taken in
 // turn, the preferred ones boosted by 1000 turns whenever a heuristic value
-// improves), then an anytime phase: restarting lazy weighted A* (w = 5, 3,
+// improves), then an anytime phase: every plan found is made cheaper
+// around itself first (action elimination and plan neighbourhood graph
+// search, plan_improvement.h), then restarting lazy weighted A* (w = 5, 3,
 // 2, 1, 1, ...) with the real action costs, pruning every path at least as
 // expensive as the best plan so far, until the improvement budget, the
 // termination condition, or an iteration that exhausts its states (which
@@ -14,6 +16,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "landmarks.h"
+#include "plan_improvement.h"
 #include "relaxation.h"
 #include "roar/common/status.h"
 #include "search_common.h"
@@ -23,6 +26,9 @@ namespace {
 
 constexpr int32_t kDeadState = INT32_MIN;
 constexpr int64_t kBoost = 1000;
+// The largest plan neighbourhood of the anytime phase: a few tens of MB, a
+// second or two to build.
+constexpr int64_t kNeighbourhoodStates = 500'000;
 
 // Open list of lazily evaluated successors (parent state and operator),
 // first in first out among equal keys. 8 bytes per entry.
@@ -80,12 +86,14 @@ struct Iteration {
 
 class LamaSearch final : public SearchEngine {
  public:
-  explicit LamaSearch(double anytime_seconds) : anytime_seconds_(anytime_seconds) {}
+  LamaSearch(double anytime_seconds, bool symmetry)
+      : anytime_seconds_(anytime_seconds), symmetry_(symmetry) {}
 
   absl::StatusOr<SearchResult> Search(const Task& task, const TerminationCondition& stop) override {
     TerminationCondition clock;
     SearchResult result;
     SuccessorGenerator successors(task);
+    symmetries_ = FindSymmetries(task, symmetry_, &result.stats);
     // The first iteration counts actions (guidance, not cost); the anytime
     // phase needs the real costs when the task has them.
     std::unique_ptr<Heuristic> ff = MakeRelaxationHeuristic(task, RelaxationHeuristic::kFf);
@@ -108,6 +116,26 @@ class LamaSearch final : public SearchEngine {
     result.stats.first_seconds = result.stats.seconds;
     result.stats.first_expanded = result.stats.expanded;
     const double give_up_at = clock.ElapsedSeconds() + anytime_seconds_;
+    // Each new plan is first made cheaper around itself (action elimination
+    // and PNGS); the restarts then only look for plans cheaper than that.
+    const bool can_improve = std::none_of(task.operators.begin(), task.operators.end(),
+                                          [](const GroundOperator& o) { return o.action < 0; });
+    auto improve = [&]() {
+      if (!can_improve || anytime_seconds_ <= 0) return false;
+      PlanImprovementStatistics s;
+      int64_t cost = 0;
+      // At most half of what is left, so that the restarts keep their share.
+      const double now = clock.ElapsedSeconds();
+      result.plan = ImprovePlan(
+          task, successors, std::move(result.plan), stop, clock,
+          {.give_up_at = now + (give_up_at - now) / 2, .max_states = kNeighbourhoodStates}, &cost,
+          &s);
+      result.stats.improvement_states += s.states;
+      result.stats.improvements += s.eliminations + s.neighbourhoods;
+      result.cost = cost;
+      return s.proved_optimal;
+    };
+    if (improve()) result.stats.proved_optimal = true;
 
     std::unique_ptr<Heuristic> ff_cost, lm_cost;
     Heuristic* costed[2] = {ff.get(), lm.get()};
@@ -118,7 +146,7 @@ class LamaSearch final : public SearchEngine {
       costed[1] = lm_cost.get();
     }
     static constexpr int64_t kWeights[] = {5, 3, 2, 1};
-    for (int i = 0; result.cost > 0; ++i) {
+    for (int i = 0; result.cost > 0 && !result.stats.proved_optimal; ++i) {
       int64_t w = kWeights[std::min<size_t>(i, std::size(kWeights) - 1)];
       ROAR_ASSIGN_OR_RETURN(Iteration next, Run(task, successors, costed, w, result.cost, stop,
                                                 clock, give_up_at, &result.stats));
@@ -130,6 +158,7 @@ class LamaSearch final : public SearchEngine {
       result.plan = std::move(next.plan);
       result.cost = next.cost;
       ++result.stats.improvements;
+      if (improve()) result.stats.proved_optimal = true;
     }
     if (result.cost == 0) result.stats.proved_optimal = true;
     result.stats.seconds = clock.ElapsedSeconds();
@@ -149,6 +178,7 @@ class LamaSearch final : public SearchEngine {
     StateRegistry registry(task.num_facts(), /*store_g=*/true);
     const size_t words = std::max<size_t>(registry.num_words(), 1);
     std::vector<uint64_t> state = InitialState(task, words), parent(words);
+    symmetries_.Canonicalize(state.data());
     OpenList open[4];  // FF, FF preferred, landmarks, landmarks preferred
     auto record = [&]() {
       SearchStatistics s;
@@ -188,11 +218,15 @@ class LamaSearch final : public SearchEngine {
         for (int op : list) is_preferred[op] = stamp;
       }
       successors.Applicable(state.data(), &applicable);
-      stats->generated += static_cast<int64_t>(applicable.size());
+      if (!symmetries_.empty()) symmetries_.Prepare(state.data());
       for (int op : applicable) {
         int64_t g2 = g + task.operators[op].cost;
         if (g2 >= bound) continue;
         bool pref = is_preferred[op] == stamp;
+        // One of the operators whose successors are symmetric (preferred
+        // ones are all kept: the heuristic named them).
+        if (!pref && symmetries_.IsRedundant(task.operators[op])) continue;
+        ++stats->generated;
         for (int i = 0; i < 2; ++i) {
           int64_t key = weight < 0 ? value[i] : g2 + weight * value[i];
           open[2 * i].push(key, {id, op});
@@ -224,6 +258,7 @@ class LamaSearch final : public SearchEngine {
       if (g2 >= INT32_MAX) return absl::OutOfRangeError("plan cost exceeds 2^31");
       registry.Unpack(e.parent, parent.data());
       ApplyOperator(task, e.op, parent.data(), words, state.data());
+      symmetries_.Canonicalize(state.data());
       auto [id, fresh] = registry.Insert(state.data());
       if (!fresh) {
         int32_t old = registry.g(id);
@@ -234,7 +269,7 @@ class LamaSearch final : public SearchEngine {
       registry.set_g(id, static_cast<int32_t>(g2));
       registry.set_parent(id, e.parent);
       if (IsGoal(task, state.data())) {
-        out.plan = ExtractPlan(task, registry, successors, id, &out.cost);
+        out.plan = ExtractPlan(task, registry, successors, id, &out.cost, &symmetries_);
         return finish(SearchStatus::kSolved);
       }
       for (int i = 0; i < 2; ++i) value[i] = h[i]->Evaluate(state.data(), &preferred[i]);
@@ -259,6 +294,8 @@ class LamaSearch final : public SearchEngine {
   }
 
   double anytime_seconds_;
+  bool symmetry_;
+  StateSymmetries symmetries_;
 };
 
 absl::StatusOr<std::unique_ptr<SearchEngine>> MakeLama(const SearchOptions& options) {
@@ -270,7 +307,7 @@ absl::StatusOr<std::unique_ptr<SearchEngine>> MakeLama(const SearchOptions& opti
   if (!(options.anytime_seconds >= 0)) {
     return absl::InvalidArgumentError("the anytime budget must not be negative");
   }
-  return std::make_unique<LamaSearch>(options.anytime_seconds);
+  return std::make_unique<LamaSearch>(options.anytime_seconds, options.symmetry);
 }
 
 const SearchRegistrar kLama(

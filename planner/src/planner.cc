@@ -11,8 +11,9 @@ absl::StatusOr<PlannerResult> SolveWithin(const Domain& domain, const Problem& p
                                           const PlannerOptions& options,
                                           const TerminationCondition& stop) {
   PlannerResult result;
-  ROAR_ASSIGN_OR_RETURN(std::unique_ptr<SearchEngine> engine,
-                        MakeSearch(options.search, {options.heuristic, options.anytime_seconds}));
+  ROAR_ASSIGN_OR_RETURN(
+      std::unique_ptr<SearchEngine> engine,
+      MakeSearch(options.search, {options.heuristic, options.anytime_seconds, options.symmetry}));
   absl::StatusOr<Task> task = Ground(domain, problem, stop);
   if (!task.ok()) {
     if (task.status().code() != absl::StatusCode::kDeadlineExceeded) return task.status();

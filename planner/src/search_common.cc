@@ -135,11 +135,87 @@ std::vector<uint64_t> InitialState(const Task& task, size_t num_words) {
   return s;
 }
 
+namespace {
+
+// ExtractPlan over representatives: r = tau(c) relates the real state r to
+// the stored representative c (fact x of c is fact tau[x] of r); each step
+// finds the stored step c -> c' (c' the representative of apply(c, op)),
+// then the real operator that turns r into tau(apply(c, op)), and carries
+// tau over to c'.
+std::vector<int> ExtractSymmetricPlan(const Task& task, const StateRegistry& registry,
+                                      const SuccessorGenerator& successors,
+                                      const std::vector<uint32_t>& chain,
+                                      const StateSymmetries& symmetries, int64_t* cost) {
+  const size_t words = std::max<size_t>(registry.num_words(), 1);
+  const auto facts = static_cast<size_t>(task.num_facts());
+  std::vector<int> tau(facts), moved(facts), best_moved(facts), next_tau(facts);
+  std::vector<int> applicable, plan;
+  std::vector<uint64_t> real = InitialState(task, words), c(words), c2(words), next(words),
+                        rep(words), best_next(words), target(words), real_next(words);
+  rep = real;
+  symmetries.Canonicalize(rep.data(), &moved);
+  for (size_t f = 0; f < facts; ++f) tau[moved[f]] = static_cast<int>(f);
+  *cost = 0;
+  for (size_t i = 0; i + 1 < chain.size(); ++i) {
+    registry.Unpack(chain[i], c.data());
+    registry.Unpack(chain[i + 1], c2.data());
+    successors.Applicable(c.data(), &applicable);
+    int best = -1;
+    for (int op : applicable) {
+      ApplyOperator(task, op, c.data(), words, next.data());
+      rep = next;
+      symmetries.Canonicalize(rep.data(), &moved);
+      if (rep != c2) continue;
+      if (best < 0 || task.operators[op].cost < task.operators[best].cost) {
+        best = op;
+        best_next = next;
+        best_moved = moved;
+      }
+    }
+    if (best < 0) return {};  // cannot happen: the child was generated from the parent
+    std::fill(target.begin(), target.end(), 0);
+    for (size_t f = 0; f < facts; ++f) {
+      if (Holds(best_next.data(), static_cast<int>(f))) {
+        target[tau[f] >> 6] |= uint64_t{1} << (tau[f] & 63);
+      }
+    }
+    successors.Applicable(real.data(), &applicable);
+    int real_op = -1;
+    for (int op : applicable) {
+      ApplyOperator(task, op, real.data(), words, real_next.data());
+      if (real_next != target) continue;
+      if (real_op < 0 || task.operators[op].cost < task.operators[real_op].cost) real_op = op;
+    }
+    if (real_op < 0) return {};  // cannot happen: swaps map operators to operators
+    real = target;
+    // Fact f of apply(c, op) is fact best_moved[f] of c' and fact tau[f] of r.
+    for (size_t f = 0; f < facts; ++f) next_tau[best_moved[f]] = tau[f];
+    tau.swap(next_tau);
+    *cost += task.operators[real_op].cost;
+    plan.push_back(real_op);
+  }
+  return plan;
+}
+
+}  // namespace
+
+StateSymmetries FindSymmetries(const Task& task, bool enabled, SearchStatistics* stats) {
+  if (!enabled) return {};
+  StateSymmetries s = StateSymmetries::Find(task);
+  stats->symmetry_generators = s.num_generators();
+  stats->symmetric_objects = s.symmetric_objects();
+  return s;
+}
+
 std::vector<int> ExtractPlan(const Task& task, const StateRegistry& registry,
-                             const SuccessorGenerator& successors, uint32_t goal, int64_t* cost) {
+                             const SuccessorGenerator& successors, uint32_t goal, int64_t* cost,
+                             const StateSymmetries* symmetries) {
   std::vector<uint32_t> chain;
   for (uint32_t s = goal; s != StateRegistry::kNone; s = registry.parent(s)) chain.push_back(s);
   std::reverse(chain.begin(), chain.end());
+  if (symmetries != nullptr && !symmetries->empty()) {
+    return ExtractSymmetricPlan(task, registry, successors, chain, *symmetries, cost);
+  }
   size_t words = std::max<size_t>(registry.num_words(), 1);
   std::vector<uint64_t> parent(words), child(words), next(words);
   std::vector<int> applicable, plan;

@@ -8,6 +8,7 @@
 #include "roar/planner/heuristic.h"
 #include "roar/planner/search.h"
 #include "state_registry.h"
+#include "symmetry.h"
 
 namespace roar::planner {
 
@@ -42,9 +43,15 @@ std::vector<uint64_t> InitialState(const Task& task, size_t num_words);
 
 // Rebuilds the operator sequence that leads to `goal` along parent links:
 // for each step the cheapest operator that produces the child. Artificial
-// operators are left out. Returns the plan and sets *cost.
+// operators are left out. Returns the plan and sets *cost. When the search
+// stored representatives under `symmetries`, the steps between them are
+// mapped back to the operators of the real states.
 std::vector<int> ExtractPlan(const Task& task, const StateRegistry& registry,
-                             const SuccessorGenerator& successors, uint32_t goal, int64_t* cost);
+                             const SuccessorGenerator& successors, uint32_t goal, int64_t* cost,
+                             const StateSymmetries* symmetries = nullptr);
+
+// Finds the task's symmetries when `enabled` and records their size in `stats`.
+StateSymmetries FindSymmetries(const Task& task, bool enabled, SearchStatistics* stats);
 
 // Fills the registry figures of `stats`.
 void RecordRegistry(const StateRegistry& registry, SearchStatistics* stats);

@@ -79,6 +79,17 @@ class StateRegistry {
     return {id, true};
   }
 
+  // The id of the state, or kNone when it is not stored.
+  uint32_t Find(const uint64_t* words) const {
+    const auto* bytes = reinterpret_cast<const uint8_t*>(words);
+    size_t n = slots_.size();
+    for (size_t i = Slot(Hash(bytes), n);; i = i + 1 == n ? 0 : i + 1) {
+      uint32_t id = slots_[i];
+      if (id == kNone) return kNone;
+      if (std::memcmp(states_[id], bytes, packed_bytes_) == 0) return id;
+    }
+  }
+
   // Writes the state `id` into `words` (num_words() words).
   void Unpack(uint32_t id, uint64_t* words) const {
     if (num_words_ > 0) words[num_words_ - 1] = 0;

@@ -221,7 +221,7 @@ int RunPlan(std::span<const std::string> args) {
   SubstitutionOptions substitution;
   double time_limit = 0, memory_mb = 0, anytime = 10;
   int64_t max_expansions = -1;
-  bool json = false;
+  bool json = false, no_symmetry = false;
   std::string searches, heuristics;
   for (const auto& [name, summary] : RegisteredSearches())
     searches += "  " + name + ": " + summary + "\n";
@@ -248,6 +248,9 @@ int RunPlan(std::span<const std::string> args) {
               "earlier when the plan is proven optimal, and at the time limit)")
       .Option("max-expansions", &max_expansions, "N", "expansion budget (-1: none)")
       .Option("memory-limit", &memory_mb, "MB", "search memory limit in MiB (0: none)")
+      .Flag("no-symmetry", &no_symmetry,
+            "store every state as it is (default: one state per set of states that differ only "
+            "by swapping interchangeable objects, e.g. the balls of gripper)")
       .Flag("json", &json, "print the result as one JSON object")
       .Option("scene", &scene_path, "S", "the scene file (*.scene.json): plan with substitution")
       .Epilog("searches:\n" + searches + "heuristics:\n" + heuristics);
@@ -266,6 +269,7 @@ int RunPlan(std::span<const std::string> args) {
   options.search = search;
   options.heuristic = heuristic;
   options.anytime_seconds = anytime;
+  options.symmetry = !no_symmetry;
   if (time_limit > 0) options.limits.time_seconds = time_limit;
   options.limits.max_expansions = max_expansions;
   if (memory_mb > 0) options.limits.max_memory_bytes = static_cast<int64_t>(memory_mb * 1048576.0);
@@ -300,11 +304,14 @@ int RunPlan(std::span<const std::string> args) {
       << ",\"bytes_per_state\":" << s.bytes_per_state << ",\"initial_h\":" << s.initial_h
       << ",\"parse_seconds\":" << r.parse_seconds << ",\"ground_seconds\":" << r.ground_seconds
       << ",\"search_seconds\":" << r.search_seconds << ",\"total_seconds\":" << r.total_seconds
-      << ",\"proved_optimal\":" << (s.proved_optimal ? "true" : "false");
+      << ",\"proved_optimal\":" << (s.proved_optimal ? "true" : "false")
+      << ",\"symmetry_generators\":" << s.symmetry_generators
+      << ",\"symmetric_objects\":" << s.symmetric_objects;
     if (s.first_cost >= 0) {
       o << ",\"first_cost\":" << s.first_cost << ",\"first_length\":" << s.first_length
         << ",\"first_seconds\":" << s.first_seconds << ",\"first_expanded\":" << s.first_expanded
-        << ",\"improvements\":" << s.improvements;
+        << ",\"improvements\":" << s.improvements
+        << ",\"improvement_states\":" << s.improvement_states;
     }
     o << ",\"plan\":[";
     for (size_t i = 0; i < r.plan.size(); ++i)

@@ -35,6 +35,8 @@ struct PlannerOptions {
   std::string heuristic;
   // Anytime searches ("lama"): seconds spent improving the first plan.
   double anytime_seconds = 10;
+  // Search states up to swaps of interchangeable objects (SearchOptions::symmetry).
+  bool symmetry = true;
   // Time (for grounding and search together), expansions, memory.
   Limits limits;
   // Asks a running planner to stop (status kStopped).

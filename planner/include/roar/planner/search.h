@@ -41,6 +41,12 @@ struct SearchStatistics {
   double first_seconds = 0;
   int64_t first_expanded = 0;
   int improvements = 0;
+  // States the plan neighbourhoods stored (PNGS), summed over the anytime phase.
+  int64_t improvement_states = 0;
+  // Symmetry: swaps of interchangeable objects the search used, and how
+  // many objects belong to a class of interchangeable ones (0: none used).
+  int symmetry_generators = 0;
+  int symmetric_objects = 0;
   // Whether the search proved its plan optimal (A*, or an anytime search
   // that exhausted every state cheaper than its plan).
   bool proved_optimal = false;
@@ -62,6 +68,9 @@ struct SearchOptions {
   // Anytime searches: seconds spent improving the first plan (the
   // termination condition still applies); infinity: until proven optimal.
   double anytime_seconds = 10;
+  // Store one state per set of states that swapping interchangeable
+  // objects connects (symmetry.h); off: every state as it is.
+  bool symmetry = true;
 };
 
 // A search algorithm. Search() never runs past the termination condition;
