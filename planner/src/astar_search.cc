@@ -72,7 +72,8 @@ class AstarSearch final : public SearchEngine {
       if (e.g > registry.g(e.id)) continue;  // a cheaper path was found since
       registry.Unpack(e.id, state.data());
       if (IsGoal(task, state.data())) {
-        result.plan = ExtractPlan(task, registry, successors, e.id, &result.cost, &symmetries);
+        ROAR_ASSIGN_OR_RETURN(
+            result.plan, ExtractPlan(task, registry, successors, e.id, &result.cost, &symmetries));
         result.stats.proved_optimal = true;
         return finish(SearchStatus::kSolved);
       }

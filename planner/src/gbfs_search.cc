@@ -189,7 +189,8 @@ class GreedySearch final : public SearchEngine {
         registry.Unpack(sid, state.data());
       }
       if (IsGoal(task, state.data())) {
-        result.plan = ExtractPlan(task, registry, successors, sid, &result.cost, &symmetries);
+        ROAR_ASSIGN_OR_RETURN(
+            result.plan, ExtractPlan(task, registry, successors, sid, &result.cost, &symmetries));
         return finish(SearchStatus::kSolved);
       }
       value = h->Evaluate(state.data(), &preferred);

@@ -93,14 +93,14 @@ class LamaSearch final : public SearchEngine {
     TerminationCondition clock;
     SearchResult result;
     SuccessorGenerator successors(task);
-    symmetries_ = FindSymmetries(task, symmetry_, &result.stats);
+    const StateSymmetries symmetries = FindSymmetries(task, symmetry_, &result.stats);
     // The first iteration counts actions (guidance, not cost); the anytime
     // phase needs the real costs when the task has them.
     std::unique_ptr<Heuristic> ff = MakeRelaxationHeuristic(task, RelaxationHeuristic::kFf);
     std::unique_ptr<Heuristic> lm = MakeLandmarkCount(task, /*unit_cost=*/true);
     Heuristic* unit[2] = {ff.get(), lm.get()};
     const double never = std::numeric_limits<double>::infinity();
-    ROAR_ASSIGN_OR_RETURN(Iteration first, Run(task, successors, unit, /*weight=*/-1,
+    ROAR_ASSIGN_OR_RETURN(Iteration first, Run(task, successors, symmetries, unit, /*weight=*/-1,
                                                /*bound=*/std::numeric_limits<int64_t>::max(), stop,
                                                clock, never, &result.stats));
     result.stats.seconds = clock.ElapsedSeconds();
@@ -148,8 +148,9 @@ class LamaSearch final : public SearchEngine {
     static constexpr int64_t kWeights[] = {5, 3, 2, 1};
     for (int i = 0; result.cost > 0 && !result.stats.proved_optimal; ++i) {
       int64_t w = kWeights[std::min<size_t>(i, std::size(kWeights) - 1)];
-      ROAR_ASSIGN_OR_RETURN(Iteration next, Run(task, successors, costed, w, result.cost, stop,
-                                                clock, give_up_at, &result.stats));
+      ROAR_ASSIGN_OR_RETURN(Iteration next,
+                            Run(task, successors, symmetries, costed, w, result.cost, stop, clock,
+                                give_up_at, &result.stats));
       if (next.status == SearchStatus::kUnsolvable) {
         result.stats.proved_optimal = true;  // nothing cheaper exists
         break;
@@ -171,14 +172,15 @@ class LamaSearch final : public SearchEngine {
   // kSolved, kUnsolvable (exhausted), or the reason to stop (the clock
   // passing `give_up_at` counts as kTimeLimit).
   absl::StatusOr<Iteration> Run(const Task& task, const SuccessorGenerator& successors,
-                                Heuristic* const (&h)[2], int64_t weight, int64_t bound,
-                                const TerminationCondition& stop, const TerminationCondition& clock,
-                                double give_up_at, SearchStatistics* stats) {
+                                const StateSymmetries& symmetries, Heuristic* const (&h)[2],
+                                int64_t weight, int64_t bound, const TerminationCondition& stop,
+                                const TerminationCondition& clock, double give_up_at,
+                                SearchStatistics* stats) {
     Iteration out;
     StateRegistry registry(task.num_facts(), /*store_g=*/true);
     const size_t words = std::max<size_t>(registry.num_words(), 1);
     std::vector<uint64_t> state = InitialState(task, words), parent(words);
-    symmetries_.Canonicalize(state.data());
+    symmetries.Canonicalize(state.data());
     OpenList open[4];  // FF, FF preferred, landmarks, landmarks preferred
     auto record = [&]() {
       SearchStatistics s;
@@ -218,15 +220,15 @@ class LamaSearch final : public SearchEngine {
         for (int op : list) is_preferred[op] = stamp;
       }
       successors.Applicable(state.data(), &applicable);
-      if (!symmetries_.empty()) symmetries_.Prepare(state.data());
+      if (!symmetries.empty()) symmetries.Prepare(state.data());
       for (int op : applicable) {
-        int64_t g2 = g + task.operators[op].cost;
-        if (g2 >= bound) continue;
         bool pref = is_preferred[op] == stamp;
         // One of the operators whose successors are symmetric (preferred
         // ones are all kept: the heuristic named them).
-        if (!pref && symmetries_.IsRedundant(task.operators[op])) continue;
+        if (!pref && symmetries.IsRedundant(task.operators[op])) continue;
         ++stats->generated;
+        int64_t g2 = g + task.operators[op].cost;
+        if (g2 >= bound) continue;
         for (int i = 0; i < 2; ++i) {
           int64_t key = weight < 0 ? value[i] : g2 + weight * value[i];
           open[2 * i].push(key, {id, op});
@@ -258,7 +260,7 @@ class LamaSearch final : public SearchEngine {
       if (g2 >= INT32_MAX) return absl::OutOfRangeError("plan cost exceeds 2^31");
       registry.Unpack(e.parent, parent.data());
       ApplyOperator(task, e.op, parent.data(), words, state.data());
-      symmetries_.Canonicalize(state.data());
+      symmetries.Canonicalize(state.data());
       auto [id, fresh] = registry.Insert(state.data());
       if (!fresh) {
         int32_t old = registry.g(id);
@@ -269,7 +271,8 @@ class LamaSearch final : public SearchEngine {
       registry.set_g(id, static_cast<int32_t>(g2));
       registry.set_parent(id, e.parent);
       if (IsGoal(task, state.data())) {
-        out.plan = ExtractPlan(task, registry, successors, id, &out.cost, &symmetries_);
+        ROAR_ASSIGN_OR_RETURN(out.plan,
+                              ExtractPlan(task, registry, successors, id, &out.cost, &symmetries));
         return finish(SearchStatus::kSolved);
       }
       for (int i = 0; i < 2; ++i) value[i] = h[i]->Evaluate(state.data(), &preferred[i]);
@@ -295,7 +298,6 @@ class LamaSearch final : public SearchEngine {
 
   double anytime_seconds_;
   bool symmetry_;
-  StateSymmetries symmetries_;
 };
 
 absl::StatusOr<std::unique_ptr<SearchEngine>> MakeLama(const SearchOptions& options) {

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <functional>
+#include <optional>
 #include <queue>
 #include <utility>
 
@@ -80,10 +81,11 @@ class Improver {
   }
 
   // One PNGS round at distance d. Returns a cheaper plan than `plan` if the
-  // neighbourhood holds one (empty otherwise); sets *whole when the
+  // neighbourhood holds one (nullopt otherwise); sets *whole when the
   // neighbourhood is every reachable state (the result is then optimal) and
   // *capped when it outgrew the limit.
-  std::vector<int> Neighbourhood(const std::vector<int>& plan, int d, bool* whole, bool* capped) {
+  std::optional<std::vector<int>> Neighbourhood(const std::vector<int>& plan, int d, bool* whole,
+                                                bool* capped) {
     *whole = false;
     *capped = false;
     StateRegistry graph(task_.num_facts(), /*store_g=*/false);
@@ -129,10 +131,12 @@ class Improver {
     open.push({0, 0});
     const int64_t bound = PlanCost(task_, plan);
     for (int64_t pops = 1; !open.empty(); ++pops) {
-      if ((pops & 4095) == 0 && OutOfTime(static_cast<int64_t>(graph.allocated_bytes()))) {
+      // The graph, and per state its distance and parent link.
+      if ((pops & 4095) == 0 &&
+          OutOfTime(static_cast<int64_t>(graph.allocated_bytes() + n * (8 + 8)))) {
         *whole = false;
         *capped = true;
-        return {};
+        return std::nullopt;
       }
       auto [g, id] = open.top();
       open.pop();
@@ -145,7 +149,7 @@ class Improver {
           better.push_back(parent[s].second);
         }
         std::reverse(better.begin(), better.end());
-        return better;
+        return std::optional<std::vector<int>>(std::move(better));
       }
       successors_.Applicable(state.data(), &applicable);
       for (int op : applicable) {
@@ -160,7 +164,7 @@ class Improver {
         }
       }
     }
-    return {};
+    return std::nullopt;
   }
 
  private:
@@ -189,9 +193,9 @@ std::vector<int> ImprovePlan(const Task& task, const SuccessorGenerator& success
   improver.Eliminate(&plan);
   for (int d = 1; !improver.OutOfTime(0);) {
     bool whole = false, capped = false;
-    std::vector<int> better = improver.Neighbourhood(plan, d, &whole, &capped);
-    if (!better.empty()) {
-      plan = std::move(better);
+    std::optional<std::vector<int>> better = improver.Neighbourhood(plan, d, &whole, &capped);
+    if (better.has_value()) {
+      plan = std::move(*better);
       ++stats->neighbourhoods;
       improver.Eliminate(&plan);
       continue;  // the same distance around the new plan

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 
+#include "absl/strings/str_cat.h"
+
 namespace roar::planner {
 namespace {
 
@@ -142,20 +144,19 @@ namespace {
 // finds the stored step c -> c' (c' the representative of apply(c, op)),
 // then the real operator that turns r into tau(apply(c, op)), and carries
 // tau over to c'.
-std::vector<int> ExtractSymmetricPlan(const Task& task, const StateRegistry& registry,
-                                      const SuccessorGenerator& successors,
-                                      const std::vector<uint32_t>& chain,
-                                      const StateSymmetries& symmetries, int64_t* cost) {
+absl::StatusOr<std::vector<int>> ExtractSymmetricPlan(
+    const Task& task, const StateRegistry& registry, const SuccessorGenerator& successors,
+    const std::vector<uint32_t>& chain, const StateSymmetries& symmetries, int64_t* cost) {
   const size_t words = std::max<size_t>(registry.num_words(), 1);
   const auto facts = static_cast<size_t>(task.num_facts());
-  std::vector<int> tau(facts), moved(facts), best_moved(facts), next_tau(facts);
+  std::vector<int> tau(facts), moved(facts), next_tau(facts);
   std::vector<int> applicable, plan;
   std::vector<uint64_t> real = InitialState(task, words), c(words), c2(words), next(words),
                         rep(words), best_next(words), target(words), real_next(words);
   rep = real;
   symmetries.Canonicalize(rep.data(), &moved);
   for (size_t f = 0; f < facts; ++f) tau[moved[f]] = static_cast<int>(f);
-  *cost = 0;
+  int64_t total = 0;
   for (size_t i = 0; i + 1 < chain.size(); ++i) {
     registry.Unpack(chain[i], c.data());
     registry.Unpack(chain[i + 1], c2.data());
@@ -164,15 +165,22 @@ std::vector<int> ExtractSymmetricPlan(const Task& task, const StateRegistry& reg
     for (int op : applicable) {
       ApplyOperator(task, op, c.data(), words, next.data());
       rep = next;
-      symmetries.Canonicalize(rep.data(), &moved);
+      symmetries.Canonicalize(rep.data());
       if (rep != c2) continue;
       if (best < 0 || task.operators[op].cost < task.operators[best].cost) {
         best = op;
         best_next = next;
-        best_moved = moved;
       }
     }
-    if (best < 0) return {};  // cannot happen: the child was generated from the parent
+    auto broken = [&](const char* what) {
+      return absl::InternalError(absl::StrCat("mapping the plan back from symmetric states: ", what,
+                                              " at step ", i + 1,
+                                              " (plan again with "
+                                              "--no-symmetry, and report the task)"));
+    };
+    if (best < 0) return broken("no operator leads to the stored successor");
+    rep = best_next;
+    symmetries.Canonicalize(rep.data(), &moved);
     std::fill(target.begin(), target.end(), 0);
     for (size_t f = 0; f < facts; ++f) {
       if (Holds(best_next.data(), static_cast<int>(f))) {
@@ -186,14 +194,20 @@ std::vector<int> ExtractSymmetricPlan(const Task& task, const StateRegistry& reg
       if (real_next != target) continue;
       if (real_op < 0 || task.operators[op].cost < task.operators[real_op].cost) real_op = op;
     }
-    if (real_op < 0) return {};  // cannot happen: swaps map operators to operators
+    if (real_op < 0) return broken("no operator of the real state matches it");
     real = target;
-    // Fact f of apply(c, op) is fact best_moved[f] of c' and fact tau[f] of r.
-    for (size_t f = 0; f < facts; ++f) next_tau[best_moved[f]] = tau[f];
+    // Fact f of apply(c, op) is fact moved[f] of c' and fact tau[f] of r.
+    for (size_t f = 0; f < facts; ++f) next_tau[moved[f]] = tau[f];
     tau.swap(next_tau);
-    *cost += task.operators[real_op].cost;
+    total += task.operators[real_op].cost;
     plan.push_back(real_op);
   }
+  if (!IsGoal(task, real.data())) {
+    return absl::InternalError(
+        "mapping the plan back from symmetric states: the mapped plan misses the goal (plan "
+        "again with --no-symmetry, and report the task)");
+  }
+  *cost = total;
   return plan;
 }
 
@@ -207,9 +221,9 @@ StateSymmetries FindSymmetries(const Task& task, bool enabled, SearchStatistics*
   return s;
 }
 
-std::vector<int> ExtractPlan(const Task& task, const StateRegistry& registry,
-                             const SuccessorGenerator& successors, uint32_t goal, int64_t* cost,
-                             const StateSymmetries* symmetries) {
+absl::StatusOr<std::vector<int>> ExtractPlan(const Task& task, const StateRegistry& registry,
+                                             const SuccessorGenerator& successors, uint32_t goal,
+                                             int64_t* cost, const StateSymmetries* symmetries) {
   std::vector<uint32_t> chain;
   for (uint32_t s = goal; s != StateRegistry::kNone; s = registry.parent(s)) chain.push_back(s);
   std::reverse(chain.begin(), chain.end());

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "absl/status/statusor.h"
 #include "roar/planner/heuristic.h"
 #include "roar/planner/search.h"
 #include "state_registry.h"
@@ -45,10 +46,12 @@ std::vector<uint64_t> InitialState(const Task& task, size_t num_words);
 // for each step the cheapest operator that produces the child. Artificial
 // operators are left out. Returns the plan and sets *cost. When the search
 // stored representatives under `symmetries`, the steps between them are
-// mapped back to the operators of the real states.
-std::vector<int> ExtractPlan(const Task& task, const StateRegistry& registry,
-                             const SuccessorGenerator& successors, uint32_t goal, int64_t* cost,
-                             const StateSymmetries* symmetries = nullptr);
+// mapped back to the operators of the real states (INTERNAL if that fails,
+// which would be a defect of the symmetries found).
+absl::StatusOr<std::vector<int>> ExtractPlan(const Task& task, const StateRegistry& registry,
+                                             const SuccessorGenerator& successors, uint32_t goal,
+                                             int64_t* cost,
+                                             const StateSymmetries* symmetries = nullptr);
 
 // Finds the task's symmetries when `enabled` and records their size in `stats`.
 StateSymmetries FindSymmetries(const Task& task, bool enabled, SearchStatistics* stats);

@@ -48,6 +48,15 @@ Key Swapped(const Key& k, int a, int b) {
 
 inline void Flip(uint64_t* words, int f) { words[f >> 6] ^= uint64_t{1} << (f & 63); }
 
+// Compares two signatures of w words: negative, zero or positive.
+template <typename It>
+int Compare(It a, It b, size_t w) {
+  for (size_t i = 0; i < w; ++i, ++a, ++b) {
+    if (*a != *b) return *a < *b ? -1 : 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 StateSymmetries StateSymmetries::Find(const Task& task, int64_t max_checks) {
@@ -163,6 +172,7 @@ StateSymmetries StateSymmetries::Find(const Task& task, int64_t max_checks) {
 
   // Each class's swaps of neighbours, as pairs of facts, and its facts by
   // member and template (the fact with the member's place left open).
+  std::vector<int> member_of(n, -1);
   for (const std::vector<int>& c : classes) {
     std::vector<std::vector<std::pair<int, int>>> gens;
     bool ok = true;
@@ -189,7 +199,6 @@ StateSymmetries StateSymmetries::Find(const Task& task, int64_t max_checks) {
     Class cls;
     cls.members = static_cast<int>(c.size());
     cls.objects = c;
-    std::vector<int> member_of(n, -1);
     for (size_t j = 0; j < c.size(); ++j) member_of[c[j]] = static_cast<int>(j);
     std::map<Key, int> templates;
     std::vector<std::pair<int, int>> slot_of;  // (member, template) per fact seen
@@ -211,6 +220,7 @@ StateSymmetries StateSymmetries::Find(const Task& task, int64_t max_checks) {
         slot_fact.push_back(f);
       }
     }
+    for (int o : c) member_of[o] = -1;
     if (cls.sortable) {
       cls.templates = static_cast<int>(templates.size());
       cls.slots.assign(static_cast<size_t>(cls.members) * cls.templates, -1);
@@ -245,26 +255,32 @@ StateSymmetries StateSymmetries::Find(const Task& task, int64_t max_checks) {
   return out;
 }
 
+size_t StateSymmetries::Signatures(const Class& c, const uint64_t* words) const {
+  const size_t w = (static_cast<size_t>(c.templates) + 63) / 64;
+  const size_t k = static_cast<size_t>(c.members);
+  signatures_.assign(k * w, 0);
+  for (size_t j = 0; j < k; ++j) {
+    for (int t = 0; t < c.templates; ++t) {
+      int f = c.slots[j * c.templates + t];
+      if (f >= 0 && Holds(words, f)) signatures_[j * w + t / 64] |= uint64_t{1} << (63 - t % 64);
+    }
+  }
+  return w;
+}
+
 void StateSymmetries::Prepare(const uint64_t* words) const {
   for (size_t ci = 0; ci < classes_.size(); ++ci) {
     const Class& c = classes_[ci];
     if (!c.sortable) continue;
-    const size_t w = (static_cast<size_t>(c.templates) + 63) / 64;
+    const size_t w = Signatures(c, words);
     const size_t k = static_cast<size_t>(c.members);
-    signatures_.assign(k * w, 0);
-    for (size_t j = 0; j < k; ++j) {
-      for (int t = 0; t < c.templates; ++t) {
-        int f = c.slots[j * c.templates + t];
-        if (f >= 0 && Holds(words, f)) signatures_[j * w + t / 64] |= uint64_t{1} << (t % 64);
-      }
-    }
     auto sig = [&](int j) { return signatures_.begin() + static_cast<std::ptrdiff_t>(j * w); };
     int* order = group_order_.data() + offset_[ci];
     int* start = group_start_.data() + offset_[ci];
     for (size_t j = 0; j < k; ++j) order[j] = static_cast<int>(j);
-    std::stable_sort(order, order + k, [&](int a, int b) {
-      return std::lexicographical_compare(sig(a), sig(a) + static_cast<std::ptrdiff_t>(w), sig(b),
-                                          sig(b) + static_cast<std::ptrdiff_t>(w));
+    std::sort(order, order + k, [&](int a, int b) {
+      int c = Compare(sig(a), sig(b), w);
+      return c != 0 ? c < 0 : a < b;
     });
     for (size_t i = 0; i < k; ++i) {
       bool same = i > 0 && std::equal(sig(order[i]), sig(order[i]) + static_cast<std::ptrdiff_t>(w),
@@ -298,25 +314,17 @@ bool StateSymmetries::IsRedundant(const GroundOperator& op) const {
   return false;
 }
 
-void StateSymmetries::Apply(int g, uint64_t* words, std::vector<int>* moved) const {
+void StateSymmetries::Apply(int g, uint64_t* words, std::vector<int>* from) const {
   for (auto [p, q] : generators_[g]) {
     if (Holds(words, p) != Holds(words, q)) {
       Flip(words, p);
       Flip(words, q);
     }
-    if (moved != nullptr) {
-      for (int& m : *moved) {
-        if (m == p) {
-          m = q;
-        } else if (m == q) {
-          m = p;
-        }
-      }
-    }
+    if (from != nullptr) std::swap((*from)[p], (*from)[q]);
   }
 }
 
-bool StateSymmetries::Bubble(const Class& c, uint64_t* words, std::vector<int>* moved) const {
+bool StateSymmetries::Bubble(const Class& c, uint64_t* words, std::vector<int>* from) const {
   // Each swap applied makes the state larger (the first differing pair
   // decides: a 1 moves to the lower fact), so this ends.
   bool any = false;
@@ -327,7 +335,7 @@ bool StateSymmetries::Bubble(const Class& c, uint64_t* words, std::vector<int>* 
         bool bp = Holds(words, p), bq = Holds(words, q);
         if (bp == bq) continue;
         if (!bp) {
-          Apply(g, words, moved);
+          Apply(g, words, from);
           changed = any = true;
         }
         break;
@@ -337,31 +345,31 @@ bool StateSymmetries::Bubble(const Class& c, uint64_t* words, std::vector<int>* 
   return any;
 }
 
-bool StateSymmetries::Sort(const Class& c, uint64_t* words, std::vector<int>* moved) const {
-  // Each member's facts as a bit string over the templates (template 0 the
-  // most significant bit of word 0), members in descending order of it.
-  const size_t w = (static_cast<size_t>(c.templates) + 63) / 64;
+bool StateSymmetries::Sort(const Class& c, uint64_t* words, std::vector<int>* from) const {
+  // Members in descending order of what they hold.
+  const size_t w = Signatures(c, words);
   const size_t k = static_cast<size_t>(c.members);
-  signatures_.assign(k * w, 0);
-  for (size_t j = 0; j < k; ++j) {
-    for (int t = 0; t < c.templates; ++t) {
-      int f = c.slots[j * c.templates + t];
-      if (f >= 0 && Holds(words, f)) signatures_[j * w + t / 64] |= uint64_t{1} << (63 - t % 64);
-    }
-  }
   order_.resize(k);
   for (size_t j = 0; j < k; ++j) order_[j] = static_cast<int>(j);
   auto sig = [&](int j) { return signatures_.begin() + static_cast<std::ptrdiff_t>(j * w); };
-  std::stable_sort(order_.begin(), order_.end(), [&](int a, int b) {
-    return std::lexicographical_compare(sig(b), sig(b) + static_cast<std::ptrdiff_t>(w), sig(a),
-                                        sig(a) + static_cast<std::ptrdiff_t>(w));
+  std::sort(order_.begin(), order_.end(), [&](int a, int b) {
+    int c = Compare(sig(a), sig(b), w);
+    return c != 0 ? c > 0 : a < b;
   });
   bool identity = true;
   for (size_t j = 0; j < k && identity; ++j) identity = order_[j] == static_cast<int>(j);
   if (identity) return false;
   // Member order_[j]'s facts move to member j's slots.
-  std::vector<int> to;
-  if (moved != nullptr) to.assign(moved->size(), -1);
+  if (from != nullptr) {
+    moved_from_.assign(c.slots.size(), -1);
+    for (size_t j = 0; j < k; ++j) {
+      const size_t src = static_cast<size_t>(order_[j]);
+      for (int t = 0; t < c.templates; ++t) {
+        int s = c.slots[src * c.templates + t];
+        if (s >= 0) moved_from_[j * c.templates + t] = (*from)[s];
+      }
+    }
+  }
   for (size_t j = 0; j < k; ++j) {
     const size_t src = static_cast<size_t>(order_[j]);
     for (int t = 0; t < c.templates; ++t) {
@@ -369,33 +377,34 @@ bool StateSymmetries::Sort(const Class& c, uint64_t* words, std::vector<int>* mo
       if (f < 0) continue;
       bool bit = (signatures_[src * w + t / 64] >> (63 - t % 64)) & 1;
       if (bit != Holds(words, f)) Flip(words, f);
-      if (moved != nullptr) {
-        int from = c.slots[src * c.templates + t];
-        if (from >= 0) to[from] = f;
+      if (from != nullptr && moved_from_[j * c.templates + t] >= 0) {
+        (*from)[f] = moved_from_[j * c.templates + t];
       }
-    }
-  }
-  if (moved != nullptr) {
-    for (int& m : *moved) {
-      if (to[m] >= 0) m = to[m];
     }
   }
   return true;
 }
 
 void StateSymmetries::Canonicalize(uint64_t* words, std::vector<int>* moved) const {
-  if (classes_.empty()) return;
+  // With `moved`: from_[x] is the fact of the input now at place x.
+  std::vector<int>* from = nullptr;
   if (moved != nullptr) {
     for (size_t f = 0; f < moved->size(); ++f) (*moved)[f] = static_cast<int>(f);
+    if (classes_.empty()) return;
+    from_ = *moved;
+    from = &from_;
   }
   // Sorting one class can unsort another that shares facts with it (the
   // sandwiches on the trays): a few rounds, each class in turn.
   for (int round = 0; round < 8; ++round) {
     bool changed = false;
     for (const Class& c : classes_) {
-      changed |= c.sortable ? Sort(c, words, moved) : Bubble(c, words, moved);
+      changed |= c.sortable ? Sort(c, words, from) : Bubble(c, words, from);
     }
     if (!changed) break;
+  }
+  if (moved != nullptr) {
+    for (size_t x = 0; x < from_.size(); ++x) (*moved)[from_[x]] = static_cast<int>(x);
   }
 }
 

@@ -41,8 +41,8 @@ class StateSymmetries {
   static StateSymmetries Find(const Task& task, int64_t max_checks = 2'000'000);
 
   bool empty() const { return classes_.empty(); }
-  // The swaps of neighbouring objects of a class (members - 1 per class)
-  // that move some fact.
+  // The swaps of neighbouring members of a class that move some fact
+  // (members - 1 per class): the group the representatives are taken in.
   int num_generators() const { return static_cast<int>(generators_.size()); }
   // Objects that belong to a class of two or more.
   int symmetric_objects() const { return symmetric_objects_; }
@@ -75,10 +75,15 @@ class StateSymmetries {
     std::vector<int> generators;  // indices into generators_
     std::vector<int> objects;     // the members, by position
   };
-  // Applies generator g to the bits of `words` (and to `moved`).
-  void Apply(int g, uint64_t* words, std::vector<int>* moved) const;
-  bool Bubble(const Class& c, uint64_t* words, std::vector<int>* moved) const;
-  bool Sort(const Class& c, uint64_t* words, std::vector<int>* moved) const;
+  // Apply generator g, bubble or sort one class. When `from` is given
+  // (the input fact now at each place), it follows the facts moved.
+  void Apply(int g, uint64_t* words, std::vector<int>* from) const;
+  bool Bubble(const Class& c, uint64_t* words, std::vector<int>* from) const;
+  bool Sort(const Class& c, uint64_t* words, std::vector<int>* from) const;
+  // Fills signatures_ with each member's facts as a bit string over the
+  // templates (template 0 the most significant bit of word 0); returns the
+  // words per member.
+  size_t Signatures(const Class& c, const uint64_t* words) const;
 
   std::vector<std::vector<std::pair<int, int>>> generators_;
   std::vector<Class> classes_;
@@ -89,7 +94,7 @@ class StateSymmetries {
   // the positions sorted by what they hold, and each position's place in
   // that order of the first member holding the same.
   mutable std::vector<uint64_t> signatures_;
-  mutable std::vector<int> order_;
+  mutable std::vector<int> order_, from_, moved_from_;
   std::vector<int> offset_;
   mutable std::vector<int> group_order_, group_start_;
   mutable std::vector<std::pair<int, int>> seen_;

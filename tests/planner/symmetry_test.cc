@@ -3,6 +3,7 @@
 // of the plan improvement of the anytime phase.
 #include "symmetry.h"
 
+#include <limits>
 #include <set>
 
 #include "pddl_generators.h"
@@ -47,6 +48,15 @@ std::set<std::string> NamesOf(const Task& task, const std::vector<uint64_t>& s) 
     if (Holds(s.data(), f)) out.insert(task.FactName(f));
   }
   return out;
+}
+
+// The operator called `name` (as Task::OperatorName prints it).
+int Op(const Task& task, const std::string& name) {
+  for (size_t o = 0; o < task.operators.size(); ++o) {
+    if (task.OperatorName(static_cast<int>(o)) == name) return static_cast<int>(o);
+  }
+  ADD_FAILURE() << "no operator " << name;
+  return 0;
 }
 
 TEST(Symmetry, TheBallsAndTheGrippersOfGripperAreInterchangeableTheRoomsAreNot) {
@@ -143,7 +153,9 @@ TEST(Symmetry, EverySearchReturnsValidPlansAndAstarTheSameOptimum) {
       SCOPED_TRACE(search);
       PlannerOptions o;
       o.search = search;
-      o.anytime_seconds = 0;  // no limit: small tasks, the same result on a loaded machine
+      // No anytime phase and no time limit: small tasks, the same result on
+      // a loaded machine.
+      o.anytime_seconds = 0;
       auto with = Solve(in.domain, in.problem, o);
       o.symmetry = false;
       auto without = Solve(in.domain, in.problem, o);
@@ -165,6 +177,143 @@ TEST(Symmetry, EverySearchReturnsValidPlansAndAstarTheSameOptimum) {
   }
 }
 
+// A tour over places that are all linked to each other: the places other
+// than the start are interchangeable, and every fact `(link a b)` names two
+// of them (the class is not sorted but swapped pair by pair). With costs,
+// `expensive` makes one place unlike the others.
+constexpr char kTourDomain[] = R"(
+(define (domain tour)
+  (:requirements :typing :action-costs)
+  (:types place)
+  (:predicates (at ?p - place) (visited ?p - place) (link ?a ?b - place))
+  (:functions (total-cost) - number (length ?a ?b - place) - number)
+  (:action go
+    :parameters (?a ?b - place)
+    :precondition (and (at ?a) (link ?a ?b))
+    :effect (and (not (at ?a)) (at ?b) (visited ?b) (increase (total-cost) (length ?a ?b)))))
+)";
+
+std::string TourProblem(int places, bool expensive) {
+  std::string s = "(define (problem t) (:domain tour) (:objects";
+  for (int i = 0; i < places; ++i) s += " p" + std::to_string(i);
+  s += " - place) (:init (at p0) (visited p0)";
+  for (int a = 0; a < places; ++a) {
+    for (int b = 0; b < places; ++b) {
+      if (a == b) continue;
+      std::string pa = "p" + std::to_string(a), pb = "p" + std::to_string(b);
+      int length = expensive && (a == 1 || b == 1) ? 5 : 1;
+      s += " (link " + pa + " " + pb + ") (= (length " + pa + " " + pb + ") " +
+           std::to_string(length) + ")";
+    }
+  }
+  s += ") (:goal (and";
+  for (int i = 0; i < places; ++i) s += " (visited p" + std::to_string(i) + ")";
+  return s + ")) (:metric minimize (total-cost)))";
+}
+
+Instance Tour(int places, bool expensive) {
+  Instance in;
+  auto d = ParseDomain(kTourDomain, "tour.pddl");
+  EXPECT_TRUE(d.ok()) << d.status();
+  if (!d.ok()) return in;
+  in.domain = std::move(*d);
+  auto p = ParseProblem(TourProblem(places, expensive), "tour-p.pddl", in.domain);
+  EXPECT_TRUE(p.ok()) << p.status();
+  if (p.ok()) in.problem = std::move(*p);
+  return in;
+}
+
+TEST(Symmetry, ClassesWhoseFactsNameTwoMembersAreSwappedPairByPair) {
+  Instance in = Tour(6, /*expensive=*/false);
+  auto task = Ground(in.domain, in.problem);
+  ROAR_ASSERT_OK(task);
+  EXPECT_EQ(StateSymmetries::Find(*task).symmetric_objects(), 5);  // all but the start
+  // A cost that singles p1 out splits it off.
+  Instance costly = Tour(6, /*expensive=*/true);
+  auto costly_task = Ground(costly.domain, costly.problem);
+  ROAR_ASSERT_OK(costly_task);
+  EXPECT_EQ(StateSymmetries::Find(*costly_task).symmetric_objects(), 4);
+  for (bool expensive : {false, true}) {
+    SCOPED_TRACE(expensive);
+    Instance t = Tour(6, expensive);
+    PlannerOptions o;
+    o.search = "astar";
+    auto with = Solve(t.domain, t.problem, o);
+    o.symmetry = false;
+    auto without = Solve(t.domain, t.problem, o);
+    ROAR_ASSERT_OK(with);
+    ROAR_ASSERT_OK(without);
+    ASSERT_EQ(with->status, SearchStatus::kSolved);
+    EXPECT_EQ(with->cost, expensive ? 5 + 4 : 5);  // p1 last: one expensive step
+    EXPECT_EQ(with->cost, without->cost);
+    EXPECT_LT(with->search.stored_states, without->search.stored_states);
+    ValidationResult v = ValidatePlan(t.domain, t.problem, with->plan);
+    EXPECT_TRUE(v.valid) << v.message;
+    EXPECT_EQ(v.cost, with->cost);
+  }
+}
+
+TEST(Symmetry, OnlyOneOfTheOperatorsWithSymmetricSuccessorsIsGenerated) {
+  Instance in = Generated("gripper-domain.pddl", testing::GripperProblem(4));
+  auto task = Ground(in.domain, in.problem);
+  ROAR_ASSERT_OK(task);
+  StateSymmetries s = StateSymmetries::Find(*task);
+  SuccessorGenerator successors(*task);
+  std::vector<uint64_t> state = InitialState(*task, (task->num_facts() + 63) / 64);
+  s.Canonicalize(state.data());
+  s.Prepare(state.data());
+  std::vector<int> applicable;
+  successors.Applicable(state.data(), &applicable);
+  std::set<std::string> kept;
+  for (int op : applicable) {
+    if (!s.IsRedundant(task->operators[op])) kept.insert(task->OperatorName(op));
+  }
+  // Four balls and two free grippers in room A: picking any ball with any
+  // gripper leads to states that are all alike; moving (the domain lets the
+  // robot move to the room it is in, too) is the other choice.
+  EXPECT_EQ(applicable.size(), 4u * 2u + 2u);
+  EXPECT_EQ(kept, (std::set<std::string>{"(pick ball1 rooma left)", "(move rooma roomb)",
+                                         "(move rooma rooma)"}));
+  // With one ball held, the other gripper and the three other balls are
+  // still alike among themselves: one more pick, a drop, two moves.
+  std::vector<uint64_t> next(state.size());
+  ApplyOperator(*task, Op(*task, "(pick ball1 rooma left)"), state.data(), state.size(),
+                next.data());
+  s.Canonicalize(next.data());
+  s.Prepare(next.data());
+  successors.Applicable(next.data(), &applicable);
+  int picks = 0, kept_ops = 0;
+  for (int op : applicable) {
+    if (s.IsRedundant(task->operators[op])) continue;
+    ++kept_ops;
+    picks += task->OperatorName(op).starts_with("(pick ");
+  }
+  EXPECT_EQ(picks, 1);
+  EXPECT_EQ(kept_ops, 4);
+}
+
+TEST(Symmetry, LamaProvesTheOptimumOfSymmetricTasksInItsAnytimePhase) {
+  for (Case& c : SymmetricCases()) {
+    SCOPED_TRACE(c.name);
+    const Instance& in = c.instance;
+    PlannerOptions o;
+    o.search = "astar";
+    auto optimum = Solve(in.domain, in.problem, o);
+    ROAR_ASSERT_OK(optimum);
+    ASSERT_EQ(optimum->status, SearchStatus::kSolved);
+    o.search = "lama";
+    o.anytime_seconds = std::numeric_limits<double>::infinity();  // until proven optimal
+    auto r = Solve(in.domain, in.problem, o);
+    ROAR_ASSERT_OK(r);
+    ASSERT_EQ(r->status, SearchStatus::kSolved);
+    EXPECT_TRUE(r->search.proved_optimal);
+    EXPECT_EQ(r->cost, optimum->cost);
+    ValidationResult v = ValidatePlan(in.domain, in.problem, r->plan);
+    EXPECT_TRUE(v.valid) << v.message;
+    EXPECT_EQ(v.cost, r->cost);
+  }
+}
+
 TEST(Symmetry, ChildsnackIsSolvedWithinABudgetTheFullStateSpaceExceeds) {
   // 16 children: greedy search serves a child who is not allergic with a
   // gluten-free sandwich and must then leave a dead-end region behind,
@@ -183,15 +332,6 @@ TEST(Symmetry, ChildsnackIsSolvedWithinABudgetTheFullStateSpaceExceeds) {
   auto without = Solve(in.domain, in.problem, o);
   ROAR_ASSERT_OK(without);
   EXPECT_EQ(without->status, SearchStatus::kExpansionLimit);
-}
-
-// The operator called `name` (as Task::OperatorName prints it).
-int Op(const Task& task, const std::string& name) {
-  for (size_t o = 0; o < task.operators.size(); ++o) {
-    if (task.OperatorName(static_cast<int>(o)) == name) return static_cast<int>(o);
-  }
-  ADD_FAILURE() << "no operator " << name;
-  return 0;
 }
 
 TEST(PlanImprovement, EliminationDropsWhatThePlanDoesNotNeed) {
