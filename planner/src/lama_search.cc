@@ -128,8 +128,10 @@ class LamaSearch final : public SearchEngine {
       const double now = clock.ElapsedSeconds();
       result.plan = ImprovePlan(
           task, successors, std::move(result.plan), stop, clock,
-          {.give_up_at = now + (give_up_at - now) / 2, .max_states = kNeighbourhoodStates}, &cost,
-          &s);
+          {.give_up_at = now + (give_up_at - now) / 2,
+           .max_states = kNeighbourhoodStates,
+           .expansions_before = result.stats.expanded + result.stats.improvement_states},
+          &cost, &s);
       result.stats.improvement_states += s.states;
       result.stats.improvements += s.eliminations + s.neighbourhoods;
       result.cost = cost;
@@ -243,7 +245,10 @@ class LamaSearch final : public SearchEngine {
         for (const OpenList& l : open) entries += l.size();
         auto memory =
             static_cast<int64_t>(registry.allocated_bytes() + entries * sizeof(OpenList::Entry));
-        if (auto why = stop.Check(stats->expanded, memory)) return finish(*why);
+        // The neighbourhoods' states count against the expansion budget too.
+        if (auto why = stop.Check(stats->expanded + stats->improvement_states, memory)) {
+          return finish(*why);
+        }
         if (clock.ElapsedSeconds() > give_up_at) return finish(SearchStatus::kTimeLimit);
       }
       int q = -1;

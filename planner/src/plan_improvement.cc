@@ -45,8 +45,10 @@ class Improver {
         stats_(stats),
         words_(std::max<size_t>((task.num_facts() + 63) / 64, 1)) {}
 
-  bool OutOfTime(int64_t memory) const {
-    return clock_.ElapsedSeconds() > limits_.give_up_at || stop_.Check(0, memory).has_value();
+  // `stored`: the states of the neighbourhood being built.
+  bool OutOfTime(int64_t memory, int64_t stored = 0) const {
+    return clock_.ElapsedSeconds() > limits_.give_up_at ||
+           stop_.Check(limits_.expansions_before + stats_->states + stored, memory).has_value();
   }
 
   // Drops actions while the plan still reaches the goal and gets no
@@ -110,7 +112,8 @@ class Improver {
           if (fresh) next.push_back(cid);
         }
         if (static_cast<int64_t>(graph.size()) > limits_.max_states ||
-            ((processed & 255) == 0 && OutOfTime(static_cast<int64_t>(graph.allocated_bytes())))) {
+            ((processed & 255) == 0 && OutOfTime(static_cast<int64_t>(graph.allocated_bytes()),
+                                                 static_cast<int64_t>(graph.size())))) {
           *capped = true;
           break;
         }

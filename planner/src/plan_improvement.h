@@ -20,6 +20,9 @@ struct PlanImprovementLimits {
   double give_up_at = 0;
   // The largest neighbourhood (states stored at once) PNGS builds.
   int64_t max_states = 2'000'000;
+  // Expansions made before (by the search): each state a neighbourhood
+  // stores counts as one more against the termination condition's budget.
+  int64_t expansions_before = 0;
 };
 
 // What one improvement run did.

@@ -387,5 +387,31 @@ TEST(PlanImprovement, TheNeighbourhoodFindsACheaperPlanEliminationCannot) {
   EXPECT_EQ(cost, 7);
 }
 
+TEST(PlanImprovement, TheNeighbourhoodsCountAgainstTheExpansionBudget) {
+  // Without symmetry the neighbourhoods of a 12-ball gripper plan grow to
+  // hundreds of thousands of states; a budget of 2,000 expansions past the
+  // first plan stops them (it is checked every 256 states), and the plan
+  // found so far is the answer.
+  Instance in = Generated("gripper-domain.pddl", testing::GripperProblem(12));
+  PlannerOptions o;
+  o.search = "lama";
+  o.symmetry = false;
+  o.anytime_seconds = 0;
+  auto first = Solve(in.domain, in.problem, o);
+  ROAR_ASSERT_OK(first);
+  ASSERT_EQ(first->status, SearchStatus::kSolved);
+  o.anytime_seconds = std::numeric_limits<double>::infinity();
+  auto unbounded = Solve(in.domain, in.problem, o);
+  ROAR_ASSERT_OK(unbounded);
+  o.limits.max_expansions = first->search.expanded + 2000;
+  auto bounded = Solve(in.domain, in.problem, o);
+  ROAR_ASSERT_OK(bounded);
+  ASSERT_EQ(bounded->status, SearchStatus::kSolved);
+  EXPECT_TRUE(ValidatePlan(in.domain, in.problem, bounded->plan).valid);
+  EXPECT_GT(unbounded->search.improvement_states, 100'000);
+  EXPECT_LE(bounded->search.expanded + bounded->search.improvement_states,
+            o.limits.max_expansions + 20'000);
+}
+
 }  // namespace
 }  // namespace roar::planner

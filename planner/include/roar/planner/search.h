@@ -41,7 +41,8 @@ struct SearchStatistics {
   double first_seconds = 0;
   int64_t first_expanded = 0;
   int improvements = 0;
-  // States the plan neighbourhoods stored (PNGS), summed over the anytime phase.
+  // States the plan neighbourhoods stored (PNGS), summed over the anytime
+  // phase; each counts as an expansion against the expansion budget.
   int64_t improvement_states = 0;
   // Symmetry: swaps of interchangeable objects the search used, and how
   // many objects belong to a class of interchangeable ones (0: none used).
