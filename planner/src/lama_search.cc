@@ -118,8 +118,7 @@ class LamaSearch final : public SearchEngine {
     const double give_up_at = clock.ElapsedSeconds() + anytime_seconds_;
     // Each new plan is first made cheaper around itself (action elimination
     // and PNGS); the restarts then only look for plans cheaper than that.
-    const bool can_improve = std::none_of(task.operators.begin(), task.operators.end(),
-                                          [](const GroundOperator& o) { return o.action < 0; });
+    const bool can_improve = !task.HasArtificialOperators();
     auto improve = [&]() {
       if (!can_improve || anytime_seconds_ <= 0) return false;
       PlanImprovementStatistics s;

@@ -182,12 +182,6 @@ class Improver {
 
 }  // namespace
 
-bool IsApplicable(const Task& task, int op, StateBits state) {
-  const GroundOperator& o = task.operators[op];
-  return std::all_of(o.pre_pos.begin(), o.pre_pos.end(), [&](int f) { return Holds(state, f); }) &&
-         std::none_of(o.pre_neg.begin(), o.pre_neg.end(), [&](int f) { return Holds(state, f); });
-}
-
 std::vector<int> ImprovePlan(const Task& task, const SuccessorGenerator& successors,
                              std::vector<int> plan, const TerminationCondition& stop,
                              const TerminationCondition& clock, const PlanImprovementLimits& limits,

@@ -37,9 +37,6 @@ struct PlanImprovementStatistics {
   bool proved_optimal = false;
 };
 
-// Whether the operator's preconditions hold in `state`.
-bool IsApplicable(const Task& task, int op, StateBits state);
-
 // Returns `plan` made as cheap as the limits allow (never costlier; the same
 // plan when nothing cheaper is found). `plan` must be valid for the task,
 // and the task must have no artificial operators (they are left out of

@@ -2,6 +2,7 @@
 #include "search_common.h"
 
 #include <algorithm>
+#include <string>
 
 #include "absl/strings/str_cat.h"
 
@@ -108,10 +109,7 @@ void ApplyOperator(const Task& task, int op, StateBits state, size_t num_words, 
   adds.assign(o.add.begin(), o.add.end());
   for (int f : o.del) out[f >> 6] &= ~(uint64_t{1} << (f & 63));
   for (const GroundConditionalEffect& e : o.conditional) {
-    bool fires =
-        std::all_of(e.pre_pos.begin(), e.pre_pos.end(), [&](int f) { return Holds(state, f); }) &&
-        std::none_of(e.pre_neg.begin(), e.pre_neg.end(), [&](int f) { return Holds(state, f); });
-    if (!fires) continue;
+    if (!ConditionsHold(state, e.pre_pos, e.pre_neg)) continue;
     if (e.is_delete) {
       out[e.fact >> 6] &= ~(uint64_t{1} << (e.fact & 63));
     } else {
@@ -122,13 +120,7 @@ void ApplyOperator(const Task& task, int op, StateBits state, size_t num_words, 
 }
 
 bool IsGoal(const Task& task, StateBits state) {
-  for (int f : task.goal_pos) {
-    if (!Holds(state, f)) return false;
-  }
-  for (int f : task.goal_neg) {
-    if (Holds(state, f)) return false;
-  }
-  return true;
+  return ConditionsHold(state, task.goal_pos, task.goal_neg);
 }
 
 std::vector<uint64_t> InitialState(const Task& task, size_t num_words) {
@@ -138,6 +130,25 @@ std::vector<uint64_t> InitialState(const Task& task, size_t num_words) {
 }
 
 namespace {
+
+// The cheapest operator applicable in `from` whose successor, passed
+// through `map` (which may rewrite it in place), equals `to`; -1 if none.
+template <typename Map>
+int CheapestStep(const Task& task, const SuccessorGenerator& successors, StateBits from,
+                 const std::vector<uint64_t>& to, Map map, std::vector<int>* applicable,
+                 std::vector<uint64_t>* next) {
+  successors.Applicable(from, applicable);
+  int best = -1;
+  for (int op : *applicable) {
+    ApplyOperator(task, op, from, next->size(), next->data());
+    map(next->data());
+    if (*next != to) continue;
+    if (best < 0 || task.operators[op].cost < task.operators[best].cost) best = op;
+  }
+  return best;
+}
+
+void Unchanged(uint64_t*) {}
 
 // ExtractPlan over representatives: r = tau(c) relates the real state r to
 // the stored representative c (fact x of c is fact tau[x] of r); each step
@@ -152,61 +163,51 @@ absl::StatusOr<std::vector<int>> ExtractSymmetricPlan(
   std::vector<int> tau(facts), moved(facts), next_tau(facts);
   std::vector<int> applicable, plan;
   std::vector<uint64_t> real = InitialState(task, words), c(words), c2(words), next(words),
-                        rep(words), best_next(words), target(words), real_next(words);
+                        rep(words), target(words);
+  auto canonical = [&](uint64_t* s) { symmetries.Canonicalize(s); };
+  // Fact f of a state s is fact moved[f] of its representative and fact
+  // tau[f] of the real state: tau moves on to the representative.
+  auto carry_tau = [&] {
+    for (size_t f = 0; f < facts; ++f) next_tau[moved[f]] = tau[f];
+    tau.swap(next_tau);
+  };
+  auto broken = [](const std::string& what) {
+    return absl::InternalError(absl::StrCat("mapping the plan back from symmetric states: ", what,
+                                            " (plan again with --no-symmetry, and report the "
+                                            "task)"));
+  };
+  for (size_t f = 0; f < facts; ++f) tau[f] = static_cast<int>(f);
   rep = real;
   symmetries.Canonicalize(rep.data(), &moved);
-  for (size_t f = 0; f < facts; ++f) tau[moved[f]] = static_cast<int>(f);
+  carry_tau();
   int64_t total = 0;
   for (size_t i = 0; i + 1 < chain.size(); ++i) {
     registry.Unpack(chain[i], c.data());
     registry.Unpack(chain[i + 1], c2.data());
-    successors.Applicable(c.data(), &applicable);
-    int best = -1;
-    for (int op : applicable) {
-      ApplyOperator(task, op, c.data(), words, next.data());
-      rep = next;
-      symmetries.Canonicalize(rep.data());
-      if (rep != c2) continue;
-      if (best < 0 || task.operators[op].cost < task.operators[best].cost) {
-        best = op;
-        best_next = next;
-      }
+    int best = CheapestStep(task, successors, c.data(), c2, canonical, &applicable, &next);
+    if (best < 0) {
+      return broken(absl::StrCat("no operator leads to the stored successor at step ", i + 1));
     }
-    auto broken = [&](const char* what) {
-      return absl::InternalError(absl::StrCat("mapping the plan back from symmetric states: ", what,
-                                              " at step ", i + 1,
-                                              " (plan again with "
-                                              "--no-symmetry, and report the task)"));
-    };
-    if (best < 0) return broken("no operator leads to the stored successor");
-    rep = best_next;
-    symmetries.Canonicalize(rep.data(), &moved);
+    ApplyOperator(task, best, c.data(), words, next.data());
     std::fill(target.begin(), target.end(), 0);
     for (size_t f = 0; f < facts; ++f) {
-      if (Holds(best_next.data(), static_cast<int>(f))) {
+      if (Holds(next.data(), static_cast<int>(f))) {
         target[tau[f] >> 6] |= uint64_t{1} << (tau[f] & 63);
       }
     }
-    successors.Applicable(real.data(), &applicable);
-    int real_op = -1;
-    for (int op : applicable) {
-      ApplyOperator(task, op, real.data(), words, real_next.data());
-      if (real_next != target) continue;
-      if (real_op < 0 || task.operators[op].cost < task.operators[real_op].cost) real_op = op;
+    rep = next;
+    symmetries.Canonicalize(rep.data(), &moved);
+    int real_op =
+        CheapestStep(task, successors, real.data(), target, Unchanged, &applicable, &next);
+    if (real_op < 0) {
+      return broken(absl::StrCat("no operator of the real state matches step ", i + 1));
     }
-    if (real_op < 0) return broken("no operator of the real state matches it");
     real = target;
-    // Fact f of apply(c, op) is fact moved[f] of c' and fact tau[f] of r.
-    for (size_t f = 0; f < facts; ++f) next_tau[moved[f]] = tau[f];
-    tau.swap(next_tau);
+    carry_tau();
     total += task.operators[real_op].cost;
     plan.push_back(real_op);
   }
-  if (!IsGoal(task, real.data())) {
-    return absl::InternalError(
-        "mapping the plan back from symmetric states: the mapped plan misses the goal (plan "
-        "again with --no-symmetry, and report the task)");
-  }
+  if (!IsGoal(task, real.data())) return broken("the mapped plan misses the goal");
   *cost = total;
   return plan;
 }
@@ -237,13 +238,7 @@ absl::StatusOr<std::vector<int>> ExtractPlan(const Task& task, const StateRegist
   for (size_t i = 0; i + 1 < chain.size(); ++i) {
     registry.Unpack(chain[i], parent.data());
     registry.Unpack(chain[i + 1], child.data());
-    successors.Applicable(parent.data(), &applicable);
-    int best = -1;
-    for (int op : applicable) {
-      ApplyOperator(task, op, parent.data(), words, next.data());
-      if (next != child) continue;
-      if (best < 0 || task.operators[op].cost < task.operators[best].cost) best = op;
-    }
+    int best = CheapestStep(task, successors, parent.data(), child, Unchanged, &applicable, &next);
     if (best < 0) continue;  // cannot happen: the child was generated from the parent
     if (task.IsArtificial(best)) continue;
     *cost += task.operators[best].cost;

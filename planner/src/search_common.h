@@ -32,6 +32,25 @@ class SuccessorGenerator {
   mutable std::vector<int> stack_;
 };
 
+// Whether every fact of `pos` holds in `state` and none of `neg` does (a
+// precondition, an effect condition, the goal).
+inline bool ConditionsHold(StateBits state, const std::vector<int>& pos,
+                           const std::vector<int>& neg) {
+  for (int f : pos) {
+    if (!Holds(state, f)) return false;
+  }
+  for (int f : neg) {
+    if (Holds(state, f)) return false;
+  }
+  return true;
+}
+
+// Whether the operator's preconditions hold in `state`.
+inline bool IsApplicable(const Task& task, int op, StateBits state) {
+  const GroundOperator& o = task.operators[op];
+  return ConditionsHold(state, o.pre_pos, o.pre_neg);
+}
+
 // The unpacked state after applying `op` in `state` (delete, then add;
 // conditions are evaluated in `state`). `out` has as many words as `state`.
 void ApplyOperator(const Task& task, int op, StateBits state, size_t num_words, uint64_t* out);

@@ -62,10 +62,7 @@ int Compare(It a, It b, size_t w) {
 StateSymmetries StateSymmetries::Find(const Task& task, int64_t max_checks) {
   StateSymmetries out;
   if (task.domain == nullptr || task.problem == nullptr) return out;
-  if (std::any_of(task.operators.begin(), task.operators.end(),
-                  [](const GroundOperator& o) { return o.action < 0; })) {
-    return out;
-  }
+  if (task.HasArtificialOperators()) return out;
   const Problem& problem = *task.problem;
   const int n = static_cast<int>(problem.objects.size());
   const int first = static_cast<int>(task.domain->constants.size());

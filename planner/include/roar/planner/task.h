@@ -66,6 +66,13 @@ struct Task {
   std::string OperatorName(int op) const;
   // Whether `op` only serves a disjunctive goal and is not part of plans.
   bool IsArtificial(int op) const { return operators[op].action < 0; }
+  // Whether the task has artificial operators (a disjunctive goal).
+  bool HasArtificialOperators() const {
+    for (const GroundOperator& o : operators) {
+      if (o.action < 0) return true;
+    }
+    return false;
+  }
 };
 
 // Grounds `problem` (which must be of `domain`): relaxed reachability over
